@@ -1,0 +1,392 @@
+//! One FMU instance: the state machine, the values, the model and the time, with one
+//! method per FMI function. Safe Rust: `ffi` has already turned pointers into slices.
+
+use model_description::{Causality, Initial, Kind, Variability, Variable};
+
+use crate::log::Logger;
+use crate::machine::{Function, MachineState};
+use crate::model::{CoSimModel, Context};
+use crate::snapshot::{self, StateError, StateReader, StateWriter};
+use crate::types::Status;
+use crate::values::Values;
+
+pub(crate) const INSTANCE_MAGIC: u64 = 0x4352_414e_4549_4e53; // "CRANEINS"
+pub(crate) const SNAPSHOT_MAGIC: u64 = 0x4352_414e_4553_4e50; // "CRANESNP"
+
+/// Everything an FMU state captures.
+#[derive(Clone)]
+pub(crate) struct Core<M> {
+    pub state: MachineState,
+    pub values: Values,
+    pub model: M,
+    pub time: f64,
+    pub stop_time: Option<f64>,
+    /// Values were set since the model last computed its initial outputs.
+    pub initial_dirty: bool,
+}
+
+impl<M: CoSimModel> Core<M> {
+    fn new() -> Self {
+        let values = Values::from_start(M::VARIABLES);
+        Core {
+            state: MachineState::Instantiated,
+            model: M::new(&values),
+            values,
+            time: 0.0,
+            stop_time: None,
+            initial_dirty: true,
+        }
+    }
+
+    fn write(&self, w: &mut StateWriter) {
+        w.u32(self.state as u16 as u32);
+        w.f64(self.time);
+        w.bool(self.stop_time.is_some());
+        w.f64(self.stop_time.unwrap_or(0.0));
+        w.bool(self.initial_dirty);
+        self.values.write(w);
+        let mut model = StateWriter::default();
+        self.model.save_state(&mut model);
+        let model = model.into_bytes();
+        w.u64(model.len() as u64);
+        w.bytes(&model);
+    }
+
+    fn read(bytes: &[u8]) -> Result<Self, StateError> {
+        // The model is rebuilt from the restored values (its parameters), then given the
+        // rest of its state.
+        let mut core = Core::<M>::new();
+        let mut r = StateReader::new(bytes);
+        let state = r.u32()?;
+        core.state = u16::try_from(state)
+            .ok()
+            .and_then(MachineState::from_bits)
+            .filter(|s| !matches!(s, MachineState::Fatal | MachineState::StepInProgress))
+            .ok_or(StateError::Mismatch("instance state"))?;
+        core.time = r.f64()?;
+        let has_stop = r.bool()?;
+        let stop = r.f64()?;
+        core.stop_time = has_stop.then_some(stop);
+        core.initial_dirty = r.bool()?;
+        core.values.read(&mut r)?;
+        core.model = M::new(&core.values);
+        let model_len = usize::try_from(r.u64()?).map_err(|_| StateError::Truncated)?;
+        let mut model = StateReader::new(r.bytes(model_len)?);
+        core.model.load_state(&mut model)?;
+        if !model.is_empty() || !r.is_empty() {
+            return Err(StateError::TrailingBytes);
+        }
+        if !core.time.is_finite() {
+            return Err(StateError::Mismatch("time"));
+        }
+        Ok(core)
+    }
+}
+
+/// An FMU state handed out by `fmi2GetFMUstate`.
+#[repr(C)]
+pub(crate) struct Snapshot<M> {
+    pub magic: u64,
+    pub core: Core<M>,
+}
+
+#[repr(C)]
+pub struct Instance<M> {
+    /// First field, so that `ffi` can recognise a live instance behind a pointer.
+    pub(crate) magic: u64,
+    pub(crate) logger: Logger,
+    pub(crate) guid: String,
+    pub(crate) core: Core<M>,
+}
+
+fn kind_name(k: Kind) -> &'static str {
+    match k {
+        Kind::Real => "Real",
+        Kind::Integer => "Integer",
+        Kind::Boolean => "Boolean",
+    }
+}
+
+/// May `var` be set in `state`? (FMI 2.0 CS, table in 4.2.4, footnotes of fmi2SetXXX.)
+fn settable(var: &Variable, state: MachineState) -> Result<(), &'static str> {
+    if !var.is_settable() || var.variability == Variability::Constant {
+        return Err("it is not an input or parameter");
+    }
+    match state {
+        MachineState::Instantiated => Ok(()),
+        MachineState::InitializationMode => {
+            if var.causality == Causality::Input || var.initial == Some(Initial::Exact) {
+                Ok(())
+            } else {
+                Err("only inputs and variables with initial=\"exact\" may be set in initialization mode")
+            }
+        }
+        MachineState::StepComplete => {
+            if var.causality == Causality::Input || var.variability == Variability::Tunable {
+                Ok(())
+            } else {
+                Err("a fixed parameter can only be set before fmi2ExitInitializationMode")
+            }
+        }
+        _ => Err("not in this state"),
+    }
+}
+
+/// A value a setter may store: every kind carried as f64 for the range check.
+pub(crate) trait SetValue: Copy {
+    const KIND: Kind;
+    fn as_f64(self) -> f64;
+    fn store(self, values: &mut Values, vr: u32);
+    fn load(values: &Values, vr: u32) -> Self;
+}
+
+impl SetValue for f64 {
+    const KIND: Kind = Kind::Real;
+    fn as_f64(self) -> f64 {
+        self
+    }
+    fn store(self, values: &mut Values, vr: u32) {
+        values.set_real(vr, self)
+    }
+    fn load(values: &Values, vr: u32) -> Self {
+        values.real(vr)
+    }
+}
+
+impl SetValue for i32 {
+    const KIND: Kind = Kind::Integer;
+    fn as_f64(self) -> f64 {
+        self as f64
+    }
+    fn store(self, values: &mut Values, vr: u32) {
+        values.set_integer(vr, self)
+    }
+    fn load(values: &Values, vr: u32) -> Self {
+        values.integer(vr)
+    }
+}
+
+/// `fmi2Boolean` as it crosses the boundary: an `int`, any non-zero value meaning true.
+#[repr(transparent)]
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Fmi2Bool(pub crate::types::fmi2Boolean);
+
+impl SetValue for Fmi2Bool {
+    const KIND: Kind = Kind::Boolean;
+    fn as_f64(self) -> f64 {
+        (self.0 != 0) as u8 as f64
+    }
+    fn store(self, values: &mut Values, vr: u32) {
+        values.set_boolean(vr, self.0 != 0)
+    }
+    fn load(values: &Values, vr: u32) -> Self {
+        Fmi2Bool(values.boolean(vr) as crate::types::fmi2Boolean)
+    }
+}
+
+pub(crate) type Outcome = Result<Status, Status>;
+
+impl<M: CoSimModel> Instance<M> {
+    pub(crate) fn new(logger: Logger) -> Self {
+        Instance { magic: INSTANCE_MAGIC, logger, guid: crate::guid::<M>(), core: Core::new() }
+    }
+
+    /// Logs an error naming the function, enters the error state (FMI 2.0: every
+    /// `fmi2Error` does) and returns `fmi2Error`.
+    pub(crate) fn fail(&mut self, f: Function, message: impl std::fmt::Display) -> Status {
+        self.logger.log(Status::Error, "logStatusError", &format!("{}: {}", f.name(), message));
+        if self.core.state != MachineState::Fatal {
+            self.core.state = MachineState::Error;
+        }
+        Status::Error
+    }
+
+    /// Refuses a call the state machine does not allow in the current state.
+    pub(crate) fn enter(&mut self, f: Function) -> Result<(), Status> {
+        let state = self.core.state;
+        if state == MachineState::Fatal && f != Function::FreeInstance {
+            self.logger.log(
+                Status::Fatal,
+                "logStatusFatal",
+                &format!("{}: the instance had a fatal error; only fmi2FreeInstance is possible", f.name()),
+            );
+            return Err(Status::Fatal);
+        }
+        if !f.allows(state) {
+            return Err(self.fail(f, format_args!("not allowed in state {}", state.name())));
+        }
+        if self.logger.enabled("logCalls") {
+            self.logger.log(Status::Ok, "logCalls", &format!("{} in state {}", f.name(), state.name()));
+        }
+        Ok(())
+    }
+
+    fn variable(&mut self, f: Function, vr: u32, kind: Kind) -> Result<&'static Variable, Status> {
+        match M::VARIABLES.get(vr as usize) {
+            None => Err(self.fail(f, format_args!("unknown value reference {vr}"))),
+            Some(v) if v.kind != kind => Err(self.fail(
+                f,
+                format_args!("value reference {vr} ({}) is a {}, not a {}", v.name, kind_name(v.kind), kind_name(kind)),
+            )),
+            Some(v) => Ok(v),
+        }
+    }
+
+    /// In initialization mode, outputs read back must reflect the values set so far.
+    fn refresh_initial_outputs(&mut self, f: Function) -> Result<(), Status> {
+        if self.core.state == MachineState::InitializationMode && self.core.initial_dirty {
+            let ctx = Context { logger: &self.logger, time: self.core.time };
+            if let Err(e) = self.core.model.initialize(&mut self.core.values, &ctx) {
+                return Err(self.fail(f, e));
+            }
+            self.core.initial_dirty = false;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn get<T: SetValue>(&mut self, f: Function, vrs: &[u32], out: &mut [T]) -> Outcome {
+        self.enter(f)?;
+        self.refresh_initial_outputs(f)?;
+        for (slot, &vr) in out.iter_mut().zip(vrs) {
+            self.variable(f, vr, T::KIND)?;
+            *slot = T::load(&self.core.values, vr);
+        }
+        Ok(Status::Ok)
+    }
+
+    /// All values are checked before any is stored: a refused call changes nothing.
+    pub(crate) fn set<T: SetValue>(&mut self, f: Function, vrs: &[u32], input: &[T]) -> Outcome {
+        self.enter(f)?;
+        for (&x, &vr) in input.iter().zip(vrs) {
+            let var = self.variable(f, vr, T::KIND)?;
+            if let Err(why) = settable(var, self.core.state) {
+                return Err(self.fail(
+                    f,
+                    format_args!("cannot set {} in state {}: {why}", var.name, self.core.state.name()),
+                ));
+            }
+            let v = x.as_f64();
+            if !v.is_finite() {
+                return Err(self.fail(f, format_args!("{} = {v} refused: values must be finite", var.name)));
+            }
+            if !var.admits(v) {
+                return Err(self.fail(
+                    f,
+                    format_args!(
+                        "{} = {v} refused: outside [{}, {}] {}",
+                        var.name,
+                        var.min.map_or("-inf".into(), |m| m.to_string()),
+                        var.max.map_or("inf".into(), |m| m.to_string()),
+                        var.unit.unwrap_or("")
+                    ),
+                ));
+            }
+        }
+        for (&x, &vr) in input.iter().zip(vrs) {
+            x.store(&mut self.core.values, vr);
+        }
+        if !vrs.is_empty() {
+            self.core.initial_dirty = true;
+        }
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Outcome {
+        let f = Function::SetupExperiment;
+        self.enter(f)?;
+        if !start.is_finite() {
+            return Err(self.fail(f, format_args!("startTime {start} is not finite")));
+        }
+        if let Some(stop) = stop {
+            if stop.is_nan() || stop < start {
+                return Err(self.fail(f, format_args!("stopTime {stop} is before startTime {start}")));
+            }
+        }
+        self.core.time = start;
+        self.core.stop_time = stop;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn enter_initialization_mode(&mut self) -> Outcome {
+        self.enter(Function::EnterInitializationMode)?;
+        self.core.state = MachineState::InitializationMode;
+        self.core.initial_dirty = true;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn exit_initialization_mode(&mut self) -> Outcome {
+        let f = Function::ExitInitializationMode;
+        self.enter(f)?;
+        let ctx = Context { logger: &self.logger, time: self.core.time };
+        if let Err(e) = self.core.model.initialize(&mut self.core.values, &ctx) {
+            return Err(self.fail(f, e));
+        }
+        self.core.initial_dirty = false;
+        self.core.state = MachineState::StepComplete;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn do_step(&mut self, t: f64, h: f64) -> Outcome {
+        let f = Function::DoStep;
+        self.enter(f)?;
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(self.fail(f, format_args!("communicationStepSize {h} must be positive and finite")));
+        }
+        let now = self.core.time;
+        // Masters compute communication points as t0 + k*h or by summing steps; both are
+        // accepted, anything else is a gap or an overlap.
+        let eps = 1e-9 * (1.0 + now.abs());
+        if !t.is_finite() || (t - now).abs() > eps {
+            return Err(self.fail(
+                f,
+                format_args!("currentCommunicationPoint {t} does not continue the last step, which ended at {now}"),
+            ));
+        }
+        if let Some(stop) = self.core.stop_time {
+            if t + h > stop + eps {
+                return Err(self.fail(f, format_args!("a step to {} would pass the stopTime {stop}", t + h)));
+            }
+        }
+        let ctx = Context { logger: &self.logger, time: t };
+        if let Err(e) = self.core.model.do_step(&mut self.core.values, t, h, &ctx) {
+            return Err(self.fail(f, format_args!("at t = {t}: {e}")));
+        }
+        self.core.time = t + h;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn terminate(&mut self) -> Outcome {
+        self.enter(Function::Terminate)?;
+        self.core.state = MachineState::Terminated;
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn reset(&mut self) -> Outcome {
+        self.enter(Function::Reset)?;
+        self.core = Core::new();
+        Ok(Status::Ok)
+    }
+
+    pub(crate) fn snapshot(&self) -> Snapshot<M> {
+        Snapshot { magic: SNAPSHOT_MAGIC, core: self.core.clone() }
+    }
+
+    pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) {
+        self.core.clone_from(&snapshot.core);
+    }
+
+    pub(crate) fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {
+        let mut w = StateWriter::default();
+        snapshot.core.write(&mut w);
+        snapshot::seal(&self.guid, &w.into_bytes())
+    }
+
+    pub(crate) fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, StateError> {
+        let payload = snapshot::unseal(&self.guid, bytes)?;
+        Ok(Snapshot { magic: SNAPSHOT_MAGIC, core: Core::read(payload)? })
+    }
+
+    pub(crate) fn time(&self) -> f64 {
+        self.core.time
+    }
+}

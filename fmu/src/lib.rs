@@ -1,0 +1,36 @@
+//! The generic FMI 2.0 Co-Simulation export layer.
+//!
+//! A model is plain safe Rust implementing [`CoSimModel`] over a variable table declared
+//! with [`variables!`]; [`export_fmu!`] turns it into the 34 `fmi2*` C functions. The layer
+//! owns the state machine ([`machine`]), pointer checks and panic containment ([`ffi`]),
+//! logging ([`log`]), FMU state snapshots ([`snapshot`]) and, with the `packaging`
+//! feature, the `.fmu` archive ([`packaging`]).
+#![deny(unsafe_op_in_unsafe_fn)]
+
+mod export;
+pub mod ffi;
+mod instance;
+pub mod log;
+pub mod machine;
+mod model;
+#[cfg(feature = "packaging")]
+pub mod packaging;
+pub mod snapshot;
+pub mod types;
+mod values;
+
+pub use machine::{Function, MachineState};
+pub use model::{CoSimModel, Context, ModelError};
+pub use model_description::{self, Causality, DefaultExperiment, Kind, LogCategory, ModelInfo, Variability, Variable};
+pub use snapshot::{StateError, StateReader, StateWriter};
+pub use values::Values;
+
+/// The GUID of a model: the fingerprint of its declaration.
+pub fn guid<M: CoSimModel>() -> String {
+    model_description::guid(&M::INFO, M::VARIABLES)
+}
+
+/// The model's `modelDescription.xml`.
+pub fn model_description_xml<M: CoSimModel>() -> Result<String, model_description::DescriptionError> {
+    model_description::model_description_xml(&M::INFO, M::VARIABLES)
+}

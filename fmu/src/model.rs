@@ -1,0 +1,82 @@
+//! What a model provides to the FMI layer: its declaration and its equations. Everything
+//! here is safe Rust; the `unsafe` boundary lives in `ffi`.
+
+use model_description::{ModelInfo, Variable};
+
+use crate::log::Logger;
+use crate::snapshot::{StateError, StateReader, StateWriter};
+use crate::types::Status;
+use crate::values::Values;
+
+/// A failed model computation, reported to the master as `fmi2Error` with this message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelError(pub String);
+
+impl ModelError {
+    pub fn new(msg: impl Into<String>) -> Self {
+        ModelError(msg.into())
+    }
+}
+
+impl std::fmt::Display for ModelError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// What a model may do besides computing: tell the user, through the FMI logger.
+pub struct Context<'a> {
+    pub(crate) logger: &'a Logger,
+    pub time: f64,
+}
+
+impl Context<'_> {
+    /// A warning in category `logStatusWarning`. It is a message, not a status: the call
+    /// that raised it still returns `fmi2OK`.
+    pub fn warn(&self, message: &str) {
+        self.logger.log(Status::Warning, "logStatusWarning", message);
+    }
+
+    /// A message in one of the model's own log categories.
+    pub fn info(&self, category: &str, message: &str) {
+        self.logger.log(Status::Ok, category, message);
+    }
+
+    /// Whether a category is enabled, so that a model can skip formatting a message.
+    pub fn enabled(&self, category: &str) -> bool {
+        self.logger.enabled(category)
+    }
+}
+
+/// An FMI 2.0 Co-Simulation model.
+///
+/// Contract with the FMI layer:
+/// - The layer has already checked value references, types, the call sequence, finiteness
+///   and [min, max] of every value it stored in `Values`.
+/// - `initialize` and `do_step` either succeed or return an error and leave `self` and
+///   `values` as they were, so that a failed call loses nothing.
+/// - `do_step` allocates nothing.
+pub trait CoSimModel: Clone + Send + 'static {
+    const INFO: ModelInfo;
+    /// The variable table; a variable's value reference is its position.
+    const VARIABLES: &'static [Variable];
+
+    /// The model for these values: the start values at instantiation and `fmi2Reset`, the
+    /// restored ones before `load_state`. Values may not be validated yet; `initialize`
+    /// validates.
+    fn new(values: &Values) -> Self;
+
+    /// Computes the initial state and outputs from the parameters and initial values. Called
+    /// by `fmi2ExitInitializationMode`, and before a Get in initialization mode that follows
+    /// a Set, so that outputs read there are consistent with the values set.
+    fn initialize(&mut self, values: &mut Values, ctx: &Context) -> Result<(), ModelError>;
+
+    /// Advances from `t` to `t + h`, reading inputs from `values` and writing outputs there.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, ctx: &Context) -> Result<(), ModelError>;
+
+    /// Appends the internal state that is not in `values` (for the FMU state).
+    fn save_state(&self, w: &mut StateWriter);
+
+    /// Restores what `save_state` wrote.
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError>;
+}

@@ -1,0 +1,15 @@
+//! The FMI 2.0 `modelDescription.xml` of this project's FMUs, derived from one Rust
+//! declaration per model: the variable table (`Variable`), the model facts (`ModelInfo`),
+//! the units they name (`units`), and from them the XML, the HTML documentation and the
+//! interface fingerprint used as GUID.
+
+mod guid;
+mod html;
+pub mod units;
+mod variable;
+mod xml;
+
+pub use guid::guid;
+pub use html::documentation_html;
+pub use variable::{Causality, DefaultExperiment, Initial, Kind, LogCategory, ModelInfo, Variability, Variable};
+pub use xml::{check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES};

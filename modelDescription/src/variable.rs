@@ -1,0 +1,199 @@
+//! The declaration of one model variable: written once per model, in Rust, as a `const`.
+//! Everything an importer learns about a variable (XML, value reference, documentation,
+//! GUID) is derived from this table.
+
+/// FMI 2.0 `causality`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// FMI 2.0 `variability`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+/// FMI 2.0 `initial`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The FMI base type of a scalar variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// One scalar variable. Build it with the `const fn` constructors and modifiers, e.g.
+/// `Variable::real("m_L", "kg", "Load mass").parameter(930.0).range(1.0, 1e5)`.
+///
+/// `start`, `min` and `max` are stored as `f64` whatever the kind: an Integer or Boolean
+/// value is exact in an `f64`, and the writer prints each in its own type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Option<f64>,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// Position in the model's variable table; assigned by `fmu::variables!`.
+    pub value_reference: u32,
+}
+
+impl Variable {
+    const fn new(kind: Kind, name: &'static str, unit: Option<&'static str>, description: &'static str) -> Self {
+        Variable {
+            name,
+            description,
+            kind,
+            causality: Causality::Local,
+            variability: match kind {
+                Kind::Real => Variability::Continuous,
+                _ => Variability::Discrete,
+            },
+            initial: None,
+            start: None,
+            unit,
+            display_unit: None,
+            min: None,
+            max: None,
+            value_reference: 0,
+        }
+    }
+
+    /// A Real variable with a unit (use `"1"` for a dimensionless one).
+    pub const fn real(name: &'static str, unit: &'static str, description: &'static str) -> Self {
+        let mut v = Self::new(Kind::Real, name, Some(unit), description);
+        if matches!(unit.as_bytes(), b"rad") {
+            v.display_unit = Some("deg");
+        } else if matches!(unit.as_bytes(), b"rad/s") {
+            v.display_unit = Some("deg/s");
+        }
+        v
+    }
+
+    pub const fn integer(name: &'static str, description: &'static str) -> Self {
+        Self::new(Kind::Integer, name, None, description)
+    }
+
+    pub const fn boolean(name: &'static str, description: &'static str) -> Self {
+        Self::new(Kind::Boolean, name, None, description)
+    }
+
+    /// A fixed parameter: set before initialisation ends, constant afterwards.
+    pub const fn parameter(mut self, start: f64) -> Self {
+        self.causality = Causality::Parameter;
+        self.variability = Variability::Fixed;
+        self.initial = Some(Initial::Exact);
+        self.start = Some(start);
+        self
+    }
+
+    /// A parameter that may also change between communication steps.
+    pub const fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+
+    /// An input with the value it holds until the master sets it.
+    pub const fn input(mut self, start: f64) -> Self {
+        self.causality = Causality::Input;
+        self.start = Some(start);
+        self.initial = None;
+        self
+    }
+
+    /// An output the model computes (no start value).
+    pub const fn output(mut self) -> Self {
+        self.causality = Causality::Output;
+        self.initial = Some(Initial::Calculated);
+        self.start = None;
+        self
+    }
+
+    /// Inclusive lower bound; the FMI layer refuses values below it.
+    pub const fn min(mut self, min: f64) -> Self {
+        self.min = Some(min);
+        self
+    }
+
+    /// Inclusive upper bound; the FMI layer refuses values above it.
+    pub const fn max(mut self, max: f64) -> Self {
+        self.max = Some(max);
+        self
+    }
+
+    pub const fn range(self, min: f64, max: f64) -> Self {
+        self.min(min).max(max)
+    }
+
+    pub const fn display_unit(mut self, unit: &'static str) -> Self {
+        self.display_unit = Some(unit);
+        self
+    }
+
+    pub const fn with_value_reference(mut self, vr: u32) -> Self {
+        self.value_reference = vr;
+        self
+    }
+
+    /// May the master write this variable at all (some state permitting)?
+    pub fn is_settable(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+            || (self.causality == Causality::Local && self.start.is_some())
+    }
+
+    /// Is `value` inside [min, max] (both inclusive)? NaN is never in range.
+    pub fn admits(&self, value: f64) -> bool {
+        !value.is_nan() && self.min.map_or(true, |m| value >= m) && self.max.map_or(true, |m| value <= m)
+    }
+}
+
+/// What an importer needs to know about the model as a whole.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// Also the name of the shared library and the prefix of nothing: FMI 2.0 CS exports
+    /// the plain `fmi2*` names.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub author: &'static str,
+    pub license: &'static str,
+    pub default_experiment: DefaultExperiment,
+    /// Model-specific log categories, in addition to the ones the FMI layer always has.
+    pub log_categories: &'static [LogCategory],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogCategory {
+    pub name: &'static str,
+    pub description: &'static str,
+}

@@ -1,0 +1,446 @@
+//! The XML document, as serde types mirroring the FMI 2.0 schema
+//! (fmi2ModelDescription.xsd), and the writer that fills them from a declaration.
+
+use serde::Serialize;
+
+use crate::units;
+use crate::variable::{Causality, Initial, Kind, ModelInfo, Variability, Variable};
+
+/// Log categories every FMU of this project has; models add their own after these.
+pub const STANDARD_LOG_CATEGORIES: &[crate::LogCategory] = &[
+    crate::LogCategory { name: "logStatusWarning", description: "Warnings: a value clamped, a limit reached" },
+    crate::LogCategory { name: "logStatusError", description: "Errors: a refused call or value, a failed step" },
+    crate::LogCategory { name: "logStatusFatal", description: "Fatal errors: an internal fault, the instance is unusable" },
+    crate::LogCategory { name: "logCalls", description: "Every FMI function call and the instance state it finds" },
+];
+
+const GENERATION_TOOL: &str = concat!("crane-fmu ", env!("CARGO_PKG_VERSION"));
+
+#[derive(Debug)]
+pub enum DescriptionError {
+    UnknownUnit { variable: &'static str, unit: &'static str },
+    UnknownDisplayUnit { variable: &'static str, unit: &'static str, display_unit: &'static str },
+    DuplicateName(&'static str),
+    ValueReference { variable: &'static str, expected: u32, found: u32 },
+    StartOutOfRange(&'static str),
+    MissingStart(&'static str),
+    Xml(String),
+}
+
+impl std::fmt::Display for DescriptionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::UnknownUnit { variable, unit } => {
+                write!(f, "variable {variable}: unit '{unit}' is not in model_description::units::UNITS")
+            }
+            Self::UnknownDisplayUnit { variable, unit, display_unit } => {
+                write!(f, "variable {variable}: unit '{unit}' has no display unit '{display_unit}'")
+            }
+            Self::DuplicateName(n) => write!(f, "variable name '{n}' is declared twice"),
+            Self::ValueReference { variable, expected, found } => {
+                write!(f, "variable {variable}: value reference {found}, expected its table position {expected}")
+            }
+            Self::StartOutOfRange(n) => write!(f, "variable {n}: start value outside [min, max]"),
+            Self::MissingStart(n) => write!(f, "variable {n}: an input or parameter needs a start value"),
+            Self::Xml(e) => write!(f, "XML serialisation failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for DescriptionError {}
+
+/// Checks a declaration for the mistakes that would make the XML wrong or the FMI layer
+/// inconsistent with it.
+pub fn check(variables: &[Variable]) -> Result<(), DescriptionError> {
+    let mut names = std::collections::BTreeSet::new();
+    for (i, v) in variables.iter().enumerate() {
+        if !names.insert(v.name) {
+            return Err(DescriptionError::DuplicateName(v.name));
+        }
+        if v.value_reference as usize != i {
+            return Err(DescriptionError::ValueReference { variable: v.name, expected: i as u32, found: v.value_reference });
+        }
+        if let Some(unit) = v.unit {
+            let def = units::lookup(unit).ok_or(DescriptionError::UnknownUnit { variable: v.name, unit })?;
+            if let Some(du) = v.display_unit {
+                if !def.display_units.iter().any(|d| d.name == du) {
+                    return Err(DescriptionError::UnknownDisplayUnit { variable: v.name, unit, display_unit: du });
+                }
+            }
+        }
+        if matches!(v.causality, Causality::Input | Causality::Parameter) && v.start.is_none() {
+            return Err(DescriptionError::MissingStart(v.name));
+        }
+        if let Some(s) = v.start {
+            if !v.admits(s) {
+                return Err(DescriptionError::StartOutOfRange(v.name));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct FmiModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: &'static str,
+    #[serde(rename = "@guid")]
+    guid: String,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@author")]
+    author: &'static str,
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@license")]
+    license: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: &'static str,
+    #[serde(rename = "@variableNamingConvention")]
+    variable_naming_convention: &'static str,
+    #[serde(rename = "@numberOfEventIndicators")]
+    number_of_event_indicators: u32,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation,
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
+    unit_definitions: Option<UnitDefinitions>,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperimentXml,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    can_handle_variable_communication_step_size: bool,
+    #[serde(rename = "@canInterpolateInputs")]
+    can_interpolate_inputs: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_output_derivative_order: u32,
+    #[serde(rename = "@canRunAsynchronuously")]
+    can_run_asynchronuously: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    provides_directional_derivative: bool,
+}
+
+#[derive(Serialize)]
+struct UnitDefinitions {
+    #[serde(rename = "Unit")]
+    units: Vec<UnitXml>,
+}
+
+#[derive(Serialize)]
+struct UnitXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base_unit: BaseUnit,
+    #[serde(rename = "DisplayUnit", skip_serializing_if = "Vec::is_empty")]
+    display_units: Vec<DisplayUnitXml>,
+}
+
+#[derive(Serialize)]
+struct BaseUnit {
+    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
+    kg: i8,
+    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
+    m: i8,
+    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
+    s: i8,
+    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
+    rad: i8,
+}
+
+fn is_zero(x: &i8) -> bool {
+    *x == 0
+}
+
+#[derive(Serialize)]
+struct DisplayUnitXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@factor")]
+    factor: String,
+}
+
+#[derive(Serialize)]
+struct LogCategories {
+    #[serde(rename = "Category")]
+    categories: Vec<CategoryXml>,
+}
+
+#[derive(Serialize)]
+struct CategoryXml {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct DefaultExperimentXml {
+    #[serde(rename = "@startTime")]
+    start_time: String,
+    #[serde(rename = "@stopTime")]
+    stop_time: String,
+    #[serde(rename = "@stepSize")]
+    step_size: String,
+}
+
+#[derive(Serialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable")]
+    variables: Vec<ScalarVariable>,
+}
+
+#[derive(Serialize)]
+struct ScalarVariable {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "$value")]
+    kind: TypeXml,
+}
+
+#[derive(Serialize)]
+enum TypeXml {
+    Real(RealXml),
+    Integer(IntegerXml),
+    Boolean(BooleanXml),
+}
+
+#[derive(Serialize)]
+struct RealXml {
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
+    display_unit: Option<&'static str>,
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+}
+
+#[derive(Serialize)]
+struct IntegerXml {
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<i64>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<i64>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<i64>,
+}
+
+#[derive(Serialize)]
+struct BooleanXml {
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<bool>,
+}
+
+#[derive(Serialize)]
+struct ModelStructure {
+    #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none")]
+    outputs: Option<Unknowns>,
+    #[serde(rename = "InitialUnknowns", skip_serializing_if = "Option::is_none")]
+    initial_unknowns: Option<Unknowns>,
+}
+
+#[derive(Serialize)]
+struct Unknowns {
+    #[serde(rename = "Unknown")]
+    unknowns: Vec<Unknown>,
+}
+
+#[derive(Serialize)]
+struct Unknown {
+    /// 1-based position in ModelVariables.
+    #[serde(rename = "@index")]
+    index: usize,
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
+}
+
+/// Shortest text that reads back as the same `f64` (Rust's `Display` round-trips).
+pub fn format_real(x: f64) -> String {
+    format!("{x}")
+}
+
+fn causality_name(c: Causality) -> &'static str {
+    match c {
+        Causality::Parameter => "parameter",
+        Causality::CalculatedParameter => "calculatedParameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    }
+}
+
+fn variability_name(v: Variability) -> &'static str {
+    match v {
+        Variability::Constant => "constant",
+        Variability::Fixed => "fixed",
+        Variability::Tunable => "tunable",
+        Variability::Discrete => "discrete",
+        Variability::Continuous => "continuous",
+    }
+}
+
+fn initial_name(i: Initial) -> &'static str {
+    match i {
+        Initial::Exact => "exact",
+        Initial::Approx => "approx",
+        Initial::Calculated => "calculated",
+    }
+}
+
+fn scalar_variable(v: &Variable) -> ScalarVariable {
+    let kind = match v.kind {
+        Kind::Real => TypeXml::Real(RealXml {
+            unit: v.unit,
+            display_unit: v.display_unit,
+            min: v.min.map(format_real),
+            max: v.max.map(format_real),
+            start: v.start.map(format_real),
+        }),
+        Kind::Integer => TypeXml::Integer(IntegerXml {
+            min: v.min.map(|x| x as i64),
+            max: v.max.map(|x| x as i64),
+            start: v.start.map(|x| x as i64),
+        }),
+        Kind::Boolean => TypeXml::Boolean(BooleanXml { start: v.start.map(|x| x != 0.0) }),
+    };
+    ScalarVariable {
+        name: v.name,
+        value_reference: v.value_reference,
+        description: v.description,
+        causality: causality_name(v.causality),
+        variability: variability_name(v.variability),
+        initial: v.initial.map(initial_name),
+        kind,
+    }
+}
+
+fn model_structure(variables: &[Variable]) -> ModelStructure {
+    // Co-simulation outputs change only inside fmi2DoStep: none depends directly on an
+    // input, hence the empty dependency lists.
+    let outputs: Vec<Unknown> = variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, _)| Unknown { index: i + 1, dependencies: Some(String::new()) })
+        .collect();
+    // Omitting `dependencies` says "may depend on every known": exact for outputs computed
+    // from all parameters at initialisation.
+    let initial_unknowns: Vec<Unknown> = variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
+        .collect();
+    ModelStructure {
+        outputs: (!outputs.is_empty()).then_some(Unknowns { unknowns: outputs }),
+        initial_unknowns: (!initial_unknowns.is_empty()).then_some(Unknowns { unknowns: initial_unknowns }),
+    }
+}
+
+/// The complete `modelDescription.xml` text for a model.
+pub fn model_description_xml(info: &ModelInfo, variables: &[Variable]) -> Result<String, DescriptionError> {
+    check(variables)?;
+    let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
+    used_units.sort_unstable();
+    used_units.dedup();
+    let units = used_units
+        .iter()
+        .map(|name| {
+            let def = units::lookup(name).expect("checked above");
+            UnitXml {
+                name: def.name,
+                base_unit: BaseUnit { kg: def.kg, m: def.m, s: def.s, rad: def.rad },
+                display_units: def
+                    .display_units
+                    .iter()
+                    .map(|d| DisplayUnitXml { name: d.name, factor: format_real(d.factor) })
+                    .collect(),
+            }
+        })
+        .collect::<Vec<_>>();
+    let doc = FmiModelDescription {
+        fmi_version: "2.0",
+        model_name: info.model_name,
+        guid: crate::guid(info, variables),
+        description: info.description,
+        author: info.author,
+        version: info.version,
+        license: info.license,
+        generation_tool: GENERATION_TOOL,
+        variable_naming_convention: "structured",
+        number_of_event_indicators: 0,
+        co_simulation: CoSimulation {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            can_handle_variable_communication_step_size: true,
+            can_interpolate_inputs: false,
+            max_output_derivative_order: 0,
+            can_run_asynchronuously: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        },
+        unit_definitions: (!units.is_empty()).then_some(UnitDefinitions { units }),
+        log_categories: LogCategories {
+            categories: STANDARD_LOG_CATEGORIES
+                .iter()
+                .chain(info.log_categories)
+                .map(|c| CategoryXml { name: c.name, description: c.description })
+                .collect(),
+        },
+        default_experiment: DefaultExperimentXml {
+            start_time: format_real(info.default_experiment.start_time),
+            stop_time: format_real(info.default_experiment.stop_time),
+            step_size: format_real(info.default_experiment.step_size),
+        },
+        model_variables: ModelVariables { variables: variables.iter().map(scalar_variable).collect() },
+        model_structure: model_structure(variables),
+    };
+    let mut body = String::new();
+    let mut ser = quick_xml::se::Serializer::new(&mut body);
+    ser.indent(' ', 2);
+    doc.serialize(ser).map_err(|e| DescriptionError::Xml(e.to_string()))?;
+    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+}

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Builds the FMUs into dist/: release build of each model's cdylib, then its packaging
+# binary writes modelDescription.xml and documentation from the Rust declaration and zips
+# them with the binary. Deterministic: two runs give the same bytes.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+
+cargo build --release --locked -p plant --features packaging
+mkdir -p dist
+target/release/package-plant target/release/libcrane_plant.so dist/CranePlant.fmu
+echo "package.sh: wrote dist/CranePlant.fmu"

@@ -1,0 +1,305 @@
+//! The nonlinear 4-DOF model of the y-axis and b-axis (design note §2): trolley y_T, rope
+//! angle φ_R, carriage b_C, load angle φ_L. Lagrange's equations
+//!
+//!     M(q) q̈ + h(q, q̇) = [F_MT − d_T ẏ_T − F_FT, 0, F_MC − d_C ḃ_C − F_FC, 0]ᵀ
+//!
+//! with rigid end stops on y_T and b_C, integrated by classical Runge–Kutta with substeps.
+
+use nalgebra::{Cholesky, Matrix2, Matrix4, Vector2, Vector4, U4};
+
+pub type Vec4 = Vector4<f64>;
+pub type Mat4 = Matrix4<f64>;
+
+/// Indices into q = [y_T, φ_R, b_C, φ_L].
+pub const Y_T: usize = 0;
+pub const PHI_R: usize = 1;
+pub const B_C: usize = 2;
+pub const PHI_L: usize = 3;
+
+/// Physical parameters in the paper's symbols (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct CraneParameters {
+    pub m_T: f64,
+    pub J_MT: f64,
+    pub k_GT: f64,
+    pub J_MC: f64,
+    pub k_GC: f64,
+    pub m_L: f64,
+    pub J_Lx: f64,
+    pub s_L: f64,
+    pub l_R0: f64,
+    pub d_T: f64,
+    pub d_C: f64,
+    pub g: f64,
+}
+
+impl CraneParameters {
+    /// The nominal values of the design note §5.
+    pub const NOMINAL: CraneParameters = CraneParameters {
+        m_T: 1500.0,
+        J_MT: 0.02,
+        k_GT: 150.0,
+        J_MC: 0.002,
+        k_GC: 628.0,
+        m_L: 930.0,
+        J_Lx: 250.0,
+        s_L: 0.6,
+        l_R0: 4.85,
+        d_T: 500.0,
+        d_C: 1000.0,
+        g: 9.81,
+    };
+
+    /// Trolley mass with the reflected motor inertia, m_T + J_MT k_GT².
+    pub fn trolley_mass(&self) -> f64 {
+        self.m_T + self.J_MT * self.k_GT * self.k_GT
+    }
+
+    /// Reflected inertia of the carriage drive, J_MC k_GC² (the carriage mass is neglected).
+    pub fn carriage_mass(&self) -> f64 {
+        self.J_MC * self.k_GC * self.k_GC
+    }
+
+    /// M(q), symmetric positive definite.
+    pub fn mass_matrix(&self, q: &Vec4) -> Mat4 {
+        let (m, l, s) = (self.m_L, self.l_R0, self.s_L);
+        let b = q[B_C];
+        let cos_r = q[PHI_R].cos();
+        let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        let (sin_rl, cos_rl) = (q[PHI_R] - q[PHI_L]).sin_cos();
+        let m12 = m * l * cos_r;
+        let m13 = m * cos_l;
+        let m14 = m * (s * cos_l - b * sin_l);
+        let m23 = m * l * cos_rl;
+        let m24 = m * l * (s * cos_rl + b * sin_rl);
+        let m34 = m * s;
+        Mat4::new(
+            self.trolley_mass() + m, m12, m13, m14,
+            m12, m * l * l, m23, m24,
+            m13, m23, m + self.carriage_mass(), m34,
+            m14, m24, m34, self.J_Lx + m * (s * s + b * b),
+        )
+    }
+
+    /// h(q, q̇): centrifugal, Coriolis and gravity terms.
+    pub fn bias(&self, q: &Vec4, qd: &Vec4) -> Vec4 {
+        let (m, l, s, g) = (self.m_L, self.l_R0, self.s_L, self.g);
+        let b = q[B_C];
+        let (wr, bd, wl) = (qd[PHI_R], qd[B_C], qd[PHI_L]);
+        let sin_r = q[PHI_R].sin();
+        let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        let (sin_rl, cos_rl) = (q[PHI_R] - q[PHI_L]).sin_cos();
+        Vec4::new(
+            -m * (l * wr * wr * sin_r + b * wl * wl * cos_l + 2.0 * bd * wl * sin_l + s * wl * wl * sin_l),
+            m * l * (g * sin_r - b * wl * wl * cos_rl + 2.0 * bd * wl * sin_rl + s * wl * wl * sin_rl),
+            m * (g * sin_l - l * wr * wr * sin_rl - b * wl * wl),
+            m * (g * b * cos_l + g * s * sin_l + l * b * wr * wr * cos_rl - l * s * wr * wr * sin_rl + 2.0 * b * bd * wl),
+        )
+    }
+
+    /// Horizontal position of the load's centre of gravity, y_L (nonlinear).
+    pub fn load_position(&self, q: &Vec4) -> f64 {
+        q[Y_T] + self.l_R0 * q[PHI_R].sin() + q[B_C] * q[PHI_L].cos() + self.s_L * q[PHI_L].sin()
+    }
+
+    /// Kinetic plus potential energy (z up, zero at the suspension height).
+    pub fn energy(&self, q: &Vec4, qd: &Vec4) -> f64 {
+        0.5 * qd.dot(&(self.mass_matrix(q) * qd)) + self.m_L * self.g * self.load_height(q)
+    }
+
+    /// z_L, height of the load's centre of gravity below the trolley.
+    pub fn load_height(&self, q: &Vec4) -> f64 {
+        -self.l_R0 * q[PHI_R].cos() + q[B_C] * q[PHI_L].sin() - self.s_L * q[PHI_L].cos()
+    }
+}
+
+/// Friction of one drive: F(v) = (F_c + (F_s − F_c) e^{−(v/v_s)²}) · tanh(v/v_ε).
+/// The tanh regularisation keeps the force continuous so that the integrator needs no
+/// stick/slip events; below v_ε the drive creeps instead of sticking.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Friction {
+    pub coulomb: f64,
+    pub static_: f64,
+    pub stribeck_velocity: f64,
+    pub regularisation_velocity: f64,
+}
+
+impl Friction {
+    pub fn force(&self, v: f64) -> f64 {
+        let stribeck = (v / self.stribeck_velocity).powi(2);
+        (self.coulomb + (self.static_ - self.coulomb) * (-stribeck).exp()) * (v / self.regularisation_velocity).tanh()
+    }
+}
+
+/// Travel range of a drive [min, max] (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Travel {
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The full plant: parameters, friction, end stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crane {
+    pub p: CraneParameters,
+    pub trolley_friction: Friction,
+    pub carriage_friction: Friction,
+    pub friction_enabled: bool,
+    pub trolley_travel: Travel,
+    pub carriage_travel: Travel,
+}
+
+/// q and q̇.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CraneState {
+    pub q: Vec4,
+    pub qd: Vec4,
+}
+
+/// Motor forces F_MT, F_MC (N) at the drives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveForces {
+    pub trolley: f64,
+    pub carriage: f64,
+}
+
+/// Which end stops hold a drive in place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Contacts {
+    pub trolley: bool,
+    pub carriage: bool,
+}
+
+/// The constrained coordinates for the end stops: y_T and b_C.
+const STOP_COORDS: [usize; 2] = [Y_T, B_C];
+
+impl Crane {
+    fn travel(&self, i: usize) -> Travel {
+        if i == 0 {
+            self.trolley_travel
+        } else {
+            self.carriage_travel
+        }
+    }
+
+    /// Friction forces F_FT, F_FC at the current velocities.
+    pub fn friction(&self, qd: &Vec4) -> (f64, f64) {
+        if self.friction_enabled {
+            (self.trolley_friction.force(qd[Y_T]), self.carriage_friction.force(qd[B_C]))
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// Generalised forces on the right-hand side minus h.
+    fn rhs(&self, x: &CraneState, u: &DriveForces) -> Vec4 {
+        let (f_ft, f_fc) = self.friction(&x.qd);
+        let applied = Vec4::new(
+            u.trolley - self.p.d_T * x.qd[Y_T] - f_ft,
+            0.0,
+            u.carriage - self.p.d_C * x.qd[B_C] - f_fc,
+            0.0,
+        );
+        applied - self.p.bias(&x.q, &x.qd)
+    }
+
+    /// Adds the end-stop reaction that makes `v` zero in the active coordinates:
+    /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0. For accelerations λ is a force, for velocities at an
+    /// impact an impulse. Returns the result and λ per stop (0 where inactive).
+    fn project(m: &Cholesky<f64, U4>, v: &Vec4, active: [bool; 2]) -> Option<(Vec4, [f64; 2])> {
+        let minv_e = STOP_COORDS.map(|j| m.solve(&Vec4::ith(j, 1.0)));
+        let (a, b) = (STOP_COORDS[0], STOP_COORDS[1]);
+        let lambda = match active {
+            [false, false] => [0.0, 0.0],
+            [true, false] => [-v[a] / minv_e[0][a], 0.0],
+            [false, true] => [0.0, -v[b] / minv_e[1][b]],
+            [true, true] => {
+                let s = Matrix2::new(minv_e[0][a], minv_e[1][a], minv_e[0][b], minv_e[1][b]);
+                let l = s.lu().solve(&Vector2::new(-v[a], -v[b]))?;
+                [l[0], l[1]]
+            }
+        };
+        let mut out = v + minv_e[0] * lambda[0] + minv_e[1] * lambda[1];
+        for (k, &j) in STOP_COORDS.iter().enumerate() {
+            if active[k] {
+                out[j] = 0.0;
+            }
+        }
+        Some((out, lambda))
+    }
+
+    /// +1 at the upper stop, −1 at the lower one, if the drive sits there and does not move
+    /// away.
+    fn at_stop(&self, k: usize, x: &CraneState) -> Option<f64> {
+        let j = STOP_COORDS[k];
+        let t = self.travel(k);
+        if x.q[j] >= t.max && x.qd[j] >= 0.0 {
+            Some(1.0)
+        } else if x.q[j] <= t.min && x.qd[j] <= 0.0 {
+            Some(-1.0)
+        } else {
+            None
+        }
+    }
+
+    /// q̈, with the end-stop reaction where a drive sits at its stop and is pushed into it.
+    pub fn acceleration(&self, x: &CraneState, u: &DriveForces) -> Option<(Vec4, Contacts)> {
+        let m = self.p.mass_matrix(&x.q).cholesky()?;
+        let free = m.solve(&self.rhs(x, u));
+        let dir = [self.at_stop(0, x), self.at_stop(1, x)];
+        let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
+        // A stop can only push: one whose reaction would pull drops out (two stops, so at
+        // most two rounds).
+        loop {
+            let (a, lambda) = Self::project(&m, &free, active)?;
+            let pulling = [0, 1].map(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
+            if pulling == [false, false] {
+                return Some((a, Contacts { trolley: active[0], carriage: active[1] }));
+            }
+            for k in 0..2 {
+                active[k] &= !pulling[k];
+            }
+        }
+    }
+
+    fn derivative(&self, x: &CraneState, u: &DriveForces) -> Option<CraneState> {
+        let (qdd, _) = self.acceleration(x, u)?;
+        Some(CraneState { q: x.qd, qd: qdd })
+    }
+
+    /// One classical Runge–Kutta step of length h, then the end-stop impact if a drive
+    /// crossed its stop: the position is put back on the stop and the drive's velocity
+    /// removed by a fully inelastic impulse through M (the load keeps swinging).
+    pub fn rk4_step(&self, x: &CraneState, u: &DriveForces, h: f64) -> Option<(CraneState, Contacts)> {
+        let add = |a: &CraneState, k: &CraneState, s: f64| CraneState { q: a.q + k.q * s, qd: a.qd + k.qd * s };
+        let k1 = self.derivative(x, u)?;
+        let k2 = self.derivative(&add(x, &k1, 0.5 * h), u)?;
+        let k3 = self.derivative(&add(x, &k2, 0.5 * h), u)?;
+        let k4 = self.derivative(&add(x, &k3, h), u)?;
+        let mut next = CraneState {
+            q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
+            qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
+        };
+        let mut hit = [false; 2];
+        for (k, &j) in STOP_COORDS.iter().enumerate() {
+            let t = self.travel(k);
+            if next.q[j] > t.max {
+                next.q[j] = t.max;
+                hit[k] = next.qd[j] > 0.0;
+            } else if next.q[j] < t.min {
+                next.q[j] = t.min;
+                hit[k] = next.qd[j] < 0.0;
+            }
+        }
+        if hit[0] || hit[1] {
+            next.qd = Self::project(&self.p.mass_matrix(&next.q).cholesky()?, &next.qd, hit)?.0;
+        }
+        let contacts = Contacts {
+            trolley: self.at_stop(0, &next).is_some(),
+            carriage: self.at_stop(1, &next).is_some(),
+        };
+        let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
+        finite.then_some((next, contacts))
+    }
+}

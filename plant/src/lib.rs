@@ -1,0 +1,250 @@
+//! CranePlant: the bridge crane's y-axis and b-axis as an FMI 2.0 Co-Simulation model.
+//! The physics is in [`dynamics`]; this file maps FMI variables to it.
+
+pub mod dynamics;
+pub mod variables;
+
+use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, Friction, Travel, Vec4};
+use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
+use variables::*;
+
+/// The plant as the FMI layer sees it.
+#[derive(Clone, Debug)]
+pub struct CranePlant {
+    crane: Crane,
+    x: CraneState,
+    contacts: Contacts,
+    sensors: Sensors,
+    max_substep: f64,
+}
+
+/// How the plant's measurements deviate from the truth.
+#[derive(Clone, Copy, Debug)]
+struct Sensors {
+    position_resolution: f64,
+    angle_resolution: f64,
+    mass_factor: f64,
+    rope_length_factor: f64,
+}
+
+fn quantise(x: f64, resolution: f64) -> f64 {
+    if resolution > 0.0 {
+        (x / resolution).round() * resolution
+    } else {
+        x
+    }
+}
+
+impl CranePlant {
+    /// The physical plant described by these values (not yet validated).
+    pub fn crane_from(v: &Values) -> Crane {
+        Crane {
+            p: CraneParameters {
+                m_T: v.real(M_T),
+                J_MT: v.real(J_MT),
+                k_GT: v.real(K_GT),
+                J_MC: v.real(J_MC),
+                k_GC: v.real(K_GC),
+                m_L: v.real(M_L),
+                J_Lx: v.real(J_LX),
+                s_L: v.real(S_L),
+                l_R0: v.real(L_R0),
+                d_T: v.real(D_T),
+                d_C: v.real(D_C),
+                g: v.real(G),
+            },
+            trolley_friction: Friction {
+                coulomb: v.real(F_COULOMB_T),
+                static_: v.real(F_STATIC_T),
+                stribeck_velocity: v.real(V_STRIBECK_T),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            carriage_friction: Friction {
+                coulomb: v.real(F_COULOMB_C),
+                static_: v.real(F_STATIC_C),
+                stribeck_velocity: v.real(V_STRIBECK_C),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            friction_enabled: v.boolean(FRICTION_ENABLED),
+            trolley_travel: Travel { min: v.real(Y_T_MIN), max: v.real(Y_T_MAX) },
+            carriage_travel: Travel { min: v.real(B_C_MIN), max: v.real(B_C_MAX) },
+        }
+    }
+
+    fn initial_state(v: &Values) -> CraneState {
+        CraneState {
+            q: Vec4::new(v.real(Y_T_0), v.real(PHI_R_0), v.real(B_C_0), v.real(PHI_L_0)),
+            qd: Vec4::new(v.real(V_T_0), v.real(OMEGA_R_0), v.real(V_C_0), v.real(OMEGA_L_0)),
+        }
+    }
+
+    /// Checks what single-variable ranges cannot: relations between parameters.
+    fn validate(v: &Values) -> Result<(), ModelError> {
+        let name = |vr: u32| VARIABLES[vr as usize].name;
+        for (lo, hi) in [(Y_T_MIN, Y_T_MAX), (B_C_MIN, B_C_MAX)] {
+            if v.real(lo) >= v.real(hi) {
+                return Err(ModelError::new(format!(
+                    "{} = {} must be below {} = {}",
+                    name(lo),
+                    v.real(lo),
+                    name(hi),
+                    v.real(hi)
+                )));
+            }
+        }
+        for (x0, lo, hi) in [(Y_T_0, Y_T_MIN, Y_T_MAX), (B_C_0, B_C_MIN, B_C_MAX)] {
+            if !(v.real(lo)..=v.real(hi)).contains(&v.real(x0)) {
+                return Err(ModelError::new(format!(
+                    "{} = {} lies outside the travel [{}, {}]",
+                    name(x0),
+                    v.real(x0),
+                    v.real(lo),
+                    v.real(hi)
+                )));
+            }
+        }
+        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+            if v.real(s) < v.real(c) {
+                return Err(ModelError::new(format!(
+                    "{} = {} N is below {} = {} N: static friction is at least the Coulomb friction",
+                    name(s),
+                    v.real(s),
+                    name(c),
+                    v.real(c)
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn write_outputs(&self, v: &mut Values) {
+        let (q, qd) = (&self.x.q, &self.x.qd);
+        let s = &self.sensors;
+        v.set_real(Y_T, quantise(q[dynamics::Y_T], s.position_resolution));
+        v.set_real(PHI_R, quantise(q[dynamics::PHI_R], s.angle_resolution));
+        v.set_real(B_C, quantise(q[dynamics::B_C], s.position_resolution));
+        v.set_real(PHI_L, quantise(q[dynamics::PHI_L], s.angle_resolution));
+        v.set_real(V_T, qd[dynamics::Y_T]);
+        v.set_real(OMEGA_R, qd[dynamics::PHI_R]);
+        v.set_real(V_C, qd[dynamics::B_C]);
+        v.set_real(OMEGA_L, qd[dynamics::PHI_L]);
+        v.set_real(Y_L, self.crane.p.load_position(q));
+        v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
+        v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
+        let (f_ft, f_fc) = self.crane.friction(qd);
+        v.set_real(F_FT, f_ft);
+        v.set_real(F_FC, f_fc);
+        v.set_boolean(END_STOP_T, self.contacts.trolley);
+        v.set_boolean(END_STOP_C, self.contacts.carriage);
+    }
+
+    /// Current true state (for tests and tools linking the plant as a library).
+    pub fn state(&self) -> &CraneState {
+        &self.x
+    }
+}
+
+impl CoSimModel for CranePlant {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "CranePlant",
+        model_identifier: "CranePlant",
+        description: "Bridge crane y-axis and b-axis: trolley, rope, carriage of the orientation unit and load, nonlinear 4-DOF multibody model with drive friction and end stops (Aschemann et al., IFAC 2002)",
+        version: env!("CARGO_PKG_VERSION"),
+        author: "Crane trajectory control project",
+        license: "MIT OR Apache-2.0",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 30.0, step_size: 1e-3 },
+        log_categories: &[LogCategory { name: "logEndStops", description: "A drive reaching or leaving an end stop" }],
+    };
+    const VARIABLES: &'static [Variable] = VARIABLES;
+
+    fn new(values: &Values) -> Self {
+        CranePlant {
+            crane: Self::crane_from(values),
+            x: Self::initial_state(values),
+            contacts: Contacts::default(),
+            sensors: Sensors {
+                position_resolution: values.real(ENCODER_RESOLUTION_POSITION),
+                angle_resolution: values.real(ENCODER_RESOLUTION_ANGLE),
+                mass_factor: 1.0 + values.real(M_L_MEAS_ERROR),
+                rope_length_factor: 1.0 + values.real(L_R0_MEAS_ERROR),
+            },
+            max_substep: values.real(MAX_SUBSTEP),
+        }
+    }
+
+    fn initialize(&mut self, values: &mut Values, _ctx: &Context) -> Result<(), ModelError> {
+        Self::validate(values)?;
+        let mut fresh = Self::new(values);
+        let (_, contacts) = fresh
+            .crane
+            .acceleration(&fresh.x, &DriveForces { trolley: 0.0, carriage: 0.0 })
+            .ok_or_else(|| ModelError::new("the mass matrix is not positive definite at the initial state"))?;
+        fresh.contacts = Contacts {
+            trolley: contacts.trolley || fresh.x.q[dynamics::Y_T] == fresh.crane.trolley_travel.min || fresh.x.q[dynamics::Y_T] == fresh.crane.trolley_travel.max,
+            carriage: contacts.carriage || fresh.x.q[dynamics::B_C] == fresh.crane.carriage_travel.min || fresh.x.q[dynamics::B_C] == fresh.crane.carriage_travel.max,
+        };
+        *self = fresh;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, ctx: &Context) -> Result<(), ModelError> {
+        let p = &self.crane.p;
+        let u = DriveForces { trolley: p.k_GT * values.real(TAU_MT), carriage: p.k_GC * values.real(TAU_MC) };
+        // Equal substeps no longer than max_substep; the tiny slack keeps h = max_substep
+        // from becoming two substeps through rounding.
+        let n = ((h / self.max_substep) * (1.0 - 1e-12)).ceil().max(1.0);
+        if n > 1e7 {
+            return Err(ModelError::new(format!("a step of {h} s needs {n} substeps of at most {} s", self.max_substep)));
+        }
+        let dt = h / n;
+        let mut x = self.x;
+        let mut contacts = self.contacts;
+        for _ in 0..n as u64 {
+            let (next, c) = self.crane.rk4_step(&x, &u, dt).ok_or_else(|| {
+                ModelError::new(format!(
+                    "the state became non-finite or the mass matrix singular (q = {:?}, dq/dt = {:?}); inputs tau_MT = {}, tau_MC = {}",
+                    x.q.as_slice(),
+                    x.qd.as_slice(),
+                    values.real(TAU_MT),
+                    values.real(TAU_MC)
+                ))
+            })?;
+            x = next;
+            contacts = c;
+        }
+        for (was, is, what) in [
+            (self.contacts.trolley, contacts.trolley, "trolley"),
+            (self.contacts.carriage, contacts.carriage, "carriage"),
+        ] {
+            if is && !was {
+                ctx.warn(&format!("the {what} reached its end stop at t = {:.6} s", t + h));
+            } else if was && !is && ctx.enabled("logEndStops") {
+                ctx.info("logEndStops", &format!("the {what} left its end stop at t = {:.6} s", t + h));
+            }
+        }
+        self.x = x;
+        self.contacts = contacts;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        w.f64s(self.x.q.as_slice());
+        w.f64s(self.x.qd.as_slice());
+        w.bool(self.contacts.trolley);
+        w.bool(self.contacts.carriage);
+    }
+
+    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+        r.f64s(self.x.q.as_mut_slice())?;
+        r.f64s(self.x.qd.as_mut_slice())?;
+        self.contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
+        if !self.x.q.iter().chain(self.x.qd.iter()).all(|v| v.is_finite()) {
+            return Err(StateError::Mismatch("non-finite plant state"));
+        }
+        Ok(())
+    }
+}
+
+fmu::export_fmu!(CranePlant);
