@@ -284,10 +284,12 @@ impl Crane {
         let mut hit = [false; 2];
         for (k, &j) in STOP_COORDS.iter().enumerate() {
             let t = self.travel(k);
-            if next.q[j] > t.max {
+            // `>=`: a drive resting on its stop that picked up an outward velocity of
+            // rounding size is stopped again here rather than creeping through.
+            if next.q[j] >= t.max {
                 next.q[j] = t.max;
                 hit[k] = next.qd[j] > 0.0;
-            } else if next.q[j] < t.min {
+            } else if next.q[j] <= t.min {
                 next.q[j] = t.min;
                 hit[k] = next.qd[j] < 0.0;
             }

@@ -1,1 +1,112 @@
-//! Helpers shared by the integration tests: locate and load a packaged FMU.
+//! Helpers for the integration tests: load a packaged FMU from `dist/` with the `fmi`
+//! crate (an importer written independently of this project) and drive it by variable
+//! name, with value references looked up in the modelDescription.xml it ships.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::traits::FmiImport;
+
+/// `dist/<name>.fmu` of this checkout; the test command runs `./package.sh` first.
+pub fn dist_fmu(name: &str) -> PathBuf {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("dist").join(format!("{name}.fmu"));
+    assert!(path.exists(), "{} is missing: run ./package.sh (the test command does) first", path.display());
+    path
+}
+
+pub fn import(name: &str) -> Fmi2Import {
+    fmi::import::from_path::<Fmi2Import>(dist_fmu(name)).expect("the fmi crate imports the FMU")
+}
+
+/// One co-simulation instance addressed by variable names.
+pub struct Sim {
+    pub instance: InstanceCS,
+    vrs: HashMap<String, u32>,
+    pub time: f64,
+}
+
+impl Sim {
+    pub fn new(import: &Fmi2Import, instance_name: &str) -> Sim {
+        let vrs = import
+            .model_description()
+            .get_model_variables()
+            .map(|v| (v.name.clone(), v.value_reference))
+            .collect();
+        let instance = import.instantiate_cs(instance_name, false, true).expect("fmi2Instantiate");
+        Sim { instance, vrs, time: 0.0 }
+    }
+
+    pub fn vr(&self, name: &str) -> u32 {
+        *self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name} in modelDescription.xml"))
+    }
+
+    pub fn set(&mut self, name: &str, value: f64) {
+        let vr = self.vr(name);
+        self.instance.set_real(&[vr], &[value]).unwrap_or_else(|e| panic!("set {name} = {value}: {e}"));
+    }
+
+    pub fn try_set(&mut self, name: &str, value: f64) -> bool {
+        let vr = self.vr(name);
+        self.instance.set_real(&[vr], &[value]).is_ok()
+    }
+
+    pub fn set_bool(&mut self, name: &str, value: bool) {
+        let vr = self.vr(name);
+        self.instance.set_boolean(&[vr], &[value as i32]).unwrap_or_else(|e| panic!("set {name}: {e}"));
+    }
+
+    pub fn get(&mut self, name: &str) -> f64 {
+        let vr = self.vr(name);
+        let mut v = [f64::NAN];
+        self.instance.get_real(&[vr], &mut v).unwrap_or_else(|e| panic!("get {name}: {e}"));
+        v[0]
+    }
+
+    pub fn get_many(&mut self, names: &[&str]) -> Vec<f64> {
+        let vrs: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        let mut v = vec![f64::NAN; names.len()];
+        self.instance.get_real(&vrs, &mut v).expect("fmi2GetReal");
+        v
+    }
+
+    pub fn get_bool(&mut self, name: &str) -> bool {
+        let vr = self.vr(name);
+        let mut v = [0];
+        self.instance.get_boolean(&[vr], &mut v).unwrap_or_else(|e| panic!("get {name}: {e}"));
+        v[0] != 0
+    }
+
+    /// Sets the parameters, then initialises for a run from 0 without stop time.
+    pub fn initialise(&mut self, reals: &[(&str, f64)], booleans: &[(&str, bool)]) {
+        for &(n, v) in reals {
+            self.set(n, v);
+        }
+        for &(n, v) in booleans {
+            self.set_bool(n, v);
+        }
+        self.instance.setup_experiment(None, 0.0, None).expect("fmi2SetupExperiment");
+        self.instance.enter_initialization_mode().expect("fmi2EnterInitializationMode");
+        self.instance.exit_initialization_mode().expect("fmi2ExitInitializationMode");
+        self.time = 0.0;
+    }
+
+    pub fn step(&mut self, h: f64) {
+        self.instance.do_step(self.time, h, true).unwrap_or_else(|e| panic!("fmi2DoStep at {}: {e}", self.time));
+        self.time += h;
+    }
+
+    /// `n` steps of `h`, with communication points computed as k*h like most masters.
+    pub fn run(&mut self, h: f64, n: usize) {
+        let t0 = self.time;
+        for k in 0..n {
+            let t = t0 + k as f64 * h;
+            self.instance.do_step(t, h, true).unwrap_or_else(|e| panic!("fmi2DoStep at {t}: {e}"));
+        }
+        self.time = t0 + n as f64 * h;
+    }
+}
+
+/// The plant's measured state in the order of q = [y_T, φ_R, b_C, φ_L] and q̇.
+pub const PLANT_STATE: [&str; 8] = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];

@@ -1,0 +1,99 @@
+"""An independent reference for the crane plant: the equations of motion derived here with
+sympy from the kinetic and potential energy of the design note's geometry (section 1), not
+from the Rust code's hand-written M(q) and h(q, q'), and the paper's linear matrices (2)-(5).
+"""
+import functools
+
+import numpy as np
+import sympy as sp
+
+NOMINAL = dict(m_T=1500.0, J_MT=0.02, k_GT=150.0, J_MC=0.002, k_GC=628.0, m_L=930.0,
+               J_Lx=250.0, s_L=0.6, l_R0=4.85, d_T=500.0, d_C=1000.0, g=9.81)
+PARAMS = list(NOMINAL)
+
+
+@functools.lru_cache(maxsize=1)
+def _lagrange():
+    t = sp.symbols("t")
+    p = sp.symbols(PARAMS)
+    P = dict(zip(PARAMS, p))
+    yT, phiR, bC, phiL = (sp.Function(n)(t) for n in ("yT", "phiR", "bC", "phiL"))
+    q = [yT, phiR, bC, phiL]
+    l, sL = P["l_R0"], P["s_L"]
+    yS = yT + l * sp.sin(phiR)
+    zS = -l * sp.cos(phiR)
+    yL = yS + bC * sp.cos(phiL) + sL * sp.sin(phiL)
+    zL = zS + bC * sp.sin(phiL) - sL * sp.cos(phiL)
+    T = (sp.Rational(1, 2) * (P["m_T"] + P["J_MT"] * P["k_GT"] ** 2) * yT.diff(t) ** 2
+         + sp.Rational(1, 2) * P["J_MC"] * P["k_GC"] ** 2 * bC.diff(t) ** 2
+         + sp.Rational(1, 2) * P["m_L"] * (yL.diff(t) ** 2 + zL.diff(t) ** 2)
+         + sp.Rational(1, 2) * P["J_Lx"] * phiL.diff(t) ** 2)
+    V = P["m_L"] * P["g"] * zL
+    L = T - V
+    eqs = [sp.diff(L.diff(qi.diff(t)), t) - L.diff(qi) for qi in q]
+    # Replace functions by plain symbols: q, qd, qdd.
+    qs = sp.symbols("q0:4")
+    qds = sp.symbols("qd0:4")
+    qdds = sp.symbols("qdd0:4")
+    subs = {}
+    for i, qi in enumerate(q):
+        subs[qi.diff(t, 2)] = qdds[i]
+    for i, qi in enumerate(q):
+        subs[qi.diff(t)] = qds[i]
+    for i, qi in enumerate(q):
+        subs[qi] = qs[i]
+    eqs = [sp.expand(e.subs(subs)) for e in eqs]
+    M = sp.Matrix(4, 4, lambda i, j: eqs[i].coeff(qdds[j]))
+    h = sp.Matrix([sp.simplify(eqs[i] - sum(M[i, j] * qdds[j] for j in range(4))) for i in range(4)])
+    energy = (T - 0).subs(subs) + V.subs(subs)
+    args = (qs, qds, p)
+    return (sp.lambdify(args, M, "numpy"), sp.lambdify(args, h, "numpy"),
+            sp.lambdify(args, energy.subs(subs), "numpy"))
+
+
+def params(**overrides):
+    out = dict(NOMINAL)
+    out.update(overrides)
+    return out
+
+
+def mass_matrix(q, qd, par):
+    return np.array(_lagrange()[0](q, qd, [par[k] for k in PARAMS]), dtype=float)
+
+
+def bias(q, qd, par):
+    return np.array(_lagrange()[1](q, qd, [par[k] for k in PARAMS]), dtype=float).ravel()
+
+
+def energy(q, qd, par):
+    return float(_lagrange()[2](q, qd, [par[k] for k in PARAMS]))
+
+
+def rhs(x, par, F_MT=0.0, F_MC=0.0):
+    """dx/dt for x = [q, qd] with viscous damping and drive forces, no friction."""
+    q, qd = x[:4], x[4:]
+    f = np.array([F_MT - par["d_T"] * qd[0], 0.0, F_MC - par["d_C"] * qd[2], 0.0])
+    qdd = np.linalg.solve(mass_matrix(q, qd, par), f - bias(q, qd, par))
+    return np.concatenate([qd, qdd])
+
+
+def paper_linear(par):
+    """M, D, K, F_u of the paper's (2)-(5)."""
+    m, l, s, g = par["m_L"], par["l_R0"], par["s_L"], par["g"]
+    m11 = par["m_T"] + par["J_MT"] * par["k_GT"] ** 2 + m
+    M = np.array([[m11, m * l, m, m * s],
+                  [m * l, m * l * l, m * l, m * l * s],
+                  [m, m * l, m + par["J_MC"] * par["k_GC"] ** 2, m * s],
+                  [m * s, m * l * s, m * s, m * s * s + par["J_Lx"]]])
+    D = np.diag([par["d_T"], 0.0, par["d_C"], 0.0])
+    K = np.array([[0, 0, 0, 0], [0, m * l * g, 0, 0], [0, 0, 0, m * g], [0, 0, m * g, m * s * g]], dtype=float)
+    Fu = np.array([[1, 0], [0, 0], [0, 1], [0, 0]], dtype=float)
+    return M, D, K, Fu
+
+
+def paper_state_space(par):
+    M, D, K, Fu = paper_linear(par)
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K, -Minv @ D]])
+    B = np.vstack([np.zeros((4, 2)), Minv @ Fu])
+    return A, B
