@@ -1,7 +1,9 @@
 //! The nonlinear 4-DOF model of the y-axis and b-axis (design note §2): trolley y_T, rope
 //! angle φ_R, carriage b_C, load angle φ_L. Lagrange's equations
 //!
-//!     M(q) q̈ + h(q, q̇) = [F_MT − d_T ẏ_T − F_FT, 0, F_MC − d_C ḃ_C − F_FC, 0]ᵀ
+//! ```text
+//! M(q) q̈ + h(q, q̇) = [F_MT − d_T ẏ_T − F_FT, 0, F_MC − d_C ḃ_C − F_FC, 0]ᵀ
+//! ```
 //!
 //! with rigid end stops on y_T and b_C, integrated by classical Runge–Kutta with substeps.
 
@@ -303,5 +305,78 @@ impl Crane {
         };
         let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
         finite.then_some((next, contacts))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn crane() -> Crane {
+        Crane {
+            p: CraneParameters::NOMINAL,
+            trolley_friction: Friction { coulomb: 250.0, static_: 350.0, stribeck_velocity: 0.02, regularisation_velocity: 1e-3 },
+            carriage_friction: Friction { coulomb: 150.0, static_: 250.0, stribeck_velocity: 0.005, regularisation_velocity: 1e-3 },
+            friction_enabled: true,
+            trolley_travel: Travel { min: -10.0, max: 10.0 },
+            carriage_travel: Travel { min: -0.3, max: 0.3 },
+        }
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite_away_from_rest() {
+        let p = CraneParameters::NOMINAL;
+        for q in [Vec4::zeros(), Vec4::new(1.0, 0.4, -0.25, -0.3), Vec4::new(-3.0, -0.8, 0.3, 0.9)] {
+            let m = p.mass_matrix(&q);
+            assert!((m - m.transpose()).amax() == 0.0);
+            assert!(m.cholesky().is_some(), "{q}");
+        }
+    }
+
+    #[test]
+    fn the_bias_is_the_gravity_gradient_at_rest() {
+        // At q̇ = 0, h = ∂V/∂q; compare with a central difference of the potential.
+        let p = CraneParameters::NOMINAL;
+        let q = Vec4::new(0.3, 0.2, 0.1, -0.15);
+        let h = p.bias(&q, &Vec4::zeros());
+        for i in 0..4 {
+            let e = Vec4::ith(i, 1e-6);
+            let dv = p.m_L * p.g * (p.load_height(&(q + e)) - p.load_height(&(q - e))) / 2e-6;
+            assert!((h[i] - dv).abs() < 1e-5 * (1.0 + dv.abs()), "h{i} = {} vs dV/dq = {dv}", h[i]);
+        }
+    }
+
+    #[test]
+    fn friction_opposes_motion_breaks_away_at_the_static_force_and_slides_at_coulomb() {
+        let f = crane().trolley_friction;
+        assert_eq!(f.force(0.0), 0.0);
+        assert!(f.force(-0.1) < 0.0 && f.force(0.1) > 0.0);
+        assert!((f.force(0.005) - 350.0).abs() < 30.0, "near breakaway: {}", f.force(0.005));
+        assert!((f.force(1.0) - 250.0).abs() < 1e-6);
+        assert_eq!(f.force(0.3), -f.force(-0.3));
+    }
+
+    #[test]
+    fn a_drive_pressed_against_its_stop_stays_there_and_leaves_when_pulled_back() {
+        let c = crane();
+        let at_stop = CraneState { q: Vec4::new(0.0, 0.0, 0.3, 0.0), qd: Vec4::zeros() };
+        let (a, contacts) = c.acceleration(&at_stop, &DriveForces { trolley: 0.0, carriage: 1000.0 }).unwrap();
+        assert!(contacts.carriage && a[B_C] == 0.0);
+        // The stop reacts on the rest of the system: the load is pushed instead.
+        assert!(a.amax() > 0.0);
+        let (a, contacts) = c.acceleration(&at_stop, &DriveForces { trolley: 0.0, carriage: -1000.0 }).unwrap();
+        assert!(!contacts.carriage && a[B_C] < 0.0);
+    }
+
+    #[test]
+    fn an_impact_removes_the_drive_velocity_and_keeps_the_momentum_of_the_rest() {
+        let c = Crane { friction_enabled: false, ..crane() };
+        let x = CraneState { q: Vec4::new(0.0, 0.0, 0.2999, 0.0), qd: Vec4::new(0.0, 0.0, 0.5, 0.0) };
+        let (next, contacts) = c.rk4_step(&x, &DriveForces { trolley: 0.0, carriage: 0.0 }, 1e-3).unwrap();
+        assert_eq!(next.q[B_C], 0.3);
+        assert_eq!(next.qd[B_C], 0.0);
+        assert!(contacts.carriage);
+        // The load was moving with the carriage: it keeps swinging.
+        assert!(next.qd[PHI_L].abs() > 0.0);
     }
 }

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Runs every test: installs what they need (scripts/setup.sh), packages the FMUs, then the
+# Rust tests (unit, FMI layer, FMU integration through the fmi crate) and the Python tests
+# (fmpy, schema, independent reference integration).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+
+scripts/setup.sh
+./package.sh
+cargo test --workspace --locked
+.venv/bin/python -m pytest tests/python -q
