@@ -50,6 +50,7 @@ pub const UNITS: &[UnitDefinition] = &[
         rad: 1,
         display_units: &[DisplayUnit { name: "deg", factor: DEGREES_PER_RADIAN }],
     },
+    unit("rad/m", 0, -1, 0, 1),
     UnitDefinition {
         name: "rad/s",
         kg: 0,
@@ -59,7 +60,6 @@ pub const UNITS: &[UnitDefinition] = &[
         display_units: &[DisplayUnit { name: "deg/s", factor: DEGREES_PER_RADIAN }],
     },
     unit("rad/s2", 0, 0, -2, 1),
-    unit("rad/m", 0, -1, 0, 1),
     unit("s", 0, 0, 1, 0),
 ];
 
