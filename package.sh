@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
-cargo build --release --locked -p plant --features packaging
+cargo build --release --locked -p plant -p controller --features plant/packaging,controller/packaging
 mkdir -p dist
 target/release/package-plant target/release/libcrane_plant.so dist/CranePlant.fmu
-echo "package.sh: wrote dist/CranePlant.fmu"
+target/release/package-controller target/release/libcrane_controller.so dist/CraneController.fmu
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu"

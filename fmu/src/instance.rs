@@ -72,7 +72,7 @@ impl<M: CoSimModel> Core<M> {
         core.model = M::new(&core.values);
         let model_len = usize::try_from(r.u64()?).map_err(|_| StateError::Truncated)?;
         let mut model = StateReader::new(r.bytes(model_len)?);
-        core.model.load_state(&mut model)?;
+        core.model.load_state(&core.values, &mut model)?;
         if !model.is_empty() || !r.is_empty() {
             return Err(StateError::TrailingBytes);
         }

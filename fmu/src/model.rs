@@ -77,6 +77,7 @@ pub trait CoSimModel: Clone + Send + 'static {
     /// Appends the internal state that is not in `values` (for the FMU state).
     fn save_state(&self, w: &mut StateWriter);
 
-    /// Restores what `save_state` wrote.
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError>;
+    /// Restores what `save_state` wrote; `values` are the restored values, already
+    /// loaded, for a model that must rebuild derived data from its parameters.
+    fn load_state(&mut self, values: &Values, r: &mut StateReader) -> Result<(), StateError>;
 }

@@ -60,7 +60,7 @@ impl CoSimModel for Integrator {
         w.f64(self.x);
         w.i64(self.steps as i64);
     }
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+    fn load_state(&mut self, _values: &Values, r: &mut StateReader) -> Result<(), StateError> {
         self.x = r.f64()?;
         self.steps = r.i64()? as i32;
         Ok(())

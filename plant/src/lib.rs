@@ -236,7 +236,7 @@ impl CoSimModel for CranePlant {
         w.bool(self.contacts.carriage);
     }
 
-    fn load_state(&mut self, r: &mut StateReader) -> Result<(), StateError> {
+    fn load_state(&mut self, _values: &Values, r: &mut StateReader) -> Result<(), StateError> {
         r.f64s(self.x.q.as_mut_slice())?;
         r.f64s(self.x.qd.as_mut_slice())?;
         self.contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };

@@ -110,3 +110,86 @@ impl Sim {
 
 /// The plant's measured state in the order of q = [y_T, φ_R, b_C, φ_L] and q̇.
 pub const PLANT_STATE: [&str; 8] = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+
+/// Measurements the controller takes from the plant, by the same names.
+pub const MEASUREMENTS: [&str; 8] = PLANT_STATE;
+
+/// One sample of a closed-loop run.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub t: f64,
+    pub y_l: f64,
+    pub y_l_ref: f64,
+    pub phi_l: f64,
+    pub phi_l_ref: f64,
+    pub tau: [f64; 2],
+}
+
+/// A target change at time t.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetChange {
+    pub t: f64,
+    pub y_l: f64,
+    pub phi_l: f64,
+}
+
+/// Plant and controller coupled through FMI, the controller first in each step
+/// (Gauss–Seidel: its torque computed from the measurements at t acts on [t, t + h]).
+pub fn closed_loop(
+    plant_params: &[(&str, f64)],
+    plant_bools: &[(&str, bool)],
+    controller_params: &[(&str, f64)],
+    controller_ints: &[(&str, i32)],
+    controller_bools: &[(&str, bool)],
+    targets: &[TargetChange],
+    t_end: f64,
+    h: f64,
+) -> Vec<Sample> {
+    let plant_fmu = import("CranePlant");
+    let controller_fmu = import("CraneController");
+    let mut plant = Sim::new(&plant_fmu, "plant");
+    let mut ctrl = Sim::new(&controller_fmu, "controller");
+    plant.initialise(plant_params, plant_bools);
+    for &(n, v) in controller_params {
+        ctrl.set(n, v);
+    }
+    for &(n, v) in controller_ints {
+        let vr = ctrl.vr(n);
+        ctrl.instance.set_integer(&[vr], &[v]).unwrap_or_else(|e| panic!("set {n}: {e}"));
+    }
+    // Measurements and scheduling inputs are known before initialisation.
+    let meas = plant.get_many(&MEASUREMENTS);
+    for (n, v) in MEASUREMENTS.iter().zip(&meas) {
+        ctrl.set(n, *v);
+    }
+    let m_l = plant.get("m_L_meas");
+    let l_r0 = plant.get("l_R0_meas");
+    ctrl.set("m_L", m_l);
+    ctrl.set("l_R0", l_r0);
+    ctrl.initialise(&[], controller_bools);
+    let n = (t_end / h).round() as usize;
+    let mut out = Vec::with_capacity(n);
+    let mut next_target = 0;
+    for k in 0..n {
+        let t = k as f64 * h;
+        while next_target < targets.len() && targets[next_target].t <= t + 1e-12 {
+            ctrl.set("y_L_target", targets[next_target].y_l);
+            ctrl.set("phi_L_target", targets[next_target].phi_l);
+            next_target += 1;
+        }
+        let meas = plant.get_many(&MEASUREMENTS);
+        for (name, v) in MEASUREMENTS.iter().zip(&meas) {
+            ctrl.set(name, *v);
+        }
+        ctrl.set("m_L", m_l);
+        ctrl.set("l_R0", l_r0);
+        ctrl.instance.do_step(t, h, true).unwrap_or_else(|e| panic!("controller step at {t}: {e}"));
+        let c = ctrl.get_many(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref"]);
+        plant.set("tau_MT", c[0]);
+        plant.set("tau_MC", c[1]);
+        let y = plant.get_many(&["y_L", "phi_L"]);
+        out.push(Sample { t, y_l: y[0], y_l_ref: c[2], phi_l: y[1], phi_l_ref: c[3], tau: [c[0], c[1]] });
+        plant.instance.do_step(t, h, true).unwrap_or_else(|e| panic!("plant step at {t}: {e}"));
+    }
+    out
+}

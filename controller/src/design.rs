@@ -1,0 +1,195 @@
+//! The linear models the controller is designed on (seed §2–4): the full model (1)–(7)
+//! for the stability certificate, the reduced design models of the y-axis (8)–(11) and
+//! the b-axis (13)–(15), and the time-weighted LQR (16)–(18) on them.
+
+use nalgebra::{Complex, Matrix2, SMatrix, Vector2, Vector4};
+
+use crate::care::{self, CareError, Mat4};
+
+pub type Mat8 = SMatrix<f64, 8, 8>;
+
+/// The controller's model parameters (its own, which may differ from the plant's).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct ModelParameters {
+    pub m_T: f64,
+    pub J_MT: f64,
+    pub k_GT: f64,
+    pub J_MC: f64,
+    pub k_GC: f64,
+    pub J_Lx: f64,
+    pub s_L: f64,
+    pub d_T: f64,
+    pub d_C: f64,
+    pub g: f64,
+}
+
+/// The operating point p = [l_R0, m_L] (seed §2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct OperatingPoint {
+    pub l_R0: f64,
+    pub m_L: f64,
+}
+
+/// Bryson scaling: the largest acceptable value of each state and of the force; the
+/// weights are their inverse squares ("to avoid hidden weightings", seed §4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bryson {
+    pub state: [f64; 4],
+    pub force: f64,
+}
+
+/// Design of one axis: Bryson maxima and prescribed stability α.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisTuning {
+    pub bryson: Bryson,
+    pub alpha: f64,
+}
+
+/// ẋ = A x + b u of a 4-state axis model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisModel {
+    pub a: Mat4,
+    pub b: Vector4<f64>,
+}
+
+/// Second-order form M q̈ + D q̇ + K q = f of a 2-DOF reduced model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReducedModel {
+    pub m: Matrix2<f64>,
+    pub d: Matrix2<f64>,
+    pub k: Matrix2<f64>,
+}
+
+impl ModelParameters {
+    /// M, D, K of the linear model (2)–(4), q = [y_T, φ_R, b_C, φ_L].
+    pub fn linear(&self, op: &OperatingPoint) -> (Mat4, Mat4, Mat4) {
+        let (m, l, s, g) = (op.m_L, op.l_R0, self.s_L, self.g);
+        let m11 = self.m_T + self.J_MT * self.k_GT * self.k_GT + m;
+        #[rustfmt::skip]
+        let mm = Mat4::new(
+            m11,   m * l,     m,                                  m * s,
+            m * l, m * l * l, m * l,                              m * l * s,
+            m,     m * l,     m + self.J_MC * self.k_GC * self.k_GC, m * s,
+            m * s, m * l * s, m * s,                              m * s * s + self.J_Lx,
+        );
+        let d = Mat4::from_diagonal(&Vector4::new(self.d_T, 0.0, self.d_C, 0.0));
+        #[rustfmt::skip]
+        let k = Mat4::new(
+            0.0, 0.0,       0.0,   0.0,
+            0.0, m * l * g, 0.0,   0.0,
+            0.0, 0.0,       0.0,   m * g,
+            0.0, 0.0,       m * g, m * s * g,
+        );
+        (mm, d, k)
+    }
+
+    /// ẋ = A x + B u of (7), x = [q, q̇], u = [F_MT, F_MC].
+    pub fn full_state_space(&self, op: &OperatingPoint) -> Option<(Mat8, SMatrix<f64, 8, 2>)> {
+        let (mm, d, k) = self.linear(op);
+        let minv = mm.try_inverse()?;
+        let mut a = Mat8::zeros();
+        a.fixed_view_mut::<4, 4>(0, 4).copy_from(&Mat4::identity());
+        a.fixed_view_mut::<4, 4>(4, 0).copy_from(&(-minv * k));
+        a.fixed_view_mut::<4, 4>(4, 4).copy_from(&(-minv * d));
+        let mut b = SMatrix::<f64, 8, 2>::zeros();
+        b.fixed_view_mut::<4, 1>(4, 0).copy_from(&minv.column(0));
+        b.fixed_view_mut::<4, 1>(4, 1).copy_from(&minv.column(2));
+        Some((a, b))
+    }
+
+    /// y-axis design model (8)–(11): b_C = 0, φ_L = φ_R, in q_y = [y_T, φ_R].
+    pub fn y_reduced(&self, op: &OperatingPoint) -> ReducedModel {
+        let (mm, d, k) = self.linear(op);
+        // J_y maps [y_T, φ_R] to q = [y_T, φ_R, 0, φ_R].
+        let j = SMatrix::<f64, 4, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        ReducedModel { m: j.transpose() * mm * j, d: j.transpose() * d * j, k: j.transpose() * k * j }
+    }
+
+    /// b-axis design model (13)–(14) in q_b = [b_C, φ_L].
+    pub fn b_reduced(&self, m_l: f64) -> ReducedModel {
+        let (m, s, g) = (m_l, self.s_L, self.g);
+        ReducedModel {
+            m: Matrix2::new(m + self.J_MC * self.k_GC * self.k_GC, m * s, m * s, self.J_Lx + m * s * s),
+            d: Matrix2::new(self.d_C, 0.0, 0.0, 0.0),
+            k: Matrix2::new(0.0, m * g, m * g, m * s * g),
+        }
+    }
+
+    /// y-axis in the feedback state x_y = [y_T, y_L, ẏ_T, ẏ_L], y_L = y_T + (l_R0 + s_L) φ_R.
+    pub fn y_axis(&self, op: &OperatingPoint) -> Option<AxisModel> {
+        let r = self.y_reduced(op);
+        let base = r.state_space(Vector2::new(1.0, 0.0))?;
+        let lever = op.l_R0 + self.s_L;
+        let t2 = Matrix2::new(1.0, 0.0, 1.0, lever);
+        let mut t = Mat4::zeros();
+        t.fixed_view_mut::<2, 2>(0, 0).copy_from(&t2);
+        t.fixed_view_mut::<2, 2>(2, 2).copy_from(&t2);
+        let tinv = t.try_inverse()?;
+        Some(AxisModel { a: t * base.a * tinv, b: t * base.b })
+    }
+
+    /// b-axis in x_b = [b_C, φ_L, ḃ_C, φ̇_L], input F_MC.
+    pub fn b_axis(&self, m_l: f64) -> Option<AxisModel> {
+        self.b_reduced(m_l).state_space(Vector2::new(1.0, 0.0))
+    }
+
+    /// The full 8-state closed loop with both decentralised feedbacks acting through the
+    /// states they are designed on (u = −K_FB x, seed (23)).
+    pub fn full_closed_loop(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> Option<Mat8> {
+        let (a, b) = self.full_state_space(op)?;
+        let lever = op.l_R0 + self.s_L;
+        let mut k = SMatrix::<f64, 2, 8>::zeros();
+        // x_y = [y_T, y_T + lever φ_R, ẏ_T, ẏ_T + lever φ̇_R]
+        k[(0, 0)] = k_y[0] + k_y[1];
+        k[(0, 1)] = k_y[1] * lever;
+        k[(0, 4)] = k_y[2] + k_y[3];
+        k[(0, 5)] = k_y[3] * lever;
+        // x_b = [b_C, φ_L, ḃ_C, φ̇_L]
+        k[(1, 2)] = k_b[0];
+        k[(1, 3)] = k_b[1];
+        k[(1, 6)] = k_b[2];
+        k[(1, 7)] = k_b[3];
+        Some(a - b * k)
+    }
+}
+
+impl ReducedModel {
+    pub fn state_space(&self, input: Vector2<f64>) -> Option<AxisModel> {
+        let minv = self.m.try_inverse()?;
+        let mut a = Mat4::zeros();
+        a.fixed_view_mut::<2, 2>(0, 2).copy_from(&Matrix2::identity());
+        a.fixed_view_mut::<2, 2>(2, 0).copy_from(&(-minv * self.k));
+        a.fixed_view_mut::<2, 2>(2, 2).copy_from(&(-minv * self.d));
+        let mut b = Vector4::zeros();
+        b.fixed_rows_mut::<2>(2).copy_from(&(minv * input));
+        Some(AxisModel { a, b })
+    }
+}
+
+/// Time-weighted LQR (16)–(18): the CARE for A + αI, k = r⁻¹ bᵀ P. All closed-loop poles of
+/// the design model then lie left of −α.
+pub fn lqr(model: &AxisModel, tuning: &AxisTuning) -> Result<Vector4<f64>, CareError> {
+    let w = &tuning.bryson;
+    let q = Mat4::from_diagonal(&Vector4::from_iterator(w.state.iter().map(|x| 1.0 / (x * x))));
+    let r = 1.0 / (w.force * w.force);
+    let a_alpha = model.a + Mat4::identity() * tuning.alpha;
+    let g = model.b * model.b.transpose() / r;
+    let p = care::solve(&a_alpha, &g, &q)?;
+    Ok(p * model.b / r)
+}
+
+fn rightmost(poles: impl Iterator<Item = Complex<f64>>) -> Complex<f64> {
+    poles.fold(Complex::new(f64::NEG_INFINITY, 0.0), |m, l| if l.re > m.re { l } else { m })
+}
+
+/// The pole with the largest real part of an 8-state system.
+pub fn rightmost_pole(a: &Mat8) -> Complex<f64> {
+    rightmost(a.complex_eigenvalues().iter().copied())
+}
+
+/// The same for a 4-state design model.
+pub fn rightmost_pole4(a: &Mat4) -> Complex<f64> {
+    rightmost(a.complex_eigenvalues().iter().copied())
+}

@@ -1,0 +1,95 @@
+//! The linear feedforward from the flat inverse of the linear model (seed §5, design note
+//! §3): from the references y_L, φ_L and their derivatives 0…4, the reference state of all
+//! four coordinates and the drive forces that hold the linear model exactly on it.
+
+use crate::design::{ModelParameters, OperatingPoint};
+use crate::trajectory::Derivatives;
+
+/// Which feedforward (the FMU's `feedforward` parameter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// No model feedforward: the feedback alone tracks the static reference state.
+    None = 0,
+    /// Each axis from its own reference only (seed Fig. 7).
+    Decentralised = 1,
+    /// Both references in both axes, compensating the coupling (seed Fig. 8).
+    Central = 2,
+}
+
+impl Mode {
+    pub fn from_integer(i: i32) -> Option<Self> {
+        match i {
+            0 => Some(Mode::None),
+            1 => Some(Mode::Decentralised),
+            2 => Some(Mode::Central),
+            _ => None,
+        }
+    }
+}
+
+/// Reference of q = [y_T, φ_R, b_C, φ_L], its velocity, the linear feedforward forces and
+/// the suspension point's reference acceleration ÿ_S (an input of the b-axis observer).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReferenceState {
+    pub q: [f64; 4],
+    pub qd: [f64; 4],
+    pub force_trolley: f64,
+    pub force_carriage: f64,
+    pub suspension_acceleration: f64,
+}
+
+/// y_T, φ_R and the trolley force from w_y (and w_φ for the coupling term).
+fn trolley(p: &ModelParameters, op: &OperatingPoint, y: &Derivatives, phi: &Derivatives) -> ([f64; 3], [f64; 3], f64) {
+    let (m, l, s, g) = (op.m_L, op.l_R0, p.s_L, p.g);
+    let c_y = (l + s) / g;
+    let c_phi = p.J_Lx / (m * g);
+    // y_T = y_L + ((l+s)/g) ÿ_L + (J_Lx/(m_L g)) φ̈_L, differentiated twice.
+    let yt = [y[0] + c_y * y[2] + c_phi * phi[2], y[1] + c_y * y[3] + c_phi * phi[3], y[2] + c_y * y[4] + c_phi * phi[4]];
+    // φ_R = −ÿ_L/g
+    let pr = [-y[2] / g, -y[3] / g, -y[4] / g];
+    // F_MT = (m_T + J_MT k_GT²) ÿ_T + m_L ÿ_L + d_T ẏ_T (row 1 of (1))
+    let force = (p.m_T + p.J_MT * p.k_GT * p.k_GT) * yt[2] + m * y[2] + p.d_T * yt[1];
+    (yt, pr, force)
+}
+
+/// b_C, φ_L and the carriage force from w_φ (and w_y for the coupling term).
+fn carriage(p: &ModelParameters, op: &OperatingPoint, y: &Derivatives, phi: &Derivatives) -> ([f64; 3], [f64; 3], f64) {
+    let (m, s, g) = (op.m_L, p.s_L, p.g);
+    let c_phi = p.J_Lx / (m * g);
+    // b_C = −s_L φ_L − (J_Lx/(m_L g)) φ̈_L − (s_L/g) ÿ_L (25)
+    let bc = [
+        -s * phi[0] - c_phi * phi[2] - s / g * y[2],
+        -s * phi[1] - c_phi * phi[3] - s / g * y[3],
+        -s * phi[2] - c_phi * phi[4] - s / g * y[4],
+    ];
+    // F_MC = m_L ÿ_L + J_MC k_GC² b̈_C + d_C ḃ_C + m_L g φ_L (row 3 of (1))
+    let force = m * y[2] + p.J_MC * p.k_GC * p.k_GC * bc[2] + p.d_C * bc[1] + m * g * phi[0];
+    (bc, [phi[0], phi[1], phi[2]], force)
+}
+
+const AT_REST: Derivatives = [0.0; 5];
+
+fn static_part(d: &Derivatives) -> Derivatives {
+    [d[0], d[1], 0.0, 0.0, 0.0]
+}
+
+pub fn reference(mode: Mode, p: &ModelParameters, op: &OperatingPoint, y: &Derivatives, phi: &Derivatives) -> ReferenceState {
+    let ((yt, pr, f_t), (bc, pl, f_c)) = match mode {
+        Mode::Central => (trolley(p, op, y, phi), carriage(p, op, y, phi)),
+        Mode::Decentralised => (trolley(p, op, y, &AT_REST), carriage(p, op, &AT_REST, phi)),
+        Mode::None => {
+            // The static reference state only; no forces.
+            let (yt, pr, _) = trolley(p, op, &static_part(y), &AT_REST);
+            let (bc, pl, _) = carriage(p, op, &AT_REST, &static_part(phi));
+            ((yt, pr, 0.0), (bc, pl, 0.0))
+        }
+    };
+    ReferenceState {
+        q: [yt[0], pr[0], bc[0], pl[0]],
+        qd: [yt[1], pr[1], bc[1], pl[1]],
+        force_trolley: f_t,
+        force_carriage: f_c,
+        // ÿ_S = ÿ_T + l_R0 φ̈_R
+        suspension_acceleration: yt[2] + op.l_R0 * pr[2],
+    }
+}

@@ -1,0 +1,464 @@
+//! CraneController: the gain-scheduled trajectory controller of the y-axis and b-axis
+//! (seed §4–7) as an FMI 2.0 Co-Simulation model, sampled like a PLC task.
+//!
+//! u = u_LF + u_NF + u_FB + u_DC (32) per axis, torque u/k_G saturated at its limit:
+//! - u_LF: flat-inverse feedforward, central or decentralised ([`feedforward`]);
+//! - u_NF: the controller's friction model at the reference velocities;
+//! - u_FB = −kᵀ(x − x_ref) with LQR gains interpolated from tables ([`schedule`]);
+//! - u_DC = F̂ from reduced disturbance observers ([`observer`]).
+
+pub mod care;
+pub mod design;
+pub mod feedforward;
+pub mod observer;
+pub mod schedule;
+pub mod trajectory;
+pub mod variables;
+
+use std::sync::Arc;
+
+use nalgebra::{Vector2, Vector4};
+
+use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint};
+use feedforward::Mode;
+use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
+use observer::{AxisMeasurement, Observer};
+use schedule::{GainSchedule, Grid};
+use trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
+use variables::*;
+
+/// Friction law shared with the plant: F(v) = (F_c + (F_s − F_c) e^{−(v/v_s)²}) tanh(v/v_ε).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionModel {
+    pub coulomb: f64,
+    pub static_: f64,
+    pub stribeck_velocity: f64,
+    pub regularisation_velocity: f64,
+}
+
+impl FrictionModel {
+    pub fn force(&self, v: f64) -> f64 {
+        (self.coulomb + (self.static_ - self.coulomb) * (-(v / self.stribeck_velocity).powi(2)).exp())
+            * (v / self.regularisation_velocity).tanh()
+    }
+}
+
+/// Everything fixed after initialisation.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub model: ModelParameters,
+    pub trolley_friction: FrictionModel,
+    pub carriage_friction: FrictionModel,
+    pub mode: Mode,
+    pub friction_feedforward: bool,
+    pub observer: bool,
+    pub alpha_0: f64,
+    pub y: AxisTuning,
+    pub b: AxisTuning,
+    pub rope: Grid,
+    pub mass: Grid,
+    pub certificate_margin: f64,
+    pub force_limit: [f64; 2],
+    pub period: f64,
+    pub transition_time: [f64; 2],
+    pub speed_limit: [f64; 2],
+    pub acceleration_limit: [f64; 2],
+}
+
+impl Config {
+    pub fn from_values(v: &Values) -> Result<Config, ModelError> {
+        let name = |vr: u32| VARIABLES[vr as usize].name;
+        for (lo, hi) in [(M_L_MIN, M_L_MAX), (L_R0_MIN, L_R0_MAX)] {
+            if v.real(lo) >= v.real(hi) {
+                return Err(ModelError::new(format!("{} = {} must be below {} = {}", name(lo), v.real(lo), name(hi), v.real(hi))));
+            }
+        }
+        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+            if v.real(s) < v.real(c) {
+                return Err(ModelError::new(format!("{} must be at least {}", name(s), name(c))));
+            }
+        }
+        let mode = Mode::from_integer(v.integer(FEEDFORWARD))
+            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
+        Ok(Config {
+            model: ModelParameters {
+                m_T: v.real(M_T),
+                J_MT: v.real(J_MT),
+                k_GT: v.real(K_GT),
+                J_MC: v.real(J_MC),
+                k_GC: v.real(K_GC),
+                J_Lx: v.real(J_LX),
+                s_L: v.real(S_L),
+                d_T: v.real(D_T),
+                d_C: v.real(D_C),
+                g: v.real(G),
+            },
+            trolley_friction: FrictionModel {
+                coulomb: v.real(F_COULOMB_T),
+                static_: v.real(F_STATIC_T),
+                stribeck_velocity: v.real(V_STRIBECK_T),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            carriage_friction: FrictionModel {
+                coulomb: v.real(F_COULOMB_C),
+                static_: v.real(F_STATIC_C),
+                stribeck_velocity: v.real(V_STRIBECK_C),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            mode,
+            friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
+            observer: v.boolean(OBSERVER),
+            alpha_0: v.real(ALPHA_0),
+            y: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_Y_T), v.real(BRYSON_Y_L), v.real(BRYSON_V_T), v.real(BRYSON_V_L)],
+                    force: v.real(BRYSON_F_MT),
+                },
+                alpha: v.real(ALPHA_Y),
+            },
+            b: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_B_C), v.real(BRYSON_PHI_L), v.real(BRYSON_V_C), v.real(BRYSON_OMEGA_L)],
+                    force: v.real(BRYSON_F_MC),
+                },
+                alpha: v.real(ALPHA_B),
+            },
+            rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: v.integer(L_R0_POINTS) as usize },
+            mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: v.integer(M_L_POINTS) as usize },
+            certificate_margin: v.real(CERTIFICATE_MARGIN),
+            force_limit: [v.real(TAU_MT_MAX) * v.real(K_GT), v.real(TAU_MC_MAX) * v.real(K_GC)],
+            period: v.real(T_S),
+            transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
+            speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
+            acceleration_limit: [v.real(A_MAX_Y), v.real(DOMEGA_MAX_PHI)],
+        })
+    }
+
+    /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).
+    fn duration(&self, axis: usize, distance: f64) -> f64 {
+        let mut t = self.transition_time[axis];
+        if self.speed_limit[axis] > 0.0 {
+            t = t.max(PEAK_SPEED_FACTOR * distance.abs() / self.speed_limit[axis]);
+        }
+        if self.acceleration_limit[axis] > 0.0 {
+            t = t.max((PEAK_ACCELERATION_FACTOR * distance.abs() / self.acceleration_limit[axis]).sqrt());
+        }
+        t
+    }
+}
+
+/// What one tick decided, for the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickOutput {
+    pub torque: [f64; 2],
+    pub saturated: [bool; 2],
+    pub estimate: [f64; 2],
+    pub reference: feedforward::ReferenceState,
+    pub y_l_ref: f64,
+    pub phi_l_ref: f64,
+    pub gains: Option<schedule::Gains>,
+}
+
+/// The running controller.
+#[derive(Clone, Debug)]
+pub struct CraneController {
+    config: Option<Arc<Config>>,
+    schedule: Option<Arc<GainSchedule>>,
+    references: [Reference; 2],
+    observers: [Observer; 2],
+    /// e^{−α0 T_s}, the observers' discrete decay per period.
+    decay: f64,
+    start_time: f64,
+    next_tick: u64,
+    warned_clamp: bool,
+    last: TickOutput,
+}
+
+/// The measured state and scheduling inputs of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    pub q: [f64; 4],
+    pub qd: [f64; 4],
+    pub op: OperatingPoint,
+    pub targets: [f64; 2],
+}
+
+impl Measurement {
+    pub fn from_values(v: &Values) -> Self {
+        Measurement {
+            q: [v.real(Y_T), v.real(PHI_R), v.real(B_C), v.real(PHI_L)],
+            qd: [v.real(V_T), v.real(OMEGA_R), v.real(V_C), v.real(OMEGA_L)],
+            op: OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) },
+            targets: [v.real(Y_L_TARGET), v.real(PHI_L_TARGET)],
+        }
+    }
+
+    fn observed(&self, p: &ModelParameters, suspension_acceleration: f64) -> [AxisMeasurement; 2] {
+        let m = self.op.m_L;
+        [
+            AxisMeasurement {
+                model: p.y_reduced(&self.op),
+                q: Vector2::new(self.q[0], self.q[1]),
+                qd: Vector2::new(self.qd[0], self.qd[1]),
+                coupling: Vector2::zeros(),
+            },
+            AxisMeasurement {
+                model: p.b_reduced(m),
+                q: Vector2::new(self.q[2], self.q[3]),
+                qd: Vector2::new(self.qd[2], self.qd[3]),
+                // F_be [0, ÿ_S]ᵀ of (14): the suspension point's acceleration.
+                coupling: Vector2::new(-m, -m * p.s_L) * suspension_acceleration,
+            },
+        ]
+    }
+}
+
+impl CraneController {
+    /// The controller designed and certified for these parameters: the tables and the
+    /// stability certificate (the heavy work, done once).
+    pub fn configured(v: &Values, ctx: Option<&Context>) -> Result<CraneController, ModelError> {
+        let config = Config::from_values(v)?;
+        let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
+            .map_err(|e| ModelError::new(e.to_string()))?;
+        let worst = schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
+        if let Some(ctx) = ctx {
+            ctx.info(
+                "logDesign",
+                &format!(
+                    "gain schedule certified on {}x{} points and cell centres: rightmost full closed-loop pole {:.3}{:+.3}i rad/s",
+                    config.rope.points, config.mass.points, worst.re, worst.im
+                ),
+            );
+        }
+        let mut c = CraneController::new(v);
+        c.decay = (-config.alpha_0 * config.period).exp();
+        c.config = Some(Arc::new(config));
+        c.schedule = Some(Arc::new(schedule));
+        Ok(c)
+    }
+
+    pub fn config(&self) -> Option<&Config> {
+        self.config.as_deref()
+    }
+
+    pub fn schedule(&self) -> Option<&GainSchedule> {
+        self.schedule.as_deref()
+    }
+
+    /// Puts the references at rest at the current targets and zeroes the estimates.
+    pub fn start(&mut self, m: &Measurement, t0: f64) {
+        self.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
+        self.start_time = t0;
+        self.next_tick = 0;
+        if let Some(cfg) = self.config.clone() {
+            let r = self.reference_at(&cfg, m, t0);
+            let obs = m.observed(&cfg.model, r.suspension_acceleration);
+            for (o, a) in self.observers.iter_mut().zip(&obs) {
+                o.reset(a, cfg.alpha_0);
+            }
+            self.last = TickOutput {
+                reference: r,
+                y_l_ref: m.targets[0],
+                phi_l_ref: m.targets[1],
+                gains: self.schedule.as_ref().map(|s| s.gains(&m.op)),
+                ..TickOutput::default()
+            };
+        }
+    }
+
+    fn reference_at(&self, cfg: &Config, m: &Measurement, t: f64) -> feedforward::ReferenceState {
+        let (wy, wphi) = (self.references[0].evaluate(t), self.references[1].evaluate(t));
+        feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi)
+    }
+
+    /// One controller period at time t. No allocation.
+    pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
+        let (Some(cfg), Some(schedule)) = (self.config.clone(), self.schedule.clone()) else {
+            return TickOutput::default();
+        };
+        for axis in 0..2 {
+            let target = m.targets[axis];
+            if target != self.references[axis].target() {
+                let from = self.references[axis].evaluate(t)[0];
+                self.references[axis].retarget(t, target, cfg.duration(axis, target - from));
+            }
+        }
+        let (wy, wphi) = (self.references[0].evaluate(t), self.references[1].evaluate(t));
+        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let gains = schedule.gains(&m.op);
+        if gains.clamped && !self.warned_clamp {
+            self.warned_clamp = true;
+            if let Some(ctx) = ctx {
+                ctx.warn(&format!(
+                    "operating point m_L = {} kg, l_R0 = {} m lies outside the gain table [{}, {}] kg x [{}, {}] m: gains of the nearest edge are used",
+                    m.op.m_L, m.op.l_R0, cfg.mass.min, cfg.mass.max, cfg.rope.min, cfg.rope.max
+                ));
+            }
+        }
+
+        // Feedback on the design states: x_y = [y_T, y_T + (l+s)φ_R, ẏ_T, ẏ_T + (l+s)φ̇_R].
+        let lever = m.op.l_R0 + cfg.model.s_L;
+        let x_y = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[0], q[0] + lever * q[1], qd[0], qd[0] + lever * qd[1]);
+        let x_b = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[2], q[3], qd[2], qd[3]);
+        let u_fb = [
+            -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
+            -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
+        ];
+        let u_nf = if cfg.friction_feedforward {
+            [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
+        } else {
+            [0.0, 0.0]
+        };
+        let observed = m.observed(&cfg.model, r.suspension_acceleration);
+        let estimate = [0, 1].map(|i| self.observers[i].estimate(&observed[i], cfg.alpha_0));
+        let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
+        let u_lf = [r.force_trolley, r.force_carriage];
+        let k_g = [cfg.model.k_GT, cfg.model.k_GC];
+        let mut out = TickOutput { reference: r, y_l_ref: wy[0], phi_l_ref: wphi[0], gains: Some(gains), estimate, ..Default::default() };
+        for i in 0..2 {
+            let u = u_lf[i] + u_nf[i] + u_fb[i] + u_dc[i];
+            let limit = cfg.force_limit[i];
+            let applied = u.clamp(-limit, limit);
+            out.saturated[i] = applied != u;
+            out.torque[i] = applied / k_g[i];
+            // The observer sees the force actually applied (anti-windup), less the
+            // friction feedforward (it estimates what that leaves).
+            self.observers[i].update(&observed[i], applied - u_nf[i], cfg.alpha_0, self.decay);
+        }
+        self.last = out;
+        out
+    }
+
+    fn write_outputs(&self, v: &mut Values) {
+        let o = &self.last;
+        v.set_real(TAU_MT, o.torque[0]);
+        v.set_real(TAU_MC, o.torque[1]);
+        v.set_real(Y_L_REF, o.y_l_ref);
+        v.set_real(PHI_L_REF, o.phi_l_ref);
+        v.set_real(Y_T_REF, o.reference.q[0]);
+        v.set_real(B_C_REF, o.reference.q[2]);
+        if let Some(g) = &o.gains {
+            for (i, vr) in [K_Y1, K_Y2, K_Y3, K_Y4].into_iter().enumerate() {
+                v.set_real(vr, g.k_y[i]);
+            }
+            for (i, vr) in [K_B1, K_B2, K_B3, K_B4].into_iter().enumerate() {
+                v.set_real(vr, g.k_b[i]);
+            }
+            v.set_boolean(SCHEDULE_CLAMPED, g.clamped);
+        }
+        v.set_real(F_FT_HAT, o.estimate[0]);
+        v.set_real(F_FC_HAT, o.estimate[1]);
+        v.set_boolean(SATURATED_T, o.saturated[0]);
+        v.set_boolean(SATURATED_C, o.saturated[1]);
+    }
+}
+
+impl CoSimModel for CraneController {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "CraneController",
+        model_identifier: "CraneController",
+        description: "Gain-scheduled trajectory control of a bridge crane's load position y_L and inclination phi_L: flat feedforward, friction feedforward, time-weighted LQR feedback, disturbance observers (Aschemann et al., IFAC 2002)",
+        version: env!("CARGO_PKG_VERSION"),
+        author: "Crane trajectory control project",
+        license: "MIT OR Apache-2.0",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 30.0, step_size: 1e-3 },
+        log_categories: &[LogCategory { name: "logDesign", description: "The gain schedule design and its stability certificate" }],
+    };
+    const VARIABLES: &'static [Variable] = VARIABLES;
+
+    fn new(_values: &Values) -> Self {
+        CraneController {
+            config: None,
+            schedule: None,
+            references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],
+            observers: [Observer::default(); 2],
+            decay: 1.0,
+            start_time: 0.0,
+            next_tick: 0,
+            warned_clamp: false,
+            last: TickOutput::default(),
+        }
+    }
+
+    fn initialize(&mut self, values: &mut Values, ctx: &Context) -> Result<(), ModelError> {
+        let mut c = Self::configured(values, Some(ctx))?;
+        c.start(&Measurement::from_values(values), ctx.time);
+        *self = c;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, ctx: &Context) -> Result<(), ModelError> {
+        let Some(period) = self.config.as_ref().map(|c| c.period) else {
+            return Err(ModelError::new("the controller is not initialised"));
+        };
+        let m = Measurement::from_values(values);
+        // Ticks at start + k T_s inside [t, t + h); the inputs hold over the step.
+        let eps = 1e-9 * period;
+        loop {
+            let tick_time = self.start_time + self.next_tick as f64 * period;
+            if tick_time >= t + h - eps {
+                break;
+            }
+            if tick_time >= t - eps {
+                self.tick(&m, tick_time, Some(ctx));
+            }
+            self.next_tick += 1;
+        }
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        for r in &self.references {
+            r.write(w);
+        }
+        for o in &self.observers {
+            w.f64(o.rho);
+        }
+        w.f64(self.start_time);
+        w.u64(self.next_tick);
+        w.bool(self.warned_clamp);
+        let o = &self.last;
+        w.f64s(&o.torque);
+        w.bool(o.saturated[0]);
+        w.bool(o.saturated[1]);
+        w.f64s(&o.estimate);
+        w.f64(o.y_l_ref);
+        w.f64(o.phi_l_ref);
+        w.f64s(&o.reference.q);
+        w.f64s(&o.reference.qd);
+        w.f64(o.reference.force_trolley);
+        w.f64(o.reference.force_carriage);
+        w.f64(o.reference.suspension_acceleration);
+    }
+
+    fn load_state(&mut self, values: &Values, r: &mut StateReader) -> Result<(), StateError> {
+        // The tables are derived from the restored parameters, as at initialisation.
+        let mut c = Self::configured(values, None).map_err(|_| StateError::Mismatch("controller parameters"))?;
+        c.references = [Reference::read(r)?, Reference::read(r)?];
+        for o in &mut c.observers {
+            o.rho = r.f64()?;
+        }
+        c.start_time = r.f64()?;
+        c.next_tick = r.u64()?;
+        c.warned_clamp = r.bool()?;
+        let mut o = TickOutput::default();
+        r.f64s(&mut o.torque)?;
+        o.saturated = [r.bool()?, r.bool()?];
+        r.f64s(&mut o.estimate)?;
+        o.y_l_ref = r.f64()?;
+        o.phi_l_ref = r.f64()?;
+        r.f64s(&mut o.reference.q)?;
+        r.f64s(&mut o.reference.qd)?;
+        o.reference.force_trolley = r.f64()?;
+        o.reference.force_carriage = r.f64()?;
+        o.reference.suspension_acceleration = r.f64()?;
+        o.gains = c.schedule.as_ref().map(|s| s.gains(&Measurement::from_values(values).op));
+        c.last = o;
+        *self = c;
+        Ok(())
+    }
+}
+
+fmu::export_fmu!(CraneController);

@@ -1,0 +1,182 @@
+//! Reference trajectories (seed §8, design note §6): a change of target starts a degree-9
+//! polynomial transition from the current reference value and its derivatives 1…4 to the
+//! target at rest, so the reference has four continuous derivatives — what the flat
+//! feedforward needs.
+
+use nalgebra::{SMatrix, SVector};
+
+/// w and its time derivatives 0…4.
+pub type Derivatives = [f64; 5];
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition {
+    start: f64,
+    duration: f64,
+    /// p(τ) = Σ c_i τ^i, τ = (t − start)/duration ∈ [0, 1].
+    coefficients: [f64; 10],
+}
+
+/// Peak |ds/dτ| and |d²s/dτ²| of the rest-to-rest polynomial s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ −
+/// 315τ⁸ + 70τ⁹, for the duration from speed and acceleration limits.
+pub const PEAK_SPEED_FACTOR: f64 = 630.0 / 256.0;
+pub const PEAK_ACCELERATION_FACTOR: f64 = 9.371976218;
+
+fn falling(i: usize, k: usize) -> f64 {
+    (0..k).map(|j| (i - j) as f64).product()
+}
+
+impl Transition {
+    /// From `from` (value and derivatives at `start`) to rest at `target` in `duration`.
+    pub fn new(start: f64, duration: f64, from: &Derivatives, target: f64) -> Option<Self> {
+        let mut c = [0.0; 10];
+        let mut scale = 1.0;
+        for (k, &w) in from.iter().enumerate() {
+            c[k] = w * scale / falling(k, k);
+            scale *= duration;
+        }
+        // End conditions p(1) = target, p^(k)(1) = 0 for k = 1…4, on c_5…c_9.
+        let mut a = SMatrix::<f64, 5, 5>::zeros();
+        let mut rhs = SVector::<f64, 5>::zeros();
+        for k in 0..5 {
+            let mut known = 0.0;
+            for (i, &ci) in c.iter().enumerate().take(5).skip(k) {
+                known += falling(i, k) * ci;
+            }
+            rhs[k] = if k == 0 { target } else { 0.0 } - known;
+            for i in 5..10 {
+                a[(k, i - 5)] = falling(i, k);
+            }
+        }
+        let tail = a.lu().solve(&rhs)?;
+        c[5..].copy_from_slice(tail.as_slice());
+        Some(Transition { start, duration, coefficients: c })
+    }
+
+    pub fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+
+    /// w, ẇ, …, w⁽⁴⁾ at t (held at the end value after the end).
+    pub fn evaluate(&self, t: f64) -> Derivatives {
+        let tau = ((t - self.start) / self.duration).clamp(0.0, 1.0);
+        let mut out = [0.0; 5];
+        let mut scale = 1.0;
+        for (k, slot) in out.iter_mut().enumerate() {
+            // Horner on the k-th derivative.
+            let mut acc = 0.0;
+            for i in (k..10).rev() {
+                acc = acc * tau + falling(i, k) * self.coefficients[i];
+            }
+            *slot = acc / scale;
+            scale *= self.duration;
+        }
+        if t >= self.end() {
+            out[1..].fill(0.0);
+        }
+        out
+    }
+}
+
+/// One reference signal: at rest at its target, or in a transition towards it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    target: f64,
+    transition: Option<Transition>,
+    rest: f64,
+}
+
+impl Reference {
+    pub fn at_rest(value: f64) -> Self {
+        Reference { target: value, transition: None, rest: value }
+    }
+
+    pub fn target(&self) -> f64 {
+        self.target
+    }
+
+    pub fn evaluate(&self, t: f64) -> Derivatives {
+        match &self.transition {
+            Some(tr) => tr.evaluate(t),
+            None => [self.rest, 0.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// A new target at t starts a transition from the current reference state.
+    pub fn retarget(&mut self, t: f64, target: f64, duration: f64) -> bool {
+        let from = self.evaluate(t);
+        match Transition::new(t, duration, &from, target) {
+            Some(tr) => {
+                self.transition = Some(tr);
+                self.target = target;
+                self.rest = target;
+                true
+            }
+            None => false,
+        }
+    }
+
+    pub fn write(&self, w: &mut fmu::StateWriter) {
+        w.f64(self.target);
+        w.f64(self.rest);
+        w.bool(self.transition.is_some());
+        let tr = self.transition.unwrap_or(Transition { start: 0.0, duration: 1.0, coefficients: [0.0; 10] });
+        w.f64(tr.start);
+        w.f64(tr.duration);
+        w.f64s(&tr.coefficients);
+    }
+
+    pub fn read(r: &mut fmu::StateReader) -> Result<Self, fmu::StateError> {
+        let target = r.f64()?;
+        let rest = r.f64()?;
+        let active = r.bool()?;
+        let mut tr = Transition { start: r.f64()?, duration: r.f64()?, coefficients: [0.0; 10] };
+        r.f64s(&mut tr.coefficients)?;
+        if !(tr.duration > 0.0) {
+            return Err(fmu::StateError::Mismatch("transition duration"));
+        }
+        Ok(Reference { target, rest, transition: active.then_some(tr) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rest_to_rest_is_the_papers_degree_9_polynomial() {
+        let tr = Transition::new(0.0, 1.0, &[0.0; 5], 1.0).unwrap();
+        let expected = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
+        for (c, e) in tr.coefficients.iter().zip(expected) {
+            assert!((c - e).abs() < 1e-9, "{c} vs {e}");
+        }
+    }
+
+    #[test]
+    fn peak_factors_match_the_polynomial() {
+        let tr = Transition::new(0.0, 1.0, &[0.0; 5], 1.0).unwrap();
+        let (mut v, mut a) = (0.0f64, 0.0f64);
+        for i in 0..=10000 {
+            let d = tr.evaluate(i as f64 / 10000.0);
+            v = v.max(d[1].abs());
+            a = a.max(d[2].abs());
+        }
+        assert!((v - PEAK_SPEED_FACTOR).abs() < 1e-9);
+        assert!((a - PEAK_ACCELERATION_FACTOR).abs() < 1e-6, "{a}");
+        // The design note: 2 m in 8 s peaks at 0.62 m/s and 0.29 m/s².
+        assert!((2.0 / 8.0 * v - 0.615).abs() < 1e-3 && (2.0 / 64.0 * a - 0.293).abs() < 1e-3);
+    }
+
+    #[test]
+    fn retargeting_mid_move_keeps_four_derivatives_continuous() {
+        let mut r = Reference::at_rest(0.0);
+        r.retarget(0.0, 2.0, 8.0);
+        let before = r.evaluate(3.0);
+        r.retarget(3.0, -1.0, 5.0);
+        let after = r.evaluate(3.0);
+        for k in 0..5 {
+            assert!((before[k] - after[k]).abs() < 1e-9 * (1.0 + before[k].abs()), "derivative {k}");
+        }
+        let end = r.evaluate(8.0);
+        assert!((end[0] + 1.0).abs() < 1e-12 && end[1..].iter().all(|d| *d == 0.0));
+    }
+}
