@@ -3,75 +3,11 @@
 
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiStatus;
+use fmu_tests::paper::{paper_state_space, P, NOMINAL};
 use fmu_tests::{import, Sim, PLANT_STATE};
 use nalgebra::{SMatrix, SVector};
 
-type Mat8 = SMatrix<f64, 8, 8>;
 type Vec8 = SVector<f64, 8>;
-
-/// Nominal parameters (design note §5), written here again rather than taken from the
-/// plant's code.
-struct P {
-    m_t: f64,
-    j_mt: f64,
-    k_gt: f64,
-    j_mc: f64,
-    k_gc: f64,
-    m_l: f64,
-    j_lx: f64,
-    s_l: f64,
-    l: f64,
-    d_t: f64,
-    d_c: f64,
-    g: f64,
-}
-
-const NOMINAL: P = P {
-    m_t: 1500.0,
-    j_mt: 0.02,
-    k_gt: 150.0,
-    j_mc: 0.002,
-    k_gc: 628.0,
-    m_l: 930.0,
-    j_lx: 250.0,
-    s_l: 0.6,
-    l: 4.85,
-    d_t: 500.0,
-    d_c: 1000.0,
-    g: 9.81,
-};
-
-/// ẋ = A x + B u of the paper's (1)–(7), x = [q, q̇], u = [F_MT, F_MC].
-fn paper_state_space(p: &P) -> (Mat8, SMatrix<f64, 8, 2>) {
-    let (m, l, s, g) = (p.m_l, p.l, p.s_l, p.g);
-    let m11 = p.m_t + p.j_mt * p.k_gt * p.k_gt + m;
-    #[rustfmt::skip]
-    let mm = SMatrix::<f64, 4, 4>::new(
-        m11,   m * l,     m,                          m * s,
-        m * l, m * l * l, m * l,                      m * l * s,
-        m,     m * l,     m + p.j_mc * p.k_gc * p.k_gc, m * s,
-        m * s, m * l * s, m * s,                      m * s * s + p.j_lx,
-    );
-    let d = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::<f64, 4>::new(p.d_t, 0.0, p.d_c, 0.0));
-    #[rustfmt::skip]
-    let k = SMatrix::<f64, 4, 4>::new(
-        0.0, 0.0,       0.0,   0.0,
-        0.0, m * l * g, 0.0,   0.0,
-        0.0, 0.0,       0.0,   m * g,
-        0.0, 0.0,       m * g, m * s * g,
-    );
-    let mut fu = SMatrix::<f64, 4, 2>::zeros();
-    fu[(0, 0)] = 1.0;
-    fu[(2, 1)] = 1.0;
-    let minv = mm.try_inverse().unwrap();
-    let mut a = Mat8::zeros();
-    a.fixed_view_mut::<4, 4>(0, 4).copy_from(&SMatrix::<f64, 4, 4>::identity());
-    a.fixed_view_mut::<4, 4>(4, 0).copy_from(&(-minv * k));
-    a.fixed_view_mut::<4, 4>(4, 4).copy_from(&(-minv * d));
-    let mut b = SMatrix::<f64, 8, 2>::zeros();
-    b.fixed_view_mut::<4, 2>(4, 0).copy_from(&(minv * fu));
-    (a, b)
-}
 
 const FRICTIONLESS: [(&str, bool); 1] = [("friction_enabled", false)];
 const INITIAL: [&str; 8] = ["y_T_0", "phi_R_0", "b_C_0", "phi_L_0", "v_T_0", "omega_R_0", "v_C_0", "omega_L_0"];
