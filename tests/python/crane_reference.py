@@ -97,3 +97,32 @@ def paper_state_space(par):
     A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K, -Minv @ D]])
     B = np.vstack([np.zeros((4, 2)), Minv @ Fu])
     return A, B
+
+
+def design_models(par):
+    """The paper's decentralised design models, in the controller's feedback states:
+    y-axis (8)-(11) in x_y = [y_T, y_L, y_T', y_L'] with y_L = y_T + (l_R0 + s_L) phi_R,
+    b-axis (13)-(14) in x_b = [b_C, phi_L, b_C', phi_L']."""
+    M, D, K, Fu = paper_linear(par)
+
+    def reduce(J, f):
+        Mq, Dq, Kq = J.T @ M @ J, J.T @ D @ J, J.T @ K @ J
+        A = np.block([[np.zeros((2, 2)), np.eye(2)], [-np.linalg.solve(Mq, Kq), -np.linalg.solve(Mq, Dq)]])
+        B = np.concatenate([np.zeros(2), np.linalg.solve(Mq, J.T @ f)])
+        return A, B
+
+    Ay, By = reduce(np.array([[1, 0], [0, 1], [0, 0], [0, 1.0]]), Fu[:, 0])
+    T2 = np.array([[1, 0], [1, par["l_R0"] + par["s_L"]]])
+    T = np.block([[T2, np.zeros((2, 2))], [np.zeros((2, 2)), T2]])
+    Ay, By = T @ Ay @ np.linalg.inv(T), T @ By
+    Ab, Bb = reduce(np.array([[0, 0], [0, 0], [1, 0], [0, 1.0]]), Fu[:, 1])
+    return (Ay, By), (Ab, Bb)
+
+
+def full_feedback(par, k_y, k_b):
+    """K_FB of (23): both decentralised laws on the full state [q, q']."""
+    lever = par["l_R0"] + par["s_L"]
+    K = np.zeros((2, 8))
+    K[0, 0], K[0, 1], K[0, 4], K[0, 5] = k_y[0] + k_y[1], k_y[1] * lever, k_y[2] + k_y[3], k_y[3] * lever
+    K[1, 2], K[1, 3], K[1, 6], K[1, 7] = k_b
+    return K

@@ -12,7 +12,8 @@ from lxml import etree
 
 from conftest import ROOT, dist_fmu
 
-MODELS = {"CranePlant": ("package-plant", "libcrane_plant.so")}
+MODELS = {"CranePlant": ("package-plant", "libcrane_plant.so"),
+          "CraneController": ("package-controller", "libcrane_controller.so")}
 XSD = pathlib.Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
 
 

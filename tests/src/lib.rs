@@ -2,6 +2,8 @@
 //! crate (an importer written independently of this project) and drive it by variable
 //! name, with value references looked up in the modelDescription.xml it ships.
 
+pub mod counting_alloc;
+
 use std::collections::HashMap;
 use std::path::PathBuf;
 

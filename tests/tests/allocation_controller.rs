@@ -1,0 +1,62 @@
+//! fmi2DoStep of the controller, called in-process through its exported C function,
+//! allocates nothing per step (all parts on: central feedforward, friction feedforward,
+//! observers, a trajectory in progress, saturation).
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use crane_controller::fmi2_exports::*;
+use crane_controller::variables as v;
+use fmu::types::*;
+use fmu_tests::counting_alloc::{allocations_in, CountingAllocator};
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+#[test]
+fn a_controller_step_allocates_nothing() {
+    let callbacks = fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    };
+    let name = CString::new("alloc").unwrap();
+    let guid = CString::new(fmu::guid::<crane_controller::CraneController>()).unwrap();
+    unsafe {
+        let c = fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), null(), &callbacks, 0, 0);
+        assert!(!c.is_null());
+        assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
+        let targets = [v::Y_L_TARGET, v::PHI_L_TARGET];
+        assert_eq!(fmi2SetReal(c, targets.as_ptr(), 2, [2.0, 0.1].as_ptr()), fmi2OK);
+        let inputs = [v::Y_T, v::PHI_R, v::B_C, v::PHI_L, v::V_T, v::OMEGA_R, v::V_C, v::OMEGA_L, v::M_L, v::L_R0];
+        let outputs = [v::TAU_MT, v::TAU_MC, v::Y_L_REF, v::PHI_L_REF, v::F_FT_HAT, v::F_FC_HAT];
+        let mut out = [0.0; 6];
+        let mut t = 0.0;
+        // Warm up (the first steps start the transitions), then count.
+        for _ in 0..10 {
+            assert_eq!(fmi2DoStep(c, t, 1e-3, 1), fmi2OK);
+            t += 1e-3;
+        }
+        let mut k = 0usize;
+        let n = allocations_in(|| {
+            for _ in 0..2000 {
+                let x = 0.01 * ((k as f64) * 0.01).sin();
+                let meas = [x, 0.1 * x, -x, 0.5 * x, x, x, -x, x, 1000.0 + x, 4.0 + x];
+                assert_eq!(fmi2SetReal(c, inputs.as_ptr(), inputs.len(), meas.as_ptr()), fmi2OK);
+                assert_eq!(fmi2DoStep(c, t, 1e-3, 1), fmi2OK);
+                assert_eq!(fmi2GetReal(c, outputs.as_ptr(), outputs.len(), out.as_mut_ptr()), fmi2OK);
+                t += 1e-3;
+                k += 1;
+            }
+        });
+        assert!(out.iter().all(|x| x.is_finite()) && out[0] != 0.0);
+        assert_eq!(n, 0, "{n} heap allocations in 2000 controller steps");
+        fmi2FreeInstance(c);
+    }
+    // The counter works: an allocation is seen.
+    assert_eq!(allocations_in(|| drop(vec![1u8; 16])), 1);
+}
