@@ -193,3 +193,66 @@ pub fn rightmost_pole(a: &Mat8) -> Complex<f64> {
 pub fn rightmost_pole4(a: &Mat4) -> Complex<f64> {
     rightmost(a.complex_eigenvalues().iter().copied())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOMINAL: ModelParameters = ModelParameters {
+        m_T: 1500.0,
+        J_MT: 0.02,
+        k_GT: 150.0,
+        J_MC: 0.002,
+        k_GC: 628.0,
+        J_Lx: 250.0,
+        s_L: 0.6,
+        d_T: 500.0,
+        d_C: 1000.0,
+        g: 9.81,
+    };
+
+    fn tuning(state: [f64; 4], force: f64, alpha: f64) -> AxisTuning {
+        AxisTuning { bryson: Bryson { state, force }, alpha }
+    }
+
+    #[test]
+    fn the_b_axis_is_open_loop_unstable_as_the_design_note_says() {
+        let pole = rightmost_pole4(&NOMINAL.b_axis(930.0).unwrap().a);
+        assert!(pole.re > 3.0 && pole.re < 6.0, "{pole}");
+    }
+
+    #[test]
+    fn lqr_places_every_design_model_pole_left_of_minus_alpha_with_a_small_residual() {
+        let y = tuning([0.751, 1.205, 1.104, 0.415], 3000.0, 0.5);
+        let b = tuning([0.0618, 0.7118, 0.0401, 9.2184], 4309.0, 0.5);
+        for m in [400.0, 930.0, 2000.0] {
+            for l in [2.0, 4.85, 8.0] {
+                let op = OperatingPoint { l_R0: l, m_L: m };
+                for (model, t) in [(NOMINAL.y_axis(&op).unwrap(), y), (NOMINAL.b_axis(m).unwrap(), b)] {
+                    let k = lqr(&model, &t).unwrap();
+                    let closed = model.a - model.b * k.transpose();
+                    let pole = rightmost_pole4(&closed);
+                    assert!(pole.re < -t.alpha, "{op:?}: {pole}");
+                    // The residual of the CARE actually solved.
+                    let q = Mat4::from_diagonal(&Vector4::from_iterator(t.bryson.state.iter().map(|x| 1.0 / (x * x))));
+                    let r = 1.0 / (t.bryson.force * t.bryson.force);
+                    let g = model.b * model.b.transpose() / r;
+                    let aa = model.a + Mat4::identity() * t.alpha;
+                    let p = care::solve(&aa, &g, &q).unwrap();
+                    assert!(care::residual(&aa, &g, &q, &p) < 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_y_design_model_is_a_physical_pendulum_of_length_l_plus_s() {
+        // At rest with the trolley held, the load swings with ω² = m g (l+s) / (m (l+s)² + J).
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        let r = NOMINAL.y_reduced(&op);
+        let lever = op.l_R0 + NOMINAL.s_L;
+        let w2 = r.k[(1, 1)] / r.m[(1, 1)];
+        let expected = op.m_L * NOMINAL.g * lever / (op.m_L * lever * lever + NOMINAL.J_Lx);
+        assert!((w2 - expected).abs() < 1e-12 * expected);
+    }
+}
