@@ -129,6 +129,7 @@ impl CranePlant {
         v.set_real(V_C, qd[dynamics::B_C]);
         v.set_real(OMEGA_L, qd[dynamics::PHI_L]);
         v.set_real(Y_L, self.crane.p.load_position(q));
+        v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
         v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
         v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
         let (f_ft, f_fc) = self.crane.friction(qd);

@@ -19,6 +19,7 @@ fmu::variables! {
     V_C = Variable::real("v_C", "m/s", "Carriage velocity db_C/dt").output();
     OMEGA_L = Variable::real("omega_L", "rad/s", "Load angular velocity dphi_L/dt").output();
     Y_L = Variable::real("y_L", "m", "Horizontal position of the load's centre of gravity, y_T + l_R0 sin(phi_R) + b_C cos(phi_L) + s_L sin(phi_L) (exact, not quantised)").output();
+    PHI_L_EXACT = Variable::real("phi_L_exact", "rad", "Absolute load angle phi_L, exact (not quantised): for evaluating tracking, not for feedback").output();
     M_L_MEAS = Variable::real("m_L_meas", "kg", "Measured load mass, m_L*(1 + m_L_meas_error)").output();
     L_R0_MEAS = Variable::real("l_R0_meas", "m", "Measured rope length, l_R0*(1 + l_R0_meas_error)").output();
     F_FT = Variable::real("F_FT", "N", "Friction force acting on the trolley drive (the plant's true friction)").output();

@@ -1,0 +1,198 @@
+//! The coupled run: plant and controller through FMI, the controller first in each step
+//! (Gauss–Seidel: its torque from the measurements at t acts on the plant over [t, t + h]).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::CoSimulation;
+
+use crate::scenario::{mismatch_settings, Scenario, Value, Variant, MISMATCH_FACTORS};
+use crate::sim::{import_fmu, Sim, VarType};
+
+/// The plant measurements the controller reads, by the same names on both sides.
+pub const MEASUREMENTS: [&str; 8] = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+
+/// Columns recorded at every communication point (before the step).
+pub const COLUMNS: [&str; 14] = [
+    "t", "y_L", "y_L_ref", "e_y", "phi_L", "phi_L_ref", "e_phi", "y_T", "phi_R", "b_C", "tau_MT", "tau_MC", "F_FT_hat", "F_FC_hat",
+];
+
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    pub rows: Vec<[f64; 14]>,
+}
+
+impl Trace {
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let i = COLUMNS.iter().position(|c| *c == name).expect("known column");
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+}
+
+pub struct Fmus {
+    pub plant: Fmi2Import,
+    pub controller: Fmi2Import,
+}
+
+impl Fmus {
+    pub fn load(dist: &Path) -> Result<Fmus, String> {
+        Ok(Fmus {
+            plant: import_fmu(&dist.join("CranePlant.fmu"))?,
+            controller: import_fmu(&dist.join("CraneController.fmu"))?,
+        })
+    }
+}
+
+fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    // Edit distance, for "did you mean".
+    fn distance(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut prev = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let cur = row[j + 1];
+                row[j + 1] = (prev + (ca != *cb) as usize).min(row[j] + 1).min(cur + 1);
+                prev = cur;
+            }
+        }
+        row[b.len()]
+    }
+    candidates.map(|c| (distance(name, c), c)).filter(|(d, _)| *d <= 3).min().map(|(_, c)| c)
+}
+
+/// Sets scenario values on an instance, checking names and types.
+pub fn apply(sim: &mut Sim, which: &str, values: &BTreeMap<String, Value>, names: &[String]) -> Result<(), String> {
+    for (name, value) in values {
+        let Some(kind) = sim.has(name) else {
+            let hint = closest(name, names.iter().map(String::as_str)).map(|c| format!(" (did you mean {c}?)")).unwrap_or_default();
+            return Err(format!("unknown {which} variable '{name}'{hint}"));
+        };
+        let ok = match (kind, value) {
+            (VarType::Real, Value::Real(x)) => sim.try_set(name, *x),
+            (VarType::Real, Value::Int(i)) => sim.try_set(name, *i as f64),
+            (VarType::Integer, Value::Int(i)) => {
+                sim.set_integer(name, *i as i32);
+                true
+            }
+            (VarType::Boolean, Value::Bool(b)) => {
+                sim.set_bool(name, *b);
+                true
+            }
+            _ => return Err(format!("{which} variable '{name}' is a {kind:?}; the scenario gives {value:?}")),
+        };
+        if !ok {
+            return Err(format!("the {which} refused {name} = {value:?} (out of range?)"));
+        }
+    }
+    Ok(())
+}
+
+/// Operating point of a run, overriding the scenario's plant m_L and l_R0 (for sweeps).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct OperatingPoint {
+    pub m_L: f64,
+    pub l_R0: f64,
+}
+
+fn variable_names(import: &Fmi2Import) -> Vec<String> {
+    use fmi::traits::FmiImport;
+    import.model_description().get_model_variables().map(|v| v.name.clone()).collect()
+}
+
+/// The plant values of a run: scenario, case, operating point, then the mismatch.
+fn plant_values(
+    fmus: &Fmus,
+    scenario: &Scenario,
+    case_plant: &BTreeMap<String, Value>,
+    variant: Variant,
+    op: Option<OperatingPoint>,
+) -> BTreeMap<String, Value> {
+    use fmi::traits::FmiImport;
+    let mut values = scenario.plant.clone();
+    values.extend(case_plant.clone());
+    if let Some(op) = op {
+        values.insert("m_L".into(), Value::Real(op.m_L));
+        values.insert("l_R0".into(), Value::Real(op.l_R0));
+    }
+    if variant == Variant::Mismatch {
+        let md = fmus.plant.model_description();
+        for &(name, factor) in MISMATCH_FACTORS {
+            let base = match values.get(name) {
+                Some(Value::Real(x)) => *x,
+                Some(Value::Int(i)) => *i as f64,
+                _ => md
+                    .model_variable_by_name(name)
+                    .ok()
+                    .and_then(|v| match &v.elem {
+                        fmi::schema::fmi2::ScalarVariableElement::Real(r) => r.start,
+                        _ => None,
+                    })
+                    .unwrap_or(f64::NAN),
+            };
+            values.insert(name.into(), Value::Real(base * factor));
+        }
+        for (name, x) in mismatch_settings() {
+            values.insert(name.into(), Value::Real(x));
+        }
+    }
+    values
+}
+
+/// Runs one closed loop.
+pub fn run(fmus: &Fmus, scenario: &Scenario, case: Option<&crate::scenario::Case>, variant: Variant, op: Option<OperatingPoint>) -> Result<Trace, String> {
+    let empty = BTreeMap::new();
+    let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
+    let mut plant = Sim::new(&fmus.plant, "plant")?;
+    let mut ctrl = Sim::new(&fmus.controller, "controller")?;
+    let plant_names = variable_names(&fmus.plant);
+    let ctrl_names = variable_names(&fmus.controller);
+    apply(&mut plant, "plant", &plant_values(fmus, scenario, case_plant, variant, op), &plant_names)?;
+    plant.start().map_err(|e| format!("plant: {e}"))?;
+    let mut controller_values = scenario.controller.clone();
+    controller_values.extend(case_ctrl.clone());
+    apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
+    let m_l = plant.get("m_L_meas");
+    let l_r0 = plant.get("l_R0_meas");
+    let meas = plant.get_many(&MEASUREMENTS);
+    for (n, v) in MEASUREMENTS.iter().zip(&meas) {
+        ctrl.set(n, *v);
+    }
+    ctrl.set("m_L", m_l);
+    ctrl.set("l_R0", l_r0);
+    ctrl.start().map_err(|e| format!("controller: {e} (see the FMU log for the reason)"))?;
+
+    let h = scenario.step;
+    let n = (scenario.duration / h).round() as usize;
+    let mut targets: Vec<_> = scenario.targets.clone();
+    targets.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut next = 0;
+    let mut trace = Trace { rows: Vec::with_capacity(n) };
+    for k in 0..n {
+        let t = k as f64 * h;
+        while next < targets.len() && targets[next].t <= t + 1e-9 {
+            if let Some(y) = targets[next].y_L {
+                ctrl.set("y_L_target", y);
+            }
+            if let Some(phi) = targets[next].phi_L_deg {
+                ctrl.set("phi_L_target", phi.to_radians());
+            }
+            next += 1;
+        }
+        let meas = plant.get_many(&MEASUREMENTS);
+        for (name, v) in MEASUREMENTS.iter().zip(&meas) {
+            ctrl.set(name, *v);
+        }
+        ctrl.instance.do_step(t, h, true).map_err(|e| format!("controller fmi2DoStep at t = {t}: {e}"))?;
+        let c = ctrl.get_many(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"]);
+        plant.set("tau_MT", c[0]);
+        plant.set("tau_MC", c[1]);
+        let p = plant.get_many(&["y_L", "phi_L_exact", "y_T", "phi_R", "b_C"]);
+        trace.rows.push([t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]);
+        plant.instance.do_step(t, h, true).map_err(|e| format!("plant fmi2DoStep at t = {t}: {e}"))?;
+    }
+    Ok(trace)
+}

@@ -1,0 +1,160 @@
+//! `cosim`: co-simulates the packaged CranePlant and CraneController FMUs.
+//!
+//! ```text
+//! cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR]   (default: fig8)
+//! cosim --list
+//! ```
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use runner::scenario::{self, Scenario};
+use runner::RunSummary;
+
+struct Args {
+    scenarios: Vec<String>,
+    out: PathBuf,
+    dist: PathBuf,
+    scenario_dir: PathBuf,
+    list: bool,
+}
+
+fn usage() -> ! {
+    eprintln!("usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] | cosim --list");
+    std::process::exit(2);
+}
+
+fn parse() -> Args {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut a = Args { scenarios: Vec::new(), out: PathBuf::from("out"), dist: root.join("dist"), scenario_dir: root.join("scenarios"), list: false };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--out" => a.out = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
+            "--dist" => a.dist = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
+            "--scenarios" => a.scenario_dir = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
+            "--list" => a.list = true,
+            "-h" | "--help" => usage(),
+            s if s.starts_with('-') => {
+                eprintln!("cosim: unknown option {s}");
+                usage()
+            }
+            s => a.scenarios.push(s.to_string()),
+        }
+    }
+    if a.scenarios.is_empty() {
+        a.scenarios.push("fig8".into());
+    }
+    a
+}
+
+fn fmt_opt(x: Option<f64>, scale: f64, digits: usize) -> String {
+    x.map_or("-".into(), |v| format!("{:.*}", digits, v * scale))
+}
+
+fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
+    println!(
+        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}",
+        "run", "yL max", "yL ss", "phiL max", "phiL ss", "tauT pk", "tauC pk", "sway"
+    );
+    println!("{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}", "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)");
+    for r in runs {
+        let m = &r.metrics;
+        let mut label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);
+        if let (Some(ml), Some(l)) = (r.m_L, r.l_R0) {
+            label = format!("{label} m={ml:.0} l={l:.1}");
+        }
+        println!(
+            "{:<34} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>8.4}",
+            label,
+            m.y_L_max_error * 1e3,
+            m.y_L_steady_error * 1e3,
+            m.phi_L_max_error_deg,
+            m.phi_L_steady_error_deg,
+            m.tau_MT_peak,
+            m.tau_MC_peak,
+            m.residual_sway_deg
+        );
+    }
+    for s in scenarios {
+        let p = &s.paper;
+        if p.y_L_max_error_m.is_some() || p.phi_L_max_error_deg.is_some() || p.phi_L_steady_error_deg.is_some() {
+            println!(
+                "{:<34} {:>9} {:>9} {:>9} {:>9}   {}",
+                format!("{} paper (real crane)", s.name),
+                fmt_opt(p.y_L_max_error_m, 1e3, 0),
+                fmt_opt(p.y_L_steady_error_m, 1e3, 0),
+                fmt_opt(p.phi_L_max_error_deg, 1.0, 1),
+                fmt_opt(p.phi_L_steady_error_deg, 1.0, 1),
+                p.note.as_deref().unwrap_or("")
+            );
+        }
+    }
+    let find = |name: &str| runs.iter().find(|r| r.scenario == name && r.variant == "mismatch");
+    if let (Some(f7), Some(f8)) = (find("fig7"), find("fig8")) {
+        println!(
+            "phi_L max error fig7 / fig8 (mismatch): {:.1} (paper: about 4)",
+            f7.metrics.phi_L_max_error_deg / f8.metrics.phi_L_max_error_deg
+        );
+    }
+}
+
+fn main() {
+    let args = parse();
+    let available = match scenario::available(&args.scenario_dir) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("cosim: {e}");
+            std::process::exit(1);
+        }
+    };
+    if args.list {
+        for (name, path) in &available {
+            match scenario::load(path) {
+                Ok(s) => println!("{name:<20} {}", s.description),
+                Err(e) => println!("{name:<20} INVALID: {e}"),
+            }
+        }
+        return;
+    }
+    let mut loaded = Vec::new();
+    for name in &args.scenarios {
+        match scenario::find(&args.scenario_dir, name) {
+            Ok(s) => loaded.push(s),
+            Err(e) => {
+                eprintln!("cosim: {e}");
+                std::process::exit(2);
+            }
+        }
+    }
+    let tty = std::io::stderr().is_terminal();
+    let progress = move |done: usize, total: usize| {
+        if tty {
+            eprint!("\rsweep: {done}/{total} operating points");
+            if done == total {
+                eprintln!();
+            }
+        } else if done == total || done % 5 == 0 {
+            eprintln!("sweep: {done}/{total} operating points");
+        }
+    };
+    let mut runs = Vec::new();
+    for s in &loaded {
+        eprintln!("cosim: running {} ({})", s.name, s.description);
+        match runner::run_scenario(&args.dist, &args.scenario_dir, s, &args.out, &progress) {
+            Ok(r) => runs.extend(r),
+            Err(e) => {
+                eprintln!("cosim: {e}");
+                std::process::exit(1);
+            }
+        }
+    }
+    print_table(&runs, &loaded);
+    let summary = args.out.join("summary.json");
+    let json = serde_json::to_string_pretty(&runs).expect("summaries serialise");
+    if let Err(e) = std::fs::write(&summary, json) {
+        eprintln!("cosim: writing {}: {e}", summary.display());
+        std::process::exit(1);
+    }
+    eprintln!("cosim: wrote CSV and SVG per run and {} in {}", summary.display(), args.out.display());
+}

@@ -1,0 +1,180 @@
+//! Scenarios are data: one TOML file each in `scenarios/`. Unknown keys are errors, and
+//! parameter names are checked against the FMUs' model descriptions before a run.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// A value for an FMU variable: Real, Integer or Boolean by its TOML type.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(untagged)]
+pub enum Value {
+    Bool(bool),
+    Int(i64),
+    Real(f64),
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    /// Time of the change (s).
+    pub t: f64,
+    /// Target load position (m); unchanged if absent.
+    pub y_L: Option<f64>,
+    /// Target load angle (deg); unchanged if absent.
+    pub phi_L_deg: Option<f64>,
+}
+
+/// A variation of the scenario, e.g. with and without observer.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    #[serde(default)]
+    pub plant: BTreeMap<String, Value>,
+    #[serde(default)]
+    pub controller: BTreeMap<String, Value>,
+}
+
+/// The paper's measured figures for the table (seed §8), where it gives them.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PaperFigures {
+    pub y_L_max_error_m: Option<f64>,
+    pub y_L_steady_error_m: Option<f64>,
+    pub phi_L_max_error_deg: Option<f64>,
+    pub phi_L_steady_error_deg: Option<f64>,
+    pub note: Option<String>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// A closed-loop co-simulation of plant and controller.
+    #[default]
+    Trajectory,
+    /// The controller's scheduled gains over the operating range (seed Fig. 3).
+    Gains,
+    /// A trajectory scenario repeated over a grid of operating points.
+    Sweep,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    #[serde(default)]
+    pub kind: Kind,
+    /// Simulated time (s).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Communication step (s), the controller period by default.
+    #[serde(default = "default_step")]
+    pub step: f64,
+    /// Run the nominal and/or the mismatch variant.
+    #[serde(default = "default_variants")]
+    pub variants: Vec<Variant>,
+    #[serde(default)]
+    pub plant: BTreeMap<String, Value>,
+    #[serde(default)]
+    pub controller: BTreeMap<String, Value>,
+    #[serde(default)]
+    pub targets: Vec<Target>,
+    #[serde(default)]
+    pub cases: Vec<Case>,
+    #[serde(default)]
+    pub paper: PaperFigures,
+    /// For `kind = "sweep"`: the scenario swept and the grid.
+    pub base: Option<String>,
+    #[serde(default)]
+    pub sweep_m_L: Vec<f64>,
+    #[serde(default)]
+    pub sweep_l_R0: Vec<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// The plant is exactly the controller's model (nominal parameters).
+    Nominal,
+    /// The plant differs as on a real crane (see `MISMATCH`).
+    Mismatch,
+}
+
+impl Variant {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Nominal => "nominal",
+            Variant::Mismatch => "mismatch",
+        }
+    }
+}
+
+fn default_duration() -> f64 {
+    30.0
+}
+fn default_step() -> f64 {
+    1e-3
+}
+fn default_variants() -> Vec<Variant> {
+    vec![Variant::Nominal, Variant::Mismatch]
+}
+
+/// How the mismatch plant differs from the controller's model (issue: friction 1.5×
+/// Coulomb, static and Stribeck velocity; J_Lx +10 %; s_L +5 %; measured m_L +3 %; encoders
+/// 0.1 mm and 0.01°). Factors apply to the plant's value for the run.
+pub const MISMATCH_FACTORS: &[(&str, f64)] = &[
+    ("F_coulomb_T", 1.5),
+    ("F_static_T", 1.5),
+    ("v_stribeck_T", 1.5),
+    ("F_coulomb_C", 1.5),
+    ("F_static_C", 1.5),
+    ("v_stribeck_C", 1.5),
+    ("J_Lx", 1.10),
+    ("s_L", 1.05),
+];
+
+/// Plant values the mismatch variant sets outright.
+pub fn mismatch_settings() -> [(&'static str, f64); 3] {
+    [("m_L_meas_error", 0.03), ("encoder_resolution_position", 1e-4), ("encoder_resolution_angle", 0.01f64.to_radians())]
+}
+
+pub fn load(path: &Path) -> Result<Scenario, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if s.step <= 0.0 || s.duration <= 0.0 {
+        return Err(format!("{}: duration and step must be positive", path.display()));
+    }
+    if s.kind == Kind::Sweep && (s.base.is_none() || s.sweep_m_L.is_empty() || s.sweep_l_R0.is_empty()) {
+        return Err(format!("{}: a sweep needs base, sweep_m_L and sweep_l_R0", path.display()));
+    }
+    Ok(s)
+}
+
+/// Scenario files in a folder, by name.
+pub fn available(dir: &Path) -> Result<BTreeMap<String, PathBuf>, String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read the scenario folder {}: {e}", dir.display()))?;
+    let mut out = BTreeMap::new();
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            if let Some(stem) = p.file_stem().and_then(|s| s.to_str()) {
+                out.insert(stem.to_string(), p);
+            }
+        }
+    }
+    Ok(out)
+}
+
+pub fn find(dir: &Path, name: &str) -> Result<Scenario, String> {
+    let all = available(dir)?;
+    match all.get(name) {
+        Some(p) => load(p),
+        None => Err(format!(
+            "unknown scenario '{name}'; available: {}",
+            all.keys().cloned().collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
