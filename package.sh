@@ -5,8 +5,9 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
-cargo build --release --locked -p plant -p controller --features plant/packaging,controller/packaging
+cargo build --release --locked -p plant -p controller -p runner --features plant/packaging,controller/packaging
 mkdir -p dist
 target/release/package-plant target/release/libcrane_plant.so dist/CranePlant.fmu
 target/release/package-controller target/release/libcrane_controller.so dist/CraneController.fmu
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu"
+target/release/cosim --osp dist/OspSystemStructure.xml
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml"

@@ -95,12 +95,23 @@ pub fn plot_run(title: &str, trace: &Trace) -> String {
 
 /// Runs a trajectory scenario (every case and variant), writing CSV and SVG per run.
 pub fn run_trajectory(fmus: &Fmus, s: &Scenario, out: &Path, op: Option<OperatingPoint>, files: bool) -> Result<Vec<RunSummary>, String> {
+    run_trajectory_with(fmus, s, out, op, files, cosim::Master::GaussSeidel)
+}
+
+pub fn run_trajectory_with(
+    fmus: &Fmus,
+    s: &Scenario,
+    out: &Path,
+    op: Option<OperatingPoint>,
+    files: bool,
+    master: cosim::Master,
+) -> Result<Vec<RunSummary>, String> {
     let default_case = [scenario::Case::default()];
     let cases: &[scenario::Case] = if s.cases.is_empty() { &default_case } else { &s.cases };
     let mut out_runs = Vec::new();
     for case in cases {
         for &v in &s.variants {
-            let trace = cosim::run(fmus, s, Some(case), v, op).map_err(|e| format!("scenario {}: {e}", s.name))?;
+            let trace = cosim::run_with(fmus, s, Some(case), v, op, master).map_err(|e| format!("scenario {}: {e}", s.name))?;
             let label = run_label(s, &case.name, v);
             let (csv, plot) = if files {
                 let csv = out.join(format!("{label}.csv"));
@@ -202,7 +213,7 @@ pub fn run_sweep(dist: &Path, scenarios: &Path, s: &Scenario, progress: &(dyn Fn
         for _ in 0..threads {
             scope.spawn(|| {
                 // Each worker imports its own copy of the FMUs.
-                let fmus = match Fmus::load(dist) {
+                let fmus = match Fmus::load(dist, scenarios) {
                     Ok(f) => f,
                     Err(e) => {
                         results.lock().unwrap().push(Err(e));
@@ -230,12 +241,19 @@ pub fn run_sweep(dist: &Path, scenarios: &Path, s: &Scenario, progress: &(dyn Fn
 }
 
 /// Runs any scenario kind; returns the run summaries (empty for `gains`).
-pub fn run_scenario(dist: &Path, scenarios: &Path, s: &Scenario, out: &Path, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Vec<RunSummary>, String> {
+pub fn run_scenario(
+    dist: &Path,
+    scenarios: &Path,
+    s: &Scenario,
+    out: &Path,
+    master: cosim::Master,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<RunSummary>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     match s.kind {
-        Kind::Trajectory => run_trajectory(&Fmus::load(dist)?, s, out, None, true),
+        Kind::Trajectory => run_trajectory_with(&Fmus::load(dist, scenarios)?, s, out, None, true, master),
         Kind::Gains => {
-            run_gains(&Fmus::load(dist)?, s, out)?;
+            run_gains(&Fmus::load(dist, scenarios)?, s, out)?;
             Ok(Vec::new())
         }
         Kind::Sweep => run_sweep(dist, scenarios, s, progress),

@@ -1,8 +1,10 @@
 //! `cosim`: co-simulates the packaged CranePlant and CraneController FMUs.
 //!
 //! ```text
-//! cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR]   (default: fig8)
+//! cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master jacobi]
+//!       (default: fig8; Gauss-Seidel master)
 //! cosim --list
+//! cosim --osp FILE      writes the libcosim (OSP) system structure of the coupling
 //! ```
 
 use std::io::IsTerminal;
@@ -17,16 +19,20 @@ struct Args {
     dist: PathBuf,
     scenario_dir: PathBuf,
     list: bool,
+    osp: Option<PathBuf>,
+    master: runner::cosim::Master,
 }
 
 fn usage() -> ! {
-    eprintln!("usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] | cosim --list");
+    eprintln!("usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi]");
+    eprintln!("       cosim --list");
+    eprintln!("       cosim --osp FILE");
     std::process::exit(2);
 }
 
 fn parse() -> Args {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut a = Args { scenarios: Vec::new(), out: PathBuf::from("out"), dist: root.join("dist"), scenario_dir: root.join("scenarios"), list: false };
+    let mut a = Args { scenarios: Vec::new(), out: PathBuf::from("out"), dist: root.join("dist"), scenario_dir: root.join("scenarios"), list: false, osp: None, master: Default::default() };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
         match arg.as_str() {
@@ -34,6 +40,14 @@ fn parse() -> Args {
             "--dist" => a.dist = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
             "--scenarios" => a.scenario_dir = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
             "--list" => a.list = true,
+            "--osp" => a.osp = Some(it.next().map(PathBuf::from).unwrap_or_else(|| usage())),
+            "--master" => {
+                a.master = match it.next().as_deref() {
+                    Some("gauss-seidel") => runner::cosim::Master::GaussSeidel,
+                    Some("jacobi") => runner::cosim::Master::Jacobi,
+                    _ => usage(),
+                }
+            }
             "-h" | "--help" => usage(),
             s if s.starts_with('-') => {
                 eprintln!("cosim: unknown option {s}");
@@ -101,6 +115,13 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
 
 fn main() {
     let args = parse();
+    if let Some(path) = &args.osp {
+        if let Err(e) = std::fs::write(path, runner::cosim::osp_system_structure(1e-3)) {
+            eprintln!("cosim: writing {}: {e}", path.display());
+            std::process::exit(1);
+        }
+        return;
+    }
     let available = match scenario::available(&args.scenario_dir) {
         Ok(a) => a,
         Err(e) => {
@@ -141,7 +162,7 @@ fn main() {
     let mut runs = Vec::new();
     for s in &loaded {
         eprintln!("cosim: running {} ({})", s.name, s.description);
-        match runner::run_scenario(&args.dist, &args.scenario_dir, s, &args.out, &progress) {
+        match runner::run_scenario(&args.dist, &args.scenario_dir, s, &args.out, args.master, &progress) {
             Ok(r) => runs.extend(r),
             Err(e) => {
                 eprintln!("cosim: {e}");

@@ -122,23 +122,21 @@ fn default_variants() -> Vec<Variant> {
     vec![Variant::Nominal, Variant::Mismatch]
 }
 
-/// How the mismatch plant differs from the controller's model (issue: friction 1.5×
-/// Coulomb, static and Stribeck velocity; J_Lx +10 %; s_L +5 %; measured m_L +3 %; encoders
-/// 0.1 mm and 0.01°). Factors apply to the plant's value for the run.
-pub const MISMATCH_FACTORS: &[(&str, f64)] = &[
-    ("F_coulomb_T", 1.5),
-    ("F_static_T", 1.5),
-    ("v_stribeck_T", 1.5),
-    ("F_coulomb_C", 1.5),
-    ("F_static_C", 1.5),
-    ("v_stribeck_C", 1.5),
-    ("J_Lx", 1.10),
-    ("s_L", 1.05),
-];
+/// How the mismatch plant differs from the controller's model: `variants/mismatch.toml`
+/// beside the scenarios.
+#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Mismatch {
+    /// Multiply the plant's value for the run.
+    pub factors: BTreeMap<String, f64>,
+    /// Set the plant's value outright.
+    pub set: BTreeMap<String, f64>,
+}
 
-/// Plant values the mismatch variant sets outright.
-pub fn mismatch_settings() -> [(&'static str, f64); 3] {
-    [("m_L_meas_error", 0.03), ("encoder_resolution_position", 1e-4), ("encoder_resolution_angle", 0.01f64.to_radians())]
+pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch, String> {
+    let path = scenario_dir.join("variants").join("mismatch.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 pub fn load(path: &Path) -> Result<Scenario, String> {
