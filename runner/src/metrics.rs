@@ -60,3 +60,40 @@ pub fn compute(trace: &Trace, step: f64) -> Metrics {
         holds: windows.len(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cosim::{Trace, COLUMNS};
+
+    fn trace(refs: &[(f64, f64)], err: impl Fn(usize) -> f64) -> Trace {
+        let col = |n: &str| COLUMNS.iter().position(|c| *c == n).unwrap();
+        let rows = refs
+            .iter()
+            .enumerate()
+            .map(|(i, &(y, p))| {
+                let mut r = [0.0; 14];
+                r[col("t")] = i as f64 * 0.1;
+                r[col("y_L_ref")] = y;
+                r[col("phi_L_ref")] = p;
+                r[col("e_y")] = err(i);
+                r
+            })
+            .collect();
+        Trace { rows }
+    }
+
+    #[test]
+    fn steady_state_is_the_last_second_of_each_hold() {
+        // 0.1 s steps: hold of 2 s, a 1 s move, hold of 3 s.
+        let mut refs = vec![(0.0, 0.0); 20];
+        refs.extend((1..=10).map(|i| (i as f64 * 0.1, 0.0)));
+        refs.extend(vec![(1.0, 0.0); 30]);
+        let t = trace(&refs, |i| if i == 5 || i == 45 { 0.5 } else if i == 55 { 0.01 } else { 0.0 });
+        assert_eq!(steady_windows(&t, 0.1), vec![(10, 20), (50, 60)]);
+        let m = compute(&t, 0.1);
+        assert_eq!(m.y_L_max_error, 0.5);
+        assert_eq!(m.y_L_steady_error, 0.01, "errors early in a hold are not steady state");
+        assert_eq!(m.holds, 2);
+    }
+}
