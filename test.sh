@@ -7,5 +7,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")"
 
 scripts/setup.sh
 ./package.sh
+# The same models with the test-only panic hook, for the conformance tests (never packaged).
+cargo build --locked -p plant -p controller --features fmu/test-hooks --target-dir target/hooks
 cargo test --workspace --locked
 .venv/bin/python -m pytest tests/python -q

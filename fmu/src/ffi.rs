@@ -194,6 +194,7 @@ pub unsafe fn set_debug_logging<M: CoSimModel>(
             let mut names = Vec::with_capacity(n);
             for &p in ptrs {
                 match string(p) {
+                    Some("testPanicInNextStep") if cfg!(feature = "test-hooks") => inst.panic_in_next_step = true,
                     Some(s) => names.push(s),
                     None => return Err(inst.fail(f, "a category name is NULL or not UTF-8")),
                 }

@@ -97,6 +97,8 @@ pub struct Instance<M> {
     pub(crate) logger: Logger,
     pub(crate) guid: String,
     pub(crate) core: Core<M>,
+    /// Armed by the test-only hook: the next step panics inside the model call.
+    pub(crate) panic_in_next_step: bool,
 }
 
 fn kind_name(k: Kind) -> &'static str {
@@ -188,7 +190,7 @@ pub(crate) type Outcome = Result<Status, Status>;
 
 impl<M: CoSimModel> Instance<M> {
     pub(crate) fn new(logger: Logger) -> Self {
-        Instance { magic: INSTANCE_MAGIC, logger, guid: crate::guid::<M>(), core: Core::new() }
+        Instance { magic: INSTANCE_MAGIC, logger, guid: crate::guid::<M>(), core: Core::new(), panic_in_next_step: false }
     }
 
     /// Logs an error naming the function, enters the error state (FMI 2.0: every
@@ -348,6 +350,9 @@ impl<M: CoSimModel> Instance<M> {
             }
         }
         let ctx = Context { logger: &self.logger, time: t };
+        if self.panic_in_next_step {
+            panic!("test hook: panic inside the model step");
+        }
         if let Err(e) = self.core.model.do_step(&mut self.core.values, t, h, &ctx) {
             return Err(self.fail(f, format_args!("at t = {t}: {e}")));
         }

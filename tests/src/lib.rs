@@ -3,6 +3,7 @@
 //! name, with value references looked up in the modelDescription.xml it ships.
 
 pub mod counting_alloc;
+pub mod raw;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
