@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the build and the tests need on a fresh machine of this project's kind:
-# libclang (bindgen inside the `fmi` importer crate) and a Python venv with the FMI tools.
+# libclang (bindgen inside the `fmi` importer crate), valgrind, and a Python venv with the
+# FMI tools (fmpy, libcosimpy, fmu-manipulation-toolbox) and numpy/scipy/sympy/matplotlib.
 # Idempotent: a second run only checks.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -10,6 +11,9 @@ need_apt=()
 if ! compgen -G "/usr/lib/llvm-*/lib/libclang.so*" >/dev/null && ! compgen -G "/usr/lib/*/libclang-[0-9]*.so*" >/dev/null; then
   need_apt+=(libclang-dev)
 fi
+# valgrind for the memcheck test; nm (binutils) for the exported-symbol test.
+command -v valgrind >/dev/null 2>&1 || need_apt+=(valgrind)
+command -v nm >/dev/null 2>&1 || need_apt+=(binutils)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup: installing ${need_apt[*]} with apt-get" >&2
   export DEBIAN_FRONTEND=noninteractive

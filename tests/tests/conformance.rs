@@ -597,7 +597,7 @@ fn ten_thousand_lifecycles_keep_memory_flat() {
             lib.free(c);
             i
         };
-        let n = if model == "CranePlant" { 10_000 } else { 2_000 };
+        let n = 10_000;
         for i in 0..n / 10 {
             cycle(i);
         }
