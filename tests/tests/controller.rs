@@ -218,3 +218,38 @@ fn the_fmu_refuses_a_tuning_the_certificate_rejects() {
     assert!(s.instance.exit_initialization_mode().is_err());
     let _ = CraneController::INFO;
 }
+
+#[test]
+fn the_observer_does_not_wind_up_when_the_torque_saturates() {
+    // The carriage limit (100 N) is below the friction (120 N): the drive saturates for
+    // the whole run, the carriage is dragged back, and the observer, fed the force actually
+    // applied, still estimates the true friction.
+    let mut values = Values::from_start(cv::VARIABLES);
+    values.set_real(cv::TAU_MC_MAX, 100.0 / 628.0);
+    let mut c = CraneController::configured(&values, None).unwrap();
+    let cfg = c.config().unwrap().clone();
+    let model = cfg.model.b_axis(OP.m_L).unwrap();
+    let friction = 120.0;
+    let mut x = SVector::<f64, 4>::zeros();
+    let meas = |x: &SVector<f64, 4>| Measurement { q: [0.0, 0.0, x[0], x[1]], qd: [0.0, 0.0, x[2], x[3]], op: OP, targets: [0.0, 0.0] };
+    c.start(&meas(&x), 0.0);
+    let mut last = Default::default();
+    for k in 0..(4.0 / cfg.alpha_0 / cfg.period) as usize {
+        last = c.tick(&meas(&x), k as f64 * cfg.period, None);
+        let force = last.torque[1] * cfg.model.k_GC - friction;
+        let dt = cfg.period / 10.0;
+        for _ in 0..10 {
+            let f = |x: &SVector<f64, 4>| model.a * x + model.b * force;
+            let k1 = f(&x);
+            let k2 = f(&(x + k1 * (dt / 2.0)));
+            let k3 = f(&(x + k2 * (dt / 2.0)));
+            let k4 = f(&(x + k3 * dt));
+            x += (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
+        }
+    }
+    let out: crane_controller::TickOutput = last;
+    assert!(out.saturated[1], "the carriage drive is at its limit");
+    assert!((out.torque[1] * cfg.model.k_GC - 100.0).abs() < 1e-9);
+    println!("F_FC_hat = {:.3} N with the drive saturated (true friction {friction} N)", out.estimate[1]);
+    assert!((out.estimate[1] - friction).abs() < 0.02 * friction, "wound up to {}", out.estimate[1]);
+}
