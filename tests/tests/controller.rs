@@ -8,7 +8,7 @@ use crane_controller::{variables as cv, CraneController, Measurement};
 use fmi::fmi2::instance::Common;
 use fmu::{CoSimModel, Values};
 use fmu_tests::paper::{paper_state_space, Mat8, NOMINAL};
-use fmu_tests::{import, Sim};
+use fmu_tests::{import, new_sim};
 use nalgebra::{SMatrix, SVector};
 
 type Vec8 = SVector<f64, 8>;
@@ -188,7 +188,7 @@ fn ticks_fall_on_the_sampling_grid_whatever_the_communication_step() {
     // Through FMI: a 2.5 ms step runs the ticks at 0, 1, 2 ms; the next one 3 and 4 ms.
     let fmu = import("CraneController");
     let count = |steps: &[f64]| {
-        let mut s = Sim::new(&fmu, "ticks");
+        let mut s = new_sim(&fmu, "ticks");
         s.initialise(&[], &[]);
         s.set("y_L_target", 1.0);
         let mut refs = Vec::new();
@@ -210,7 +210,7 @@ fn ticks_fall_on_the_sampling_grid_whatever_the_communication_step() {
 #[test]
 fn the_fmu_refuses_a_tuning_the_certificate_rejects() {
     let fmu = import("CraneController");
-    let mut s = Sim::new(&fmu, "bad-tuning");
+    let mut s = new_sim(&fmu, "bad-tuning");
     s.set("bryson_phi_L", 0.5f64.to_radians());
     s.set("bryson_omega_L", 0.05);
     s.instance.setup_experiment(None, 0.0, None).unwrap();

@@ -4,7 +4,7 @@
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiStatus;
 use fmu_tests::paper::{paper_state_space, P, NOMINAL};
-use fmu_tests::{import, Sim, PLANT_STATE};
+use fmu_tests::{import, new_sim, Sim, PLANT_STATE};
 use nalgebra::{SMatrix, SVector};
 
 type Vec8 = SVector<f64, 8>;
@@ -33,7 +33,7 @@ fn linearisation_at_rest_equals_the_papers_model() {
 
     let mut worst: f64 = 0.0;
     for i in 0..8 {
-        let mut sim = Sim::new(&fmu, &format!("lin-x{i}"));
+        let mut sim = new_sim(&fmu, &format!("lin-x{i}"));
         sim.initialise(&[(INITIAL[i], eps)], &FRICTIONLESS);
         sim.step(h);
         let measured = state(&mut sim) / eps;
@@ -46,7 +46,7 @@ fn linearisation_at_rest_equals_the_papers_model() {
     }
     for (j, (input, k_g)) in [("tau_MT", NOMINAL.k_gt), ("tau_MC", NOMINAL.k_gc)].into_iter().enumerate() {
         let force = 1.0;
-        let mut sim = Sim::new(&fmu, &format!("lin-u{j}"));
+        let mut sim = new_sim(&fmu, &format!("lin-u{j}"));
         sim.initialise(&[], &FRICTIONLESS);
         sim.set(input, force / k_g);
         sim.step(h);
@@ -84,7 +84,7 @@ fn energy(p: &P, x: &Vec8) -> f64 {
 /// Largest energy deviation over a 2 s frictionless, undamped swing, relative to the energy
 /// of lifting the load by a rope length.
 fn energy_drift(fmu: &fmi::fmi2::import::Fmi2Import, max_substep: f64) -> (f64, f64) {
-    let mut sim = Sim::new(fmu, &format!("energy-{max_substep}"));
+    let mut sim = new_sim(fmu, &format!("energy-{max_substep}"));
     // Large angles, and a stroke wide enough that no end stop takes energy away: the
     // unstable b-axis carries the carriage about 7 m in these 2 s.
     sim.initialise(
@@ -130,7 +130,7 @@ fn energy_is_conserved_in_a_frictionless_undamped_swing() {
     assert!(drift_half < drift / 10.0, "{drift_half:e} vs {drift:e}");
 
     // With the drives' viscous damping, energy can only decrease.
-    let mut damped = Sim::new(&fmu, "energy-damped");
+    let mut damped = new_sim(&fmu, "energy-damped");
     damped.initialise(&[("phi_R_0", 0.3), ("phi_L_0", -0.2), ("b_C_0", 0.05), ("b_C_min", -5.0), ("b_C_max", 5.0)], &FRICTIONLESS);
     let scale = NOMINAL.m_l * NOMINAL.g * NOMINAL.l;
     let mut last = energy(&NOMINAL, &state(&mut damped));
@@ -165,7 +165,7 @@ fn a_constant_carriage_torque_settles_to_the_static_equilibrium() {
     let slowest = closed.complex_eigenvalues().iter().map(|l| l.re).fold(f64::MIN, f64::max);
     assert!(slowest < -0.3, "the test's feedback must stabilise the linear model ({slowest})");
 
-    let mut sim = Sim::new(&fmu, "equilibrium");
+    let mut sim = new_sim(&fmu, "equilibrium");
     sim.initialise(&[], &FRICTIONLESS);
     let h = 1e-3;
     let mut u = SVector::<f64, 2>::zeros();
@@ -185,7 +185,7 @@ fn a_constant_carriage_torque_settles_to_the_static_equilibrium() {
 }
 
 fn run_with_step(fmu: &fmi::fmi2::import::Fmi2Import, h: f64, every: f64, t_end: f64) -> Vec<Vec<f64>> {
-    let mut sim = Sim::new(fmu, &format!("step-{h}"));
+    let mut sim = new_sim(fmu, &format!("step-{h}"));
     sim.initialise(&[("phi_R_0", 0.05), ("phi_L_0", 0.02)], &[]);
     sim.set("tau_MT", 5.0);
     sim.set("tau_MC", 0.5);
@@ -220,7 +220,7 @@ fn communication_steps_of_1_ms_and_10_ms_agree() {
 fn two_instances_are_independent() {
     let fmu = import("CranePlant");
     let alone = |m_l: f64, name: &str| {
-        let mut s = Sim::new(&fmu, name);
+        let mut s = new_sim(&fmu, name);
         s.initialise(&[("m_L", m_l), ("phi_R_0", 0.05)], &[]);
         s.set("tau_MT", 3.0);
         s.run(1e-3, 500);
@@ -228,8 +228,8 @@ fn two_instances_are_independent() {
     };
     let a_alone = alone(930.0, "a-alone");
     let b_alone = alone(2000.0, "b-alone");
-    let mut a = Sim::new(&fmu, "a");
-    let mut b = Sim::new(&fmu, "b");
+    let mut a = new_sim(&fmu, "a");
+    let mut b = new_sim(&fmu, "b");
     a.initialise(&[("m_L", 930.0), ("phi_R_0", 0.05)], &[]);
     b.initialise(&[("m_L", 2000.0), ("phi_R_0", 0.05)], &[]);
     a.set("tau_MT", 3.0);
@@ -251,7 +251,7 @@ fn bits(v: &[f64]) -> Vec<u64> {
 #[test]
 fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
     let fmu = import("CranePlant");
-    let mut sim = Sim::new(&fmu, "state");
+    let mut sim = new_sim(&fmu, "state");
     sim.initialise(&[("phi_R_0", 0.05), ("m_L", 1200.0)], &[]);
     sim.set("tau_MT", 4.0);
     sim.run(1e-3, 700);
@@ -269,7 +269,7 @@ fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
 
     // Continue in a fresh instance from the serialized bytes (nominal parameters there:
     // the state carries m_L = 1200 kg and the input).
-    let mut fresh = Sim::new(&fmu, "state-fresh");
+    let mut fresh = new_sim(&fmu, "state-fresh");
     fresh.initialise(&[], &[]);
     let restored = fresh.instance.deserialize_fmu_state(&bytes).expect("fmi2DeSerializeFMUstate");
     assert!(!fresh.instance.set_fmu_state(&restored).is_error());
@@ -282,7 +282,7 @@ fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
 #[test]
 fn end_stops_hold_the_drives_inside_their_travel() {
     let fmu = import("CranePlant");
-    let mut sim = Sim::new(&fmu, "stops");
+    let mut sim = new_sim(&fmu, "stops");
     // The open-loop unstable b-axis drives the carriage into a stop within a second: the
     // load's weight pushes it with about m_L g phi_L = 900 N, more than its static friction.
     sim.initialise(&[("phi_L_0", 0.1)], &[]);
@@ -297,7 +297,7 @@ fn end_stops_hold_the_drives_inside_their_travel() {
     let v = sim.get("v_C");
     assert!(v == 0.0 || !sim.get_bool("end_stop_C"), "at the stop the carriage does not move ({v})");
 
-    let mut trolley = Sim::new(&fmu, "trolley-stop");
+    let mut trolley = new_sim(&fmu, "trolley-stop");
     trolley.initialise(&[("y_T_max", 0.5)], &[]);
     trolley.set("tau_MT", 20.0);
     trolley.run(1e-3, 4000);
@@ -311,7 +311,7 @@ fn end_stops_hold_the_drives_inside_their_travel() {
 #[test]
 fn encoders_quantise_and_measurements_carry_their_errors() {
     let fmu = import("CranePlant");
-    let mut sim = Sim::new(&fmu, "encoders");
+    let mut sim = new_sim(&fmu, "encoders");
     sim.initialise(
         &[
             ("encoder_resolution_position", 1e-4),
@@ -334,15 +334,15 @@ fn encoders_quantise_and_measurements_carry_their_errors() {
 #[test]
 fn bad_parameters_and_inputs_are_refused_with_a_clear_error() {
     let fmu = import("CranePlant");
-    let mut sim = Sim::new(&fmu, "refuse");
+    let mut sim = new_sim(&fmu, "refuse");
     assert!(!sim.try_set("m_L", -5.0), "negative mass");
-    let mut sim = Sim::new(&fmu, "refuse-2");
+    let mut sim = new_sim(&fmu, "refuse-2");
     assert!(!sim.try_set("l_R0", 0.0), "zero rope length");
-    let mut sim = Sim::new(&fmu, "refuse-3");
+    let mut sim = new_sim(&fmu, "refuse-3");
     sim.initialise(&[], &[]);
     assert!(!sim.try_set("tau_MT", f64::NAN), "NaN torque");
     // Relations between parameters are checked at initialisation.
-    let mut sim = Sim::new(&fmu, "refuse-4");
+    let mut sim = new_sim(&fmu, "refuse-4");
     sim.set("b_C_0", 0.5);
     sim.instance.setup_experiment(None, 0.0, None).unwrap();
     sim.instance.enter_initialization_mode().unwrap();
