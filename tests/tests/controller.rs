@@ -83,6 +83,20 @@ fn the_central_feedforward_is_exact_on_the_linear_model() {
     assert!(dy > 1e-5 && dphi > 1e-4);
 }
 
+/// Advances the b-axis design model over one period with the force held: RK4 with ten
+/// substeps, exact enough for the observer tests.
+fn hold_force(model: &crane_controller::design::AxisModel, x: &mut SVector<f64, 4>, force: f64, period: f64) {
+    let dt = period / 10.0;
+    let f = |x: &SVector<f64, 4>| model.a * x + model.b * force;
+    for _ in 0..10 {
+        let k1 = f(x);
+        let k2 = f(&(*x + k1 * (dt / 2.0)));
+        let k3 = f(&(*x + k2 * (dt / 2.0)));
+        let k4 = f(&(*x + k3 * dt));
+        *x += (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
+    }
+}
+
 #[test]
 fn the_observer_estimates_a_constant_friction_force_with_the_designed_time_constant() {
     let mut c = nominal_controller();
@@ -106,17 +120,7 @@ fn the_observer_estimates_a_constant_friction_force_with_the_designed_time_const
         let out = c.tick(&meas(&x), t, None);
         let expected = friction * (1.0 - (-alpha0 * t).exp());
         worst = worst.max((out.estimate[1] - expected).abs() / friction);
-        let force = out.torque[1] * cfg.model.k_GC - friction;
-        // Exact enough: RK4 with ten substeps of the held force.
-        let dt = period / 10.0;
-        for _ in 0..10 {
-            let f = |x: &SVector<f64, 4>| model.a * x + model.b * force;
-            let k1 = f(&x);
-            let k2 = f(&(x + k1 * (dt / 2.0)));
-            let k3 = f(&(x + k2 * (dt / 2.0)));
-            let k4 = f(&(x + k3 * dt));
-            x += (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
-        }
+        hold_force(&model, &mut x, out.torque[1] * cfg.model.k_GC - friction, period);
     }
     println!("largest deviation of F_FC_hat from F (1 - exp(-alpha_0 t)): {:.2e} of F", worst);
     assert!(worst < 0.01, "{worst}");
@@ -236,16 +240,7 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     let mut last = Default::default();
     for k in 0..(4.0 / cfg.alpha_0 / cfg.period) as usize {
         last = c.tick(&meas(&x), k as f64 * cfg.period, None);
-        let force = last.torque[1] * cfg.model.k_GC - friction;
-        let dt = cfg.period / 10.0;
-        for _ in 0..10 {
-            let f = |x: &SVector<f64, 4>| model.a * x + model.b * force;
-            let k1 = f(&x);
-            let k2 = f(&(x + k1 * (dt / 2.0)));
-            let k3 = f(&(x + k2 * (dt / 2.0)));
-            let k4 = f(&(x + k3 * dt));
-            x += (k1 + (k2 + k3) * 2.0 + k4) * (dt / 6.0);
-        }
+        hold_force(&model, &mut x, last.torque[1] * cfg.model.k_GC - friction, cfg.period);
     }
     let out: crane_controller::TickOutput = last;
     assert!(out.saturated[1], "the carriage drive is at its limit");
