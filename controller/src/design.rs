@@ -4,6 +4,7 @@
 
 use nalgebra::{Complex, Matrix2, SMatrix, Vector2, Vector4};
 
+
 use crate::care::{self, CareError, Mat4};
 
 pub type Mat8 = SMatrix<f64, 8, 8>;
@@ -99,12 +100,17 @@ impl ModelParameters {
         Some((a, b))
     }
 
-    /// y-axis design model (8)–(11): b_C = 0, φ_L = φ_R, in q_y = [y_T, φ_R].
+    /// y-axis design model (8)–(11): b_C = 0, φ_L = φ_R, in q_y = [y_T, φ_R]; J_yᵀ M J_y etc.
+    /// with J_y mapping [y_T, φ_R] to q = [y_T, φ_R, 0, φ_R], written out.
     pub fn y_reduced(&self, op: &OperatingPoint) -> ReducedModel {
-        let (mm, d, k) = self.linear(op);
-        // J_y maps [y_T, φ_R] to q = [y_T, φ_R, 0, φ_R].
-        let j = SMatrix::<f64, 4, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
-        ReducedModel { m: j.transpose() * mm * j, d: j.transpose() * d * j, k: j.transpose() * k * j }
+        let (m, l, s, g) = (op.m_L, op.l_R0, self.s_L, self.g);
+        let lever = l + s;
+        let m12 = m * lever;
+        ReducedModel {
+            m: Matrix2::new(self.m_T + self.J_MT * self.k_GT * self.k_GT + m, m12, m12, m * lever * lever + self.J_Lx),
+            d: Matrix2::new(self.d_T, 0.0, 0.0, 0.0),
+            k: Matrix2::new(0.0, 0.0, 0.0, m * g * lever),
+        }
     }
 
     /// b-axis design model (13)–(14) in q_b = [b_C, φ_L].
@@ -243,6 +249,17 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_written_out_y_model_is_the_projection_of_the_full_model() {
+        let op = OperatingPoint { l_R0: 3.7, m_L: 1234.0 };
+        let (mm, d, k) = NOMINAL.linear(&op);
+        let j = SMatrix::<f64, 4, 2>::new(1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        let r = NOMINAL.y_reduced(&op);
+        assert!((r.m - j.transpose() * mm * j).amax() < 1e-9);
+        assert!((r.d - j.transpose() * d * j).amax() < 1e-12);
+        assert!((r.k - j.transpose() * k * j).amax() < 1e-9);
     }
 
     #[test]

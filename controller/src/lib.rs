@@ -273,21 +273,23 @@ impl CraneController {
 
     /// One controller period at time t. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
-        let (Some(cfg), Some(schedule)) = (self.config.clone(), self.schedule.clone()) else {
+        // Disjoint borrows: the configuration is read while the running state changes.
+        let CraneController { config, schedule, references, observers, decay, warned_clamp, last, .. } = self;
+        let (Some(cfg), Some(schedule)) = (config.as_deref(), schedule.as_deref()) else {
             return TickOutput::default();
         };
-        for axis in 0..2 {
+        for (axis, reference) in references.iter_mut().enumerate() {
             let target = m.targets[axis];
-            if target != self.references[axis].target() {
-                let from = self.references[axis].evaluate(t)[0];
-                self.references[axis].retarget(t, target, cfg.duration(axis, target - from));
+            if target != reference.target() {
+                let from = reference.evaluate(t)[0];
+                reference.retarget(t, target, cfg.duration(axis, target - from));
             }
         }
-        let (wy, wphi) = (self.references[0].evaluate(t), self.references[1].evaluate(t));
+        let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
         let gains = schedule.gains(&m.op);
-        if gains.clamped && !self.warned_clamp {
-            self.warned_clamp = true;
+        if gains.clamped && !*warned_clamp {
+            *warned_clamp = true;
             if let Some(ctx) = ctx {
                 ctx.warn(&format!(
                     "operating point m_L = {} kg, l_R0 = {} m lies outside the gain table [{}, {}] kg x [{}, {}] m: gains of the nearest edge are used",
@@ -310,7 +312,8 @@ impl CraneController {
             [0.0, 0.0]
         };
         let observed = m.observed(&cfg.model, r.suspension_acceleration);
-        let estimate = [0, 1].map(|i| self.observers[i].estimate(&observed[i], cfg.alpha_0));
+        let observer_gains = [0, 1].map(|i| observed[i].gains(cfg.alpha_0));
+        let estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
         let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
         let u_lf = [r.force_trolley, r.force_carriage];
         let k_g = [cfg.model.k_GT, cfg.model.k_GC];
@@ -323,9 +326,11 @@ impl CraneController {
             out.torque[i] = applied / k_g[i];
             // The observer sees the force actually applied (anti-windup), less the
             // friction feedforward (it estimates what that leaves).
-            self.observers[i].update(&observed[i], applied - u_nf[i], cfg.alpha_0, self.decay);
+            if let Some(g) = &observer_gains[i] {
+                observers[i].update(&observed[i], g, applied - u_nf[i], cfg.alpha_0, *decay);
+            }
         }
-        self.last = out;
+        *last = out;
         out
     }
 

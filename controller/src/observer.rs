@@ -27,34 +27,40 @@ pub struct AxisMeasurement {
     pub coupling: Vector2<f64>,
 }
 
+/// The observer's gains for one tick: M⁻¹ of the design model and h₃.
+#[derive(Clone, Copy, Debug)]
+pub struct Gains {
+    minv: Matrix2<f64>,
+    h3: f64,
+}
+
 impl AxisMeasurement {
-    fn gains(&self, alpha0: f64) -> Option<(Matrix2<f64>, f64)> {
+    /// M⁻¹ and h₃ = −α0 / (M⁻¹)₁₁, once per tick.
+    pub fn gains(&self, alpha0: f64) -> Option<Gains> {
         let minv = self.model.m.try_inverse()?;
-        let c = minv[(0, 0)];
-        Some((minv, -alpha0 / c))
+        Some(Gains { minv, h3: -alpha0 / minv[(0, 0)] })
     }
 }
 
 impl Observer {
     /// Starts with d̂ = 0.
     pub fn reset(&mut self, m: &AxisMeasurement, alpha0: f64) {
-        self.rho = m.gains(alpha0).map_or(0.0, |(_, h3)| -h3 * m.qd[0]);
+        self.rho = m.gains(alpha0).map_or(0.0, |g| -g.h3 * m.qd[0]);
     }
 
     /// d̂ = ρ + h₃ q̇₁.
-    pub fn estimate(&self, m: &AxisMeasurement, alpha0: f64) -> f64 {
-        m.gains(alpha0).map_or(0.0, |(_, h3)| self.rho + h3 * m.qd[0])
+    pub fn estimate(&self, m: &AxisMeasurement, g: &Gains) -> f64 {
+        self.rho + g.h3 * m.qd[0]
     }
 
     /// Advances ρ over one period T_s with the linear drive force `u_lin` actually applied
     /// (after saturation, without the friction feedforward): exact for inputs held over
     /// the period. `decay` = e^{−α0 T_s}.
-    pub fn update(&mut self, m: &AxisMeasurement, u_lin: f64, alpha0: f64, decay: f64) {
-        let Some((minv, h3)) = m.gains(alpha0) else { return };
+    pub fn update(&mut self, m: &AxisMeasurement, g: &Gains, u_lin: f64, alpha0: f64, decay: f64) {
         let a = -alpha0;
         let known = Vector2::new(u_lin, 0.0) + m.coupling - m.model.d * m.qd - m.model.k * m.q;
-        let phi = (minv * known)[0];
-        let r = a * h3 * m.qd[0] - h3 * phi;
+        let phi = (g.minv * known)[0];
+        let r = a * g.h3 * m.qd[0] - g.h3 * phi;
         // ρ(T) = e^{aT} ρ + (e^{aT} − 1)/a · r
         self.rho = decay * self.rho + (decay - 1.0) / a * r;
     }

@@ -251,6 +251,9 @@ impl Crane {
         let free = m.solve(&self.rhs(x, u));
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
         let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
+        if active == [false, false] {
+            return Some((free, Contacts::default()));
+        }
         // A stop can only push: one whose reaction would pull drops out (two stops, so at
         // most two rounds).
         loop {

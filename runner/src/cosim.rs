@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::CoSimulation;
+use fmi::fmi2::instance::{CoSimulation, Common};
 
 use crate::scenario::{Mismatch, Scenario, Value, Variant};
 use crate::sim::{import_fmu, Sim, VarType};
@@ -227,6 +227,15 @@ pub fn run_with(
     targets.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next = 0;
     let mut trace = Trace { rows: Vec::with_capacity(n) };
+    // Value references resolved once; buffers reused: the loop does no lookups.
+    let plant_meas = plant.vrs(&MEASUREMENTS);
+    let ctrl_meas = ctrl.vrs(&MEASUREMENTS);
+    let ctrl_out = ctrl.vrs(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"]);
+    let plant_tau = plant.vrs(&["tau_MT", "tau_MC"]);
+    let plant_obs = plant.vrs(&["y_L", "phi_L_exact", "y_T", "phi_R", "b_C"]);
+    let (mut meas, mut c, mut p) = ([0.0; 8], [0.0; 6], [0.0; 5]);
+    ctrl.instance.get_real(&ctrl_out, &mut c).map_err(|e| format!("controller fmi2GetReal: {e}"))?;
+    let fail = |who: &str, what: &str, t: f64, e: &dyn std::fmt::Display| format!("{who} {what} at t = {t}: {e}");
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {
@@ -238,24 +247,19 @@ pub fn run_with(
             }
             next += 1;
         }
-        let meas = plant.get_many(&MEASUREMENTS);
-        for (name, v) in MEASUREMENTS.iter().zip(&meas) {
-            ctrl.set(name, *v);
-        }
+        plant.instance.get_real(&plant_meas, &mut meas).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
+        ctrl.instance.set_real(&ctrl_meas, &meas).map_err(|e| fail("controller", "fmi2SetReal", t, &e))?;
         if master == Master::Jacobi {
-            let previous = ctrl.get_many(&["tau_MT", "tau_MC"]);
-            plant.set("tau_MT", previous[0]);
-            plant.set("tau_MC", previous[1]);
+            plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
         }
-        ctrl.instance.do_step(t, h, true).map_err(|e| format!("controller fmi2DoStep at t = {t}: {e}"))?;
-        let c = ctrl.get_many(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"]);
+        ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, &e))?;
+        ctrl.instance.get_real(&ctrl_out, &mut c).map_err(|e| fail("controller", "fmi2GetReal", t, &e))?;
         if master == Master::GaussSeidel {
-            plant.set("tau_MT", c[0]);
-            plant.set("tau_MC", c[1]);
+            plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
         }
-        let p = plant.get_many(&["y_L", "phi_L_exact", "y_T", "phi_R", "b_C"]);
+        plant.instance.get_real(&plant_obs, &mut p).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
         trace.rows.push([t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]);
-        plant.instance.do_step(t, h, true).map_err(|e| format!("plant fmi2DoStep at t = {t}: {e}"))?;
+        plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, &e))?;
     }
     Ok(trace)
 }

@@ -60,6 +60,11 @@ impl Sim {
         self.vrs.get(name).unwrap_or_else(|| panic!("no variable {name} in modelDescription.xml")).0
     }
 
+    /// Value references of several variables, for repeated batched Get/Set.
+    pub fn vrs(&self, names: &[&str]) -> Vec<u32> {
+        names.iter().map(|n| self.vr(n)).collect()
+    }
+
     pub fn try_set(&mut self, name: &str, value: f64) -> bool {
         let vr = self.vr(name);
         self.instance.set_real(&[vr], &[value]).is_ok()

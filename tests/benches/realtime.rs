@@ -1,0 +1,128 @@
+//! Real-time figures, printed: `cargo bench -p fmu-tests --bench realtime` (after
+//! `./package.sh`). Medians over batches; the machine is shared, so compare ratios from
+//! one run rather than absolute numbers across runs.
+//!
+//! - the controller tick (library call, all parts on: central and friction feedforward,
+//!   observers, a transition in progress);
+//! - one controller fmi2DoStep and one plant 1 ms fmi2DoStep through the packaged
+//!   binaries' C functions, with their Set/Get of inputs and outputs;
+//! - the fig8 closed loop, 60 s at 1 kHz, through FMI with the Rust runner, and the same
+//!   loop with fmpy as the master.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crane_controller::{variables as cv, CraneController, Measurement};
+use fmu::Values;
+use fmu_tests::raw::{Lib, OK};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Median time per call over `batches` batches of `per_batch` calls, in nanoseconds.
+fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut k = 0;
+    let samples = (0..batches)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..per_batch {
+                f(k);
+                k += 1;
+            }
+            start.elapsed().as_nanos() as f64 / per_batch as f64
+        })
+        .collect();
+    median(samples)
+}
+
+fn main() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+
+    // Controller tick, library.
+    let mut c = CraneController::configured(&Values::from_start(cv::VARIABLES), None).unwrap();
+    let mut m = Measurement { q: [0.0; 4], qd: [0.0; 4], op: crane_controller::design::OperatingPoint { l_R0: 4.85, m_L: 930.0 }, targets: [0.0, 0.0] };
+    c.start(&m, 0.0);
+    m.targets = [2.0, 0.05];
+    let tick = time_per_call(41, 20_000, |k| {
+        let x = 1e-3 * ((k % 1000) as f64);
+        m.q = [x, 0.01 * x, -0.1 * x, 0.02 * x];
+        m.qd = [0.1, 0.001, -0.01, 0.002];
+        std::hint::black_box(c.tick(&m, (k % 8000) as f64 * 1e-3, None));
+    });
+    println!("controller tick (library, all parts on):          {tick:8.1} ns  (goal <= 200 ns)");
+
+    // Through the C functions of the packaged binaries.
+    let ctrl = Lib::packaged("CraneController");
+    let ci = ctrl.ready("bench");
+    let inputs = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+    assert_eq!(ctrl.set_real(ci, &["y_L_target", "phi_L_target"], &[2.0, 0.05]), OK);
+    let mut t = 0.0;
+    let ctrl_step = time_per_call(41, 5_000, |k| {
+        let x = 1e-3 * ((k % 1000) as f64);
+        ctrl.set_real(ci, &inputs, &[x, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
+        assert_eq!(ctrl.step(ci, t, 1e-3), OK);
+        t += 1e-3;
+        std::hint::black_box(ctrl.get_real(ci, &["tau_MT", "tau_MC"]));
+    });
+    println!("controller fmi2DoStep + Set/Get (C ABI):          {ctrl_step:8.1} ns");
+    ctrl.free(ci);
+
+    let plant = Lib::packaged("CranePlant");
+    let pi = plant.ready("bench");
+    let mut t = 0.0;
+    let plant_step = time_per_call(41, 5_000, |k| {
+        let tau = [3.0 * ((k as f64) * 1e-3).sin(), 0.3 * ((k as f64) * 2e-3).cos()];
+        plant.set_real(pi, &["tau_MT", "tau_MC"], &tau);
+        assert_eq!(plant.step(pi, t, 1e-3), OK);
+        t += 1e-3;
+        std::hint::black_box(plant.get_real(pi, &inputs));
+    });
+    println!("plant 1 ms fmi2DoStep + Set/Get (C ABI):          {plant_step:8.1} ns  (goal <= 1000 ns)");
+    plant.free(pi);
+
+    // The 60 s fig8 closed loop through FMI (the runner's master, the fmi crate).
+    let fmus = runner::cosim::Fmus::load(&root.join("dist"), &root.join("scenarios")).unwrap();
+    let mut s = runner::scenario::find(&root.join("scenarios"), "fig8").unwrap();
+    s.duration = 60.0;
+    let rust_runs: Vec<f64> = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            runner::cosim::run(&fmus, &s, None, runner::scenario::Variant::Mismatch, None).unwrap();
+            start.elapsed().as_secs_f64()
+        })
+        .collect();
+    let rust = median(rust_runs);
+    println!("fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)", rust, 60.0 / rust);
+
+    // The same loop with fmpy's FMU2Slave as master.
+    let python = root.join(".venv/bin/python");
+    if python.exists() {
+        let code = format!(
+            "import sys, time, tomllib; sys.path.insert(0, {ex:?}); import fmpy_cosim as f, pathlib\n\
+             s = f.load_scenario('fig8', pathlib.Path({sc:?})); s['duration'] = 60.0\n\
+             mm = tomllib.load(open({mm:?}, 'rb'))\n\
+             ts = []\n\
+             for _ in range(3):\n    t = time.perf_counter(); f.run(s, {{}}, 'mismatch', pathlib.Path({d:?}), mm); ts.append(time.perf_counter() - t)\n\
+             print(sorted(ts)[1])",
+            ex = root.join("examples").display().to_string(),
+            sc = root.join("scenarios").display().to_string(),
+            mm = root.join("scenarios/variants/mismatch.toml").display().to_string(),
+            d = root.join("dist").display().to_string(),
+        );
+        let out = std::process::Command::new(&python).arg("-c").arg(code).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        match text.trim().parse::<f64>() {
+            Ok(py) => println!(
+                "fig8 closed loop, 60 s at 1 kHz, fmpy master:     {:8.3} s  = {:.0}x faster than real time; Rust runner / fmpy = {:.1}x faster",
+                py,
+                60.0 / py,
+                py / rust
+            ),
+            Err(_) => println!("fmpy run failed: {}", String::from_utf8_lossy(&out.stderr)),
+        }
+    } else {
+        println!("fmpy comparison skipped: no .venv (run scripts/setup.sh)");
+    }
+}
