@@ -14,6 +14,8 @@ pub struct Transition {
     duration: f64,
     /// p(τ) = Σ c_i τ^i, τ = (t − start)/duration ∈ [0, 1].
     coefficients: [f64; 10],
+    /// Coefficients of d^k w/dt^k in τ: c_i i!/(i−k)! / duration^k, for k = 0…4.
+    derivative_coefficients: [[f64; 10]; 5],
 }
 
 /// Peak |ds/dτ| and |d²s/dτ²| of the rest-to-rest polynomial s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ −
@@ -49,7 +51,19 @@ impl Transition {
         }
         let tail = a.lu().solve(&rhs)?;
         c[5..].copy_from_slice(tail.as_slice());
-        Some(Transition { start, duration, coefficients: c })
+        Some(Self::from_coefficients(start, duration, c))
+    }
+
+    fn from_coefficients(start: f64, duration: f64, coefficients: [f64; 10]) -> Self {
+        let mut derivative_coefficients = [[0.0; 10]; 5];
+        let mut scale = 1.0;
+        for (k, row) in derivative_coefficients.iter_mut().enumerate() {
+            for i in k..10 {
+                row[i] = falling(i, k) * coefficients[i] / scale;
+            }
+            scale *= duration;
+        }
+        Transition { start, duration, coefficients, derivative_coefficients }
     }
 
     pub fn end(&self) -> f64 {
@@ -58,20 +72,15 @@ impl Transition {
 
     /// w, ẇ, …, w⁽⁴⁾ at t (held at the end value after the end).
     pub fn evaluate(&self, t: f64) -> Derivatives {
-        let tau = ((t - self.start) / self.duration).clamp(0.0, 1.0);
-        let mut out = [0.0; 5];
-        let mut scale = 1.0;
-        for (k, slot) in out.iter_mut().enumerate() {
-            // Horner on the k-th derivative.
-            let mut acc = 0.0;
-            for i in (k..10).rev() {
-                acc = acc * tau + falling(i, k) * self.coefficients[i];
-            }
-            *slot = acc / scale;
-            scale *= self.duration;
-        }
         if t >= self.end() {
-            out[1..].fill(0.0);
+            let end: f64 = self.coefficients.iter().sum();
+            return [end, 0.0, 0.0, 0.0, 0.0];
+        }
+        let tau = ((t - self.start) / self.duration).max(0.0);
+        let mut out = [0.0; 5];
+        for (k, slot) in out.iter_mut().enumerate() {
+            let row = &self.derivative_coefficients[k];
+            *slot = row[k..].iter().rev().fold(0.0, |acc, c| acc * tau + c);
         }
         out
     }
@@ -119,7 +128,7 @@ impl Reference {
         w.f64(self.target);
         w.f64(self.rest);
         w.bool(self.transition.is_some());
-        let tr = self.transition.unwrap_or(Transition { start: 0.0, duration: 1.0, coefficients: [0.0; 10] });
+        let tr = self.transition.unwrap_or_else(|| Transition::from_coefficients(0.0, 1.0, [0.0; 10]));
         w.f64(tr.start);
         w.f64(tr.duration);
         w.f64s(&tr.coefficients);
@@ -129,11 +138,13 @@ impl Reference {
         let target = r.f64()?;
         let rest = r.f64()?;
         let active = r.bool()?;
-        let mut tr = Transition { start: r.f64()?, duration: r.f64()?, coefficients: [0.0; 10] };
-        r.f64s(&mut tr.coefficients)?;
-        if !(tr.duration > 0.0) {
+        let (start, duration) = (r.f64()?, r.f64()?);
+        let mut coefficients = [0.0; 10];
+        r.f64s(&mut coefficients)?;
+        if !(duration > 0.0) {
             return Err(fmu::StateError::Mismatch("transition duration"));
         }
+        let tr = Transition::from_coefficients(start, duration, coefficients);
         Ok(Reference { target, rest, transition: active.then_some(tr) })
     }
 }

@@ -18,6 +18,26 @@ pub const PHI_R: usize = 1;
 pub const B_C: usize = 2;
 pub const PHI_L: usize = 3;
 
+/// sin and cos of φ_R, φ_L and φ_R − φ_L, computed once per evaluation (two sin_cos; the
+/// difference by the angle-difference identities).
+#[derive(Clone, Copy, Debug)]
+struct Angles {
+    sin_r: f64,
+    cos_r: f64,
+    sin_l: f64,
+    cos_l: f64,
+    sin_rl: f64,
+    cos_rl: f64,
+}
+
+impl Angles {
+    fn of(q: &Vec4) -> Self {
+        let (sin_r, cos_r) = q[PHI_R].sin_cos();
+        let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        Angles { sin_r, cos_r, sin_l, cos_l, sin_rl: sin_r * cos_l - cos_r * sin_l, cos_rl: cos_r * cos_l + sin_r * sin_l }
+    }
+}
+
 /// Physical parameters in the paper's symbols (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(non_snake_case)]
@@ -65,16 +85,16 @@ impl CraneParameters {
 
     /// M(q), symmetric positive definite.
     pub fn mass_matrix(&self, q: &Vec4) -> Mat4 {
+        self.mass_matrix_with(&Angles::of(q), q[B_C])
+    }
+
+    fn mass_matrix_with(&self, a: &Angles, b: f64) -> Mat4 {
         let (m, l, s) = (self.m_L, self.l_R0, self.s_L);
-        let b = q[B_C];
-        let cos_r = q[PHI_R].cos();
-        let (sin_l, cos_l) = q[PHI_L].sin_cos();
-        let (sin_rl, cos_rl) = (q[PHI_R] - q[PHI_L]).sin_cos();
-        let m12 = m * l * cos_r;
-        let m13 = m * cos_l;
-        let m14 = m * (s * cos_l - b * sin_l);
-        let m23 = m * l * cos_rl;
-        let m24 = m * l * (s * cos_rl + b * sin_rl);
+        let m12 = m * l * a.cos_r;
+        let m13 = m * a.cos_l;
+        let m14 = m * (s * a.cos_l - b * a.sin_l);
+        let m23 = m * l * a.cos_rl;
+        let m24 = m * l * (s * a.cos_rl + b * a.sin_rl);
         let m34 = m * s;
         Mat4::new(
             self.trolley_mass() + m, m12, m13, m14,
@@ -86,12 +106,13 @@ impl CraneParameters {
 
     /// h(q, q̇): centrifugal, Coriolis and gravity terms.
     pub fn bias(&self, q: &Vec4, qd: &Vec4) -> Vec4 {
+        self.bias_with(&Angles::of(q), q[B_C], qd)
+    }
+
+    fn bias_with(&self, a: &Angles, b: f64, qd: &Vec4) -> Vec4 {
         let (m, l, s, g) = (self.m_L, self.l_R0, self.s_L, self.g);
-        let b = q[B_C];
         let (wr, bd, wl) = (qd[PHI_R], qd[B_C], qd[PHI_L]);
-        let sin_r = q[PHI_R].sin();
-        let (sin_l, cos_l) = q[PHI_L].sin_cos();
-        let (sin_rl, cos_rl) = (q[PHI_R] - q[PHI_L]).sin_cos();
+        let (sin_r, sin_l, cos_l, sin_rl, cos_rl) = (a.sin_r, a.sin_l, a.cos_l, a.sin_rl, a.cos_rl);
         Vec4::new(
             -m * (l * wr * wr * sin_r + b * wl * wl * cos_l + 2.0 * bd * wl * sin_l + s * wl * wl * sin_l),
             m * l * (g * sin_r - b * wl * wl * cos_rl + 2.0 * bd * wl * sin_rl + s * wl * wl * sin_rl),
@@ -195,7 +216,7 @@ impl Crane {
     }
 
     /// Generalised forces on the right-hand side minus h.
-    fn rhs(&self, x: &CraneState, u: &DriveForces) -> Vec4 {
+    fn rhs(&self, x: &CraneState, u: &DriveForces, angles: &Angles) -> Vec4 {
         let (f_ft, f_fc) = self.friction(&x.qd);
         let applied = Vec4::new(
             u.trolley - self.p.d_T * x.qd[Y_T] - f_ft,
@@ -203,7 +224,7 @@ impl Crane {
             u.carriage - self.p.d_C * x.qd[B_C] - f_fc,
             0.0,
         );
-        applied - self.p.bias(&x.q, &x.qd)
+        applied - self.p.bias_with(angles, x.q[B_C], &x.qd)
     }
 
     /// Adds the end-stop reaction that makes `v` zero in the active coordinates:
@@ -247,8 +268,9 @@ impl Crane {
 
     /// q̈, with the end-stop reaction where a drive sits at its stop and is pushed into it.
     pub fn acceleration(&self, x: &CraneState, u: &DriveForces) -> Option<(Vec4, Contacts)> {
-        let m = self.p.mass_matrix(&x.q).cholesky()?;
-        let free = m.solve(&self.rhs(x, u));
+        let angles = Angles::of(&x.q);
+        let m = self.p.mass_matrix_with(&angles, x.q[B_C]).cholesky()?;
+        let free = m.solve(&self.rhs(x, u, &angles));
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
         let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
         if active == [false, false] {
