@@ -38,6 +38,50 @@ impl Angles {
     }
 }
 
+/// Solves M x = b for a symmetric positive definite 4×4 M: Cholesky, unrolled on the stack
+/// (the hot path of every RK4 stage). None if M is not positive definite.
+fn solve_spd4(m: &Mat4, b: &Vec4) -> Option<Vec4> {
+    // l[i][j] for i ≥ j; inv[j] = 1 / l[j][j], so that each column costs one division.
+    let mut l = [[0.0f64; 4]; 4];
+    let mut inv = [0.0f64; 4];
+    for j in 0..4 {
+        let mut d = m[(j, j)];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0) {
+            return None;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        inv[j] = 1.0 / ljj;
+        for i in j + 1..4 {
+            let mut s = m[(i, j)];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv[j];
+        }
+    }
+    let mut y = [0.0; 4];
+    for i in 0..4 {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s * inv[i];
+    }
+    let mut x = [0.0; 4];
+    for i in (0..4).rev() {
+        let mut s = y[i];
+        for k in i + 1..4 {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s * inv[i];
+    }
+    Some(Vec4::new(x[0], x[1], x[2], x[3]))
+}
+
 /// Physical parameters in the paper's symbols (SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(non_snake_case)]
@@ -269,13 +313,14 @@ impl Crane {
     /// q̈, with the end-stop reaction where a drive sits at its stop and is pushed into it.
     pub fn acceleration(&self, x: &CraneState, u: &DriveForces) -> Option<(Vec4, Contacts)> {
         let angles = Angles::of(&x.q);
-        let m = self.p.mass_matrix_with(&angles, x.q[B_C]).cholesky()?;
-        let free = m.solve(&self.rhs(x, u, &angles));
+        let mass = self.p.mass_matrix_with(&angles, x.q[B_C]);
+        let free = solve_spd4(&mass, &self.rhs(x, u, &angles))?;
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
         let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
         if active == [false, false] {
             return Some((free, Contacts::default()));
         }
+        let m = mass.cholesky()?;
         // A stop can only push: one whose reaction would pull drops out (two stops, so at
         // most two rounds).
         loop {
@@ -356,6 +401,17 @@ mod tests {
             assert!((m - m.transpose()).amax() == 0.0);
             assert!(m.cholesky().is_some(), "{q}");
         }
+    }
+
+    #[test]
+    fn the_unrolled_solver_agrees_with_nalgebra() {
+        let p = CraneParameters::NOMINAL;
+        let m = p.mass_matrix(&Vec4::new(0.5, 0.3, -0.2, 0.4));
+        let b = Vec4::new(1.0, -2.0, 3.0, 0.5);
+        let x = solve_spd4(&m, &b).unwrap();
+        let reference = m.cholesky().unwrap().solve(&b);
+        assert!((x - reference).amax() < 1e-12 * reference.amax());
+        assert!(solve_spd4(&-m, &b).is_none());
     }
 
     #[test]

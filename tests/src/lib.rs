@@ -27,8 +27,9 @@ pub fn new_sim(import: &Fmi2Import, instance_name: &str) -> Sim {
     Sim::new(import, instance_name).expect("fmi2Instantiate")
 }
 
-/// The plant's measured state in the order of q = [y_T, φ_R, b_C, φ_L] and q̇.
-pub const PLANT_STATE: [&str; 8] = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+/// The plant's measured state in the order of q = [y_T, φ_R, b_C, φ_L] and q̇: the
+/// runner's measurement list.
+pub use runner::cosim::MEASUREMENTS as PLANT_STATE;
 
 /// The paper's linear model (1)–(7), written here from the paper, independently of the
 /// models' code.
