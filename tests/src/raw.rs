@@ -1,6 +1,10 @@
 //! Raw access to an FMU's C functions through fmi-sys's dynamic binding (libloading), for
 //! the conformance tests that call every function in every state, with bad arguments too.
 //! Several libraries can be loaded in one process, unlike linking the rlibs.
+//!
+//! The helpers take component pointers as the C API does: handing them garbage is what some
+//! tests do on purpose, to see the FMU refuse it.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
