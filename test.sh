@@ -9,5 +9,7 @@ scripts/setup.sh
 ./package.sh
 # The same models with the test-only panic hook, for the conformance tests (never packaged).
 cargo build --locked -p plant -p controller --features fmu/test-hooks --target-dir target/hooks
+# The same models with prefixed FMI names (FMI2_FUNCTION_PREFIX), for the C static-link test.
+cargo build --locked -p plant -p controller --features plant/fmi-prefix,controller/fmi-prefix --target-dir target/prefixed
 cargo test --workspace --locked
 .venv/bin/python -m pytest tests/python -q

@@ -466,4 +466,4 @@ impl CoSimModel for CraneController {
     }
 }
 
-fmu::export_fmu!(CraneController);
+fmu::export_fmu!(CraneController, "CraneController_");

@@ -36,5 +36,9 @@ pub fn write_fmu<M: CoSimModel>(shared_library: &Path, out: &Path) -> Result<(),
         zip.finish()?;
     }
     std::fs::rename(&tmp, out)?;
+    // Beside the archive, for C hosts that link the model statically.
+    let include = out.parent().unwrap_or(Path::new(".")).join("include");
+    std::fs::create_dir_all(&include)?;
+    std::fs::write(include.join(format!("{id}.h")), model_description::value_reference_header(&M::INFO, M::VARIABLES))?;
     Ok(())
 }

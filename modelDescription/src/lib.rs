@@ -3,12 +3,14 @@
 //! the units they name (`units`), and from them the XML, the HTML documentation and the
 //! interface fingerprint used as GUID.
 
+mod c_header;
 mod guid;
 mod html;
 pub mod units;
 mod variable;
 mod xml;
 
+pub use c_header::value_reference_header;
 pub use guid::guid;
 pub use html::documentation_html;
 pub use variable::{Causality, DefaultExperiment, Initial, Kind, LogCategory, ModelInfo, Variability, Variable};

@@ -248,4 +248,4 @@ impl CoSimModel for CranePlant {
     }
 }
 
-fmu::export_fmu!(CranePlant);
+fmu::export_fmu!(CranePlant, "CranePlant_");

@@ -1,0 +1,59 @@
+"""C hosts: both FMUs built with FMI2_FUNCTION_PREFIX (cargo feature fmi-prefix), linked into
+one C program through the official fmi2Functions.h (from the fmi-sys crate's sources, found
+with cargo metadata), compiled with gcc -std=c99 -Wall -Wextra -Werror; it runs the fig8
+closed loop and must give the Rust runner's numbers."""
+import csv
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+PREFIXED = ROOT / "target" / "prefixed" / "debug"
+
+
+def fmi_headers():
+    meta = json.loads(subprocess.run(["cargo", "metadata", "--format-version", "1", "--locked"], cwd=ROOT,
+                                     check=True, capture_output=True, text=True).stdout)
+    sys_pkg = [p for p in meta["packages"] if p["name"] == "fmi-sys"]
+    assert sys_pkg, "fmi-sys is a dependency of the tests"
+    headers = os.path.join(os.path.dirname(sys_pkg[0]["manifest_path"]), "fmi-standard2", "headers")
+    assert os.path.exists(os.path.join(headers, "fmi2Functions.h"))
+    return headers
+
+
+@pytest.fixture(scope="module")
+def program(tmp_path_factory):
+    for lib in ["libcrane_plant.so", "libcrane_controller.so"]:
+        assert (PREFIXED / lib).exists(), f"{PREFIXED / lib} is missing: test.sh builds it with --features fmi-prefix"
+    exe = tmp_path_factory.mktemp("c") / "closed_loop"
+    c = ROOT / "tests" / "c"
+    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}",
+                    f"-I{c}", str(c / "closed_loop.c"), str(c / "plant_side.c"), str(c / "controller_side.c"),
+                    f"-L{PREFIXED}", "-lcrane_plant", "-lcrane_controller", f"-Wl,-rpath,{PREFIXED}", "-o", str(exe)],
+                   check=True)
+    return exe
+
+
+@pytest.mark.parametrize("lib,prefix", [("libcrane_plant.so", "CranePlant_fmi2"), ("libcrane_controller.so", "CraneController_fmi2")])
+def test_prefixed_libraries_export_only_prefixed_fmi2_functions(lib, prefix):
+    out = subprocess.run(["nm", "-D", "--defined-only", str(PREFIXED / lib)], check=True, capture_output=True, text=True).stdout
+    symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
+    assert len(symbols) == 34 and all(s.startswith(prefix) for s in symbols), symbols
+
+
+def test_the_c_closed_loop_gives_the_rust_runners_numbers(program, tmp_path):
+    run = subprocess.run([str(program)], check=True, capture_output=True, text=True)
+    c_rows = np.array([list(map(float, line.split(","))) for line in run.stdout.splitlines()[1:]])
+    assert c_rows.shape == (160, 6)
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
+    with open(tmp_path / "fig8-nominal.csv") as f:
+        rows = list(csv.DictReader(f))
+    rust = np.array([[float(r[k]) for k in ["t", "y_L", "y_L_ref", "phi_L", "tau_MT", "tau_MC"]] for r in rows[::100]])
+    worst = np.max(np.abs(c_rows - rust))
+    print(f"C program vs Rust runner, 160 points: {worst:.1e}")
+    assert worst < 1e-9
+    assert c_rows[-1, 1] > 1.99, "the load arrived"
