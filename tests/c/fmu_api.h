@@ -1,5 +1,5 @@
 /* The FMI 2.0 functions of one statically named FMU, as pointers typed by the official
- * fmi2FunctionTypes.h. Each *_side.c fills one table with the prefixed functions
+ * fmi2FunctionTypes.h. fmu_side.c, compiled once per FMU, fills one table with its prefixed functions
  * (FMI2_FUNCTION_PREFIX), so that two FMUs link into one program. */
 #ifndef FMU_API_H
 #define FMU_API_H

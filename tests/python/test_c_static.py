@@ -29,12 +29,18 @@ def fmi_headers():
 def program(tmp_path_factory):
     for lib in ["libcrane_plant.so", "libcrane_controller.so"]:
         assert (PREFIXED / lib).exists(), f"{PREFIXED / lib} is missing: test.sh builds it with --features fmi-prefix"
-    exe = tmp_path_factory.mktemp("c") / "closed_loop"
+    build = tmp_path_factory.mktemp("c")
     c = ROOT / "tests" / "c"
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}",
-                    f"-I{c}", str(c / "closed_loop.c"), str(c / "plant_side.c"), str(c / "controller_side.c"),
-                    f"-L{PREFIXED}", "-lcrane_plant", "-lcrane_controller", f"-Wl,-rpath,{PREFIXED}", "-o", str(exe)],
-                   check=True)
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{c}"]
+    objects = []
+    for model, table in [("CranePlant", "crane_plant_api"), ("CraneController", "crane_controller_api")]:
+        obj = build / f"{model}_side.o"
+        subprocess.run(["gcc", *flags, f"-DFMI2_FUNCTION_PREFIX={model}_", f"-DFMU_API={table}", "-c", str(c / "fmu_side.c"),
+                        "-o", str(obj)], check=True)
+        objects.append(str(obj))
+    exe = build / "closed_loop"
+    subprocess.run(["gcc", *flags, str(c / "closed_loop.c"), *objects, f"-L{PREFIXED}", "-lcrane_plant", "-lcrane_controller",
+                    f"-Wl,-rpath,{PREFIXED}", "-o", str(exe)], check=True)
     return exe
 
 

@@ -41,3 +41,15 @@ pub fn allocations_in(f: impl FnOnce()) -> usize {
     COUNTING.with(|c| c.set(false));
     COUNT.with(|n| n.get())
 }
+
+/// Callbacks for instances created in-process through a model's linked exports (the
+/// allocation tests): fmi-sys's C logger, no memory functions.
+pub fn in_process_callbacks() -> fmu::types::fmi2CallbackFunctions {
+    fmu::types::fmi2CallbackFunctions {
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
+}

@@ -3,25 +3,19 @@
 //! observers, a trajectory in progress, saturation).
 
 use std::ffi::CString;
-use std::ptr::{null, null_mut};
+use std::ptr::null;
 
 use crane_controller::fmi2_exports::*;
 use crane_controller::variables as v;
 use fmu::types::*;
-use fmu_tests::counting_alloc::{allocations_in, CountingAllocator};
+use fmu_tests::counting_alloc::{allocations_in, in_process_callbacks, CountingAllocator};
 
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 #[test]
 fn a_controller_step_allocates_nothing() {
-    let callbacks = fmi2CallbackFunctions {
-        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: null_mut(),
-    };
+    let callbacks = in_process_callbacks();
     let name = CString::new("alloc").unwrap();
     let guid = CString::new(fmu::guid::<crane_controller::CraneController>()).unwrap();
     unsafe {

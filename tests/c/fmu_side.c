@@ -1,10 +1,10 @@
-/* The CraneController functions under their FMI2_FUNCTION_PREFIX names, declared by the official
- * fmi2Functions.h. */
-#define FMI2_FUNCTION_PREFIX CraneController_
+/* One FMU's functions under their FMI2_FUNCTION_PREFIX names, declared by the official
+ * fmi2Functions.h, gathered in a table. Compiled once per FMU with
+ * -DFMI2_FUNCTION_PREFIX=<ModelIdentifier>_ -DFMU_API=<table name>. */
 #include "fmi2Functions.h"
 #include "fmu_api.h"
 
-const FmuApi crane_controller_api = {
+const FmuApi FMU_API = {
     fmi2Instantiate,
     fmi2FreeInstance,
     fmi2SetupExperiment,
