@@ -10,4 +10,7 @@ mkdir -p dist
 target/release/package-plant target/release/libcrane_plant.so dist/CranePlant.fmu
 target/release/package-controller target/release/libcrane_controller.so dist/CraneController.fmu
 target/release/cosim --osp dist/OspSystemStructure.xml
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml"
+# The C header of the controller's native API (for PLC runtimes).
+command -v cbindgen >/dev/null 2>&1 || cargo install cbindgen --locked --version 0.29.4
+cbindgen -q --config controller/cbindgen.toml --crate controller --output dist/include/crane_controller.h
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/include/"

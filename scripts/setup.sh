@@ -21,6 +21,12 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   apt-get install -y -qq "${need_apt[@]}" >/dev/null
 fi
 
+# cbindgen writes the C header of the controller's native API (package.sh).
+if ! command -v cbindgen >/dev/null 2>&1; then
+  echo "setup: installing cbindgen with cargo" >&2
+  cargo install cbindgen --locked --version 0.29.4 >/dev/null
+fi
+
 venv="$root/.venv"
 stamp="$venv/.requirements-installed"
 if [ ! -x "$venv/bin/python" ]; then

@@ -7,6 +7,8 @@
 //! - u_FB = −kᵀ(x − x_ref) with LQR gains interpolated from tables ([`schedule`]);
 //! - u_DC = F̂ from reduced disturbance observers ([`observer`]).
 
+#[cfg(feature = "c-api")]
+pub mod capi;
 pub mod care;
 pub mod design;
 pub mod feedforward;

@@ -63,3 +63,28 @@ def test_the_c_closed_loop_gives_the_rust_runners_numbers(program, tmp_path):
     print(f"C program vs Rust runner, 160 points: {worst:.1e}")
     assert worst < 1e-9
     assert c_rows[-1, 1] > 1.99, "the load arrived"
+
+
+def test_the_native_c_api_runs_the_same_closed_loop_and_reports_errors(tmp_path):
+    capi = ROOT / "target" / "capi" / "debug" / "libcrane_controller.so"
+    assert capi.exists(), f"{capi} is missing: test.sh builds it with --features c-api"
+    assert (ROOT / "dist" / "include" / "crane_controller.h").exists(), "package.sh writes the header with cbindgen"
+    c = ROOT / "tests" / "c"
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{c}"]
+    side = tmp_path / "plant_side.o"
+    subprocess.run(["gcc", *flags, "-DFMI2_FUNCTION_PREFIX=CranePlant_", "-DFMU_API=crane_plant_api", "-c", str(c / "fmu_side.c"),
+                    "-o", str(side)], check=True)
+    exe = tmp_path / "native"
+    subprocess.run(["gcc", *flags, str(c / "closed_loop_native.c"), str(side), f"-L{PREFIXED}", "-lcrane_plant",
+                    f"-Wl,-rpath,{PREFIXED}", str(capi), f"-Wl,-rpath,{capi.parent}", "-lm", "-o", str(exe)], check=True)
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, (run.returncode, run.stderr)
+    assert "m_L_min = -1 lies outside" in run.stderr and "stability certificate failed" in run.stderr
+    native = np.array([list(map(float, line.split(","))) for line in run.stdout.splitlines()[1:]])
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
+    with open(tmp_path / "fig8-nominal.csv") as f:
+        rows = list(csv.DictReader(f))
+    rust = np.array([[float(r[k]) for k in ["t", "y_L", "y_L_ref", "phi_L", "tau_MT", "tau_MC"]] for r in rows[::100]])
+    worst = np.max(np.abs(native - rust))
+    print(f"native C API closed loop vs Rust runner, 160 points: {worst:.1e}")
+    assert worst < 1e-9

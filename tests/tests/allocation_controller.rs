@@ -54,3 +54,32 @@ fn a_controller_step_allocates_nothing() {
     // The counter works: an allocation is seen.
     assert_eq!(allocations_in(|| drop(vec![1u8; 16])), 1);
 }
+
+#[test]
+fn a_native_c_api_step_allocates_nothing() {
+    use crane_controller::capi::*;
+    unsafe {
+        let mut config = CraneControllerConfig::default();
+        assert_eq!(crane_controller_config_default(&mut config), CRANE_CONTROLLER_OK);
+        let mut h = std::ptr::null_mut();
+        assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_OK);
+        assert_eq!(crane_controller_set_targets(h, 2.0, 0.1), CRANE_CONTROLLER_OK);
+        let mut out = CraneControllerOutputs::default();
+        let mut input = CraneControllerMeasurements { m_L: 930.0, l_R0: 4.85, ..Default::default() };
+        assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
+        let n = allocations_in(|| {
+            for k in 0..2000 {
+                input.y_T = 1e-3 * k as f64;
+                assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
+            }
+            input.phi_L = f64::NAN;
+            assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_BAD_INPUT, "errors allocate nothing either");
+        });
+        assert_eq!(n, 0, "{n} heap allocations in 2000 native steps");
+        assert!(out.tau_MT != 0.0);
+        let msg = std::ffi::CStr::from_ptr(crane_controller_last_error(h)).to_str().unwrap();
+        assert!(msg.contains("NaN"), "{msg}");
+        assert_eq!(crane_controller_reset(h), CRANE_CONTROLLER_OK);
+        crane_controller_destroy(h);
+    }
+}

@@ -1,0 +1,411 @@
+//! The controller as a plain C library for a PLC runtime (feature `c-api`), beside the FMI
+//! interface: create from a configuration struct, set targets, one call per controller
+//! period, reset, destroy. Errors are return codes with a message; no call panics across
+//! the boundary, and `crane_controller_step` neither allocates nor locks.
+//!
+//! The configuration fields carry the FMU's parameter names; defaults and ranges come from
+//! the same variable table as the FMU's.
+#![allow(non_snake_case)]
+
+use std::ffi::c_char;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use fmu::Values;
+
+use crate::variables::{self as vars, VARIABLES};
+use crate::{CraneController, Measurement};
+
+/// Return codes.
+pub const CRANE_CONTROLLER_OK: i32 = 0;
+/// A NULL handle or pointer argument.
+pub const CRANE_CONTROLLER_NULL_ARGUMENT: i32 = 1;
+/// A configuration value outside its range, inconsistent values, or a tuning refused by
+/// the stability certificate.
+pub const CRANE_CONTROLLER_BAD_CONFIGURATION: i32 = 2;
+/// A measurement or target that is NaN, infinite or outside its range.
+pub const CRANE_CONTROLLER_BAD_INPUT: i32 = 3;
+/// An internal error (a caught panic); the handle should be destroyed.
+pub const CRANE_CONTROLLER_INTERNAL_ERROR: i32 = 4;
+
+/// Every parameter of the controller, by the FMU's variable names and in its units.
+/// Fill it with `crane_controller_config_default`, then change what differs.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CraneControllerConfig {
+    pub m_T: f64,
+    pub J_MT: f64,
+    pub k_GT: f64,
+    pub J_MC: f64,
+    pub k_GC: f64,
+    pub J_Lx: f64,
+    pub s_L: f64,
+    pub d_T: f64,
+    pub d_C: f64,
+    pub g: f64,
+    pub F_coulomb_T: f64,
+    pub F_static_T: f64,
+    pub v_stribeck_T: f64,
+    pub F_coulomb_C: f64,
+    pub F_static_C: f64,
+    pub v_stribeck_C: f64,
+    pub v_friction_reg: f64,
+    /// 0 none, 1 decentralised, 2 central.
+    pub feedforward: i32,
+    pub friction_feedforward: bool,
+    pub observer: bool,
+    pub alpha_y: f64,
+    pub alpha_b: f64,
+    pub alpha_0: f64,
+    pub bryson_y_T: f64,
+    pub bryson_y_L: f64,
+    pub bryson_v_T: f64,
+    pub bryson_v_L: f64,
+    pub bryson_F_MT: f64,
+    pub bryson_b_C: f64,
+    pub bryson_phi_L: f64,
+    pub bryson_v_C: f64,
+    pub bryson_omega_L: f64,
+    pub bryson_F_MC: f64,
+    pub m_L_min: f64,
+    pub m_L_max: f64,
+    pub m_L_points: i32,
+    pub l_R0_min: f64,
+    pub l_R0_max: f64,
+    pub l_R0_points: i32,
+    pub certificate_margin: f64,
+    pub tau_MT_max: f64,
+    pub tau_MC_max: f64,
+    pub T_s: f64,
+    pub transition_time_y: f64,
+    pub transition_time_phi: f64,
+    pub v_max_y: f64,
+    pub a_max_y: f64,
+    pub omega_max_phi: f64,
+    pub domega_max_phi: f64,
+    /// Initial targets (the reference starts at rest there).
+    pub y_L_target: f64,
+    pub phi_L_target: f64,
+}
+
+/// The measured state and the scheduling inputs of one period.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CraneControllerMeasurements {
+    pub y_T: f64,
+    pub phi_R: f64,
+    pub b_C: f64,
+    pub phi_L: f64,
+    pub v_T: f64,
+    pub omega_R: f64,
+    pub v_C: f64,
+    pub omega_L: f64,
+    pub m_L: f64,
+    pub l_R0: f64,
+}
+
+/// What one period decided.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CraneControllerOutputs {
+    pub tau_MT: f64,
+    pub tau_MC: f64,
+    pub y_L_ref: f64,
+    pub phi_L_ref: f64,
+    pub F_FT_hat: f64,
+    pub F_FC_hat: f64,
+    pub saturated_T: bool,
+    pub saturated_C: bool,
+    pub schedule_clamped: bool,
+}
+
+/// Maps the configuration's fields to the variables of the same names, both ways.
+macro_rules! fields {
+    ($(real $r:ident),* ; $(integer $i:ident),* ; $(boolean $b:ident),*) => {
+        impl CraneControllerConfig {
+            #[cfg(test)]
+            const NAMES: &'static [&'static str] = &[$(stringify!($r)),*, $(stringify!($i)),*, $(stringify!($b)),*];
+
+            fn from_values(v: &Values) -> Self {
+                CraneControllerConfig {
+                    $($r: v.real(vr(stringify!($r))),)*
+                    $($i: v.integer(vr(stringify!($i))),)*
+                    $($b: v.boolean(vr(stringify!($b))),)*
+                }
+            }
+
+            /// Writes the fields into `v`, checking each against its declared range.
+            fn to_values(&self, v: &mut Values) -> Result<(), String> {
+                $(check(stringify!($r), self.$r)?; v.set_real(vr(stringify!($r)), self.$r);)*
+                $(check(stringify!($i), self.$i as f64)?; v.set_integer(vr(stringify!($i)), self.$i);)*
+                $(v.set_boolean(vr(stringify!($b)), self.$b);)*
+                Ok(())
+            }
+        }
+    };
+}
+
+fields!(
+    real m_T, real J_MT, real k_GT, real J_MC, real k_GC, real J_Lx, real s_L, real d_T, real d_C, real g,
+    real F_coulomb_T, real F_static_T, real v_stribeck_T, real F_coulomb_C, real F_static_C, real v_stribeck_C,
+    real v_friction_reg, real alpha_y, real alpha_b, real alpha_0, real bryson_y_T, real bryson_y_L, real bryson_v_T,
+    real bryson_v_L, real bryson_F_MT, real bryson_b_C, real bryson_phi_L, real bryson_v_C, real bryson_omega_L,
+    real bryson_F_MC, real m_L_min, real m_L_max, real l_R0_min, real l_R0_max, real certificate_margin,
+    real tau_MT_max, real tau_MC_max, real T_s, real transition_time_y, real transition_time_phi, real v_max_y,
+    real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target;
+    integer feedforward, integer m_L_points, integer l_R0_points;
+    boolean friction_feedforward, boolean observer
+);
+
+fn vr(name: &str) -> u32 {
+    VARIABLES.iter().position(|v| v.name == name).expect("configuration fields are variables") as u32
+}
+
+fn check(name: &str, x: f64) -> Result<(), String> {
+    let var = &VARIABLES[vr(name) as usize];
+    if !x.is_finite() {
+        return Err(format!("{name} = {x} is not finite"));
+    }
+    if !var.admits(x) {
+        return Err(format!("{name} = {x} lies outside [{}, {}]", var.min.unwrap_or(f64::NEG_INFINITY), var.max.unwrap_or(f64::INFINITY)));
+    }
+    Ok(())
+}
+
+/// Fixed-size message buffer: recording an error allocates nothing.
+struct Message([u8; 512]);
+
+impl Message {
+    fn set(&mut self, text: &str) {
+        let n = text.len().min(self.0.len() - 1);
+        self.0[..n].copy_from_slice(&text.as_bytes()[..n]);
+        self.0[n] = 0;
+    }
+}
+
+/// The running controller behind a C handle.
+pub struct CraneControllerHandle {
+    configured: CraneController,
+    controller: CraneController,
+    values: Values,
+    targets: [f64; 2],
+    next_tick: u64,
+    started: bool,
+    error: Message,
+}
+
+thread_local! {
+    static CREATE_ERROR: std::cell::RefCell<Message> = const { std::cell::RefCell::new(Message([0; 512])) };
+}
+
+fn guard<T>(default: T, f: impl FnOnce() -> T) -> T {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or(default)
+}
+
+/// Fills `config` with the defaults (the FMU's start values).
+///
+/// # Safety
+/// `config` is NULL or points to a writable `CraneControllerConfig`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_config_default(config: *mut CraneControllerConfig) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        if config.is_null() {
+            return CRANE_CONTROLLER_NULL_ARGUMENT;
+        }
+        // SAFETY: non-null and writable per the contract.
+        unsafe { *config = CraneControllerConfig::from_values(&Values::from_start(VARIABLES)) };
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// Designs and certifies the controller for `config` (the heavy work: gain tables and
+/// stability certificate) and returns a handle in `*handle`; on error `*handle` is NULL
+/// and `crane_controller_last_error(NULL)` says why.
+///
+/// # Safety
+/// `config` is NULL or valid; `handle` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_create(config: *const CraneControllerConfig, handle: *mut *mut CraneControllerHandle) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        let fail = |code: i32, msg: &str| {
+            CREATE_ERROR.with(|e| e.borrow_mut().set(msg));
+            code
+        };
+        if handle.is_null() {
+            return fail(CRANE_CONTROLLER_NULL_ARGUMENT, "handle is NULL");
+        }
+        // SAFETY: non-null and writable per the contract.
+        unsafe { *handle = std::ptr::null_mut() };
+        if config.is_null() {
+            return fail(CRANE_CONTROLLER_NULL_ARGUMENT, "config is NULL");
+        }
+        // SAFETY: non-null and valid per the contract.
+        let config = unsafe { *config };
+        let mut values = Values::from_start(VARIABLES);
+        if let Err(e) = config.to_values(&mut values) {
+            return fail(CRANE_CONTROLLER_BAD_CONFIGURATION, &e);
+        }
+        match CraneController::configured(&values, None) {
+            Ok(c) => {
+                let h = Box::new(CraneControllerHandle {
+                    controller: c.clone(),
+                    configured: c,
+                    targets: [config.y_L_target, config.phi_L_target],
+                    values,
+                    next_tick: 0,
+                    started: false,
+                    error: Message([0; 512]),
+                });
+                // SAFETY: as above.
+                unsafe { *handle = Box::into_raw(h) };
+                CRANE_CONTROLLER_OK
+            }
+            Err(e) => fail(CRANE_CONTROLLER_BAD_CONFIGURATION, &e.0),
+        }
+    })
+}
+
+/// New targets; a change starts a transition at the next step.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_set_targets(handle: *mut CraneControllerHandle, y_L: f64, phi_L: f64) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
+        for (value, vr) in [(y_L, vars::Y_L_TARGET), (phi_L, vars::PHI_L_TARGET)] {
+            let var = &VARIABLES[vr as usize];
+            if !value.is_finite() || !var.admits(value) {
+                h.error.set("target is not finite or outside its range");
+                return CRANE_CONTROLLER_BAD_INPUT;
+            }
+        }
+        h.targets = [y_L, phi_L];
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// One controller period: measurements in, torques and status out. The first call starts
+/// the references at rest at the targets; call k runs the tick at t = k·T_s. Allocates
+/// nothing.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`; `input` NULL or valid; `output` NULL
+/// or writable.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_step(
+    handle: *mut CraneControllerHandle,
+    input: *const CraneControllerMeasurements,
+    output: *mut CraneControllerOutputs,
+) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
+        let (Some(i), Some(o)) = (unsafe { input.as_ref() }, unsafe { output.as_mut() }) else {
+            h.error.set("input or output is NULL");
+            return CRANE_CONTROLLER_NULL_ARGUMENT;
+        };
+        let fields = [i.y_T, i.phi_R, i.b_C, i.phi_L, i.v_T, i.omega_R, i.v_C, i.omega_L, i.m_L, i.l_R0];
+        let refs = [vars::Y_T, vars::PHI_R, vars::B_C, vars::PHI_L, vars::V_T, vars::OMEGA_R, vars::V_C, vars::OMEGA_L, vars::M_L, vars::L_R0];
+        for (x, vr) in fields.iter().zip(refs) {
+            if !x.is_finite() || !VARIABLES[vr as usize].admits(*x) {
+                h.error.set("a measurement is NaN, infinite or outside its range; nothing was computed");
+                return CRANE_CONTROLLER_BAD_INPUT;
+            }
+        }
+        let m = Measurement {
+            q: [i.y_T, i.phi_R, i.b_C, i.phi_L],
+            qd: [i.v_T, i.omega_R, i.v_C, i.omega_L],
+            op: crate::design::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L },
+            targets: h.targets,
+        };
+        if !h.started {
+            h.controller.start(&m, 0.0);
+            h.started = true;
+        }
+        let period = h.controller.config().map_or(1e-3, |c| c.period);
+        let t = h.next_tick as f64 * period;
+        let out = h.controller.tick(&m, t, None);
+        h.next_tick += 1;
+        let g = out.gains.unwrap_or(crate::schedule::Gains { k_y: Default::default(), k_b: Default::default(), clamped: false });
+        *o = CraneControllerOutputs {
+            tau_MT: out.torque[0],
+            tau_MC: out.torque[1],
+            y_L_ref: out.y_l_ref,
+            phi_L_ref: out.phi_l_ref,
+            F_FT_hat: out.estimate[0],
+            F_FC_hat: out.estimate[1],
+            saturated_T: out.saturated[0],
+            saturated_C: out.saturated[1],
+            schedule_clamped: g.clamped,
+        };
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// Back to the state right after `crane_controller_create` (same configuration).
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_reset(handle: *mut CraneControllerHandle) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
+        h.controller = h.configured.clone();
+        h.next_tick = 0;
+        h.started = false;
+        h.targets = [h.values.real(vars::Y_L_TARGET), h.values.real(vars::PHI_L_TARGET)];
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// Frees the handle; NULL is ignored.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`, and not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_destroy(handle: *mut CraneControllerHandle) {
+    if !handle.is_null() {
+        // SAFETY: created by Box::into_raw in crane_controller_create.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(handle) })));
+    }
+}
+
+/// The last error of this handle, or with NULL the last failed create on this thread; a
+/// NUL-terminated string valid until the next call with the same handle.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_last_error(handle: *const CraneControllerHandle) -> *const c_char {
+    // SAFETY: per the contract.
+    match unsafe { handle.as_ref() } {
+        Some(h) => h.error.0.as_ptr() as *const c_char,
+        None => CREATE_ERROR.with(|e| e.borrow().0.as_ptr() as *const c_char),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmu::{Causality, Kind};
+
+    #[test]
+    fn every_parameter_has_exactly_one_field_and_targets_too() {
+        let mut expected: Vec<&str> = VARIABLES
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+            .map(|v| v.name)
+            .chain(["y_L_target", "phi_L_target"])
+            .collect();
+        let mut names = CraneControllerConfig::NAMES.to_vec();
+        expected.sort_unstable();
+        names.sort_unstable();
+        assert_eq!(names, expected);
+        for n in CraneControllerConfig::NAMES {
+            let kind = VARIABLES[vr(n) as usize].kind;
+            assert!(matches!(kind, Kind::Real | Kind::Integer | Kind::Boolean));
+        }
+    }
+}
