@@ -2,34 +2,13 @@
  * through their prefixed FMI functions, stepped like the Rust runner (controller first,
  * 1 ms, target y_L = 2 m at t = 1 s). Prints t and the recorded columns of the runner's
  * CSV every 100 steps, for comparison. */
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #include "fmu_api.h"
+#include "host.h"
 #include "CranePlant.h"
 #include "CraneController.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    va_list args;
-    (void)env;
-    if (status < fmi2Warning) return;
-    va_start(args, message);
-    fprintf(stderr, "[%s %s] ", instance, category);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
-#define CHECK(call)                                                     \
-    do {                                                                \
-        fmi2Status s_ = (call);                                         \
-        if (s_ > fmi2Warning) {                                         \
-            fprintf(stderr, "%s failed with status %d\n", #call, s_);   \
-            return 1;                                                   \
-        }                                                               \
-    } while (0)
 
 int main(void) {
     const fmi2CallbackFunctions callbacks = {logger, NULL, NULL, NULL, NULL};

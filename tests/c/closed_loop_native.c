@@ -3,33 +3,12 @@
  * first, 1 ms, target y_L = 2 m at t = 1 s). Prints every 100th step like closed_loop.c,
  * then checks the API's error codes. */
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 
 #include "fmu_api.h"
+#include "host.h"
 #include "CranePlant.h"
 #include "crane_controller.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    va_list args;
-    (void)env;
-    if (status < fmi2Warning) return;
-    va_start(args, message);
-    fprintf(stderr, "[%s %s] ", instance, category);
-    vfprintf(stderr, message, args);
-    fputc('\n', stderr);
-    va_end(args);
-}
-
-#define CHECK(call)                                                   \
-    do {                                                              \
-        int s_ = (int)(call);                                         \
-        if (s_ != 0) {                                                \
-            fprintf(stderr, "%s failed with %d\n", #call, s_);        \
-            return 1;                                                 \
-        }                                                             \
-    } while (0)
 
 int main(void) {
     const fmi2CallbackFunctions callbacks = {logger, NULL, NULL, NULL, NULL};
@@ -53,17 +32,17 @@ int main(void) {
     CHECK(p->enter_initialization_mode(plant));
     CHECK(p->exit_initialization_mode(plant));
 
-    CHECK(crane_controller_config_default(&config));
-    CHECK(crane_controller_create(&config, &ctrl));
+    CHECK_OK(crane_controller_config_default(&config));
+    CHECK_OK(crane_controller_create(&config, &ctrl));
     printf("t,y_L,y_L_ref,phi_L,tau_MT,tau_MC\n");
     for (k = 0; k < 16000; k++) {
         const double t = k * h;
-        if (k == 1000) CHECK(crane_controller_set_targets(ctrl, 2.0, 0.0));
+        if (k == 1000) CHECK_OK(crane_controller_set_targets(ctrl, 2.0, 0.0));
         CHECK(p->get_real(plant, plant_meas, 10, m));
         in.y_T = m[0]; in.phi_R = m[1]; in.b_C = m[2]; in.phi_L = m[3];
         in.v_T = m[4]; in.omega_R = m[5]; in.v_C = m[6]; in.omega_L = m[7];
         in.m_L = m[8]; in.l_R0 = m[9];
-        CHECK(crane_controller_step(ctrl, &in, &out));
+        CHECK_OK(crane_controller_step(ctrl, &in, &out));
         tau[0] = out.tau_MT;
         tau[1] = out.tau_MC;
         CHECK(p->set_real(plant, plant_tau, 2, tau));

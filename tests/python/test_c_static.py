@@ -25,22 +25,41 @@ def fmi_headers():
     return headers
 
 
+C = ROOT / "tests" / "c"
+
+
+def gcc(*args):
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{C}"]
+    subprocess.run(["gcc", *flags, *map(str, args)], check=True)
+
+
+def side(build, model, table):
+    """fmu_side.c compiled for one model: its prefixed functions in a table."""
+    obj = build / f"{model}_side.o"
+    gcc(f"-DFMI2_FUNCTION_PREFIX={model}_", f"-DFMU_API={table}", "-c", C / "fmu_side.c", "-o", obj)
+    return obj
+
+
+def rows_of(stdout):
+    return np.array([list(map(float, line.split(","))) for line in stdout.splitlines()[1:]])
+
+
+def runner_fig8_every_100th_step(tmp_path):
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
+    with open(tmp_path / "fig8-nominal.csv") as f:
+        rows = list(csv.DictReader(f))
+    return np.array([[float(r[k]) for k in ["t", "y_L", "y_L_ref", "phi_L", "tau_MT", "tau_MC"]] for r in rows[::100]])
+
+
 @pytest.fixture(scope="module")
 def program(tmp_path_factory):
     for lib in ["libcrane_plant.so", "libcrane_controller.so"]:
         assert (PREFIXED / lib).exists(), f"{PREFIXED / lib} is missing: test.sh builds it with --features fmi-prefix"
     build = tmp_path_factory.mktemp("c")
-    c = ROOT / "tests" / "c"
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{c}"]
-    objects = []
-    for model, table in [("CranePlant", "crane_plant_api"), ("CraneController", "crane_controller_api")]:
-        obj = build / f"{model}_side.o"
-        subprocess.run(["gcc", *flags, f"-DFMI2_FUNCTION_PREFIX={model}_", f"-DFMU_API={table}", "-c", str(c / "fmu_side.c"),
-                        "-o", str(obj)], check=True)
-        objects.append(str(obj))
+    objects = [side(build, "CranePlant", "crane_plant_api"), side(build, "CraneController", "crane_controller_api")]
     exe = build / "closed_loop"
-    subprocess.run(["gcc", *flags, str(c / "closed_loop.c"), *objects, f"-L{PREFIXED}", "-lcrane_plant", "-lcrane_controller",
-                    f"-Wl,-rpath,{PREFIXED}", "-o", str(exe)], check=True)
+    gcc(C / "closed_loop.c", *objects, f"-L{PREFIXED}", "-lcrane_plant", "-lcrane_controller", f"-Wl,-rpath,{PREFIXED}",
+        "-o", exe)
     return exe
 
 
@@ -53,13 +72,9 @@ def test_prefixed_libraries_export_only_prefixed_fmi2_functions(lib, prefix):
 
 def test_the_c_closed_loop_gives_the_rust_runners_numbers(program, tmp_path):
     run = subprocess.run([str(program)], check=True, capture_output=True, text=True)
-    c_rows = np.array([list(map(float, line.split(","))) for line in run.stdout.splitlines()[1:]])
+    c_rows = rows_of(run.stdout)
     assert c_rows.shape == (160, 6)
-    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
-    with open(tmp_path / "fig8-nominal.csv") as f:
-        rows = list(csv.DictReader(f))
-    rust = np.array([[float(r[k]) for k in ["t", "y_L", "y_L_ref", "phi_L", "tau_MT", "tau_MC"]] for r in rows[::100]])
-    worst = np.max(np.abs(c_rows - rust))
+    worst = np.max(np.abs(c_rows - runner_fig8_every_100th_step(tmp_path)))
     print(f"C program vs Rust runner, 160 points: {worst:.1e}")
     assert worst < 1e-9
     assert c_rows[-1, 1] > 1.99, "the load arrived"
@@ -69,22 +84,14 @@ def test_the_native_c_api_runs_the_same_closed_loop_and_reports_errors(tmp_path)
     capi = ROOT / "target" / "capi" / "debug" / "libcrane_controller.so"
     assert capi.exists(), f"{capi} is missing: test.sh builds it with --features c-api"
     assert (ROOT / "dist" / "include" / "crane_controller.h").exists(), "package.sh writes the header with cbindgen"
-    c = ROOT / "tests" / "c"
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{c}"]
-    side = tmp_path / "plant_side.o"
-    subprocess.run(["gcc", *flags, "-DFMI2_FUNCTION_PREFIX=CranePlant_", "-DFMU_API=crane_plant_api", "-c", str(c / "fmu_side.c"),
-                    "-o", str(side)], check=True)
     exe = tmp_path / "native"
-    subprocess.run(["gcc", *flags, str(c / "closed_loop_native.c"), str(side), f"-L{PREFIXED}", "-lcrane_plant",
-                    f"-Wl,-rpath,{PREFIXED}", str(capi), f"-Wl,-rpath,{capi.parent}", "-lm", "-o", str(exe)], check=True)
+    gcc(C / "closed_loop_native.c", side(tmp_path, "CranePlant", "crane_plant_api"), f"-L{PREFIXED}", "-lcrane_plant",
+        f"-Wl,-rpath,{PREFIXED}", capi, f"-Wl,-rpath,{capi.parent}", "-lm", "-o", exe)
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, (run.returncode, run.stderr)
     assert "m_L_min = -1 lies outside" in run.stderr and "stability certificate failed" in run.stderr
-    native = np.array([list(map(float, line.split(","))) for line in run.stdout.splitlines()[1:]])
-    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
-    with open(tmp_path / "fig8-nominal.csv") as f:
-        rows = list(csv.DictReader(f))
-    rust = np.array([[float(r[k]) for k in ["t", "y_L", "y_L_ref", "phi_L", "tau_MT", "tau_MC"]] for r in rows[::100]])
-    worst = np.max(np.abs(native - rust))
+    native = rows_of(run.stdout)
+    assert native.shape == (160, 6)
+    worst = np.max(np.abs(native - runner_fig8_every_100th_step(tmp_path)))
     print(f"native C API closed loop vs Rust runner, 160 points: {worst:.1e}")
     assert worst < 1e-9
