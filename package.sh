@@ -13,4 +13,8 @@ target/release/cosim --osp dist/OspSystemStructure.xml
 # The C header of the controller's native API (for PLC runtimes).
 command -v cbindgen >/dev/null 2>&1 || cargo install cbindgen --locked --version 0.29.4
 cbindgen -q --config controller/cbindgen.toml --crate controller --output dist/include/crane_controller.h
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/include/"
+# The native C API as static and shared library (separate build: the FMU binary exports only fmi2*).
+cargo build --release --locked -p controller --features controller/c-api --target-dir target/capi-release
+mkdir -p dist/lib
+cp target/capi-release/release/libcrane_controller.a target/capi-release/release/libcrane_controller.so dist/lib/
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/include/ dist/lib/"

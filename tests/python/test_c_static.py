@@ -81,12 +81,16 @@ def test_the_c_closed_loop_gives_the_rust_runners_numbers(program, tmp_path):
 
 
 def test_the_native_c_api_runs_the_same_closed_loop_and_reports_errors(tmp_path):
-    capi = ROOT / "target" / "capi" / "debug" / "libcrane_controller.so"
+    # The controller linked statically (its native API), the plant through its prefixed FMI
+    # functions in a shared library.
+    capi = ROOT / "target" / "capi" / "debug" / "libcrane_controller.a"
     assert capi.exists(), f"{capi} is missing: test.sh builds it with --features c-api"
     assert (ROOT / "dist" / "include" / "crane_controller.h").exists(), "package.sh writes the header with cbindgen"
     exe = tmp_path / "native"
     gcc(C / "closed_loop_native.c", side(tmp_path, "CranePlant", "crane_plant_api"), f"-L{PREFIXED}", "-lcrane_plant",
-        f"-Wl,-rpath,{PREFIXED}", capi, f"-Wl,-rpath,{capi.parent}", "-lm", "-o", exe)
+        f"-Wl,-rpath,{PREFIXED}", capi, "-lpthread", "-ldl", "-lm", "-o", exe)
+    linked = subprocess.run(["ldd", str(exe)], check=True, capture_output=True, text=True).stdout
+    assert "libcrane_controller" not in linked and "libcrane_plant" in linked, linked
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, (run.returncode, run.stderr)
     assert "m_L_min = -1 lies outside" in run.stderr and "stability certificate failed" in run.stderr
