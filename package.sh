@@ -17,4 +17,9 @@ cbindgen -q --config controller/cbindgen.toml --crate controller --output dist/i
 cargo build --release --locked -p controller --features controller/c-api --target-dir target/capi-release
 mkdir -p dist/lib
 cp target/capi-release/release/libcrane_controller.a target/capi-release/release/libcrane_controller.so dist/lib/
+# Both models in one static archive (prefixed FMI functions + the native API, one Rust
+# runtime) for C programs that link plant and controller together; bundle/ is its own
+# workspace so that these features never reach the FMU builds above.
+cargo build --release --locked --manifest-path bundle/Cargo.toml --target-dir target/bundle
+cp target/bundle/release/libcrane_bundle.a dist/lib/
 echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/include/ dist/lib/"

@@ -9,9 +9,8 @@ scripts/setup.sh
 ./package.sh
 # The same models with the test-only panic hook, for the conformance tests (never packaged).
 cargo build --locked -p plant -p controller --features fmu/test-hooks --target-dir target/hooks
-# The same models with prefixed FMI names (FMI2_FUNCTION_PREFIX), for the C static-link test.
+# The same models with prefixed FMI names (FMI2_FUNCTION_PREFIX) as shared libraries: the C
+# tests check that they export only the prefixed names.
 cargo build --locked -p plant -p controller --features plant/fmi-prefix,controller/fmi-prefix --target-dir target/prefixed
-# The controller's native C API library (with prefixed FMI names beside it), for the C test.
-cargo build --locked -p controller --features controller/c-api,controller/fmi-prefix --target-dir target/capi
 cargo test --workspace --locked
 .venv/bin/python -m pytest tests/python -q
