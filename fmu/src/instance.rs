@@ -217,7 +217,7 @@ impl<M: CoSimModel> Instance<M> {
         if !f.allows(state) {
             return Err(self.fail(f, format_args!("not allowed in state {}", state.name())));
         }
-        if self.logger.enabled("logCalls") {
+        if self.logger.calls_enabled() {
             self.logger.log(Status::Ok, "logCalls", &format!("{} in state {}", f.name(), state.name()));
         }
         Ok(())

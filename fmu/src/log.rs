@@ -15,6 +15,7 @@ pub struct Logger {
     logging_on: bool,
     /// Bit i: category i is enabled (when logging is on).
     enabled: u64,
+    calls_bit: u64,
 }
 
 // SAFETY: the environment pointer is only handed back to the importer's own logger; FMI
@@ -36,14 +37,24 @@ impl Logger {
         let categories: Vec<CString> =
             STANDARD_LOG_CATEGORIES.iter().chain(model_categories).map(|c| c_string(c.name)).collect();
         assert!(categories.len() <= 64, "at most 64 log categories");
+        let calls = categories.iter().position(|c| c.as_bytes() == b"logCalls").expect("logCalls is a standard category");
         Logger {
             callback,
             environment,
             instance_name: c_string(instance_name),
-            enabled: u64::MAX,
+            // loggingOn at instantiation enables every category; off, none, so that a later
+            // fmi2SetDebugLogging(on, categories) enables exactly the ones it names.
+            enabled: if logging_on { u64::MAX } else { 0 },
             categories,
             logging_on,
+            calls_bit: 1 << calls,
         }
+    }
+
+    /// Whether every call is logged (`logCalls`), asked on every call: a bit test, no
+    /// name lookup.
+    pub fn calls_enabled(&self) -> bool {
+        self.logging_on && self.enabled & self.calls_bit != 0
     }
 
     fn index(&self, category: &str) -> Option<usize> {
@@ -104,5 +115,45 @@ impl Logger {
 
     pub fn instance_name(&self) -> &str {
         self.instance_name.to_str().unwrap_or("?")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn logger(logging_on: bool) -> Logger {
+        let model = [model_description::LogCategory { name: "logModel", description: "" }];
+        Logger::new(None, std::ptr::null_mut(), "test", &model, logging_on)
+    }
+
+    #[test]
+    fn logging_on_at_instantiation_enables_every_category() {
+        let l = logger(true);
+        assert!(l.enabled("logStatusWarning") && l.enabled("logModel") && l.calls_enabled());
+    }
+
+    #[test]
+    fn named_categories_enable_only_those_when_logging_was_off() {
+        let mut l = logger(false);
+        assert!(!l.enabled("logStatusWarning") && !l.calls_enabled());
+        l.set_debug_logging(true, &["logStatusWarning", "logModel"]).unwrap();
+        assert!(l.enabled("logStatusWarning") && l.enabled("logModel"));
+        assert!(!l.calls_enabled() && !l.enabled("logStatusError"));
+        l.set_debug_logging(false, &["logModel"]).unwrap();
+        assert!(l.enabled("logStatusWarning") && !l.enabled("logModel"));
+        l.set_debug_logging(true, &[]).unwrap();
+        assert!(l.calls_enabled());
+        l.set_debug_logging(false, &[]).unwrap();
+        assert!(!l.enabled("logStatusWarning") && !l.calls_enabled());
+    }
+
+    #[test]
+    fn an_unknown_category_is_refused_and_changes_nothing() {
+        let mut l = logger(false);
+        l.set_debug_logging(true, &["logStatusWarning"]).unwrap();
+        let err = l.set_debug_logging(true, &["logCalls", "logNothing"]).unwrap_err();
+        assert!(err.contains("logNothing") && err.contains("logModel"), "{err}");
+        assert!(!l.calls_enabled());
     }
 }

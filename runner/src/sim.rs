@@ -48,7 +48,12 @@ impl Sim {
                 (v.name.clone(), (v.value_reference, t))
             })
             .collect();
-        let instance = import.instantiate_cs(instance_name, false, true).map_err(|e| format!("fmi2Instantiate: {e}"))?;
+        // Warnings and errors reach the log; not the per-call trace (logCalls), which would
+        // format a message on every call of the loop.
+        let mut instance = import.instantiate_cs(instance_name, false, false).map_err(|e| format!("fmi2Instantiate: {e}"))?;
+        instance
+            .set_debug_logging(true, &["logStatusWarning", "logStatusError", "logStatusFatal"])
+            .map_err(|e| format!("fmi2SetDebugLogging: {e}"))?;
         Ok(Sim { instance, vrs, time: 0.0 })
     }
 
