@@ -21,36 +21,23 @@ use std::sync::Arc;
 
 use nalgebra::{Vector2, Vector4};
 
-use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint};
+use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint, ReducedModel};
 use feedforward::Mode;
 use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
 use observer::{AxisMeasurement, Observer};
-use schedule::{GainSchedule, Grid};
+use schedule::{GainSchedule, Gains, Grid};
 use trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
 use variables::*;
 
-/// Friction law shared with the plant: F(v) = (F_c + (F_s − F_c) e^{−(v/v_s)²}) tanh(v/v_ε).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FrictionModel {
-    pub coulomb: f64,
-    pub static_: f64,
-    pub stribeck_velocity: f64,
-    pub regularisation_velocity: f64,
-}
-
-impl FrictionModel {
-    pub fn force(&self, v: f64) -> f64 {
-        (self.coulomb + (self.static_ - self.coulomb) * (-(v / self.stribeck_velocity).powi(2)).exp())
-            * (v / self.regularisation_velocity).tanh()
-    }
-}
+/// The friction law the plant simulates, for the friction feedforward.
+pub use crane_friction::Friction;
 
 /// Everything fixed after initialisation.
 #[derive(Clone, Debug)]
 pub struct Config {
     pub model: ModelParameters,
-    pub trolley_friction: FrictionModel,
-    pub carriage_friction: FrictionModel,
+    pub trolley_friction: Friction,
+    pub carriage_friction: Friction,
     pub mode: Mode,
     pub friction_feedforward: bool,
     pub observer: bool,
@@ -95,13 +82,13 @@ impl Config {
                 d_C: v.real(D_C),
                 g: v.real(G),
             },
-            trolley_friction: FrictionModel {
+            trolley_friction: Friction {
                 coulomb: v.real(F_COULOMB_T),
                 static_: v.real(F_STATIC_T),
                 stribeck_velocity: v.real(V_STRIBECK_T),
                 regularisation_velocity: v.real(V_FRICTION_REG),
             },
-            carriage_friction: FrictionModel {
+            carriage_friction: Friction {
                 coulomb: v.real(F_COULOMB_C),
                 static_: v.real(F_STATIC_C),
                 stribeck_velocity: v.real(V_STRIBECK_C),
@@ -173,7 +160,33 @@ pub struct CraneController {
     start_time: f64,
     next_tick: u64,
     warned_clamp: bool,
+    /// The gains of the last operating point: the schedule is a pure function of it and the
+    /// operating point (load mass, rope length) changes rarely, so the interpolation runs
+    /// only when it does.
+    scheduled: Option<AtOperatingPoint>,
     last: TickOutput,
+}
+
+/// The reduced design models (8)–(15) of both axes at an operating point.
+fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] {
+    [p.y_reduced(op), p.b_reduced(op.m_L)]
+}
+
+/// What a tick derives from the operating point alone: scheduled gains, design models and
+/// observer gains.
+#[derive(Clone, Copy, Debug)]
+struct AtOperatingPoint {
+    op: OperatingPoint,
+    gains: Gains,
+    models: [ReducedModel; 2],
+    observer_gains: [Option<observer::Gains>; 2],
+}
+
+impl AtOperatingPoint {
+    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
+        let models = design_models(&cfg.model, &op);
+        AtOperatingPoint { op, gains: schedule.gains(&op), models, observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)) }
+    }
 }
 
 /// The measured state and scheduling inputs of one tick.
@@ -196,16 +209,20 @@ impl Measurement {
     }
 
     fn observed(&self, p: &ModelParameters, suspension_acceleration: f64) -> [AxisMeasurement; 2] {
+        self.observed_with(&design_models(p, &self.op), p, suspension_acceleration)
+    }
+
+    fn observed_with(&self, models: &[ReducedModel; 2], p: &ModelParameters, suspension_acceleration: f64) -> [AxisMeasurement; 2] {
         let m = self.op.m_L;
         [
             AxisMeasurement {
-                model: p.y_reduced(&self.op),
+                model: models[0],
                 q: Vector2::new(self.q[0], self.q[1]),
                 qd: Vector2::new(self.qd[0], self.qd[1]),
                 coupling: Vector2::zeros(),
             },
             AxisMeasurement {
-                model: p.b_reduced(m),
+                model: models[1],
                 q: Vector2::new(self.q[2], self.q[3]),
                 qd: Vector2::new(self.qd[2], self.qd[3]),
                 // F_be [0, ÿ_S]ᵀ of (14): the suspension point's acceleration.
@@ -276,7 +293,7 @@ impl CraneController {
     /// One controller period at time t. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
-        let CraneController { config, schedule, references, observers, decay, warned_clamp, last, .. } = self;
+        let CraneController { config, schedule, references, observers, decay, warned_clamp, scheduled, last, .. } = self;
         let (Some(cfg), Some(schedule)) = (config.as_deref(), schedule.as_deref()) else {
             return TickOutput::default();
         };
@@ -289,7 +306,11 @@ impl CraneController {
         }
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
-        let gains = schedule.gains(&m.op);
+        let at: &AtOperatingPoint = match scheduled {
+            Some(at) if at.op == m.op => at,
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+        };
+        let gains = at.gains;
         if gains.clamped && !*warned_clamp {
             *warned_clamp = true;
             if let Some(ctx) = ctx {
@@ -313,8 +334,8 @@ impl CraneController {
         } else {
             [0.0, 0.0]
         };
-        let observed = m.observed(&cfg.model, r.suspension_acceleration);
-        let observer_gains = [0, 1].map(|i| observed[i].gains(cfg.alpha_0));
+        let observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
+        let observer_gains = &at.observer_gains;
         let estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
         let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
         let u_lf = [r.force_trolley, r.force_carriage];
@@ -383,6 +404,7 @@ impl CoSimModel for CraneController {
             start_time: 0.0,
             next_tick: 0,
             warned_clamp: false,
+            scheduled: None,
             last: TickOutput::default(),
         }
     }

@@ -37,7 +37,14 @@ pub struct Gains {
 impl AxisMeasurement {
     /// M⁻¹ and h₃ = −α0 / (M⁻¹)₁₁, once per tick.
     pub fn gains(&self, alpha0: f64) -> Option<Gains> {
-        let minv = self.model.m.try_inverse()?;
+        Gains::of(&self.model, alpha0)
+    }
+}
+
+impl Gains {
+    /// M⁻¹ and h₃ = −α0 / (M⁻¹)₁₁ of a design model.
+    pub fn of(model: &ReducedModel, alpha0: f64) -> Option<Gains> {
+        let minv = model.m.try_inverse()?;
         Some(Gains { minv, h3: -alpha0 / minv[(0, 0)] })
     }
 }

@@ -14,8 +14,13 @@ pub struct Transition {
     duration: f64,
     /// p(τ) = Σ c_i τ^i, τ = (t − start)/duration ∈ [0, 1].
     coefficients: [f64; 10],
-    /// Coefficients of d^k w/dt^k in τ: c_i i!/(i−k)! / duration^k, for k = 0…4.
-    derivative_coefficients: [[f64; 10]; 5],
+    /// d^k w/dt^k = Σ_j horner[j][k] τ^j with horner[j][k] = c_{j+k} (j+k)!/j! / duration^k
+    /// (zero where j + k > 9): all five derivatives advance together in one Horner loop over
+    /// j, five lanes wide. The zero padding leaves the lanes of the shorter polynomials at
+    /// exactly 0 until their leading coefficient, so each lane is the plain Horner scheme.
+    horner: [[f64; 5]; 10],
+    /// p(1), the value held after the end.
+    end_value: f64,
 }
 
 /// Peak |ds/dτ| and |d²s/dτ²| of the rest-to-rest polynomial s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ −
@@ -55,15 +60,15 @@ impl Transition {
     }
 
     fn from_coefficients(start: f64, duration: f64, coefficients: [f64; 10]) -> Self {
-        let mut derivative_coefficients = [[0.0; 10]; 5];
+        let mut horner = [[0.0; 5]; 10];
         let mut scale = 1.0;
-        for (k, row) in derivative_coefficients.iter_mut().enumerate() {
+        for k in 0..5 {
             for i in k..10 {
-                row[i] = falling(i, k) * coefficients[i] / scale;
+                horner[i - k][k] = falling(i, k) * coefficients[i] / scale;
             }
             scale *= duration;
         }
-        Transition { start, duration, coefficients, derivative_coefficients }
+        Transition { start, duration, coefficients, horner, end_value: coefficients.iter().sum() }
     }
 
     pub fn end(&self) -> f64 {
@@ -73,14 +78,14 @@ impl Transition {
     /// w, ẇ, …, w⁽⁴⁾ at t (held at the end value after the end).
     pub fn evaluate(&self, t: f64) -> Derivatives {
         if t >= self.end() {
-            let end: f64 = self.coefficients.iter().sum();
-            return [end, 0.0, 0.0, 0.0, 0.0];
+            return [self.end_value, 0.0, 0.0, 0.0, 0.0];
         }
         let tau = ((t - self.start) / self.duration).max(0.0);
         let mut out = [0.0; 5];
-        for (k, slot) in out.iter_mut().enumerate() {
-            let row = &self.derivative_coefficients[k];
-            *slot = row[k..].iter().rev().fold(0.0, |acc, c| acc * tau + c);
+        for row in self.horner.iter().rev() {
+            for k in 0..5 {
+                out[k] = out[k] * tau + row[k];
+            }
         }
         out
     }
@@ -160,6 +165,27 @@ mod tests {
         for (c, e) in tr.coefficients.iter().zip(expected) {
             assert!((c - e).abs() < 1e-9, "{c} vs {e}");
         }
+    }
+
+    #[test]
+    fn the_five_lane_horner_loop_is_each_derivatives_own_horner_scheme() {
+        let from = [0.3, -0.2, 0.05, 0.4, -1.5];
+        let tr = Transition::new(2.0, 3.7, &from, 1.25).unwrap();
+        for n in 0..=370 {
+            let t = 2.0 + n as f64 * 0.01;
+            let tau = ((t - 2.0) / 3.7_f64).max(0.0);
+            let got = tr.evaluate(t);
+            let mut scale = 1.0;
+            for k in 0..5 {
+                // d^k w/dt^k by Horner over c_9 … c_k alone.
+                let own = (k..10).rev().fold(0.0, |acc, i| acc * tau + falling(i, k) * tr.coefficients[i] / scale);
+                if t < tr.end() {
+                    assert_eq!(got[k].to_bits(), own.to_bits(), "derivative {k} at t = {t}");
+                }
+                scale *= 3.7;
+            }
+        }
+        assert_eq!(tr.evaluate(10.0), [tr.coefficients.iter().sum::<f64>(), 0.0, 0.0, 0.0, 0.0]);
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //!
 //! with rigid end stops on y_T and b_C, integrated by classical Runge–Kutta with substeps.
 
-use nalgebra::{Cholesky, Matrix2, Matrix4, Vector2, Vector4, U4};
+use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 
 pub type Vec4 = Vector4<f64>;
 pub type Mat4 = Matrix4<f64>;
@@ -20,7 +20,7 @@ pub const PHI_L: usize = 3;
 
 /// sin and cos of φ_R, φ_L and φ_R − φ_L, computed once per evaluation (two sin_cos; the
 /// difference by the angle-difference identities).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Angles {
     sin_r: f64,
     cos_r: f64,
@@ -34,52 +34,103 @@ impl Angles {
     fn of(q: &Vec4) -> Self {
         let (sin_r, cos_r) = q[PHI_R].sin_cos();
         let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        Self::from(sin_r, cos_r, sin_l, cos_l)
+    }
+
+    fn from(sin_r: f64, cos_r: f64, sin_l: f64, cos_l: f64) -> Self {
         Angles { sin_r, cos_r, sin_l, cos_l, sin_rl: sin_r * cos_l - cos_r * sin_l, cos_rl: cos_r * cos_l + sin_r * sin_l }
+    }
+
+    /// The angles turned by δ_R and δ_L: a Runge–Kutta stage lies within a fraction of a
+    /// step of the state whose angles are known, so the addition theorems with short series
+    /// for sin δ and cos δ replace two sin_cos calls. For |δ| ≤ 10⁻³ rad the series
+    /// truncation (δ⁷/5040, δ⁶/720) is below 10⁻²⁰, far under rounding; larger turns take
+    /// sin_cos.
+    fn turned(&self, delta_r: f64, delta_l: f64) -> Self {
+        fn sin_cos_small(d: f64) -> (f64, f64) {
+            if d.abs() <= 1e-3 {
+                let d2 = d * d;
+                // Multiplications by the rounded reciprocals (a division would cost more than
+                // the sin_cos saved): their rounding is scaled by δ² and vanishes.
+                const SIXTH: f64 = 1.0 / 6.0;
+                const TWENTIETH: f64 = 1.0 / 20.0;
+                const TWELFTH: f64 = 1.0 / 12.0;
+                (d * (1.0 - d2 * SIXTH * (1.0 - d2 * TWENTIETH)), 1.0 - 0.5 * d2 * (1.0 - d2 * TWELFTH))
+            } else {
+                d.sin_cos()
+            }
+        }
+        let (sr, cr) = sin_cos_small(delta_r);
+        let (sl, cl) = sin_cos_small(delta_l);
+        Self::from(
+            self.sin_r * cr + self.cos_r * sr,
+            self.cos_r * cr - self.sin_r * sr,
+            self.sin_l * cl + self.cos_l * sl,
+            self.cos_l * cl - self.sin_l * sl,
+        )
     }
 }
 
-/// Solves M x = b for a symmetric positive definite 4×4 M: Cholesky, unrolled on the stack
-/// (the hot path of every RK4 stage). None if M is not positive definite.
-fn solve_spd4(m: &Mat4, b: &Vec4) -> Option<Vec4> {
-    // l[i][j] for i ≥ j; inv[j] = 1 / l[j][j], so that each column costs one division.
-    let mut l = [[0.0f64; 4]; 4];
-    let mut inv = [0.0f64; 4];
-    for j in 0..4 {
-        let mut d = m[(j, j)];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d > 0.0) {
-            return None;
-        }
-        let ljj = d.sqrt();
-        l[j][j] = ljj;
-        inv[j] = 1.0 / ljj;
-        for i in j + 1..4 {
-            let mut s = m[(i, j)];
+/// M = L D Lᵀ of a symmetric positive definite 4×4 M, unrolled on the stack (the hot path
+/// of every RK4 stage): no square roots and one division per column, which keeps the serial
+/// dependency chain short. The end-stop projection reuses the factor of the stage.
+#[derive(Clone, Copy, Debug)]
+struct Ldl4 {
+    /// l[i][j] (i > j) of the unit lower factor.
+    l: [[f64; 4]; 4],
+    /// 1 / d[j].
+    inv: [f64; 4],
+}
+
+impl Ldl4 {
+    /// None if M is not positive definite.
+    fn of(m: &Mat4) -> Option<Self> {
+        let mut l = [[0.0f64; 4]; 4];
+        // w[i][j] = l[i][j] d[j], saving a product in every update.
+        let mut w = [[0.0f64; 4]; 4];
+        let mut inv = [0.0f64; 4];
+        for j in 0..4 {
+            let mut d = m[(j, j)];
             for k in 0..j {
-                s -= l[i][k] * l[j][k];
+                d -= w[j][k] * l[j][k];
             }
-            l[i][j] = s * inv[j];
+            if !(d > 0.0) {
+                return None;
+            }
+            inv[j] = 1.0 / d;
+            for i in j + 1..4 {
+                let mut s = m[(i, j)];
+                for k in 0..j {
+                    s -= w[i][k] * l[j][k];
+                }
+                w[i][j] = s;
+                l[i][j] = s * inv[j];
+            }
         }
+        Some(Ldl4 { l, inv })
     }
-    let mut y = [0.0; 4];
-    for i in 0..4 {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * y[k];
+
+    /// M⁻¹ b: L y = b, then Lᵀ x = D⁻¹ y.
+    fn solve(&self, b: &Vec4) -> Vec4 {
+        let l = &self.l;
+        let mut y = [0.0; 4];
+        for i in 0..4 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * y[k];
+            }
+            y[i] = s;
         }
-        y[i] = s * inv[i];
-    }
-    let mut x = [0.0; 4];
-    for i in (0..4).rev() {
-        let mut s = y[i];
-        for k in i + 1..4 {
-            s -= l[k][i] * x[k];
+        let mut x = [0.0; 4];
+        for i in (0..4).rev() {
+            let mut s = y[i] * self.inv[i];
+            for k in i + 1..4 {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s;
         }
-        x[i] = s * inv[i];
+        Vec4::new(x[0], x[1], x[2], x[3])
     }
-    Some(Vec4::new(x[0], x[1], x[2], x[3]))
 }
 
 /// Physical parameters in the paper's symbols (SI units).
@@ -181,23 +232,7 @@ impl CraneParameters {
     }
 }
 
-/// Friction of one drive: F(v) = (F_c + (F_s − F_c) e^{−(v/v_s)²}) · tanh(v/v_ε).
-/// The tanh regularisation keeps the force continuous so that the integrator needs no
-/// stick/slip events; below v_ε the drive creeps instead of sticking.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Friction {
-    pub coulomb: f64,
-    pub static_: f64,
-    pub stribeck_velocity: f64,
-    pub regularisation_velocity: f64,
-}
-
-impl Friction {
-    pub fn force(&self, v: f64) -> f64 {
-        let stribeck = (v / self.stribeck_velocity).powi(2);
-        (self.coulomb + (self.static_ - self.coulomb) * (-stribeck).exp()) * (v / self.regularisation_velocity).tanh()
-    }
-}
+pub use crane_friction::Friction;
 
 /// Travel range of a drive [min, max] (m).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,6 +257,34 @@ pub struct Crane {
 pub struct CraneState {
     pub q: Vec4,
     pub qd: Vec4,
+}
+
+/// The terms of the right-hand side that depend on the state alone: the trigonometry of
+/// the angles and the drive friction. A plant step evaluates them at its end state for the
+/// outputs; the next step's first Runge–Kutta stage is at that same state and reuses them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateTerms {
+    angles: Angles,
+    /// F_FT, F_FC.
+    pub friction: (f64, f64),
+}
+
+/// A state with its [`StateTerms`]: built only by [`Crane::evaluated`], so the terms always
+/// belong to the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EvaluatedState {
+    x: CraneState,
+    terms: StateTerms,
+}
+
+impl EvaluatedState {
+    pub fn state(&self) -> &CraneState {
+        &self.x
+    }
+
+    pub fn terms(&self) -> &StateTerms {
+        &self.terms
+    }
 }
 
 /// Motor forces F_MT, F_MC (N) at the drives.
@@ -259,9 +322,25 @@ impl Crane {
         }
     }
 
+    /// The state-only terms at `x`.
+    pub fn terms(&self, x: &CraneState) -> StateTerms {
+        StateTerms { angles: Angles::of(&x.q), friction: self.friction(&x.qd) }
+    }
+
+    pub fn evaluated(&self, x: CraneState) -> EvaluatedState {
+        EvaluatedState { terms: self.terms(&x), x }
+    }
+
+    /// y_L at an evaluated state, from its trigonometry.
+    pub fn load_position(&self, e: &EvaluatedState) -> f64 {
+        let (q, a) = (&e.x.q, &e.terms.angles);
+        q[Y_T] + self.p.l_R0 * a.sin_r + q[B_C] * a.cos_l + self.p.s_L * a.sin_l
+    }
+
     /// Generalised forces on the right-hand side minus h.
-    fn rhs(&self, x: &CraneState, u: &DriveForces, angles: &Angles) -> Vec4 {
-        let (f_ft, f_fc) = self.friction(&x.qd);
+    fn rhs(&self, x: &CraneState, u: &DriveForces, terms: &StateTerms) -> Vec4 {
+        let (f_ft, f_fc) = terms.friction;
+        let angles = &terms.angles;
         let applied = Vec4::new(
             u.trolley - self.p.d_T * x.qd[Y_T] - f_ft,
             0.0,
@@ -274,7 +353,7 @@ impl Crane {
     /// Adds the end-stop reaction that makes `v` zero in the active coordinates:
     /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0. For accelerations λ is a force, for velocities at an
     /// impact an impulse. Returns the result and λ per stop (0 where inactive).
-    fn project(m: &Cholesky<f64, U4>, v: &Vec4, active: [bool; 2]) -> Option<(Vec4, [f64; 2])> {
+    fn project(m: &Ldl4, v: &Vec4, active: [bool; 2]) -> Option<(Vec4, [f64; 2])> {
         let minv_e = STOP_COORDS.map(|j| m.solve(&Vec4::ith(j, 1.0)));
         let (a, b) = (STOP_COORDS[0], STOP_COORDS[1]);
         let lambda = match active {
@@ -312,15 +391,17 @@ impl Crane {
 
     /// q̈, with the end-stop reaction where a drive sits at its stop and is pushed into it.
     pub fn acceleration(&self, x: &CraneState, u: &DriveForces) -> Option<(Vec4, Contacts)> {
-        let angles = Angles::of(&x.q);
-        let mass = self.p.mass_matrix_with(&angles, x.q[B_C]);
-        let free = solve_spd4(&mass, &self.rhs(x, u, &angles))?;
+        self.acceleration_with(x, &self.terms(x), u)
+    }
+
+    fn acceleration_with(&self, x: &CraneState, terms: &StateTerms, u: &DriveForces) -> Option<(Vec4, Contacts)> {
+        let m = Ldl4::of(&self.p.mass_matrix_with(&terms.angles, x.q[B_C]))?;
+        let free = m.solve(&self.rhs(x, u, terms));
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
         let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
         if active == [false, false] {
             return Some((free, Contacts::default()));
         }
-        let m = mass.cholesky()?;
         // A stop can only push: one whose reaction would pull drops out (two stops, so at
         // most two rounds).
         loop {
@@ -335,8 +416,8 @@ impl Crane {
         }
     }
 
-    fn derivative(&self, x: &CraneState, u: &DriveForces) -> Option<CraneState> {
-        let (qdd, _) = self.acceleration(x, u)?;
+    fn derivative_with(&self, x: &CraneState, terms: &StateTerms, u: &DriveForces) -> Option<CraneState> {
+        let (qdd, _) = self.acceleration_with(x, terms, u)?;
         Some(CraneState { q: x.qd, qd: qdd })
     }
 
@@ -344,11 +425,23 @@ impl Crane {
     /// crossed its stop: the position is put back on the stop and the drive's velocity
     /// removed by a fully inelastic impulse through M (the load keeps swinging).
     pub fn rk4_step(&self, x: &CraneState, u: &DriveForces, h: f64) -> Option<(CraneState, Contacts)> {
+        self.rk4_step_from(&self.evaluated(*x), u, h)
+    }
+
+    /// [`Crane::rk4_step`] from an evaluated state: the first stage uses its terms.
+    pub fn rk4_step_from(&self, e: &EvaluatedState, u: &DriveForces, h: f64) -> Option<(CraneState, Contacts)> {
         let add = |a: &CraneState, k: &CraneState, s: f64| CraneState { q: a.q + k.q * s, qd: a.qd + k.qd * s };
-        let k1 = self.derivative(x, u)?;
-        let k2 = self.derivative(&add(x, &k1, 0.5 * h), u)?;
-        let k3 = self.derivative(&add(x, &k2, 0.5 * h), u)?;
-        let k4 = self.derivative(&add(x, &k3, h), u)?;
+        let x = &e.x;
+        // Each stage's angles are the step's start angles turned by the stage offset s k.q.
+        let stage = |k: &CraneState, s: f64| {
+            let xs = add(x, k, s);
+            let angles = e.terms.angles.turned(s * k.q[PHI_R], s * k.q[PHI_L]);
+            self.derivative_with(&xs, &StateTerms { angles, friction: self.friction(&xs.qd) }, u)
+        };
+        let k1 = self.derivative_with(x, &e.terms, u)?;
+        let k2 = stage(&k1, 0.5 * h)?;
+        let k3 = stage(&k2, 0.5 * h)?;
+        let k4 = stage(&k3, h)?;
         let mut next = CraneState {
             q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
             qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
@@ -367,7 +460,7 @@ impl Crane {
             }
         }
         if hit[0] || hit[1] {
-            next.qd = Self::project(&self.p.mass_matrix(&next.q).cholesky()?, &next.qd, hit)?.0;
+            next.qd = Self::project(&Ldl4::of(&self.p.mass_matrix(&next.q))?, &next.qd, hit)?.0;
         }
         let contacts = Contacts {
             trolley: self.at_stop(0, &next).is_some(),
@@ -408,10 +501,15 @@ mod tests {
         let p = CraneParameters::NOMINAL;
         let m = p.mass_matrix(&Vec4::new(0.5, 0.3, -0.2, 0.4));
         let b = Vec4::new(1.0, -2.0, 3.0, 0.5);
-        let x = solve_spd4(&m, &b).unwrap();
+        let x = Ldl4::of(&m).unwrap().solve(&b);
         let reference = m.cholesky().unwrap().solve(&b);
         assert!((x - reference).amax() < 1e-12 * reference.amax());
-        assert!(solve_spd4(&-m, &b).is_none());
+        assert!((m * x - b).amax() < 1e-9 * b.amax());
+        assert!(Ldl4::of(&-m).is_none());
+        let mut singular = m;
+        singular.set_column(3, &m.column(2).clone_owned());
+        singular.set_row(3, &m.row(2).clone_owned());
+        assert!(Ldl4::of(&singular).is_none(), "a repeated row and column");
     }
 
     #[test]
@@ -425,16 +523,6 @@ mod tests {
             let dv = p.m_L * p.g * (p.load_height(&(q + e)) - p.load_height(&(q - e))) / 2e-6;
             assert!((h[i] - dv).abs() < 1e-5 * (1.0 + dv.abs()), "h{i} = {} vs dV/dq = {dv}", h[i]);
         }
-    }
-
-    #[test]
-    fn friction_opposes_motion_breaks_away_at_the_static_force_and_slides_at_coulomb() {
-        let f = crane().trolley_friction;
-        assert_eq!(f.force(0.0), 0.0);
-        assert!(f.force(-0.1) < 0.0 && f.force(0.1) > 0.0);
-        assert!((f.force(0.005) - 350.0).abs() < 30.0, "near breakaway: {}", f.force(0.005));
-        assert!((f.force(1.0) - 250.0).abs() < 1e-6);
-        assert_eq!(f.force(0.3), -f.force(-0.3));
     }
 
     #[test]

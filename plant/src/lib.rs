@@ -4,7 +4,7 @@
 pub mod dynamics;
 pub mod variables;
 
-use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, Friction, Travel, Vec4};
+use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, EvaluatedState, Friction, Travel, Vec4};
 use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
 use variables::*;
 
@@ -12,7 +12,9 @@ use variables::*;
 #[derive(Clone, Debug)]
 pub struct CranePlant {
     crane: Crane,
-    x: CraneState,
+    /// The state with its trigonometry and friction, shared by the outputs and the next
+    /// step's first stage.
+    x: EvaluatedState,
     contacts: Contacts,
     sensors: Sensors,
     max_substep: f64,
@@ -118,7 +120,7 @@ impl CranePlant {
     }
 
     fn write_outputs(&self, v: &mut Values) {
-        let (q, qd) = (&self.x.q, &self.x.qd);
+        let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
         v.set_real(Y_T, quantise(q[dynamics::Y_T], s.position_resolution));
         v.set_real(PHI_R, quantise(q[dynamics::PHI_R], s.angle_resolution));
@@ -128,11 +130,11 @@ impl CranePlant {
         v.set_real(OMEGA_R, qd[dynamics::PHI_R]);
         v.set_real(V_C, qd[dynamics::B_C]);
         v.set_real(OMEGA_L, qd[dynamics::PHI_L]);
-        v.set_real(Y_L, self.crane.p.load_position(q));
+        v.set_real(Y_L, self.crane.load_position(&self.x));
         v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
         v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
         v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
-        let (f_ft, f_fc) = self.crane.friction(qd);
+        let (f_ft, f_fc) = self.x.terms().friction;
         v.set_real(F_FT, f_ft);
         v.set_real(F_FC, f_fc);
         v.set_boolean(END_STOP_T, self.contacts.trolley);
@@ -141,7 +143,7 @@ impl CranePlant {
 
     /// Current true state (for tests and tools linking the plant as a library).
     pub fn state(&self) -> &CraneState {
-        &self.x
+        self.x.state()
     }
 }
 
@@ -159,9 +161,10 @@ impl CoSimModel for CranePlant {
     const VARIABLES: &'static [Variable] = VARIABLES;
 
     fn new(values: &Values) -> Self {
+        let crane = Self::crane_from(values);
         CranePlant {
-            crane: Self::crane_from(values),
-            x: Self::initial_state(values),
+            x: crane.evaluated(Self::initial_state(values)),
+            crane,
             contacts: Contacts::default(),
             sensors: Sensors {
                 position_resolution: values.real(ENCODER_RESOLUTION_POSITION),
@@ -178,11 +181,12 @@ impl CoSimModel for CranePlant {
         let mut fresh = Self::new(values);
         let (_, contacts) = fresh
             .crane
-            .acceleration(&fresh.x, &DriveForces { trolley: 0.0, carriage: 0.0 })
+            .acceleration(fresh.x.state(), &DriveForces { trolley: 0.0, carriage: 0.0 })
             .ok_or_else(|| ModelError::new("the mass matrix is not positive definite at the initial state"))?;
+        let q = fresh.x.state().q;
         fresh.contacts = Contacts {
-            trolley: contacts.trolley || fresh.x.q[dynamics::Y_T] == fresh.crane.trolley_travel.min || fresh.x.q[dynamics::Y_T] == fresh.crane.trolley_travel.max,
-            carriage: contacts.carriage || fresh.x.q[dynamics::B_C] == fresh.crane.carriage_travel.min || fresh.x.q[dynamics::B_C] == fresh.crane.carriage_travel.max,
+            trolley: contacts.trolley || q[dynamics::Y_T] == fresh.crane.trolley_travel.min || q[dynamics::Y_T] == fresh.crane.trolley_travel.max,
+            carriage: contacts.carriage || q[dynamics::B_C] == fresh.crane.carriage_travel.min || q[dynamics::B_C] == fresh.crane.carriage_travel.max,
         };
         *self = fresh;
         self.write_outputs(values);
@@ -202,16 +206,16 @@ impl CoSimModel for CranePlant {
         let mut x = self.x;
         let mut contacts = self.contacts;
         for _ in 0..n as u64 {
-            let (next, c) = self.crane.rk4_step(&x, &u, dt).ok_or_else(|| {
+            let (next, c) = self.crane.rk4_step_from(&x, &u, dt).ok_or_else(|| {
                 ModelError::new(format!(
                     "the state became non-finite or the mass matrix singular (q = {:?}, dq/dt = {:?}); inputs tau_MT = {}, tau_MC = {}",
-                    x.q.as_slice(),
-                    x.qd.as_slice(),
+                    x.state().q.as_slice(),
+                    x.state().qd.as_slice(),
                     values.real(TAU_MT),
                     values.real(TAU_MC)
                 ))
             })?;
-            x = next;
+            x = self.crane.evaluated(next);
             contacts = c;
         }
         for (was, is, what) in [
@@ -231,19 +235,22 @@ impl CoSimModel for CranePlant {
     }
 
     fn save_state(&self, w: &mut StateWriter) {
-        w.f64s(self.x.q.as_slice());
-        w.f64s(self.x.qd.as_slice());
+        w.f64s(self.x.state().q.as_slice());
+        w.f64s(self.x.state().qd.as_slice());
         w.bool(self.contacts.trolley);
         w.bool(self.contacts.carriage);
     }
 
     fn load_state(&mut self, _values: &Values, r: &mut StateReader) -> Result<(), StateError> {
-        r.f64s(self.x.q.as_mut_slice())?;
-        r.f64s(self.x.qd.as_mut_slice())?;
-        self.contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
-        if !self.x.q.iter().chain(self.x.qd.iter()).all(|v| v.is_finite()) {
+        let mut x = CraneState { q: Vec4::zeros(), qd: Vec4::zeros() };
+        r.f64s(x.q.as_mut_slice())?;
+        r.f64s(x.qd.as_mut_slice())?;
+        let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
+        if !x.q.iter().chain(x.qd.iter()).all(|v| v.is_finite()) {
             return Err(StateError::Mismatch("non-finite plant state"));
         }
+        self.x = self.crane.evaluated(x);
+        self.contacts = contacts;
         Ok(())
     }
 }

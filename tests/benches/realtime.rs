@@ -56,30 +56,49 @@ fn main() {
     // Through the C functions of the packaged binaries.
     let ctrl = Lib::packaged("CraneController");
     let ci = ctrl.ready("bench");
-    let inputs = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+    // Value references resolved once and buffers reused, as a master's loop does.
+    let measurements = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+    let (ctrl_in, ctrl_out) = (ctrl.vrs(measurements), ctrl.vrs(["tau_MT", "tau_MC"]));
     assert_eq!(ctrl.set_real(ci, &["y_L_target", "phi_L_target"], &[2.0, 0.05]), OK);
     let mut t = 0.0;
+    let mut tau = [0.0; 2];
     let ctrl_step = time_per_call(41, 5_000, |k| {
         let x = 1e-3 * ((k % 1000) as f64);
-        ctrl.set_real(ci, &inputs, &[x, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
+        ctrl.set_real_from(ci, &ctrl_in, &[x, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
         assert_eq!(ctrl.step(ci, t, 1e-3), OK);
         t += 1e-3;
-        std::hint::black_box(ctrl.get_real(ci, &["tau_MT", "tau_MC"]));
+        ctrl.get_real_into(ci, &ctrl_out, &mut tau);
+        std::hint::black_box(&tau);
     });
     println!("controller fmi2DoStep + Set/Get (C ABI):          {ctrl_step:8.1} ns");
     ctrl.free(ci);
 
     let plant = Lib::packaged("CranePlant");
     let pi = plant.ready("bench");
+    // The plant moving as in operation: a PD law on its measurements tracks slow sines on
+    // both axes (velocities through zero, so friction is evaluated in full; no end stop).
+    let (plant_in, plant_out) = (plant.vrs(["tau_MT", "tau_MC"]), plant.vrs(measurements));
     let mut t = 0.0;
-    let plant_step = time_per_call(41, 5_000, |k| {
-        let tau = [3.0 * ((k as f64) * 1e-3).sin(), 0.3 * ((k as f64) * 2e-3).cos()];
-        plant.set_real(pi, &["tau_MT", "tau_MC"], &tau);
+    let mut meas = [0.0; 8];
+    let plant_step = time_per_call(41, 5_000, |_| {
+        let (y_ref, b_ref) = (0.5 * (std::f64::consts::TAU * 0.1 * t).sin(), 0.1 * (std::f64::consts::TAU * 0.2 * t).sin());
+        let tau = [(26_000.0 * (y_ref - meas[0]) - 12_000.0 * meas[4]) / 150.0, (15_000.0 * (b_ref - meas[2]) - 7_000.0 * meas[6]) / 628.0];
+        assert_eq!(plant.set_real_from(pi, &plant_in, &tau), OK, "tau = {tau:?}");
         assert_eq!(plant.step(pi, t, 1e-3), OK);
         t += 1e-3;
-        std::hint::black_box(plant.get_real(pi, &inputs));
+        plant.get_real_into(pi, &plant_out, &mut meas);
     });
-    println!("plant 1 ms fmi2DoStep + Set/Get (C ABI):          {plant_step:8.1} ns  (goal <= 1000 ns)");
+    assert!(meas[2].abs() < 0.25, "the carriage stayed off its end stops: b_C = {}", meas[2]);
+    println!("plant 1 ms fmi2DoStep + Set/Get (C ABI), moving:  {plant_step:8.1} ns  (goal <= 1000 ns)");
+    // The carriage pressed against its end stop: every stage adds the stop's reaction.
+    let plant_at_stop = time_per_call(21, 5_000, |_| {
+        assert_eq!(plant.set_real_from(pi, &plant_in, &[0.0, 10.0]), OK);
+        assert_eq!(plant.step(pi, t, 1e-3), OK);
+        t += 1e-3;
+        plant.get_real_into(pi, &plant_out, &mut meas);
+    });
+    assert!((meas[2] - 0.3).abs() < 1e-6, "the carriage sits on its upper end stop: b_C = {}, v_C = {}", meas[2], meas[6]);
+    println!("plant 1 ms fmi2DoStep + Set/Get, at an end stop:  {plant_at_stop:8.1} ns");
     plant.free(pi);
 
     // The 60 s fig8 closed loop through FMI (the runner's master, the fmi crate).
@@ -95,6 +114,20 @@ fn main() {
         .collect();
     let rust = median(rust_runs);
     println!("fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)", rust, 60.0 / rust);
+    // Of that, the set-up: instantiation and initialisation of both (the controller designs
+    // and certifies its gain schedule there), measured as a run of one step.
+    let mut one_step = s.clone();
+    one_step.duration = one_step.step;
+    let setup = median(
+        (0..5)
+            .map(|_| {
+                let start = Instant::now();
+                runner::cosim::run(&fmus, &one_step, None, runner::scenario::Variant::Mismatch, None).unwrap();
+                start.elapsed().as_secs_f64()
+            })
+            .collect(),
+    );
+    println!("  of which set-up (instantiate, initialise):      {:8.3} s", setup);
 
     // The same loop with fmpy's FMU2Slave as master.
     let python = root.join(".venv/bin/python");

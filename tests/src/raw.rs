@@ -150,6 +150,23 @@ impl Lib {
         unsafe { self.api.fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
 
+    /// Value references of several variables, resolved once for a loop.
+    pub fn vrs<const N: usize>(&self, names: [&str; N]) -> [u32; N] {
+        names.map(|n| self.vr(n))
+    }
+
+    /// fmi2GetReal into a caller's buffer, as a master's loop does it: no lookup, no allocation.
+    pub fn get_real_into(&self, c: fmi2Component, vrs: &[u32], out: &mut [f64]) -> u32 {
+        assert_eq!(vrs.len(), out.len());
+        unsafe { self.api.fmi2GetReal(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    /// fmi2SetReal from a caller's buffer.
+    pub fn set_real_from(&self, c: fmi2Component, vrs: &[u32], values: &[f64]) -> u32 {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { self.api.fmi2SetReal(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
     pub fn free(&self, c: fmi2Component) {
         unsafe { self.api.fmi2FreeInstance(c) }
     }
