@@ -90,12 +90,38 @@ pub(crate) struct Snapshot<M> {
     pub core: Core<M>,
 }
 
+/// What fmi2Get/fmi2Set check of one variable on every call, condensed from its
+/// declaration when the instance is created: the kind, the states in which it may be set
+/// (a bit set of [`MachineState`]s, from [`settable`]) and its range. A call then costs a few
+/// comparisons per value; the declaration is consulted again only to word an error.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Access {
+    kind: Kind,
+    settable_in: u16,
+    min: f64,
+    max: f64,
+}
+
+impl Access {
+    fn of(var: &Variable) -> Self {
+        let settable_in = MachineState::ALL.iter().filter(|&&s| settable(var, s).is_ok()).fold(0, |m, &s| m | s as u16);
+        Access { kind: var.kind, settable_in, min: var.min.unwrap_or(f64::NEG_INFINITY), max: var.max.unwrap_or(f64::INFINITY) }
+    }
+
+    /// Settable now with this finite value (`var.admits` for finite values).
+    fn accepts(&self, state: MachineState, v: f64) -> bool {
+        self.settable_in & state as u16 != 0 && v.is_finite() && v >= self.min && v <= self.max
+    }
+}
+
 #[repr(C)]
 pub struct Instance<M> {
     /// First field, so that `ffi` can recognise a live instance behind a pointer.
     pub(crate) magic: u64,
     pub(crate) logger: Logger,
     pub(crate) guid: String,
+    /// Per value reference, from `M::VARIABLES`.
+    pub(crate) access: Box<[Access]>,
     pub(crate) core: Core<M>,
     /// Armed by the test-only hook: the next step panics inside the model call.
     pub(crate) panic_in_next_step: bool,
@@ -190,7 +216,14 @@ pub(crate) type Outcome = Result<Status, Status>;
 
 impl<M: CoSimModel> Instance<M> {
     pub(crate) fn new(logger: Logger) -> Self {
-        Instance { magic: INSTANCE_MAGIC, logger, guid: crate::guid::<M>(), core: Core::new(), panic_in_next_step: false }
+        Instance {
+            magic: INSTANCE_MAGIC,
+            logger,
+            guid: crate::guid::<M>(),
+            access: M::VARIABLES.iter().map(Access::of).collect(),
+            core: Core::new(),
+            panic_in_next_step: false,
+        }
     }
 
     /// Logs an error naming the function, enters the error state (FMI 2.0: every
@@ -250,7 +283,9 @@ impl<M: CoSimModel> Instance<M> {
         self.enter(f)?;
         self.refresh_initial_outputs(f)?;
         for (slot, &vr) in out.iter_mut().zip(vrs) {
-            self.variable(f, vr, T::KIND)?;
+            if !self.access.get(vr as usize).is_some_and(|a| a.kind == T::KIND) {
+                self.variable(f, vr, T::KIND)?;
+            }
             *slot = T::load(&self.core.values, vr);
         }
         Ok(Status::Ok)
@@ -259,7 +294,12 @@ impl<M: CoSimModel> Instance<M> {
     /// All values are checked before any is stored: a refused call changes nothing.
     pub(crate) fn set<T: SetValue>(&mut self, f: Function, vrs: &[u32], input: &[T]) -> Outcome {
         self.enter(f)?;
+        let state = self.core.state;
         for (&x, &vr) in input.iter().zip(vrs) {
+            if self.access.get(vr as usize).is_some_and(|a| a.kind == T::KIND && a.accepts(state, x.as_f64())) {
+                continue;
+            }
+            // Refused: the declaration says why.
             let var = self.variable(f, vr, T::KIND)?;
             if let Err(why) = settable(var, self.core.state) {
                 return Err(self.fail(
@@ -393,5 +433,37 @@ impl<M: CoSimModel> Instance<M> {
 
     pub(crate) fn time(&self) -> f64 {
         self.core.time
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The condensed check accepts exactly what the declaration-based checks accept.
+    #[test]
+    fn access_agrees_with_the_declaration_in_every_state() {
+        let variables = [
+            Variable::real("u", "m", "").input(0.0).range(-1.0, 2.0),
+            Variable::real("p", "kg", "").parameter(1.0).min(0.5),
+            Variable::real("k", "1", "").parameter(1.0).tunable().max(3.0),
+            Variable::real("y", "m", "").output(),
+            Variable::integer("n", "").parameter(3.0).range(1.0, 9.0),
+            Variable::boolean("b", "").parameter(0.0),
+        ];
+        let values = [f64::NEG_INFINITY, -1.5, -1.0, 0.0, 0.5, 0.75, 1.0, 2.0, 2.5, 3.0, 9.0, 10.0, f64::INFINITY, f64::NAN];
+        let mut accepted = 0;
+        for var in &variables {
+            let access = Access::of(var);
+            assert_eq!(access.kind, var.kind);
+            for state in MachineState::ALL {
+                for v in values {
+                    let slow = settable(var, state).is_ok() && v.is_finite() && var.admits(v);
+                    assert_eq!(access.accepts(state, v), slow, "{} = {v} in {}", var.name, state.name());
+                    accepted += slow as usize;
+                }
+            }
+        }
+        assert!(accepted > 20, "the table exercises accepted values too: {accepted}");
     }
 }
