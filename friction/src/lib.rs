@@ -40,10 +40,10 @@ impl Friction {
     }
 }
 
-/// tanh x to within a few ulps: from one exponential, 1 − 2/(e^{2|x|} + 1), where that is
-/// accurate (|x| ≥ 0.55, so tanh |x| ≥ 1/2 and the subtraction loses nothing); the library
-/// function near 0. Cheaper than the library's expm1-based evaluation over the range a
-/// drive passes through when it starts or stops.
+/// tanh x to within two ulps, cheaper than the library call over the range a drive passes
+/// through when it starts, stops or creeps: from one exponential, 1 − 2/(e^{2|x|} + 1),
+/// where that is accurate (|x| ≥ 0.55, so tanh |x| ≥ 1/2 and the subtraction loses
+/// nothing); nearer 0 from e^{−2|x|} − 1 computed without cancellation (exp_m1), as −t/(t + 2).
 fn tanh(x: f64) -> f64 {
     let a = x.abs();
     if a >= 20.0 {
@@ -52,8 +52,9 @@ fn tanh(x: f64) -> f64 {
     } else if a >= 0.55 {
         (1.0 - 2.0 / ((2.0 * a).exp() + 1.0)).copysign(x)
     } else {
-        // Also NaN.
-        x.tanh()
+        // Also NaN, which propagates.
+        let t = (-2.0 * a).exp_m1();
+        (-t / (t + 2.0)).copysign(x)
     }
 }
 
@@ -77,6 +78,11 @@ mod tests {
     fn tanh_is_within_two_ulps_of_the_library_odd_and_monotonic() {
         let mut worst = 0;
         let mut previous = -1.0;
+        // Down to the subnormals near 0, where −t/(t + 2) must still give x.
+        let tiny = [-1e-300, -1e-20, -1e-9, 1e-9, 1e-20, 1e-300, 5e-324];
+        for x in tiny {
+            assert!(ulps(tanh(x), x.tanh()) <= 2, "{x:e}");
+        }
         for k in -300_000..=300_000 {
             let x = k as f64 * 1e-4;
             let t = tanh(x);

@@ -228,12 +228,12 @@ pub fn run_with(
     let mut next = 0;
     let mut trace = Trace { rows: Vec::with_capacity(n) };
     // Value references resolved once; buffers reused: the loop does no lookups.
-    let plant_meas = plant.vrs(&MEASUREMENTS);
+    // One read of the plant per step: the measurements, then y_L and the exact φ_L.
+    let plant_out = plant.vrs(&[&MEASUREMENTS[..], &["y_L", "phi_L_exact"]].concat());
     let ctrl_meas = ctrl.vrs(&MEASUREMENTS);
     let ctrl_out = ctrl.vrs(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"]);
     let plant_tau = plant.vrs(&["tau_MT", "tau_MC"]);
-    let plant_obs = plant.vrs(&["y_L", "phi_L_exact", "y_T", "phi_R", "b_C"]);
-    let (mut meas, mut c, mut p) = ([0.0; 8], [0.0; 6], [0.0; 5]);
+    let (mut p, mut c) = ([0.0; 10], [0.0; 6]);
     ctrl.instance.get_real(&ctrl_out, &mut c).map_err(|e| format!("controller fmi2GetReal: {e}"))?;
     let fail = |who: &str, what: &str, t: f64, e: &dyn std::fmt::Display| format!("{who} {what} at t = {t}: {e}");
     for k in 0..n {
@@ -247,8 +247,8 @@ pub fn run_with(
             }
             next += 1;
         }
-        plant.instance.get_real(&plant_meas, &mut meas).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
-        ctrl.instance.set_real(&ctrl_meas, &meas).map_err(|e| fail("controller", "fmi2SetReal", t, &e))?;
+        plant.instance.get_real(&plant_out, &mut p).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
+        ctrl.instance.set_real(&ctrl_meas, &p[..8]).map_err(|e| fail("controller", "fmi2SetReal", t, &e))?;
         if master == Master::Jacobi {
             plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
         }
@@ -257,8 +257,8 @@ pub fn run_with(
         if master == Master::GaussSeidel {
             plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
         }
-        plant.instance.get_real(&plant_obs, &mut p).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
-        trace.rows.push([t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]);
+        let (y_l, phi_l) = (p[8], p[9]);
+        trace.rows.push([t, y_l, c[2], y_l - c[2], phi_l, c[3], phi_l - c[3], p[0], p[1], p[2], c[0], c[1], c[4], c[5]]);
         plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, &e))?;
     }
     Ok(trace)
