@@ -218,7 +218,11 @@ impl CraneParameters {
 
     /// Horizontal position of the load's centre of gravity, y_L (nonlinear).
     pub fn load_position(&self, q: &Vec4) -> f64 {
-        q[Y_T] + self.l_R0 * q[PHI_R].sin() + q[B_C] * q[PHI_L].cos() + self.s_L * q[PHI_L].sin()
+        self.load_position_with(&Angles::of(q), q)
+    }
+
+    fn load_position_with(&self, a: &Angles, q: &Vec4) -> f64 {
+        q[Y_T] + self.l_R0 * a.sin_r + q[B_C] * a.cos_l + self.s_L * a.sin_l
     }
 
     /// Kinetic plus potential energy (z up, zero at the suspension height).
@@ -333,8 +337,7 @@ impl Crane {
 
     /// y_L at an evaluated state, from its trigonometry.
     pub fn load_position(&self, e: &EvaluatedState) -> f64 {
-        let (q, a) = (&e.x.q, &e.terms.angles);
-        q[Y_T] + self.p.l_R0 * a.sin_r + q[B_C] * a.cos_l + self.p.s_L * a.sin_l
+        self.p.load_position_with(&e.terms.angles, &e.x.q)
     }
 
     /// Generalised forces on the right-hand side minus h.
