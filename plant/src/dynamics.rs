@@ -529,6 +529,38 @@ mod tests {
     }
 
     #[test]
+    fn turned_angles_agree_with_sin_cos_to_rounding() {
+        let mut worst: f64 = 0.0;
+        for (i, &(r, l)) in [(0.0, 0.0), (0.3, -0.2), (-1.2, 0.9), (3.0, -2.5)].iter().enumerate() {
+            let base = Angles::of(&Vec4::new(0.0, r, 0.0, l));
+            for k in -50..=50 {
+                // Small turns through the series, the larger ones through sin_cos.
+                let (dr, dl) = (k as f64 * 2.1e-5 * (i + 1) as f64, -(k as f64) * 3.7e-5);
+                let a = base.turned(dr, dl);
+                let b = Angles::of(&Vec4::new(0.0, r + dr, 0.0, l + dl));
+                for (x, y) in [(a.sin_r, b.sin_r), (a.cos_r, b.cos_r), (a.sin_l, b.sin_l), (a.cos_l, b.cos_l), (a.sin_rl, b.sin_rl), (a.cos_rl, b.cos_rl)] {
+                    worst = worst.max((x - y).abs());
+                }
+            }
+        }
+        // The reference itself rounds r + δ; a few ulps of 1.
+        assert!(worst < 2e-15, "worst difference {worst:e}");
+    }
+
+    #[test]
+    fn evaluated_terms_are_the_terms_of_their_state() {
+        let c = crane();
+        let x = CraneState { q: Vec4::new(0.5, 0.1, -0.05, 0.2), qd: Vec4::new(0.3, -0.02, 0.004, 0.1) };
+        let e = c.evaluated(x);
+        assert_eq!(e.terms(), &c.terms(&x));
+        assert_eq!(e.terms().friction, c.friction(&x.qd));
+        let y_l = c.load_position(&e);
+        assert!((y_l - c.p.load_position(&x.q)).abs() <= 2.0 * f64::EPSILON * y_l.abs(), "{y_l}");
+        let u = DriveForces { trolley: 800.0, carriage: -40.0 };
+        assert_eq!(c.rk4_step_from(&e, &u, 1e-3), c.rk4_step(&x, &u, 1e-3));
+    }
+
+    #[test]
     fn a_drive_pressed_against_its_stop_stays_there_and_leaves_when_pulled_back() {
         let c = crane();
         let at_stop = CraneState { q: Vec4::new(0.0, 0.0, 0.3, 0.0), qd: Vec4::zeros() };
