@@ -5,6 +5,7 @@ the controller's native API): the fig8 closed loop through FMI and through the n
 must give the Rust runner's numbers, and each model's exported signatures, as cbindgen reads
 them from the Rust code, must compile against the official declarations."""
 import csv
+import functools
 import json
 import os
 import re
@@ -22,6 +23,7 @@ BUNDLE = ROOT / "dist" / "lib" / "libcrane_bundle.a"
 MODELS = [("CranePlant", "plant"), ("CraneController", "controller")]
 
 
+@functools.cache
 def fmi_headers():
     meta = json.loads(subprocess.run(["cargo", "metadata", "--format-version", "1", "--locked"], cwd=ROOT,
                                      check=True, capture_output=True, text=True).stdout)
@@ -35,9 +37,12 @@ def fmi_headers():
 C = ROOT / "tests" / "c"
 
 
+# Every C file here is held to these.
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror"]
+
+
 def gcc(*args):
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{C}"]
-    subprocess.run(["gcc", *flags, *map(str, args)], check=True)
+    subprocess.run(["gcc", *STRICT, f"-I{fmi_headers()}", f"-I{ROOT / 'dist' / 'include'}", f"-I{C}", *map(str, args)], check=True)
 
 
 def side(build, model, table):
@@ -136,18 +141,26 @@ def cbindgen(config, crate, out, expand=False):
     assert run.returncode == 0, run.stderr
 
 
+@pytest.fixture(scope="module")
+def fmu_types(tmp_path_factory):
+    """rust_fmi2_types.h: the fmu crate's FMI types, the same for both models."""
+    header = tmp_path_factory.mktemp("types") / "rust_fmi2_types.h"
+    cbindgen("cbindgen-fmi2-types.toml", "fmu", header)
+    return header
+
+
 @pytest.fixture(scope="module", params=MODELS, ids=[m for m, _ in MODELS])
-def declarations(request, tmp_path_factory):
+def declarations(request, tmp_path_factory, fmu_types):
     """The folder with rust_fmi2_types.h and rust_fmi2_functions.h of one model."""
     model, crate = request.param
     folder = tmp_path_factory.mktemp(model)
-    cbindgen("cbindgen-fmi2-types.toml", "fmu", folder / "rust_fmi2_types.h")
+    shutil.copy(fmu_types, folder)
     cbindgen("cbindgen-fmi2-functions.toml", crate, folder / "rust_fmi2_functions.h", expand=True)
     return model, folder
 
 
 def compile_conformance(model, folder, exe):
-    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{fmi_headers()}", f"-I{folder}", f"-DFMI2_FUNCTION_PREFIX={model}_"]
+    flags = [*STRICT, f"-I{fmi_headers()}", f"-I{folder}", f"-DFMI2_FUNCTION_PREFIX={model}_"]
     return subprocess.run(["gcc", *flags, str(C / "conformance.c"), *map(str, bundle()), "-o", str(exe)],
                           capture_output=True, text=True)
 
