@@ -34,10 +34,10 @@ impl Angles {
     fn of(q: &Vec4) -> Self {
         let (sin_r, cos_r) = q[PHI_R].sin_cos();
         let (sin_l, cos_l) = q[PHI_L].sin_cos();
-        Self::from(sin_r, cos_r, sin_l, cos_l)
+        Self::from_sin_cos(sin_r, cos_r, sin_l, cos_l)
     }
 
-    fn from(sin_r: f64, cos_r: f64, sin_l: f64, cos_l: f64) -> Self {
+    fn from_sin_cos(sin_r: f64, cos_r: f64, sin_l: f64, cos_l: f64) -> Self {
         Angles { sin_r, cos_r, sin_l, cos_l, sin_rl: sin_r * cos_l - cos_r * sin_l, cos_rl: cos_r * cos_l + sin_r * sin_l }
     }
 
@@ -62,7 +62,7 @@ impl Angles {
         }
         let (sr, cr) = sin_cos_small(delta_r);
         let (sl, cl) = sin_cos_small(delta_l);
-        Self::from(
+        Self::from_sin_cos(
             self.sin_r * cr + self.cos_r * sr,
             self.cos_r * cr - self.sin_r * sr,
             self.sin_l * cl + self.cos_l * sl,

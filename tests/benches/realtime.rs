@@ -105,28 +105,25 @@ fn main() {
     let fmus = runner::cosim::Fmus::load(&root.join("dist"), &root.join("scenarios")).unwrap();
     let mut s = runner::scenario::find(&root.join("scenarios"), "fig8").unwrap();
     s.duration = 60.0;
-    let rust_runs: Vec<f64> = (0..5)
-        .map(|_| {
-            let start = Instant::now();
-            runner::cosim::run(&fmus, &s, None, runner::scenario::Variant::Mismatch, None).unwrap();
-            start.elapsed().as_secs_f64()
-        })
-        .collect();
-    let rust = median(rust_runs);
+    // Median wall time of five runs of a scenario through the runner.
+    let run_time = |scenario: &runner::scenario::Scenario| {
+        median(
+            (0..5)
+                .map(|_| {
+                    let start = Instant::now();
+                    runner::cosim::run(&fmus, scenario, None, runner::scenario::Variant::Mismatch, None).unwrap();
+                    start.elapsed().as_secs_f64()
+                })
+                .collect(),
+        )
+    };
+    let rust = run_time(&s);
     println!("fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)", rust, 60.0 / rust);
     // Of that, the set-up: instantiation and initialisation of both (the controller designs
     // and certifies its gain schedule there), measured as a run of one step.
     let mut one_step = s.clone();
     one_step.duration = one_step.step;
-    let setup = median(
-        (0..5)
-            .map(|_| {
-                let start = Instant::now();
-                runner::cosim::run(&fmus, &one_step, None, runner::scenario::Variant::Mismatch, None).unwrap();
-                start.elapsed().as_secs_f64()
-            })
-            .collect(),
-    );
+    let setup = run_time(&one_step);
     println!("  of which set-up (instantiate, initialise):      {:8.3} s", setup);
 
     // The same loop with fmpy's FMU2Slave as master.
