@@ -166,7 +166,11 @@ fn check(name: &str, x: f64) -> Result<(), String> {
         return Err(format!("{name} = {x} is not finite"));
     }
     if !var.admits(x) {
-        return Err(format!("{name} = {x} lies outside [{}, {}]", var.min.unwrap_or(f64::NEG_INFINITY), var.max.unwrap_or(f64::INFINITY)));
+        return Err(format!(
+            "{name} = {x} lies outside [{}, {}]",
+            var.min.unwrap_or(f64::NEG_INFINITY),
+            var.max.unwrap_or(f64::INFINITY)
+        ));
     }
     Ok(())
 }
@@ -224,7 +228,10 @@ pub unsafe extern "C" fn crane_controller_config_default(config: *mut CraneContr
 /// # Safety
 /// `config` is NULL or valid; `handle` is NULL or writable.
 #[no_mangle]
-pub unsafe extern "C" fn crane_controller_create(config: *const CraneControllerConfig, handle: *mut *mut CraneControllerHandle) -> i32 {
+pub unsafe extern "C" fn crane_controller_create(
+    config: *const CraneControllerConfig,
+    handle: *mut *mut CraneControllerHandle,
+) -> i32 {
     guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
         let fail = |code: i32, msg: &str| {
             CREATE_ERROR.with(|e| e.borrow_mut().set(msg));
@@ -306,7 +313,18 @@ pub unsafe extern "C" fn crane_controller_step(
             return CRANE_CONTROLLER_NULL_ARGUMENT;
         };
         let fields = [i.y_T, i.phi_R, i.b_C, i.phi_L, i.v_T, i.omega_R, i.v_C, i.omega_L, i.m_L, i.l_R0];
-        let refs = [vars::Y_T, vars::PHI_R, vars::B_C, vars::PHI_L, vars::V_T, vars::OMEGA_R, vars::V_C, vars::OMEGA_L, vars::M_L, vars::L_R0];
+        let refs = [
+            vars::Y_T,
+            vars::PHI_R,
+            vars::B_C,
+            vars::PHI_L,
+            vars::V_T,
+            vars::OMEGA_R,
+            vars::V_C,
+            vars::OMEGA_L,
+            vars::M_L,
+            vars::L_R0,
+        ];
         for (x, vr) in fields.iter().zip(refs) {
             if !x.is_finite() || !VARIABLES[vr as usize].admits(*x) {
                 h.error.set("a measurement is NaN, infinite or outside its range; nothing was computed");
@@ -327,7 +345,11 @@ pub unsafe extern "C" fn crane_controller_step(
         let t = h.next_tick as f64 * period;
         let out = h.controller.tick(&m, t, None);
         h.next_tick += 1;
-        let g = out.gains.unwrap_or(crate::schedule::Gains { k_y: Default::default(), k_b: Default::default(), clamped: false });
+        let g = out.gains.unwrap_or(crate::schedule::Gains {
+            k_y: Default::default(),
+            k_b: Default::default(),
+            clamped: false,
+        });
         *o = CraneControllerOutputs {
             tau_MT: out.torque[0],
             tau_MC: out.torque[1],

@@ -13,14 +13,20 @@ pub enum CareError {
     /// The Hamiltonian has eigenvalues on (or too near) the imaginary axis: the pair is not
     /// stabilisable/detectable with these weights.
     NoStabilisingSolution,
-    NotConverged { residual: f64 },
+    NotConverged {
+        residual: f64,
+    },
 }
 
 impl std::fmt::Display for CareError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::NoStabilisingSolution => write!(f, "the Riccati equation has no stabilising solution (Hamiltonian singular)"),
-            Self::NotConverged { residual } => write!(f, "the Riccati solution did not converge (relative residual {residual:.1e})"),
+            Self::NoStabilisingSolution => {
+                write!(f, "the Riccati equation has no stabilising solution (Hamiltonian singular)")
+            }
+            Self::NotConverged { residual } => {
+                write!(f, "the Riccati solution did not converge (relative residual {residual:.1e})")
+            }
         }
     }
 }

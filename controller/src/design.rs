@@ -4,7 +4,6 @@
 
 use nalgebra::{Complex, Matrix2, SMatrix, Vector2, Vector4};
 
-
 use crate::care::{self, CareError, Mat4};
 
 pub type Mat8 = SMatrix<f64, 8, 8>;
@@ -200,12 +199,14 @@ const NOT_CONVERGED: Complex<f64> = Complex::new(f64::NAN, f64::NAN);
 /// The pole with the largest real part of an 8-state system (NaN if the eigenvalue
 /// iteration does not converge).
 pub fn rightmost_pole(a: &Mat8) -> Complex<f64> {
-    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS).map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
+    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS)
+        .map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
 }
 
 /// The same for a 4-state design model.
 pub fn rightmost_pole4(a: &Mat4) -> Complex<f64> {
-    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS).map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
+    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS)
+        .map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
 }
 
 #[cfg(test)]

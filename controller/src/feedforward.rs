@@ -44,7 +44,8 @@ fn trolley(p: &ModelParameters, op: &OperatingPoint, y: &Derivatives, phi: &Deri
     let c_y = (l + s) / g;
     let c_phi = p.J_Lx / (m * g);
     // y_T = y_L + ((l+s)/g) ÿ_L + (J_Lx/(m_L g)) φ̈_L, differentiated twice.
-    let yt = [y[0] + c_y * y[2] + c_phi * phi[2], y[1] + c_y * y[3] + c_phi * phi[3], y[2] + c_y * y[4] + c_phi * phi[4]];
+    let yt =
+        [y[0] + c_y * y[2] + c_phi * phi[2], y[1] + c_y * y[3] + c_phi * phi[3], y[2] + c_y * y[4] + c_phi * phi[4]];
     // φ_R = −ÿ_L/g
     let pr = [-y[2] / g, -y[3] / g, -y[4] / g];
     // F_MT = (m_T + J_MT k_GT²) ÿ_T + m_L ÿ_L + d_T ẏ_T (row 1 of (1))
@@ -73,7 +74,13 @@ fn static_part(d: &Derivatives) -> Derivatives {
     [d[0], d[1], 0.0, 0.0, 0.0]
 }
 
-pub fn reference(mode: Mode, p: &ModelParameters, op: &OperatingPoint, y: &Derivatives, phi: &Derivatives) -> ReferenceState {
+pub fn reference(
+    mode: Mode,
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    y: &Derivatives,
+    phi: &Derivatives,
+) -> ReferenceState {
     let ((yt, pr, f_t), (bc, pl, f_c)) = match mode {
         Mode::Central => (trolley(p, op, y, phi), carriage(p, op, y, phi)),
         Mode::Decentralised => (trolley(p, op, y, &AT_REST), carriage(p, op, &AT_REST, phi)),

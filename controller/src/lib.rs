@@ -23,7 +23,10 @@ use nalgebra::{Vector2, Vector4};
 
 use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint, ReducedModel};
 use feedforward::Mode;
-use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
+use fmu::{
+    CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter,
+    Values, Variable,
+};
 use observer::{AxisMeasurement, Observer};
 use schedule::{GainSchedule, Gains, Grid};
 use trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
@@ -59,7 +62,13 @@ impl Config {
         let name = |vr: u32| VARIABLES[vr as usize].name;
         for (lo, hi) in [(M_L_MIN, M_L_MAX), (L_R0_MIN, L_R0_MAX)] {
             if v.real(lo) >= v.real(hi) {
-                return Err(ModelError::new(format!("{} = {} must be below {} = {}", name(lo), v.real(lo), name(hi), v.real(hi))));
+                return Err(ModelError::new(format!(
+                    "{} = {} must be below {} = {}",
+                    name(lo),
+                    v.real(lo),
+                    name(hi),
+                    v.real(hi)
+                )));
             }
         }
         for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
@@ -69,9 +78,16 @@ impl Config {
         }
         // Checked before any table is allocated, whoever built the values.
         let grid_points = |vr: u32| {
-            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(|| {
-                ModelError::new(format!("{} = {} is outside [2, {}]", name(vr), v.integer(vr), schedule::MAX_GRID_POINTS))
-            })
+            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
+                || {
+                    ModelError::new(format!(
+                        "{} = {} is outside [2, {}]",
+                        name(vr),
+                        v.integer(vr),
+                        schedule::MAX_GRID_POINTS
+                    ))
+                },
+            )
         };
         let mode = Mode::from_integer(v.integer(FEEDFORWARD))
             .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
@@ -202,10 +218,35 @@ fn design_key(c: &Config) -> DesignKey {
     let p = &c.model;
     let (y, b) = (&c.y, &c.b);
     [
-        p.m_T, p.J_MT, p.k_GT, p.J_MC, p.k_GC, p.J_Lx, p.s_L, p.d_T, p.d_C, p.g,
-        y.bryson.state[0], y.bryson.state[1], y.bryson.state[2], y.bryson.state[3], y.bryson.force, y.alpha,
-        b.bryson.state[0], b.bryson.state[1], b.bryson.state[2], b.bryson.state[3], b.bryson.force, b.alpha,
-        c.rope.min, c.rope.max, c.rope.points as f64, c.mass.min, c.mass.max, c.mass.points as f64, c.certificate_margin,
+        p.m_T,
+        p.J_MT,
+        p.k_GT,
+        p.J_MC,
+        p.k_GC,
+        p.J_Lx,
+        p.s_L,
+        p.d_T,
+        p.d_C,
+        p.g,
+        y.bryson.state[0],
+        y.bryson.state[1],
+        y.bryson.state[2],
+        y.bryson.state[3],
+        y.bryson.force,
+        y.alpha,
+        b.bryson.state[0],
+        b.bryson.state[1],
+        b.bryson.state[2],
+        b.bryson.state[3],
+        b.bryson.force,
+        b.alpha,
+        c.rope.min,
+        c.rope.max,
+        c.rope.points as f64,
+        c.mass.min,
+        c.mass.max,
+        c.mass.points as f64,
+        c.certificate_margin,
     ]
     .map(f64::to_bits)
 }
@@ -233,7 +274,12 @@ struct AtOperatingPoint {
 impl AtOperatingPoint {
     fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
         let models = design_models(&cfg.model, &op);
-        AtOperatingPoint { op, gains: schedule.gains(&op), models, observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)) }
+        AtOperatingPoint {
+            op,
+            gains: schedule.gains(&op),
+            models,
+            observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
+        }
     }
 }
 
@@ -260,7 +306,12 @@ impl Measurement {
         self.observed_with(&design_models(p, &self.op), p, suspension_acceleration)
     }
 
-    fn observed_with(&self, models: &[ReducedModel; 2], p: &ModelParameters, suspension_acceleration: f64) -> [AxisMeasurement; 2] {
+    fn observed_with(
+        &self,
+        models: &[ReducedModel; 2],
+        p: &ModelParameters,
+        suspension_acceleration: f64,
+    ) -> [AxisMeasurement; 2] {
         let m = self.op.m_L;
         [
             AxisMeasurement {
@@ -288,7 +339,11 @@ impl CraneController {
     }
 
     /// The same, reusing `previous`'s design when it was computed from the same parameters.
-    fn configured_reusing(v: &Values, ctx: Option<&Context>, previous: Option<&Arc<Design>>) -> Result<CraneController, ModelError> {
+    fn configured_reusing(
+        v: &Values,
+        ctx: Option<&Context>,
+        previous: Option<&Arc<Design>>,
+    ) -> Result<CraneController, ModelError> {
         let config = Config::from_values(v)?;
         let key = design_key(&config);
         let design = match previous {
@@ -308,7 +363,8 @@ impl CraneController {
         DESIGNS.with(|n| n.set(n.get() + 1));
         let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
             .map_err(|e| ModelError::new(e.to_string()))?;
-        let worst = schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
+        let worst =
+            schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
         if let Some(ctx) = ctx {
             ctx.info(
                 "logDesign",
@@ -358,7 +414,8 @@ impl CraneController {
     /// One controller period at time t. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
-        let CraneController { config, schedule, references, observers, decay, warned_clamp, scheduled, last, .. } = self;
+        let CraneController { config, schedule, references, observers, decay, warned_clamp, scheduled, last, .. } =
+            self;
         let (Some(cfg), Some(schedule)) = (config.as_deref(), schedule.as_deref()) else {
             return TickOutput::default();
         };
@@ -405,7 +462,14 @@ impl CraneController {
         let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
         let u_lf = [r.force_trolley, r.force_carriage];
         let k_g = [cfg.model.k_GT, cfg.model.k_GC];
-        let mut out = TickOutput { reference: r, y_l_ref: wy[0], phi_l_ref: wphi[0], gains: Some(gains), estimate, ..Default::default() };
+        let mut out = TickOutput {
+            reference: r,
+            y_l_ref: wy[0],
+            phi_l_ref: wphi[0],
+            gains: Some(gains),
+            estimate,
+            ..Default::default()
+        };
         for i in 0..2 {
             let u = u_lf[i] + u_nf[i] + u_fb[i] + u_dc[i];
             let limit = cfg.force_limit[i];
@@ -630,16 +694,24 @@ impl CoSimModel for CraneController {
         ];
         let arrays = [("reference q", &o.reference.q), ("reference qd", &o.reference.qd)];
         let gains = g.k_y.iter().chain(g.k_b.iter()).map(|&k| ("scheduled gain", k));
-        let all = numbers.into_iter().chain(arrays.iter().flat_map(|(n, a)| a.iter().map(move |&x| (*n, x)))).chain(gains);
+        let all =
+            numbers.into_iter().chain(arrays.iter().flat_map(|(n, a)| a.iter().map(move |&x| (*n, x)))).chain(gains);
         for (name, x) in all {
             if !trajectory::reachable(x) {
-                return Err(invalid(format!("{name} = {x} is not finite or beyond {:e}", trajectory::LARGEST_REACHABLE)));
+                return Err(invalid(format!(
+                    "{name} = {x} is not finite or beyond {:e}",
+                    trajectory::LARGEST_REACHABLE
+                )));
             }
         }
         for (axis, (reference, vr)) in references.iter().zip([Y_L_TARGET, PHI_L_TARGET]).enumerate() {
             let var = &VARIABLES[vr as usize];
             if !var.admits(reference.target()) {
-                return Err(invalid(format!("reference target {} is outside the range of {}", reference.target(), var.name)));
+                return Err(invalid(format!(
+                    "reference target {} is outside the range of {}",
+                    reference.target(),
+                    var.name
+                )));
             }
             if let Some((start, duration)) = reference.transition_timing() {
                 let started = start <= time + 1e-9 * (1.0 + time.abs());

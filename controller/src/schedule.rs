@@ -124,7 +124,8 @@ impl GainSchedule {
         let (j1, i1) = ((j + 1).min(self.mass.points - 1), (i + 1).min(self.rope.points - 1));
         let k_b = self.k_b[j] * (1.0 - fm) + self.k_b[j1] * fm;
         let at = |i: usize, j: usize| self.k_y[i * self.mass.points + j];
-        let k_y = (at(i, j) * (1.0 - fm) + at(i, j1) * fm) * (1.0 - fl) + (at(i1, j) * (1.0 - fm) + at(i1, j1) * fm) * fl;
+        let k_y =
+            (at(i, j) * (1.0 - fm) + at(i, j1) * fm) * (1.0 - fl) + (at(i1, j) * (1.0 - fm) + at(i1, j1) * fm) * fl;
         Gains { k_y, k_b, clamped: cl || cm }
     }
 
@@ -142,7 +143,11 @@ impl GainSchedule {
             })?;
             let pole = rightmost_pole(&closed);
             if pole.re.is_nan() {
-                return Err(ScheduleError::Design { axis: "full model", op, why: "the closed-loop eigenvalues did not converge".into() });
+                return Err(ScheduleError::Design {
+                    axis: "full model",
+                    op,
+                    why: "the closed-loop eigenvalues did not converge".into(),
+                });
             }
             if !(pole.re < -margin) {
                 return Err(ScheduleError::Unstable { op, pole, interpolated });

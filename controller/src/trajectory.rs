@@ -171,7 +171,10 @@ impl Reference {
         }
         if !active {
             // What `write` writes for no transition.
-            if start.to_bits() != 0 || duration.to_bits() != 1f64.to_bits() || coefficients.iter().any(|c| c.to_bits() != 0) {
+            if start.to_bits() != 0
+                || duration.to_bits() != 1f64.to_bits()
+                || coefficients.iter().any(|c| c.to_bits() != 0)
+            {
                 return Err(invalid("an inactive transition carries data".into()));
             }
             return Ok(Reference { target, rest, transition: None });
@@ -185,7 +188,9 @@ impl Reference {
         for k in 0..5 {
             let bound: f64 = tr.horner.iter().map(|row| row[k].abs()).sum();
             if !reachable(bound) || !reachable(tr.end_value) {
-                return Err(invalid(format!("derivative {k} of the transition reaches {bound:e}: not finite or too large")));
+                return Err(invalid(format!(
+                    "derivative {k} of the transition reaches {bound:e}: not finite or too large"
+                )));
             }
         }
         Ok(Reference { target, rest, transition: Some(tr) })

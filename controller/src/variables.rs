@@ -7,9 +7,21 @@ pub const FEEDFORWARD_TYPE: EnumerationType = EnumerationType {
     name: "Feedforward",
     description: "Linear feedforward u_LF: the flat inverse of the linear model from the references",
     items: &[
-        EnumerationItem { name: "none", value: 0, description: "No model feedforward: the feedback alone tracks the static reference state" },
-        EnumerationItem { name: "decentralised", value: 1, description: "Each axis from its own reference only (seed Fig. 7)" },
-        EnumerationItem { name: "central", value: 2, description: "Both references in both axes, compensating the coupling (seed Fig. 8)" },
+        EnumerationItem {
+            name: "none",
+            value: 0,
+            description: "No model feedforward: the feedback alone tracks the static reference state",
+        },
+        EnumerationItem {
+            name: "decentralised",
+            value: 1,
+            description: "Each axis from its own reference only (seed Fig. 7)",
+        },
+        EnumerationItem {
+            name: "central",
+            value: 2,
+            description: "Both references in both axes, compensating the coupling (seed Fig. 8)",
+        },
     ],
 };
 

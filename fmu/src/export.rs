@@ -32,7 +32,12 @@ macro_rules! export_fmu {
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SetDebugLogging"))]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { ffi::set_debug_logging::<$model>(c, on, n, cats) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -87,42 +92,82 @@ macro_rules! export_fmu {
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetReal"))]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { ffi::get_real::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetInteger"))]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { ffi::get_integer::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetBoolean"))]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { ffi::get_boolean::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetString"))]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { ffi::get_string::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SetReal"))]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2Status {
                 unsafe { ffi::set_real::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SetInteger"))]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { ffi::set_integer::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SetBoolean"))]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { ffi::set_boolean::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SetString"))]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { ffi::set_string::<$model>(c, vr, n, v) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -142,17 +187,31 @@ macro_rules! export_fmu {
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SerializedFMUstateSize"))]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
                 unsafe { ffi::serialized_fmu_state_size::<$model>(c, s, size) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2SerializeFMUstate"))]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                bytes: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
                 unsafe { ffi::serialize_fmu_state::<$model>(c, s, bytes, size) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2DeSerializeFMUstate"))]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                bytes: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
                 unsafe { ffi::deserialize_fmu_state::<$model>(c, bytes, size, s) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -167,7 +226,12 @@ macro_rules! export_fmu {
                 _dv_unknown: *mut fmi2Real,
             ) -> fmi2Status {
                 unsafe {
-                    ffi::unsupported::<$model>(c, Function::GetDirectionalDerivative, n_unknown, "providesDirectionalDerivative is false")
+                    ffi::unsupported::<$model>(
+                        c,
+                        Function::GetDirectionalDerivative,
+                        n_unknown,
+                        "providesDirectionalDerivative is false",
+                    )
                 }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -180,7 +244,12 @@ macro_rules! export_fmu {
                 _v: *const fmi2Real,
             ) -> fmi2Status {
                 unsafe {
-                    ffi::unsupported::<$model>(c, Function::SetRealInputDerivatives, n, "canInterpolateInputs is false: inputs are held constant over a step")
+                    ffi::unsupported::<$model>(
+                        c,
+                        Function::SetRealInputDerivatives,
+                        n,
+                        "canInterpolateInputs is false: inputs are held constant over a step",
+                    )
                 }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -192,11 +261,23 @@ macro_rules! export_fmu {
                 _order: *const fmi2Integer,
                 _v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { ffi::unsupported::<$model>(c, Function::GetRealOutputDerivatives, n, "maxOutputDerivativeOrder is 0") }
+                unsafe {
+                    ffi::unsupported::<$model>(
+                        c,
+                        Function::GetRealOutputDerivatives,
+                        n,
+                        "maxOutputDerivativeOrder is 0",
+                    )
+                }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2DoStep"))]
-            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_prior: fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: fmi2Real,
+                h: fmi2Real,
+                no_prior: fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { ffi::do_step::<$model>(c, t, h, no_prior) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
@@ -206,27 +287,47 @@ macro_rules! export_fmu {
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetStatus"))]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Status,
+            ) -> fmi2Status {
                 unsafe { ffi::get_status_of::<$model, _>(c, Function::GetStatus, k, v, ffi::no_answer) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetRealStatus"))]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { ffi::get_status_of::<$model, _>(c, Function::GetRealStatus, k, v, ffi::last_successful_time) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetIntegerStatus"))]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { ffi::get_status_of::<$model, _>(c, Function::GetIntegerStatus, k, v, ffi::no_answer) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetBooleanStatus"))]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { ffi::get_status_of::<$model, _>(c, Function::GetBooleanStatus, k, v, ffi::terminated) }
             }
             #[cfg_attr(not(feature = "fmi-prefix"), no_mangle)]
             #[cfg_attr(feature = "fmi-prefix", export_name = concat!($prefix, "fmi2GetStringStatus"))]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { ffi::get_status_of::<$model, _>(c, Function::GetStringStatus, k, v, ffi::no_answer) }
             }
         }

@@ -121,7 +121,8 @@ impl<M: CoSimModel> Shell<M> {
     /// Says why a call is refused while `running` (see [`Shell::running`]) runs.
     #[cold]
     fn refuse(&self, f: Function, running: usize) {
-        let running = Function::ALL.iter().find(|&&g| g as usize + 1 == running).map_or("another function", |g| g.name());
+        let running =
+            Function::ALL.iter().find(|&&g| g as usize + 1 == running).map_or("another function", |g| g.name());
         self.reporter.log(
             Status::Error,
             "logStatusError",
@@ -319,8 +320,8 @@ pub unsafe fn instantiate<M: CoSimModel>(
             Some(g) if g == expected => {}
             Some(g) => {
                 return refuse(format!(
-                    "GUID {g} does not match this binary's {expected}: the modelDescription.xml belongs to another build"
-                ))
+                "GUID {g} does not match this binary's {expected}: the modelDescription.xml belongs to another build"
+            ))
             }
             None => return refuse("the GUID is NULL".into()),
         }
@@ -480,26 +481,46 @@ unsafe fn set_values<M: CoSimModel, T: SetValue>(
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn get_real<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
     unsafe { get_values::<M, f64>(c, Function::GetReal, vr, nvr, value) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn get_integer<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     unsafe { get_values::<M, i32>(c, Function::GetInteger, vr, nvr, value) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn get_boolean<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     // Fmi2Bool is a transparent wrapper of fmi2Boolean.
     unsafe { get_values::<M, Fmi2Bool>(c, Function::GetBoolean, vr, nvr, value as *mut Fmi2Bool) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn get_string<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     let f = Function::GetString;
     unsafe {
         with_instance::<M>(c, f, |inst| {
@@ -509,7 +530,10 @@ pub unsafe fn get_string<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueRe
             };
             match vrs.first() {
                 None => Ok(Status::Ok),
-                Some(&vr) => Err(inst.fail(f, format_args!("value reference {vr} is not a String variable (this model has none)"))),
+                Some(&vr) => {
+                    Err(inst
+                        .fail(f, format_args!("value reference {vr} is not a String variable (this model has none)")))
+                }
             }
         })
     }
@@ -517,25 +541,45 @@ pub unsafe fn get_string<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueRe
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn set_real<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Real) -> fmi2Status {
+pub unsafe fn set_real<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     unsafe { set_values::<M, f64>(c, Function::SetReal, vr, nvr, value) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn set_integer<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     unsafe { set_values::<M, i32>(c, Function::SetInteger, vr, nvr, value) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn set_boolean<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     unsafe { set_values::<M, Fmi2Bool>(c, Function::SetBoolean, vr, nvr, value as *const Fmi2Bool) }
 }
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn set_string<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueReference, nvr: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<M: CoSimModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     let f = Function::SetString;
     unsafe {
         with_instance::<M>(c, f, |inst| {
@@ -545,7 +589,10 @@ pub unsafe fn set_string<M: CoSimModel>(c: fmi2Component, vr: *const fmi2ValueRe
             };
             match vrs.first() {
                 None => Ok(Status::Ok),
-                Some(&vr) => Err(inst.fail(f, format_args!("value reference {vr} is not a String variable (this model has none)"))),
+                Some(&vr) => {
+                    Err(inst
+                        .fail(f, format_args!("value reference {vr} is not a String variable (this model has none)")))
+                }
             }
         })
     }
@@ -634,7 +681,11 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi2Component, state: *mut fmi2FM
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     let f = Function::SerializedFMUstateSize;
     unsafe {
         with_instance::<M>(c, f, |inst| {
@@ -653,7 +704,12 @@ pub unsafe fn serialized_fmu_state_size<M: CoSimModel>(c: fmi2Component, state: 
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn serialize_fmu_state<M: CoSimModel>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: CoSimModel>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     let f = Function::SerializeFMUstate;
     unsafe {
         with_instance::<M>(c, f, |inst| {
@@ -663,9 +719,13 @@ pub unsafe fn serialize_fmu_state<M: CoSimModel>(c: fmi2Component, state: fmi2FM
             };
             let bytes = inst.serialize(snap);
             if bytes.len() != size {
-                return Err(inst.fail(f, format_args!("size {size} differs from fmi2SerializedFMUstateSize's {}", bytes.len())));
+                return Err(
+                    inst.fail(f, format_args!("size {size} differs from fmi2SerializedFMUstateSize's {}", bytes.len()))
+                );
             }
-            let Some(out) = slice_mut(out as *mut u8, size) else { return Err(inst.fail(f, "serializedState is NULL")) };
+            let Some(out) = slice_mut(out as *mut u8, size) else {
+                return Err(inst.fail(f, "serializedState is NULL"));
+            };
             out.copy_from_slice(&bytes);
             Ok(Status::Ok)
         })
@@ -687,7 +747,9 @@ pub unsafe fn deserialize_fmu_state<M: CoSimModel>(
             if state.is_null() {
                 return Err(inst.fail(f, "FMUstate is NULL"));
             }
-            let Some(bytes) = slice(bytes as *const u8, size) else { return Err(inst.fail(f, "serializedState is NULL")) };
+            let Some(bytes) = slice(bytes as *const u8, size) else {
+                return Err(inst.fail(f, "serializedState is NULL"));
+            };
             let snap = match inst.deserialize(bytes) {
                 Ok(s) => s,
                 Err(e) => return Err(inst.fail(f, e)),
@@ -721,7 +783,12 @@ pub unsafe fn unsupported<M: CoSimModel>(c: fmi2Component, f: Function, n: usize
 
 /// # Safety
 /// FMI 2.0 contract.
-pub unsafe fn do_step<M: CoSimModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_prior_set_state: fmi2Boolean) -> fmi2Status {
+pub unsafe fn do_step<M: CoSimModel>(
+    c: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_prior_set_state: fmi2Boolean,
+) -> fmi2Status {
     unsafe { with_instance::<M>(c, Function::DoStep, |inst| inst.do_step(t, h)) }
 }
 

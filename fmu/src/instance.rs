@@ -82,7 +82,9 @@ impl<M: CoSimModel> Core<M> {
                         | MachineState::Error
                 )
             })
-            .ok_or_else(|| invalid(format!("instance state {bits:#x} is not a state this FMU hands out FMU states in")))?;
+            .ok_or_else(|| {
+                invalid(format!("instance state {bits:#x} is not a state this FMU hands out FMU states in"))
+            })?;
         let time = r.f64()?;
         if !time.is_finite() {
             return Err(invalid(format!("time {time} is not finite")));
@@ -114,7 +116,12 @@ impl<M: CoSimModel> Core<M> {
                 return Err(invalid(format!("{} = {v}: values must be finite", var.name)));
             }
             if !var.admits(v) {
-                return Err(invalid(format!("{} = {v} is outside [{}] {}", var.name, range_text(var), var.unit.unwrap_or(""))));
+                return Err(invalid(format!(
+                    "{} = {v} is outside [{}] {}",
+                    var.name,
+                    range_text(var),
+                    var.unit.unwrap_or("")
+                )));
             }
         }
         let model_len = usize::try_from(r.u64()?).map_err(|_| StateError::Truncated)?;
@@ -212,7 +219,12 @@ pub(crate) struct Access {
 impl Access {
     fn of(var: &Variable) -> Self {
         let settable_in = MachineState::ALL.iter().filter(|&&s| settable(var, s).is_ok()).fold(0, |m, &s| m | s as u16);
-        Access { kind: var.kind, settable_in, min: var.min.unwrap_or(f64::NEG_INFINITY), max: var.max.unwrap_or(f64::INFINITY) }
+        Access {
+            kind: var.kind,
+            settable_in,
+            min: var.min.unwrap_or(f64::NEG_INFINITY),
+            max: var.max.unwrap_or(f64::INFINITY),
+        }
     }
 
     /// Settable now with this finite value (`var.admits` for finite values).
@@ -407,10 +419,9 @@ impl<M: CoSimModel> Instance<M> {
             // Refused: the declaration says why.
             let var = self.variable(f, vr, T::KIND)?;
             if let Err(why) = settable(var, self.core.state) {
-                return Err(self.fail(
-                    f,
-                    format_args!("cannot set {} in state {}: {why}", var.name, self.core.state.name()),
-                ));
+                return Err(
+                    self.fail(f, format_args!("cannot set {} in state {}: {why}", var.name, self.core.state.name()))
+                );
             }
             let v = x.as_f64();
             if !v.is_finite() {
@@ -419,7 +430,12 @@ impl<M: CoSimModel> Instance<M> {
             if !var.admits(v) {
                 return Err(self.fail(
                     f,
-                    format_args!("{} = {v} refused: outside [{}] {}", var.name, range_text(var), var.unit.unwrap_or("")),
+                    format_args!(
+                        "{} = {v} refused: outside [{}] {}",
+                        var.name,
+                        range_text(var),
+                        var.unit.unwrap_or("")
+                    ),
                 ));
             }
         }
@@ -490,10 +506,9 @@ impl<M: CoSimModel> Instance<M> {
         }
         let end = t + h;
         if !end.is_finite() || end <= t {
-            return Err(self.fail(
-                f,
-                format_args!("communicationStepSize {h} cannot be resolved at t = {t}: t + h is {end}"),
-            ));
+            return Err(
+                self.fail(f, format_args!("communicationStepSize {h} cannot be resolved at t = {t}: t + h is {end}"))
+            );
         }
         let work = match self.core.model.step_work(&self.core.values, t, h) {
             Ok(n) => n,
@@ -571,7 +586,8 @@ mod tests {
             Variable::integer("n", "").parameter(3.0).range(1.0, 9.0),
             Variable::boolean("b", "").parameter(0.0),
         ];
-        let values = [f64::NEG_INFINITY, -1.5, -1.0, 0.0, 0.5, 0.75, 1.0, 2.0, 2.5, 3.0, 9.0, 10.0, f64::INFINITY, f64::NAN];
+        let values =
+            [f64::NEG_INFINITY, -1.5, -1.0, 0.0, 0.5, 0.75, 1.0, 2.0, 2.5, 3.0, 9.0, 10.0, f64::INFINITY, f64::NAN];
         let mut accepted = 0;
         for var in &variables {
             let access = Access::of(var);

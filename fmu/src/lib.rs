@@ -22,7 +22,10 @@ mod values;
 
 pub use machine::{Function, MachineState};
 pub use model::{CoSimModel, Context, ModelError};
-pub use model_description::{self, Causality, DefaultExperiment, EnumerationItem, EnumerationType, Kind, LogCategory, ModelInfo, Variability, Variable};
+pub use model_description::{
+    self, Causality, DefaultExperiment, EnumerationItem, EnumerationType, Kind, LogCategory, ModelInfo, Variability,
+    Variable,
+};
 pub use snapshot::{StateError, StateReader, StateWriter};
 pub use values::Values;
 

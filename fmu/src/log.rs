@@ -38,7 +38,8 @@ impl Logger {
         let categories: Vec<CString> =
             STANDARD_LOG_CATEGORIES.iter().chain(model_categories).map(|c| c_string(c.name)).collect();
         assert!(categories.len() <= 64, "at most 64 log categories");
-        let calls = categories.iter().position(|c| c.as_bytes() == b"logCalls").expect("logCalls is a standard category");
+        let calls =
+            categories.iter().position(|c| c.as_bytes() == b"logCalls").expect("logCalls is a standard category");
         Logger {
             callback,
             environment,

@@ -10,8 +10,14 @@ use crate::CoSimModel;
 /// The FMI 2.0 platform folders of `binaries/` and their library suffix. The standard names
 /// linux64, win64, darwin64 (and the 32-bit ones); `aarch64-linux` is the name fmpy and
 /// FMI 3.0 use for 64-bit ARM Linux, which FMI 2.0 does not name.
-pub const PLATFORMS: [(&str, &str); 6] =
-    [("linux64", "so"), ("linux32", "so"), ("win64", "dll"), ("win32", "dll"), ("darwin64", "dylib"), ("aarch64-linux", "so")];
+pub const PLATFORMS: [(&str, &str); 6] = [
+    ("linux64", "so"),
+    ("linux32", "so"),
+    ("win64", "dll"),
+    ("win32", "dll"),
+    ("darwin64", "dylib"),
+    ("aarch64-linux", "so"),
+];
 
 /// The library suffix of a platform folder, or an error listing the known ones.
 pub fn platform_suffix(platform: &str) -> Result<&'static str, String> {
@@ -35,7 +41,8 @@ pub fn parse_args(args: &[String]) -> Result<(Vec<(String, std::path::PathBuf)>,
     while let Some(a) = it.next() {
         if a == "--binary" {
             let spec = it.next().ok_or("--binary needs PLATFORM=PATH")?;
-            let (platform, path) = spec.split_once('=').ok_or_else(|| format!("--binary {spec}: expected PLATFORM=PATH"))?;
+            let (platform, path) =
+                spec.split_once('=').ok_or_else(|| format!("--binary {spec}: expected PLATFORM=PATH"))?;
             platform_suffix(platform)?;
             if binaries.iter().any(|(p, _): &(String, _)| p == platform) {
                 return Err(format!("two binaries for {platform}"));
@@ -77,7 +84,10 @@ pub fn write_archive<N: AsRef<str>, B: AsRef<[u8]>>(out: &Path, entries: &[(N, B
 }
 
 /// Writes the FMU with one binary per platform folder (`binaries/<platform>/<id>.<suffix>`).
-pub fn write_fmu_binaries<M: CoSimModel>(binaries: &[(String, std::path::PathBuf)], out: &Path) -> Result<(), Box<dyn std::error::Error>> {
+pub fn write_fmu_binaries<M: CoSimModel>(
+    binaries: &[(String, std::path::PathBuf)],
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     let xml = crate::model_description_xml::<M>()?;
     let html = model_description::documentation_html(&M::INFO, M::VARIABLES);
     let id = M::INFO.model_identifier;
@@ -91,7 +101,8 @@ pub fn write_fmu_binaries<M: CoSimModel>(binaries: &[(String, std::path::PathBuf
     // Platform folders in a fixed order, whatever the command line's order.
     for (platform, suffix) in PLATFORMS {
         if let Some((_, path)) = binaries.iter().find(|(p, _)| p == platform) {
-            let bytes = std::fs::read(path).map_err(|e| format!("cannot read the {platform} library {}: {e}", path.display()))?;
+            let bytes = std::fs::read(path)
+                .map_err(|e| format!("cannot read the {platform} library {}: {e}", path.display()))?;
             files.push((format!("binaries/{platform}/{id}.{suffix}"), bytes));
         }
     }

@@ -7,7 +7,10 @@ use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
 use fmu::types::*;
-use fmu::{CoSimModel, Context, DefaultExperiment, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
+use fmu::{
+    CoSimModel, Context, DefaultExperiment, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
+    Variable,
+};
 
 fmu::variables! {
     VARIABLES;
@@ -434,7 +437,12 @@ fn fmu_state_round_trips_and_corrupt_bytes_are_refused() {
         assert_eq!(fmi2SerializeFMUstate(c, s, bytes.as_mut_ptr(), size), fmi2OK);
         let fresh = initialised("state-fresh");
         let mut s2: fmi2FMUstate = null_mut();
-        assert_eq!(fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), size, &mut s2), fmi2OK, "{:?}", messages_of("state-fresh"));
+        assert_eq!(
+            fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), size, &mut s2),
+            fmi2OK,
+            "{:?}",
+            messages_of("state-fresh")
+        );
         assert_eq!(fmi2SetFMUstate(fresh, s2), fmi2OK);
         fmi2DoStep(fresh, 0.1, 0.1, 0);
         assert_eq!(get(fresh, X).1.to_bits(), after_two.to_bits());
@@ -510,9 +518,18 @@ fn resealed_forgeries_are_refused_with_a_message() {
             fmu::snapshot::seal(&guid, &p)
         };
         let cases: Vec<(Vec<u8>, &str)> = vec![
-            (forge(&|p| p[real_at(K)..real_at(K) + 8].copy_from_slice(&9.0f64.to_le_bytes())), "k = 9 is outside [0, 5]"),
-            (forge(&|p| p[real_at(GAIN)..real_at(GAIN) + 8].copy_from_slice(&f64::NAN.to_le_bytes())), "gain = NaN: values must be finite"),
-            (forge(&|p| p[real_at(X)..real_at(X) + 8].copy_from_slice(&7.0f64.to_le_bytes())), "output x does not follow"),
+            (
+                forge(&|p| p[real_at(K)..real_at(K) + 8].copy_from_slice(&9.0f64.to_le_bytes())),
+                "k = 9 is outside [0, 5]",
+            ),
+            (
+                forge(&|p| p[real_at(GAIN)..real_at(GAIN) + 8].copy_from_slice(&f64::NAN.to_le_bytes())),
+                "gain = NaN: values must be finite",
+            ),
+            (
+                forge(&|p| p[real_at(X)..real_at(X) + 8].copy_from_slice(&7.0f64.to_le_bytes())),
+                "output x does not follow",
+            ),
             (forge(&|p| p[model_at..model_at + 8].copy_from_slice(&f64::INFINITY.to_le_bytes())), "x"),
             (forge(&|p| p[0..4].copy_from_slice(&(1u32 << 8).to_le_bytes())), "is not a state this FMU hands out"),
             (forge(&|p| p[0..4].copy_from_slice(&1u32.to_le_bytes())), "instantiated carries no model state"),

@@ -62,12 +62,15 @@ fn tanh(x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const TROLLEY: Friction = Friction { coulomb: 250.0, static_: 350.0, stribeck_velocity: 0.02, regularisation_velocity: 1e-3 };
-    const CARRIAGE: Friction = Friction { coulomb: 150.0, static_: 250.0, stribeck_velocity: 0.005, regularisation_velocity: 1e-3 };
+    const TROLLEY: Friction =
+        Friction { coulomb: 250.0, static_: 350.0, stribeck_velocity: 0.02, regularisation_velocity: 1e-3 };
+    const CARRIAGE: Friction =
+        Friction { coulomb: 150.0, static_: 250.0, stribeck_velocity: 0.005, regularisation_velocity: 1e-3 };
 
     /// The law as written, without the Stribeck shortcuts (and with this crate's tanh).
     fn law(f: &Friction, v: f64) -> f64 {
-        (f.coulomb + (f.static_ - f.coulomb) * (-(v / f.stribeck_velocity).powi(2)).exp()) * tanh(v / f.regularisation_velocity)
+        (f.coulomb + (f.static_ - f.coulomb) * (-(v / f.stribeck_velocity).powi(2)).exp())
+            * tanh(v / f.regularisation_velocity)
     }
 
     fn ulps(a: f64, b: f64) -> u64 {

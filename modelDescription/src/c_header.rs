@@ -4,7 +4,8 @@
 use crate::variable::{ModelInfo, Variable};
 
 fn macro_name(s: &str) -> String {
-    let mut out: String = s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' }).collect();
+    let mut out: String =
+        s.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_uppercase() } else { '_' }).collect();
     while out.ends_with('_') {
         out.pop();
     }

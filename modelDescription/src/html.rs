@@ -67,7 +67,13 @@ fn enumerations(out: &mut String, variables: &[Variable]) {
             escape(v.name)
         );
         for i in e.items {
-            let _ = writeln!(out, "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>", i.value, escape(i.name), escape(i.description));
+            let _ = writeln!(
+                out,
+                "<tr><td>{}</td><td><code>{}</code></td><td>{}</td></tr>",
+                i.value,
+                escape(i.name),
+                escape(i.description)
+            );
         }
         out.push_str("</table>\n");
     }

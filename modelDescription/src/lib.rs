@@ -13,5 +13,8 @@ mod xml;
 pub use c_header::value_reference_header;
 pub use guid::guid;
 pub use html::documentation_html;
-pub use variable::{Causality, DefaultExperiment, EnumerationItem, EnumerationType, Initial, Kind, LogCategory, ModelInfo, Variability, Variable};
+pub use variable::{
+    Causality, DefaultExperiment, EnumerationItem, EnumerationType, Initial, Kind, LogCategory, ModelInfo, Variability,
+    Variable,
+};
 pub use xml::{check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES};

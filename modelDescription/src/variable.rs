@@ -133,7 +133,11 @@ impl Variable {
     }
 
     /// An Enumeration variable of a declared type; its range is that of the items' values.
-    pub const fn enumeration(name: &'static str, declared_type: &'static EnumerationType, description: &'static str) -> Self {
+    pub const fn enumeration(
+        name: &'static str,
+        declared_type: &'static EnumerationType,
+        description: &'static str,
+    ) -> Self {
         let mut v = Self::new(Kind::Integer, name, None, description);
         v.enumeration = Some(declared_type);
         let items = declared_type.items;

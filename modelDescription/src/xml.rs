@@ -10,7 +10,10 @@ use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelInfo, Vari
 pub const STANDARD_LOG_CATEGORIES: &[crate::LogCategory] = &[
     crate::LogCategory { name: "logStatusWarning", description: "Warnings: a value clamped, a limit reached" },
     crate::LogCategory { name: "logStatusError", description: "Errors: a refused call or value, a failed step" },
-    crate::LogCategory { name: "logStatusFatal", description: "Fatal errors: an internal fault, the instance is unusable" },
+    crate::LogCategory {
+        name: "logStatusFatal",
+        description: "Fatal errors: an internal fault, the instance is unusable",
+    },
     crate::LogCategory { name: "logCalls", description: "Every FMI function call and the instance state it finds" },
 ];
 
@@ -18,15 +21,29 @@ const GENERATION_TOOL: &str = concat!("crane-fmu ", env!("CARGO_PKG_VERSION"));
 
 #[derive(Debug)]
 pub enum DescriptionError {
-    UnknownUnit { variable: &'static str, unit: &'static str },
-    UnknownDisplayUnit { variable: &'static str, unit: &'static str, display_unit: &'static str },
+    UnknownUnit {
+        variable: &'static str,
+        unit: &'static str,
+    },
+    UnknownDisplayUnit {
+        variable: &'static str,
+        unit: &'static str,
+        display_unit: &'static str,
+    },
     DuplicateName(&'static str),
-    ValueReference { variable: &'static str, expected: u32, found: u32 },
+    ValueReference {
+        variable: &'static str,
+        expected: u32,
+        found: u32,
+    },
     StartOutOfRange(&'static str),
     MissingStart(&'static str),
     /// An enumeration's items are not the consecutive values min..=max with distinct names,
     /// or its variable is not an Integer with exactly that range.
-    Enumeration { variable: &'static str, declared_type: &'static str },
+    Enumeration {
+        variable: &'static str,
+        declared_type: &'static str,
+    },
     /// Two different enumeration types with the same name.
     DuplicateType(&'static str),
     Xml(String),
@@ -69,7 +86,11 @@ pub fn check(variables: &[Variable]) -> Result<(), DescriptionError> {
             return Err(DescriptionError::DuplicateName(v.name));
         }
         if v.value_reference as usize != i {
-            return Err(DescriptionError::ValueReference { variable: v.name, expected: i as u32, found: v.value_reference });
+            return Err(DescriptionError::ValueReference {
+                variable: v.name,
+                expected: i as u32,
+                found: v.value_reference,
+            });
         }
         if let Some(unit) = v.unit {
             let def = units::lookup(unit).ok_or(DescriptionError::UnknownUnit { variable: v.name, unit })?;
@@ -96,7 +117,12 @@ pub fn check(variables: &[Variable]) -> Result<(), DescriptionError> {
             item_names.sort_unstable();
             item_names.dedup();
             let range_matches = values.first().map(|&x| x as f64) == v.min && values.last().map(|&x| x as f64) == v.max;
-            if v.kind != Kind::Integer || values.is_empty() || !consecutive || item_names.len() != e.items.len() || !range_matches {
+            if v.kind != Kind::Integer
+                || values.is_empty()
+                || !consecutive
+                || item_names.len() != e.items.len()
+                || !range_matches
+            {
                 return Err(err);
             }
         }
@@ -442,7 +468,11 @@ fn simple_type(e: &'static EnumerationType) -> SimpleTypeXml {
         name: e.name,
         description: e.description,
         enumeration: EnumerationTypeXml {
-            items: e.items.iter().map(|i| ItemXml { name: i.name, value: i.value, description: i.description }).collect(),
+            items: e
+                .items
+                .iter()
+                .map(|i| ItemXml { name: i.name, value: i.value, description: i.description })
+                .collect(),
         },
     }
 }
@@ -597,14 +627,25 @@ mod tests {
 
     #[test]
     fn enumerations_with_gaps_duplicates_or_another_range_are_refused() {
-        const GAP: E = E { name: "G", description: "", items: &[I { name: "a", value: 0, description: "" }, I { name: "b", value: 2, description: "" }] };
-        const TWICE: E = E { name: "D", description: "", items: &[I { name: "a", value: 0, description: "" }, I { name: "a", value: 1, description: "" }] };
+        const GAP: E = E {
+            name: "G",
+            description: "",
+            items: &[I { name: "a", value: 0, description: "" }, I { name: "b", value: 2, description: "" }],
+        };
+        const TWICE: E = E {
+            name: "D",
+            description: "",
+            items: &[I { name: "a", value: 0, description: "" }, I { name: "a", value: 1, description: "" }],
+        };
         const OTHER_MODE: E = E { name: "Mode", description: "other", items: MODE.items };
         for vars in [
             vec![Variable::enumeration("g", &GAP, "").parameter(0.0)],
             vec![Variable::enumeration("d", &TWICE, "").parameter(0.0)],
             vec![Variable::enumeration("m", &MODE, "").parameter(0.0).max(5.0)],
-            vec![Variable::enumeration("m", &MODE, "").parameter(0.0), Variable::enumeration("o", &OTHER_MODE, "").parameter(0.0).with_value_reference(1)],
+            vec![
+                Variable::enumeration("m", &MODE, "").parameter(0.0),
+                Variable::enumeration("o", &OTHER_MODE, "").parameter(0.0).with_value_reference(1),
+            ],
         ] {
             assert!(check(&vars).is_err(), "{vars:?} accepted");
         }

@@ -38,7 +38,14 @@ impl Angles {
     }
 
     fn from_sin_cos(sin_r: f64, cos_r: f64, sin_l: f64, cos_l: f64) -> Self {
-        Angles { sin_r, cos_r, sin_l, cos_l, sin_rl: sin_r * cos_l - cos_r * sin_l, cos_rl: cos_r * cos_l + sin_r * sin_l }
+        Angles {
+            sin_r,
+            cos_r,
+            sin_l,
+            cos_l,
+            sin_rl: sin_r * cos_l - cos_r * sin_l,
+            cos_rl: cos_r * cos_l + sin_r * sin_l,
+        }
     }
 
     /// The angles turned by δ_R and δ_L: a Runge–Kutta stage lies within a fraction of a
@@ -192,10 +199,22 @@ impl CraneParameters {
         let m24 = m * l * (s * a.cos_rl + b * a.sin_rl);
         let m34 = m * s;
         Mat4::new(
-            self.trolley_mass() + m, m12, m13, m14,
-            m12, m * l * l, m23, m24,
-            m13, m23, m + self.carriage_mass(), m34,
-            m14, m24, m34, self.J_Lx + m * (s * s + b * b),
+            self.trolley_mass() + m,
+            m12,
+            m13,
+            m14,
+            m12,
+            m * l * l,
+            m23,
+            m24,
+            m13,
+            m23,
+            m + self.carriage_mass(),
+            m34,
+            m14,
+            m24,
+            m34,
+            self.J_Lx + m * (s * s + b * b),
         )
     }
 
@@ -212,7 +231,8 @@ impl CraneParameters {
             -m * (l * wr * wr * sin_r + b * wl * wl * cos_l + 2.0 * bd * wl * sin_l + s * wl * wl * sin_l),
             m * l * (g * sin_r - b * wl * wl * cos_rl + 2.0 * bd * wl * sin_rl + s * wl * wl * sin_rl),
             m * (g * sin_l - l * wr * wr * sin_rl - b * wl * wl),
-            m * (g * b * cos_l + g * s * sin_l + l * b * wr * wr * cos_rl - l * s * wr * wr * sin_rl + 2.0 * b * bd * wl),
+            m * (g * b * cos_l + g * s * sin_l + l * b * wr * wr * cos_rl - l * s * wr * wr * sin_rl
+                + 2.0 * b * bd * wl),
         )
     }
 
@@ -344,12 +364,8 @@ impl Crane {
     fn rhs(&self, x: &CraneState, u: &DriveForces, terms: &StateTerms) -> Vec4 {
         let (f_ft, f_fc) = terms.friction;
         let angles = &terms.angles;
-        let applied = Vec4::new(
-            u.trolley - self.p.d_T * x.qd[Y_T] - f_ft,
-            0.0,
-            u.carriage - self.p.d_C * x.qd[B_C] - f_fc,
-            0.0,
-        );
+        let applied =
+            Vec4::new(u.trolley - self.p.d_T * x.qd[Y_T] - f_ft, 0.0, u.carriage - self.p.d_C * x.qd[B_C] - f_fc, 0.0);
         applied - self.p.bias_with(angles, x.q[B_C], &x.qd)
     }
 
@@ -557,10 +573,8 @@ impl Crane {
         if hit[0] || hit[1] {
             next.qd = Self::project(&Ldl4::of(&self.p.mass_matrix(&next.q))?, &next.qd, hit)?.0;
         }
-        let contacts = Contacts {
-            trolley: self.at_stop(0, &next).is_some(),
-            carriage: self.at_stop(1, &next).is_some(),
-        };
+        let contacts =
+            Contacts { trolley: self.at_stop(0, &next).is_some(), carriage: self.at_stop(1, &next).is_some() };
         let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
         finite.then_some((next, contacts))
     }
@@ -573,8 +587,18 @@ mod tests {
     fn crane() -> Crane {
         Crane {
             p: CraneParameters::NOMINAL,
-            trolley_friction: Friction { coulomb: 250.0, static_: 350.0, stribeck_velocity: 0.02, regularisation_velocity: 1e-3 },
-            carriage_friction: Friction { coulomb: 150.0, static_: 250.0, stribeck_velocity: 0.005, regularisation_velocity: 1e-3 },
+            trolley_friction: Friction {
+                coulomb: 250.0,
+                static_: 350.0,
+                stribeck_velocity: 0.02,
+                regularisation_velocity: 1e-3,
+            },
+            carriage_friction: Friction {
+                coulomb: 150.0,
+                static_: 250.0,
+                stribeck_velocity: 0.005,
+                regularisation_velocity: 1e-3,
+            },
             friction_enabled: true,
             trolley_travel: Travel { min: -10.0, max: 10.0 },
             carriage_travel: Travel { min: -0.3, max: 0.3 },
@@ -630,7 +654,14 @@ mod tests {
                 let (dr, dl) = (k as f64 * 2.1e-5 * (i + 1) as f64, -(k as f64) * 3.7e-5);
                 let a = base.turned(dr, dl);
                 let b = Angles::of(&Vec4::new(0.0, r + dr, 0.0, l + dl));
-                for (x, y) in [(a.sin_r, b.sin_r), (a.cos_r, b.cos_r), (a.sin_l, b.sin_l), (a.cos_l, b.cos_l), (a.sin_rl, b.sin_rl), (a.cos_rl, b.cos_rl)] {
+                for (x, y) in [
+                    (a.sin_r, b.sin_r),
+                    (a.cos_r, b.cos_r),
+                    (a.sin_l, b.sin_l),
+                    (a.cos_l, b.cos_l),
+                    (a.sin_rl, b.sin_rl),
+                    (a.cos_rl, b.cos_rl),
+                ] {
                     worst = worst.max((x - y).abs());
                 }
             }

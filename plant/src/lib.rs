@@ -7,7 +7,10 @@ pub mod variables;
 use std::sync::Arc;
 
 use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, EvaluatedState, Friction, Travel, Vec4};
-use fmu::{CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values, Variable};
+use fmu::{
+    CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter,
+    Values, Variable,
+};
 use variables::*;
 
 /// The plant as the FMI layer sees it.
@@ -162,8 +165,12 @@ impl CranePlant {
         }
         let q = fresh.x.state().q;
         fresh.contacts = Contacts {
-            trolley: contacts.trolley || q[dynamics::Y_T] == fresh.crane.trolley_travel.min || q[dynamics::Y_T] == fresh.crane.trolley_travel.max,
-            carriage: contacts.carriage || q[dynamics::B_C] == fresh.crane.carriage_travel.min || q[dynamics::B_C] == fresh.crane.carriage_travel.max,
+            trolley: contacts.trolley
+                || q[dynamics::Y_T] == fresh.crane.trolley_travel.min
+                || q[dynamics::Y_T] == fresh.crane.trolley_travel.max,
+            carriage: contacts.carriage
+                || q[dynamics::B_C] == fresh.crane.carriage_travel.min
+                || q[dynamics::B_C] == fresh.crane.carriage_travel.max,
         };
         *self = fresh;
         self.write_outputs(values);
@@ -179,11 +186,15 @@ impl CranePlant {
     /// rope line up.
     fn check_integration(crane: &Crane, x0: &CraneState, h: f64) -> Result<(), ModelError> {
         let angles = [-3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0];
-        let sampled = angles.iter().flat_map(|&r| angles.iter().flat_map(move |&l| [(r, l, false), (r, l, true)])).map(|(r, l, upper)| {
-            let b = if upper { crane.carriage_travel.max } else { crane.carriage_travel.min };
-            CraneState { q: Vec4::new(x0.q[dynamics::Y_T], r, b, l), qd: x0.qd }
-        });
-        let Some((x, (rk4, exact))) = std::iter::once(*x0).chain(sampled).find_map(|x| crane.integration_divergence(&x, h).map(|g| (x, g))) else {
+        let sampled = angles.iter().flat_map(|&r| angles.iter().flat_map(move |&l| [(r, l, false), (r, l, true)])).map(
+            |(r, l, upper)| {
+                let b = if upper { crane.carriage_travel.max } else { crane.carriage_travel.min };
+                CraneState { q: Vec4::new(x0.q[dynamics::Y_T], r, b, l), qd: x0.qd }
+            },
+        );
+        let Some((x, (rk4, exact))) =
+            std::iter::once(*x0).chain(sampled).find_map(|x| crane.integration_divergence(&x, h).map(|g| (x, g)))
+        else {
             return Ok(());
         };
         Err(ModelError::new(format!(
@@ -337,9 +348,15 @@ impl CoSimModel for CranePlant {
             return Err(StateError::Invalid(format!("plant state {name} = {v} is not finite")));
         }
         // The end stops keep both drives inside their travel.
-        for (name, v, travel) in [("y_T", x.q[dynamics::Y_T], self.crane.trolley_travel), ("b_C", x.q[dynamics::B_C], self.crane.carriage_travel)] {
+        for (name, v, travel) in [
+            ("y_T", x.q[dynamics::Y_T], self.crane.trolley_travel),
+            ("b_C", x.q[dynamics::B_C], self.crane.carriage_travel),
+        ] {
             if !(travel.min..=travel.max).contains(&v) {
-                return Err(StateError::Invalid(format!("plant state {name} = {v} lies outside the travel [{}, {}]", travel.min, travel.max)));
+                return Err(StateError::Invalid(format!(
+                    "plant state {name} = {v} lies outside the travel [{}, {}]",
+                    travel.min, travel.max
+                )));
             }
         }
         self.x = self.crane.evaluated(x);
@@ -383,12 +400,26 @@ mod tests {
         };
         assert!(check(&values_with(&[])).is_ok());
         // Mismatch variant of the scenarios: friction 1.5x.
-        assert!(check(&values_with(&[(F_COULOMB_T, 375.0), (F_STATIC_T, 525.0), (F_COULOMB_C, 225.0), (F_STATIC_C, 375.0)])).is_ok());
+        assert!(check(&values_with(&[
+            (F_COULOMB_T, 375.0),
+            (F_STATIC_T, 525.0),
+            (F_COULOMB_C, 225.0),
+            (F_STATIC_C, 375.0)
+        ]))
+        .is_ok());
         // J_MC k_GC² = 2e-9 kg: where rope and load align, nothing holds the carriage.
         let err = check(&values_with(&[(K_GC, 1e-3)])).unwrap_err();
         assert!(err.0.contains("max_substep") && err.0.contains("J_MC*k_GC^2"), "{err}");
         // Frictionless and undamped over a wide stroke (the energy test's swing).
-        let mut v = values_with(&[(D_T, 0.0), (D_C, 0.0), (PHI_R_0, 0.3), (PHI_L_0, -0.2), (B_C_0, 0.05), (B_C_MIN, -10.0), (B_C_MAX, 10.0)]);
+        let mut v = values_with(&[
+            (D_T, 0.0),
+            (D_C, 0.0),
+            (PHI_R_0, 0.3),
+            (PHI_L_0, -0.2),
+            (B_C_0, 0.05),
+            (B_C_MIN, -10.0),
+            (B_C_MAX, 10.0),
+        ]);
         v.set_boolean(FRICTION_ENABLED, false);
         assert!(check(&v).is_ok(), "{:?}", check(&v));
         // A lighter carriage drive with substeps short enough passes.

@@ -89,15 +89,21 @@ impl ModelDescription {
         }
         let md: Md = quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
         if md.fmi_version != "2.0" {
-            return Err(format!("modelDescription.xml declares fmiVersion {:?}; this importer reads FMI 2.0", md.fmi_version));
+            return Err(format!(
+                "modelDescription.xml declares fmiVersion {:?}; this importer reads FMI 2.0",
+                md.fmi_version
+            ));
         }
-        let cs = md.co_simulation.ok_or("modelDescription.xml has no <CoSimulation> element: not a Co-Simulation FMU")?;
+        let cs =
+            md.co_simulation.ok_or("modelDescription.xml has no <CoSimulation> element: not a Co-Simulation FMU")?;
         let mut variables = Vec::with_capacity(md.model_variables.list.len());
         for v in md.model_variables.list {
             let (kind, start) = match (&v.real, &v.integer, &v.boolean) {
                 (Some(r), _, _) => {
                     let start = match &r.start {
-                        Some(s) => Some(s.trim().parse::<f64>().map_err(|e| format!("variable {}: start {s:?}: {e}", v.name))?),
+                        Some(s) => Some(
+                            s.trim().parse::<f64>().map_err(|e| format!("variable {}: start {s:?}: {e}", v.name))?,
+                        ),
                         None => None,
                     };
                     (VarType::Real, start)
@@ -110,7 +116,12 @@ impl ModelDescription {
             };
             variables.push(ModelVariable { name: v.name, value_reference: v.value_reference, kind, start });
         }
-        Ok(ModelDescription { model_name: md.model_name, guid: md.guid, model_identifier: cs.model_identifier, variables })
+        Ok(ModelDescription {
+            model_name: md.model_name,
+            guid: md.guid,
+            model_identifier: cs.model_identifier,
+            variables,
+        })
     }
 
     pub fn variable(&self, name: &str) -> Option<&ModelVariable> {
@@ -144,12 +155,14 @@ type Instantiate = unsafe extern "C" fn(
 ) -> fmi2Component;
 type FreeInstance = unsafe extern "C" fn(fmi2Component);
 type SetDebugLogging = unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
-type SetupExperiment = unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
+type SetupExperiment =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
 type Simple = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
 type GetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
 type GetInteger = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
 type SetReal = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
-type SetInteger = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+type SetInteger =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
 type DoStep = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
 type GetString = unsafe extern "C" fn() -> *const c_char;
 
@@ -195,7 +208,11 @@ fn unpack(path: &Path) -> Result<PathBuf, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
     let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("not a zip archive (an .fmu is one): {e}"))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fmu");
-    let dir = std::env::temp_dir().join(format!("cosim-{stem}-{}-{}", std::process::id(), COUNT.fetch_add(1, Ordering::Relaxed)));
+    let dir = std::env::temp_dir().join(format!(
+        "cosim-{stem}-{}-{}",
+        std::process::id(),
+        COUNT.fetch_add(1, Ordering::Relaxed)
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     archive.extract(&dir).map_err(|e| format!("cannot unpack {} into {}: {e}", path.display(), dir.display()))?;
     let dir = std::fs::canonicalize(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
@@ -205,7 +222,9 @@ fn unpack(path: &Path) -> Result<PathBuf, String> {
 /// Resolves one function; a missing one is a clear error.
 unsafe fn symbol<T: Copy>(lib: &libloading::Library, so: &Path, name: &str) -> Result<T, String> {
     // SAFETY (caller): T is the function pointer type the FMI 2.0 standard gives `name`.
-    unsafe { lib.get::<T>(name.as_bytes()) }.map(|s| *s).map_err(|e| format!("{} does not export {name}: {e}", so.display()))
+    unsafe { lib.get::<T>(name.as_bytes()) }
+        .map(|s| *s)
+        .map_err(|e| format!("{} does not export {name}: {e}", so.display()))
 }
 
 impl Fmu {
@@ -291,7 +310,8 @@ impl Fmu {
         });
         let name = CString::new(instance_name).map_err(|_| "instance name with a NUL byte".to_string())?;
         let guid = CString::new(self.description.guid.as_str()).map_err(|_| "GUID with a NUL byte".to_string())?;
-        let resources = CString::new(file_uri(&self.api.dir.join("resources"))).map_err(|_| "path with a NUL byte".to_string())?;
+        let resources =
+            CString::new(file_uri(&self.api.dir.join("resources"))).map_err(|_| "path with a NUL byte".to_string())?;
         // SAFETY: every pointer is valid for the call; callbacks and env outlive the
         // instance (the Instance owns both boxes and frees the component first).
         let component = unsafe {
@@ -306,7 +326,12 @@ impl Fmu {
             )
         };
         if component.is_null() {
-            return Err(format!("fmi2Instantiate of {} ({}) returned NULL{}", instance_name, self.path.display(), env.take_last()));
+            return Err(format!(
+                "fmi2Instantiate of {} ({}) returned NULL{}",
+                instance_name,
+                self.path.display(),
+                env.take_last()
+            ));
         }
         Ok(Instance { component, api: self.api.clone(), env, _callbacks: callbacks, name: instance_name.to_string() })
     }
@@ -370,7 +395,13 @@ unsafe extern "C" fn logger(
     message: fmi2String,
     arg: fmi2String,
 ) {
-    let text = |p: fmi2String| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+    let text = |p: fmi2String| {
+        if p.is_null() {
+            String::new()
+        } else {
+            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+        }
+    };
     let format = text(message);
     let reads_vararg = !cfg!(all(target_vendor = "apple", target_arch = "aarch64"));
     let message = if format == "%s" && reads_vararg { text(arg) } else { format };
@@ -386,13 +417,15 @@ unsafe extern "C" fn logger(
 }
 
 fn logger_callback() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, fmi2String);
+    type Fixed =
+        unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, fmi2String);
     // SAFETY: see `logger`: on the supported ABIs the caller's variadic call delivers the
     // first variadic pointer as the sixth argument.
     Some(unsafe {
-        std::mem::transmute::<Fixed, unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...)>(
-            logger,
-        )
+        std::mem::transmute::<
+            Fixed,
+            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+        >(logger)
     })
 }
 
@@ -433,8 +466,10 @@ impl Instance {
     }
 
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
-        let c: Vec<CString> =
-            categories.iter().map(|s| CString::new(*s).map_err(|_| "category with NUL".to_string())).collect::<Result<_, _>>()?;
+        let c: Vec<CString> = categories
+            .iter()
+            .map(|s| CString::new(*s).map_err(|_| "category with NUL".to_string()))
+            .collect::<Result<_, _>>()?;
         let p: Vec<fmi2String> = c.iter().map(|s| s.as_ptr()).collect();
         // SAFETY: p holds c.len() valid C strings for the duration of the call.
         let s = unsafe { (self.api.set_debug_logging)(self.component, on as fmi2Boolean, p.len(), p.as_ptr()) };

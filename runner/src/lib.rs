@@ -128,33 +128,74 @@ fn deg(v: Vec<f64>) -> Vec<f64> {
 }
 
 fn limits(tau_max: f64) -> Vec<svg::Level> {
-    vec![svg::Level { y: tau_max, label: format!("+limit {tau_max} N.m") }, svg::Level { y: -tau_max, label: format!("-limit {tau_max} N.m") }]
+    vec![
+        svg::Level { y: tau_max, label: format!("+limit {tau_max} N.m") },
+        svg::Level { y: -tau_max, label: format!("-limit {tau_max} N.m") },
+    ]
 }
 
 /// One run: references and outputs, errors, the coordinates y_T, φ_R, b_C, the torques with
 /// their limits and the observer estimates. Lengths in m or mm, angles in degrees.
 pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
     let t = trace.column("t");
-    let (y, yr, yt, ey) = (trace.column("y_L"), trace.column("y_L_ref"), trace.column("y_T"), scaled(trace.column("e_y"), 1e3));
-    let (p, pr, pphr, ep) = (deg(trace.column("phi_L")), deg(trace.column("phi_L_ref")), deg(trace.column("phi_R")), deg(trace.column("e_phi")));
+    let (y, yr, yt, ey) =
+        (trace.column("y_L"), trace.column("y_L_ref"), trace.column("y_T"), scaled(trace.column("e_y"), 1e3));
+    let (p, pr, pphr, ep) = (
+        deg(trace.column("phi_L")),
+        deg(trace.column("phi_L_ref")),
+        deg(trace.column("phi_R")),
+        deg(trace.column("e_phi")),
+    );
     let bc = scaled(trace.column("b_C"), 1e3);
     let (tt, tc) = (trace.column("tau_MT"), trace.column("tau_MC"));
     let (ft, fc) = (trace.column("F_FT_hat"), trace.column("F_FC_hat"));
     use svg::{Panel, Series};
     let line = |label, y, color, dash| Series { label, x: &t, y, color, dash };
-    let panel = |title: &str, y_label, series| Panel { title: title.into(), x_label: TIME, y_label, series, levels: Vec::new() };
+    let panel = |title: &str, y_label, series| Panel {
+        title: title.into(),
+        x_label: TIME,
+        y_label,
+        series,
+        levels: Vec::new(),
+    };
     svg::render(
         title,
         2,
         &[
-            panel("load and trolley position", "position (m)", vec![line("y_L,ref", &yr, GREY, "6,3"), line("y_L", &y, BLUE, ""), line("y_T (trolley)", &yt, ORANGE, "")]),
+            panel(
+                "load and trolley position",
+                "position (m)",
+                vec![
+                    line("y_L,ref", &yr, GREY, "6,3"),
+                    line("y_L", &y, BLUE, ""),
+                    line("y_T (trolley)", &yt, ORANGE, ""),
+                ],
+            ),
             panel("load position error y_L - y_L,ref", "error (mm)", vec![line("y_L - y_L,ref", &ey, RED, "")]),
-            panel("load angle and rope angle", "angle (deg)", vec![line("phi_L,ref", &pr, GREY, "6,3"), line("phi_L", &p, GREEN, ""), line("phi_R (rope)", &pphr, ORANGE, "")]),
+            panel(
+                "load angle and rope angle",
+                "angle (deg)",
+                vec![
+                    line("phi_L,ref", &pr, GREY, "6,3"),
+                    line("phi_L", &p, GREEN, ""),
+                    line("phi_R (rope)", &pphr, ORANGE, ""),
+                ],
+            ),
             panel("load angle error phi_L - phi_L,ref", "error (deg)", vec![line("phi_L - phi_L,ref", &ep, RED, "")]),
-            Panel { levels: limits(tau_max[0]), ..panel("trolley motor torque", "tau_MT (N.m)", vec![line("tau_MT", &tt, PURPLE, "")]) },
-            Panel { levels: limits(tau_max[1]), ..panel("carriage motor torque", "tau_MC (N.m)", vec![line("tau_MC", &tc, ORANGE, "")]) },
+            Panel {
+                levels: limits(tau_max[0]),
+                ..panel("trolley motor torque", "tau_MT (N.m)", vec![line("tau_MT", &tt, PURPLE, "")])
+            },
+            Panel {
+                levels: limits(tau_max[1]),
+                ..panel("carriage motor torque", "tau_MC (N.m)", vec![line("tau_MC", &tc, ORANGE, "")])
+            },
             panel("carriage displacement", "b_C (mm)", vec![line("b_C", &bc, BLUE, "")]),
-            panel("observer estimates of the friction", "force (N)", vec![line("F_FT,hat (trolley)", &ft, PURPLE, ""), line("F_FC,hat (carriage)", &fc, ORANGE, "")]),
+            panel(
+                "observer estimates of the friction",
+                "force (N)",
+                vec![line("F_FT,hat (trolley)", &ft, PURPLE, ""), line("F_FC,hat (carriage)", &fc, ORANGE, "")],
+            ),
         ],
     )
 }
@@ -187,13 +228,23 @@ pub fn plot_comparison(title: &str, runs: &[(&str, &Trace)], tau_max: [f64; 2]) 
     let (yr, pr) = (runs[0].1.column("y_L_ref"), deg(runs[0].1.column("phi_L_ref")));
     use svg::{Panel, Series};
     let of = |col: usize| -> Vec<Series> {
-        runs.iter().zip(&data).enumerate().map(|(i, ((label, _), d))| Series { label, x: &d.t, y: &d.cols[col], color: PALETTE[i % 4], dash: "" }).collect()
+        runs.iter()
+            .zip(&data)
+            .enumerate()
+            .map(|(i, ((label, _), d))| Series { label, x: &d.t, y: &d.cols[col], color: PALETTE[i % 4], dash: "" })
+            .collect()
     };
     let mut ypos = vec![Series { label: "y_L,ref", x: &data[0].t, y: &yr, color: GREY, dash: "6,3" }];
     ypos.extend(of(0));
     let mut ang = vec![Series { label: "phi_L,ref", x: &data[0].t, y: &pr, color: GREY, dash: "6,3" }];
     ang.extend(of(2));
-    let panel = |title: &str, y_label, series| Panel { title: title.into(), x_label: TIME, y_label, series, levels: Vec::new() };
+    let panel = |title: &str, y_label, series| Panel {
+        title: title.into(),
+        x_label: TIME,
+        y_label,
+        series,
+        levels: Vec::new(),
+    };
     svg::render(
         title,
         2,
@@ -212,7 +263,13 @@ pub fn plot_comparison(title: &str, runs: &[(&str, &Trace)], tau_max: [f64; 2]) 
 }
 
 /// Runs a trajectory scenario (every case and variant), writing CSV and SVG per run.
-pub fn run_trajectory(fmus: &Fmus, s: &Scenario, out: &Path, op: Option<OperatingPoint>, files: bool) -> Result<Vec<RunSummary>, String> {
+pub fn run_trajectory(
+    fmus: &Fmus,
+    s: &Scenario,
+    out: &Path,
+    op: Option<OperatingPoint>,
+    files: bool,
+) -> Result<Vec<RunSummary>, String> {
     run_trajectory_with(fmus, s, out, op, files, cosim::Master::GaussSeidel)
 }
 
@@ -234,7 +291,8 @@ pub fn run_trajectory_with(
         let tau_max = if files { torque_limits(fmus, s, Some(case))? } else { [f64::NAN; 2] };
         case_limits.push(tau_max);
         for &v in &s.variants {
-            let trace = cosim::run_with(fmus, s, Some(case), v, op, master).map_err(|e| format!("scenario {}: {e}", s.name))?;
+            let trace =
+                cosim::run_with(fmus, s, Some(case), v, op, master).map_err(|e| format!("scenario {}: {e}", s.name))?;
             let label = run_label(s, &case.name, v);
             let (csv, plot) = if files {
                 let csv = out.join(format!("{label}.csv"));
@@ -262,11 +320,13 @@ pub fn run_trajectory_with(
             }
         }
     }
-    let write = |name: String, text: String| std::fs::write(out.join(&name), text).map_err(|e| format!("writing {name}: {e}"));
+    let write =
+        |name: String, text: String| std::fs::write(out.join(&name), text).map_err(|e| format!("writing {name}: {e}"));
     // The cases of each variant in one figure (fig6: observer on and off, as the paper's Fig. 6).
     if cases.len() > 1 {
         for &v in &s.variants {
-            let runs: Vec<(&str, &Trace)> = traces.iter().filter(|r| r.1 == v).map(|r| (cases[r.0].name.as_str(), &r.2)).collect();
+            let runs: Vec<(&str, &Trace)> =
+                traces.iter().filter(|r| r.1 == v).map(|r| (cases[r.0].name.as_str(), &r.2)).collect();
             let names: Vec<&str> = runs.iter().map(|r| r.0).collect();
             let title = format!("{}, {} variant: {} — {}", s.name, v.name(), names.join(" vs "), s.description);
             write(format!("{}-{}-cases.svg", s.name, v.name()), plot_comparison(&title, &runs, case_limits[0]))?;
@@ -277,7 +337,10 @@ pub fn run_trajectory_with(
         for (i, case) in cases.iter().enumerate() {
             let runs: Vec<(&str, &Trace)> = traces.iter().filter(|r| r.0 == i).map(|r| (r.1.name(), &r.2)).collect();
             let stem = if case.name.is_empty() { s.name.clone() } else { format!("{}-{}", s.name, case.name) };
-            let title = format!("{stem}: nominal plant vs mismatch (plant differs from the controller's model) — {}", s.description);
+            let title = format!(
+                "{stem}: nominal plant vs mismatch (plant differs from the controller's model) — {}",
+                s.description
+            );
             write(format!("{stem}-variants.svg"), plot_comparison(&title, &runs, case_limits[i]))?;
         }
     }
@@ -289,7 +352,9 @@ pub fn run_trajectory_with(
 pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBuf>, String> {
     let mut written = Vec::new();
     for variant in ["nominal", "mismatch"] {
-        let find = |name: &str| runs.iter().find(|r| r.scenario == name && r.case.is_empty() && r.variant == variant && r.csv.is_some());
+        let find = |name: &str| {
+            runs.iter().find(|r| r.scenario == name && r.case.is_empty() && r.variant == variant && r.csv.is_some())
+        };
         let (Some(central), Some(decentral)) = (find("fig8"), find("fig7")) else { continue };
         let (a, b) = (read_csv(central.csv.as_ref().unwrap())?, read_csv(decentral.csv.as_ref().unwrap())?);
         let title = format!("central (fig8) vs decentralised (fig7) feedforward, {variant} variant: 2 m move, phi_L,ref = 0 (seed Figs. 7 and 8)");
@@ -333,7 +398,10 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, Strin
     for &m in &masses {
         let g = gains_at(m, l_nominal)?;
         kb1.push(g[4]);
-        csv.push_str(&format!("m_L,{m},{l_nominal},{}\n", g.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(",")));
+        csv.push_str(&format!(
+            "m_L,{m},{l_nominal},{}\n",
+            g.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(",")
+        ));
     }
     let mut ky1 = Vec::new();
     let mut ky2 = Vec::new();
@@ -341,7 +409,10 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, Strin
         let g = gains_at(m_nominal, l)?;
         ky1.push(g[0]);
         ky2.push(g[1]);
-        csv.push_str(&format!("l_R0,{m_nominal},{l},{}\n", g.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(",")));
+        csv.push_str(&format!(
+            "l_R0,{m_nominal},{l},{}\n",
+            g.iter().map(|x| format!("{x:.9e}")).collect::<Vec<_>>().join(",")
+        ));
     }
     let csv_path = out.join(format!("{}.csv", s.name));
     std::fs::write(&csv_path, csv).map_err(|e| e.to_string())?;
@@ -378,13 +449,21 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, Strin
 
 /// The base scenario over the sweep grid, on all cores; `progress` is called after each
 /// point with (done, total).
-pub fn run_sweep(dist: &Path, scenarios: &Path, s: &Scenario, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Vec<RunSummary>, String> {
+pub fn run_sweep(
+    dist: &Path,
+    scenarios: &Path,
+    s: &Scenario,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<RunSummary>, String> {
     let base_name = s.base.as_deref().ok_or("a sweep needs a base scenario")?;
     let mut base = scenario::find(scenarios, base_name)?;
     base.variants = s.variants.clone();
     base.name = format!("{}:{}", s.name, base.name);
-    let points: Vec<OperatingPoint> =
-        s.sweep_m_L.iter().flat_map(|&m| s.sweep_l_R0.iter().map(move |&l| OperatingPoint { m_L: m, l_R0: l })).collect();
+    let points: Vec<OperatingPoint> = s
+        .sweep_m_L
+        .iter()
+        .flat_map(|&m| s.sweep_l_R0.iter().map(move |&l| OperatingPoint { m_L: m, l_R0: l }))
+        .collect();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(points.len()).max(1);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let done = std::sync::atomic::AtomicUsize::new(0);

@@ -53,7 +53,16 @@ fn usage() -> ! {
 
 fn parse() -> Args {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut a = Args { scenarios: Vec::new(), out: PathBuf::from("out"), dist: root.join("dist"), scenario_dir: root.join("scenarios"), list: false, osp: None, ssp: None, master: Default::default() };
+    let mut a = Args {
+        scenarios: Vec::new(),
+        out: PathBuf::from("out"),
+        dist: root.join("dist"),
+        scenario_dir: root.join("scenarios"),
+        list: false,
+        osp: None,
+        ssp: None,
+        master: Default::default(),
+    };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
         match arg.as_str() {
@@ -96,7 +105,10 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
         "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}",
         "run", "yL max", "yL ss", "phiL max", "phiL ss", "tauT pk", "tauC pk", "sway"
     );
-    println!("{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}", "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)");
+    println!(
+        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}",
+        "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)"
+    );
     for r in runs {
         let m = &r.metrics;
         let mut label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);

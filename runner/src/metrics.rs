@@ -89,7 +89,15 @@ mod tests {
         let mut refs = vec![(0.0, 0.0); 20];
         refs.extend((1..=10).map(|i| (i as f64 * 0.1, 0.0)));
         refs.extend(vec![(1.0, 0.0); 30]);
-        let t = trace(&refs, |i| if i == 5 || i == 45 { 0.5 } else if i == 55 { 0.01 } else { 0.0 });
+        let t = trace(&refs, |i| {
+            if i == 5 || i == 45 {
+                0.5
+            } else if i == 55 {
+                0.01
+            } else {
+                0.0
+            }
+        });
         assert_eq!(steady_windows(&t, 0.1), vec![(10, 20), (50, 60)]);
         let m = compute(&t, 0.1);
         assert_eq!(m.y_L_max_error, 0.5);

@@ -153,7 +153,8 @@ pub fn load(path: &Path) -> Result<Scenario, String> {
 
 /// Scenario files in a folder, by name.
 pub fn available(dir: &Path) -> Result<BTreeMap<String, PathBuf>, String> {
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot read the scenario folder {}: {e}", dir.display()))?;
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| format!("cannot read the scenario folder {}: {e}", dir.display()))?;
     let mut out = BTreeMap::new();
     for e in entries.flatten() {
         let p = e.path();
@@ -170,9 +171,8 @@ pub fn find(dir: &Path, name: &str) -> Result<Scenario, String> {
     let all = available(dir)?;
     match all.get(name) {
         Some(p) => load(p),
-        None => Err(format!(
-            "unknown scenario '{name}'; available: {}",
-            all.keys().cloned().collect::<Vec<_>>().join(", ")
-        )),
+        None => {
+            Err(format!("unknown scenario '{name}'; available: {}", all.keys().cloned().collect::<Vec<_>>().join(", ")))
+        }
     }
 }

@@ -33,7 +33,10 @@ impl Sim {
     }
 
     fn lookup(&self, name: &str) -> Result<u32, String> {
-        self.vrs.get(name).map(|v| v.0).ok_or_else(|| format!("{}: no variable {name} in modelDescription.xml", self.instance.name()))
+        self.vrs
+            .get(name)
+            .map(|v| v.0)
+            .ok_or_else(|| format!("{}: no variable {name} in modelDescription.xml", self.instance.name()))
     }
 
     pub fn vr(&self, name: &str) -> u32 {

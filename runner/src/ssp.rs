@@ -39,9 +39,15 @@ fn type_element(kind: VarType) -> &'static str {
 /// One parameter set (`.ssv`) for a component: names relative to the component.
 pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>) -> Result<String, String> {
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str(&format!("<ssv:ParameterSet {SSV_NS} version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n", escape(set_name)));
+    s.push_str(&format!(
+        "<ssv:ParameterSet {SSV_NS} version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
+        escape(set_name)
+    ));
     for (name, value) in values {
-        let var = fmu.description.variable(name).ok_or_else(|| format!("{}: no variable {name}", fmu.description.model_name))?;
+        let var = fmu
+            .description
+            .variable(name)
+            .ok_or_else(|| format!("{}: no variable {name}", fmu.description.model_name))?;
         // Shortest round-trip decimal of the f64: the tool sets exactly the runner's value.
         let (ty, text) = match (var.kind, value) {
             (VarType::Real, Value::Real(x)) => ("Real", format!("{x:?}")),
@@ -50,7 +56,10 @@ pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>
             (VarType::Boolean, Value::Bool(b)) => ("Boolean", b.to_string()),
             (kind, v) => return Err(format!("{name} is a {kind:?}; the scenario gives {v:?}")),
         };
-        s.push_str(&format!("    <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{text}\"/></ssv:Parameter>\n", escape(name)));
+        s.push_str(&format!(
+            "    <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{text}\"/></ssv:Parameter>\n",
+            escape(name)
+        ));
     }
     s.push_str("  </ssv:Parameters>\n</ssv:ParameterSet>\n");
     Ok(s)
@@ -65,7 +74,9 @@ pub fn system_structure(fmus: &Fmus, scenario: &Scenario, title: &str, bindings:
     s.push_str(&format!("<ssd:SystemStructureDescription {SSD_NS} version=\"1.0\" name=\"Crane\">\n"));
     s.push_str(&format!(
         "  <ssd:System name=\"Crane\" description=\"{}\">\n    <ssd:Elements>\n",
-        escape(&format!("{title}: bridge crane (CranePlant) under gain-scheduled trajectory control (CraneController)"))
+        escape(&format!(
+            "{title}: bridge crane (CranePlant) under gain-scheduled trajectory control (CraneController)"
+        ))
     ));
     for (name, file) in COMPONENTS {
         let fmu = fmu_of(name);
@@ -81,7 +92,9 @@ pub fn system_structure(fmus: &Fmus, scenario: &Scenario, title: &str, bindings:
                 if el == name && !seen.contains(&var) {
                     seen.push(var);
                     let ty = fmu.description.variable(var).map_or("Real", |v| type_element(v.kind));
-                    s.push_str(&format!("          <ssd:Connector name=\"{var}\" kind=\"{kind}\"><ssc:{ty}/></ssd:Connector>\n"));
+                    s.push_str(&format!(
+                        "          <ssd:Connector name=\"{var}\" kind=\"{kind}\"><ssc:{ty}/></ssd:Connector>\n"
+                    ));
                 }
             }
         }
@@ -115,9 +128,13 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
     let nominal = plant_values(fmus, scenario, &empty, Variant::Nominal, None);
     let mismatch = plant_values(fmus, scenario, &empty, Variant::Mismatch, None);
     let controller = scenario.controller.clone();
-    let ssv = |fmu: &Fmu, name: &str, values: &BTreeMap<String, Value>| parameter_set(fmu, name, values).map(String::into_bytes);
-    let nominal_bindings = [("plant", "CranePlant-nominal.ssv".to_string()), ("controller", "CraneController-nominal.ssv".to_string())];
-    let mismatch_bindings = [("plant", "CranePlant-mismatch.ssv".to_string()), ("controller", "CraneController-nominal.ssv".to_string())];
+    let ssv = |fmu: &Fmu, name: &str, values: &BTreeMap<String, Value>| {
+        parameter_set(fmu, name, values).map(String::into_bytes)
+    };
+    let nominal_bindings =
+        [("plant", "CranePlant-nominal.ssv".to_string()), ("controller", "CraneController-nominal.ssv".to_string())];
+    let mismatch_bindings =
+        [("plant", "CranePlant-mismatch.ssv".to_string()), ("controller", "CraneController-nominal.ssv".to_string())];
     let mut entries = vec![
         (
             "SystemStructure.ssd".to_string(),
@@ -133,7 +150,8 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
     ];
     for (_, file) in COMPONENTS {
         let path = dist.join(file);
-        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e} (build it with ./package.sh)", path.display()))?;
+        let bytes = std::fs::read(&path)
+            .map_err(|e| format!("cannot read {}: {e} (build it with ./package.sh)", path.display()))?;
         entries.push((format!("resources/{file}"), bytes));
     }
     Ok(entries)

@@ -123,14 +123,25 @@ pub fn render(title: &str, columns: usize, panels: &[Panel]) -> String {
     );
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     for (i, line) in title_lines.iter().enumerate() {
-        let _ = writeln!(s, r#"<text x="{}" y="{}" font-size="15" text-anchor="middle">{}</text>"#, WIDTH / 2.0, 20.0 + 19.0 * i as f64, escape(line));
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" font-size="15" text-anchor="middle">{}</text>"#,
+            WIDTH / 2.0,
+            20.0 + 19.0 * i as f64,
+            escape(line)
+        );
     }
     for (p, panel) in panels.iter().enumerate() {
         let x0 = (p % columns) as f64 * (cell_w + GAP);
         let y0 = top + (p / columns) as f64 * row_h;
         let (left, box_top, ph) = (x0 + LEFT, y0 + PANEL_HEAD, PANEL_HEIGHT);
         let all_x = panel.series.iter().flat_map(|s| s.x.iter().copied());
-        let all_y = panel.series.iter().flat_map(|s| s.y.iter().copied()).chain(panel.levels.iter().map(|l| l.y)).filter(|v| v.is_finite());
+        let all_y = panel
+            .series
+            .iter()
+            .flat_map(|s| s.y.iter().copied())
+            .chain(panel.levels.iter().map(|l| l.y))
+            .filter(|v| v.is_finite());
         let (xmin, xmax) = all_x.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         let (mut ymin, mut ymax) = all_y.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
         if ymax.partial_cmp(&ymin) != Some(std::cmp::Ordering::Greater) {
@@ -141,9 +152,15 @@ pub fn render(title: &str, columns: usize, panels: &[Panel]) -> String {
         let (ymin, ymax) = (ymin - pad, ymax + pad);
         let sx = |x: f64| left + (x - xmin) / (xmax - xmin).max(1e-300) * pw;
         let sy = |y: f64| box_top + (ymax - y) / (ymax - ymin) * ph;
-        let _ = writeln!(s, r#"<text x="{left}" y="{}" font-size="13" font-weight="bold">{}</text>"#, y0 + 13.0, escape(&panel.title));
+        let _ = writeln!(
+            s,
+            r#"<text x="{left}" y="{}" font-size="13" font-weight="bold">{}</text>"#,
+            y0 + 13.0,
+            escape(&panel.title)
+        );
         // Legend row, right-aligned above the box; wraps to the left edge if it must.
-        let entries: Vec<(f64, &Series)> = panel.series.iter().map(|se| (34.0 + text_width(se.label, FONT), se)).collect();
+        let entries: Vec<(f64, &Series)> =
+            panel.series.iter().map(|se| (34.0 + text_width(se.label, FONT), se)).collect();
         let mut lx = left + pw - entries.iter().map(|e| e.0).sum::<f64>();
         lx = lx.max(left);
         let ly = y0 + 30.0;
@@ -158,23 +175,47 @@ pub fn render(title: &str, columns: usize, panels: &[Panel]) -> String {
             let _ = writeln!(s, r#"<text x="{:.1}" y="{}">{}</text>"#, lx + 26.0, ly + 4.0, escape(se.label));
             lx += w;
         }
-        let _ = writeln!(s, r##"<rect x="{left}" y="{box_top}" width="{pw:.1}" height="{ph}" fill="none" stroke="#444"/>"##);
+        let _ = writeln!(
+            s,
+            r##"<rect x="{left}" y="{box_top}" width="{pw:.1}" height="{ph}" fill="none" stroke="#444"/>"##
+        );
         for t in nice_ticks(ymin, ymax, 5) {
             let y = sy(t);
             let _ = writeln!(s, r##"<line x1="{left}" x2="{:.1}" y1="{y:.1}" y2="{y:.1}" stroke="#ddd"/>"##, left + pw);
-            let _ = writeln!(s, r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#, left - 5.0, y + 4.0, fmt_tick(t));
+            let _ =
+                writeln!(s, r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#, left - 5.0, y + 4.0, fmt_tick(t));
         }
         for t in nice_ticks(xmin, xmax, if columns > 1 { 6 } else { 10 }) {
             let x = sx(t);
-            let _ = writeln!(s, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{box_top}" y2="{}" stroke="#eee"/>"##, box_top + ph);
-            let _ = writeln!(s, r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#, box_top + ph + 15.0, fmt_tick(t));
+            let _ =
+                writeln!(s, r##"<line x1="{x:.1}" x2="{x:.1}" y1="{box_top}" y2="{}" stroke="#eee"/>"##, box_top + ph);
+            let _ = writeln!(
+                s,
+                r#"<text x="{x:.1}" y="{}" text-anchor="middle">{}</text>"#,
+                box_top + ph + 15.0,
+                fmt_tick(t)
+            );
         }
-        let _ = writeln!(s, r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#, left + pw / 2.0, box_top + ph + 32.0, escape(panel.x_label));
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#,
+            left + pw / 2.0,
+            box_top + ph + 32.0,
+            escape(panel.x_label)
+        );
         let (yl_x, yl_y) = (x0 + 16.0, box_top + ph / 2.0);
-        let _ = writeln!(s, r#"<text x="{yl_x}" y="{yl_y:.1}" transform="rotate(-90 {yl_x} {yl_y:.1})" text-anchor="middle">{}</text>"#, escape(panel.y_label));
+        let _ = writeln!(
+            s,
+            r#"<text x="{yl_x}" y="{yl_y:.1}" transform="rotate(-90 {yl_x} {yl_y:.1})" text-anchor="middle">{}</text>"#,
+            escape(panel.y_label)
+        );
         for level in &panel.levels {
             let y = sy(level.y);
-            let _ = writeln!(s, r##"<line x1="{left}" x2="{:.1}" y1="{y:.1}" y2="{y:.1}" stroke="#000" stroke-width="1" stroke-dasharray="2,3"/>"##, left + pw);
+            let _ = writeln!(
+                s,
+                r##"<line x1="{left}" x2="{:.1}" y1="{y:.1}" y2="{y:.1}" stroke="#000" stroke-width="1" stroke-dasharray="2,3"/>"##,
+                left + pw
+            );
             let below = level.y > 0.5 * (ymin + ymax);
             let _ = writeln!(
                 s,
@@ -184,7 +225,10 @@ pub fn render(title: &str, columns: usize, panels: &[Panel]) -> String {
                 escape(&level.label)
             );
         }
-        let _ = writeln!(s, r#"<clipPath id="c{p}"><rect x="{left}" y="{box_top}" width="{pw:.1}" height="{ph}"/></clipPath>"#);
+        let _ = writeln!(
+            s,
+            r#"<clipPath id="c{p}"><rect x="{left}" y="{box_top}" width="{pw:.1}" height="{ph}"/></clipPath>"#
+        );
         for series in &panel.series {
             let pts = decimate(series.x, series.y, 2000);
             let mut d = String::new();
@@ -194,8 +238,7 @@ pub fn render(title: &str, columns: usize, panels: &[Panel]) -> String {
             let _ = writeln!(
                 s,
                 r#"<path d="{d}" fill="none" stroke="{}" stroke-width="1.4" stroke-dasharray="{}" clip-path="url(#c{p})"/>"#,
-                series.color,
-                series.dash
+                series.color, series.dash
             );
         }
     }
@@ -226,14 +269,38 @@ mod tests {
         let y = [0.0, 1.0, 0.5];
         let series = || vec![Series { label: "a long legend entry", x: &x, y: &y, color: "#000", dash: "" }];
         let panels = [
-            Panel { title: "one".into(), x_label: "first x (s)", y_label: "y", series: series(), levels: vec![Level { y: 2.0, label: "limit".into() }] },
+            Panel {
+                title: "one".into(),
+                x_label: "first x (s)",
+                y_label: "y",
+                series: series(),
+                levels: vec![Level { y: 2.0, label: "limit".into() }],
+            },
             Panel { title: "two".into(), x_label: "second x (m)", y_label: "y", series: series(), levels: Vec::new() },
         ];
         let svg = render("t", 2, &panels);
         assert!(svg.contains("first x (s)") && svg.contains("second x (m)") && svg.contains(">limit<"));
         // Legend text rows sit above the top of their plot box.
-        let box_top: f64 = svg.split(r#"<rect x=""#).nth(2).and_then(|r| r.split(r#"y=""#).nth(1)).and_then(|r| r.split('"').next()).unwrap().parse().unwrap();
-        let legend_y: f64 = svg.split(">a long legend entry<").next().unwrap().rsplit(r#"y=""#).next().unwrap().split('"').next().unwrap().parse().unwrap();
+        let box_top: f64 = svg
+            .split(r#"<rect x=""#)
+            .nth(2)
+            .and_then(|r| r.split(r#"y=""#).nth(1))
+            .and_then(|r| r.split('"').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        let legend_y: f64 = svg
+            .split(">a long legend entry<")
+            .next()
+            .unwrap()
+            .rsplit(r#"y=""#)
+            .next()
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
         assert!(legend_y < box_top, "legend at {legend_y}, box from {box_top}");
     }
 }

@@ -42,7 +42,12 @@ fn main() {
 
     // Controller tick, library.
     let mut c = CraneController::configured(&Values::from_start(cv::VARIABLES), None).unwrap();
-    let mut m = Measurement { q: [0.0; 4], qd: [0.0; 4], op: crane_controller::design::OperatingPoint { l_R0: 4.85, m_L: 930.0 }, targets: [0.0, 0.0] };
+    let mut m = Measurement {
+        q: [0.0; 4],
+        qd: [0.0; 4],
+        op: crane_controller::design::OperatingPoint { l_R0: 4.85, m_L: 930.0 },
+        targets: [0.0, 0.0],
+    };
     c.start(&m, 0.0);
     m.targets = [2.0, 0.05];
     let tick = time_per_call(41, 20_000, |k| {
@@ -81,8 +86,12 @@ fn main() {
     let mut t = 0.0;
     let mut meas = [0.0; 8];
     let plant_step = time_per_call(41, 5_000, |_| {
-        let (y_ref, b_ref) = (0.5 * (std::f64::consts::TAU * 0.1 * t).sin(), 0.1 * (std::f64::consts::TAU * 0.2 * t).sin());
-        let tau = [(26_000.0 * (y_ref - meas[0]) - 12_000.0 * meas[4]) / 150.0, (15_000.0 * (b_ref - meas[2]) - 7_000.0 * meas[6]) / 628.0];
+        let (y_ref, b_ref) =
+            (0.5 * (std::f64::consts::TAU * 0.1 * t).sin(), 0.1 * (std::f64::consts::TAU * 0.2 * t).sin());
+        let tau = [
+            (26_000.0 * (y_ref - meas[0]) - 12_000.0 * meas[4]) / 150.0,
+            (15_000.0 * (b_ref - meas[2]) - 7_000.0 * meas[6]) / 628.0,
+        ];
         assert_eq!(plant.set_real_from(pi, &plant_in, &tau), OK, "tau = {tau:?}");
         assert_eq!(plant.step(pi, t, 1e-3), OK);
         t += 1e-3;
@@ -97,7 +106,12 @@ fn main() {
         t += 1e-3;
         plant.get_real_into(pi, &plant_out, &mut meas);
     });
-    assert!((meas[2] - 0.3).abs() < 1e-6, "the carriage sits on its upper end stop: b_C = {}, v_C = {}", meas[2], meas[6]);
+    assert!(
+        (meas[2] - 0.3).abs() < 1e-6,
+        "the carriage sits on its upper end stop: b_C = {}, v_C = {}",
+        meas[2],
+        meas[6]
+    );
     println!("plant 1 ms fmi2DoStep + Set/Get, at an end stop:  {plant_at_stop:8.1} ns");
     plant.free(pi);
 
@@ -118,7 +132,11 @@ fn main() {
         )
     };
     let rust = run_time(&s);
-    println!("fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)", rust, 60.0 / rust);
+    println!(
+        "fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)",
+        rust,
+        60.0 / rust
+    );
     // Of that, the set-up: instantiation and initialisation of both (the controller designs
     // and certifies its gain schedule there), measured as a run of one step.
     let mut one_step = s.clone();

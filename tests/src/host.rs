@@ -70,8 +70,22 @@ impl Host {
         // SAFETY: same argument list up to the variadic part; see `record`.
         let logger: unsafe extern "C" fn(_, _, _, _, _, ...) = unsafe {
             std::mem::transmute::<
-                unsafe extern "C" fn(b::fmi2ComponentEnvironment, b::fmi2String, b::fmi2Status, b::fmi2String, b::fmi2String, *const c_char),
-                unsafe extern "C" fn(b::fmi2ComponentEnvironment, b::fmi2String, b::fmi2Status, b::fmi2String, b::fmi2String, ...),
+                unsafe extern "C" fn(
+                    b::fmi2ComponentEnvironment,
+                    b::fmi2String,
+                    b::fmi2Status,
+                    b::fmi2String,
+                    b::fmi2String,
+                    *const c_char,
+                ),
+                unsafe extern "C" fn(
+                    b::fmi2ComponentEnvironment,
+                    b::fmi2String,
+                    b::fmi2Status,
+                    b::fmi2String,
+                    b::fmi2String,
+                    ...
+                ),
             >(record)
         };
         host.callbacks.logger = Some(logger);

@@ -32,7 +32,9 @@ pub fn run_isolated(test: &str, limit: Duration, wrapper: &[&str], body: impl Fn
     }
     let exe = std::env::current_exe().expect("the test binary's path");
     let (program, mut args): (String, Vec<String>) = match wrapper.split_first() {
-        Some((w, rest)) => (w.to_string(), rest.iter().map(|s| s.to_string()).chain([exe.display().to_string()]).collect()),
+        Some((w, rest)) => {
+            (w.to_string(), rest.iter().map(|s| s.to_string()).chain([exe.display().to_string()]).collect())
+        }
         None => (exe.display().to_string(), vec![]),
     };
     args.extend([test, "--exact", "--nocapture", "--test-threads=1"].map(String::from));

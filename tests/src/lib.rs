@@ -14,8 +14,12 @@ use fmi::fmi2::import::Fmi2Import;
 
 /// What the integration tests load besides the sources: the packaged FMUs and the builds
 /// with the test-only hooks, which `./test.sh` makes before it runs `cargo test`.
-pub const ARTIFACTS: [&str; 4] =
-    ["dist/CranePlant.fmu", "dist/CraneController.fmu", "target/hooks/debug/libcrane_plant.so", "target/hooks/debug/libcrane_controller.so"];
+pub const ARTIFACTS: [&str; 4] = [
+    "dist/CranePlant.fmu",
+    "dist/CraneController.fmu",
+    "target/hooks/debug/libcrane_plant.so",
+    "target/hooks/debug/libcrane_controller.so",
+];
 
 /// Stops the test binary with one message when the artifacts are missing (a fresh clone
 /// under `cargo test --workspace`), instead of every test failing on its own. The message

@@ -61,7 +61,11 @@ impl Lib {
         };
         crate::require_artifacts();
         let so = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/hooks/debug").join(file);
-        assert!(so.exists(), "{} is missing: test.sh builds it (cargo build --features fmu/test-hooks --target-dir target/hooks)", so.display());
+        assert!(
+            so.exists(),
+            "{} is missing: test.sh builds it (cargo build --features fmu/test-hooks --target-dir target/hooks)",
+            so.display()
+        );
         let import = crate::import(name);
         let mut lib = Self::from_parts(name, &so, &import);
         lib._import = Some(import);
@@ -95,7 +99,15 @@ impl Lib {
     pub fn instantiate(&self, instance: &str) -> fmi2Component {
         let name = CString::new(instance).unwrap();
         let c = unsafe {
-            self.api.fmi2Instantiate(name.as_ptr(), b::fmi2Type_fmi2CoSimulation, self.guid.as_ptr(), null(), &*self.callbacks, 0, 0)
+            self.api.fmi2Instantiate(
+                name.as_ptr(),
+                b::fmi2Type_fmi2CoSimulation,
+                self.guid.as_ptr(),
+                null(),
+                &*self.callbacks,
+                0,
+                0,
+            )
         };
         assert!(!c.is_null(), "fmi2Instantiate of {}", self.name);
         c

@@ -14,7 +14,8 @@ pub fn import_fmu(path: &Path) -> Result<Fmi2Import, String> {
     if !path.exists() {
         return Err(format!("{} not found: build it with ./package.sh", path.display()));
     }
-    fmi::import::from_path::<Fmi2Import>(path).map_err(|e| format!("{} is not a valid FMI 2.0 FMU: {e}", path.display()))
+    fmi::import::from_path::<Fmi2Import>(path)
+        .map_err(|e| format!("{} is not a valid FMI 2.0 FMU: {e}", path.display()))
 }
 
 /// The kind of a variable as the model description declares it.
@@ -50,7 +51,8 @@ impl Sim {
             .collect();
         // Warnings and errors reach the log; not the per-call trace (logCalls), which would
         // format a message on every call of the loop.
-        let mut instance = import.instantiate_cs(instance_name, false, false).map_err(|e| format!("fmi2Instantiate: {e}"))?;
+        let mut instance =
+            import.instantiate_cs(instance_name, false, false).map_err(|e| format!("fmi2Instantiate: {e}"))?;
         instance
             .set_debug_logging(true, &["logStatusWarning", "logStatusError", "logStatusFatal"])
             .map_err(|e| format!("fmi2SetDebugLogging: {e}"))?;

@@ -73,7 +73,11 @@ fn a_native_c_api_step_allocates_nothing() {
                 assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
             }
             input.phi_L = f64::NAN;
-            assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_BAD_INPUT, "errors allocate nothing either");
+            assert_eq!(
+                crane_controller_step(h, &input, &mut out),
+                CRANE_CONTROLLER_BAD_INPUT,
+                "errors allocate nothing either"
+            );
         });
         assert_eq!(n, 0, "{n} heap allocations in 2000 native steps");
         assert!(out.tau_MT != 0.0);

@@ -22,8 +22,14 @@ enum State {
     Fatal,
 }
 
-const STATES: [State; 6] =
-    [State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated, State::Error, State::Fatal];
+const STATES: [State; 6] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::Terminated,
+    State::Error,
+    State::Fatal,
+];
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum F {
@@ -108,9 +114,12 @@ fn allowed(f: F, s: State) -> bool {
         F::SetReal | F::SetInteger | F::SetBoolean | F::SetString | F::SetRealInputDerivatives => {
             matches!(s, Instantiated | InitializationMode | StepComplete)
         }
-        F::GetFMUstate | F::SetFMUstate | F::FreeFMUstate | F::SerializedFMUstateSize | F::SerializeFMUstate | F::DeSerializeFMUstate => {
-            any_alive
-        }
+        F::GetFMUstate
+        | F::SetFMUstate
+        | F::FreeFMUstate
+        | F::SerializedFMUstateSize
+        | F::SerializeFMUstate
+        | F::DeSerializeFMUstate => any_alive,
         F::GetRealOutputDerivatives => matches!(s, StepComplete | Terminated | Error),
         F::CancelStep => false,
         F::GetStatus | F::GetRealStatus | F::GetIntegerStatus | F::GetBooleanStatus | F::GetStringStatus => {
@@ -181,7 +190,12 @@ fn call(lib: &Lib, c: fmi2Component, f: F) -> u32 {
             F::SetInteger => a.fmi2SetInteger(c, null(), 0, null()),
             F::SetBoolean => a.fmi2SetBoolean(c, null(), 0, null()),
             F::SetString => a.fmi2SetString(c, null(), 0, null()),
-            F::GetFMUstate | F::SetFMUstate | F::FreeFMUstate | F::SerializedFMUstateSize | F::SerializeFMUstate | F::DeSerializeFMUstate => {
+            F::GetFMUstate
+            | F::SetFMUstate
+            | F::FreeFMUstate
+            | F::SerializedFMUstateSize
+            | F::SerializeFMUstate
+            | F::DeSerializeFMUstate => {
                 let mut s: fmi2FMUstate = null_mut();
                 let got = a.fmi2GetFMUstate(c, &mut s);
                 let status = match f {
@@ -223,8 +237,12 @@ fn call(lib: &Lib, c: fmi2Component, f: F) -> u32 {
             }
             F::GetRealStatus => a.fmi2GetRealStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2LastSuccessfulTime, &mut real),
             F::GetIntegerStatus => a.fmi2GetIntegerStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2DoStepStatus, &mut int),
-            F::GetBooleanStatus => a.fmi2GetBooleanStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2Terminated, &mut boolean),
-            F::GetStringStatus => a.fmi2GetStringStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2PendingStatus, &mut string),
+            F::GetBooleanStatus => {
+                a.fmi2GetBooleanStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2Terminated, &mut boolean)
+            }
+            F::GetStringStatus => {
+                a.fmi2GetStringStatus(c, fmi_sys::fmi2::fmi2StatusKind_fmi2PendingStatus, &mut string)
+            }
         }
     }
 }
@@ -246,7 +264,9 @@ fn instance_in(lib: &Lib, s: State, name: &str) -> fmi2Component {
                 assert_eq!(lib.exit(c), OK);
                 match s {
                     State::Terminated => assert_eq!(a.fmi2Terminate(c), OK),
-                    State::Error => assert_eq!(a.fmi2DoStep(c, 0.0, -1.0, 1), ERROR, "a refused step enters the error state"),
+                    State::Error => {
+                        assert_eq!(a.fmi2DoStep(c, 0.0, -1.0, 1), ERROR, "a refused step enters the error state")
+                    }
                     State::Fatal => {
                         let hook = CString::new("testPanicInNextStep").unwrap();
                         assert_eq!(a.fmi2SetDebugLogging(c, 1, 1, [hook.as_ptr()].as_ptr()), OK);
@@ -450,7 +470,10 @@ fn run(lib: &Lib, c: fmi2Component, t0: f64, n: usize, outputs: &[&str]) -> Vec<
     let input = input_of(lib);
     for k in 0..n {
         let t = t0 + k as f64 * 1e-3;
-        assert_eq!(lib.set_real(c, &[input], &[if lib.name == "CranePlant" { 3.0 * (t * 2.0).sin() } else { 1.0 }]), OK);
+        assert_eq!(
+            lib.set_real(c, &[input], &[if lib.name == "CranePlant" { 3.0 * (t * 2.0).sin() } else { 1.0 }]),
+            OK
+        );
         assert_eq!(lib.step(c, t, 1e-3), OK);
     }
     lib.get_real(c, outputs).1
@@ -482,27 +505,41 @@ fn fmu_state_rollback_and_deserialisation_continue_bit_identically_and_bad_bytes
             let reference = run(&lib, c, 0.3, 300, &outs);
             assert_eq!(a.fmi2SetFMUstate(c, s), OK);
             let again = run(&lib, c, 0.3, 300, &outs);
-            assert_eq!(reference.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), again.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+            assert_eq!(
+                reference.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                again.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
 
             let fresh = lib.ready("fresh");
             let mut d: fmi2FMUstate = null_mut();
             assert_eq!(a.fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), size, &mut d), OK);
             assert_eq!(a.fmi2SetFMUstate(fresh, d), OK);
             let continued = run(&lib, fresh, 0.3, 300, &outs);
-            assert_eq!(reference.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), continued.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+            assert_eq!(
+                reference.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                continued.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
 
             // Truncated, corrupted, empty, foreign: refused, never a crash.
             let mut bad: fmi2FMUstate = null_mut();
             for n in [0, 1, 8, size / 2, size - 1] {
                 a.fmi2Reset(fresh);
-                assert_eq!(a.fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), n, &mut bad), ERROR, "{model}: truncated to {n}");
+                assert_eq!(
+                    a.fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), n, &mut bad),
+                    ERROR,
+                    "{model}: truncated to {n}"
+                );
                 assert!(bad.is_null());
             }
             for i in (0..size).step_by((size / 64).max(1)) {
                 a.fmi2Reset(fresh);
                 let mut corrupt = bytes.clone();
                 corrupt[i] ^= 0x41;
-                assert_eq!(a.fmi2DeSerializeFMUstate(fresh, corrupt.as_ptr(), size, &mut bad), ERROR, "{model}: byte {i}");
+                assert_eq!(
+                    a.fmi2DeSerializeFMUstate(fresh, corrupt.as_ptr(), size, &mut bad),
+                    ERROR,
+                    "{model}: byte {i}"
+                );
             }
             let other = Lib::packaged(if model == "CranePlant" { "CraneController" } else { "CranePlant" });
             let oc = other.ready("other");
@@ -513,7 +550,11 @@ fn fmu_state_rollback_and_deserialisation_continue_bit_identically_and_bad_bytes
             let mut obytes = vec![0i8; osize];
             other.api.fmi2SerializeFMUstate(oc, os, obytes.as_mut_ptr(), osize);
             a.fmi2Reset(fresh);
-            assert_eq!(a.fmi2DeSerializeFMUstate(fresh, obytes.as_ptr(), osize, &mut bad), ERROR, "another model's state");
+            assert_eq!(
+                a.fmi2DeSerializeFMUstate(fresh, obytes.as_ptr(), osize, &mut bad),
+                ERROR,
+                "another model's state"
+            );
             other.api.fmi2FreeFMUstate(oc, &mut os);
             other.free(oc);
 
@@ -571,7 +612,11 @@ fn thirty_two_instances_on_eight_threads_equal_serial_runs() {
             all.into_iter().map(|(_, r)| r).collect()
         });
         for (i, (a, b)) in serial.iter().zip(&parallel).enumerate() {
-            assert_eq!(a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), b.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "{model} instance {i}");
+            assert_eq!(
+                a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                "{model} instance {i}"
+            );
         }
         assert_ne!(serial[0], serial[31], "the instances differ by their parameters");
     }

@@ -25,8 +25,22 @@ fn k_fb(c: &CraneController, op: &OperatingPoint) -> SMatrix<f64, 2, 8> {
     let lever = op.l_R0 + NOMINAL.s_l;
     let (ky, kb) = (g.k_y, g.k_b);
     SMatrix::<f64, 2, 8>::from_row_slice(&[
-        ky[0] + ky[1], ky[1] * lever, 0.0, 0.0, ky[2] + ky[3], ky[3] * lever, 0.0, 0.0, //
-        0.0, 0.0, kb[0], kb[1], 0.0, 0.0, kb[2], kb[3],
+        ky[0] + ky[1],
+        ky[1] * lever,
+        0.0,
+        0.0,
+        ky[2] + ky[3],
+        ky[3] * lever,
+        0.0,
+        0.0, //
+        0.0,
+        0.0,
+        kb[0],
+        kb[1],
+        0.0,
+        0.0,
+        kb[2],
+        kb[3],
     ])
 }
 
@@ -182,9 +196,13 @@ fn the_default_schedule_is_certified_and_a_bad_tuning_is_refused_with_the_point_
     let mut values = Values::from_start(cv::VARIABLES);
     values.set_real(cv::BRYSON_PHI_L, 0.5f64.to_radians());
     values.set_real(cv::BRYSON_OMEGA_L, 0.05);
-    let err = CraneController::configured(&values, None).expect_err("a high b-axis weight destabilises the coupled loop");
+    let err =
+        CraneController::configured(&values, None).expect_err("a high b-axis weight destabilises the coupled loop");
     println!("{err}");
-    assert!(err.0.contains("stability certificate failed") && err.0.contains("m_L =") && err.0.contains("pole"), "{err}");
+    assert!(
+        err.0.contains("stability certificate failed") && err.0.contains("m_L =") && err.0.contains("pole"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -235,7 +253,12 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     let model = cfg.model.b_axis(OP.m_L).unwrap();
     let friction = 120.0;
     let mut x = SVector::<f64, 4>::zeros();
-    let meas = |x: &SVector<f64, 4>| Measurement { q: [0.0, 0.0, x[0], x[1]], qd: [0.0, 0.0, x[2], x[3]], op: OP, targets: [0.0, 0.0] };
+    let meas = |x: &SVector<f64, 4>| Measurement {
+        q: [0.0, 0.0, x[0], x[1]],
+        qd: [0.0, 0.0, x[2], x[3]],
+        op: OP,
+        targets: [0.0, 0.0],
+    };
     c.start(&meas(&x), 0.0);
     let mut last = Default::default();
     for k in 0..(4.0 / cfg.alpha_0 / cfg.period) as usize {

@@ -116,7 +116,12 @@ fn components_and_states_of_the_other_fmu_are_refused() {
                 assert_eq!(s, state, "a refused free leaves the pointer");
                 let mut overwrite = state;
                 assert_eq!(lib.api.fmi2Reset(own), OK);
-                assert_eq!(lib.api.fmi2GetFMUstate(own, &mut overwrite), ERROR, "{}: overwrite a foreign state", lib.name);
+                assert_eq!(
+                    lib.api.fmi2GetFMUstate(own, &mut overwrite),
+                    ERROR,
+                    "{}: overwrite a foreign state",
+                    lib.name
+                );
             }
             lib.free(own);
         }
@@ -161,7 +166,11 @@ fn fmu_states_go_with_their_instance() {
         }
         let after = resident_kib();
         println!("{model}: resident {before} KiB before, {after} KiB after {n} instances with 30 unfreed states each");
-        assert!(after < before + 2048, "{model}: {} states left unfreed grew memory from {before} to {after} KiB", n * 30);
+        assert!(
+            after < before + 2048,
+            "{model}: {} states left unfreed grew memory from {before} to {after} KiB",
+            n * 30
+        );
     }
 }
 
@@ -201,72 +210,81 @@ fn a_state_freed_with_its_instance_is_refused_afterwards() {
 #[test]
 fn calls_from_inside_an_instances_own_logger_are_refused() {
     let valgrind = ["valgrind", "--quiet", "--error-exitcode=99", "--leak-check=no"];
-    isolated_under("calls_from_inside_an_instances_own_logger_are_refused", Duration::from_secs(600), &valgrind, || {
-        // fmi2Reset during the controller's "outside the gain table" warning, in fmi2DoStep.
-        let lib = Lib::packaged("CraneController");
-        let host = Host::new();
-        let c = ready_from(&lib, &host, "reentered", 0.0);
-        enable_warnings(&lib, c);
-        let lib_ptr: *const Lib = &lib;
-        host.on_message("outside the gain table", move || unsafe { (*lib_ptr).api.fmi2Reset(c) });
-        assert_eq!(lib.set_real(c, &["m_L"], &[5000.0]), OK);
-        assert_eq!(lib.step(c, 0.0, 1e-3), ERROR, "the outer call reports the refused nested call");
-        assert_eq!(host.nested_status(), Some(ERROR), "fmi2Reset from inside the logger");
-        assert!(host.said(ERROR, &["fmi2Reset", "refused", "fmi2DoStep", "still running"]), "{:?}", host.messages());
-        // The instance is in the error state, not reset: reading works, stepping does not.
-        let (s, tau) = lib.get_real(c, &["tau_MT"]);
-        assert_eq!(s, OK);
-        assert!(tau[0].is_finite());
-        assert_eq!(lib.step(c, 1e-3, 1e-3), ERROR, "error state");
-        assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "a real reset recovers");
-        lib.free(c);
+    isolated_under(
+        "calls_from_inside_an_instances_own_logger_are_refused",
+        Duration::from_secs(600),
+        &valgrind,
+        || {
+            // fmi2Reset during the controller's "outside the gain table" warning, in fmi2DoStep.
+            let lib = Lib::packaged("CraneController");
+            let host = Host::new();
+            let c = ready_from(&lib, &host, "reentered", 0.0);
+            enable_warnings(&lib, c);
+            let lib_ptr: *const Lib = &lib;
+            host.on_message("outside the gain table", move || unsafe { (*lib_ptr).api.fmi2Reset(c) });
+            assert_eq!(lib.set_real(c, &["m_L"], &[5000.0]), OK);
+            assert_eq!(lib.step(c, 0.0, 1e-3), ERROR, "the outer call reports the refused nested call");
+            assert_eq!(host.nested_status(), Some(ERROR), "fmi2Reset from inside the logger");
+            assert!(
+                host.said(ERROR, &["fmi2Reset", "refused", "fmi2DoStep", "still running"]),
+                "{:?}",
+                host.messages()
+            );
+            // The instance is in the error state, not reset: reading works, stepping does not.
+            let (s, tau) = lib.get_real(c, &["tau_MT"]);
+            assert_eq!(s, OK);
+            assert!(tau[0].is_finite());
+            assert_eq!(lib.step(c, 1e-3, 1e-3), ERROR, "error state");
+            assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "a real reset recovers");
+            lib.free(c);
 
-        // fmi2FreeInstance and fmi2GetReal during an error message (a step with a gap).
-        for model in MODELS {
-            let lib = Lib::packaged(model);
-            for nested in ["free", "get"] {
-                let host = Host::new();
-                let c = ready_from(&lib, &host, "freed inside", 0.0);
-                let lib_ptr: *const Lib = &lib;
-                host.on_message("does not continue", move || unsafe {
-                    match nested {
-                        "free" => {
-                            (*lib_ptr).api.fmi2FreeInstance(c);
-                            ERROR
+            // fmi2FreeInstance and fmi2GetReal during an error message (a step with a gap).
+            for model in MODELS {
+                let lib = Lib::packaged(model);
+                for nested in ["free", "get"] {
+                    let host = Host::new();
+                    let c = ready_from(&lib, &host, "freed inside", 0.0);
+                    let lib_ptr: *const Lib = &lib;
+                    host.on_message("does not continue", move || unsafe {
+                        match nested {
+                            "free" => {
+                                (*lib_ptr).api.fmi2FreeInstance(c);
+                                ERROR
+                            }
+                            _ => {
+                                let vr = 0u32;
+                                let mut x = 0.0;
+                                (*lib_ptr).api.fmi2GetReal(c, &vr, 1, &mut x)
+                            }
                         }
-                        _ => {
-                            let vr = 0u32;
-                            let mut x = 0.0;
-                            (*lib_ptr).api.fmi2GetReal(c, &vr, 1, &mut x)
-                        }
-                    }
-                });
-                assert_eq!(lib.step(c, 5.0, 1e-3), ERROR, "{model}: a gap");
-                assert!(host.nested_status().is_some(), "{model}: the nested call ran");
-                assert!(host.said(ERROR, &["refused", "still running"]), "{model} {nested}: {:?}", host.messages());
-                // Still alive: reset and use it, then free it for real.
-                assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "{model} {nested}");
-                assert_eq!(lib.setup(c), OK);
-                lib.free(c);
+                    });
+                    assert_eq!(lib.step(c, 5.0, 1e-3), ERROR, "{model}: a gap");
+                    assert!(host.nested_status().is_some(), "{model}: the nested call ran");
+                    assert!(host.said(ERROR, &["refused", "still running"]), "{model} {nested}: {:?}", host.messages());
+                    // Still alive: reset and use it, then free it for real.
+                    assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "{model} {nested}");
+                    assert_eq!(lib.setup(c), OK);
+                    lib.free(c);
+                }
             }
-        }
 
-        // A call into another instance from inside a callback is fine.
-        let plant = Lib::packaged("CranePlant");
-        let host = Host::new();
-        let p = ready_from(&plant, &host, "plant", 0.0);
-        let other = plant.ready("other");
-        let plant_ptr: *const Lib = &plant;
-        host.on_message("does not continue", move || unsafe {
-            let vr = 0u32;
-            let mut x = f64::NAN;
-            (*plant_ptr).api.fmi2GetReal(other, &vr, 1, &mut x)
-        });
-        assert_eq!(plant.step(p, 5.0, 1e-3), ERROR);
-        assert_eq!(host.nested_status(), Some(OK), "another instance answers");
-        plant.free(p);
-        plant.free(other);
-    });
+            // A call into another instance from inside a callback is fine.
+            let plant = Lib::packaged("CranePlant");
+            let host = Host::new();
+            let p = ready_from(&plant, &host, "plant", 0.0);
+            let other = plant.ready("other");
+            let plant_ptr: *const Lib = &plant;
+            host.on_message("does not continue", move || unsafe {
+                let vr = 0u32;
+                let mut x = f64::NAN;
+                (*plant_ptr).api.fmi2GetReal(other, &vr, 1, &mut x)
+            });
+            assert_eq!(plant.step(p, 5.0, 1e-3), ERROR);
+            assert_eq!(host.nested_status(), Some(OK), "another instance answers");
+            plant.free(p);
+            plant.free(other);
+        },
+    );
 }
 
 // Finding 9: a panic is reported through the FMI logger, and nothing reaches stderr.
@@ -281,7 +299,11 @@ fn a_panic_is_reported_through_the_logger_only() {
             assert_eq!(unsafe { lib.api.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()) }, OK);
             assert_eq!(lib.step(c, 0.0, 1e-3), FATAL);
             // The message says what and where.
-            assert!(host.said(FATAL, &["fmi2DoStep", "test hook", "panicked at", ".rs:"]), "{model}: {:?}", host.messages());
+            assert!(
+                host.said(FATAL, &["fmi2DoStep", "test hook", "panicked at", ".rs:"]),
+                "{model}: {:?}",
+                host.messages()
+            );
             lib.free(c);
         }
     });
@@ -301,10 +323,15 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
         let lib = Lib::packaged(model);
         let md = lib.model_description();
         let text = lib.model_description_text();
-        let block = &text[text.find("<InitialUnknowns>").expect("InitialUnknowns")..text.find("</InitialUnknowns>").unwrap()];
+        let block =
+            &text[text.find("<InitialUnknowns>").expect("InitialUnknowns")..text.find("</InitialUnknowns>").unwrap()];
         let unknowns = block.matches("<Unknown ").count();
         assert!(unknowns > 0);
-        assert_eq!(block.matches("dependencies=").count(), unknowns, "{model}: every initial unknown lists its dependencies");
+        assert_eq!(
+            block.matches("dependencies=").count(),
+            unknowns,
+            "{model}: every initial unknown lists its dependencies"
+        );
         let vars: Vec<_> = md.get_model_variables().collect();
         let is_input = |i: usize| vars[i].causality == Causality::Input;
         let declared: Vec<(usize, Vec<usize>)> = md
@@ -391,9 +418,15 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
             }
         }
         let through_inputs = declared.iter().filter(|(_, deps)| deps.iter().any(|&d| is_input(d))).count();
-        println!("{model}: {} initial unknowns, {through_inputs} depend on inputs; {probed} knowns probed", declared.len());
+        println!(
+            "{model}: {} initial unknowns, {through_inputs} depend on inputs; {probed} knowns probed",
+            declared.len()
+        );
         if model == "CranePlant" {
-            assert_eq!(through_inputs, 0, "the plant's initial outputs do not depend on its inputs (no algebraic loop)");
+            assert_eq!(
+                through_inputs, 0,
+                "the plant's initial outputs do not depend on its inputs (no algebraic loop)"
+            );
         }
     }
 }

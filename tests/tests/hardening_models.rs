@@ -10,13 +10,13 @@
 //!   initialization mode, not on a state round trip (counted through its logDesign message).
 
 use std::ffi::CString;
-use std::time::Duration;
 use std::ptr::null_mut;
 use std::sync::{Mutex, Once};
+use std::time::Duration;
 
 use fmu_tests::isolate::in_child;
-use fmu_tests::DESIGN_PARAMETERS;
 use fmu_tests::raw::*;
+use fmu_tests::DESIGN_PARAMETERS;
 
 /// The time a test run in a child process may take (forgery runs are a few seconds).
 const CHILD_LIMIT: Duration = Duration::from_secs(300);
@@ -52,7 +52,13 @@ fn messages_of(instance: &str) -> Vec<String> {
 }
 
 fn errors_of(instance: &str) -> Vec<String> {
-    MESSAGES.lock().unwrap().iter().filter(|(t, l, _)| t == instance && *l == log::Level::Error).map(|(_, _, m)| m.clone()).collect()
+    MESSAGES
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|(t, l, _)| t == instance && *l == log::Level::Error)
+        .map(|(_, _, m)| m.clone())
+        .collect()
 }
 
 // ---------------------------------------------------------------------------------------
@@ -169,7 +175,13 @@ enum Outcome {
 /// returns fmi2OK with finite outputs.
 fn try_parameters(lib: &Lib, vars: &[Var], instance: &str, assignment: &[(&Var, f64)]) -> Outcome {
     let c = lib.instantiate(instance);
-    let what = || format!("{}: {}", lib.name, assignment.iter().map(|(v, x)| format!("{} = {x:e}", v.name)).collect::<Vec<_>>().join(", "));
+    let what = || {
+        format!(
+            "{}: {}",
+            lib.name,
+            assignment.iter().map(|(v, x)| format!("{} = {x:e}", v.name)).collect::<Vec<_>>().join(", ")
+        )
+    };
     for (v, x) in assignment {
         assert_eq!(set_value(lib, c, v, *x), OK, "{}: in-range value refused by fmi2Set", what());
     }
@@ -187,8 +199,11 @@ fn try_parameters(lib: &Lib, vars: &[Var], instance: &str, assignment: &[(&Var, 
         lib.free(c);
         return Outcome::Refused;
     }
-    let moves: &[(&str, f64)] =
-        if lib.name == "CranePlant" { &[("tau_MT", 1.0), ("tau_MC", -1.0)] } else { &[("y_L_target", 1.0), ("phi_L_target", 0.1)] };
+    let moves: &[(&str, f64)] = if lib.name == "CranePlant" {
+        &[("tau_MT", 1.0), ("tau_MC", -1.0)]
+    } else {
+        &[("y_L_target", 1.0), ("phi_L_target", 0.1)]
+    };
     for (name, x) in moves {
         assert_eq!(lib.set_real(c, &[name], &[*x]), OK);
     }
@@ -198,7 +213,8 @@ fn try_parameters(lib: &Lib, vars: &[Var], instance: &str, assignment: &[(&Var, 
         if status == ERROR && lib.name == "CranePlant" {
             let errors = errors_of(instance);
             assert!(
-                errors.iter().any(|m| m.starts_with("fmi2DoStep: at t = ") && m.contains("the state became non-finite or the mass matrix singular")),
+                errors.iter().any(|m| m.starts_with("fmi2DoStep: at t = ")
+                    && m.contains("the state became non-finite or the mass matrix singular")),
                 "{}: a failed step says why: {errors:?}",
                 what()
             );
@@ -206,7 +222,13 @@ fn try_parameters(lib: &Lib, vars: &[Var], instance: &str, assignment: &[(&Var, 
             lib.free(c);
             return Outcome::Diverged;
         }
-        assert_eq!(status, OK, "{}: fmi2DoStep({t}, {h}) after a successful initialisation: {:?}", what(), errors_of(instance));
+        assert_eq!(
+            status,
+            OK,
+            "{}: fmi2DoStep({t}, {h}) after a successful initialisation: {:?}",
+            what(),
+            errors_of(instance)
+        );
         t += h;
         for (name, x) in real_outputs(lib, c, vars) {
             assert!(x.is_finite(), "{}: output {name} = {x} after fmi2DoStep returned fmi2OK at t = {t}", what());
@@ -240,11 +262,16 @@ fn every_parameter_at_its_min_and_max_is_refused_or_gives_finite_outputs() {
                 match try_parameters(&lib, &vars, &format!("limit-{model}-{i}-{j}"), &[(v, x)]) {
                     Outcome::Refused => refused += 1,
                     Outcome::Finite => finite += 1,
-                    Outcome::Diverged => panic!("{model}: {} = {x}: a single parameter at its limit is refused at initialisation or runs", v.name),
+                    Outcome::Diverged => panic!(
+                        "{model}: {} = {x}: a single parameter at its limit is refused at initialisation or runs",
+                        v.name
+                    ),
                 }
             }
         }
-        println!("{model}: one parameter at a limit: {finite} ran with finite outputs, {refused} refused at initialisation");
+        println!(
+            "{model}: one parameter at a limit: {finite} ran with finite outputs, {refused} refused at initialisation"
+        );
         assert!(finite > refused, "{model}: most single limits are usable ({finite} vs {refused})");
     }
 }
@@ -252,7 +279,9 @@ fn every_parameter_at_its_min_and_max_is_refused_or_gives_finite_outputs() {
 #[test]
 fn random_corners_of_the_parameter_space_are_refused_or_give_finite_outputs() {
     capture_messages();
-    for (model, cases, seed) in [("CranePlant", 1000, 0x9e37_79b9_7f4a_7c15u64), ("CraneController", 300, 0x2545_f491_4f6c_dd1d)] {
+    for (model, cases, seed) in
+        [("CranePlant", 1000, 0x9e37_79b9_7f4a_7c15u64), ("CraneController", 300, 0x2545_f491_4f6c_dd1d)]
+    {
         let lib = Lib::packaged(model);
         let vars = declared_variables(model);
         let params = parameters(&vars);
@@ -283,7 +312,10 @@ fn random_corners_of_the_parameter_space_are_refused_or_give_finite_outputs() {
              {diverged} diverged in a step (fmi2Error with a message)"
         );
         assert!(finite > 0 && refused > 0, "{model}: the corners exercise both outcomes ({finite}, {refused})");
-        assert!(diverged * 50 <= cases, "{model}: the initialisation check catches nearly every diverging corner ({diverged} of {cases})");
+        assert!(
+            diverged * 50 <= cases,
+            "{model}: the initialisation check catches nearly every diverging corner ({diverged} of {cases})"
+        );
     }
 }
 
@@ -400,7 +432,13 @@ impl Target<'_> {
             lib.name
         );
         assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "{}: {what}: fmi2Reset recovers", lib.name);
-        assert_eq!(restore(lib, c, self.genuine), OK, "{}: {what}: the genuine state still restores: {:?}", lib.name, errors_of(instance));
+        assert_eq!(
+            restore(lib, c, self.genuine),
+            OK,
+            "{}: {what}: the genuine state still restores: {:?}",
+            lib.name,
+            errors_of(instance)
+        );
         let t = time_of(self.genuine);
         assert_eq!(lib.step(c, t, 1e-3), OK);
         assert!(real_outputs(lib, c, self.vars).iter().all(|(_, x)| x.is_finite()));
@@ -576,13 +614,15 @@ fn randomly_edited_resealed_states_never_give_nan_with_ok() {
                     // A real variable to a special value.
                     0 | 1 => {
                         let at = layout.real(rng.below(layout.n as u64) as u32);
-                        p[at..at + 8].copy_from_slice(&specials[rng.below(specials.len() as u64) as usize].to_le_bytes());
+                        p[at..at + 8]
+                            .copy_from_slice(&specials[rng.below(specials.len() as u64) as usize].to_le_bytes());
                     }
                     // An 8-byte word of the model state to a special value.
                     2 => {
                         let words = (p.len() - layout.model()) / 8;
                         let at = layout.model() + 8 * rng.below(words as u64) as usize;
-                        p[at..at + 8].copy_from_slice(&specials[rng.below(specials.len() as u64) as usize].to_le_bytes());
+                        p[at..at + 8]
+                            .copy_from_slice(&specials[rng.below(specials.len() as u64) as usize].to_le_bytes());
                     }
                     // Any byte of the payload.
                     _ => {
@@ -664,13 +704,13 @@ fn with_design_log(lib: &Lib, instance: &str) -> fmi2Component {
     c
 }
 
-
 #[test]
 fn the_gain_design_runs_once_per_parameter_set() {
     capture_messages();
     let lib = Lib::packaged("CraneController");
     let vars = declared_variables("CraneController");
-    let outputs: Vec<&str> = vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).map(|v| v.name.as_str()).collect();
+    let outputs: Vec<&str> =
+        vars.iter().filter(|v| v.causality == "output" && v.kind == Kind::Real).map(|v| v.name.as_str()).collect();
 
     // The same parameters set before initialisation: the reference outputs.
     let reference = with_design_log(&lib, "design-reference");
@@ -703,7 +743,11 @@ fn the_gain_design_runs_once_per_parameter_set() {
     assert_eq!(designs("design-one-at-a-time"), 1);
     assert_eq!(k1[0].to_bits(), k2[1].to_bits());
     assert_eq!(lib.exit(c), OK);
-    assert_eq!(designs("design-one-at-a-time"), 1, "fmi2ExitInitializationMode reuses the design of the same parameters");
+    assert_eq!(
+        designs("design-one-at-a-time"),
+        1,
+        "fmi2ExitInitializationMode reuses the design of the same parameters"
+    );
     let (_, after_exit) = lib.get_real(c, &outputs);
     for ((name, a), b) in outputs.iter().zip(&expected).zip(&after_exit) {
         assert_eq!(a.to_bits(), b.to_bits(), "{name}: one variable at a time gives what setting all at once gives");
@@ -731,7 +775,11 @@ fn the_gain_design_runs_once_per_parameter_set() {
     let (_, changed) = lib.get_real(c, &["k_b[1]"]);
     assert_eq!(lib.exit(c), OK);
     assert_eq!(designs("design-one-at-a-time"), 2);
-    assert_ne!(changed[0], expected[outputs.iter().position(|n| *n == "k_b[1]").unwrap()], "the new weight changes the gain");
+    assert_ne!(
+        changed[0],
+        expected[outputs.iter().position(|n| *n == "k_b[1]").unwrap()],
+        "the new weight changes the gain"
+    );
     lib.free(c);
     lib.free(reference);
 }

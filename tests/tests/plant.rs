@@ -3,7 +3,7 @@
 
 use fmi::fmi2::instance::Common;
 use fmi::traits::FmiStatus;
-use fmu_tests::paper::{paper_state_space, P, NOMINAL};
+use fmu_tests::paper::{paper_state_space, NOMINAL, P};
 use fmu_tests::{import, new_sim, Sim, PLANT_STATE};
 use nalgebra::{SMatrix, SVector};
 
@@ -131,7 +131,10 @@ fn energy_is_conserved_in_a_frictionless_undamped_swing() {
 
     // With the drives' viscous damping, energy can only decrease.
     let mut damped = new_sim(&fmu, "energy-damped");
-    damped.initialise(&[("phi_R_0", 0.3), ("phi_L_0", -0.2), ("b_C_0", 0.05), ("b_C_min", -5.0), ("b_C_max", 5.0)], &FRICTIONLESS);
+    damped.initialise(
+        &[("phi_R_0", 0.3), ("phi_L_0", -0.2), ("b_C_0", 0.05), ("b_C_min", -5.0), ("b_C_max", 5.0)],
+        &FRICTIONLESS,
+    );
     let scale = NOMINAL.m_l * NOMINAL.g * NOMINAL.l;
     let mut last = energy(&NOMINAL, &state(&mut damped));
     for _ in 0..100 {
@@ -239,8 +242,14 @@ fn two_instances_are_independent() {
         b.step(1e-3);
     }
     let (a_x, b_x) = (a.get_many(&PLANT_STATE), b.get_many(&PLANT_STATE));
-    assert_eq!(a_x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), a_alone.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
-    assert_eq!(b_x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), b_alone.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        a_x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        a_alone.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        b_x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        b_alone.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
     assert_ne!(a_x, b_x);
 }
 

@@ -6,7 +6,9 @@ fn main() {
         Ok(parsed) => parsed,
         Err(e) => {
             eprintln!("package-controller: {e}");
-            eprintln!("usage: package-controller --binary linux64=<built cdylib> [--binary win64=<dll> ...] <output .fmu>");
+            eprintln!(
+                "usage: package-controller --binary linux64=<built cdylib> [--binary win64=<dll> ...] <output .fmu>"
+            );
             eprintln!("       package-controller <built cdylib for linux64> <output .fmu>");
             std::process::exit(2);
         }
