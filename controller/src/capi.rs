@@ -134,7 +134,7 @@ macro_rules! fields {
             }
 
             /// Writes the fields into `v`, checking each against its declared range.
-            fn to_values(&self, v: &mut Values) -> Result<(), String> {
+            fn write_values(&self, v: &mut Values) -> Result<(), String> {
                 $(check(stringify!($r), self.$r)?; v.set_real(vr(stringify!($r)), self.$r);)*
                 $(check(stringify!($i), self.$i as f64)?; v.set_integer(vr(stringify!($i)), self.$i);)*
                 $(v.set_boolean(vr(stringify!($b)), self.$b);)*
@@ -248,7 +248,7 @@ pub unsafe extern "C" fn crane_controller_create(
         // SAFETY: non-null and valid per the contract.
         let config = unsafe { *config };
         let mut values = Values::from_start(VARIABLES);
-        if let Err(e) = config.to_values(&mut values) {
+        if let Err(e) = config.write_values(&mut values) {
             return fail(CRANE_CONTROLLER_BAD_CONFIGURATION, &e);
         }
         match CraneController::configured(&values, None) {

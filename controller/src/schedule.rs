@@ -149,7 +149,7 @@ impl GainSchedule {
                     why: "the closed-loop eigenvalues did not converge".into(),
                 });
             }
-            if !(pole.re < -margin) {
+            if pole.re.is_nan() || pole.re >= -margin {
                 return Err(ScheduleError::Unstable { op, pole, interpolated });
             }
             if pole.re > worst.re {

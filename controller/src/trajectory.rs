@@ -219,11 +219,11 @@ mod tests {
             let tau = ((t - 2.0) / 3.7_f64).max(0.0);
             let got = tr.evaluate(t);
             let mut scale = 1.0;
-            for k in 0..5 {
+            for (k, got_k) in got.iter().enumerate() {
                 // d^k w/dt^k by Horner over c_9 … c_k alone.
                 let own = (k..10).rev().fold(0.0, |acc, i| acc * tau + falling(i, k) * tr.coefficients[i] / scale);
                 if t < tr.end() {
-                    assert_eq!(got[k].to_bits(), own.to_bits(), "derivative {k} at t = {t}");
+                    assert_eq!(got_k.to_bits(), own.to_bits(), "derivative {k} at t = {t}");
                 }
                 scale *= 3.7;
             }

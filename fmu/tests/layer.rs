@@ -162,7 +162,8 @@ mod signatures {
     };
 
     // The typedefs themselves: a function taking ours accepts theirs.
-    #[allow(dead_code)]
+    // Eleven arguments because the FMI headers have eleven types to compare.
+    #[allow(dead_code, clippy::too_many_arguments)]
     fn same_types(
         a: h::fmi2Status,
         b: h::fmi2Real,

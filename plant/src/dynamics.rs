@@ -101,7 +101,7 @@ impl Ldl4 {
             for k in 0..j {
                 d -= w[j][k] * l[j][k];
             }
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 return None;
             }
             inv[j] = 1.0 / d;

@@ -32,9 +32,9 @@ fn linearisation_at_rest_equals_the_papers_model() {
     let (phi, gamma) = (e.fixed_view::<8, 8>(0, 0).into_owned(), e.fixed_view::<8, 2>(0, 8).into_owned());
 
     let mut worst: f64 = 0.0;
-    for i in 0..8 {
+    for (i, &initial) in INITIAL.iter().enumerate() {
         let mut sim = new_sim(&fmu, &format!("lin-x{i}"));
-        sim.initialise(&[(INITIAL[i], eps)], &FRICTIONLESS);
+        sim.initialise(&[(initial, eps)], &FRICTIONLESS);
         sim.step(h);
         let measured = state(&mut sim) / eps;
         let expected = phi.column(i);
