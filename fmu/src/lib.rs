@@ -19,6 +19,7 @@ pub mod snapshot;
 mod tag;
 pub mod types;
 mod values;
+mod variables;
 
 pub use machine::{Function, MachineState};
 pub use model::{CoSimModel, Context, ModelError};

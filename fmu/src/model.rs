@@ -24,6 +24,8 @@ impl std::fmt::Display for ModelError {
     }
 }
 
+impl std::error::Error for ModelError {}
+
 /// What a model may do besides computing: tell the user, through the FMI logger.
 pub struct Context<'a> {
     pub(crate) logger: &'a Logger,
