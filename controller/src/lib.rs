@@ -10,6 +10,8 @@
 #[cfg(feature = "c-api")]
 pub mod capi;
 pub mod care;
+pub mod certificate;
+pub mod coupled;
 pub mod design;
 pub mod feedforward;
 pub mod observer;
@@ -19,7 +21,7 @@ pub mod variables;
 
 use std::sync::Arc;
 
-use nalgebra::{Vector2, Vector4};
+use nalgebra::{SVector, Vector2, Vector4};
 
 use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint, ReducedModel};
 use feedforward::Mode;
@@ -55,6 +57,11 @@ pub struct Config {
     pub transition_time: [f64; 2],
     pub speed_limit: [f64; 2],
     pub acceleration_limit: [f64; 2],
+    /// `design`: the paper's per-axis LQR or the coupled one ([`coupled`]).
+    pub scheme: coupled::Scheme,
+    pub coupled: coupled::CoupledTuning,
+    /// The load-data errors the whole-loop certificate covers ([`certificate`]).
+    pub robust: certificate::Robustness,
 }
 
 impl Config {
@@ -91,7 +98,30 @@ impl Config {
         };
         let mode = Mode::from_integer(v.integer(FEEDFORWARD))
             .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
+        let scheme = coupled::Scheme::from_integer(v.integer(DESIGN)).ok_or_else(|| {
+            ModelError::new(format!("design = {} is not 0 (paper) or 1 (coupled)", v.integer(DESIGN)))
+        })?;
+        if v.boolean(INTEGRAL_ACTION) && scheme == coupled::Scheme::Paper {
+            return Err(ModelError::new(
+                "integral_action = true needs design = coupled (1): the paper's per-axis design has no integrators",
+            ));
+        }
         Ok(Config {
+            scheme,
+            coupled: coupled::CoupledTuning {
+                position: [v.real(BRYSON_C_Y_L), v.real(BRYSON_C_PHI_L), v.real(BRYSON_C_PHI_R), v.real(BRYSON_C_B_C)],
+                velocity: [
+                    v.real(BRYSON_C_V_T),
+                    v.real(BRYSON_C_OMEGA_R),
+                    v.real(BRYSON_C_V_C),
+                    v.real(BRYSON_C_OMEGA_L),
+                ],
+                integral: [v.real(BRYSON_INT_Y_L), v.real(BRYSON_INT_PHI_L)],
+                force: [v.real(BRYSON_C_F_MT), v.real(BRYSON_C_F_MC)],
+                alpha: v.real(ALPHA_C),
+                integral_action: v.boolean(INTEGRAL_ACTION),
+            },
+            robust: certificate::Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
             model: ModelParameters {
                 m_T: v.real(M_T),
                 J_MT: v.real(J_MT),
@@ -180,6 +210,10 @@ pub struct TickOutput {
 pub struct CraneController {
     config: Option<Arc<Config>>,
     schedule: Option<Arc<GainSchedule>>,
+    /// The coupled gains (design = coupled).
+    coupled: Option<Arc<coupled::CoupledSchedule>>,
+    /// ∫(y_L − y_L,ref) dt and ∫(φ_L − φ_L,ref) dt (integral action).
+    integral: [f64; 2],
     /// The last design computed (or reused) by this controller, keyed by the parameters it
     /// depends on: initialisation, a Get in initialization mode and the restoring of an FMU
     /// state reuse it while those are unchanged. Shared, so clones and snapshots are cheap.
@@ -208,11 +242,12 @@ fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] 
 struct Design {
     key: DesignKey,
     schedule: Arc<GainSchedule>,
+    coupled: Option<Arc<coupled::CoupledSchedule>>,
 }
 
 /// Every parameter the gain design and its certificate depend on, as bits: equal keys give
 /// bit-identical designs.
-type DesignKey = [u64; 29];
+type DesignKey = Vec<u64>;
 
 fn design_key(c: &Config) -> DesignKey {
     let p = &c.model;
@@ -248,7 +283,39 @@ fn design_key(c: &Config) -> DesignKey {
         c.mass.points as f64,
         c.certificate_margin,
     ]
+    .into_iter()
+    .chain(coupled_key(c))
     .map(f64::to_bits)
+    .collect()
+}
+
+/// What the coupled design and the whole-loop certificate add to the key.
+fn coupled_key(c: &Config) -> [f64; 22] {
+    let t = &c.coupled;
+    [
+        c.scheme as i32 as f64,
+        f64::from(u8::from(t.integral_action)),
+        t.alpha,
+        t.position[0],
+        t.position[1],
+        t.position[2],
+        t.position[3],
+        t.velocity[0],
+        t.velocity[1],
+        t.velocity[2],
+        t.velocity[3],
+        t.integral[0],
+        t.integral[1],
+        t.force[0],
+        t.force[1],
+        c.robust.mass,
+        c.robust.rope,
+        c.alpha_0,
+        c.period,
+        f64::from(u8::from(c.observer)),
+        c.model.s_L,
+        c.model.g,
+    ]
 }
 
 #[cfg(test)]
@@ -269,14 +336,31 @@ struct AtOperatingPoint {
     gains: Gains,
     models: [ReducedModel; 2],
     observer_gains: [Option<observer::Gains>; 2],
+    /// The coupled gains (design = coupled); the paper's k_y, k_b are then reported as 0.
+    coupled: Option<coupled::CoupledGains>,
+}
+
+/// The paper's gains as reported: zero when the coupled design runs.
+fn reported_gains(schedule: &GainSchedule, coupled: Option<&coupled::CoupledSchedule>, op: &OperatingPoint) -> Gains {
+    let g = schedule.gains(op);
+    match coupled {
+        Some(_) => Gains { k_y: Vector4::zeros(), k_b: Vector4::zeros(), clamped: g.clamped },
+        None => g,
+    }
 }
 
 impl AtOperatingPoint {
-    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
+    fn new(
+        cfg: &Config,
+        schedule: &GainSchedule,
+        coupled: Option<&coupled::CoupledSchedule>,
+        op: OperatingPoint,
+    ) -> Self {
         let models = design_models(&cfg.model, &op);
         AtOperatingPoint {
             op,
-            gains: schedule.gains(&op),
+            gains: reported_gains(schedule, coupled, &op),
+            coupled: coupled.map(|c| c.gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
         }
@@ -348,23 +432,35 @@ impl CraneController {
         let key = design_key(&config);
         let design = match previous {
             Some(d) if d.key == key => d.clone(),
-            _ => Arc::new(Design { key, schedule: Arc::new(Self::design(&config, ctx)?) }),
+            _ => {
+                let (schedule, coupled) = Self::design(&config, ctx)?;
+                Arc::new(Design { key, schedule: Arc::new(schedule), coupled: coupled.map(Arc::new) })
+            }
         };
         let mut c = CraneController::new(v);
         c.decay = (-config.alpha_0 * config.period).exp();
         c.config = Some(Arc::new(config));
         c.schedule = Some(design.schedule.clone());
+        c.coupled = design.coupled.clone();
         c.design = Some(design);
         Ok(c)
     }
 
-    fn design(config: &Config, ctx: Option<&Context>) -> Result<GainSchedule, ModelError> {
+    fn design(
+        config: &Config,
+        ctx: Option<&Context>,
+    ) -> Result<(GainSchedule, Option<coupled::CoupledSchedule>), ModelError> {
         #[cfg(test)]
         DESIGNS.with(|n| n.set(n.get() + 1));
         let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
             .map_err(|e| ModelError::new(e.to_string()))?;
+        if config.scheme == coupled::Scheme::Coupled {
+            let coupled = certificate::design_coupled(config, ctx)?;
+            return Ok((schedule, Some(coupled)));
+        }
         let worst =
             schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
+        certificate::certify_paper(config, &schedule, ctx)?;
         if let Some(ctx) = ctx {
             ctx.info(
                 "logDesign",
@@ -374,7 +470,7 @@ impl CraneController {
                 ),
             );
         }
-        Ok(schedule)
+        Ok((schedule, None))
     }
 
     pub fn config(&self) -> Option<&Config> {
@@ -390,6 +486,7 @@ impl CraneController {
         self.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
         self.start_time = t0;
         self.next_tick = 0;
+        self.integral = [0.0; 2];
         if let Some(cfg) = self.config.clone() {
             let r = self.reference_at(&cfg, m, t0);
             let obs = m.observed(&cfg.model, r.suspension_acceleration);
@@ -400,7 +497,7 @@ impl CraneController {
                 reference: r,
                 y_l_ref: m.targets[0],
                 phi_l_ref: m.targets[1],
-                gains: self.schedule.as_ref().map(|s| s.gains(&m.op)),
+                gains: self.schedule.as_ref().map(|s| reported_gains(s, self.coupled.as_deref(), &m.op)),
                 ..TickOutput::default()
             };
         }
@@ -414,8 +511,19 @@ impl CraneController {
     /// One controller period at time t. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
-        let CraneController { config, schedule, references, observers, decay, warned_clamp, scheduled, last, .. } =
-            self;
+        let CraneController {
+            config,
+            schedule,
+            coupled,
+            integral,
+            references,
+            observers,
+            decay,
+            warned_clamp,
+            scheduled,
+            last,
+            ..
+        } = self;
         let (Some(cfg), Some(schedule)) = (config.as_deref(), schedule.as_deref()) else {
             return TickOutput::default();
         };
@@ -430,7 +538,7 @@ impl CraneController {
         let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
-            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, coupled.as_deref(), m.op)),
         };
         let gains = at.gains;
         if gains.clamped && !*warned_clamp {
@@ -447,10 +555,18 @@ impl CraneController {
         let lever = m.op.l_R0 + cfg.model.s_L;
         let x_y = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[0], q[0] + lever * q[1], qd[0], qd[0] + lever * qd[1]);
         let x_b = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[2], q[3], qd[2], qd[3]);
-        let u_fb = [
-            -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
-            -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
-        ];
+        // The coupled design: u_FB = −K (x − x_ref) − K_i z on the full state.
+        let error = SVector::<f64, 8>::from_fn(|i, _| if i < 4 { m.q[i] - r.q[i] } else { m.qd[i - 4] - r.qd[i - 4] });
+        let u_fb = match &at.coupled {
+            Some(c) => {
+                let u = -(c.k * error) - c.k_i * Vector2::from(*integral);
+                [u[0], u[1]]
+            }
+            None => [
+                -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
+                -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
+            ],
+        };
         let u_nf = if cfg.friction_feedforward {
             [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
         } else {
@@ -482,6 +598,12 @@ impl CraneController {
                 observers[i].update(&observed[i], g, applied - u_nf[i], cfg.alpha_0, *decay);
             }
         }
+        // Integral action with anti-windup: the integrators hold while a torque saturates.
+        if at.coupled.is_some() && cfg.coupled.integral_action && !out.saturated.contains(&true) {
+            let e = coupled::output_matrix(&cfg.model, &m.op) * error;
+            integral[0] += cfg.period * e[0];
+            integral[1] += cfg.period * e[1];
+        }
         *last = out;
         out
     }
@@ -511,6 +633,8 @@ impl CoSimModel for CraneController {
         CraneController {
             config: None,
             schedule: None,
+            coupled: None,
+            integral: [0.0; 2],
             design: None,
             references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],
             observers: [Observer::default(); 2],
@@ -619,6 +743,7 @@ impl CoSimModel for CraneController {
         for o in &self.observers {
             w.f64(o.rho);
         }
+        w.f64s(&self.integral);
         w.f64(self.start_time);
         w.u64(self.next_tick);
         w.bool(self.warned_clamp);
@@ -653,6 +778,8 @@ impl CoSimModel for CraneController {
         for o in &mut observers {
             o.rho = r.f64()?;
         }
+        let mut integral = [0.0; 2];
+        r.f64s(&mut integral)?;
         let start_time = r.f64()?;
         let next_tick = r.u64()?;
         let warned_clamp = r.bool()?;
@@ -682,6 +809,8 @@ impl CoSimModel for CraneController {
         let numbers = [
             ("observer state rho_T", observers[0].rho),
             ("observer state rho_C", observers[1].rho),
+            ("integral of the y_L error", integral[0]),
+            ("integral of the phi_L error", integral[1]),
             ("torque tau_MT", o.torque[0]),
             ("torque tau_MC", o.torque[1]),
             ("estimate F_FT_hat", o.estimate[0]),
@@ -736,6 +865,7 @@ impl CoSimModel for CraneController {
         }
         self.references = references;
         self.observers = observers;
+        self.integral = integral;
         self.start_time = start_time;
         self.next_tick = next_tick;
         self.warned_clamp = warned_clamp;
@@ -764,7 +894,7 @@ mod tests {
         // Parameters the design does not depend on: reused.
         v.set_real(Y_L_TARGET, 1.0);
         v.set_real(TRANSITION_TIME_Y, 5.0);
-        v.set_boolean(OBSERVER, false);
+        v.set_boolean(FRICTION_FEEDFORWARD, false);
         let b = CraneController::configured_reusing(&v, None, a.design.as_ref()).unwrap();
         assert_eq!(designs(), before + 1);
         assert!(Arc::ptr_eq(a.schedule.as_ref().unwrap(), b.schedule.as_ref().unwrap()));

@@ -25,6 +25,24 @@ pub const FEEDFORWARD_TYPE: EnumerationType = EnumerationType {
     ],
 };
 
+/// The declared type of `design`; the values are those of `coupled::Scheme`.
+pub const DESIGN_TYPE: EnumerationType = EnumerationType {
+    name: "Design",
+    description: "Feedback design: the paper's per-axis LQR or one coupled LQR on the full linear model",
+    items: &[
+        EnumerationItem {
+            name: "paper",
+            value: 0,
+            description: "Decentralised time-weighted LQR per axis on the reduced design models (seed §4)",
+        },
+        EnumerationItem {
+            name: "coupled",
+            value: 1,
+            description: "One time-weighted LQR on the full linear 8-state model (1)-(5) with both drive forces",
+        },
+    ],
+};
+
 fmu::variables! {
     pub VARIABLES;
 
@@ -126,6 +144,26 @@ fmu::variables! {
     A_MAX_Y = Variable::real("a_max_y", "m/s2", "Peak load acceleration of a y_L transition (0 = no limit)").parameter(0.0).range(0.0, 100.0);
     OMEGA_MAX_PHI = Variable::real("omega_max_phi", "rad/s", "Peak load angular speed of a phi_L transition (0 = no limit)").parameter(0.0).range(0.0, 100.0);
     DOMEGA_MAX_PHI = Variable::real("domega_max_phi", "rad/s2", "Peak load angular acceleration of a phi_L transition (0 = no limit)").parameter(0.0).range(0.0, 100.0);
+
+    // The coupled design (design = coupled): Bryson maxima of the full-model LQR, its
+    // integral action, and the load-data errors the certificate proves the loop tolerates.
+    DESIGN = Variable::enumeration("design", &DESIGN_TYPE, "Feedback design: paper (per-axis LQR) or coupled (one LQR on the full model)").parameter(0.0);
+    INTEGRAL_ACTION = Variable::boolean("integral_action", "Coupled design: integrators on the y_L and phi_L errors (anti-windup: held while a torque saturates)").parameter(0.0);
+    ALPHA_C = Variable::real("alpha_c", "1/s", "Coupled design: prescribed stability of the full design model (poles left of -alpha_c)").parameter(0.5).range(0.0, 100.0);
+    BRYSON_C_Y_L = Variable::real("bryson_c_y_L", "m", "Coupled weight: largest acceptable y_L error").parameter(0.01).range(1e-6, 1e6);
+    BRYSON_C_PHI_L = Variable::real("bryson_c_phi_L", "rad", "Coupled weight: largest acceptable phi_L error").parameter(0.002).range(1e-6, 1e6);
+    BRYSON_C_PHI_R = Variable::real("bryson_c_phi_R", "rad", "Coupled weight: largest acceptable rope angle error").parameter(0.05).range(1e-6, 1e6);
+    BRYSON_C_B_C = Variable::real("bryson_c_b_C", "m", "Coupled weight: largest acceptable b_C error").parameter(0.05).range(1e-6, 1e6);
+    BRYSON_C_V_T = Variable::real("bryson_c_v_T", "m/s", "Coupled weight: largest acceptable trolley velocity error").parameter(0.1).range(1e-6, 1e6);
+    BRYSON_C_OMEGA_R = Variable::real("bryson_c_omega_R", "rad/s", "Coupled weight: largest acceptable rope angular velocity error").parameter(0.05).range(1e-6, 1e6);
+    BRYSON_C_V_C = Variable::real("bryson_c_v_C", "m/s", "Coupled weight: largest acceptable carriage velocity error").parameter(0.02).range(1e-6, 1e6);
+    BRYSON_C_OMEGA_L = Variable::real("bryson_c_omega_L", "rad/s", "Coupled weight: largest acceptable load angular velocity error").parameter(0.01).range(1e-6, 1e6);
+    BRYSON_C_F_MT = Variable::real("bryson_c_F_MT", "N", "Coupled weight: largest acceptable trolley feedback force").parameter(3000.0).range(1e-3, 1e9);
+    BRYSON_C_F_MC = Variable::real("bryson_c_F_MC", "N", "Coupled weight: largest acceptable carriage feedback force").parameter(3140.0).range(1e-3, 1e9);
+    BRYSON_INT_Y_L = Variable::real("bryson_int_y_L", "m.s", "Integral weight (integral_action): largest acceptable integral of the y_L error").parameter(0.01).range(1e-9, 1e6);
+    BRYSON_INT_PHI_L = Variable::real("bryson_int_phi_L", "rad.s", "Integral weight (integral_action): largest acceptable integral of the phi_L error").parameter(3e-4).range(1e-9, 1e6);
+    ROBUST_M_L = Variable::real("robust_m_L", "1", "Certificate: the loop must stay stable for a plant load mass off by up to this relative error").parameter(0.2).range(0.0, 0.9);
+    ROBUST_L_R0 = Variable::real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
 }
 
 #[cfg(test)]

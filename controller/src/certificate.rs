@@ -1,0 +1,509 @@
+//! The whole-loop stability certificate, for both designs: the controller as it runs,
+//! sampled at T_s — the plant's linear model (1)–(5) discretised exactly for inputs held over
+//! a period (zero-order hold), the feedback (per-axis or coupled, with the gains interpolated
+//! as at run time), the two disturbance observers with their compensation and, with integral
+//! action, the two error integrators — checked at every grid point and every cell centre of
+//! the gain table, and for plants whose load mass and rope length differ from the values
+//! the controller is given (the measurements it schedules on) by the configured relative
+//! errors: the 3 × 3 combinations of {−, 0, +} mass error and {−, 0, +} rope error.
+//!
+//! The observers enter as the linear maps their code implements: each is probed through
+//! [`Observer::update`] and [`Observer::estimate`] (both linear in the observer state, the
+//! measured coordinates and the applied force), so the certificate follows the observer as
+//! it is written.
+
+use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2};
+
+use fmu::{Context, ModelError};
+
+use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme};
+use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::observer::{self, AxisMeasurement, Observer};
+use crate::schedule::{GainSchedule, Grid};
+use crate::Config;
+
+/// What runs besides the feedback gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopStructure {
+    /// u_DC = F̂ is applied (the observers run either way).
+    pub observer: bool,
+    pub alpha_0: f64,
+    /// Sampling period T_s.
+    pub period: f64,
+    /// The error integrators run (coupled design with integral action).
+    pub integral: bool,
+}
+
+/// The feedback at one operating point as the controller applies it on the full state:
+/// u_FB = −K x − K_i z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FullFeedback {
+    pub k: SMatrix<f64, 2, 8>,
+    pub k_i: Matrix2<f64>,
+}
+
+/// The paper's per-axis gains acting on the full state (seed (23)): x_y = [y_T, y_T +
+/// (l_R0+s_L) φ_R, ẏ_T, ẏ_T + (l_R0+s_L) φ̇_R], x_b = [b_C, φ_L, ḃ_C, φ̇_L].
+pub fn paper_feedback(
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    k_y: &nalgebra::Vector4<f64>,
+    k_b: &nalgebra::Vector4<f64>,
+) -> FullFeedback {
+    let lever = op.l_R0 + p.s_L;
+    let mut k = SMatrix::<f64, 2, 8>::zeros();
+    k[(0, 0)] = k_y[0] + k_y[1];
+    k[(0, 1)] = k_y[1] * lever;
+    k[(0, 4)] = k_y[2] + k_y[3];
+    k[(0, 5)] = k_y[3] * lever;
+    k[(1, 2)] = k_b[0];
+    k[(1, 3)] = k_b[1];
+    k[(1, 6)] = k_b[2];
+    k[(1, 7)] = k_b[3];
+    FullFeedback { k, k_i: Matrix2::zeros() }
+}
+
+/// One observer as a linear map, probed from its code: ρ⁺ = a ρ + f_q·q + f_qd·q̇ + f_u u,
+/// F̂ = e_ρ ρ + e_q·q + e_qd·q̇ (q, q̇ of the axis' two coordinates).
+#[derive(Clone, Copy, Debug)]
+struct ObserverMap {
+    a: f64,
+    f: [f64; 5],
+    e_rho: f64,
+    e: [f64; 4],
+}
+
+fn probe_observer(model: &ReducedModel, alpha_0: f64, decay: f64) -> Option<ObserverMap> {
+    let gains = observer::Gains::of(model, alpha_0)?;
+    let run = |rho: f64, x: [f64; 4], u: f64| {
+        let m = AxisMeasurement {
+            model: *model,
+            q: Vector2::new(x[0], x[1]),
+            qd: Vector2::new(x[2], x[3]),
+            coupling: Vector2::zeros(),
+        };
+        let mut o = Observer { rho };
+        let estimate = o.estimate(&m, &gains);
+        o.update(&m, &gains, u, alpha_0, decay);
+        (o.rho, estimate)
+    };
+    let unit = |i: usize| {
+        let mut x = [0.0; 4];
+        x[i] = 1.0;
+        x
+    };
+    let (a, e_rho) = run(1.0, [0.0; 4], 0.0);
+    let mut f = [0.0; 5];
+    let mut e = [0.0; 4];
+    for i in 0..4 {
+        (f[i], e[i]) = run(0.0, unit(i), 0.0);
+    }
+    f[4] = run(0.0, [0.0; 4], 1.0).0;
+    Some(ObserverMap { a, f, e_rho, e })
+}
+
+/// Zero-order-hold discretisation of ẋ = A x + B u over T.
+fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut m = DMatrix::<f64>::zeros(10, 10);
+    m.view_mut((0, 0), (8, 8)).copy_from(&(a * period));
+    m.view_mut((0, 8), (8, 2)).copy_from(&(b * period));
+    let e = m.exp();
+    (e.view((0, 0), (8, 8)).into_owned(), e.view((0, 8), (8, 2)).into_owned())
+}
+
+/// The sampled closed loop X⁺ = Φ X, X = [x (8), ρ_T, ρ_C, z_y, z_φ] (z only with integral
+/// action), of the plant at `plant` and the controller scheduled at `controller`.
+pub fn closed_loop(
+    p: &ModelParameters,
+    controller: &OperatingPoint,
+    plant: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+) -> Option<DMatrix<f64>> {
+    let (a, b) = p.full_state_space(plant)?;
+    let (ad, bd) = discretise(&a, &b, s.period);
+    let n = if s.integral { 12 } else { 10 };
+    let decay = (-s.alpha_0 * s.period).exp();
+    let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
+    let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
+    // The axis coordinates of each observer in q.
+    let coords = [[0usize, 1], [2, 3]];
+    // u = G X.
+    let mut g = DMatrix::<f64>::zeros(2, n);
+    for i in 0..2 {
+        for j in 0..8 {
+            g[(i, j)] = -fb.k[(i, j)];
+        }
+        if s.integral {
+            g[(i, 10)] = -fb.k_i[(i, 0)];
+            g[(i, 11)] = -fb.k_i[(i, 1)];
+        }
+        if s.observer {
+            let m = &maps[i];
+            g[(i, 8 + i)] += m.e_rho;
+            for (c, &q) in coords[i].iter().enumerate() {
+                g[(i, q)] += m.e[c];
+                g[(i, 4 + q)] += m.e[2 + c];
+            }
+        }
+    }
+    let mut phi = DMatrix::<f64>::zeros(n, n);
+    phi.view_mut((0, 0), (8, n)).copy_from(&(&bd * &g));
+    let mut top = phi.view_mut((0, 0), (8, 8));
+    top += &ad;
+    for i in 0..2 {
+        let m = &maps[i];
+        let row = 8 + i;
+        for j in 0..n {
+            phi[(row, j)] = m.f[4] * g[(i, j)];
+        }
+        phi[(row, row)] += m.a;
+        for (c, &q) in coords[i].iter().enumerate() {
+            phi[(row, q)] += m.f[c];
+            phi[(row, 4 + q)] += m.f[2 + c];
+        }
+    }
+    if s.integral {
+        let c = output_matrix(p, controller);
+        for r in 0..2 {
+            for j in 0..8 {
+                phi[(10 + r, j)] = s.period * c[(r, j)];
+            }
+            phi[(10 + r, 10 + r)] = 1.0;
+        }
+    }
+    Some(phi)
+}
+
+/// The eigenvalue of largest modulus of a sampled loop as the equivalent continuous pole
+/// s = ln z / T_s (NaN if the eigenvalues did not converge).
+pub fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
+    let nan = Complex::new(f64::NAN, f64::NAN);
+    let Some(schur) = nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 10_000) else { return nan };
+    let ev = schur.complex_eigenvalues();
+    ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).map_or(nan, |z| z.ln() / period)
+}
+
+/// Relative errors of the load data the loop must tolerate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robustness {
+    /// |m_L,plant / m_L − 1| up to this.
+    pub mass: f64,
+    /// |l_R0,plant / l_R0 − 1| up to this.
+    pub rope: f64,
+}
+
+/// Where the certificate found its worst (or a failing) pole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Finding {
+    /// The controller's operating point (grid point or cell centre).
+    pub controller: OperatingPoint,
+    /// The plant's.
+    pub plant: OperatingPoint,
+    pub interpolated: bool,
+    pub pole: Complex<f64>,
+}
+
+impl Finding {
+    /// "m_L = … kg, l_R0 = … m (grid point|cell centre, interpolated gains), plant m_L +20 %,
+    /// l_R0 −3 %".
+    pub fn describe(&self) -> String {
+        let c = &self.controller;
+        let rel = |plant: f64, ctrl: f64| 100.0 * (plant / ctrl - 1.0);
+        format!(
+            "m_L = {:.1} kg, l_R0 = {:.3} m ({}) with a plant of m_L {:+.0} %, l_R0 {:+.0} %: pole {:.4}{:+.4}i rad/s",
+            c.m_L,
+            c.l_R0,
+            if self.interpolated { "cell centre, interpolated gains" } else { "grid point" },
+            rel(self.plant.m_L, c.m_L),
+            rel(self.plant.l_R0, c.l_R0),
+            self.pole.re,
+            self.pole.im
+        )
+    }
+}
+
+/// The certificate's outcome: the worst pole over all points and plants, or the first
+/// point where a pole is not left of −margin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Outcome {
+    Certified { worst: Finding, checked: usize },
+    Failed(Finding),
+}
+
+/// The grid points and cell centres of a table, with the flag "interpolated".
+pub fn points(rope: &Grid, mass: &Grid) -> Vec<(OperatingPoint, bool)> {
+    let mut v = Vec::new();
+    for i in 0..rope.points {
+        for j in 0..mass.points {
+            v.push((OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) }, false));
+        }
+    }
+    let centre = |g: &Grid, i: usize| 0.5 * (g.value(i) + g.value(i + 1));
+    for i in 0..rope.points.saturating_sub(1) {
+        for j in 0..mass.points.saturating_sub(1) {
+            v.push((OperatingPoint { l_R0: centre(rope, i), m_L: centre(mass, j) }, true));
+        }
+    }
+    v
+}
+
+/// Checks every point of `rope` × `mass` (grid points and cell centres) with the feedback
+/// `feedback(op)` interpolated as at run time, against the 3 × 3 plants of `robust`.
+pub fn certify(
+    p: &ModelParameters,
+    rope: &Grid,
+    mass: &Grid,
+    feedback: &dyn Fn(&OperatingPoint) -> FullFeedback,
+    s: &LoopStructure,
+    robust: &Robustness,
+    margin: f64,
+) -> Outcome {
+    let mut worst: Option<Finding> = None;
+    let mut checked = 0;
+    for (op, interpolated) in points(rope, mass) {
+        let fb = feedback(&op);
+        for fm in [0.0, -1.0, 1.0] {
+            for fl in [0.0, -1.0, 1.0] {
+                let plant =
+                    OperatingPoint { l_R0: op.l_R0 * (1.0 + fl * robust.rope), m_L: op.m_L * (1.0 + fm * robust.mass) };
+                let pole = closed_loop(p, &op, &plant, &fb, s)
+                    .map_or(Complex::new(f64::NAN, f64::NAN), |phi| worst_pole(&phi, s.period));
+                let finding = Finding { controller: op, plant, interpolated, pole };
+                checked += 1;
+                // NaN (not converged, singular model) fails as well.
+                if !(pole.re < -margin) {
+                    return Outcome::Failed(finding);
+                }
+                if worst.is_none_or(|w| pole.re > w.pole.re) {
+                    worst = Some(finding);
+                }
+            }
+        }
+    }
+    match worst {
+        Some(worst) => Outcome::Certified { worst, checked },
+        None => Outcome::Failed(Finding {
+            controller: OperatingPoint { l_R0: rope.min, m_L: mass.min },
+            plant: OperatingPoint { l_R0: rope.min, m_L: mass.min },
+            interpolated: false,
+            pole: Complex::new(f64::NAN, f64::NAN),
+        }),
+    }
+}
+
+/// The loop structure a configuration runs.
+pub fn structure(c: &Config) -> LoopStructure {
+    LoopStructure {
+        observer: c.observer,
+        alpha_0: c.alpha_0,
+        period: c.period,
+        integral: c.scheme == Scheme::Coupled && c.coupled.integral_action,
+    }
+}
+
+fn robustness_text(c: &Config) -> String {
+    format!(
+        "the whole sampled loop (T_s = {} s, observers {}, {}) at every grid point and cell centre, for plants with m_L within ±{} % and l_R0 within ±{} % of the controller's values",
+        c.period,
+        if c.observer { "compensating" } else { "not compensating" },
+        if structure(c).integral { "error integrators" } else { "no integrators" },
+        100.0 * c.robust.mass,
+        100.0 * c.robust.rope
+    )
+}
+
+fn log_certified(c: &Config, ctx: Option<&Context>, name: &str, outcome: &Outcome) {
+    if let (Some(ctx), Outcome::Certified { worst, checked }) = (ctx, outcome) {
+        ctx.info(
+            "logDesign",
+            &format!(
+                "design = {name}: whole-loop certificate on {checked} loops, {}: worst at {}",
+                robustness_text(c),
+                worst.describe()
+            ),
+        );
+    }
+}
+
+/// The whole-loop certificate of the paper's design (its continuous full-model check runs
+/// as before, in [`GainSchedule::certify`]).
+pub fn certify_paper(c: &Config, schedule: &GainSchedule, ctx: Option<&Context>) -> Result<(), ModelError> {
+    let p = &c.model;
+    let feedback = |op: &OperatingPoint| {
+        let g = schedule.gains(op);
+        paper_feedback(p, op, &g.k_y, &g.k_b)
+    };
+    let outcome = certify(p, &c.rope, &c.mass, &feedback, &structure(c), &c.robust, c.certificate_margin);
+    match outcome {
+        Outcome::Failed(f) => Err(ModelError::new(format!(
+            "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; \
+             lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
+            f.describe(),
+            c.certificate_margin,
+            robustness_text(c),
+            c.robust.mass,
+            c.robust.rope
+        ))),
+        ok => {
+            log_certified(c, ctx, "paper", &ok);
+            Ok(())
+        }
+    }
+}
+
+/// The coupled design over the table and its whole-loop certificate.
+pub fn design_coupled(c: &Config, ctx: Option<&Context>) -> Result<CoupledSchedule, ModelError> {
+    let p = &c.model;
+    let t = &c.coupled;
+    let weights =
+        if t.integral_action { "bryson_c_*, alpha_c, bryson_int_y_L, bryson_int_phi_L" } else { "bryson_c_*, alpha_c" };
+    let schedule = CoupledSchedule::design(p, c.rope, c.mass, t).map_err(|e| {
+        ModelError::new(format!(
+            "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}; \
+             the Hamiltonian's eigenvalue nearest the imaginary axis is {:.4}{:+.4}i rad/s",
+            e.op.m_L, e.op.l_R0, e.failure.why, e.failure.pole.re, e.failure.pole.im
+        ))
+    })?;
+    let s = structure(c);
+    let feedback = |op: &OperatingPoint| {
+        let g = schedule.gains(op);
+        FullFeedback { k: g.k, k_i: g.k_i }
+    };
+    let outcome = certify(p, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin);
+    match outcome {
+        Outcome::Failed(f) => {
+            // Which weights to blame: without the integrators, does this loop hold?
+            let blame_integral = t.integral_action && {
+                let plain = CoupledTuning { integral_action: false, ..*t };
+                lqr(p, &f.controller, &plain).is_ok_and(|g| {
+                    let fb = FullFeedback { k: g.k, k_i: Matrix2::zeros() };
+                    let s = LoopStructure { integral: false, ..s };
+                    closed_loop(p, &f.controller, &f.plant, &fb, &s)
+                        .is_some_and(|phi| worst_pole(&phi, s.period).re < -c.certificate_margin)
+                })
+            };
+            let advice = if blame_integral {
+                format!(
+                    "the integral weights bryson_int_y_L = {} m.s, bryson_int_phi_L = {} rad.s are too stiff (the loop without integrators holds here): raise them",
+                    t.integral[0], t.integral[1]
+                )
+            } else {
+                "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
+            };
+            Err(ModelError::new(format!(
+                "stability certificate failed (design = coupled{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
+                if t.integral_action { ", integral_action" } else { "" },
+                f.describe(),
+                c.certificate_margin,
+                robustness_text(c),
+            )))
+        }
+        ok => {
+            log_certified(c, ctx, "coupled", &ok);
+            Ok(schedule)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::rightmost_pole;
+    use fmu::Values;
+
+    fn config(scheme: Scheme, integral: bool) -> Config {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_integer(crate::variables::DESIGN, scheme as i32);
+        v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+        Config::from_values(&v).unwrap()
+    }
+
+    const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+
+    #[test]
+    fn the_paper_gains_on_the_full_state_are_the_full_closed_loop_of_the_design_module() {
+        let c = config(Scheme::Paper, false);
+        let schedule = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).unwrap();
+        let g = schedule.gains(&OP);
+        let fb = paper_feedback(&c.model, &OP, &g.k_y, &g.k_b);
+        let (a, b) = c.model.full_state_space(&OP).unwrap();
+        let expected = c.model.full_closed_loop(&OP, &g.k_y, &g.k_b).unwrap();
+        assert!((a - b * fb.k - expected).amax() < 1e-9);
+    }
+
+    #[test]
+    fn without_observers_the_sampled_loop_has_the_continuous_poles_for_a_short_period() {
+        let c = config(Scheme::Paper, false);
+        let schedule = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).unwrap();
+        let g = schedule.gains(&OP);
+        let fb = paper_feedback(&c.model, &OP, &g.k_y, &g.k_b);
+        let continuous = rightmost_pole(&c.model.full_closed_loop(&OP, &g.k_y, &g.k_b).unwrap());
+        let s = LoopStructure { observer: false, alpha_0: 5.0, period: 1e-5, integral: false };
+        let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
+        // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.
+        let sampled = worst_pole(&phi, s.period);
+        assert!((sampled.re - continuous.re).abs() < 1e-3 * continuous.re.abs(), "{sampled} vs {continuous}");
+    }
+
+    #[test]
+    fn the_probed_observer_is_the_observer() {
+        // The linear map reproduces an update and an estimate at an arbitrary point.
+        let c = config(Scheme::Paper, false);
+        let model = c.model.b_reduced(930.0);
+        let decay = (-c.alpha_0 * c.period).exp();
+        let map = probe_observer(&model, c.alpha_0, decay).unwrap();
+        let (rho, x, u) = (12.5, [0.01, -0.02, 0.3, 0.04], 321.0);
+        let m = AxisMeasurement {
+            model,
+            q: Vector2::new(x[0], x[1]),
+            qd: Vector2::new(x[2], x[3]),
+            coupling: Vector2::zeros(),
+        };
+        let gains = observer::Gains::of(&model, c.alpha_0).unwrap();
+        let mut o = Observer { rho };
+        let est = o.estimate(&m, &gains);
+        o.update(&m, &gains, u, c.alpha_0, decay);
+        let lin_rho = map.a * rho + (0..4).map(|i| map.f[i] * x[i]).sum::<f64>() + map.f[4] * u;
+        let lin_est = map.e_rho * rho + (0..4).map(|i| map.e[i] * x[i]).sum::<f64>();
+        assert!((lin_rho - o.rho).abs() < 1e-9 * o.rho.abs().max(1.0), "{lin_rho} {}", o.rho);
+        assert!((lin_est - est).abs() < 1e-9 * est.abs().max(1.0));
+    }
+
+    #[test]
+    fn both_default_designs_hold_for_the_default_load_data_errors() {
+        for (scheme, integral) in [(Scheme::Paper, false), (Scheme::Coupled, false), (Scheme::Coupled, true)] {
+            let c = config(scheme, integral);
+            let v = {
+                let mut v = Values::from_start(crate::variables::VARIABLES);
+                v.set_integer(crate::variables::DESIGN, scheme as i32);
+                v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+                v
+            };
+            let ctl = crate::CraneController::configured(&v, None).unwrap();
+            assert!(ctl.config().is_some());
+            let outcome = match scheme {
+                Scheme::Paper => {
+                    let schedule = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).unwrap();
+                    let fb = |op: &OperatingPoint| {
+                        let g = schedule.gains(op);
+                        paper_feedback(&c.model, op, &g.k_y, &g.k_b)
+                    };
+                    certify(&c.model, &c.rope, &c.mass, &fb, &structure(&c), &c.robust, 0.0)
+                }
+                Scheme::Coupled => {
+                    let schedule = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
+                    let fb = |op: &OperatingPoint| {
+                        let g = schedule.gains(op);
+                        FullFeedback { k: g.k, k_i: g.k_i }
+                    };
+                    certify(&c.model, &c.rope, &c.mass, &fb, &structure(&c), &c.robust, 0.0)
+                }
+            };
+            let Outcome::Certified { worst, checked } = outcome else { panic!("{scheme:?} {integral}: {outcome:?}") };
+            assert_eq!(checked, (7 * 9 + 6 * 8) * 9);
+            eprintln!("{scheme:?} integral {integral}: {}", worst.describe());
+            assert!(worst.pole.re < -0.3, "{}", worst.describe());
+        }
+    }
+}

@@ -1,0 +1,365 @@
+//! The coupled design (`design = coupled`): one time-weighted LQR (16)–(18) on the full
+//! linear 8-state model (1)–(5) with both drive forces as inputs, optionally augmented by
+//! the integrals of the y_L and φ_L errors (`integral_action`), solved at every point of the
+//! (l_R0, m_L) gain table and interpolated bilinearly at run time like the paper's tables.
+//!
+//! The weights are Bryson maxima (weight = 1/max²) of physical quantities: the load
+//! position y_L = y_T + l_R0 φ_R + b_C + s_L φ_L, the load angle φ_L, the rope angle φ_R,
+//! the carriage displacement b_C, the four velocities and, with integral action, the two
+//! error integrals. The encoders quantise positions and angles only (the velocities are
+//! measured), so the position weights set how much an encoder step moves the torque: the
+//! defaults keep y_L and the rope angle soft and put the stiffness into the velocities and
+//! the integrals (see the unit tests for the encoder-step forces).
+
+use nalgebra::{Complex, DMatrix, Matrix2, SMatrix};
+
+use crate::design::{ModelParameters, OperatingPoint};
+use crate::schedule::Grid;
+
+/// Which feedback design runs (the FMU's `design` Enumeration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scheme {
+    /// The paper's decentralised per-axis LQR (seed §4).
+    Paper = 0,
+    /// One LQR on the full linear model with both inputs.
+    Coupled = 1,
+}
+
+impl Scheme {
+    pub fn from_integer(i: i32) -> Option<Self> {
+        match i {
+            0 => Some(Scheme::Paper),
+            1 => Some(Scheme::Coupled),
+            _ => None,
+        }
+    }
+}
+
+/// Bryson maxima of the coupled design, its prescribed stability and the integral action.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoupledTuning {
+    /// Largest acceptable [y_L, φ_L, φ_R, b_C] (m, rad, rad, m).
+    pub position: [f64; 4],
+    /// Largest acceptable [ẏ_T, φ̇_R, ḃ_C, φ̇_L] (m/s, rad/s, m/s, rad/s).
+    pub velocity: [f64; 4],
+    /// Largest acceptable integrals of the y_L and φ_L errors (m·s, rad·s).
+    pub integral: [f64; 2],
+    /// Largest acceptable feedback forces F_MT, F_MC (N).
+    pub force: [f64; 2],
+    /// All poles of the design model left of −alpha.
+    pub alpha: f64,
+    /// With the two error integrators.
+    pub integral_action: bool,
+}
+
+/// The coupled feedback at one operating point: u_FB = −K (x − x_ref) − K_i ∫(y − y_ref) dt
+/// with x = [y_T, φ_R, b_C, φ_L, ẏ_T, φ̇_R, ḃ_C, φ̇_L] and y = [y_L, φ_L].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoupledGains {
+    pub k: SMatrix<f64, 2, 8>,
+    /// Zero without integral action.
+    pub k_i: Matrix2<f64>,
+}
+
+/// Why an LQR of the coupled design could not be solved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CareFailure {
+    pub why: &'static str,
+    /// The Hamiltonian's eigenvalue nearest the imaginary axis (the pole that prevents a
+    /// stabilising solution), continuous time, rad/s.
+    pub pole: Complex<f64>,
+}
+
+/// The output matrix of (19), [y_L, φ_L] = C x, with the controller's l_R0 and s_L.
+pub fn output_matrix(p: &ModelParameters, op: &OperatingPoint) -> SMatrix<f64, 2, 8> {
+    let mut c = SMatrix::<f64, 2, 8>::zeros();
+    c[(0, 0)] = 1.0;
+    c[(0, 1)] = op.l_R0;
+    c[(0, 2)] = 1.0;
+    c[(0, 3)] = p.s_L;
+    c[(1, 3)] = 1.0;
+    c
+}
+
+fn norm1(m: &DMatrix<f64>) -> f64 {
+    m.column_iter().map(|c| c.iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max)
+}
+
+/// Relative residual of AᵀX + XA − XGX + Q = 0.
+pub fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
+    let lin = a.transpose() * x + x * a;
+    let quad = x * g * x;
+    (&lin - &quad + q).norm() / (q.norm() + lin.norm() + quad.norm()).max(f64::MIN_POSITIVE)
+}
+
+/// AᵀX + XA = −C by its Kronecker form (n² unknowns; n ≤ 10 here).
+fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = a.nrows();
+    let at = a.transpose();
+    let mut k = DMatrix::<f64>::zeros(n * n, n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for r in 0..n {
+                k[(n * i + r, n * i + j)] += at[(r, j)];
+                k[(n * j + r, n * i + r)] += at[(j, i)];
+            }
+        }
+    }
+    let rhs = nalgebra::DVector::from_column_slice((-c).as_slice());
+    let x = k.lu().solve(&rhs)?;
+    let x = DMatrix::from_column_slice(n, n, x.as_slice());
+    Some((&x + x.transpose()) * 0.5)
+}
+
+/// The Hamiltonian's eigenvalue nearest the imaginary axis.
+fn critical_eigenvalue(h: &DMatrix<f64>) -> Complex<f64> {
+    nalgebra::linalg::Schur::try_new(h.clone(), f64::EPSILON, 10_000)
+        .map(|s| s.complex_eigenvalues())
+        .and_then(|ev| ev.iter().copied().min_by(|a, b| a.re.abs().total_cmp(&b.re.abs())))
+        .unwrap_or(Complex::new(f64::NAN, f64::NAN))
+}
+
+/// The stabilising solution of the CARE AᵀX + XA − XGX + Q = 0 for any size: the matrix
+/// sign function of the Hamiltonian (norm-scaled Newton iteration), then Newton–Kleinman
+/// refinement with exact Lyapunov solves.
+pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, CareFailure> {
+    let n = a.nrows();
+    let mut h = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let fail = |why| CareFailure { why, pole: critical_eigenvalue(&h) };
+
+    let mut z = h.clone();
+    let mut converged = false;
+    for _ in 0..200 {
+        let Some(inv) = z.clone().try_inverse() else { return Err(fail("the Hamiltonian is singular")) };
+        let c = (norm1(&inv) / norm1(&z)).sqrt();
+        if !c.is_finite() || c == 0.0 {
+            return Err(fail("the Hamiltonian is singular"));
+        }
+        let next = (&z * c + inv / c) * 0.5;
+        let change = norm1(&(&next - &z));
+        z = next;
+        if change <= 1e-12 * norm1(&z) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(fail(
+            "the sign iteration of the Hamiltonian did not converge (an eigenvalue near the imaginary axis)",
+        ));
+    }
+    // Stable invariant subspace [I; X]: (W + I)[I; X] = 0 in the least-squares sense.
+    let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n)).copy_from(&(z.view((n, n), (n, n)) + DMatrix::<f64>::identity(n, n)));
+    let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
+    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(z.view((0, 0), (n, n)) + DMatrix::<f64>::identity(n, n))));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n))));
+    let normal = lhs.transpose() * &lhs;
+    let Some(mut x) = normal.lu().solve(&(lhs.transpose() * rhs)) else {
+        return Err(fail("the stable subspace of the Hamiltonian is not a graph (no stabilising solution)"));
+    };
+    x = (&x + x.transpose()) * 0.5;
+    let mut best = (residual(a, g, q, &x), x.clone());
+    for _ in 0..10 {
+        if best.0 < 1e-14 {
+            break;
+        }
+        let ak = a - g * &x;
+        let Some(next) = lyapunov(&ak, &(q + &x * g * &x)) else { break };
+        x = next;
+        let r = residual(a, g, q, &x);
+        if r < best.0 {
+            best = (r, x.clone());
+        } else {
+            break;
+        }
+    }
+    if !(best.0 <= 1e-9) {
+        return Err(fail("the Riccati solution did not converge"));
+    }
+    Ok(best.1)
+}
+
+/// The time-weighted LQR of the coupled design at one operating point.
+pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Result<CoupledGains, CareFailure> {
+    let singular = CareFailure { why: "the mass matrix is singular", pole: Complex::new(f64::NAN, f64::NAN) };
+    let (a8, b8) = p.full_state_space(op).ok_or(singular)?;
+    let c = output_matrix(p, op);
+    let n = if t.integral_action { 10 } else { 8 };
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    a.view_mut((0, 0), (8, 8)).copy_from(&a8);
+    let mut b = DMatrix::<f64>::zeros(n, 2);
+    b.view_mut((0, 0), (8, 2)).copy_from(&b8);
+    // Weighted quantities as rows of the state: Q = Σ cᵢᵀ cᵢ / maxᵢ².
+    let mut rows: Vec<(nalgebra::RowDVector<f64>, f64)> = Vec::with_capacity(10);
+    let unit = |i: usize| {
+        let mut r = nalgebra::RowDVector::zeros(n);
+        r[i] = 1.0;
+        r
+    };
+    let mut y_l = nalgebra::RowDVector::zeros(n);
+    y_l.columns_mut(0, 8).copy_from(&c.row(0));
+    rows.push((y_l, t.position[0]));
+    rows.push((unit(3), t.position[1]));
+    rows.push((unit(1), t.position[2]));
+    rows.push((unit(2), t.position[3]));
+    for (i, &v) in t.velocity.iter().enumerate() {
+        rows.push((unit(4 + i), v));
+    }
+    if t.integral_action {
+        a.view_mut((8, 0), (2, 8)).copy_from(&c);
+        rows.push((unit(8), t.integral[0]));
+        rows.push((unit(9), t.integral[1]));
+    }
+    let mut q = DMatrix::<f64>::zeros(n, n);
+    for (r, max) in &rows {
+        q += r.transpose() * r / (max * max);
+    }
+    let r_inv = Matrix2::new(t.force[0] * t.force[0], 0.0, 0.0, t.force[1] * t.force[1]);
+    let r_inv = DMatrix::from_column_slice(2, 2, r_inv.as_slice());
+    let a_alpha = &a + DMatrix::<f64>::identity(n, n) * t.alpha;
+    let g = &b * &r_inv * b.transpose();
+    let x = care(&a_alpha, &g, &q)?;
+    let k = r_inv * b.transpose() * x;
+    let mut gains = CoupledGains { k: SMatrix::zeros(), k_i: Matrix2::zeros() };
+    gains.k.copy_from(&k.columns(0, 8));
+    if t.integral_action {
+        gains.k_i.copy_from(&k.columns(8, 2));
+    }
+    Ok(gains)
+}
+
+/// The coupled gains over the (l_R0, m_L) table.
+#[derive(Clone, Debug)]
+pub struct CoupledSchedule {
+    pub rope: Grid,
+    pub mass: Grid,
+    /// Rope-major.
+    table: Vec<CoupledGains>,
+}
+
+/// An operating point of the table where the coupled LQR has no solution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScheduleFailure {
+    pub op: OperatingPoint,
+    pub failure: CareFailure,
+}
+
+impl CoupledSchedule {
+    pub fn design(
+        p: &ModelParameters,
+        rope: Grid,
+        mass: Grid,
+        t: &CoupledTuning,
+    ) -> Result<CoupledSchedule, ScheduleFailure> {
+        let mut table = Vec::with_capacity(rope.points * mass.points);
+        for i in 0..rope.points {
+            for j in 0..mass.points {
+                let op = OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) };
+                table.push(lqr(p, &op, t).map_err(|failure| ScheduleFailure { op, failure })?);
+            }
+        }
+        Ok(CoupledSchedule { rope, mass, table })
+    }
+
+    /// Bilinear in (l_R0, m_L), clamped to the table like the paper's gains; no allocation.
+    pub fn gains(&self, op: &OperatingPoint) -> CoupledGains {
+        let (i, fl, _) = self.rope.locate(op.l_R0);
+        let (j, fm, _) = self.mass.locate(op.m_L);
+        let (j1, i1) = ((j + 1).min(self.mass.points - 1), (i + 1).min(self.rope.points - 1));
+        let at = |i: usize, j: usize| &self.table[i * self.mass.points + j];
+        // As the paper's table: (a (1−fm) + b fm)(1−fl) + (c (1−fm) + d fm) fl.
+        let k = (at(i, j).k * (1.0 - fm) + at(i, j1).k * fm) * (1.0 - fl)
+            + (at(i1, j).k * (1.0 - fm) + at(i1, j1).k * fm) * fl;
+        let k_i = (at(i, j).k_i * (1.0 - fm) + at(i, j1).k_i * fm) * (1.0 - fl)
+            + (at(i1, j).k_i * (1.0 - fm) + at(i1, j1).k_i * fm) * fl;
+        CoupledGains { k, k_i }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::care::{self, Mat4};
+    use crate::design::rightmost_pole;
+    use fmu::Values;
+
+    fn config(scheme: Scheme, integral: bool) -> crate::Config {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_integer(crate::variables::DESIGN, scheme as i32);
+        v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+        crate::Config::from_values(&v).unwrap()
+    }
+
+    #[test]
+    fn the_general_care_agrees_with_the_four_state_solver() {
+        let c = config(Scheme::Paper, false);
+        let model = c.model.b_axis(930.0).unwrap();
+        let w = &c.b.bryson;
+        let q = Mat4::from_diagonal(&nalgebra::Vector4::from_iterator(w.state.iter().map(|x| 1.0 / (x * x))));
+        let g = model.b * model.b.transpose() * (w.force * w.force);
+        let a = model.a + Mat4::identity() * c.b.alpha;
+        let x4 = care::solve(&a, &g, &q).unwrap();
+        let d = |m: &Mat4| DMatrix::from_column_slice(4, 4, m.as_slice());
+        let x = care(&d(&a), &d(&g), &d(&q)).unwrap();
+        assert!((x - d(&x4)).amax() < 1e-9 * x4.amax(), "{x4}");
+    }
+
+    #[test]
+    fn the_coupled_lqr_places_every_design_pole_left_of_minus_alpha_at_every_table_point() {
+        for integral in [false, true] {
+            let c = config(Scheme::Coupled, integral);
+            let t = &c.coupled;
+            let s = CoupledSchedule::design(&c.model, c.rope, c.mass, t).unwrap();
+            for i in 0..c.rope.points {
+                for j in 0..c.mass.points {
+                    let op = OperatingPoint { l_R0: c.rope.value(i), m_L: c.mass.value(j) };
+                    let g = s.gains(&op);
+                    assert_eq!(g, s.table[i * c.mass.points + j], "a grid point interpolates to itself");
+                    let (a, b) = c.model.full_state_space(&op).unwrap();
+                    let closed = a - b * g.k;
+                    let pole = rightmost_pole(&closed);
+                    if integral {
+                        // The augmented loop [x; z], ż = C x.
+                        let mut big = DMatrix::<f64>::zeros(10, 10);
+                        big.view_mut((0, 0), (8, 8)).copy_from(&closed);
+                        big.view_mut((0, 8), (8, 2)).copy_from(&(-(b * g.k_i)));
+                        big.view_mut((8, 0), (2, 8)).copy_from(&output_matrix(&c.model, &op));
+                        let ev = big.complex_eigenvalues();
+                        assert!(ev.iter().all(|l| l.re < -t.alpha), "{op:?}: {ev}");
+                    } else {
+                        assert!(pole.re < -t.alpha, "{op:?}: {pole}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn encoder_steps_give_small_forces_with_the_default_weights() {
+        // 0.1 mm on y_T and b_C, 0.01° on φ_R and φ_L: the force one step adds stays below
+        // a fifth of each drive's force limit at the fig8 point and below 45 % over the table
+        // (the rope-angle step grows with l_R0²: 0.01° is 1.4 mm of y_L at 8 m).
+        let c = config(Scheme::Coupled, true);
+        let s = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
+        let steps = [1e-4, 0.01f64.to_radians(), 1e-4, 0.01f64.to_radians()];
+        let step_force =
+            |g: &CoupledGains| [0, 1].map(|drive| (0..4).map(|j| g.k[(drive, j)].abs() * steps[j]).fold(0.0, f64::max));
+        for g in &s.table {
+            let f = step_force(g);
+            assert!(f[0] < 0.45 * c.force_limit[0] && f[1] < 0.45 * c.force_limit[1], "{f:?} N");
+        }
+        let f = step_force(&s.gains(&OperatingPoint { l_R0: 4.85, m_L: 930.0 }));
+        assert!(f[0] < 0.2 * c.force_limit[0] && f[1] < 0.2 * c.force_limit[1], "{f:?} N");
+        // A stiff position weight (1 mm on y_L) multiplies them.
+        let mut stiff = c.coupled;
+        stiff.position[0] = 1e-3;
+        let g = lqr(&c.model, &OperatingPoint { l_R0: 4.85, m_L: 930.0 }, &stiff).unwrap();
+        assert!(g.k[(0, 1)].abs() * steps[1] > 0.2 * c.force_limit[0], "{}", g.k);
+    }
+}
