@@ -82,6 +82,26 @@ pub struct CraneControllerConfig {
     pub a_max_y: f64,
     pub omega_max_phi: f64,
     pub domega_max_phi: f64,
+    /// 0 paper (per-axis LQR), 1 coupled (one LQR on the full model).
+    pub design: i32,
+    /// Coupled design only: integrators on the y_L and phi_L errors.
+    pub integral_action: bool,
+    pub alpha_c: f64,
+    pub bryson_c_y_L: f64,
+    pub bryson_c_phi_L: f64,
+    pub bryson_c_phi_R: f64,
+    pub bryson_c_b_C: f64,
+    pub bryson_c_v_T: f64,
+    pub bryson_c_omega_R: f64,
+    pub bryson_c_v_C: f64,
+    pub bryson_c_omega_L: f64,
+    pub bryson_c_F_MT: f64,
+    pub bryson_c_F_MC: f64,
+    pub bryson_int_y_L: f64,
+    pub bryson_int_phi_L: f64,
+    /// Relative load-data errors the stability certificate covers.
+    pub robust_m_L: f64,
+    pub robust_l_R0: f64,
     /// Initial targets (the reference starts at rest there).
     pub y_L_target: f64,
     pub phi_L_target: f64,
@@ -151,9 +171,12 @@ fields!(
     real bryson_v_L, real bryson_F_MT, real bryson_b_C, real bryson_phi_L, real bryson_v_C, real bryson_omega_L,
     real bryson_F_MC, real m_L_min, real m_L_max, real l_R0_min, real l_R0_max, real certificate_margin,
     real tau_MT_max, real tau_MC_max, real T_s, real transition_time_y, real transition_time_phi, real v_max_y,
-    real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target;
-    integer feedforward, integer m_L_points, integer l_R0_points;
-    boolean friction_feedforward, boolean observer
+    real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target, real alpha_c,
+    real bryson_c_y_L, real bryson_c_phi_L, real bryson_c_phi_R, real bryson_c_b_C, real bryson_c_v_T,
+    real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
+    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0;
+    integer feedforward, integer m_L_points, integer l_R0_points, integer design;
+    boolean friction_feedforward, boolean observer, boolean integral_action
 );
 
 fn vr(name: &str) -> u32 {
@@ -176,11 +199,18 @@ fn check(name: &str, x: f64) -> Result<(), String> {
 }
 
 /// Fixed-size message buffer: recording an error allocates nothing.
-struct Message([u8; 512]);
+struct Message([u8; MESSAGE_BYTES]);
+
+/// Room for the longest message (a certificate failure names the design, the weights, the
+/// operating point, the plant and the pole).
+const MESSAGE_BYTES: usize = 1024;
 
 impl Message {
     fn set(&mut self, text: &str) {
-        let n = text.len().min(self.0.len() - 1);
+        let mut n = text.len().min(self.0.len() - 1);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
         self.0[..n].copy_from_slice(&text.as_bytes()[..n]);
         self.0[n] = 0;
     }
@@ -198,7 +228,7 @@ pub struct CraneControllerHandle {
 }
 
 thread_local! {
-    static CREATE_ERROR: std::cell::RefCell<Message> = const { std::cell::RefCell::new(Message([0; 512])) };
+    static CREATE_ERROR: std::cell::RefCell<Message> = const { std::cell::RefCell::new(Message([0; MESSAGE_BYTES])) };
 }
 
 fn guard<T>(default: T, f: impl FnOnce() -> T) -> T {
@@ -260,7 +290,7 @@ pub unsafe extern "C" fn crane_controller_create(
                     values,
                     next_tick: 0,
                     started: false,
-                    error: Message([0; 512]),
+                    error: Message([0; MESSAGE_BYTES]),
                 });
                 // SAFETY: as above.
                 unsafe { *handle = Box::into_raw(h) };

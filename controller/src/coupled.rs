@@ -363,3 +363,110 @@ mod tests {
         assert!(g.k[(0, 1)].abs() * steps[1] > 0.2 * c.force_limit[0], "{}", g.k);
     }
 }
+
+#[cfg(test)]
+mod controller_tests {
+    use super::*;
+    use crate::variables::*;
+    use crate::{CraneController, Measurement};
+    use fmu::Values;
+
+    fn values(scheme: i32, integral: bool) -> Values {
+        let mut v = Values::from_start(VARIABLES);
+        v.set_integer(DESIGN, scheme);
+        v.set_boolean(INTEGRAL_ACTION, integral);
+        v
+    }
+
+    fn at_rest(targets: [f64; 2]) -> Measurement {
+        Measurement { q: [0.0; 4], qd: [0.0; 4], op: OperatingPoint { l_R0: 4.85, m_L: 930.0 }, targets }
+    }
+
+    #[test]
+    fn an_unknown_design_is_refused_by_name() {
+        for d in [-1, 2, 7] {
+            let err = CraneController::configured(&values(d, false), None).unwrap_err();
+            assert!(err.0.contains("design") && err.0.contains(&d.to_string()), "{err}");
+        }
+        let err = CraneController::configured(&values(0, true), None).unwrap_err();
+        assert!(err.0.contains("integral_action") && err.0.contains("coupled"), "{err}");
+    }
+
+    #[test]
+    fn a_too_stiff_integral_weight_fails_the_certificate_naming_it_the_point_and_the_pole() {
+        let mut v = values(1, true);
+        v.set_real(BRYSON_INT_Y_L, 1e-4);
+        let err = CraneController::configured(&v, None).unwrap_err().0;
+        for part in ["bryson_int_y_L", "m_L = ", "l_R0 = ", "pole", "rad/s", "integral_action"] {
+            assert!(err.contains(part), "{part}: {err}");
+        }
+        // The message names the plant it checked.
+        assert!(err.contains("plant of m_L"), "{err}");
+    }
+
+    #[test]
+    fn a_stiff_coupled_design_fails_on_a_shorter_rope_and_the_message_says_so() {
+        // Stiff on y_L and φ_L: holds on the exact plant, not for a rope 3 % off.
+        let mut v = values(1, false);
+        v.set_real(BRYSON_C_Y_L, 5e-4);
+        v.set_real(BRYSON_C_PHI_L, 1e-4);
+        v.set_real(ROBUST_L_R0, 0.0);
+        v.set_real(ROBUST_M_L, 0.0);
+        assert!(CraneController::configured(&v, None).is_ok());
+        v.set_real(ROBUST_L_R0, 0.05);
+        let err = CraneController::configured(&v, None).unwrap_err().0;
+        assert!(err.contains("l_R0 -5 %") || err.contains("l_R0 +5 %"), "{err}");
+        assert!(err.contains("bryson_c_"), "{err}");
+    }
+
+    #[test]
+    fn the_integrators_hold_while_a_torque_saturates() {
+        let mut v = values(1, true);
+        let mut c = CraneController::configured(&v, None).unwrap();
+        // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
+        let mut m = at_rest([0.0, 0.0]);
+        m.q[0] = 1e-4;
+        m.q[3] = 1e-4;
+        c.start(&m, 0.0);
+        for k in 0..100 {
+            let out = c.tick(&m, k as f64 * 1e-3, None);
+            assert!(!out.saturated.contains(&true));
+        }
+        let z = c.integral();
+        let e_y = 1e-4 + 0.6 * 1e-4; // y_L = y_T + s_L φ_L
+        assert!((z[0] - 0.1 * e_y).abs() < 1e-15 && (z[1] - 0.1 * 1e-4).abs() < 1e-15, "{z:?}");
+        // With a torque limit the same error saturates: the integrators stay where they were.
+        v.set_real(TAU_MC_MAX, 1e-3);
+        let mut c = CraneController::configured(&v, None).unwrap();
+        c.start(&m, 0.0);
+        for k in 0..100 {
+            let out = c.tick(&m, k as f64 * 1e-3, None);
+            assert!(out.saturated[1]);
+        }
+        assert_eq!(c.integral(), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn the_coupled_feedback_is_the_scheduled_gain_on_the_state_error() {
+        let v = values(1, false);
+        let mut c = CraneController::configured(&v, None).unwrap();
+        let mut m = at_rest([0.0, 0.0]);
+        m.q[1] = 1e-4;
+        m.qd[2] = 2e-3;
+        let mut idle = c.clone();
+        idle.start(&at_rest([0.0, 0.0]), 0.0);
+        c.start(&m, 0.0);
+        let out = c.tick(&m, 0.0, None);
+        let cfg = c.config().unwrap();
+        let s = CoupledSchedule::design(&cfg.model, cfg.rope, cfg.mass, &cfg.coupled).unwrap();
+        let g = s.gains(&m.op);
+        let x = SMatrix::<f64, 8, 1>::from_column_slice(&[0.0, 1e-4, 0.0, 0.0, 0.0, 0.0, 2e-3, 0.0]);
+        let u = -(g.k * x);
+        // Plus the observers' first estimates (their direct term on the measured velocity).
+        let k_g = [cfg.model.k_GT, cfg.model.k_GC];
+        for i in 0..2 {
+            let expected = (u[i] + out.estimate[i]) / k_g[i];
+            assert!((out.torque[i] - expected).abs() < 1e-9 * expected.abs().max(1e-6), "{i}: {out:?} {expected}");
+        }
+    }
+}

@@ -481,6 +481,11 @@ impl CraneController {
         self.schedule.as_deref()
     }
 
+    /// The error integrals ∫(y_L − y_L,ref) dt, ∫(φ_L − φ_L,ref) dt of the integral action.
+    pub fn integral(&self) -> [f64; 2] {
+        self.integral
+    }
+
     /// Puts the references at rest at the current targets and zeroes the estimates.
     pub fn start(&mut self, m: &Measurement, t0: f64) {
         self.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];

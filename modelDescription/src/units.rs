@@ -41,6 +41,7 @@ pub const UNITS: &[UnitDefinition] = &[
     unit("kg", 1, 0, 0, 0),
     unit("kg.m2", 1, 2, 0, 0),
     unit("m", 0, 1, 0, 0),
+    unit("m.s", 0, 1, 1, 0),
     unit("m/s", 0, 1, -1, 0),
     unit("m/s2", 0, 1, -2, 0),
     unit("m/s3", 0, 1, -3, 0),
@@ -52,6 +53,14 @@ pub const UNITS: &[UnitDefinition] = &[
         s: 0,
         rad: 1,
         display_units: &[DisplayUnit { name: "deg", factor: DEGREES_PER_RADIAN }],
+    },
+    UnitDefinition {
+        name: "rad.s",
+        kg: 0,
+        m: 0,
+        s: 1,
+        rad: 1,
+        display_units: &[DisplayUnit { name: "deg.s", factor: DEGREES_PER_RADIAN }],
     },
     unit("rad/m", 0, -1, 0, 1),
     UnitDefinition {
