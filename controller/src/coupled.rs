@@ -434,7 +434,7 @@ mod controller_tests {
         }
         let z = c.integral();
         let e_y = 1e-4 + 0.6 * 1e-4; // y_L = y_T + s_L φ_L
-        assert!((z[0] - 0.1 * e_y).abs() < 1e-15 && (z[1] - 0.1 * 1e-4).abs() < 1e-15, "{z:?}");
+        assert!((z[0] - 0.1 * e_y).abs() < 1e-12 && (z[1] - 0.1 * 1e-4).abs() < 1e-12, "{z:?}");
         // With a torque limit the same error saturates: the integrators stay where they were.
         v.set_real(TAU_MC_MAX, 1e-3);
         let mut c = CraneController::configured(&v, None).unwrap();

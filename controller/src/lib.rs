@@ -604,10 +604,12 @@ impl CraneController {
             }
         }
         // Integral action with anti-windup: the integrators hold while a torque saturates.
+        // The load position from the nonlinear geometry, so that a held tilt ends with y_L
+        // on its reference (the linear C x differs by b_C (1 − cos φ_L) + s_L (φ_L − sin φ_L)).
         if at.coupled.is_some() && cfg.coupled.integral_action && !out.saturated.contains(&true) {
-            let e = coupled::output_matrix(&cfg.model, &m.op) * error;
-            integral[0] += cfg.period * e[0];
-            integral[1] += cfg.period * e[1];
+            let y_l = m.q[0] + m.op.l_R0 * m.q[1].sin() + m.q[2] * m.q[3].cos() + cfg.model.s_L * m.q[3].sin();
+            integral[0] += cfg.period * (y_l - wy[0]);
+            integral[1] += cfg.period * (m.q[3] - wphi[0]);
         }
         *last = out;
         out

@@ -151,7 +151,7 @@ fmu::variables! {
     INTEGRAL_ACTION = Variable::boolean("integral_action", "Coupled design: integrators on the y_L and phi_L errors (anti-windup: held while a torque saturates)").parameter(0.0);
     ALPHA_C = Variable::real("alpha_c", "1/s", "Coupled design: prescribed stability of the full design model (poles left of -alpha_c)").parameter(0.5).range(0.0, 100.0);
     BRYSON_C_Y_L = Variable::real("bryson_c_y_L", "m", "Coupled weight: largest acceptable y_L error").parameter(0.01).range(1e-6, 1e6);
-    BRYSON_C_PHI_L = Variable::real("bryson_c_phi_L", "rad", "Coupled weight: largest acceptable phi_L error").parameter(0.002).range(1e-6, 1e6);
+    BRYSON_C_PHI_L = Variable::real("bryson_c_phi_L", "rad", "Coupled weight: largest acceptable phi_L error").parameter(0.003).range(1e-6, 1e6);
     BRYSON_C_PHI_R = Variable::real("bryson_c_phi_R", "rad", "Coupled weight: largest acceptable rope angle error").parameter(0.05).range(1e-6, 1e6);
     BRYSON_C_B_C = Variable::real("bryson_c_b_C", "m", "Coupled weight: largest acceptable b_C error").parameter(0.05).range(1e-6, 1e6);
     BRYSON_C_V_T = Variable::real("bryson_c_v_T", "m/s", "Coupled weight: largest acceptable trolley velocity error").parameter(0.1).range(1e-6, 1e6);
