@@ -359,10 +359,15 @@ pub fn design_coupled(c: &Config, ctx: Option<&Context>) -> Result<CoupledSchedu
     let weights =
         if t.integral_action { "bryson_c_*, alpha_c, bryson_int_y_L, bryson_int_phi_L" } else { "bryson_c_*, alpha_c" };
     let schedule = CoupledSchedule::design(p, c.rope, c.mass, t).map_err(|e| {
+        let pole = e.failure.pole;
+        let pole = if pole.re.is_nan() {
+            String::new()
+        } else {
+            format!("; the Hamiltonian's eigenvalue nearest the imaginary axis (the pole) is {:.4}{:+.4}i rad/s", pole.re, pole.im)
+        };
         ModelError::new(format!(
-            "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}; \
-             the Hamiltonian's eigenvalue nearest the imaginary axis is {:.4}{:+.4}i rad/s",
-            e.op.m_L, e.op.l_R0, e.failure.why, e.failure.pole.re, e.failure.pole.im
+            "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}{pole}",
+            e.op.m_L, e.op.l_R0, e.failure.why
         ))
     })?;
     let s = structure(c);

@@ -470,3 +470,36 @@ mod controller_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod failure_tests {
+    use super::*;
+
+    #[test]
+    fn an_uncontrollable_unstable_mode_is_reported_with_its_pole() {
+        // ẋ₁ = x₁ (unstable, no input), the rest stable and driven.
+        let n = 8;
+        let mut a = DMatrix::<f64>::identity(n, n) * -1.0;
+        a[(0, 0)] = 1.0;
+        let mut b = DMatrix::<f64>::zeros(n, 2);
+        for i in 1..n {
+            b[(i, i % 2)] = 1.0;
+        }
+        let g = &b * b.transpose();
+        let q = DMatrix::<f64>::identity(n, n);
+        let err = care(&a, &g, &q).unwrap_err();
+        assert!((err.pole.re.abs() - 1.0).abs() < 1e-6, "{err:?}");
+    }
+
+    #[test]
+    fn a_singular_model_names_the_operating_point_and_no_made_up_pole() {
+        let mut v = fmu::Values::from_start(crate::variables::VARIABLES);
+        v.set_integer(crate::variables::DESIGN, 1);
+        // No load inertia and no carriage drive inertia: the b-rows of M are dependent.
+        v.set_real(crate::variables::J_LX, 0.0);
+        v.set_real(crate::variables::J_MC, 0.0);
+        let err = crate::CraneController::configured(&v, None).unwrap_err().0;
+        assert!(err.contains("design = coupled") && err.contains("m_L = 400 kg") && err.contains("singular"), "{err}");
+        assert!(!err.contains("NaN"), "{err}");
+    }
+}

@@ -452,11 +452,15 @@ impl CraneController {
     ) -> Result<(GainSchedule, Option<coupled::CoupledSchedule>), ModelError> {
         #[cfg(test)]
         DESIGNS.with(|n| n.set(n.get() + 1));
+        // The coupled design first: its refusals name its own parameters.
+        let coupled = match config.scheme {
+            coupled::Scheme::Coupled => Some(certificate::design_coupled(config, ctx)?),
+            coupled::Scheme::Paper => None,
+        };
         let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
             .map_err(|e| ModelError::new(e.to_string()))?;
-        if config.scheme == coupled::Scheme::Coupled {
-            let coupled = certificate::design_coupled(config, ctx)?;
-            return Ok((schedule, Some(coupled)));
+        if coupled.is_some() {
+            return Ok((schedule, coupled));
         }
         let worst =
             schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;

@@ -1,0 +1,188 @@
+//! The coupled design (`design = coupled`, issue 10 item 3) and its refusals (item 7),
+//! through the packaged FMUs and the native C API.
+
+use std::collections::BTreeMap;
+use std::ffi::CStr;
+use std::path::PathBuf;
+
+use fmi_sys::fmi2 as b;
+use fmu_tests::host::Host;
+use fmu_tests::raw::{Lib, ERROR, OK};
+use runner::cosim::{self, Fmus};
+use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
+
+fn fmus() -> Fmus {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    fmu_tests::require_artifacts();
+    Fmus::load(&root.join("dist"), &root.join("scenarios")).expect("./package.sh builds dist/")
+}
+
+/// fig8 (2 m move at t = 1 s, central feedforward, m_L = 930 kg, l_R0 = 4.85 m) with these
+/// controller parameters, on the mismatch plant (encoders on).
+fn fig8(controller: &[(&str, Value)], duration: f64) -> Scenario {
+    Scenario {
+        name: "fig8-coupled".into(),
+        description: "fig8 move".into(),
+        kind: Kind::Trajectory,
+        duration,
+        step: 1e-3,
+        variants: vec![Variant::Mismatch],
+        plant: BTreeMap::from([("m_L".into(), Value::Real(930.0)), ("l_R0".into(), Value::Real(4.85))]),
+        controller: controller
+            .iter()
+            .map(|(k, v)| (k.to_string(), *v))
+            .chain([("feedforward".into(), Value::Int(2))])
+            .collect(),
+        targets: vec![Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None }],
+        cases: vec![],
+        paper: PaperFigures::default(),
+        base: None,
+        sweep_m_L: vec![],
+        sweep_l_R0: vec![],
+    }
+}
+
+struct Errors {
+    y: f64,
+    phi_deg: f64,
+    y_late: f64,
+    phi_late_deg: f64,
+    torque: [f64; 2],
+}
+
+fn run(fmus: &Fmus, s: &Scenario) -> Errors {
+    let trace = cosim::run(fmus, s, None, Variant::Mismatch, None).unwrap();
+    let max_abs = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (ey, ephi) = (trace.column("e_y"), trace.column("e_phi"));
+    let late = ey.len() - 10_000.min(ey.len() / 4);
+    Errors {
+        y: max_abs(&ey),
+        phi_deg: max_abs(&ephi).to_degrees(),
+        y_late: max_abs(&ey[late..]),
+        phi_late_deg: max_abs(&ephi[late..]).to_degrees(),
+        torque: [max_abs(&trace.column("tau_MT")), max_abs(&trace.column("tau_MC"))],
+    }
+}
+
+#[test]
+fn the_coupled_design_with_integral_action_meets_the_fig8_goals_on_the_mismatch_plant() {
+    let fmus = fmus();
+    let coupled = run(&fmus, &fig8(&[("design", Value::Int(1)), ("integral_action", Value::Bool(true))], 40.0));
+    let paper = run(&fmus, &fig8(&[("design", Value::Int(0))], 16.0));
+    println!(
+        "coupled: y_L {:.3} mm, phi_L {:.4} deg, last 10 s {:.3} mm {:.4} deg, torques {:.2} / {:.2} N.m; paper: {:.3} mm, {:.4} deg",
+        coupled.y * 1e3,
+        coupled.phi_deg,
+        coupled.y_late * 1e3,
+        coupled.phi_late_deg,
+        coupled.torque[0],
+        coupled.torque[1],
+        paper.y * 1e3,
+        paper.phi_deg
+    );
+    // The goals of issue 10: 0.5 mm, 0.03 deg, half the torque limits (20 / 5 N.m).
+    assert!(coupled.y < 0.5e-3, "y_L max {} mm", coupled.y * 1e3);
+    assert!(coupled.phi_deg < 0.03, "phi_L max {} deg", coupled.phi_deg);
+    assert!(coupled.torque[0] < 10.0 && coupled.torque[1] < 2.5, "{:?}", coupled.torque);
+    // The hold after the move: still well inside the goals 30 s on.
+    assert!(
+        coupled.y_late < 0.5e-3 && coupled.phi_late_deg < 0.01,
+        "{} mm {} deg",
+        coupled.y_late,
+        coupled.phi_late_deg
+    );
+    // And the paper's design, on the same plant, is an order of magnitude off in phi_L.
+    assert!(paper.phi_deg > 10.0 * coupled.phi_deg, "paper {} deg", paper.phi_deg);
+}
+
+fn message_of(host: &Host, parts: &[&str]) -> bool {
+    host.said(ERROR, parts)
+}
+
+fn controller_in_initialization(lib: &Lib, host: &Host) -> b::fmi2Component {
+    let c =
+        lib.instantiate_with(Some(c"refusals"), b::fmi2Type_fmi2CoSimulation, Some(&lib.guid), Some(host.callbacks()));
+    assert!(!c.is_null());
+    unsafe {
+        assert_eq!(lib.api.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib.api.fmi2EnterInitializationMode(c), OK);
+    }
+    c
+}
+
+#[test]
+fn the_fmu_refuses_an_unknown_design_and_a_stiff_integral_weight_naming_the_parameter_point_and_pole() {
+    let lib = Lib::packaged("CraneController");
+    // An unknown design: refused at the set or at the exit, by name.
+    let host = Host::new();
+    let c = controller_in_initialization(&lib, &host);
+    let set = unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &5) };
+    if set == OK {
+        assert_eq!(lib.exit(c), ERROR);
+    } else {
+        assert_eq!(set, ERROR);
+    }
+    assert!(message_of(&host, &["design", "5"]), "{:?}", host.messages());
+    lib.free(c);
+
+    // A stiff integral weight: the certificate fails at fmi2ExitInitializationMode.
+    let host = Host::new();
+    let c = controller_in_initialization(&lib, &host);
+    unsafe {
+        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
+        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+    }
+    assert_eq!(lib.set_real(c, &["bryson_int_y_L"], &[1e-4]), OK);
+    assert_eq!(lib.exit(c), ERROR);
+    assert!(
+        message_of(&host, &["stability certificate failed", "bryson_int_y_L", "m_L = ", "l_R0 = ", "pole", "rad/s"]),
+        "{:?}",
+        host.messages()
+    );
+    lib.free(c);
+
+    // The defaults of the coupled design are certified, and the log says with what margin.
+    let host = Host::new();
+    let c = controller_in_initialization(&lib, &host);
+    unsafe {
+        let cats = [c"logDesign".as_ptr()];
+        assert_eq!(lib.api.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()), OK);
+        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
+        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+    }
+    assert_eq!(lib.exit(c), OK);
+    assert!(
+        host.messages()
+            .iter()
+            .any(|(_, m)| m.contains("whole-loop certificate") && m.contains("±20 %") && m.contains("±3 %")),
+        "{:?}",
+        host.messages()
+    );
+    lib.free(c);
+}
+
+#[test]
+fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
+    use crane_controller::capi::*;
+    let mut config = CraneControllerConfig::default();
+    let last =
+        || unsafe { CStr::from_ptr(crane_controller_last_error(std::ptr::null())) }.to_string_lossy().into_owned();
+    unsafe {
+        assert_eq!(crane_controller_config_default(&mut config), CRANE_CONTROLLER_OK);
+        let mut h = std::ptr::null_mut();
+        config.design = 7;
+        assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_BAD_CONFIGURATION);
+        assert!(h.is_null() && last().contains("design"), "{}", last());
+        config.design = 1;
+        config.integral_action = true;
+        config.bryson_int_y_L = 1e-4;
+        assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_BAD_CONFIGURATION);
+        let msg = last();
+        for part in ["stability certificate failed", "bryson_int_y_L", "m_L = ", "l_R0 = ", "pole"] {
+            assert!(msg.contains(part), "{part}: {msg}");
+        }
+        config.bryson_int_y_L = 0.01;
+        assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_OK);
+        crane_controller_destroy(h);
+    }
+}
