@@ -14,8 +14,6 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2};
 
-use fmu::{Context, ModelError};
-
 use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme};
 use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::observer::{self, AxisMeasurement, Observer};
@@ -313,22 +311,22 @@ fn robustness_text(c: &Config) -> String {
     )
 }
 
-fn log_certified(c: &Config, ctx: Option<&Context>, name: &str, outcome: &Outcome) {
-    if let (Some(ctx), Outcome::Certified { worst, checked }) = (ctx, outcome) {
-        ctx.info(
-            "logDesign",
-            &format!(
-                "design = {name}: whole-loop certificate on {checked} loops, {}: worst at {}",
-                robustness_text(c),
-                worst.describe()
-            ),
-        );
+/// Where the certificate reports its outcome (the FMU: the logDesign category).
+pub type DesignLog<'a> = Option<&'a dyn Fn(&str)>;
+
+fn log_certified(c: &Config, log: DesignLog, name: &str, outcome: &Outcome) {
+    if let (Some(log), Outcome::Certified { worst, checked }) = (log, outcome) {
+        log(&format!(
+            "design = {name}: whole-loop certificate on {checked} loops, {}: worst at {}",
+            robustness_text(c),
+            worst.describe()
+        ));
     }
 }
 
 /// The whole-loop certificate of the paper's design (its continuous full-model check runs
 /// as before, in [`GainSchedule::certify`]).
-pub fn certify_paper(c: &Config, schedule: &GainSchedule, ctx: Option<&Context>) -> Result<(), ModelError> {
+pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Result<(), String> {
     let p = &c.model;
     let feedback = |op: &OperatingPoint| {
         let g = schedule.gains(op);
@@ -336,7 +334,7 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, ctx: Option<&Context>)
     };
     let outcome = certify(p, &c.rope, &c.mass, &feedback, &structure(c), &c.robust, c.certificate_margin);
     match outcome {
-        Outcome::Failed(f) => Err(ModelError::new(format!(
+        Outcome::Failed(f) => Err(format!(
             "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; \
              lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
             f.describe(),
@@ -344,16 +342,16 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, ctx: Option<&Context>)
             robustness_text(c),
             c.robust.mass,
             c.robust.rope
-        ))),
+        )),
         ok => {
-            log_certified(c, ctx, "paper", &ok);
+            log_certified(c, log, "paper", &ok);
             Ok(())
         }
     }
 }
 
 /// The coupled design over the table and its whole-loop certificate.
-pub fn design_coupled(c: &Config, ctx: Option<&Context>) -> Result<CoupledSchedule, ModelError> {
+pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, String> {
     let p = &c.model;
     let t = &c.coupled;
     let weights =
@@ -365,10 +363,10 @@ pub fn design_coupled(c: &Config, ctx: Option<&Context>) -> Result<CoupledSchedu
         } else {
             format!("; the Hamiltonian's eigenvalue nearest the imaginary axis (the pole) is {:.4}{:+.4}i rad/s", pole.re, pole.im)
         };
-        ModelError::new(format!(
+        format!(
             "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}{pole}",
             e.op.m_L, e.op.l_R0, e.failure.why
-        ))
+        )
     })?;
     let s = structure(c);
     let feedback = |op: &OperatingPoint| {
@@ -396,16 +394,16 @@ pub fn design_coupled(c: &Config, ctx: Option<&Context>) -> Result<CoupledSchedu
             } else {
                 "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
             };
-            Err(ModelError::new(format!(
+            Err(format!(
                 "stability certificate failed (design = coupled{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
                 if t.integral_action { ", integral_action" } else { "" },
                 f.describe(),
                 c.certificate_margin,
                 robustness_text(c),
-            )))
+            ))
         }
         ok => {
-            log_certified(c, ctx, "coupled", &ok);
+            log_certified(c, log, "coupled", &ok);
             Ok(schedule)
         }
     }

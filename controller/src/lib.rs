@@ -452,9 +452,14 @@ impl CraneController {
     ) -> Result<(GainSchedule, Option<coupled::CoupledSchedule>), ModelError> {
         #[cfg(test)]
         DESIGNS.with(|n| n.set(n.get() + 1));
+        let log = |m: &str| {
+            if let Some(ctx) = ctx {
+                ctx.info("logDesign", m)
+            }
+        };
         // The coupled design first: its refusals name its own parameters.
         let coupled = match config.scheme {
-            coupled::Scheme::Coupled => Some(certificate::design_coupled(config, ctx)?),
+            coupled::Scheme::Coupled => Some(certificate::design_coupled(config, Some(&log)).map_err(ModelError::new)?),
             coupled::Scheme::Paper => None,
         };
         let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
@@ -464,7 +469,7 @@ impl CraneController {
         }
         let worst =
             schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
-        certificate::certify_paper(config, &schedule, ctx)?;
+        certificate::certify_paper(config, &schedule, Some(&log)).map_err(ModelError::new)?;
         if let Some(ctx) = ctx {
             ctx.info(
                 "logDesign",
