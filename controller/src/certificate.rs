@@ -270,7 +270,7 @@ pub fn certify(
                 let finding = Finding { controller: op, plant, interpolated, pole };
                 checked += 1;
                 // NaN (not converged, singular model) fails as well.
-                if !(pole.re < -margin) {
+                if pole.re.is_nan() || pole.re >= -margin {
                     return Outcome::Failed(finding);
                 }
                 if worst.is_none_or(|w| pole.re > w.pole.re) {

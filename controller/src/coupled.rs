@@ -179,7 +179,7 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMat
             break;
         }
     }
-    if !(best.0 <= 1e-9) {
+    if best.0.is_nan() || best.0 > 1e-9 {
         return Err(fail("the Riccati solution did not converge"));
     }
     Ok(best.1)
