@@ -15,6 +15,8 @@
 # they exist: CRANE_EXTRA_BINARIES="win64=path/CranePlant.dll darwin64=..." (see README).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
+# shellcheck source=scripts/versions.sh
+source scripts/versions.sh
 
 fmus_only=0
 case "${1:-}" in
@@ -66,7 +68,7 @@ if [ "$fmus_only" = 1 ]; then
 fi
 
 # The C header of the controller's native API (for PLC runtimes).
-command -v cbindgen >/dev/null 2>&1 || cargo install cbindgen --locked --version 0.29.4
+cargo_tool cbindgen cbindgen "$CBINDGEN_VERSION"
 cbindgen -q --config controller/cbindgen.toml --crate controller --output dist/include/crane_controller.h
 # The native C API as static and shared library (separate build: the FMU binary exports only fmi2*).
 "${build[@]}" --release --locked -p controller --features controller/c-api --target-dir target/capi-release --lib

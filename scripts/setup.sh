@@ -7,6 +7,8 @@
 # Idempotent: a second run only checks.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=versions.sh
+source "$root/scripts/versions.sh"
 
 need_apt=()
 # bindgen needs libclang.so; Debian ships it in libclang-dev (or a versioned libclang1-NN).
@@ -24,17 +26,11 @@ if [ ${#need_apt[@]} -gt 0 ]; then
 fi
 
 # cbindgen writes the C header of the controller's native API (package.sh).
-if ! command -v cbindgen >/dev/null 2>&1; then
-  echo "setup: installing cbindgen with cargo" >&2
-  cargo install cbindgen --locked --version 0.29.4 >/dev/null
-fi
+cargo_tool cbindgen cbindgen "$CBINDGEN_VERSION"
 
 # cargo-zigbuild links the shipped Linux binaries against glibc 2.17 (package.sh); zig
 # itself comes from the venv (ziglang in requirements.txt).
-if ! command -v cargo-zigbuild >/dev/null 2>&1; then
-  echo "setup: installing cargo-zigbuild with cargo" >&2
-  cargo install cargo-zigbuild --locked --version 0.24.1 >/dev/null
-fi
+cargo_tool cargo-zigbuild cargo-zigbuild "$CARGO_ZIGBUILD_VERSION"
 
 venv="$root/.venv"
 stamp="$venv/.requirements-installed"
