@@ -745,7 +745,12 @@ impl CoSimModel for CraneController {
     }
 }
 
-fmu::export_fmu!(CraneController, "CraneController_");
+// The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
+// (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
+#[cfg(not(feature = "fmi-prefix"))]
+fmu::export_fmu!(CraneController);
+#[cfg(feature = "fmi-prefix")]
+fmu::export_fmu!(CraneController, prefix = "CraneController_");
 
 #[cfg(test)]
 mod tests {

@@ -282,6 +282,31 @@ fn a_normal_run_integrates() {
     }
 }
 
+// The prefix form (FMI2_FUNCTION_PREFIX): the same functions under prefixed symbol names,
+// beside the standard ones in the same binary.
+mod prefixed {
+    fmu::export_fmu!(crate::Integrator, prefix = "Layer_");
+}
+extern "C" {
+    #[link_name = "Layer_fmi2GetVersion"]
+    fn layer_get_version() -> fmi2String;
+    #[link_name = "Layer_fmi2DoStep"]
+    fn layer_do_step(c: fmi2Component, t: f64, h: f64, no_prior: fmi2Boolean) -> fmi2Status;
+}
+
+#[test]
+fn the_prefix_form_exports_the_functions_under_prefixed_names() {
+    assert_eq!(unsafe { CStr::from_ptr(layer_get_version()) }.to_str(), Ok("2.0"));
+    // A prefixed function drives an instance of the standard ones: one model, two names.
+    let c = initialised("prefixed");
+    unsafe {
+        assert_eq!(set(c, U, 1.0), fmi2OK);
+        assert_eq!(layer_do_step(c, 0.0, 0.5, 1), fmi2OK);
+        assert!((get(c, X).1 - 0.5).abs() < 1e-12);
+        fmi2FreeInstance(c);
+    }
+}
+
 #[test]
 fn calls_in_the_wrong_state_are_refused_with_a_message() {
     let c = instantiate("sequence");

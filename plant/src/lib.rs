@@ -365,7 +365,12 @@ impl CoSimModel for CranePlant {
     }
 }
 
-fmu::export_fmu!(CranePlant, "CranePlant_");
+// The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
+// (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
+#[cfg(not(feature = "fmi-prefix"))]
+fmu::export_fmu!(CranePlant);
+#[cfg(feature = "fmi-prefix")]
+fmu::export_fmu!(CranePlant, prefix = "CranePlant_");
 
 #[cfg(test)]
 mod tests {
