@@ -10,6 +10,8 @@ pub mod scenario;
 pub mod sim;
 pub mod ssp;
 pub mod svg;
+pub mod system;
+mod xml;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

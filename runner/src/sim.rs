@@ -43,6 +43,12 @@ impl Sim {
         self.lookup(name).unwrap_or_else(|e| panic!("{e}"))
     }
 
+    /// Value references of several variables, for repeated batched Get/Set; an error names
+    /// the first unknown one.
+    pub fn try_vrs(&self, names: &[&str]) -> Result<Vec<u32>, String> {
+        names.iter().map(|n| self.lookup(n)).collect()
+    }
+
     /// Value references of several variables, for repeated batched Get/Set.
     pub fn vrs(&self, names: &[&str]) -> Vec<u32> {
         names.iter().map(|n| self.vr(n)).collect()

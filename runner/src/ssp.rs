@@ -1,5 +1,5 @@
 //! The coupled system as an SSP 1.0 archive (System Structure and Parameterization):
-//! `SystemStructure.ssd` (both FMUs, every connection of [`crate::cosim::connections`], the
+//! `SystemStructure.ssd` (both FMUs, every connection of [`crate::system::connections`], the
 //! nominal parameter sets), `Mismatch.ssd` (the same system with the mismatch plant, an SSP
 //! variant), the parameter sets as `.ssv` files and the two FMUs under `resources/`.
 //!
@@ -9,40 +9,37 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::cosim::{connections, plant_values, Fmus};
+use crate::cosim::{plant_values, Fmus};
 use crate::fmi2::{Fmu, VarType};
 use crate::scenario::{Scenario, Value, Variant};
+use crate::system::{connections, Simulator};
+use crate::xml::Document;
 
-const SSD_NS: &str = "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
-xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
-xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\"";
-const SSV_NS: &str = "xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\"";
-
-/// The components of the system: (name in the SSD, FMU file name).
-pub const COMPONENTS: [(&str, &str); 2] = [("plant", "CranePlant.fmu"), ("controller", "CraneController.fmu")];
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
+const SSD_NS: [(&str, &str); 4] = [
+    ("xmlns:ssd", "http://ssp-standard.org/SSP1/SystemStructureDescription"),
+    ("xmlns:ssc", "http://ssp-standard.org/SSP1/SystemStructureCommon"),
+    ("xmlns:ssv", "http://ssp-standard.org/SSP1/SystemStructureParameterValues"),
+    ("xmlns:osp", "http://opensimulationplatform.com/SSP/OSPAnnotations"),
+];
+const SSV_NS: [(&str, &str); 2] = [
+    ("xmlns:ssv", "http://ssp-standard.org/SSP1/SystemStructureParameterValues"),
+    ("xmlns:ssc", "http://ssp-standard.org/SSP1/SystemStructureCommon"),
+];
 
 fn type_element(kind: VarType) -> &'static str {
     match kind {
-        VarType::Real => "Real",
-        VarType::Integer => "Integer",
-        VarType::Boolean => "Boolean",
-        VarType::Other => "String",
+        VarType::Real => "ssc:Real",
+        VarType::Integer => "ssc:Integer",
+        VarType::Boolean => "ssc:Boolean",
+        VarType::Other => "ssc:String",
     }
 }
 
 /// One parameter set (`.ssv`) for a component: names relative to the component.
 pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>) -> Result<String, String> {
-    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str(&format!(
-        "<ssv:ParameterSet {SSV_NS} version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>\n",
-        escape(set_name)
-    ));
+    let mut d = Document::new_without_comment();
+    d.open("ssv:ParameterSet", &[&SSV_NS[..], &[("version", "1.0"), ("name", set_name)]].concat());
+    d.open("ssv:Parameters", &[]);
     for (name, value) in values {
         let var = fmu
             .description
@@ -50,76 +47,88 @@ pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>
             .ok_or_else(|| format!("{}: no variable {name}", fmu.description.model_name))?;
         // Shortest round-trip decimal of the f64: the tool sets exactly the runner's value.
         let (ty, text) = match (var.kind, value) {
-            (VarType::Real, Value::Real(x)) => ("Real", format!("{x:?}")),
-            (VarType::Real, Value::Int(i)) => ("Real", format!("{:?}", *i as f64)),
-            (VarType::Integer, Value::Int(i)) => ("Integer", i.to_string()),
-            (VarType::Boolean, Value::Bool(b)) => ("Boolean", b.to_string()),
+            (VarType::Real, Value::Real(x)) => ("ssv:Real", format!("{x:?}")),
+            (VarType::Real, Value::Int(i)) => ("ssv:Real", format!("{:?}", *i as f64)),
+            (VarType::Integer, Value::Int(i)) => ("ssv:Integer", i.to_string()),
+            (VarType::Boolean, Value::Bool(b)) => ("ssv:Boolean", b.to_string()),
             (kind, v) => return Err(format!("{name} is a {kind:?}; the scenario gives {v:?}")),
         };
-        s.push_str(&format!(
-            "    <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{text}\"/></ssv:Parameter>\n",
-            escape(name)
-        ));
+        d.wrapping("ssv:Parameter", &[("name", name)], ty, &[("value", &text)]);
     }
-    s.push_str("  </ssv:Parameters>\n</ssv:ParameterSet>\n");
-    Ok(s)
+    d.close("ssv:Parameters");
+    d.close("ssv:ParameterSet");
+    Ok(d.finish())
 }
 
 /// The system structure with each component bound to `bindings[component]` (an .ssv in
-/// resources/).
+/// resources/): the components with the connectors their [`connections`] use, and the
+/// connections.
 pub fn system_structure(fmus: &Fmus, scenario: &Scenario, title: &str, bindings: &[(&str, String)]) -> String {
-    let fmu_of = |name: &str| if name == "plant" { &fmus.plant } else { &fmus.controller };
-    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str("<!-- Generated by the runner (cosim, option ssp) from its list of connections. -->\n");
-    s.push_str(&format!("<ssd:SystemStructureDescription {SSD_NS} version=\"1.0\" name=\"Crane\">\n"));
-    s.push_str(&format!(
-        "  <ssd:System name=\"Crane\" description=\"{}\">\n    <ssd:Elements>\n",
-        escape(&format!(
-            "{title}: bridge crane (CranePlant) under gain-scheduled trajectory control (CraneController)"
-        ))
-    ));
-    for (name, file) in COMPONENTS {
-        let fmu = fmu_of(name);
-        s.push_str(&format!(
-            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{file}\">\n"
-        ));
-        s.push_str("        <ssd:Connectors>\n");
+    let fmu_of = |s: Simulator| match s {
+        Simulator::Plant => &fmus.plant,
+        Simulator::Controller => &fmus.controller,
+    };
+    let links = connections();
+    let mut d = Document::new("Generated by the runner (cosim, option ssp) from its list of connections.");
+    d.open("ssd:SystemStructureDescription", &[&SSD_NS[..], &[("version", "1.0"), ("name", "Crane")]].concat());
+    let description =
+        format!("{title}: bridge crane (CranePlant) under gain-scheduled trajectory control (CraneController)");
+    d.open("ssd:System", &[("name", "Crane"), ("description", &description)]);
+    d.open("ssd:Elements", &[]);
+    for component in Simulator::ALL {
+        let fmu = fmu_of(component);
+        let source = format!("resources/{}", component.source());
+        d.open(
+            "ssd:Component",
+            &[("name", component.name()), ("type", "application/x-fmu-sharedlibrary"), ("source", &source)],
+        );
+        d.open("ssd:Connectors", &[]);
         // Every connector of the component that a connection uses, outputs first.
+        let outputs = links.iter().filter(|c| c.from == component).map(|c| (c.output, "output"));
+        let inputs = links.iter().filter(|c| c.to == component).map(|c| (c.input, "input"));
         let mut seen = Vec::new();
-        for (kind, pick) in [("output", true), ("input", false)] {
-            for (a, va, b, vb) in connections() {
-                let (el, var) = if pick { (a, va) } else { (b, vb) };
-                if el == name && !seen.contains(&var) {
-                    seen.push(var);
-                    let ty = fmu.description.variable(var).map_or("Real", |v| type_element(v.kind));
-                    s.push_str(&format!(
-                        "          <ssd:Connector name=\"{var}\" kind=\"{kind}\"><ssc:{ty}/></ssd:Connector>\n"
-                    ));
-                }
+        for (var, kind) in outputs.chain(inputs) {
+            if !seen.contains(&var) {
+                seen.push(var);
+                let ty = fmu.description.variable(var).map_or("ssc:Real", |v| type_element(v.kind));
+                d.wrapping("ssd:Connector", &[("name", var), ("kind", kind)], ty, &[]);
             }
         }
-        s.push_str("        </ssd:Connectors>\n");
-        if let Some((_, ssv)) = bindings.iter().find(|(c, _)| *c == name) {
-            s.push_str(&format!(
-                "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding type=\"application/x-ssp-parameter-set\" source=\"resources/{ssv}\"/>\n        </ssd:ParameterBindings>\n"
-            ));
+        d.close("ssd:Connectors");
+        if let Some((_, ssv)) = bindings.iter().find(|(c, _)| *c == component.name()) {
+            d.open("ssd:ParameterBindings", &[]);
+            let source = format!("resources/{ssv}");
+            d.empty("ssd:ParameterBinding", &[("type", "application/x-ssp-parameter-set"), ("source", &source)]);
+            d.close("ssd:ParameterBindings");
         }
-        s.push_str("      </ssd:Component>\n");
+        d.close("ssd:Component");
     }
-    s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
-    for (a, va, b, vb) in connections() {
-        s.push_str(&format!(
-            "      <ssd:Connection startElement=\"{a}\" startConnector=\"{va}\" endElement=\"{b}\" endConnector=\"{vb}\"/>\n"
-        ));
+    d.close("ssd:Elements");
+    d.open("ssd:Connections", &[]);
+    for c in &links {
+        d.empty(
+            "ssd:Connection",
+            &[
+                ("startElement", c.from.name()),
+                ("startConnector", c.output),
+                ("endElement", c.to.name()),
+                ("endConnector", c.input),
+            ],
+        );
     }
-    s.push_str("    </ssd:Connections>\n  </ssd:System>\n");
+    d.close("ssd:Connections");
+    d.close("ssd:System");
     // libcosim reads its fixed-step (Jacobi) master and base step from this annotation.
-    s.push_str(&format!(
-        "  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"{:?}\">\n    <ssd:Annotations>\n      <ssc:Annotation type=\"com.opensimulationplatform\">\n        <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize=\"{:?}\"/></osp:Algorithm>\n      </ssc:Annotation>\n    </ssd:Annotations>\n  </ssd:DefaultExperiment>\n",
-        scenario.duration, scenario.step
-    ));
-    s.push_str("</ssd:SystemStructureDescription>\n");
-    s
+    d.open("ssd:DefaultExperiment", &[("startTime", "0"), ("stopTime", &format!("{:?}", scenario.duration))]);
+    d.open("ssd:Annotations", &[]);
+    d.open("ssc:Annotation", &[("type", "com.opensimulationplatform")]);
+    let step = format!("{:?}", scenario.step);
+    d.wrapping("osp:Algorithm", &[], "osp:FixedStepAlgorithm", &[("baseStepSize", &step)]);
+    d.close("ssc:Annotation");
+    d.close("ssd:Annotations");
+    d.close("ssd:DefaultExperiment");
+    d.close("ssd:SystemStructureDescription");
+    d.finish()
 }
 
 /// Every file of the archive: (path in the archive, bytes), in a fixed order.
@@ -148,7 +157,7 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
         ("resources/CranePlant-mismatch.ssv".to_string(), ssv(&fmus.plant, "mismatch", &mismatch)?),
         ("resources/CraneController-nominal.ssv".to_string(), ssv(&fmus.controller, "nominal", &controller)?),
     ];
-    for (_, file) in COMPONENTS {
+    for file in Simulator::ALL.map(Simulator::source) {
         let path = dist.join(file);
         let bytes = std::fs::read(&path)
             .map_err(|e| format!("cannot read {}: {e} (build it with ./package.sh)", path.display()))?;
