@@ -31,6 +31,8 @@ impl std::fmt::Display for CareError {
     }
 }
 
+impl std::error::Error for CareError {}
+
 fn norm1(m: &Mat8) -> f64 {
     (0..8).map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max)
 }

@@ -86,6 +86,8 @@ impl std::fmt::Display for ScheduleError {
     }
 }
 
+impl std::error::Error for ScheduleError {}
+
 impl GainSchedule {
     pub fn design(
         p: &ModelParameters,

@@ -36,6 +36,8 @@ impl std::fmt::Display for StateError {
     }
 }
 
+impl std::error::Error for StateError {}
+
 /// Appends little-endian values.
 #[derive(Default)]
 pub struct StateWriter {

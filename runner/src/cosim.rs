@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::fmi2::Fmu;
 use crate::scenario::{Mismatch, Scenario, Value, Variant};
 use crate::sim::{import_fmu, Sim, VarType};
@@ -78,7 +79,7 @@ pub struct Fmus {
 }
 
 impl Fmus {
-    pub fn load(dist: &Path, scenario_dir: &Path) -> Result<Fmus, String> {
+    pub fn load(dist: &Path, scenario_dir: &Path) -> Result<Fmus> {
         Ok(Fmus {
             plant: import_fmu(&dist.join("CranePlant.fmu"))?,
             controller: import_fmu(&dist.join("CraneController.fmu"))?,
@@ -107,26 +108,31 @@ fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<
 }
 
 /// Sets scenario values on an instance, checking names and types.
-pub fn apply(sim: &mut Sim, which: &str, values: &BTreeMap<String, Value>, names: &[String]) -> Result<(), String> {
+pub fn apply(sim: &mut Sim, which: &str, values: &BTreeMap<String, Value>, names: &[String]) -> Result<()> {
     for (name, value) in values {
         let Some(kind) = sim.has(name) else {
             let hint = closest(name, names.iter().map(String::as_str))
                 .map(|c| format!(" (did you mean {c}?)"))
                 .unwrap_or_default();
-            return Err(format!("unknown {which} variable '{name}'{hint}"));
+            return Err(Error::scenario(format!("unknown {which} variable '{name}'{hint}")));
         };
         let result = match (kind, value) {
             (VarType::Real, Value::Real(x)) => sim.try_set(name, *x),
             (VarType::Real, Value::Int(i)) => sim.try_set(name, *i as f64),
             (VarType::Integer, Value::Int(i)) => {
-                let i = i32::try_from(*i)
-                    .map_err(|_| format!("{which} variable '{name}': {i} does not fit an FMI Integer"))?;
+                let i = i32::try_from(*i).map_err(|_| {
+                    Error::scenario(format!("{which} variable '{name}': {i} does not fit an FMI Integer"))
+                })?;
                 sim.set_integer(name, i)
             }
             (VarType::Boolean, Value::Bool(b)) => sim.set_bool(name, *b),
-            _ => return Err(format!("{which} variable '{name}' is a {kind:?}; the scenario gives {value:?}")),
+            _ => {
+                return Err(Error::scenario(format!(
+                    "{which} variable '{name}' is a {kind:?}; the scenario gives {value:?}"
+                )))
+            }
         };
-        result.map_err(|e| format!("the {which} refused {name} = {value:?}: {e}"))?;
+        result.map_err(|e| e.context(format!("the {which} refused {name} = {value:?}")))?;
     }
     Ok(())
 }
@@ -192,7 +198,7 @@ pub fn run(
     case: Option<&crate::scenario::Case>,
     variant: Variant,
     op: Option<OperatingPoint>,
-) -> Result<Trace, String> {
+) -> Result<Trace> {
     run_with(fmus, scenario, case, variant, op, Master::GaussSeidel)
 }
 
@@ -206,7 +212,7 @@ struct Reads {
 }
 
 impl Reads {
-    fn new(sim: &Sim, connected: &[&'static str], traced: impl Iterator<Item = &'static str>) -> Result<Reads, String> {
+    fn new(sim: &Sim, connected: &[&'static str], traced: impl Iterator<Item = &'static str>) -> Result<Reads> {
         let mut names = connected.to_vec();
         for name in traced {
             if !names.contains(&name) {
@@ -242,7 +248,7 @@ pub fn run_with(
     variant: Variant,
     op: Option<OperatingPoint>,
     master: Master,
-) -> Result<Trace, String> {
+) -> Result<Trace> {
     let empty = BTreeMap::new();
     let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
     let mut plant = Sim::new(&fmus.plant, "plant")?;
@@ -250,7 +256,7 @@ pub fn run_with(
     let plant_names = variable_names(&fmus.plant);
     let ctrl_names = variable_names(&fmus.controller);
     apply(&mut plant, "plant", &plant_values(fmus, scenario, case_plant, variant, op), &plant_names)?;
-    plant.start().map_err(|e| format!("plant: {e}"))?;
+    plant.start().map_err(|e| e.context("plant"))?;
     let mut controller_values = scenario.controller.clone();
     controller_values.extend(case_ctrl.clone());
     apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
@@ -260,7 +266,7 @@ pub fn run_with(
         let v = plant.try_get(c.output)?;
         ctrl.try_set(c.input, v)?;
     }
-    ctrl.start().map_err(|e| format!("controller: {e}"))?;
+    ctrl.start().map_err(|e| e.context("controller"))?;
 
     let h = scenario.step;
     let n = (scenario.duration / h).round() as usize;
@@ -294,31 +300,32 @@ pub fn run_with(
         Source::Controller(name) => Cell::Controller(c.index(name)),
         Source::Error(a, b) => Cell::Error(p.index(a), c.index(b)),
     });
-    ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| format!("controller fmi2GetReal: {e}"))?;
-    let fail = |who: &str, what: &str, t: f64, e: &dyn std::fmt::Display| format!("{who} {what} at t = {t}: {e}");
+    ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| e.context("controller fmi2GetReal"))?;
+    let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {
             if let Some(y) = targets[next].y_L {
-                ctrl.try_set("y_L_target", y).map_err(|e| format!("controller at t = {t}: {e}"))?;
+                ctrl.try_set("y_L_target", y).map_err(|e| e.context(format!("controller at t = {t}")))?;
             }
             if let Some(phi) = targets[next].phi_L_deg {
-                ctrl.try_set("phi_L_target", phi.to_radians()).map_err(|e| format!("controller at t = {t}: {e}"))?;
+                ctrl.try_set("phi_L_target", phi.to_radians())
+                    .map_err(|e| e.context(format!("controller at t = {t}")))?;
             }
             next += 1;
         }
-        plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
+        plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, e))?;
         let to_controller = &p.values[..ctrl_in.len()];
-        ctrl.instance.set_real(&ctrl_in, to_controller).map_err(|e| fail("controller", "fmi2SetReal", t, &e))?;
+        ctrl.instance.set_real(&ctrl_in, to_controller).map_err(|e| fail("controller", "fmi2SetReal", t, e))?;
         if master == Master::Jacobi {
             let to_plant = &c.values[..plant_in.len()];
-            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
+            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
-        ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, &e))?;
-        ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| fail("controller", "fmi2GetReal", t, &e))?;
+        ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, e))?;
+        ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| fail("controller", "fmi2GetReal", t, e))?;
         if master == Master::GaussSeidel {
             let to_plant = &c.values[..plant_in.len()];
-            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
+            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
         trace.rows.push(cells.map(|cell| match cell {
             Cell::Time => t,
@@ -326,7 +333,7 @@ pub fn run_with(
             Cell::Controller(j) => c.values[j],
             Cell::Error(i, j) => p.values[i] - c.values[j],
         }));
-        plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, &e))?;
+        plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, e))?;
     }
     Ok(trace)
 }

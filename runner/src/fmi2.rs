@@ -14,6 +14,8 @@ use std::sync::{Arc, Mutex};
 use fmu::types::*;
 use serde::Deserialize;
 
+use crate::error::{Error, Result};
+
 /// The kind of a variable as the model description declares it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VarType {
@@ -43,7 +45,7 @@ pub struct ModelDescription {
 }
 
 impl ModelDescription {
-    pub fn parse(xml: &str) -> Result<ModelDescription, String> {
+    pub fn parse(xml: &str) -> Result<ModelDescription> {
         #[derive(Deserialize)]
         struct Md {
             #[serde(rename = "@fmiVersion")]
@@ -87,22 +89,25 @@ impl ModelDescription {
             #[serde(rename = "@start")]
             start: Option<String>,
         }
-        let md: Md = quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))?;
+        let md: Md = quick_xml::de::from_str(xml).map_err(|e| Error::import_because("modelDescription.xml", e))?;
         if md.fmi_version != "2.0" {
-            return Err(format!(
+            return Err(Error::import(format!(
                 "modelDescription.xml declares fmiVersion {:?}; this importer reads FMI 2.0",
                 md.fmi_version
-            ));
+            )));
         }
-        let cs =
-            md.co_simulation.ok_or("modelDescription.xml has no <CoSimulation> element: not a Co-Simulation FMU")?;
+        let cs = md.co_simulation.ok_or_else(|| {
+            Error::import("modelDescription.xml has no <CoSimulation> element: not a Co-Simulation FMU")
+        })?;
         let mut variables = Vec::with_capacity(md.model_variables.list.len());
         for v in md.model_variables.list {
             let (kind, start) = match (&v.real, &v.integer, &v.boolean) {
                 (Some(r), _, _) => {
                     let start = match &r.start {
                         Some(s) => Some(
-                            s.trim().parse::<f64>().map_err(|e| format!("variable {}: start {s:?}: {e}", v.name))?,
+                            s.trim()
+                                .parse::<f64>()
+                                .map_err(|e| Error::import_because(format!("variable {}: start {s:?}", v.name), e))?,
                         ),
                         None => None,
                     };
@@ -202,11 +207,12 @@ pub struct Fmu {
     api: Arc<Api>,
 }
 
-fn unpack(path: &Path) -> Result<PathBuf, String> {
+fn unpack(path: &Path) -> Result<PathBuf> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static COUNT: AtomicUsize = AtomicUsize::new(0);
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
-    let mut archive = zip::ZipArchive::new(file).map_err(|e| format!("not a zip archive (an .fmu is one): {e}"))?;
+    let file = std::fs::File::open(path).map_err(Error::io(format!("cannot open {}", path.display())))?;
+    let mut archive =
+        zip::ZipArchive::new(file).map_err(|e| Error::import_because("not a zip archive (an .fmu is one)", e))?;
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fmu");
     let dir = std::env::temp_dir().join(format!(
         "cosim-{stem}-{}-{}",
@@ -214,26 +220,28 @@ fn unpack(path: &Path) -> Result<PathBuf, String> {
         COUNT.fetch_add(1, Ordering::Relaxed)
     ));
     let _ = std::fs::remove_dir_all(&dir);
-    archive.extract(&dir).map_err(|e| format!("cannot unpack {} into {}: {e}", path.display(), dir.display()))?;
-    let dir = std::fs::canonicalize(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    archive
+        .extract(&dir)
+        .map_err(|e| Error::import_because(format!("cannot unpack {} into {}", path.display(), dir.display()), e))?;
+    let dir = std::fs::canonicalize(&dir).map_err(Error::io(dir.display().to_string()))?;
     Ok(dir)
 }
 
 /// Resolves one function; a missing one is a clear error.
-unsafe fn symbol<T: Copy>(lib: &libloading::Library, so: &Path, name: &str) -> Result<T, String> {
+unsafe fn symbol<T: Copy>(lib: &libloading::Library, so: &Path, name: &str) -> Result<T> {
     // SAFETY (caller): T is the function pointer type the FMI 2.0 standard gives `name`.
     unsafe { lib.get::<T>(name.as_bytes()) }
         .map(|s| *s)
-        .map_err(|e| format!("{} does not export {name}: {e}", so.display()))
+        .map_err(|e| Error::import_because(format!("{} does not export {name}", so.display()), e))
 }
 
 impl Fmu {
     /// Unpacks and loads an FMU, with a message that says what to do when it is missing.
-    pub fn load(path: &Path) -> Result<Fmu, String> {
+    pub fn load(path: &Path) -> Result<Fmu> {
         if !path.exists() {
-            return Err(format!("{} not found: build it with ./package.sh", path.display()));
+            return Err(Error::import(format!("{} not found: build it with ./package.sh", path.display())));
         }
-        let invalid = |e: String| format!("{} is not a valid FMI 2.0 FMU: {e}", path.display());
+        let invalid = |e: Error| e.context(format!("{} is not a valid FMI 2.0 FMU", path.display()));
         let dir = unpack(path).map_err(invalid)?;
         let result = Self::load_unpacked(path, &dir).map_err(invalid);
         if result.is_err() {
@@ -242,18 +250,22 @@ impl Fmu {
         result
     }
 
-    fn load_unpacked(path: &Path, dir: &Path) -> Result<Fmu, String> {
+    fn load_unpacked(path: &Path, dir: &Path) -> Result<Fmu> {
         let md_path = dir.join("modelDescription.xml");
-        let xml = std::fs::read_to_string(&md_path).map_err(|e| format!("no readable modelDescription.xml: {e}"))?;
+        let xml = std::fs::read_to_string(&md_path).map_err(Error::io("no readable modelDescription.xml"))?;
         let description = ModelDescription::parse(&xml)?;
         let (platforms, suffix) = PLATFORMS;
         let file = format!("{}.{suffix}", description.model_identifier);
         let Some(so) = platforms.iter().map(|p| dir.join("binaries").join(p).join(&file)).find(|so| so.exists()) else {
-            return Err(format!("no binary for this platform (binaries/{}/{file})", platforms.join(" or ")));
+            return Err(Error::import(format!(
+                "no binary for this platform (binaries/{}/{file})",
+                platforms.join(" or ")
+            )));
         };
         // SAFETY: loading runs the library's initialisers; an FMU binary is trusted code
         // the user asked to simulate.
-        let lib = unsafe { libloading::Library::new(&so) }.map_err(|e| format!("cannot load {}: {e}", so.display()))?;
+        let lib = unsafe { libloading::Library::new(&so) }
+            .map_err(|e| Error::import_because(format!("cannot load {}", so.display()), e))?;
         // SAFETY: each type below is the signature of the named function in fmi2FunctionTypes.h.
         let api = unsafe {
             let types_platform: GetString = symbol(&lib, &so, "fmi2GetTypesPlatform")?;
@@ -261,10 +273,10 @@ impl Fmu {
             let tp = CStr::from_ptr(types_platform()).to_string_lossy().into_owned();
             let v = CStr::from_ptr(version()).to_string_lossy().into_owned();
             if tp != "default" || v != "2.0" {
-                return Err(format!(
+                return Err(Error::import(format!(
                     "{}: fmi2GetTypesPlatform {tp:?}, fmi2GetVersion {v:?}; expected \"default\" and \"2.0\"",
                     so.display()
-                ));
+                )));
             }
             Api {
                 instantiate: symbol(&lib, &so, "fmi2Instantiate")?,
@@ -299,7 +311,7 @@ impl Fmu {
     }
 
     /// A new Co-Simulation instance; `logging_on` is fmi2Instantiate's loggingOn.
-    pub fn instantiate(&self, instance_name: &str, logging_on: bool) -> Result<Instance, String> {
+    pub fn instantiate(&self, instance_name: &str, logging_on: bool) -> Result<Instance> {
         let env = Box::new(Environment { last: Mutex::new(None) });
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger: logger_callback(),
@@ -308,10 +320,11 @@ impl Fmu {
             stepFinished: None,
             componentEnvironment: &*env as *const Environment as *mut c_void,
         });
-        let name = CString::new(instance_name).map_err(|_| "instance name with a NUL byte".to_string())?;
-        let guid = CString::new(self.description.guid.as_str()).map_err(|_| "GUID with a NUL byte".to_string())?;
-        let resources =
-            CString::new(file_uri(&self.api.dir.join("resources"))).map_err(|_| "path with a NUL byte".to_string())?;
+        let name = CString::new(instance_name).map_err(|_| Error::Call("instance name with a NUL byte".into()))?;
+        let guid =
+            CString::new(self.description.guid.as_str()).map_err(|_| Error::Call("GUID with a NUL byte".into()))?;
+        let resources = CString::new(file_uri(&self.api.dir.join("resources")))
+            .map_err(|_| Error::Call("path with a NUL byte".into()))?;
         // SAFETY: every pointer is valid for the call; callbacks and env outlive the
         // instance (the Instance owns both boxes and frees the component first).
         let component = unsafe {
@@ -326,12 +339,12 @@ impl Fmu {
             )
         };
         if component.is_null() {
-            return Err(format!(
-                "fmi2Instantiate of {} ({}) returned NULL{}",
-                instance_name,
-                self.path.display(),
-                env.take_last()
-            ));
+            return Err(Error::Fmi {
+                function: "fmi2Instantiate",
+                instance: format!("{instance_name} ({})", self.path.display()),
+                status: "NULL".into(),
+                log: env.take_last(),
+            });
         }
         Ok(Instance { component, api: self.api.clone(), env, _callbacks: callbacks, name: instance_name.to_string() })
     }
@@ -362,11 +375,8 @@ struct Environment {
 }
 
 impl Environment {
-    fn take_last(&self) -> String {
-        match self.last.lock().ok().and_then(|mut l| l.take()) {
-            Some(m) => format!(": {m}"),
-            None => String::new(),
-        }
+    fn take_last(&self) -> Option<String> {
+        self.last.lock().ok().and_then(|mut l| l.take())
     }
 }
 
@@ -447,7 +457,7 @@ impl Instance {
     /// fmi2OK and fmi2Warning (already logged) pass; the error path stays out of line, so
     /// that a call in the loop costs the call through the pointer and one comparison.
     #[inline(always)]
-    fn check(&self, function: &'static str, status: fmi2Status) -> Result<(), String> {
+    fn check(&self, function: &'static str, status: fmi2Status) -> Result<()> {
         if status <= fmi2Warning {
             Ok(())
         } else {
@@ -457,18 +467,18 @@ impl Instance {
 
     #[cold]
     #[inline(never)]
-    fn failure(&self, function: &str, status: fmi2Status) -> String {
-        format!("{function} of {} returned {}{}", self.name, status_name(status), self.env.take_last())
+    fn failure(&self, function: &'static str, status: fmi2Status) -> Error {
+        Error::Fmi { function, instance: self.name.clone(), status: status_name(status), log: self.env.take_last() }
     }
 
     pub fn name(&self) -> &str {
         &self.name
     }
 
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<()> {
         let c: Vec<CString> = categories
             .iter()
-            .map(|s| CString::new(*s).map_err(|_| "category with NUL".to_string()))
+            .map(|s| CString::new(*s).map_err(|_| Error::Call("category with NUL".into())))
             .collect::<Result<_, _>>()?;
         let p: Vec<fmi2String> = c.iter().map(|s| s.as_ptr()).collect();
         // SAFETY: p holds c.len() valid C strings for the duration of the call.
@@ -476,7 +486,7 @@ impl Instance {
         self.check("fmi2SetDebugLogging", s)
     }
 
-    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), String> {
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe {
             (self.api.setup_experiment)(
@@ -491,32 +501,32 @@ impl Instance {
         self.check("fmi2SetupExperiment", s)
     }
 
-    pub fn enter_initialization_mode(&mut self) -> Result<(), String> {
+    pub fn enter_initialization_mode(&mut self) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.enter_initialization_mode)(self.component) };
         self.check("fmi2EnterInitializationMode", s)
     }
 
-    pub fn exit_initialization_mode(&mut self) -> Result<(), String> {
+    pub fn exit_initialization_mode(&mut self) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.exit_initialization_mode)(self.component) };
         self.check("fmi2ExitInitializationMode", s)
     }
 
-    pub fn terminate(&mut self) -> Result<(), String> {
+    pub fn terminate(&mut self) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.terminate)(self.component) };
         self.check("fmi2Terminate", s)
     }
 
-    pub fn reset(&mut self) -> Result<(), String> {
+    pub fn reset(&mut self) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.reset)(self.component) };
         self.check("fmi2Reset", s)
     }
 
     #[inline(always)]
-    fn lengths(function: &'static str, vrs: usize, values: usize) -> Result<(), String> {
+    fn lengths(function: &'static str, vrs: usize, values: usize) -> Result<()> {
         if vrs == values {
             Ok(())
         } else {
@@ -526,12 +536,12 @@ impl Instance {
 
     #[cold]
     #[inline(never)]
-    fn length_mismatch(function: &str, vrs: usize, values: usize) -> String {
-        format!("{function}: {vrs} value references but {values} values")
+    fn length_mismatch(function: &str, vrs: usize, values: usize) -> Error {
+        Error::Call(format!("{function}: {vrs} value references but {values} values"))
     }
 
     #[inline(always)]
-    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), String> {
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<()> {
         Self::lengths("fmi2GetReal", vrs.len(), values.len())?;
         // SAFETY: both slices have vrs.len() elements.
         let s = unsafe { (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
@@ -539,28 +549,28 @@ impl Instance {
     }
 
     #[inline(always)]
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), String> {
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()> {
         Self::lengths("fmi2SetReal", vrs.len(), values.len())?;
         // SAFETY: both slices have vrs.len() elements.
         let s = unsafe { (self.api.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetReal", s)
     }
 
-    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), String> {
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<()> {
         Self::lengths("fmi2GetInteger", vrs.len(), values.len())?;
         // SAFETY: both slices have vrs.len() elements.
         let s = unsafe { (self.api.get_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
         self.check("fmi2GetInteger", s)
     }
 
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), String> {
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()> {
         Self::lengths("fmi2SetInteger", vrs.len(), values.len())?;
         // SAFETY: both slices have vrs.len() elements.
         let s = unsafe { (self.api.set_integer)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check("fmi2SetInteger", s)
     }
 
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), String> {
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<()> {
         let mut raw = vec![0; values.len()];
         Self::lengths("fmi2GetBoolean", vrs.len(), values.len())?;
         // SAFETY: both slices have vrs.len() elements.
@@ -572,7 +582,7 @@ impl Instance {
         Ok(())
     }
 
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), String> {
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<()> {
         Self::lengths("fmi2SetBoolean", vrs.len(), values.len())?;
         let raw: Vec<fmi2Boolean> = values.iter().map(|&b| b as fmi2Boolean).collect();
         // SAFETY: both slices have vrs.len() elements.
@@ -581,7 +591,7 @@ impl Instance {
     }
 
     #[inline(always)]
-    pub fn do_step(&mut self, t: f64, h: f64, no_set_prior_state: bool) -> Result<(), String> {
+    pub fn do_step(&mut self, t: f64, h: f64, no_set_prior_state: bool) -> Result<()> {
         // SAFETY: a live component.
         let s = unsafe { (self.api.do_step)(self.component, t, h, no_set_prior_state as fmi2Boolean) };
         self.check("fmi2DoStep", s)

@@ -4,6 +4,7 @@
 #![allow(non_snake_case)]
 
 pub mod cosim;
+pub mod error;
 pub mod fmi2;
 pub mod metrics;
 pub mod scenario;
@@ -19,6 +20,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use cosim::{Fmus, OperatingPoint, Trace, COLUMNS};
+pub use error::{Error, Result};
 use metrics::Metrics;
 use scenario::{Kind, Scenario, Variant};
 
@@ -76,23 +78,30 @@ pub fn write_csv(path: &Path, trace: &Trace) -> std::io::Result<()> {
 }
 
 /// Reads a CSV written by [`write_csv`] (for figures that compare runs of two scenarios).
-pub fn read_csv(path: &Path) -> Result<Trace, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+pub fn read_csv(path: &Path) -> Result<Trace> {
+    let text = std::fs::read_to_string(path).map_err(Error::io(format!("reading {}", path.display())))?;
     let mut lines = text.lines();
     if lines.next() != Some(csv_header().as_str()) {
-        return Err(format!("{}: not a trace of this runner (header differs)", path.display()));
+        return Err(Error::Trace(format!("{}: not a trace of this runner (header differs)", path.display())));
     }
     let mut rows = Vec::new();
     for (i, line) in lines.enumerate() {
         let mut row = [0.0; COLUMNS.len()];
         let mut n = 0;
         for (k, field) in line.split(',').enumerate() {
-            let cell = row.get_mut(k).ok_or_else(|| format!("{} line {}: too many fields", path.display(), i + 2))?;
-            *cell = field.parse().map_err(|e| format!("{} line {}: {e}", path.display(), i + 2))?;
+            let cell = row
+                .get_mut(k)
+                .ok_or_else(|| Error::Trace(format!("{} line {}: too many fields", path.display(), i + 2)))?;
+            *cell = field.parse().map_err(|e| Error::Trace(format!("{} line {}: {e}", path.display(), i + 2)))?;
             n += 1;
         }
         if n != COLUMNS.len() {
-            return Err(format!("{} line {}: {n} fields, expected {}", path.display(), i + 2, COLUMNS.len()));
+            return Err(Error::Trace(format!(
+                "{} line {}: {n} fields, expected {}",
+                path.display(),
+                i + 2,
+                COLUMNS.len()
+            )));
         }
         rows.push(row);
     }
@@ -101,7 +110,7 @@ pub fn read_csv(path: &Path) -> Result<Trace, String> {
 
 /// The torque limits a run's controller saturates at (N.m): the scenario's values, else
 /// the FMU's defaults, read from an initialised instance.
-pub fn torque_limits(fmus: &Fmus, s: &Scenario, case: Option<&scenario::Case>) -> Result<[f64; 2], String> {
+pub fn torque_limits(fmus: &Fmus, s: &Scenario, case: Option<&scenario::Case>) -> Result<[f64; 2]> {
     let mut c = sim::Sim::new(&fmus.controller, "limits")?;
     let mut values = s.controller.clone();
     if let Some(case) = case {
@@ -271,7 +280,7 @@ pub fn run_trajectory(
     out: &Path,
     op: Option<OperatingPoint>,
     files: bool,
-) -> Result<Vec<RunSummary>, String> {
+) -> Result<Vec<RunSummary>> {
     run_trajectory_with(fmus, s, out, op, files, cosim::Master::GaussSeidel)
 }
 
@@ -282,7 +291,7 @@ pub fn run_trajectory_with(
     op: Option<OperatingPoint>,
     files: bool,
     master: cosim::Master,
-) -> Result<Vec<RunSummary>, String> {
+) -> Result<Vec<RunSummary>> {
     let default_case = [scenario::Case::default()];
     let cases: &[scenario::Case] = if s.cases.is_empty() { &default_case } else { &s.cases };
     let mut out_runs = Vec::new();
@@ -293,15 +302,15 @@ pub fn run_trajectory_with(
         let tau_max = if files { torque_limits(fmus, s, Some(case))? } else { [f64::NAN; 2] };
         case_limits.push(tau_max);
         for &v in &s.variants {
-            let trace =
-                cosim::run_with(fmus, s, Some(case), v, op, master).map_err(|e| format!("scenario {}: {e}", s.name))?;
+            let trace = cosim::run_with(fmus, s, Some(case), v, op, master)
+                .map_err(|e| e.context(format!("scenario {}", s.name)))?;
             let label = run_label(s, &case.name, v);
             let (csv, plot) = if files {
                 let csv = out.join(format!("{label}.csv"));
-                write_csv(&csv, &trace).map_err(|e| format!("writing {}: {e}", csv.display()))?;
+                write_csv(&csv, &trace).map_err(Error::io(format!("writing {}", csv.display())))?;
                 let plot = out.join(format!("{label}.svg"));
                 std::fs::write(&plot, plot_run(&format!("{label}: {}", s.description), &trace, tau_max))
-                    .map_err(|e| format!("writing {}: {e}", plot.display()))?;
+                    .map_err(Error::io(format!("writing {}", plot.display())))?;
                 (Some(csv), Some(plot))
             } else {
                 (None, None)
@@ -322,8 +331,9 @@ pub fn run_trajectory_with(
             }
         }
     }
-    let write =
-        |name: String, text: String| std::fs::write(out.join(&name), text).map_err(|e| format!("writing {name}: {e}"));
+    let write = |name: String, text: String| {
+        std::fs::write(out.join(&name), text).map_err(Error::io(format!("writing {name}")))
+    };
     // The cases of each variant in one figure (fig6: observer on and off, as the paper's Fig. 6).
     if cases.len() > 1 {
         for &v in &s.variants {
@@ -351,7 +361,7 @@ pub fn run_trajectory_with(
 
 /// Central (fig8) against decentralised (fig7) feedforward in one figure per variant,
 /// from the CSVs of both runs, when both scenarios ran into `out`.
-pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBuf>, String> {
+pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     for variant in ["nominal", "mismatch"] {
         let find = |name: &str| {
@@ -362,7 +372,7 @@ pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBu
         let title = format!("central (fig8) vs decentralised (fig7) feedforward, {variant} variant: 2 m move, phi_L,ref = 0 (seed Figs. 7 and 8)");
         let path = out.join(format!("feedforward-{variant}.svg"));
         let svg = plot_comparison(&title, &[("central", &a), ("decentralised", &b)], central.tau_max);
-        std::fs::write(&path, svg).map_err(|e| format!("writing {}: {e}", path.display()))?;
+        std::fs::write(&path, svg).map_err(Error::io(format!("writing {}", path.display())))?;
         written.push(path);
     }
     Ok(written)
@@ -370,9 +380,9 @@ pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBu
 
 /// The scheduled gains over the operating range (seed Fig. 3): k_b[1] and all gains over
 /// m_L at the scenario's rope length, and k_y over l_R0 at its mass.
-pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, String> {
+pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf> {
     let names: Vec<String> = (1..=4).map(|i| format!("k_y[{i}]")).chain((1..=4).map(|i| format!("k_b[{i}]"))).collect();
-    let gains_at = |m_l: f64, l_r0: f64| -> Result<Vec<f64>, String> {
+    let gains_at = |m_l: f64, l_r0: f64| -> Result<Vec<f64>> {
         let mut c = sim::Sim::new(&fmus.controller, "gains")?;
         cosim::apply(&mut c, "controller", &s.controller, &[])?;
         c.try_set("m_L", m_l)?;
@@ -417,7 +427,7 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, Strin
         ));
     }
     let csv_path = out.join(format!("{}.csv", s.name));
-    std::fs::write(&csv_path, csv).map_err(|e| e.to_string())?;
+    std::fs::write(&csv_path, csv).map_err(Error::io(format!("writing {}", csv_path.display())))?;
     use svg::{Panel, Series};
     let panel = |title: String, x_label, y_label, series| Panel { title, x_label, y_label, series, levels: Vec::new() };
     let plot = svg::render(
@@ -445,7 +455,7 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf, Strin
         ],
     );
     let plot_path = out.join(format!("{}.svg", s.name));
-    std::fs::write(&plot_path, plot).map_err(|e| e.to_string())?;
+    std::fs::write(&plot_path, plot).map_err(Error::io(format!("writing {}", plot_path.display())))?;
     Ok(plot_path)
 }
 
@@ -456,8 +466,8 @@ pub fn run_sweep(
     scenarios: &Path,
     s: &Scenario,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<RunSummary>, String> {
-    let base_name = s.base.as_deref().ok_or("a sweep needs a base scenario")?;
+) -> Result<Vec<RunSummary>> {
+    let base_name = s.base.as_deref().ok_or_else(|| Error::scenario("a sweep needs a base scenario"))?;
     let mut base = scenario::find(scenarios, base_name)?;
     base.variants = s.variants.clone();
     base.name = format!("{}:{}", s.name, base.name);
@@ -509,8 +519,8 @@ pub fn run_scenario(
     out: &Path,
     master: cosim::Master,
     progress: &(dyn Fn(usize, usize) + Sync),
-) -> Result<Vec<RunSummary>, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+) -> Result<Vec<RunSummary>> {
+    std::fs::create_dir_all(out).map_err(Error::io(format!("cannot create {}", out.display())))?;
     match s.kind {
         Kind::Trajectory => run_trajectory_with(&Fmus::load(dist, scenarios)?, s, out, None, true, master),
         Kind::Gains => {
@@ -539,6 +549,6 @@ mod tests {
         for (a, b) in rows.iter().flatten().zip(back.rows.iter().flatten()) {
             assert!((a - b).abs() <= 1e-9 * a.abs(), "{a} read back as {b}");
         }
-        assert!(foreign.unwrap_err().contains("header differs"));
+        assert!(foreign.unwrap_err().to_string().contains("header differs"));
     }
 }

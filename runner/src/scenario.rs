@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{Error, Result};
+
 /// A value for an FMU variable: Real, Integer or Boolean by its TOML type.
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(untagged)]
@@ -133,28 +135,28 @@ pub struct Mismatch {
     pub set: BTreeMap<String, f64>,
 }
 
-pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch, String> {
+pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch> {
     let path = scenario_dir.join("variants").join("mismatch.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    let text = std::fs::read_to_string(&path).map_err(Error::io(format!("cannot read {}", path.display())))?;
+    toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))
 }
 
-pub fn load(path: &Path) -> Result<Scenario, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn load(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path).map_err(Error::io(format!("cannot read {}", path.display())))?;
+    let s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
     if s.step <= 0.0 || s.duration <= 0.0 {
-        return Err(format!("{}: duration and step must be positive", path.display()));
+        return Err(Error::scenario(format!("{}: duration and step must be positive", path.display())));
     }
     if s.kind == Kind::Sweep && (s.base.is_none() || s.sweep_m_L.is_empty() || s.sweep_l_R0.is_empty()) {
-        return Err(format!("{}: a sweep needs base, sweep_m_L and sweep_l_R0", path.display()));
+        return Err(Error::scenario(format!("{}: a sweep needs base, sweep_m_L and sweep_l_R0", path.display())));
     }
     Ok(s)
 }
 
 /// Scenario files in a folder, by name.
-pub fn available(dir: &Path) -> Result<BTreeMap<String, PathBuf>, String> {
+pub fn available(dir: &Path) -> Result<BTreeMap<String, PathBuf>> {
     let entries =
-        std::fs::read_dir(dir).map_err(|e| format!("cannot read the scenario folder {}: {e}", dir.display()))?;
+        std::fs::read_dir(dir).map_err(Error::io(format!("cannot read the scenario folder {}", dir.display())))?;
     let mut out = BTreeMap::new();
     for e in entries.flatten() {
         let p = e.path();
@@ -167,12 +169,13 @@ pub fn available(dir: &Path) -> Result<BTreeMap<String, PathBuf>, String> {
     Ok(out)
 }
 
-pub fn find(dir: &Path, name: &str) -> Result<Scenario, String> {
+pub fn find(dir: &Path, name: &str) -> Result<Scenario> {
     let all = available(dir)?;
     match all.get(name) {
         Some(p) => load(p),
         None => {
-            Err(format!("unknown scenario '{name}'; available: {}", all.keys().cloned().collect::<Vec<_>>().join(", ")))
+            let names = all.keys().cloned().collect::<Vec<_>>().join(", ");
+            Err(Error::scenario(format!("unknown scenario '{name}'; available: {names}")))
         }
     }
 }

@@ -4,11 +4,12 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use crate::error::{Error, Result};
 pub use crate::fmi2::VarType;
 use crate::fmi2::{Fmu, Instance};
 
 /// Imports an FMU, with a message that says what to do when it is missing.
-pub fn import_fmu(path: &Path) -> Result<Fmu, String> {
+pub fn import_fmu(path: &Path) -> Result<Fmu> {
     Fmu::load(path)
 }
 
@@ -19,7 +20,7 @@ pub struct Sim {
 }
 
 impl Sim {
-    pub fn new(fmu: &Fmu, instance_name: &str) -> Result<Sim, String> {
+    pub fn new(fmu: &Fmu, instance_name: &str) -> Result<Sim> {
         let vrs = fmu.description.variables.iter().map(|v| (v.name.clone(), (v.value_reference, v.kind))).collect();
         // Warnings and errors reach the log; not the per-call trace (logCalls), which would
         // format a message on every call of the loop.
@@ -32,11 +33,11 @@ impl Sim {
         self.vrs.get(name).map(|v| v.1)
     }
 
-    fn lookup(&self, name: &str) -> Result<u32, String> {
+    fn lookup(&self, name: &str) -> Result<u32> {
         self.vrs
             .get(name)
             .map(|v| v.0)
-            .ok_or_else(|| format!("{}: no variable {name} in modelDescription.xml", self.instance.name()))
+            .ok_or_else(|| Error::Call(format!("{}: no variable {name} in modelDescription.xml", self.instance.name())))
     }
 
     pub fn vr(&self, name: &str) -> u32 {
@@ -45,7 +46,7 @@ impl Sim {
 
     /// Value references of several variables, for repeated batched Get/Set; an error names
     /// the first unknown one.
-    pub fn try_vrs(&self, names: &[&str]) -> Result<Vec<u32>, String> {
+    pub fn try_vrs(&self, names: &[&str]) -> Result<Vec<u32>> {
         names.iter().map(|n| self.lookup(n)).collect()
     }
 
@@ -54,29 +55,29 @@ impl Sim {
         names.iter().map(|n| self.vr(n)).collect()
     }
 
-    pub fn try_set(&mut self, name: &str, value: f64) -> Result<(), String> {
+    pub fn try_set(&mut self, name: &str, value: f64) -> Result<()> {
         let vr = self.lookup(name)?;
-        self.instance.set_real(&[vr], &[value]).map_err(|e| format!("set {name} = {value}: {e}"))
+        self.instance.set_real(&[vr], &[value]).map_err(|e| e.context(format!("set {name} = {value}")))
     }
 
     pub fn set(&mut self, name: &str, value: f64) {
         self.try_set(name, value).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    pub fn set_integer(&mut self, name: &str, value: i32) -> Result<(), String> {
+    pub fn set_integer(&mut self, name: &str, value: i32) -> Result<()> {
         let vr = self.lookup(name)?;
-        self.instance.set_integer(&[vr], &[value]).map_err(|e| format!("set {name} = {value}: {e}"))
+        self.instance.set_integer(&[vr], &[value]).map_err(|e| e.context(format!("set {name} = {value}")))
     }
 
-    pub fn set_bool(&mut self, name: &str, value: bool) -> Result<(), String> {
+    pub fn set_bool(&mut self, name: &str, value: bool) -> Result<()> {
         let vr = self.lookup(name)?;
-        self.instance.set_boolean(&[vr], &[value]).map_err(|e| format!("set {name} = {value}: {e}"))
+        self.instance.set_boolean(&[vr], &[value]).map_err(|e| e.context(format!("set {name} = {value}")))
     }
 
-    pub fn try_get(&mut self, name: &str) -> Result<f64, String> {
+    pub fn try_get(&mut self, name: &str) -> Result<f64> {
         let vr = self.lookup(name)?;
         let mut v = [f64::NAN];
-        self.instance.get_real(&[vr], &mut v).map_err(|e| format!("get {name}: {e}"))?;
+        self.instance.get_real(&[vr], &mut v).map_err(|e| e.context(format!("get {name}")))?;
         Ok(v[0])
     }
 
@@ -84,15 +85,15 @@ impl Sim {
         self.try_get(name).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    pub fn get_many(&mut self, names: &[&str]) -> Result<Vec<f64>, String> {
-        let vrs = names.iter().map(|n| self.lookup(n)).collect::<Result<Vec<u32>, String>>()?;
+    pub fn get_many(&mut self, names: &[&str]) -> Result<Vec<f64>> {
+        let vrs = names.iter().map(|n| self.lookup(n)).collect::<Result<Vec<u32>>>()?;
         let mut v = vec![f64::NAN; names.len()];
         self.instance.get_real(&vrs, &mut v)?;
         Ok(v)
     }
 
     /// fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode.
-    pub fn start(&mut self) -> Result<(), String> {
+    pub fn start(&mut self) -> Result<()> {
         self.instance.setup_experiment(None, 0.0, None)?;
         self.instance.enter_initialization_mode()?;
         self.instance.exit_initialization_mode()?;
@@ -100,8 +101,8 @@ impl Sim {
         Ok(())
     }
 
-    pub fn step(&mut self, h: f64) -> Result<(), String> {
-        self.instance.do_step(self.time, h, true).map_err(|e| format!("at t = {}: {e}", self.time))?;
+    pub fn step(&mut self, h: f64) -> Result<()> {
+        self.instance.do_step(self.time, h, true).map_err(|e| e.context(format!("at t = {}", self.time)))?;
         self.time += h;
         Ok(())
     }

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::cosim::{plant_values, Fmus};
+use crate::error::{Error, Result};
 use crate::fmi2::{Fmu, VarType};
 use crate::scenario::{Scenario, Value, Variant};
 use crate::system::{connections, Simulator};
@@ -36,7 +37,7 @@ fn type_element(kind: VarType) -> &'static str {
 }
 
 /// One parameter set (`.ssv`) for a component: names relative to the component.
-pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>) -> Result<String, String> {
+pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>) -> Result<String> {
     let mut d = Document::new_without_comment();
     d.open("ssv:ParameterSet", &[&SSV_NS[..], &[("version", "1.0"), ("name", set_name)]].concat());
     d.open("ssv:Parameters", &[]);
@@ -44,14 +45,14 @@ pub fn parameter_set(fmu: &Fmu, set_name: &str, values: &BTreeMap<String, Value>
         let var = fmu
             .description
             .variable(name)
-            .ok_or_else(|| format!("{}: no variable {name}", fmu.description.model_name))?;
+            .ok_or_else(|| Error::scenario(format!("{}: no variable {name}", fmu.description.model_name)))?;
         // Shortest round-trip decimal of the f64: the tool sets exactly the runner's value.
         let (ty, text) = match (var.kind, value) {
             (VarType::Real, Value::Real(x)) => ("ssv:Real", format!("{x:?}")),
             (VarType::Real, Value::Int(i)) => ("ssv:Real", format!("{:?}", *i as f64)),
             (VarType::Integer, Value::Int(i)) => ("ssv:Integer", i.to_string()),
             (VarType::Boolean, Value::Bool(b)) => ("ssv:Boolean", b.to_string()),
-            (kind, v) => return Err(format!("{name} is a {kind:?}; the scenario gives {v:?}")),
+            (kind, v) => return Err(Error::scenario(format!("{name} is a {kind:?}; the scenario gives {v:?}"))),
         };
         d.wrapping("ssv:Parameter", &[("name", name)], ty, &[("value", &text)]);
     }
@@ -132,7 +133,7 @@ pub fn system_structure(fmus: &Fmus, scenario: &Scenario, title: &str, bindings:
 }
 
 /// Every file of the archive: (path in the archive, bytes), in a fixed order.
-pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<Vec<(String, Vec<u8>)>, String> {
+pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<Vec<(String, Vec<u8>)>> {
     let empty = BTreeMap::new();
     let nominal = plant_values(fmus, scenario, &empty, Variant::Nominal, None);
     let mismatch = plant_values(fmus, scenario, &empty, Variant::Mismatch, None);
@@ -160,14 +161,14 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
     for file in Simulator::ALL.map(Simulator::source) {
         let path = dist.join(file);
         let bytes = std::fs::read(&path)
-            .map_err(|e| format!("cannot read {}: {e} (build it with ./package.sh)", path.display()))?;
+            .map_err(Error::io(format!("cannot read {} (build it with ./package.sh)", path.display())))?;
         entries.push((format!("resources/{file}"), bytes));
     }
     Ok(entries)
 }
 
 /// Writes the SSP archive (deterministic: fixed order and timestamps).
-pub fn write_ssp(fmus: &Fmus, scenario: &Scenario, dist: &Path, out: &Path) -> Result<(), String> {
+pub fn write_ssp(fmus: &Fmus, scenario: &Scenario, dist: &Path, out: &Path) -> Result<()> {
     let entries = archive_entries(fmus, scenario, dist)?;
-    fmu::packaging::write_archive(out, &entries).map_err(|e| format!("writing {}: {e}", out.display()))
+    fmu::packaging::write_archive(out, &entries).map_err(Error::io(format!("writing {}", out.display())))
 }

@@ -13,7 +13,7 @@ const FRICTIONLESS: [(&str, bool); 1] = [("friction_enabled", false)];
 const INITIAL: [&str; 8] = ["y_T_0", "phi_R_0", "b_C_0", "phi_L_0", "v_T_0", "omega_R_0", "v_C_0", "omega_L_0"];
 
 fn state(sim: &mut Sim) -> Vec8 {
-    Vec8::from_column_slice(&sim.get_many(&PLANT_STATE))
+    Vec8::from_column_slice(&sim.get_many(PLANT_STATE))
 }
 
 /// The map of one communication step h around rest, measured column by column through
@@ -197,7 +197,7 @@ fn run_with_step(fmu: &fmi::fmi2::import::Fmi2Import, h: f64, every: f64, t_end:
     let mut out = Vec::new();
     for _ in 0..samples {
         sim.run(h, per_sample);
-        out.push(sim.get_many(&PLANT_STATE));
+        out.push(sim.get_many(PLANT_STATE));
     }
     out
 }
@@ -227,7 +227,7 @@ fn two_instances_are_independent() {
         s.initialise(&[("m_L", m_l), ("phi_R_0", 0.05)], &[]);
         s.set("tau_MT", 3.0);
         s.run(1e-3, 500);
-        s.get_many(&PLANT_STATE)
+        s.get_many(PLANT_STATE)
     };
     let a_alone = alone(930.0, "a-alone");
     let b_alone = alone(2000.0, "b-alone");
@@ -241,7 +241,7 @@ fn two_instances_are_independent() {
         a.step(1e-3);
         b.step(1e-3);
     }
-    let (a_x, b_x) = (a.get_many(&PLANT_STATE), b.get_many(&PLANT_STATE));
+    let (a_x, b_x) = (a.get_many(PLANT_STATE), b.get_many(PLANT_STATE));
     assert_eq!(
         a_x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
         a_alone.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
@@ -268,13 +268,13 @@ fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
     let bytes = sim.instance.serialize_fmu_state(&saved).expect("fmi2SerializeFMUstate");
     let t_saved = sim.time;
     sim.run(1e-3, 700);
-    let reference = sim.get_many(&PLANT_STATE);
+    let reference = sim.get_many(PLANT_STATE);
 
     // Roll back in the same instance.
     assert!(!sim.instance.set_fmu_state(&saved).is_error());
     sim.time = t_saved;
     sim.run(1e-3, 700);
-    assert_eq!(bits(&sim.get_many(&PLANT_STATE)), bits(&reference));
+    assert_eq!(bits(&sim.get_many(PLANT_STATE)), bits(&reference));
 
     // Continue in a fresh instance from the serialized bytes (nominal parameters there:
     // the state carries m_L = 1200 kg and the input).
@@ -285,7 +285,7 @@ fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
     fresh.time = t_saved;
     assert_eq!(fresh.get("m_L_meas"), 1200.0);
     fresh.run(1e-3, 700);
-    assert_eq!(bits(&fresh.get_many(&PLANT_STATE)), bits(&reference));
+    assert_eq!(bits(&fresh.get_many(PLANT_STATE)), bits(&reference));
 }
 
 #[test]

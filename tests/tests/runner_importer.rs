@@ -43,10 +43,12 @@ fn a_refused_value_is_an_error_with_the_fmus_message() {
     i.set_debug_logging(true, &["logStatusError"]).unwrap();
     let vr = fmu.description.variable("m_L").unwrap().value_reference;
     let e = i.set_real(&[vr], &[0.0]).unwrap_err();
+    assert!(matches!(e, runner::Error::Fmi { function: "fmi2SetReal", .. }), "{e:?}");
+    let e = e.to_string();
     assert!(e.contains("fmi2SetReal") && e.contains("fmi2Error") && e.contains("m_L = 0 refused"), "{e}");
     // fmi2Error puts the instance in the error state: further calls say so, fmi2Reset
     // brings it back.
-    let e = i.set_real(&[vr], &[930.0]).unwrap_err();
+    let e = i.set_real(&[vr], &[930.0]).unwrap_err().to_string();
     assert!(e.contains("not allowed in state error"), "{e}");
     i.reset().unwrap();
     i.set_real(&[vr], &[930.0]).unwrap();
@@ -56,9 +58,9 @@ fn a_refused_value_is_an_error_with_the_fmus_message() {
     i.get_real(&[vr], &mut v).unwrap();
     assert_eq!(v[0], 930.0);
     // A length mismatch never reaches the FMU.
-    assert!(i.get_real(&[vr, vr], &mut v).unwrap_err().contains("2 value references but 1 values"));
+    assert!(i.get_real(&[vr, vr], &mut v).unwrap_err().to_string().contains("2 value references but 1 values"));
     // A call in the wrong state (initialisation mode).
-    let e = i.do_step(0.0, 1e-3, true).unwrap_err();
+    let e = i.do_step(0.0, 1e-3, true).unwrap_err().to_string();
     assert!(e.contains("fmi2DoStep") && e.contains("fmi2Error"), "{e}");
 }
 
@@ -66,11 +68,11 @@ fn a_refused_value_is_an_error_with_the_fmus_message() {
 fn broken_archives_are_clear_errors() {
     let dir = std::env::temp_dir().join(format!("runner-importer-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let missing = Fmu::load(&dir.join("none.fmu")).err().unwrap();
+    let missing = Fmu::load(&dir.join("none.fmu")).err().unwrap().to_string();
     assert!(missing.contains("not found") && missing.contains("./package.sh"), "{missing}");
     let not_zip = dir.join("text.fmu");
     std::fs::write(&not_zip, "not an archive").unwrap();
-    assert!(Fmu::load(&not_zip).err().unwrap().contains("not a zip archive"));
+    assert!(Fmu::load(&not_zip).err().unwrap().to_string().contains("not a zip archive"));
     // A valid archive without a binary for this platform.
     let no_binary = dir.join("nobinary.fmu");
     {
@@ -82,7 +84,7 @@ fn broken_archives_are_clear_errors() {
         out.write_all(xml.as_bytes()).unwrap();
         out.finish().unwrap();
     }
-    let e = Fmu::load(&no_binary).err().unwrap();
+    let e = Fmu::load(&no_binary).err().unwrap().to_string();
     assert!(e.contains("no binary for this platform") && e.contains("binaries/linux64/CranePlant.so"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -90,12 +92,12 @@ fn broken_archives_are_clear_errors() {
 #[test]
 fn model_descriptions_it_cannot_run_are_refused() {
     let v3 = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" guid="g"><CoSimulation modelIdentifier="m"/></fmiModelDescription>"#;
-    assert!(ModelDescription::parse(v3).unwrap_err().contains("fmiVersion \"3.0\""));
+    assert!(ModelDescription::parse(v3).unwrap_err().to_string().contains("fmiVersion \"3.0\""));
     let me = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><ModelExchange modelIdentifier="m"/></fmiModelDescription>"#;
-    assert!(ModelDescription::parse(me).unwrap_err().contains("not a Co-Simulation FMU"));
+    assert!(ModelDescription::parse(me).unwrap_err().to_string().contains("not a Co-Simulation FMU"));
     let bad_start = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g"><CoSimulation modelIdentifier="m"/>
         <ModelVariables><ScalarVariable name="x" valueReference="1"><Real start="one"/></ScalarVariable></ModelVariables></fmiModelDescription>"#;
-    assert!(ModelDescription::parse(bad_start).unwrap_err().contains("variable x"));
+    assert!(ModelDescription::parse(bad_start).unwrap_err().to_string().contains("variable x"));
 }
 
 #[test]
