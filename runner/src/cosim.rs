@@ -22,7 +22,20 @@ enum Source {
     /// A controller output, by name.
     Controller(&'static str),
     /// A plant output minus a controller output (a tracking error).
-    Error(&'static str, &'static str),
+    Difference(&'static str, &'static str),
+}
+
+impl Source {
+    /// The variable this column reads from `simulator`, if any.
+    fn read_from(self, simulator: Simulator) -> Option<&'static str> {
+        match (self, simulator) {
+            (Source::Plant(name), Simulator::Plant) | (Source::Controller(name), Simulator::Controller) => Some(name),
+            (Source::Difference(name, _), Simulator::Plant) | (Source::Difference(_, name), Simulator::Controller) => {
+                Some(name)
+            }
+            _ => None,
+        }
+    }
 }
 
 /// The columns recorded at every communication point (before the step), with their
@@ -34,10 +47,10 @@ const TRACE: [(&str, Source); 14] = {
         ("t", Time),
         ("y_L", Plant("y_L")),
         ("y_L_ref", Controller("y_L_ref")),
-        ("e_y", Error("y_L", "y_L_ref")),
+        ("e_y", Difference("y_L", "y_L_ref")),
         ("phi_L", Plant("phi_L_exact")),
         ("phi_L_ref", Controller("phi_L_ref")),
-        ("e_phi", Error("phi_L_exact", "phi_L_ref")),
+        ("e_phi", Difference("phi_L_exact", "phi_L_ref")),
         ("y_T", Plant("y_T")),
         ("phi_R", Plant("phi_R")),
         ("b_C", Plant("b_C")),
@@ -234,7 +247,7 @@ enum Cell {
     Time,
     Plant(usize),
     Controller(usize),
-    Error(usize, usize),
+    Difference(usize, usize),
 }
 
 /// Runs one closed loop with the given master algorithm. The couplings are the system's
@@ -282,23 +295,16 @@ pub fn run_with(
     let (measured, driven) = (every_step(Simulator::Plant), every_step(Simulator::Controller));
     let outputs = |c: &[&Connection]| c.iter().map(|c| c.output).collect::<Vec<_>>();
     let inputs = |c: &[&Connection]| c.iter().map(|c| c.input).collect::<Vec<_>>();
-    let traced = |plant_side: bool| {
-        TRACE.iter().flat_map(move |(_, source)| match *source {
-            Source::Time => None,
-            Source::Plant(name) => plant_side.then_some(name),
-            Source::Controller(name) => (!plant_side).then_some(name),
-            Source::Error(p, c) => Some(if plant_side { p } else { c }),
-        })
-    };
-    let mut p = Reads::new(&plant, &outputs(&measured), traced(true))?;
-    let mut c = Reads::new(&ctrl, &outputs(&driven), traced(false))?;
+    let traced = |s: Simulator| TRACE.iter().filter_map(move |(_, source)| source.read_from(s));
+    let mut p = Reads::new(&plant, &outputs(&measured), traced(Simulator::Plant))?;
+    let mut c = Reads::new(&ctrl, &outputs(&driven), traced(Simulator::Controller))?;
     let ctrl_in = ctrl.try_vrs(&inputs(&measured))?;
     let plant_in = plant.try_vrs(&inputs(&driven))?;
     let cells = TRACE.map(|(_, source)| match source {
         Source::Time => Cell::Time,
         Source::Plant(name) => Cell::Plant(p.index(name)),
         Source::Controller(name) => Cell::Controller(c.index(name)),
-        Source::Error(a, b) => Cell::Error(p.index(a), c.index(b)),
+        Source::Difference(a, b) => Cell::Difference(p.index(a), c.index(b)),
     });
     ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| e.context("controller fmi2GetReal"))?;
     let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
@@ -331,7 +337,7 @@ pub fn run_with(
             Cell::Time => t,
             Cell::Plant(i) => p.values[i],
             Cell::Controller(j) => c.values[j],
-            Cell::Error(i, j) => p.values[i] - c.values[j],
+            Cell::Difference(i, j) => p.values[i] - c.values[j],
         }));
         plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, e))?;
     }
