@@ -6,6 +6,11 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
 scripts/setup.sh
+# The tree stays formatted (rustfmt.toml) and lint-free, here and in bundle/ (its own workspace).
+cargo fmt --all --check
+(cd bundle && cargo fmt --all --check)
+cargo clippy --workspace --all-targets --locked -- -D warnings
+(cd bundle && cargo clippy --all-targets --locked -- -D warnings)
 # The main job needs the Rust toolchain alone: nothing that runs bindgen (libclang) or
 # compiles C in the tree of what run.sh builds. The same check finds bindgen in the tests'
 # tree (the fmi crate), so it can fail.

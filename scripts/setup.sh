@@ -25,6 +25,14 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   apt-get install -y -qq "${need_apt[@]}" >/dev/null
 fi
 
+# rustfmt and clippy: test.sh checks the format and the lints first.
+for component in rustfmt clippy; do
+  if ! cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1; then
+    echo "setup: adding the Rust component $component" >&2
+    rustup component add "$component"
+  fi
+done
+
 # cbindgen writes the C header of the controller's native API (package.sh).
 cargo_tool cbindgen cbindgen "$CBINDGEN_VERSION"
 
