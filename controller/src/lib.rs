@@ -210,8 +210,6 @@ pub struct TickOutput {
 pub struct CraneController {
     config: Option<Arc<Config>>,
     schedule: Option<Arc<GainSchedule>>,
-    /// The coupled gains (design = coupled).
-    coupled: Option<Arc<coupled::CoupledSchedule>>,
     /// ∫(y_L − y_L,ref) dt and ∫(φ_L − φ_L,ref) dt (integral action).
     integral: [f64; 2],
     /// The last design computed (or reused) by this controller, keyed by the parameters it
@@ -242,7 +240,6 @@ fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] 
 struct Design {
     key: DesignKey,
     schedule: Arc<GainSchedule>,
-    coupled: Option<Arc<coupled::CoupledSchedule>>,
 }
 
 /// Every parameter the gain design and its certificate depend on, as bits: equal keys give
@@ -341,26 +338,21 @@ struct AtOperatingPoint {
 }
 
 /// The paper's gains as reported: zero when the coupled design runs.
-fn reported_gains(schedule: &GainSchedule, coupled: Option<&coupled::CoupledSchedule>, op: &OperatingPoint) -> Gains {
+fn reported_gains(schedule: &GainSchedule, op: &OperatingPoint) -> Gains {
     let g = schedule.gains(op);
-    match coupled {
+    match schedule.coupled {
         Some(_) => Gains { k_y: Vector4::zeros(), k_b: Vector4::zeros(), clamped: g.clamped },
         None => g,
     }
 }
 
 impl AtOperatingPoint {
-    fn new(
-        cfg: &Config,
-        schedule: &GainSchedule,
-        coupled: Option<&coupled::CoupledSchedule>,
-        op: OperatingPoint,
-    ) -> Self {
+    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
         let models = design_models(&cfg.model, &op);
         AtOperatingPoint {
             op,
-            gains: reported_gains(schedule, coupled, &op),
-            coupled: coupled.map(|c| c.gains(&op)),
+            gains: reported_gains(schedule, &op),
+            coupled: schedule.coupled.as_ref().map(|c| c.gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
         }
@@ -432,24 +424,17 @@ impl CraneController {
         let key = design_key(&config);
         let design = match previous {
             Some(d) if d.key == key => d.clone(),
-            _ => {
-                let (schedule, coupled) = Self::design(&config, ctx)?;
-                Arc::new(Design { key, schedule: Arc::new(schedule), coupled: coupled.map(Arc::new) })
-            }
+            _ => Arc::new(Design { key, schedule: Arc::new(Self::design(&config, ctx)?) }),
         };
         let mut c = CraneController::new(v);
         c.decay = (-config.alpha_0 * config.period).exp();
         c.config = Some(Arc::new(config));
         c.schedule = Some(design.schedule.clone());
-        c.coupled = design.coupled.clone();
         c.design = Some(design);
         Ok(c)
     }
 
-    fn design(
-        config: &Config,
-        ctx: Option<&Context>,
-    ) -> Result<(GainSchedule, Option<coupled::CoupledSchedule>), ModelError> {
+    fn design(config: &Config, ctx: Option<&Context>) -> Result<GainSchedule, ModelError> {
         #[cfg(test)]
         DESIGNS.with(|n| n.set(n.get() + 1));
         let log = |m: &str| {
@@ -462,10 +447,11 @@ impl CraneController {
             coupled::Scheme::Coupled => Some(certificate::design_coupled(config, Some(&log)).map_err(ModelError::new)?),
             coupled::Scheme::Paper => None,
         };
-        let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
+        let mut schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)
             .map_err(|e| ModelError::new(e.to_string()))?;
         if coupled.is_some() {
-            return Ok((schedule, coupled));
+            schedule.coupled = coupled;
+            return Ok(schedule);
         }
         let worst =
             schedule.certify(&config.model, config.certificate_margin).map_err(|e| ModelError::new(e.to_string()))?;
@@ -479,7 +465,7 @@ impl CraneController {
                 ),
             );
         }
-        Ok((schedule, None))
+        Ok(schedule)
     }
 
     pub fn config(&self) -> Option<&Config> {
@@ -511,7 +497,7 @@ impl CraneController {
                 reference: r,
                 y_l_ref: m.targets[0],
                 phi_l_ref: m.targets[1],
-                gains: self.schedule.as_ref().map(|s| reported_gains(s, self.coupled.as_deref(), &m.op)),
+                gains: self.schedule.as_ref().map(|s| reported_gains(s, &m.op)),
                 ..TickOutput::default()
             };
         }
@@ -528,7 +514,6 @@ impl CraneController {
         let CraneController {
             config,
             schedule,
-            coupled,
             integral,
             references,
             observers,
@@ -552,7 +537,7 @@ impl CraneController {
         let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
-            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, coupled.as_deref(), m.op)),
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
         };
         let gains = at.gains;
         if gains.clamped && !*warned_clamp {
@@ -649,7 +634,6 @@ impl CoSimModel for CraneController {
         CraneController {
             config: None,
             schedule: None,
-            coupled: None,
             integral: [0.0; 2],
             design: None,
             references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],

@@ -4,6 +4,7 @@
 
 use nalgebra::Vector4;
 
+use crate::coupled::CoupledSchedule;
 use crate::design::{lqr, rightmost_pole, AxisTuning, ModelParameters, OperatingPoint};
 
 /// Equidistant grid points min, …, max.
@@ -47,6 +48,9 @@ pub struct GainSchedule {
     k_b: Vec<Vector4<f64>>,
     /// k_y per (rope, mass) point, rope-major.
     k_y: Vec<Vector4<f64>>,
+    /// The coupled design's gains when `design = coupled` ([`crate::coupled`]); the
+    /// per-axis tables above then only report the clamping.
+    pub coupled: Option<CoupledSchedule>,
 }
 
 /// Scheduled gains at one operating point.
@@ -60,9 +64,22 @@ pub struct Gains {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ScheduleError {
-    Design { axis: &'static str, op: OperatingPoint, why: String },
-    Unstable { op: OperatingPoint, pole: nalgebra::Complex<f64>, interpolated: bool },
-    Grid { what: &'static str, points: usize },
+    Design {
+        axis: &'static str,
+        op: OperatingPoint,
+        why: String,
+    },
+    Unstable {
+        op: OperatingPoint,
+        pole: nalgebra::Complex<f64>,
+        interpolated: bool,
+    },
+    Grid {
+        what: &'static str,
+        points: usize,
+    },
+    /// The coupled design or the whole-loop certificate refused (the message says why).
+    Refused(String),
 }
 
 impl std::fmt::Display for ScheduleError {
@@ -71,6 +88,7 @@ impl std::fmt::Display for ScheduleError {
             Self::Design { axis, op, why } => {
                 write!(f, "LQR design of the {axis} failed at m_L = {} kg, l_R0 = {} m: {why}", op.m_L, op.l_R0)
             }
+            Self::Refused(why) => f.write_str(why),
             Self::Grid { what, points } => write!(f, "the {what} grid has {points} points; 2 to {MAX_GRID_POINTS} are possible"),
             Self::Unstable { op, pole, interpolated } => write!(
                 f,
@@ -116,7 +134,7 @@ impl GainSchedule {
                 k_y.push(lqr(&model, y).map_err(|e| design_err("y-axis", op, e.to_string()))?);
             }
         }
-        Ok(GainSchedule { rope, mass, k_b, k_y })
+        Ok(GainSchedule { rope, mass, k_b, k_y, coupled: None })
     }
 
     /// Bilinear in (l_R0, m_L) for k_y, linear in m_L for k_b; no allocation.
