@@ -10,7 +10,7 @@
 use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use fmu::Values;
+use fmu::{BooleanRef, EnumerationRef, IntegerRef, RealRef, Values};
 
 use crate::variables::{self as vars, VARIABLES};
 use crate::{CraneController, Measurement};
@@ -87,20 +87,47 @@ pub struct CraneControllerConfig {
     pub phi_L_target: f64,
 }
 
-/// The measured state and the scheduling inputs of one period.
+/// The measured state and the scheduling inputs of one period: the measurements in the
+/// order of `crane_interface::MEASUREMENTS`, then the load mass and the rope length. C sees
+/// the measurements as named fields of the same layout: the header declares the struct from
+/// its `CRANE_MEASUREMENTS` list ([`c_measurements`], in controller/cbindgen.toml).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CraneControllerMeasurements {
-    pub y_T: f64,
-    pub phi_R: f64,
-    pub b_C: f64,
-    pub phi_L: f64,
-    pub v_T: f64,
-    pub omega_R: f64,
-    pub v_C: f64,
-    pub omega_L: f64,
+    pub measured: [f64; 8],
     pub m_L: f64,
     pub l_R0: f64,
+}
+
+/// The C declarations of the measurements that controller/cbindgen.toml puts into the
+/// header (a test checks that it holds exactly this text): the X-macro
+/// `CRANE_MEASUREMENTS(X)`, calling `X(name, unit, description, min, max)` per
+/// measurement, and `CraneControllerMeasurements` declared from it.
+pub fn c_measurements() -> String {
+    use std::fmt::Write;
+    let mut h = String::from(
+        "// The measurements, in the order of the plant's outputs and the controller's inputs\n\
+         // (crane_interface::MEASUREMENTS): X(name, unit, description, min, max) each.\n\
+         #define CRANE_MEASUREMENTS(X)",
+    );
+    for s in &crane_interface::MEASUREMENTS {
+        let _ = write!(h, " \\\n  X({}, \"{}\", \"{}\", {:e}, {:e})", s.name, s.unit, s.description, s.min, s.max);
+    }
+    let _ = write!(
+        h,
+        "\n\n// The measured state and the scheduling inputs of one period: the CRANE_MEASUREMENTS, then\n\
+         // the measured load mass and rope length.\n\
+         typedef struct CraneControllerMeasurements {{\n\
+         #define CRANE_MEASUREMENT_FIELD(name, unit, description, min, max) double name;\n  \
+         CRANE_MEASUREMENTS(CRANE_MEASUREMENT_FIELD)\n\
+         #undef CRANE_MEASUREMENT_FIELD\n  \
+         double {};\n  \
+         double {};\n\
+         }} CraneControllerMeasurements;\n",
+        crane_interface::LOAD_MASS.name,
+        crane_interface::ROPE_LENGTH.name
+    );
+    h
 }
 
 /// What one period decided.
@@ -120,24 +147,28 @@ pub struct CraneControllerOutputs {
 
 /// Maps the configuration's fields to the variables of the same names, both ways.
 macro_rules! fields {
-    ($(real $r:ident),* ; $(integer $i:ident),* ; $(boolean $b:ident),*) => {
+    ($(real $r:ident),* ; $(integer $i:ident),* ; $(enumeration $e:ident),* ; $(boolean $b:ident),*) => {
         impl CraneControllerConfig {
             #[cfg(test)]
-            const NAMES: &'static [&'static str] = &[$(stringify!($r)),*, $(stringify!($i)),*, $(stringify!($b)),*];
+            const NAMES: &'static [&'static str] =
+                &[$(stringify!($r)),*, $(stringify!($i)),*, $(stringify!($e)),*, $(stringify!($b)),*];
 
             fn from_values(v: &Values) -> Self {
                 CraneControllerConfig {
-                    $($r: v.real(vr(stringify!($r))),)*
-                    $($i: v.integer(vr(stringify!($i))),)*
-                    $($b: v.boolean(vr(stringify!($b))),)*
+                    $($r: v.real(named(RealRef::named, stringify!($r))),)*
+                    $($i: v.integer(named(IntegerRef::named, stringify!($i))),)*
+                    $($e: v.enumeration(named(EnumerationRef::named, stringify!($e))),)*
+                    $($b: v.boolean(named(BooleanRef::named, stringify!($b))),)*
                 }
             }
 
             /// Writes the fields into `v`, checking each against its declared range.
             fn write_values(&self, v: &mut Values) -> Result<(), String> {
-                $(check(stringify!($r), self.$r)?; v.set_real(vr(stringify!($r)), self.$r);)*
-                $(check(stringify!($i), self.$i as f64)?; v.set_integer(vr(stringify!($i)), self.$i);)*
-                $(v.set_boolean(vr(stringify!($b)), self.$b);)*
+                $(check(stringify!($r), self.$r)?; v.set_real(named(RealRef::named, stringify!($r)), self.$r);)*
+                $(check(stringify!($i), self.$i as f64)?; v.set_integer(named(IntegerRef::named, stringify!($i)), self.$i);)*
+                $(check(stringify!($e), self.$e as f64)?;
+                  v.set_enumeration(named(EnumerationRef::named, stringify!($e)), self.$e);)*
+                $(v.set_boolean(named(BooleanRef::named, stringify!($b)), self.$b);)*
                 Ok(())
             }
         }
@@ -152,16 +183,22 @@ fields!(
     real bryson_F_MC, real m_L_min, real m_L_max, real l_R0_min, real l_R0_max, real certificate_margin,
     real tau_MT_max, real tau_MC_max, real T_s, real transition_time_y, real transition_time_phi, real v_max_y,
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target;
-    integer feedforward, integer m_L_points, integer l_R0_points;
+    integer m_L_points, integer l_R0_points;
+    enumeration feedforward;
     boolean friction_feedforward, boolean observer
 );
 
-fn vr(name: &str) -> u32 {
-    VARIABLES.iter().position(|v| v.name == name).expect("configuration fields are variables") as u32
+/// The typed reference of a configuration field's variable.
+fn named<R>(lookup: fn(&[fmu::Variable], &str) -> Option<R>, name: &str) -> R {
+    lookup(VARIABLES, name).expect("configuration fields are variables of their type")
+}
+
+fn variable(name: &str) -> &'static fmu::Variable {
+    VARIABLES.iter().find(|v| v.name == name).expect("configuration fields are variables")
 }
 
 fn check(name: &str, x: f64) -> Result<(), String> {
-    let var = &VARIABLES[vr(name) as usize];
+    let var = variable(name);
     if !x.is_finite() {
         return Err(format!("{name} = {x} is not finite"));
     }
@@ -280,8 +317,8 @@ pub unsafe extern "C" fn crane_controller_set_targets(handle: *mut CraneControll
     guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
         // SAFETY: per the contract.
         let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
-        for (value, vr) in [(y_L, vars::Y_L_TARGET), (phi_L, vars::PHI_L_TARGET)] {
-            let var = &VARIABLES[vr as usize];
+        for (value, r) in [(y_L, vars::Y_L_TARGET), (phi_L, vars::PHI_L_TARGET)] {
+            let var = &VARIABLES[r.vr() as usize];
             if !value.is_finite() || !var.admits(value) {
                 h.error.set("target is not finite or outside its range");
                 return CRANE_CONTROLLER_BAD_INPUT;
@@ -312,31 +349,16 @@ pub unsafe extern "C" fn crane_controller_step(
             h.error.set("input or output is NULL");
             return CRANE_CONTROLLER_NULL_ARGUMENT;
         };
-        let fields = [i.y_T, i.phi_R, i.b_C, i.phi_L, i.v_T, i.omega_R, i.v_C, i.omega_L, i.m_L, i.l_R0];
-        let refs = [
-            vars::Y_T,
-            vars::PHI_R,
-            vars::B_C,
-            vars::PHI_L,
-            vars::V_T,
-            vars::OMEGA_R,
-            vars::V_C,
-            vars::OMEGA_L,
-            vars::M_L,
-            vars::L_R0,
-        ];
-        for (x, vr) in fields.iter().zip(refs) {
-            if !x.is_finite() || !VARIABLES[vr as usize].admits(*x) {
+        let inputs = i.measured.iter().zip(vars::MEASUREMENTS).chain([(&i.m_L, vars::M_L), (&i.l_R0, vars::L_R0)]);
+        for (x, r) in inputs {
+            if !x.is_finite() || !VARIABLES[r.vr() as usize].admits(*x) {
                 h.error.set("a measurement is NaN, infinite or outside its range; nothing was computed");
                 return CRANE_CONTROLLER_BAD_INPUT;
             }
         }
-        let m = Measurement {
-            q: [i.y_T, i.phi_R, i.b_C, i.phi_L],
-            qd: [i.v_T, i.omega_R, i.v_C, i.omega_L],
-            op: crate::design::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L },
-            targets: h.targets,
-        };
+        let (q, qd) = crane_interface::split(i.measured);
+        let m =
+            Measurement { q, qd, op: crate::design::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L }, targets: h.targets };
         if !h.started {
             h.controller.start(&m, 0.0);
             h.started = true;
@@ -426,8 +448,33 @@ mod tests {
         names.sort_unstable();
         assert_eq!(names, expected);
         for n in CraneControllerConfig::NAMES {
-            let kind = VARIABLES[vr(n) as usize].kind;
+            let kind = variable(n).kind;
             assert!(matches!(kind, Kind::Real | Kind::Integer | Kind::Boolean));
         }
+    }
+
+    #[test]
+    fn the_measurement_struct_has_the_layout_of_the_headers_declaration() {
+        use std::mem::{offset_of, size_of};
+        let n = crane_interface::MEASUREMENTS.len();
+        assert_eq!(size_of::<CraneControllerMeasurements>(), (n + 2) * size_of::<f64>());
+        assert_eq!(offset_of!(CraneControllerMeasurements, m_L), n * size_of::<f64>());
+        assert_eq!(offset_of!(CraneControllerMeasurements, l_R0), (n + 1) * size_of::<f64>());
+        // The names the header gives the fields after the measurements.
+        assert_eq!(
+            [crane_interface::LOAD_MASS.name, crane_interface::ROPE_LENGTH.name],
+            [VARIABLES[vars::M_L.vr() as usize].name, VARIABLES[vars::L_R0.vr() as usize].name]
+        );
+    }
+
+    #[test]
+    fn the_header_declares_the_measurements_from_the_interface() {
+        let config = include_str!("../cbindgen.toml");
+        let text = c_measurements();
+        assert!(
+            config.contains(&format!("after_includes = \'\'\'\n{text}\'\'\'")),
+            "controller/cbindgen.toml's after_includes must be exactly:\n{text}"
+        );
+        assert!(config.contains("\"CraneControllerMeasurements\""), "cbindgen leaves the struct to after_includes");
     }
 }

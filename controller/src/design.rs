@@ -8,20 +8,17 @@ use crate::care::{self, CareError, Mat4};
 
 pub type Mat8 = SMatrix<f64, 8, 8>;
 
-/// The controller's model parameters (its own, which may differ from the plant's).
+/// The controller's model parameters: the crane's mechanics of `crane_interface` (its own
+/// values, which may differ from the plant's), by their symbols through `Deref`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[allow(non_snake_case)]
-pub struct ModelParameters {
-    pub m_T: f64,
-    pub J_MT: f64,
-    pub k_GT: f64,
-    pub J_MC: f64,
-    pub k_GC: f64,
-    pub J_Lx: f64,
-    pub s_L: f64,
-    pub d_T: f64,
-    pub d_C: f64,
-    pub g: f64,
+pub struct ModelParameters(pub crane_interface::Mechanics);
+
+impl std::ops::Deref for ModelParameters {
+    type Target = crane_interface::Mechanics;
+
+    fn deref(&self) -> &crane_interface::Mechanics {
+        &self.0
+    }
 }
 
 /// The operating point p = [l_R0, m_L] (seed §2).
@@ -213,18 +210,7 @@ pub fn rightmost_pole4(a: &Mat4) -> Complex<f64> {
 mod tests {
     use super::*;
 
-    const NOMINAL: ModelParameters = ModelParameters {
-        m_T: 1500.0,
-        J_MT: 0.02,
-        k_GT: 150.0,
-        J_MC: 0.002,
-        k_GC: 628.0,
-        J_Lx: 250.0,
-        s_L: 0.6,
-        d_T: 500.0,
-        d_C: 1000.0,
-        g: 9.81,
-    };
+    const NOMINAL: ModelParameters = ModelParameters(crane_interface::Mechanics::NOMINAL);
 
     fn tuning(state: [f64; 4], force: f64, alpha: f64) -> AxisTuning {
         AxisTuning { bryson: Bryson { state, force }, alpha }

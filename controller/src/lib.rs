@@ -21,11 +21,12 @@ use std::sync::Arc;
 
 use nalgebra::{Vector2, Vector4};
 
+use crane_interface::{DriveFriction, Mechanics};
 use design::{AxisTuning, Bryson, ModelParameters, OperatingPoint, ReducedModel};
 use feedforward::Mode;
 use fmu::{
-    CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter,
-    Values, Variable,
+    CoSimModel, Context, DefaultExperiment, FromValues, IntegerRef, LogCategory, ModelError, ModelInfo, StateError,
+    StateReader, StateWriter, Values, Variable,
 };
 use observer::{AxisMeasurement, Observer};
 use schedule::{GainSchedule, Gains, Grid};
@@ -64,58 +65,39 @@ impl Config {
             if v.real(lo) >= v.real(hi) {
                 return Err(ModelError::new(format!(
                     "{} = {} must be below {} = {}",
-                    name(lo),
+                    name(lo.vr()),
                     v.real(lo),
-                    name(hi),
+                    name(hi.vr()),
                     v.real(hi)
                 )));
             }
         }
-        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+        for (c, s) in DriveFriction::COULOMB_STATIC.map(|(c, s)| (FRICTION[c], FRICTION[s])) {
             if v.real(s) < v.real(c) {
-                return Err(ModelError::new(format!("{} must be at least {}", name(s), name(c))));
+                return Err(ModelError::new(format!("{} must be at least {}", name(s.vr()), name(c.vr()))));
             }
         }
         // Checked before any table is allocated, whoever built the values.
-        let grid_points = |vr: u32| {
+        let grid_points = |vr: IntegerRef| {
             usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
                 || {
                     ModelError::new(format!(
                         "{} = {} is outside [2, {}]",
-                        name(vr),
+                        name(vr.vr()),
                         v.integer(vr),
                         schedule::MAX_GRID_POINTS
                     ))
                 },
             )
         };
-        let mode = Mode::from_integer(v.integer(FEEDFORWARD))
-            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
+        let mode = Mode::from_integer(v.enumeration(FEEDFORWARD))
+            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.enumeration(FEEDFORWARD))))?;
+        let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
+        let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
         Ok(Config {
-            model: ModelParameters {
-                m_T: v.real(M_T),
-                J_MT: v.real(J_MT),
-                k_GT: v.real(K_GT),
-                J_MC: v.real(J_MC),
-                k_GC: v.real(K_GC),
-                J_Lx: v.real(J_LX),
-                s_L: v.real(S_L),
-                d_T: v.real(D_T),
-                d_C: v.real(D_C),
-                g: v.real(G),
-            },
-            trolley_friction: Friction {
-                coulomb: v.real(F_COULOMB_T),
-                static_: v.real(F_STATIC_T),
-                stribeck_velocity: v.real(V_STRIBECK_T),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
-            carriage_friction: Friction {
-                coulomb: v.real(F_COULOMB_C),
-                static_: v.real(F_STATIC_C),
-                stribeck_velocity: v.real(V_STRIBECK_C),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
+            model,
+            trolley_friction,
+            carriage_friction,
             mode,
             friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
             observer: v.boolean(OBSERVER),
@@ -137,7 +119,7 @@ impl Config {
             rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
             mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
             certificate_margin: v.real(CERTIFICATE_MARGIN),
-            force_limit: [v.real(TAU_MT_MAX) * v.real(K_GT), v.real(TAU_MC_MAX) * v.real(K_GC)],
+            force_limit: [v.real(TAU_MT_MAX) * model.k_GT, v.real(TAU_MC_MAX) * model.k_GC],
             period: v.real(T_S),
             transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
             speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
@@ -259,7 +241,8 @@ thread_local! {
 }
 
 /// The scheduled-gain outputs, which need the gain design.
-const GAIN_OUTPUTS: [u32; 9] = [K_Y1, K_Y2, K_Y3, K_Y4, K_B1, K_B2, K_B3, K_B4, SCHEDULE_CLAMPED];
+const GAIN_OUTPUTS: [u32; 9] =
+    [K_Y1.vr(), K_Y2.vr(), K_Y3.vr(), K_Y4.vr(), K_B1.vr(), K_B2.vr(), K_B3.vr(), K_B4.vr(), SCHEDULE_CLAMPED.vr()];
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
 /// observer gains.
@@ -294,9 +277,10 @@ pub struct Measurement {
 
 impl Measurement {
     pub fn from_values(v: &Values) -> Self {
+        let (q, qd) = crane_interface::split(MEASUREMENTS.map(|r| v.real(r)));
         Measurement {
-            q: [v.real(Y_T), v.real(PHI_R), v.real(B_C), v.real(PHI_L)],
-            qd: [v.real(V_T), v.real(OMEGA_R), v.real(V_C), v.real(OMEGA_L)],
+            q,
+            qd,
             op: OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) },
             targets: [v.real(Y_L_TARGET), v.real(PHI_L_TARGET)],
         }
@@ -705,7 +689,7 @@ impl CoSimModel for CraneController {
             }
         }
         for (axis, (reference, vr)) in references.iter().zip([Y_L_TARGET, PHI_L_TARGET]).enumerate() {
-            let var = &VARIABLES[vr as usize];
+            let var = &VARIABLES[vr.vr() as usize];
             if !var.admits(reference.target()) {
                 return Err(invalid(format!(
                     "reference target {} is outside the range of {}",

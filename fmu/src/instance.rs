@@ -108,8 +108,8 @@ impl<M: CoSimModel> Core<M> {
         values.read(&mut r)?;
         for (vr, var) in M::VARIABLES.iter().enumerate() {
             let v = match var.kind {
-                Kind::Real => values.real(vr as u32),
-                Kind::Integer => values.integer(vr as u32) as f64,
+                Kind::Real => values.real_at(vr as u32),
+                Kind::Integer => values.integer_at(vr as u32) as f64,
                 Kind::Boolean => continue,
             };
             if !v.is_finite() {
@@ -179,9 +179,9 @@ fn first_difference(variables: &'static [Variable], a: &Values, b: &Values) -> O
     variables.iter().enumerate().find_map(|(vr, var)| {
         let vr = vr as u32;
         let same = match var.kind {
-            Kind::Real => a.real(vr).to_bits() == b.real(vr).to_bits(),
-            Kind::Integer => a.integer(vr) == b.integer(vr),
-            Kind::Boolean => a.boolean(vr) == b.boolean(vr),
+            Kind::Real => a.real_at(vr).to_bits() == b.real_at(vr).to_bits(),
+            Kind::Integer => a.integer_at(vr) == b.integer_at(vr),
+            Kind::Boolean => a.boolean_at(vr) == b.boolean_at(vr),
         };
         (!same).then_some(var)
     })
@@ -290,10 +290,10 @@ impl SetValue for f64 {
         self
     }
     fn store(self, values: &mut Values, vr: u32) {
-        values.set_real(vr, self)
+        values.set_real_at(vr, self)
     }
     fn load(values: &Values, vr: u32) -> Self {
-        values.real(vr)
+        values.real_at(vr)
     }
 }
 
@@ -303,10 +303,10 @@ impl SetValue for i32 {
         self as f64
     }
     fn store(self, values: &mut Values, vr: u32) {
-        values.set_integer(vr, self)
+        values.set_integer_at(vr, self)
     }
     fn load(values: &Values, vr: u32) -> Self {
-        values.integer(vr)
+        values.integer_at(vr)
     }
 }
 
@@ -321,10 +321,10 @@ impl SetValue for Fmi2Bool {
         (self.0 != 0) as u8 as f64
     }
     fn store(self, values: &mut Values, vr: u32) {
-        values.set_boolean(vr, self.0 != 0)
+        values.set_boolean_at(vr, self.0 != 0)
     }
     fn load(values: &Values, vr: u32) -> Self {
-        Fmi2Bool(values.boolean(vr) as crate::types::fmi2Boolean)
+        Fmi2Bool(values.boolean_at(vr) as crate::types::fmi2Boolean)
     }
 }
 

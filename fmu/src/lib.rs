@@ -19,7 +19,7 @@ pub mod snapshot;
 mod tag;
 pub mod types;
 mod values;
-mod variables;
+pub mod variables;
 
 pub use machine::{Function, MachineState};
 pub use model::{CoSimModel, Context, ModelError};
@@ -28,7 +28,8 @@ pub use model_description::{
     Variable,
 };
 pub use snapshot::{StateError, StateReader, StateWriter};
-pub use values::Values;
+pub use values::{RawValue, Values};
+pub use variables::{decl, BooleanRef, EnumerationRef, FromValues, IntegerRef, RealRef};
 
 /// The most internal steps (see [`CoSimModel::step_work`]) one `fmi2DoStep` may take: about
 /// one to five seconds of computing for these models. A longer step is refused, so that no

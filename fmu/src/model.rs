@@ -60,7 +60,8 @@ impl Context<'_> {
 /// - `do_step` allocates nothing.
 pub trait CoSimModel: Clone + Send + 'static {
     const INFO: ModelInfo;
-    /// The variable table; a variable's value reference is its position.
+    /// The variable table, ordered by value reference: a variable's value reference is its
+    /// position (`variables!` builds it so).
     const VARIABLES: &'static [Variable];
 
     /// The model for these values: the start values at instantiation and `fmi2Reset`, the

@@ -6,6 +6,7 @@ use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
+use fmu::decl::*;
 use fmu::types::*;
 use fmu::{
     CoSimModel, Context, DefaultExperiment, ModelError, ModelInfo, StateError, StateReader, StateWriter, Values,
@@ -14,12 +15,12 @@ use fmu::{
 
 fmu::variables! {
     VARIABLES;
-    U = Variable::real("u", "m/s", "Rate").input(0.0).range(-10.0, 10.0);
-    X = Variable::real("x", "m", "Integral of k*gain*u").output();
-    STEPS = Variable::integer("steps", "Steps taken").output();
-    K = Variable::real("k", "1", "Fixed gain").parameter(1.0).range(0.0, 5.0);
-    GAIN = Variable::real("gain", "1", "Tunable gain").parameter(1.0).tunable();
-    PANIC = Variable::boolean("panic_in_step", "Test trigger: panic inside fmi2DoStep").parameter(0.0);
+    U: Real = real("u", "m/s", "Rate").input(0.0).range(-10.0, 10.0);
+    X: Real = real("x", "m", "Integral of k*gain*u").output();
+    STEPS: Integer = integer("steps", "Steps taken").output();
+    K: Real = real("k", "1", "Fixed gain").parameter(1.0).range(0.0, 5.0);
+    GAIN: Real = real("gain", "1", "Tunable gain").parameter(1.0).tunable();
+    PANIC: Boolean = boolean("panic_in_step", "Test trigger: panic inside fmi2DoStep").parameter(false);
 }
 
 #[derive(Clone)]
@@ -250,13 +251,15 @@ fn start(c: fmi2Component) {
     }
 }
 
-fn get(c: fmi2Component, vr: u32) -> (fmi2Status, f64) {
+fn get(c: fmi2Component, vr: impl Into<u32>) -> (fmi2Status, f64) {
+    let vr = vr.into();
     let mut x = f64::NAN;
     let s = unsafe { fmi2GetReal(c, &vr, 1, &mut x) };
     (s, x)
 }
 
-fn set(c: fmi2Component, vr: u32, x: f64) -> fmi2Status {
+fn set(c: fmi2Component, vr: impl Into<u32>, x: f64) -> fmi2Status {
+    let vr = vr.into();
     unsafe { fmi2SetReal(c, &vr, 1, &x) }
 }
 
@@ -272,7 +275,7 @@ fn a_normal_run_integrates() {
         assert_eq!(s, fmi2OK);
         assert!((x - 2.0).abs() < 1e-12, "x = {x}");
         let mut steps = 0;
-        assert_eq!(fmi2GetInteger(c, &STEPS, 1, &mut steps), fmi2OK);
+        assert_eq!(fmi2GetInteger(c, &STEPS.vr(), 1, &mut steps), fmi2OK);
         assert_eq!(steps, 10);
         let mut t = 0.0;
         assert_eq!(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &mut t), fmi2OK);
@@ -327,7 +330,7 @@ fn bad_values_are_refused_and_change_nothing() {
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(get(c, U), (fmi2OK, 0.0), "reset restored the start value");
         // Atomic: a batch with one bad value stores none.
-        let vrs = [U, K];
+        let vrs = [U.vr(), K.vr()];
         assert_eq!(fmi2SetReal(c, vrs.as_ptr(), 2, [3.0, 9.0].as_ptr()), fmi2Error);
         assert_eq!(get(c, U), (fmi2OK, 0.0));
         fmi2FreeInstance(c);
@@ -338,13 +341,13 @@ fn bad_values_are_refused_and_change_nothing() {
 fn unknown_references_wrong_types_and_null_pointers_are_errors() {
     unsafe {
         let c = initialised("refs");
-        assert_eq!(get(c, 99).0, fmi2Error);
+        assert_eq!(get(c, 99u32).0, fmi2Error);
         assert!(messages_of("refs").iter().any(|m| m.contains("unknown value reference 99")));
         fmi2FreeInstance(c);
 
         let c = initialised("refs2");
         let mut i = 0;
-        assert_eq!(fmi2GetInteger(c, &X, 1, &mut i), fmi2Error);
+        assert_eq!(fmi2GetInteger(c, &X.vr(), 1, &mut i), fmi2Error);
         assert!(messages_of("refs2").iter().any(|m| m.contains("is a Real, not a Integer")));
         fmi2FreeInstance(c);
 
@@ -353,7 +356,7 @@ fn unknown_references_wrong_types_and_null_pointers_are_errors() {
         assert_eq!(fmi2GetReal(c, null(), 1, null_mut()), fmi2Error);
         fmi2FreeInstance(c);
         assert_eq!(fmi2DoStep(null_mut(), 0.0, 0.1, 1), fmi2Error);
-        assert_eq!(fmi2GetReal(null_mut(), &X, 1, &mut 0.0), fmi2Error);
+        assert_eq!(fmi2GetReal(null_mut(), &X.vr(), 1, &mut 0.0), fmi2Error);
     }
 }
 
@@ -406,7 +409,7 @@ fn a_panic_becomes_fatal_and_the_host_survives() {
     let c = instantiate("panics");
     unsafe {
         let t = fmi2True;
-        assert_eq!(fmi2SetBoolean(c, &PANIC, 1, &t), fmi2OK);
+        assert_eq!(fmi2SetBoolean(c, &PANIC.vr(), 1, &t), fmi2OK);
         fmi2EnterInitializationMode(c);
         fmi2ExitInitializationMode(c);
         assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), fmi2Fatal);
@@ -510,7 +513,7 @@ fn resealed_forgeries_are_refused_with_a_message() {
         let bytes: Vec<u8> = bytes.into_iter().map(|b| b as u8).collect();
         let payload = fmu::snapshot::unseal(&guid, &bytes).unwrap().to_vec();
         // state u32, time f64, stop flag u8, stop f64, pending u8, n u64, then the reals.
-        let real_at = |vr: u32| 30 + 8 * vr as usize;
+        let real_at = |r: fmu::RealRef| 30 + 8 * r.vr() as usize;
         let n = VARIABLES.len();
         let model_at = 30 + 17 * n + 8;
         let forge = |edit: &dyn Fn(&mut Vec<u8>)| {

@@ -140,40 +140,22 @@ impl Ldl4 {
     }
 }
 
-/// Physical parameters in the paper's symbols (SI units).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[allow(non_snake_case)]
-pub struct CraneParameters {
-    pub m_T: f64,
-    pub J_MT: f64,
-    pub k_GT: f64,
-    pub J_MC: f64,
-    pub k_GC: f64,
-    pub m_L: f64,
-    pub J_Lx: f64,
-    pub s_L: f64,
-    pub l_R0: f64,
-    pub d_T: f64,
-    pub d_C: f64,
-    pub g: f64,
+pub use crate::variables::CraneParameters;
+
+/// The mechanical parameters by their symbols: `p.m_T` for `p.mechanics.m_T`.
+impl std::ops::Deref for CraneParameters {
+    type Target = crane_interface::Mechanics;
+
+    fn deref(&self) -> &crane_interface::Mechanics {
+        &self.mechanics
+    }
 }
 
 impl CraneParameters {
-    /// The nominal values of the design note §5.
-    pub const NOMINAL: CraneParameters = CraneParameters {
-        m_T: 1500.0,
-        J_MT: 0.02,
-        k_GT: 150.0,
-        J_MC: 0.002,
-        k_GC: 628.0,
-        m_L: 930.0,
-        J_Lx: 250.0,
-        s_L: 0.6,
-        l_R0: 4.85,
-        d_T: 500.0,
-        d_C: 1000.0,
-        g: 9.81,
-    };
+    /// The nominal values (design note §5): the declaration's start values.
+    pub fn nominal() -> CraneParameters {
+        CraneParameters::from_values(&fmu::Values::from_start(crate::variables::VARIABLES))
+    }
 
     /// Trolley mass with the reflected motor inertia, m_T + J_MT k_GT².
     pub fn trolley_mass(&self) -> f64 {
@@ -585,29 +567,12 @@ mod tests {
     use super::*;
 
     fn crane() -> Crane {
-        Crane {
-            p: CraneParameters::NOMINAL,
-            trolley_friction: Friction {
-                coulomb: 250.0,
-                static_: 350.0,
-                stribeck_velocity: 0.02,
-                regularisation_velocity: 1e-3,
-            },
-            carriage_friction: Friction {
-                coulomb: 150.0,
-                static_: 250.0,
-                stribeck_velocity: 0.005,
-                regularisation_velocity: 1e-3,
-            },
-            friction_enabled: true,
-            trolley_travel: Travel { min: -10.0, max: 10.0 },
-            carriage_travel: Travel { min: -0.3, max: 0.3 },
-        }
+        crate::CranePlant::crane_from(&fmu::Values::from_start(crate::variables::VARIABLES))
     }
 
     #[test]
     fn mass_matrix_is_symmetric_positive_definite_away_from_rest() {
-        let p = CraneParameters::NOMINAL;
+        let p = CraneParameters::nominal();
         for q in [Vec4::zeros(), Vec4::new(1.0, 0.4, -0.25, -0.3), Vec4::new(-3.0, -0.8, 0.3, 0.9)] {
             let m = p.mass_matrix(&q);
             assert!((m - m.transpose()).amax() == 0.0);
@@ -617,7 +582,7 @@ mod tests {
 
     #[test]
     fn the_unrolled_solver_agrees_with_nalgebra() {
-        let p = CraneParameters::NOMINAL;
+        let p = CraneParameters::nominal();
         let m = p.mass_matrix(&Vec4::new(0.5, 0.3, -0.2, 0.4));
         let b = Vec4::new(1.0, -2.0, 3.0, 0.5);
         let x = Ldl4::of(&m).unwrap().solve(&b);
@@ -634,7 +599,7 @@ mod tests {
     #[test]
     fn the_bias_is_the_gravity_gradient_at_rest() {
         // At q̇ = 0, h = ∂V/∂q; compare with a central difference of the potential.
-        let p = CraneParameters::NOMINAL;
+        let p = CraneParameters::nominal();
         let q = Vec4::new(0.3, 0.2, 0.1, -0.15);
         let h = p.bias(&q, &Vec4::zeros());
         for i in 0..4 {

@@ -6,10 +6,11 @@ pub mod variables;
 
 use std::sync::Arc;
 
-use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, EvaluatedState, Friction, Travel, Vec4};
+use crane_interface::DriveFriction;
+use dynamics::{Contacts, Crane, CraneParameters, CraneState, DriveForces, EvaluatedState, Travel, Vec4};
 use fmu::{
-    CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter,
-    Values, Variable,
+    CoSimModel, Context, DefaultExperiment, FromValues, LogCategory, ModelError, ModelInfo, RealRef, StateError,
+    StateReader, StateWriter, Values, Variable,
 };
 use variables::*;
 
@@ -34,11 +35,7 @@ fn parameter_key(v: &Values) -> Vec<u64> {
         .iter()
         .enumerate()
         .filter(|(_, var)| var.causality == fmu::Causality::Parameter)
-        .map(|(vr, var)| match var.kind {
-            fmu::Kind::Real => v.real(vr as u32).to_bits(),
-            fmu::Kind::Integer => v.integer(vr as u32) as u64,
-            fmu::Kind::Boolean => v.boolean(vr as u32) as u64,
-        })
+        .map(|(vr, var)| v.raw(vr as u32, var.kind).bits())
         .collect()
 }
 
@@ -68,33 +65,11 @@ fn quantise(x: f64, resolution: f64) -> f64 {
 impl CranePlant {
     /// The physical plant described by these values (not yet validated).
     pub fn crane_from(v: &Values) -> Crane {
+        let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
         Crane {
-            p: CraneParameters {
-                m_T: v.real(M_T),
-                J_MT: v.real(J_MT),
-                k_GT: v.real(K_GT),
-                J_MC: v.real(J_MC),
-                k_GC: v.real(K_GC),
-                m_L: v.real(M_L),
-                J_Lx: v.real(J_LX),
-                s_L: v.real(S_L),
-                l_R0: v.real(L_R0),
-                d_T: v.real(D_T),
-                d_C: v.real(D_C),
-                g: v.real(G),
-            },
-            trolley_friction: Friction {
-                coulomb: v.real(F_COULOMB_T),
-                static_: v.real(F_STATIC_T),
-                stribeck_velocity: v.real(V_STRIBECK_T),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
-            carriage_friction: Friction {
-                coulomb: v.real(F_COULOMB_C),
-                static_: v.real(F_STATIC_C),
-                stribeck_velocity: v.real(V_STRIBECK_C),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
+            p: CraneParameters::from_values(v),
+            trolley_friction,
+            carriage_friction,
             friction_enabled: v.boolean(FRICTION_ENABLED),
             trolley_travel: Travel { min: v.real(Y_T_MIN), max: v.real(Y_T_MAX) },
             carriage_travel: Travel { min: v.real(B_C_MIN), max: v.real(B_C_MAX) },
@@ -110,7 +85,7 @@ impl CranePlant {
 
     /// Checks what single-variable ranges cannot: relations between parameters.
     fn validate(v: &Values) -> Result<(), ModelError> {
-        let name = |vr: u32| VARIABLES[vr as usize].name;
+        let name = |r: RealRef| VARIABLES[r.vr() as usize].name;
         for (lo, hi) in [(Y_T_MIN, Y_T_MAX), (B_C_MIN, B_C_MAX)] {
             if v.real(lo) >= v.real(hi) {
                 return Err(ModelError::new(format!(
@@ -133,7 +108,7 @@ impl CranePlant {
                 )));
             }
         }
-        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+        for (c, s) in DriveFriction::COULOMB_STATIC.map(|(c, s)| (FRICTION[c], FRICTION[s])) {
             if v.real(s) < v.real(c) {
                 return Err(ModelError::new(format!(
                     "{} = {} N is below {} = {} N: static friction is at least the Coulomb friction",
@@ -311,14 +286,15 @@ impl CoSimModel for CranePlant {
     fn write_outputs(&self, v: &mut Values) {
         let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
-        v.set_real(Y_T, quantise(q[dynamics::Y_T], s.position_resolution));
-        v.set_real(PHI_R, quantise(q[dynamics::PHI_R], s.angle_resolution));
-        v.set_real(B_C, quantise(q[dynamics::B_C], s.position_resolution));
-        v.set_real(PHI_L, quantise(q[dynamics::PHI_L], s.angle_resolution));
-        v.set_real(V_T, qd[dynamics::Y_T]);
-        v.set_real(OMEGA_R, qd[dynamics::PHI_R]);
-        v.set_real(V_C, qd[dynamics::B_C]);
-        v.set_real(OMEGA_L, qd[dynamics::PHI_L]);
+        let (position, angle) = (s.position_resolution, s.angle_resolution);
+        let resolution = [position, angle, position, angle];
+        let measured = crane_interface::join(
+            std::array::from_fn(|i| quantise(q[i], resolution[i])),
+            std::array::from_fn(|i| qd[i]),
+        );
+        for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
+            v.set_real(r, x);
+        }
         v.set_real(Y_L, self.crane.load_position(&self.x));
         v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
         v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
@@ -343,7 +319,7 @@ impl CoSimModel for CranePlant {
         r.f64s(x.qd.as_mut_slice())?;
         let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
         // Named as the outputs that measure them, in the order of q and q̇.
-        let names = [Y_T, PHI_R, B_C, PHI_L, V_T, OMEGA_R, V_C, OMEGA_L].map(|vr| VARIABLES[vr as usize].name);
+        let names = MEASUREMENTS.map(|r| VARIABLES[r.vr() as usize].name);
         if let Some((name, v)) = names.iter().zip(x.q.iter().chain(x.qd.iter())).find(|(_, v)| !v.is_finite()) {
             return Err(StateError::Invalid(format!("plant state {name} = {v} is not finite")));
         }
@@ -384,10 +360,10 @@ mod tests {
         assert_eq!(quantise(0.7, 0.0), 0.7);
     }
 
-    fn values_with(changes: &[(u32, f64)]) -> Values {
+    fn values_with(changes: &[(&str, f64)]) -> Values {
         let mut v = Values::from_start(VARIABLES);
-        for &(vr, x) in changes {
-            v.set_real(vr, x);
+        for &(name, x) in changes {
+            v.set_real(RealRef::named(VARIABLES, name).unwrap(), x);
         }
         v
     }
@@ -401,28 +377,28 @@ mod tests {
         assert!(check(&values_with(&[])).is_ok());
         // Mismatch variant of the scenarios: friction 1.5x.
         assert!(check(&values_with(&[
-            (F_COULOMB_T, 375.0),
-            (F_STATIC_T, 525.0),
-            (F_COULOMB_C, 225.0),
-            (F_STATIC_C, 375.0)
+            ("F_coulomb_T", 375.0),
+            ("F_static_T", 525.0),
+            ("F_coulomb_C", 225.0),
+            ("F_static_C", 375.0)
         ]))
         .is_ok());
         // J_MC k_GC² = 2e-9 kg: where rope and load align, nothing holds the carriage.
-        let err = check(&values_with(&[(K_GC, 1e-3)])).unwrap_err();
+        let err = check(&values_with(&[("k_GC", 1e-3)])).unwrap_err();
         assert!(err.0.contains("max_substep") && err.0.contains("J_MC*k_GC^2"), "{err}");
         // Frictionless and undamped over a wide stroke (the energy test's swing).
         let mut v = values_with(&[
-            (D_T, 0.0),
-            (D_C, 0.0),
-            (PHI_R_0, 0.3),
-            (PHI_L_0, -0.2),
-            (B_C_0, 0.05),
-            (B_C_MIN, -10.0),
-            (B_C_MAX, 10.0),
+            ("d_T", 0.0),
+            ("d_C", 0.0),
+            ("phi_R_0", 0.3),
+            ("phi_L_0", -0.2),
+            ("b_C_0", 0.05),
+            ("b_C_min", -10.0),
+            ("b_C_max", 10.0),
         ]);
         v.set_boolean(FRICTION_ENABLED, false);
         assert!(check(&v).is_ok(), "{:?}", check(&v));
         // A lighter carriage drive with substeps short enough passes.
-        assert!(check(&values_with(&[(K_GC, 100.0), (MAX_SUBSTEP, 1e-5)])).is_ok());
+        assert!(check(&values_with(&[("k_GC", 100.0), ("max_substep", 1e-5)])).is_ok());
     }
 }

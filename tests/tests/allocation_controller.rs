@@ -24,10 +24,10 @@ fn a_controller_step_allocates_nothing() {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
-        let targets = [v::Y_L_TARGET, v::PHI_L_TARGET];
+        let targets = [v::Y_L_TARGET, v::PHI_L_TARGET].map(|r| r.vr());
         assert_eq!(fmi2SetReal(c, targets.as_ptr(), 2, [2.0, 0.1].as_ptr()), fmi2OK);
-        let inputs = [v::Y_T, v::PHI_R, v::B_C, v::PHI_L, v::V_T, v::OMEGA_R, v::V_C, v::OMEGA_L, v::M_L, v::L_R0];
-        let outputs = [v::TAU_MT, v::TAU_MC, v::Y_L_REF, v::PHI_L_REF, v::F_FT_HAT, v::F_FC_HAT];
+        let inputs: Vec<u32> = v::MEASUREMENTS.iter().chain(&[v::M_L, v::L_R0]).map(|r| r.vr()).collect();
+        let outputs = [v::TAU_MT, v::TAU_MC, v::Y_L_REF, v::PHI_L_REF, v::F_FT_HAT, v::F_FC_HAT].map(|r| r.vr());
         let mut out = [0.0; 6];
         let mut t = 0.0;
         // Warm up (the first steps start the transitions), then count.
@@ -55,6 +55,11 @@ fn a_controller_step_allocates_nothing() {
     assert_eq!(allocations_in(|| drop(vec![1u8; 16])), 1);
 }
 
+/// The position of a measurement in the C API's `measured` array.
+fn measurement(name: &str) -> usize {
+    crane_interface::MEASUREMENTS.iter().position(|s| s.name == name).unwrap()
+}
+
 #[test]
 fn a_native_c_api_step_allocates_nothing() {
     use crane_controller::capi::*;
@@ -69,10 +74,10 @@ fn a_native_c_api_step_allocates_nothing() {
         assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
         let n = allocations_in(|| {
             for k in 0..2000 {
-                input.y_T = 1e-3 * k as f64;
+                input.measured[measurement("y_T")] = 1e-3 * k as f64;
                 assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
             }
-            input.phi_L = f64::NAN;
+            input.measured[measurement("phi_L")] = f64::NAN;
             assert_eq!(
                 crane_controller_step(h, &input, &mut out),
                 CRANE_CONTROLLER_BAD_INPUT,

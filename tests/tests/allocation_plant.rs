@@ -23,8 +23,10 @@ fn a_plant_step_allocates_nothing() {
         assert_eq!(fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
-        let inputs = [v::TAU_MT, v::TAU_MC];
-        let outputs = [v::Y_T, v::PHI_R, v::B_C, v::PHI_L, v::Y_L, v::F_FT];
+        let inputs = [v::TAU_MT, v::TAU_MC].map(|r| r.vr());
+        // The coordinates q (the first four measurements) and two other outputs.
+        let m = v::MEASUREMENTS;
+        let outputs = [m[0], m[1], m[2], m[3], v::Y_L, v::F_FT].map(|r| r.vr());
         let mut out = [0.0; 6];
         let mut t = 0.0;
         let mut k = 0usize;
