@@ -22,7 +22,6 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-MEASUREMENTS = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"]
 COLUMNS = ["t", "y_L", "y_L_ref", "e_y", "phi_L", "phi_L_ref", "e_phi", "y_T", "phi_R", "b_C",
            "tau_MT", "tau_MC", "F_FT_hat", "F_FC_hat"]
 # SI units of the columns (angles in rad), for the CSV header "name [unit]" as the runner writes it.
@@ -108,8 +107,12 @@ def run(scenario, case, variant, dist, mismatch, op=None):
         controller_values.update(case.get("controller", {}))
         for name, value in controller_values.items():
             ctrl.set(name, value)
-        meas_vr = [plant.vr(n) for n in MEASUREMENTS]
-        ctrl_meas_vr = [ctrl.vr(n) for n in MEASUREMENTS]
+        # The measurements: the plant's outputs that the controller has as inputs.
+        measurements = [v.name for v in plant.md.modelVariables
+                        if v.causality == "output" and ctrl.vars.get(v.name) is not None
+                        and ctrl.vars[v.name].causality == "input"]
+        meas_vr = [plant.vr(n) for n in measurements]
+        ctrl_meas_vr = [ctrl.vr(n) for n in measurements]
         m_l, l_r0 = plant.fmu.getReal([plant.vr("m_L_meas"), plant.vr("l_R0_meas")])
         ctrl.fmu.setReal(ctrl_meas_vr, plant.fmu.getReal(meas_vr))
         ctrl.fmu.setReal([ctrl.vr("m_L"), ctrl.vr("l_R0")], [m_l, l_r0])

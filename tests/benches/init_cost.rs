@@ -101,20 +101,10 @@ fn main() {
     let ctrl = Lib::packaged("CraneController");
     // Twelve design parameters, each changed slightly from its default.
     let params: Vec<(&str, f64)> = fmu_tests::DESIGN_PARAMETERS.to_vec();
-    let inputs: Vec<(&str, f64)> = vec![
-        ("y_T", 0.01),
-        ("phi_R", 0.001),
-        ("b_C", 0.001),
-        ("phi_L", 0.001),
-        ("v_T", 0.0),
-        ("omega_R", 0.0),
-        ("v_C", 0.0),
-        ("omega_L", 0.0),
-        ("m_L", 931.0),
-        ("l_R0", 4.86),
-        ("y_L_target", 0.0),
-        ("phi_L_target", 0.0),
-    ];
+    // The measurements (q slightly off rest, q' = 0), then the scheduling inputs and targets.
+    let measured = [0.01, 0.001, 0.001, 0.001, 0.0, 0.0, 0.0, 0.0];
+    let mut inputs: Vec<(&str, f64)> = crane_interface::MEASUREMENTS.iter().map(|s| s.name).zip(measured).collect();
+    inputs.extend([("m_L", 931.0), ("l_R0", 4.86), ("y_L_target", 0.0), ("phi_L_target", 0.0)]);
     for (what, sets) in [("design parameters", &params), ("inputs", &inputs)] {
         for get in ["tau_MT", "k_y[1]"] {
             let t = interleaved(&ctrl, sets, get, 9);

@@ -62,7 +62,7 @@ fn main() {
     let ctrl = Lib::packaged("CraneController");
     let ci = ctrl.ready("bench");
     // Value references resolved once and buffers reused, as a master's loop does.
-    let measurements = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+    let measurements = crane_interface::MEASUREMENTS.map(|s| s.name);
     let (ctrl_in, ctrl_out) = (ctrl.vrs(measurements), ctrl.vrs(["tau_MT", "tau_MC"]));
     assert_eq!(ctrl.set_real(ci, &["y_L_target", "phi_L_target"], &[2.0, 0.05]), OK);
     let mut t = 0.0;

@@ -25,7 +25,7 @@ int main(void) {
     CraneControllerHandle *ctrl = NULL;
     CraneControllerMeasurements in;
     CraneControllerOutputs out;
-    int k;
+    int k, i;
     fmi2Component plant = p->instantiate("plant", fmi2CoSimulation, CRANEPLANT_GUID, NULL, &callbacks, fmi2False, fmi2False);
     if (!plant) return 1;
     CHECK(p->setup_experiment(plant, fmi2False, 0.0, 0.0, fmi2False, 0.0));
@@ -39,9 +39,13 @@ int main(void) {
         const double t = k * h;
         if (k == 1000) CHECK_OK(crane_controller_set_targets(ctrl, 2.0, 0.0));
         CHECK(p->get_real(plant, plant_meas, 10, m));
-        in.y_T = m[0]; in.phi_R = m[1]; in.b_C = m[2]; in.phi_L = m[3];
-        in.v_T = m[4]; in.omega_R = m[5]; in.v_C = m[6]; in.omega_L = m[7];
-        in.m_L = m[8]; in.l_R0 = m[9];
+        /* The plant's measurements in the header's CRANE_MEASUREMENTS order, then m_L, l_R0. */
+        i = 0;
+#define FROM_PLANT(name, unit, description, min, max) in.name = m[i++];
+        CRANE_MEASUREMENTS(FROM_PLANT)
+#undef FROM_PLANT
+        in.m_L = m[i++];
+        in.l_R0 = m[i];
         CHECK_OK(crane_controller_step(ctrl, &in, &out));
         tau[0] = out.tau_MT;
         tau[1] = out.tau_MC;

@@ -1,3 +1,4 @@
+import functools
 import pathlib
 import sys
 
@@ -12,6 +13,20 @@ def dist_fmu(name):
     if not path.exists():
         raise FileNotFoundError(f"{path} is missing: run ./package.sh (the test command does) first")
     return str(path)
+
+
+@functools.cache
+def measurements():
+    """The measurements as the FMUs declare them: the plant's outputs that the controller has
+    as inputs, in the plant's order (q = [y_T, phi_R, b_C, phi_L], then q')."""
+    from fmpy import read_model_description
+
+    plant = read_model_description(dist_fmu("CranePlant"))
+    controller = {v.name: v for v in read_model_description(dist_fmu("CraneController")).modelVariables}
+    names = [v.name for v in plant.modelVariables
+             if v.causality == "output" and v.name in controller and controller[v.name].causality == "input"]
+    assert len(names) == 8, names
+    return names
 
 
 @pytest.fixture(scope="session")

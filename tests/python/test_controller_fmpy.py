@@ -7,7 +7,7 @@ import scipy.linalg as sl
 from fmpy.validation import validate_fmu
 
 import crane_reference as ref
-from conftest import dist_fmu
+from conftest import dist_fmu, measurements
 
 GAINS = [f"k_y[{i}]" for i in range(1, 5)] + [f"k_b[{i}]" for i in range(1, 5)]
 
@@ -47,7 +47,7 @@ def test_fmpy_validate_reports_no_problem(controller_fmu):
 
 def test_interface_names_and_units(description):
     md, v = description
-    for name in ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L", "m_L", "l_R0", "y_L_target", "phi_L_target"]:
+    for name in measurements() + ["m_L", "l_R0", "y_L_target", "phi_L_target"]:
         assert v[name].causality == "input", name
     for name in ["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"] + GAINS:
         assert v[name].causality == "output", name

@@ -6,8 +6,7 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 import crane_reference as ref
-
-STATE = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"]
+from conftest import measurements
 
 
 def test_fmpy_validate_reports_no_problem(plant_fmu):
@@ -25,7 +24,7 @@ def test_model_description_as_fmpy_reads_it(plant_fmu):
     by_name = {v.name: v for v in md.modelVariables}
     for name in ["tau_MT", "tau_MC"]:
         assert by_name[name].causality == "input" and by_name[name].unit == "N.m"
-    for name in STATE + ["y_L", "m_L_meas", "l_R0_meas"]:
+    for name in measurements() + ["y_L", "m_L_meas", "l_R0_meas"]:
         assert by_name[name].causality == "output", name
     assert by_name["phi_L"].unit == "rad" and by_name["phi_L"].displayUnit == "deg"
     assert all(v.description for v in md.modelVariables)
@@ -48,7 +47,7 @@ def test_free_swing_agrees_with_an_independent_high_accuracy_integration(plant_f
     """Frictionless, zero torque, from initial angles, 1 ms communication steps, 1 s."""
     start = {"phi_R_0": 0.1, "phi_L_0": 0.05, "b_C_0": 0.01, "friction_enabled": False}
     result = fmpy.simulate_fmu(plant_fmu, stop_time=1.0, step_size=1e-3, output_interval=1e-3,
-                               start_values=start, output=STATE + ["y_L"])
+                               start_values=start, output=measurements() + ["y_L"])
     par = ref.params()
     x0 = np.array([0.0, 0.1, 0.01, 0.05, 0, 0, 0, 0])
     t = result["time"]
@@ -56,7 +55,8 @@ def test_free_swing_agrees_with_an_independent_high_accuracy_integration(plant_f
                     rtol=1e-12, atol=1e-14, t_eval=t, dense_output=False)
     assert sol.success
     worst = {}
-    for i, name in enumerate(STATE[:4]):
+    # The first four measurements are q, in the order of the reference's state.
+    for i, name in enumerate(measurements()[:4]):
         worst[name] = float(np.max(np.abs(result[name] - sol.y[i])))
     print("largest deviation from DOP853 over 1 s:", worst)
     assert max(worst["y_T"], worst["b_C"]) < 1e-6

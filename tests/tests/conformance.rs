@@ -481,7 +481,7 @@ fn run(lib: &Lib, c: fmi2Component, t0: f64, n: usize, outputs: &[&str]) -> Vec<
 
 fn outputs_of(lib: &Lib) -> Vec<&'static str> {
     if lib.name == "CranePlant" {
-        vec!["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"]
+        crane_interface::MEASUREMENTS.iter().map(|s| s.name).collect()
     } else {
         vec!["tau_MT", "tau_MC", "y_L_ref", "F_FT_hat", "F_FC_hat"]
     }
