@@ -99,39 +99,37 @@ pub fn join(q: [f64; 4], qd: [f64; 4]) -> [f64; 8] {
     [q[0], q[1], q[2], q[3], qd[0], qd[1], qd[2], qd[3]]
 }
 
-/// The plant's outputs of `signals`: measured from its state, which initially follows from
-/// parameters alone.
-pub const fn outputs<const N: usize>(signals: &[Signal; N]) -> [Real; N] {
-    let mut out = [real("", "", ""); N];
-    let mut i = 0;
-    while i < N {
-        out[i] = signals[i].output().initially_from_parameters();
-        i += 1;
-    }
-    out
+/// `pub const fn $name(items: &[T; N]) -> [Real; N]` giving `$each` of every item (a const
+/// fn cannot take a closure).
+macro_rules! declarations_of {
+    ($(#[$meta:meta])* $name:ident($item:ty) => |$x:ident| $each:expr) => {
+        $(#[$meta])*
+        pub const fn $name<const N: usize>(items: &[$item; N]) -> [Real; N] {
+            let mut out = [real("", "", ""); N];
+            let mut i = 0;
+            while i < N {
+                let $x = &items[i];
+                out[i] = $each;
+                i += 1;
+            }
+            out
+        }
+    };
 }
 
-/// The controller's inputs of `signals`.
-pub const fn inputs<const N: usize>(signals: &[Signal; N]) -> [Real; N] {
-    let mut out = [real("", "", ""); N];
-    let mut i = 0;
-    while i < N {
-        out[i] = signals[i].input();
-        i += 1;
-    }
-    out
-}
-
-/// Fixed parameters of `parameters`, at their nominal values.
-pub const fn parameters<const N: usize>(parameters: &[Parameter; N]) -> [Real; N] {
-    let mut out = [real("", "", ""); N];
-    let mut i = 0;
-    while i < N {
-        out[i] = parameters[i].parameter();
-        i += 1;
-    }
-    out
-}
+declarations_of!(
+    /// The plant's outputs of these signals: measured from its state, which initially
+    /// follows from parameters alone.
+    outputs(Signal) => |s| s.output().initially_from_parameters()
+);
+declarations_of!(
+    /// The controller's inputs of these signals.
+    inputs(Signal) => |s| s.input()
+);
+declarations_of!(
+    /// Fixed parameters at their nominal values.
+    parameters(Parameter) => |p| p.parameter()
+);
 
 /// A set of parameters declared once: a struct with a field per parameter, the
 /// declarations in field order, the nominal values, and the struct from values in that
