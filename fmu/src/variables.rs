@@ -5,6 +5,42 @@
 //! only as what it is declared: `values.real(FEEDFORWARD)` on an Enumeration does not
 //! compile. Declarations are built with the typed constructors of [`decl`], whose start
 //! values have the variable's own type (`boolean(..).parameter(true)`).
+//!
+//! ```
+//! use fmu::decl::*;
+//! fmu::variables! {
+//!     VARIABLES;
+//!     GAIN: Real = real("gain", "1", "Gain").parameter(2.0);
+//!     POINTS: Integer = integer("points", "Grid points").parameter(9).range(2, 200);
+//! }
+//! let v = fmu::Values::from_start(VARIABLES);
+//! assert_eq!((v.real(GAIN), v.integer(POINTS)), (2.0, 9));
+//! assert_eq!((GAIN.vr(), POINTS.vr()), (0, 1));
+//! ```
+//!
+//! Reading an Integer as a Real does not compile:
+//!
+//! ```compile_fail
+//! use fmu::decl::*;
+//! fmu::variables! {
+//!     VARIABLES;
+//!     POINTS: Integer = integer("points", "Grid points").parameter(9);
+//! }
+//! let v = fmu::Values::from_start(VARIABLES);
+//! let _ = v.real(POINTS);
+//! ```
+//!
+//! Nor does a table where two variables share a value reference (or one leaves a gap):
+//!
+//! ```compile_fail
+//! use fmu::decl::*;
+//! fmu::variables! {
+//!     VARIABLES;
+//!     A: Real = real("a", "1", "").parameter(1.0);
+//!     B @ 0: Real = real("b", "1", "").parameter(1.0);
+//! }
+//! let _ = VARIABLES;
+//! ```
 
 use model_description::{Kind, Variable};
 
