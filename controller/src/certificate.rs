@@ -417,7 +417,7 @@ mod tests {
 
     fn config(scheme: Scheme, integral: bool) -> Config {
         let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_integer(crate::variables::DESIGN, scheme as i32);
+        v.set_enumeration(crate::variables::DESIGN, scheme as i32);
         v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
         Config::from_values(&v).unwrap()
     }
@@ -479,7 +479,7 @@ mod tests {
             let c = config(scheme, integral);
             let v = {
                 let mut v = Values::from_start(crate::variables::VARIABLES);
-                v.set_integer(crate::variables::DESIGN, scheme as i32);
+                v.set_enumeration(crate::variables::DESIGN, scheme as i32);
                 v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
                 v
             };

@@ -291,7 +291,7 @@ mod tests {
 
     fn config(scheme: Scheme, integral: bool) -> crate::Config {
         let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_integer(crate::variables::DESIGN, scheme as i32);
+        v.set_enumeration(crate::variables::DESIGN, scheme as i32);
         v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
         crate::Config::from_values(&v).unwrap()
     }
@@ -373,7 +373,7 @@ mod controller_tests {
 
     fn values(scheme: i32, integral: bool) -> Values {
         let mut v = Values::from_start(VARIABLES);
-        v.set_integer(DESIGN, scheme);
+        v.set_enumeration(DESIGN, scheme);
         v.set_boolean(INTEGRAL_ACTION, integral);
         v
     }
@@ -494,10 +494,11 @@ mod failure_tests {
     #[test]
     fn a_singular_model_names_the_operating_point_and_no_made_up_pole() {
         let mut v = fmu::Values::from_start(crate::variables::VARIABLES);
-        v.set_integer(crate::variables::DESIGN, 1);
-        // No load inertia and no carriage drive inertia: the b-rows of M are dependent.
-        v.set_real(crate::variables::J_LX, 0.0);
-        v.set_real(crate::variables::J_MC, 0.0);
+        v.set_enumeration(crate::variables::DESIGN, 1);
+        // No load inertia and no carriage drive inertia: the b-rows of M are dependent (J_Lx = 0
+        // is outside its declared range, so only a caller of the law can get here).
+        v.set_real(crate::variables::MECHANICS[5], 0.0);
+        v.set_real(crate::variables::MECHANICS[3], 0.0);
         let err = crate::CraneController::configured(&v, None).unwrap_err().0;
         assert!(err.contains("design = coupled") && err.contains("m_L = 400 kg") && err.contains("singular"), "{err}");
         assert!(!err.contains("NaN"), "{err}");
