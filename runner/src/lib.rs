@@ -394,11 +394,11 @@ pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf> {
     };
     let l_nominal = match s.plant.get("l_R0") {
         Some(scenario::Value::Real(x)) => *x,
-        _ => 4.85,
+        _ => crane_interface::ROPE_LENGTH.nominal,
     };
     let m_nominal = match s.plant.get("m_L") {
         Some(scenario::Value::Real(x)) => *x,
-        _ => 930.0,
+        _ => crane_interface::LOAD_MASS.nominal,
     };
     let masses: Vec<f64> = (0..=90).map(|i| 300.0 + 20.0 * i as f64).collect();
     let ropes: Vec<f64> = (0..=70).map(|i| 1.5 + 0.1 * i as f64).collect();

@@ -4,9 +4,19 @@
 
 use crate::xml::Document;
 
-/// The plant measurements the controller reads, by the same names on both sides: the one
-/// list of them in the runner.
-pub const MEASUREMENTS: &[&str] = &["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+/// The names of the plant measurements the controller reads, by the same names on both
+/// sides, in the order of their declaration in `crane_interface`.
+pub const MEASUREMENTS: &[&str] = &measurement_names();
+
+const fn measurement_names() -> [&'static str; crane_interface::MEASUREMENTS.len()] {
+    let mut names = [""; crane_interface::MEASUREMENTS.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = crane_interface::MEASUREMENTS[i].name;
+        i += 1;
+    }
+    names
+}
 
 /// One of the two FMUs of the system.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
