@@ -727,7 +727,6 @@ impl CoSimModel for CraneController {
         for o in &self.observers {
             w.f64(o.rho);
         }
-        w.f64s(&self.integral);
         w.f64(self.start_time);
         w.u64(self.next_tick);
         w.bool(self.warned_clamp);
@@ -749,6 +748,8 @@ impl CoSimModel for CraneController {
         w.f64s(g.k_y.as_slice());
         w.f64s(g.k_b.as_slice());
         w.bool(g.clamped);
+        // Last, so that the published layout before it stays as it was.
+        w.f64s(&self.integral);
     }
 
     fn load_state(&mut self, _values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -762,8 +763,6 @@ impl CoSimModel for CraneController {
         for o in &mut observers {
             o.rho = r.f64()?;
         }
-        let mut integral = [0.0; 2];
-        r.f64s(&mut integral)?;
         let start_time = r.f64()?;
         let next_tick = r.u64()?;
         let warned_clamp = r.bool()?;
@@ -783,6 +782,8 @@ impl CoSimModel for CraneController {
         r.f64s(g.k_y.as_mut_slice())?;
         r.f64s(g.k_b.as_mut_slice())?;
         g.clamped = r.bool()?;
+        let mut integral = [0.0; 2];
+        r.f64s(&mut integral)?;
         if !has_gains {
             return Err(invalid("an initialised controller has scheduled gains".into()));
         }
