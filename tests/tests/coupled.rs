@@ -186,3 +186,48 @@ fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
         crane_controller_destroy(h);
     }
 }
+
+#[test]
+fn an_fmu_state_carries_the_integrators() {
+    // Coupled with integral action, a load held off its reference: after a snapshot, the
+    // continuation from the restored state repeats the torques exactly (the integrals are
+    // part of the state), and differs from a fresh start (they matter).
+    let lib = Lib::packaged("CraneController");
+    let host = Host::new();
+    let c = controller_in_initialization(&lib, &host);
+    unsafe {
+        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
+        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+    }
+    assert_eq!(lib.exit(c), OK);
+    assert_eq!(lib.set_real(c, &["y_T", "phi_L"], &[2e-4, 1e-4]), OK);
+    let run = |from: usize, n: usize| -> Vec<f64> {
+        (from..from + n)
+            .flat_map(|k| {
+                assert_eq!(lib.step(c, k as f64 * 1e-3, 1e-3), OK);
+                lib.get_real(c, &["tau_MT", "tau_MC"]).1
+            })
+            .collect()
+    };
+    run(0, 200);
+    let mut s: b::fmi2FMUstate = std::ptr::null_mut();
+    unsafe { assert_eq!(lib.api.fmi2GetFMUstate(c, &mut s), OK) };
+    let first = run(200, 100);
+    unsafe { assert_eq!(lib.api.fmi2SetFMUstate(c, s), OK) };
+    let again = run(200, 100);
+    assert_eq!(first, again);
+    // The integrals grew over the 200 ms: the torque has moved since the first tick.
+    unsafe { assert_eq!(lib.api.fmi2Reset(c), OK) };
+    unsafe {
+        assert_eq!(lib.api.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib.api.fmi2EnterInitializationMode(c), OK);
+        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
+        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+    }
+    assert_eq!(lib.exit(c), OK);
+    assert_eq!(lib.set_real(c, &["y_T", "phi_L"], &[2e-4, 1e-4]), OK);
+    let fresh = run(0, 100);
+    assert_ne!(first, fresh);
+    unsafe { lib.api.fmi2FreeFMUstate(c, &mut s) };
+    lib.free(c);
+}
