@@ -12,8 +12,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmu::Values;
 
+use crate::law::{Config, Controller, Design, Measurement};
+use crate::sampler::Sampler;
 use crate::variables::{self as vars, VARIABLES};
-use crate::{CraneController, Measurement};
 
 /// Return codes.
 pub const CRANE_CONTROLLER_OK: i32 = 0;
@@ -188,11 +189,12 @@ impl Message {
 
 /// The running controller behind a C handle.
 pub struct CraneControllerHandle {
-    configured: CraneController,
-    controller: CraneController,
+    configured: Controller,
+    controller: Controller,
+    /// Tick k at t = k·T_s, one per step.
+    sampler: Sampler,
     values: Values,
     targets: [f64; 2],
-    next_tick: u64,
     started: bool,
     error: Message,
 }
@@ -251,14 +253,18 @@ pub unsafe extern "C" fn crane_controller_create(
         if let Err(e) = config.write_values(&mut values) {
             return fail(CRANE_CONTROLLER_BAD_CONFIGURATION, &e);
         }
-        match CraneController::configured(&values, None) {
+        let designed = Config::from_values(&values).and_then(|cfg| {
+            let design = Design::reusing(&cfg, None, None).map_err(|e| fmu::ModelError::new(e.to_string()))?;
+            Ok(Controller::new(cfg, Some(design.schedule().clone())))
+        });
+        match designed {
             Ok(c) => {
                 let h = Box::new(CraneControllerHandle {
+                    sampler: Sampler::new(c.config().period),
                     controller: c.clone(),
                     configured: c,
                     targets: [config.y_L_target, config.phi_L_target],
                     values,
-                    next_tick: 0,
                     started: false,
                     error: Message([0; 512]),
                 });
@@ -339,12 +345,10 @@ pub unsafe extern "C" fn crane_controller_step(
         };
         if !h.started {
             h.controller.start(&m, 0.0);
+            h.sampler.restart(0.0);
             h.started = true;
         }
-        let period = h.controller.config().map_or(1e-3, |c| c.period);
-        let t = h.next_tick as f64 * period;
-        let out = h.controller.tick(&m, t, None);
-        h.next_tick += 1;
+        let out = h.controller.tick(&m, h.sampler.take(), None);
         let g = out.gains.unwrap_or(crate::schedule::Gains {
             k_y: Default::default(),
             k_b: Default::default(),
@@ -375,7 +379,7 @@ pub unsafe extern "C" fn crane_controller_reset(handle: *mut CraneControllerHand
         // SAFETY: per the contract.
         let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
         h.controller = h.configured.clone();
-        h.next_tick = 0;
+        h.sampler.restart(0.0);
         h.started = false;
         h.targets = [h.values.real(vars::Y_L_TARGET), h.values.real(vars::PHI_L_TARGET)];
         CRANE_CONTROLLER_OK

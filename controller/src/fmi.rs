@@ -1,0 +1,515 @@
+//! The FMI mapping of the controller: values ↔ configuration, measurements and outputs,
+//! the ticks of a communication step ([`Sampler`]), and the FMU state, written and read
+//! from one list of its fields ([`Saved::fields`]).
+
+use std::sync::Arc;
+
+use nalgebra::Vector4;
+
+use fmu::{
+    CoSimModel, Context, DefaultExperiment, LogCategory, ModelError, ModelInfo, StateError, StateReader, StateWriter,
+    Values, Variable,
+};
+
+use crate::design::OperatingPoint;
+use crate::law::{Config, Controller, Design, Log, Measurement, State, TickOutput, MAX_TRANSITION_TIME};
+use crate::sampler::Sampler;
+use crate::schedule::{GainSchedule, Gains};
+use crate::trajectory::{self, Reference};
+use crate::variables::*;
+
+/// The FMU's reports: the design in its own category, warnings as `logStatusWarning`.
+impl Log for Context<'_> {
+    fn design(&self, message: &str) {
+        self.info("logDesign", message);
+    }
+
+    fn warn(&self, message: &str) {
+        Context::warn(self, message);
+    }
+}
+
+impl Measurement {
+    pub fn from_values(v: &Values) -> Self {
+        Measurement {
+            q: [v.real(Y_T), v.real(PHI_R), v.real(B_C), v.real(PHI_L)],
+            qd: [v.real(V_T), v.real(OMEGA_R), v.real(V_C), v.real(OMEGA_L)],
+            op: OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) },
+            targets: [v.real(Y_L_TARGET), v.real(PHI_L_TARGET)],
+        }
+    }
+}
+
+/// The scheduled-gain outputs, which need the gain design.
+const GAIN_OUTPUTS: [u32; 9] = [K_Y1, K_Y2, K_Y3, K_Y4, K_B1, K_B2, K_B3, K_B4, SCHEDULE_CLAMPED];
+
+/// The controller FMU.
+#[derive(Clone, Debug)]
+pub struct CraneController {
+    /// The law and its tick grid, from initialisation on.
+    running: Option<Running>,
+    /// The last design computed (or reused) by this controller, keyed by the parameters it
+    /// depends on: initialisation, a Get in initialization mode and the restoring of an FMU
+    /// state reuse it while those are unchanged. Shared, so clones and snapshots are cheap.
+    design: Option<Arc<Design>>,
+}
+
+#[derive(Clone, Debug)]
+struct Running {
+    law: Controller,
+    sampler: Sampler,
+}
+
+impl Running {
+    fn new(config: Config, schedule: Option<Arc<GainSchedule>>) -> Running {
+        Running { sampler: Sampler::new(config.period), law: Controller::new(config, schedule) }
+    }
+}
+
+impl CraneController {
+    /// The controller designed and certified for these parameters: the tables and the
+    /// stability certificate (the heavy work, done once).
+    pub fn configured(v: &Values, ctx: Option<&Context>) -> Result<CraneController, ModelError> {
+        Self::configured_reusing(v, ctx, None)
+    }
+
+    /// The same, reusing `previous`'s design when it was computed from the same parameters.
+    fn configured_reusing(
+        v: &Values,
+        ctx: Option<&Context>,
+        previous: Option<&Arc<Design>>,
+    ) -> Result<CraneController, ModelError> {
+        let config = Config::from_values(v)?;
+        let log = ctx.map(|c| c as &dyn Log);
+        let design = Design::reusing(&config, previous, log).map_err(|e| ModelError::new(e.to_string()))?;
+        Ok(CraneController {
+            running: Some(Running::new(config, Some(design.schedule().clone()))),
+            design: Some(design),
+        })
+    }
+
+    pub fn config(&self) -> Option<&Config> {
+        self.running.as_ref().map(|r| r.law.config())
+    }
+
+    pub fn schedule(&self) -> Option<&GainSchedule> {
+        self.running.as_ref().and_then(|r| r.law.schedule())
+    }
+
+    /// Puts the references at rest at the current targets, zeroes the estimates and starts
+    /// the tick grid at `t0`.
+    pub fn start(&mut self, m: &Measurement, t0: f64) {
+        if let Some(r) = &mut self.running {
+            r.law.start(m, t0);
+            r.sampler.restart(t0);
+        }
+    }
+
+    /// One controller period at time t (the law's [`Controller::tick`]); nothing before
+    /// initialisation. No allocation.
+    pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
+        self.running.as_mut().map_or_else(TickOutput::default, |r| r.law.tick(m, t, log))
+    }
+}
+
+impl CoSimModel for CraneController {
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "CraneController",
+        model_identifier: "CraneController",
+        description: "Gain-scheduled trajectory control of a bridge crane's load position y_L and inclination phi_L: flat feedforward, friction feedforward, time-weighted LQR feedback, disturbance observers (Aschemann et al., IFAC 2002)",
+        version: env!("CARGO_PKG_VERSION"),
+        author: "Crane trajectory control project",
+        license: "MIT OR Apache-2.0",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 30.0, step_size: 1e-3 },
+        log_categories: &[LogCategory { name: "logDesign", description: "The gain schedule design and its stability certificate" }],
+        documentation: concat!(
+            include_str!("doc_intro.html"),
+            include_str!("../../docs/crane.svg"),
+            "<figcaption>Coordinates, angles and signs (all drawn positive).</figcaption>\n</figure>\n",
+            include_str!("../../docs/wiring.html"),
+            include_str!("doc_body.html")
+        ),
+    };
+    const VARIABLES: &'static [Variable] = VARIABLES;
+
+    fn new(_values: &Values) -> Self {
+        CraneController { running: None, design: None }
+    }
+
+    fn initialize(&mut self, values: &mut Values, ctx: &Context) -> Result<(), ModelError> {
+        let mut c = Self::configured_reusing(values, Some(ctx), self.design.as_ref())?;
+        c.start(&Measurement::from_values(values), ctx.time);
+        *self = c;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    /// Without the gain design unless a scheduled gain is asked for (or the design of these
+    /// parameters is at hand): everything else a Get in initialization mode returns
+    /// (torques 0, references, estimates) follows from the parameters alone.
+    fn initial_outputs(&mut self, values: &mut Values, wanted: &[u32], ctx: &Context) -> Result<bool, ModelError> {
+        let config = Config::from_values(values)?;
+        let designed = self.design.as_ref().is_some_and(|d| d.fits(&config));
+        if designed || wanted.iter().any(|vr| GAIN_OUTPUTS.contains(vr)) {
+            self.initialize(values, ctx)?;
+            return Ok(true);
+        }
+        let mut c = CraneController { running: Some(Running::new(config, None)), design: self.design.take() };
+        c.start(&Measurement::from_values(values), ctx.time);
+        *self = c;
+        self.write_outputs(values);
+        Ok(false)
+    }
+
+    fn step_work(&self, _values: &Values, t: f64, h: f64) -> Result<f64, ModelError> {
+        let Some(r) = &self.running else { return Ok(0.0) };
+        r.sampler.step_work(t, h).map_err(|e| ModelError::new(e.to_string()))
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, ctx: &Context) -> Result<(), ModelError> {
+        let Some(Running { law, sampler }) = &mut self.running else {
+            return Err(ModelError::new("the controller is not initialised"));
+        };
+        let m = Measurement::from_values(values);
+        // The inputs hold over the step.
+        sampler.run(t, h, |tick_time| {
+            law.tick(&m, tick_time, Some(ctx));
+        });
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn write_outputs(&self, v: &mut Values) {
+        let default = TickOutput::default();
+        let o = self.running.as_ref().map_or(&default, |r| r.law.last());
+        v.set_real(TAU_MT, o.torque[0]);
+        v.set_real(TAU_MC, o.torque[1]);
+        v.set_real(Y_L_REF, o.y_l_ref);
+        v.set_real(PHI_L_REF, o.phi_l_ref);
+        v.set_real(Y_T_REF, o.reference.q[0]);
+        v.set_real(B_C_REF, o.reference.q[2]);
+        if let Some(g) = &o.gains {
+            for (i, vr) in [K_Y1, K_Y2, K_Y3, K_Y4].into_iter().enumerate() {
+                v.set_real(vr, g.k_y[i]);
+            }
+            for (i, vr) in [K_B1, K_B2, K_B3, K_B4].into_iter().enumerate() {
+                v.set_real(vr, g.k_b[i]);
+            }
+            v.set_boolean(SCHEDULE_CLAMPED, g.clamped);
+        }
+        v.set_real(F_FT_HAT, o.estimate[0]);
+        v.set_real(F_FC_HAT, o.estimate[1]);
+        v.set_boolean(SATURATED_T, o.saturated[0]);
+        v.set_boolean(SATURATED_C, o.saturated[1]);
+    }
+
+    fn save_state(&self, w: &mut StateWriter) {
+        // Called for initialised instances only; an uninitialised one saves nothing (and
+        // restoring that is refused).
+        let Some(r) = &self.running else { return };
+        for field in Saved::of(r).fields() {
+            field.write(w);
+        }
+    }
+
+    fn load_state(&mut self, _values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError> {
+        // `initialize` has built the configuration and the tables from the restored values.
+        let Some(running) = &mut self.running else {
+            return Err(invalid("the controller is not initialised".into()));
+        };
+        let mut saved = Saved::empty();
+        for field in saved.fields() {
+            field.read(r)?;
+        }
+        for field in saved.fields() {
+            field.check()?;
+        }
+        let cfg = running.law.config();
+        for (axis, (reference, vr)) in saved.law.references.iter().zip([Y_L_TARGET, PHI_L_TARGET]).enumerate() {
+            let var = &VARIABLES[vr as usize];
+            if !var.admits(reference.target()) {
+                return Err(invalid(format!(
+                    "reference target {} is outside the range of {}",
+                    reference.target(),
+                    var.name
+                )));
+            }
+            if let Some((start, duration)) = reference.transition_timing() {
+                let started = start <= time + 1e-9 * (1.0 + time.abs());
+                if !started || !(cfg.transition_time[axis]..=MAX_TRANSITION_TIME).contains(&duration) {
+                    return Err(invalid(format!(
+                        "the {} transition from t = {start} s lasting {duration} s does not fit the time {time} s or the limits [{}, {MAX_TRANSITION_TIME}] s",
+                        var.name, cfg.transition_time[axis]
+                    )));
+                }
+            }
+        }
+        running.sampler = Sampler::restored(cfg.period, saved.start_time, saved.next_tick, time).map_err(invalid)?;
+        saved.law.last.gains = Some(saved.gains);
+        running.law.restore(saved.law);
+        Ok(())
+    }
+}
+
+fn invalid(why: String) -> StateError {
+    StateError::Invalid(format!("controller state: {why}"))
+}
+
+/// What an FMU state holds besides the values: the law's running state and the tick grid.
+/// The last tick's gains are saved flattened (an initialised controller has them).
+struct Saved {
+    law: State,
+    start_time: f64,
+    next_tick: u64,
+    has_gains: bool,
+    gains: Gains,
+}
+
+/// One saved field, in the serialized state's order, and how a restored value is checked.
+enum Field<'a> {
+    /// A reference signal; it checks its own consistency as it is read.
+    Reference(&'a mut Reference),
+    /// Numbers that must be finite and of a size a run can reach (far below overflow, so
+    /// that nothing computed from them overflows either), named for the message.
+    Numbers(&'static str, &'a mut [f64]),
+    /// A time checked with the tick grid after reading.
+    Time(&'a mut f64),
+    /// A tick number, checked with the tick grid.
+    Count(&'a mut u64),
+    Flag(&'a mut bool),
+    /// A flag every initialised controller has set, and the reason.
+    Set(&'a mut bool, &'static str),
+}
+
+fn no_gains() -> Gains {
+    Gains { k_y: Vector4::zeros(), k_b: Vector4::zeros(), clamped: false }
+}
+
+impl Saved {
+    fn of(r: &Running) -> Saved {
+        let law = *r.law.state();
+        Saved {
+            law,
+            start_time: r.sampler.start_time(),
+            next_tick: r.sampler.next_tick(),
+            has_gains: law.last.gains.is_some(),
+            // The gains of the last tick: the scheduling inputs may have changed since.
+            gains: law.last.gains.unwrap_or_else(no_gains),
+        }
+    }
+
+    /// Filled by reading.
+    fn empty() -> Saved {
+        Saved {
+            law: State {
+                references: [Reference::at_rest(0.0); 2],
+                observers: Default::default(),
+                warned_clamp: false,
+                last: TickOutput::default(),
+            },
+            start_time: 0.0,
+            next_tick: 0,
+            has_gains: false,
+            gains: no_gains(),
+        }
+    }
+
+    /// Every saved field once: `save_state` writes them in this order, `load_state` reads
+    /// them in this order and then checks each.
+    fn fields(&mut self) -> [Field<'_>; 24] {
+        use std::slice::from_mut as one;
+        use Field::*;
+        let Saved { law, start_time, next_tick, has_gains, gains } = self;
+        let State { references: [ref_y, ref_phi], observers: [obs_t, obs_c], warned_clamp, last } = law;
+        // The gains are saved flattened, from `gains`.
+        let TickOutput {
+            torque: [tau_t, tau_c],
+            saturated: [sat_t, sat_c],
+            estimate: [est_t, est_c],
+            reference,
+            y_l_ref,
+            phi_l_ref,
+            gains: _,
+        } = last;
+        [
+            Reference(ref_y),
+            Reference(ref_phi),
+            Numbers("observer state rho_T", one(&mut obs_t.rho)),
+            Numbers("observer state rho_C", one(&mut obs_c.rho)),
+            Time(start_time),
+            Count(next_tick),
+            Flag(warned_clamp),
+            Numbers("torque tau_MT", one(tau_t)),
+            Numbers("torque tau_MC", one(tau_c)),
+            Flag(sat_t),
+            Flag(sat_c),
+            Numbers("estimate F_FT_hat", one(est_t)),
+            Numbers("estimate F_FC_hat", one(est_c)),
+            Numbers("y_L_ref", one(y_l_ref)),
+            Numbers("phi_L_ref", one(phi_l_ref)),
+            Numbers("reference q", &mut reference.q),
+            Numbers("reference qd", &mut reference.qd),
+            Numbers("reference force_trolley", one(&mut reference.force_trolley)),
+            Numbers("reference force_carriage", one(&mut reference.force_carriage)),
+            Numbers("reference suspension_acceleration", one(&mut reference.suspension_acceleration)),
+            Set(has_gains, "an initialised controller has scheduled gains"),
+            Numbers("scheduled gain", gains.k_y.as_mut_slice()),
+            Numbers("scheduled gain", gains.k_b.as_mut_slice()),
+            Flag(&mut gains.clamped),
+        ]
+    }
+}
+
+impl Field<'_> {
+    fn write(&self, w: &mut StateWriter) {
+        match self {
+            Field::Reference(r) => r.write(w),
+            Field::Numbers(_, xs) => w.f64s(xs),
+            Field::Time(t) => w.f64(**t),
+            Field::Count(n) => w.u64(**n),
+            Field::Flag(b) | Field::Set(b, _) => w.bool(**b),
+        }
+    }
+
+    fn read(self, r: &mut StateReader) -> Result<(), StateError> {
+        match self {
+            Field::Reference(x) => *x = Reference::read(r)?,
+            Field::Numbers(_, xs) => r.f64s(xs)?,
+            Field::Time(t) => *t = r.f64()?,
+            Field::Count(n) => *n = r.u64()?,
+            Field::Flag(b) | Field::Set(b, _) => *b = r.bool()?,
+        }
+        Ok(())
+    }
+
+    fn check(self) -> Result<(), StateError> {
+        match self {
+            Field::Numbers(name, xs) => {
+                if let Some(x) = xs.iter().find(|&&x| !trajectory::reachable(x)) {
+                    return Err(invalid(format!(
+                        "{name} = {x} is not finite or beyond {:e}",
+                        trajectory::LARGEST_REACHABLE
+                    )));
+                }
+            }
+            Field::Set(b, why) if !*b => return Err(invalid(why.into())),
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::DESIGNS;
+
+    fn designs() -> usize {
+        DESIGNS.with(|n| n.get())
+    }
+
+    fn design_of(c: &CraneController) -> &Arc<Design> {
+        c.design.as_ref().unwrap()
+    }
+
+    #[test]
+    fn a_design_is_reused_while_its_parameters_are_unchanged() {
+        let mut v = Values::from_start(VARIABLES);
+        let before = designs();
+        let a = CraneController::configured_reusing(&v, None, None).unwrap();
+        assert_eq!(designs(), before + 1);
+        // Parameters the design does not depend on: reused.
+        v.set_real(Y_L_TARGET, 1.0);
+        v.set_real(TRANSITION_TIME_Y, 5.0);
+        v.set_boolean(OBSERVER, false);
+        let b = CraneController::configured_reusing(&v, None, a.design.as_ref()).unwrap();
+        assert_eq!(designs(), before + 1);
+        assert!(Arc::ptr_eq(design_of(&a).schedule(), design_of(&b).schedule()));
+        // One it depends on: a new design, equal to one made from scratch.
+        v.set_real(BRYSON_F_MC, 4400.0);
+        let c = CraneController::configured_reusing(&v, None, b.design.as_ref()).unwrap();
+        assert_eq!(designs(), before + 2);
+        let fresh = CraneController::configured(&v, None).unwrap();
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        assert_eq!(c.schedule().unwrap().gains(&op), fresh.schedule().unwrap().gains(&op));
+        assert_ne!(c.schedule().unwrap().gains(&op), a.schedule().unwrap().gains(&op));
+        // -0.0 and 0.0 are different keys: "exact values" means bits.
+        v.set_real(CERTIFICATE_MARGIN, -0.0);
+        let d = CraneController::configured_reusing(&v, None, fresh.design.as_ref()).unwrap();
+        assert!(!Arc::ptr_eq(design_of(&d), design_of(&fresh)));
+    }
+
+    /// A controller after some ticks of a move, with a transition under way.
+    fn running() -> CraneController {
+        let mut v = Values::from_start(VARIABLES);
+        let mut c = CraneController::configured(&v, None).unwrap();
+        c.start(&Measurement::from_values(&v), 0.0);
+        v.set_real(Y_L_TARGET, 1.0);
+        let m = Measurement::from_values(&v);
+        let Running { law, sampler } = c.running.as_mut().unwrap();
+        sampler.run(0.0, 0.05, |t| {
+            law.tick(&m, t, None);
+        });
+        c
+    }
+
+    fn saved(c: &CraneController) -> Vec<u8> {
+        let mut w = StateWriter::default();
+        c.save_state(&mut w);
+        w.into_bytes()
+    }
+
+    #[test]
+    fn the_saved_state_restores_exactly_in_the_published_layout() {
+        let c = running();
+        let bytes = saved(&c);
+        // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
+        // offsets the forged-state tests edit), then the last tick's outputs and gains.
+        assert_eq!(bytes.len(), 2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1);
+        let law = c.running.as_ref().unwrap().law.state();
+        assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
+        assert_eq!(bytes[250..258], 50u64.to_le_bytes());
+        let v = Values::from_start(VARIABLES);
+        let mut d = CraneController::configured(&v, None).unwrap();
+        d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap();
+        let (a, b) = (c.running.as_ref().unwrap(), d.running.as_ref().unwrap());
+        assert_eq!(a.law.state(), b.law.state());
+        assert_eq!(a.sampler, b.sampler);
+        assert_eq!(saved(&d), bytes);
+    }
+
+    #[test]
+    fn each_checked_field_refuses_a_value_out_of_reach() {
+        let c = running();
+        let v = Values::from_start(VARIABLES);
+        let mut d = CraneController::configured(&v, None).unwrap();
+        let at = |f: usize| {
+            let mut s = Saved::of(c.running.as_ref().unwrap());
+            let mut fields = s.fields();
+            if let Field::Numbers(name, xs) = &mut fields[f] {
+                xs[0] = f64::INFINITY;
+                let name = *name;
+                let mut w = StateWriter::default();
+                fields.iter().for_each(|field| field.write(&mut w));
+                Some((name, w.into_bytes()))
+            } else {
+                None
+            }
+        };
+        let mut checked = 0;
+        for f in 0..Saved::empty().fields().len() {
+            let Some((name, bytes)) = at(f) else { continue };
+            let err = d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap_err();
+            assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
+            checked += 1;
+        }
+        assert_eq!(checked, 15);
+        // Truncated anywhere: refused as truncated.
+        let bytes = saved(&c);
+        for n in [0, 100, 226, 258, bytes.len() - 1] {
+            assert_eq!(d.load_state(&v, 0.05, &mut StateReader::new(&bytes[..n])), Err(StateError::Truncated));
+        }
+        // A genuine state still restores after the refusals.
+        d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap();
+    }
+}

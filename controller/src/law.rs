@@ -1,0 +1,398 @@
+//! The control law (seed §4–7): configuration, measurements, one tick. Plain Rust without
+//! FMI types, used by the FMU ([`crate::fmi`]) and the C API ([`crate::capi`]); whatever it
+//! reports goes through [`Log`].
+//!
+//! u = u_LF + u_NF + u_FB + u_DC (32) per axis, force saturated at its limit, torque u/k_G.
+
+use std::sync::Arc;
+
+use nalgebra::{Vector2, Vector4};
+
+use crate::design::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
+use crate::feedforward::{self, Mode, ReferenceState};
+use crate::observer::{self, AxisMeasurement, Observer};
+use crate::schedule::{GainSchedule, Gains, Grid, ScheduleError};
+use crate::trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
+use crate::Friction;
+
+/// Where the law reports: the FMU sends it to the FMI logger, the C API nowhere.
+pub trait Log {
+    /// The outcome of a gain design and its stability certificate.
+    fn design(&self, message: &str);
+    /// Something the user should know; the computation goes on.
+    fn warn(&self, message: &str);
+}
+
+/// Everything fixed after initialisation.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub model: ModelParameters,
+    pub trolley_friction: Friction,
+    pub carriage_friction: Friction,
+    pub mode: Mode,
+    pub friction_feedforward: bool,
+    pub observer: bool,
+    pub alpha_0: f64,
+    pub y: AxisTuning,
+    pub b: AxisTuning,
+    pub rope: Grid,
+    pub mass: Grid,
+    pub certificate_margin: f64,
+    pub force_limit: [f64; 2],
+    pub period: f64,
+    pub transition_time: [f64; 2],
+    pub speed_limit: [f64; 2],
+    pub acceleration_limit: [f64; 2],
+}
+
+/// The longest transition: speed and acceleration limits may lengthen a move up to here
+/// (about 32 years), never to an infinite duration.
+pub const MAX_TRANSITION_TIME: f64 = 1e9;
+
+impl Config {
+    /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).
+    pub fn duration(&self, axis: usize, distance: f64) -> f64 {
+        let mut t = self.transition_time[axis];
+        if self.speed_limit[axis] > 0.0 {
+            t = t.max(PEAK_SPEED_FACTOR * distance.abs() / self.speed_limit[axis]);
+        }
+        if self.acceleration_limit[axis] > 0.0 {
+            t = t.max((PEAK_ACCELERATION_FACTOR * distance.abs() / self.acceleration_limit[axis]).sqrt());
+        }
+        // A tiny speed or acceleration limit would make the duration overflow.
+        t.min(MAX_TRANSITION_TIME)
+    }
+}
+
+/// The measured state and scheduling inputs of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    pub q: [f64; 4],
+    pub qd: [f64; 4],
+    pub op: OperatingPoint,
+    pub targets: [f64; 2],
+}
+
+/// The reduced design models (8)–(15) of both axes at an operating point.
+fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] {
+    [p.y_reduced(op), p.b_reduced(op.m_L)]
+}
+
+impl Measurement {
+    fn observed(&self, p: &ModelParameters, suspension_acceleration: f64) -> [AxisMeasurement; 2] {
+        self.observed_with(&design_models(p, &self.op), p, suspension_acceleration)
+    }
+
+    fn observed_with(
+        &self,
+        models: &[ReducedModel; 2],
+        p: &ModelParameters,
+        suspension_acceleration: f64,
+    ) -> [AxisMeasurement; 2] {
+        let m = self.op.m_L;
+        [
+            AxisMeasurement {
+                model: models[0],
+                q: Vector2::new(self.q[0], self.q[1]),
+                qd: Vector2::new(self.qd[0], self.qd[1]),
+                coupling: Vector2::zeros(),
+            },
+            AxisMeasurement {
+                model: models[1],
+                q: Vector2::new(self.q[2], self.q[3]),
+                qd: Vector2::new(self.qd[2], self.qd[3]),
+                // F_be [0, ÿ_S]ᵀ of (14): the suspension point's acceleration.
+                coupling: Vector2::new(-m, -m * p.s_L) * suspension_acceleration,
+            },
+        ]
+    }
+}
+
+/// What one tick decided, for the outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TickOutput {
+    pub torque: [f64; 2],
+    pub saturated: [bool; 2],
+    pub estimate: [f64; 2],
+    pub reference: ReferenceState,
+    pub y_l_ref: f64,
+    pub phi_l_ref: f64,
+    pub gains: Option<Gains>,
+}
+
+/// A certified gain schedule and the exact parameter values it was computed from.
+#[derive(Debug)]
+pub struct Design {
+    key: DesignKey,
+    schedule: Arc<GainSchedule>,
+}
+
+/// Every parameter the gain design and its certificate depend on, as bits: equal keys give
+/// bit-identical designs.
+type DesignKey = [u64; 29];
+
+fn design_key(c: &Config) -> DesignKey {
+    let p = &c.model;
+    let (y, b) = (&c.y, &c.b);
+    [
+        p.m_T,
+        p.J_MT,
+        p.k_GT,
+        p.J_MC,
+        p.k_GC,
+        p.J_Lx,
+        p.s_L,
+        p.d_T,
+        p.d_C,
+        p.g,
+        y.bryson.state[0],
+        y.bryson.state[1],
+        y.bryson.state[2],
+        y.bryson.state[3],
+        y.bryson.force,
+        y.alpha,
+        b.bryson.state[0],
+        b.bryson.state[1],
+        b.bryson.state[2],
+        b.bryson.state[3],
+        b.bryson.force,
+        b.alpha,
+        c.rope.min,
+        c.rope.max,
+        c.rope.points as f64,
+        c.mass.min,
+        c.mass.max,
+        c.mass.points as f64,
+        c.certificate_margin,
+    ]
+    .map(f64::to_bits)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Gain designs computed on this thread (unit tests: a design is computed once per
+    /// parameter set). Through the FMU the same count is the number of logDesign messages.
+    pub(crate) static DESIGNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+impl Design {
+    /// The gain schedule designed and certified for `config` (the heavy work), or
+    /// `previous` when it was computed from the same parameters.
+    pub fn reusing(
+        config: &Config,
+        previous: Option<&Arc<Design>>,
+        log: Option<&dyn Log>,
+    ) -> Result<Arc<Design>, ScheduleError> {
+        let key = design_key(config);
+        match previous {
+            Some(d) if d.key == key => Ok(d.clone()),
+            _ => Ok(Arc::new(Design { key, schedule: Arc::new(Self::schedule_for(config, log)?) })),
+        }
+    }
+
+    fn schedule_for(config: &Config, log: Option<&dyn Log>) -> Result<GainSchedule, ScheduleError> {
+        #[cfg(test)]
+        DESIGNS.with(|n| n.set(n.get() + 1));
+        let schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)?;
+        let worst = schedule.certify(&config.model, config.certificate_margin)?;
+        if let Some(log) = log {
+            log.design(&format!(
+                "gain schedule certified on {}x{} points and cell centres: rightmost full closed-loop pole {:.3}{:+.3}i rad/s",
+                config.rope.points, config.mass.points, worst.re, worst.im
+            ));
+        }
+        Ok(schedule)
+    }
+
+    /// Whether this design was computed from `config`'s parameters.
+    pub fn fits(&self, config: &Config) -> bool {
+        self.key == design_key(config)
+    }
+
+    pub fn schedule(&self) -> &Arc<GainSchedule> {
+        &self.schedule
+    }
+}
+
+/// What a tick derives from the operating point alone: scheduled gains, design models and
+/// observer gains.
+#[derive(Clone, Copy, Debug)]
+struct AtOperatingPoint {
+    op: OperatingPoint,
+    gains: Gains,
+    models: [ReducedModel; 2],
+    observer_gains: [Option<observer::Gains>; 2],
+}
+
+impl AtOperatingPoint {
+    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
+        let models = design_models(&cfg.model, &op);
+        AtOperatingPoint {
+            op,
+            gains: schedule.gains(&op),
+            models,
+            observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
+        }
+    }
+}
+
+/// The law's running state between ticks (what an FMU state saves with the tick grid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State {
+    pub references: [Reference; 2],
+    pub observers: [Observer; 2],
+    /// The schedule-clamp warning was given (once per run).
+    pub warned_clamp: bool,
+    pub last: TickOutput,
+}
+
+/// The running control law.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    config: Arc<Config>,
+    /// None: the outputs that follow from the parameters alone, no ticks.
+    schedule: Option<Arc<GainSchedule>>,
+    /// e^{−α0 T_s}, the observers' discrete decay per period.
+    decay: f64,
+    state: State,
+    /// The gains of the last operating point: the schedule is a pure function of it and the
+    /// operating point (load mass, rope length) changes rarely, so the interpolation runs
+    /// only when it does.
+    scheduled: Option<AtOperatingPoint>,
+}
+
+impl Controller {
+    /// The law for `config` with these gains (shared, so clones and snapshots are cheap).
+    pub fn new(config: Config, schedule: Option<Arc<GainSchedule>>) -> Controller {
+        Controller {
+            decay: (-config.alpha_0 * config.period).exp(),
+            config: Arc::new(config),
+            schedule,
+            state: State {
+                references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],
+                observers: [Observer::default(); 2],
+                warned_clamp: false,
+                last: TickOutput::default(),
+            },
+            scheduled: None,
+        }
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    pub fn schedule(&self) -> Option<&GainSchedule> {
+        self.schedule.as_deref()
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Continues from a saved running state.
+    pub fn restore(&mut self, state: State) {
+        self.state = state;
+        self.scheduled = None;
+    }
+
+    /// What the last tick (or the start) decided.
+    pub fn last(&self) -> &TickOutput {
+        &self.state.last
+    }
+
+    /// Puts the references at rest at the current targets and zeroes the estimates.
+    pub fn start(&mut self, m: &Measurement, t0: f64) {
+        let cfg = self.config.clone();
+        let s = &mut self.state;
+        s.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
+        let (wy, wphi) = (s.references[0].evaluate(t0), s.references[1].evaluate(t0));
+        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let obs = m.observed(&cfg.model, r.suspension_acceleration);
+        for (o, a) in s.observers.iter_mut().zip(&obs) {
+            o.reset(a, cfg.alpha_0);
+        }
+        s.last = TickOutput {
+            reference: r,
+            y_l_ref: m.targets[0],
+            phi_l_ref: m.targets[1],
+            gains: self.schedule.as_ref().map(|schedule| schedule.gains(&m.op)),
+            ..TickOutput::default()
+        };
+    }
+
+    /// One controller period at time t. No allocation. Without gains nothing changes.
+    pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
+        // Disjoint borrows: the configuration is read while the running state changes.
+        let Controller { config, schedule, decay, state, scheduled } = self;
+        let State { references, observers, warned_clamp, last } = state;
+        let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
+            return TickOutput::default();
+        };
+        for (axis, reference) in references.iter_mut().enumerate() {
+            let target = m.targets[axis];
+            if target != reference.target() {
+                let from = reference.evaluate(t)[0];
+                reference.retarget(t, target, cfg.duration(axis, target - from));
+            }
+        }
+        let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
+        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let at: &AtOperatingPoint = match scheduled {
+            Some(at) if at.op == m.op => at,
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+        };
+        let gains = at.gains;
+        if gains.clamped && !*warned_clamp {
+            *warned_clamp = true;
+            if let Some(log) = log {
+                log.warn(&format!(
+                    "operating point m_L = {} kg, l_R0 = {} m lies outside the gain table [{}, {}] kg x [{}, {}] m: gains of the nearest edge are used",
+                    m.op.m_L, m.op.l_R0, cfg.mass.min, cfg.mass.max, cfg.rope.min, cfg.rope.max
+                ));
+            }
+        }
+
+        // Feedback on the design states: x_y = [y_T, y_T + (l+s)φ_R, ẏ_T, ẏ_T + (l+s)φ̇_R].
+        let lever = m.op.l_R0 + cfg.model.s_L;
+        let x_y = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[0], q[0] + lever * q[1], qd[0], qd[0] + lever * qd[1]);
+        let x_b = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[2], q[3], qd[2], qd[3]);
+        let u_fb = [
+            -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
+            -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
+        ];
+        let u_nf = if cfg.friction_feedforward {
+            [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
+        } else {
+            [0.0, 0.0]
+        };
+        let observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
+        let observer_gains = &at.observer_gains;
+        let estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
+        let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
+        let u_lf = [r.force_trolley, r.force_carriage];
+        let k_g = [cfg.model.k_GT, cfg.model.k_GC];
+        let mut out = TickOutput {
+            reference: r,
+            y_l_ref: wy[0],
+            phi_l_ref: wphi[0],
+            gains: Some(gains),
+            estimate,
+            ..Default::default()
+        };
+        for i in 0..2 {
+            let u = u_lf[i] + u_nf[i] + u_fb[i] + u_dc[i];
+            let limit = cfg.force_limit[i];
+            let applied = u.clamp(-limit, limit);
+            out.saturated[i] = applied != u;
+            out.torque[i] = applied / k_g[i];
+            // The observer sees the force actually applied (anti-windup), less the
+            // friction feedforward (it estimates what that leaves).
+            if let Some(g) = &observer_gains[i] {
+                observers[i].update(&observed[i], g, applied - u_nf[i], cfg.alpha_0, *decay);
+            }
+        }
+        *last = out;
+        out
+    }
+}

@@ -1,0 +1,130 @@
+//! The parameters: the law's [`Config`] from the variable values, with the checks that
+//! single-variable ranges cannot express (the FMI layer has checked those ranges already).
+//! The FMU and the C API (whose configuration struct fills the same values) both come here.
+
+use fmu::{ModelError, Values};
+
+use crate::design::{AxisTuning, Bryson, ModelParameters};
+use crate::feedforward::Mode;
+use crate::law::Config;
+use crate::schedule::{self, Grid};
+use crate::variables::*;
+use crate::Friction;
+
+impl Config {
+    pub fn from_values(v: &Values) -> Result<Config, ModelError> {
+        let name = |vr: u32| VARIABLES[vr as usize].name;
+        for (lo, hi) in [(M_L_MIN, M_L_MAX), (L_R0_MIN, L_R0_MAX)] {
+            if v.real(lo) >= v.real(hi) {
+                return Err(ModelError::new(format!(
+                    "{} = {} must be below {} = {}",
+                    name(lo),
+                    v.real(lo),
+                    name(hi),
+                    v.real(hi)
+                )));
+            }
+        }
+        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+            if v.real(s) < v.real(c) {
+                return Err(ModelError::new(format!("{} must be at least {}", name(s), name(c))));
+            }
+        }
+        // Checked before any table is allocated, whoever built the values.
+        let grid_points = |vr: u32| {
+            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
+                || {
+                    ModelError::new(format!(
+                        "{} = {} is outside [2, {}]",
+                        name(vr),
+                        v.integer(vr),
+                        schedule::MAX_GRID_POINTS
+                    ))
+                },
+            )
+        };
+        let mode = Mode::from_integer(v.integer(FEEDFORWARD))
+            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
+        Ok(Config {
+            model: ModelParameters {
+                m_T: v.real(M_T),
+                J_MT: v.real(J_MT),
+                k_GT: v.real(K_GT),
+                J_MC: v.real(J_MC),
+                k_GC: v.real(K_GC),
+                J_Lx: v.real(J_LX),
+                s_L: v.real(S_L),
+                d_T: v.real(D_T),
+                d_C: v.real(D_C),
+                g: v.real(G),
+            },
+            trolley_friction: Friction {
+                coulomb: v.real(F_COULOMB_T),
+                static_: v.real(F_STATIC_T),
+                stribeck_velocity: v.real(V_STRIBECK_T),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            carriage_friction: Friction {
+                coulomb: v.real(F_COULOMB_C),
+                static_: v.real(F_STATIC_C),
+                stribeck_velocity: v.real(V_STRIBECK_C),
+                regularisation_velocity: v.real(V_FRICTION_REG),
+            },
+            mode,
+            friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
+            observer: v.boolean(OBSERVER),
+            alpha_0: v.real(ALPHA_0),
+            y: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_Y_T), v.real(BRYSON_Y_L), v.real(BRYSON_V_T), v.real(BRYSON_V_L)],
+                    force: v.real(BRYSON_F_MT),
+                },
+                alpha: v.real(ALPHA_Y),
+            },
+            b: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_B_C), v.real(BRYSON_PHI_L), v.real(BRYSON_V_C), v.real(BRYSON_OMEGA_L)],
+                    force: v.real(BRYSON_F_MC),
+                },
+                alpha: v.real(ALPHA_B),
+            },
+            rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
+            mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
+            certificate_margin: v.real(CERTIFICATE_MARGIN),
+            force_limit: [v.real(TAU_MT_MAX) * v.real(K_GT), v.real(TAU_MC_MAX) * v.real(K_GC)],
+            period: v.real(T_S),
+            transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
+            speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
+            acceleration_limit: [v.real(A_MAX_Y), v.real(DOMEGA_MAX_PHI)],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::MAX_TRANSITION_TIME;
+    use crate::trajectory::Reference;
+
+    #[test]
+    fn table_sizes_are_checked_before_anything_is_allocated() {
+        for n in [-1, 0, 1, 201, i32::MAX] {
+            let mut v = Values::from_start(VARIABLES);
+            v.set_integer(M_L_POINTS, n);
+            let err = Config::from_values(&v).unwrap_err();
+            assert!(err.0.contains("m_L_points") && err.0.contains("200"), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_tiny_speed_limit_gives_a_finite_transition() {
+        let mut v = Values::from_start(VARIABLES);
+        v.set_real(V_MAX_Y, 5e-324);
+        v.set_real(A_MAX_Y, 5e-324);
+        let cfg = Config::from_values(&v).unwrap();
+        assert_eq!(cfg.duration(0, 2.0), MAX_TRANSITION_TIME);
+        let mut r = Reference::at_rest(0.0);
+        assert!(r.retarget(0.0, 2.0, cfg.duration(0, 2.0)));
+        assert!(r.evaluate(1.0).iter().all(|d| d.is_finite()));
+    }
+}
