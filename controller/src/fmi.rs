@@ -12,11 +12,12 @@ use fmu::{
 };
 
 use crate::design::OperatingPoint;
-use crate::law::{Config, Controller, Design, Log, Measurement, State, TickOutput, MAX_TRANSITION_TIME};
+use crate::law::{Config, Controller, Design, Log, Measurement, State, TickOutput};
 use crate::sampler::Sampler;
 use crate::schedule::{GainSchedule, Gains};
 use crate::trajectory::{self, Reference};
 use crate::variables::*;
+use crate::MAX_TRANSITION_TIME;
 
 /// The FMU's reports: the design in its own category, warnings as `logStatusWarning`.
 impl Log for Context<'_> {
@@ -268,7 +269,7 @@ struct Saved {
 /// One saved field, in the serialized state's order, and how a restored value is checked.
 enum Field<'a> {
     /// A reference signal; it checks its own consistency as it is read.
-    Reference(&'a mut Reference),
+    Signal(&'a mut Reference),
     /// Numbers that must be finite and of a size a run can reach (far below overflow, so
     /// that nothing computed from them overflows either), named for the message.
     Numbers(&'static str, &'a mut [f64]),
@@ -332,8 +333,8 @@ impl Saved {
             gains: _,
         } = last;
         [
-            Reference(ref_y),
-            Reference(ref_phi),
+            Signal(ref_y),
+            Signal(ref_phi),
             Numbers("observer state rho_T", one(&mut obs_t.rho)),
             Numbers("observer state rho_C", one(&mut obs_c.rho)),
             Time(start_time),
@@ -363,7 +364,7 @@ impl Saved {
 impl Field<'_> {
     fn write(&self, w: &mut StateWriter) {
         match self {
-            Field::Reference(r) => r.write(w),
+            Field::Signal(r) => r.write(w),
             Field::Numbers(_, xs) => w.f64s(xs),
             Field::Time(t) => w.f64(**t),
             Field::Count(n) => w.u64(**n),
@@ -373,7 +374,7 @@ impl Field<'_> {
 
     fn read(self, r: &mut StateReader) -> Result<(), StateError> {
         match self {
-            Field::Reference(x) => *x = Reference::read(r)?,
+            Field::Signal(x) => *x = Reference::read(r)?,
             Field::Numbers(_, xs) => r.f64s(xs)?,
             Field::Time(t) => *t = r.f64()?,
             Field::Count(n) => *n = r.u64()?,

@@ -13,7 +13,7 @@ use crate::feedforward::{self, Mode, ReferenceState};
 use crate::observer::{self, AxisMeasurement, Observer};
 use crate::schedule::{GainSchedule, Gains, Grid, ScheduleError};
 use crate::trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
-use crate::Friction;
+use crate::{Friction, MAX_TRANSITION_TIME};
 
 /// Where the law reports: the FMU sends it to the FMI logger, the C API nowhere.
 pub trait Log {
@@ -44,10 +44,6 @@ pub struct Config {
     pub speed_limit: [f64; 2],
     pub acceleration_limit: [f64; 2],
 }
-
-/// The longest transition: speed and acceleration limits may lengthen a move up to here
-/// (about 32 years), never to an infinite duration.
-pub const MAX_TRANSITION_TIME: f64 = 1e9;
 
 impl Config {
     /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).

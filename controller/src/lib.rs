@@ -13,6 +13,7 @@
 //! design (`design`, `care`, `schedule`) and the signals (`trajectory`, `feedforward`,
 //! `observer`) are the law's parts.
 
+// The law first: cbindgen writes the constants of the C header in module order.
 #[cfg(feature = "c-api")]
 pub mod capi;
 pub mod care;
@@ -30,6 +31,12 @@ pub mod variables;
 /// The friction law the plant simulates, for the friction feedforward.
 pub use crane_friction::Friction;
 pub use fmi::CraneController;
-pub use law::{Config, Log, Measurement, TickOutput, MAX_TRANSITION_TIME};
+pub use law::{Config, Log, Measurement, TickOutput};
+
+/// The longest transition: speed and acceleration limits may lengthen a move up to here
+/// (about 32 years), never to an infinite duration.
+// A limit of the law ([`Config::duration`]) and of a restored FMU state; declared here, at
+// the top of the C header that cbindgen writes (crate root first, then the modules).
+pub const MAX_TRANSITION_TIME: f64 = 1e9;
 
 fmu::export_fmu!(CraneController, "CraneController_");

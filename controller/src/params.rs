@@ -103,8 +103,8 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::MAX_TRANSITION_TIME;
     use crate::trajectory::Reference;
+    use crate::MAX_TRANSITION_TIME;
 
     #[test]
     fn table_sizes_are_checked_before_anything_is_allocated() {
