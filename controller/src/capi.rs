@@ -12,7 +12,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmu::Values;
 
-use crate::law::{Config, Controller, Design, Measurement};
+use crate::law::{Config, Controller, Measurement};
 use crate::sampler::Sampler;
 use crate::variables::{self as vars, VARIABLES};
 
@@ -253,10 +253,8 @@ pub unsafe extern "C" fn crane_controller_create(
         if let Err(e) = config.write_values(&mut values) {
             return fail(CRANE_CONTROLLER_BAD_CONFIGURATION, &e);
         }
-        let designed = Config::from_values(&values).and_then(|cfg| {
-            let design = Design::reusing(&cfg, None, None).map_err(|e| fmu::ModelError::new(e.to_string()))?;
-            Ok(Controller::new(cfg, Some(design.schedule().clone())))
-        });
+        let designed = Config::from_values(&values)
+            .and_then(|cfg| Controller::designed(cfg, None).map_err(|e| fmu::ModelError::new(e.to_string())));
         match designed {
             Ok(c) => {
                 let h = Box::new(CraneControllerHandle {

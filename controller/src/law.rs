@@ -274,6 +274,12 @@ impl Controller {
         }
     }
 
+    /// The law for `config` with a gain schedule designed and certified for it.
+    pub fn designed(config: Config, log: Option<&dyn Log>) -> Result<Controller, ScheduleError> {
+        let design = Design::reusing(&config, None, log)?;
+        Ok(Controller::new(config, Some(design.schedule.clone())))
+    }
+
     pub fn config(&self) -> &Config {
         &self.config
     }

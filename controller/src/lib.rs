@@ -13,7 +13,6 @@
 //! design (`design`, `care`, `schedule`) and the signals (`trajectory`, `feedforward`,
 //! `observer`) are the law's parts.
 
-// The law first: cbindgen writes the constants of the C header in module order.
 #[cfg(feature = "c-api")]
 pub mod capi;
 pub mod care;
