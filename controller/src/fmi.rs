@@ -15,7 +15,7 @@ use crate::design::OperatingPoint;
 use crate::law::{Config, Controller, Design, Log, Measurement, State, TickOutput};
 use crate::sampler::Sampler;
 use crate::schedule::{GainSchedule, Gains};
-use crate::trajectory::{self, Reference};
+use crate::trajectory::{self, Parts, Reference};
 use crate::variables::*;
 use crate::MAX_TRANSITION_TIME;
 
@@ -222,6 +222,10 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.read(r)?;
         }
+        for (reference, parts) in saved.law.references.iter_mut().zip(&saved.references) {
+            *reference =
+                Reference::from_parts(parts).map_err(|why| StateError::Invalid(format!("reference: {why}")))?;
+        }
         for field in saved.fields() {
             field.check()?;
         }
@@ -257,8 +261,10 @@ fn invalid(why: String) -> StateError {
 }
 
 /// What an FMU state holds besides the values: the law's running state and the tick grid.
-/// The last tick's gains are saved flattened (an initialised controller has them).
+/// The references and the last tick's gains are saved as plain numbers.
 struct Saved {
+    references: [Parts; 2],
+    /// Without its references (in `references`) and gains (in `gains`).
     law: State,
     start_time: f64,
     next_tick: u64,
@@ -268,14 +274,13 @@ struct Saved {
 
 /// One saved field, in the serialized state's order, and how a restored value is checked.
 enum Field<'a> {
-    /// A reference signal; it checks its own consistency as it is read.
-    Signal(&'a mut Reference),
     /// Numbers that must be finite and of a size a run can reach (far below overflow, so
     /// that nothing computed from them overflows either), named for the message.
     Numbers(&'static str, &'a mut [f64]),
-    /// A time checked with the tick grid after reading.
-    Time(&'a mut f64),
-    /// A tick number, checked with the tick grid.
+    /// Numbers checked together with others after reading (a reference's parts, the start
+    /// of the tick grid).
+    Plain(&'a mut [f64]),
+    /// The number of the next tick, checked with the tick grid.
     Count(&'a mut u64),
     Flag(&'a mut bool),
     /// A flag every initialised controller has set, and the reason.
@@ -290,6 +295,7 @@ impl Saved {
     fn of(r: &Running) -> Saved {
         let law = *r.law.state();
         Saved {
+            references: law.references.map(|r| r.parts()),
             law,
             start_time: r.sampler.start_time(),
             next_tick: r.sampler.next_tick(),
@@ -302,6 +308,7 @@ impl Saved {
     /// Filled by reading.
     fn empty() -> Saved {
         Saved {
+            references: [Reference::at_rest(0.0).parts(); 2],
             law: State {
                 references: [Reference::at_rest(0.0); 2],
                 observers: Default::default(),
@@ -317,11 +324,11 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 24] {
+    fn fields(&mut self) -> [Field<'_>; 34] {
         use std::slice::from_mut as one;
         use Field::*;
-        let Saved { law, start_time, next_tick, has_gains, gains } = self;
-        let State { references: [ref_y, ref_phi], observers: [obs_t, obs_c], warned_clamp, last } = law;
+        let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
+        let State { references: _, observers: [obs_t, obs_c], warned_clamp, last } = law;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -333,11 +340,22 @@ impl Saved {
             gains: _,
         } = last;
         [
-            Signal(ref_y),
-            Signal(ref_phi),
+            // The references to y_L and φ_L (checked by `Reference::from_parts`).
+            Plain(one(&mut ref_y.target)),
+            Plain(one(&mut ref_y.rest)),
+            Flag(&mut ref_y.active),
+            Plain(one(&mut ref_y.start)),
+            Plain(one(&mut ref_y.duration)),
+            Plain(&mut ref_y.coefficients),
+            Plain(one(&mut ref_phi.target)),
+            Plain(one(&mut ref_phi.rest)),
+            Flag(&mut ref_phi.active),
+            Plain(one(&mut ref_phi.start)),
+            Plain(one(&mut ref_phi.duration)),
+            Plain(&mut ref_phi.coefficients),
             Numbers("observer state rho_T", one(&mut obs_t.rho)),
             Numbers("observer state rho_C", one(&mut obs_c.rho)),
-            Time(start_time),
+            Plain(one(start_time)),
             Count(next_tick),
             Flag(warned_clamp),
             Numbers("torque tau_MT", one(tau_t)),
@@ -364,9 +382,7 @@ impl Saved {
 impl Field<'_> {
     fn write(&self, w: &mut StateWriter) {
         match self {
-            Field::Signal(r) => r.write(w),
-            Field::Numbers(_, xs) => w.f64s(xs),
-            Field::Time(t) => w.f64(**t),
+            Field::Numbers(_, xs) | Field::Plain(xs) => w.f64s(xs),
             Field::Count(n) => w.u64(**n),
             Field::Flag(b) | Field::Set(b, _) => w.bool(**b),
         }
@@ -374,9 +390,7 @@ impl Field<'_> {
 
     fn read(self, r: &mut StateReader) -> Result<(), StateError> {
         match self {
-            Field::Signal(x) => *x = Reference::read(r)?,
-            Field::Numbers(_, xs) => r.f64s(xs)?,
-            Field::Time(t) => *t = r.f64()?,
+            Field::Numbers(_, xs) | Field::Plain(xs) => r.f64s(xs)?,
             Field::Count(n) => *n = r.u64()?,
             Field::Flag(b) | Field::Set(b, _) => *b = r.bool()?,
         }

@@ -102,6 +102,18 @@ impl Transition {
     }
 }
 
+/// A [`Reference`] as plain numbers: its target, the value held at rest, and the transition
+/// in progress (`active`) by start, duration and polynomial coefficients.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parts {
+    pub target: f64,
+    pub rest: f64,
+    pub active: bool,
+    pub start: f64,
+    pub duration: f64,
+    pub coefficients: [f64; 10],
+}
+
 /// One reference signal: at rest at its target, or in a transition towards it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
@@ -145,42 +157,42 @@ impl Reference {
         self.transition.map(|t| (t.start, t.duration))
     }
 
-    pub fn write(&self, w: &mut fmu::StateWriter) {
-        w.f64(self.target);
-        w.f64(self.rest);
-        w.bool(self.transition.is_some());
+    /// The reference as plain numbers (for a saved state); without a transition, start 0,
+    /// duration 1 and zero coefficients.
+    pub fn parts(&self) -> Parts {
         let tr = self.transition.unwrap_or_else(|| Transition::from_coefficients(0.0, 1.0, [0.0; 10]));
-        w.f64(tr.start);
-        w.f64(tr.duration);
-        w.f64s(&tr.coefficients);
+        Parts {
+            target: self.target,
+            rest: self.rest,
+            active: self.transition.is_some(),
+            start: tr.start,
+            duration: tr.duration,
+            coefficients: tr.coefficients,
+        }
     }
 
-    pub fn read(r: &mut fmu::StateReader) -> Result<Self, fmu::StateError> {
-        let target = r.f64()?;
-        let rest = r.f64()?;
-        let active = r.bool()?;
-        let (start, duration) = (r.f64()?, r.f64()?);
-        let mut coefficients = [0.0; 10];
-        r.f64s(&mut coefficients)?;
-        let invalid = |why: String| fmu::StateError::Invalid(format!("reference: {why}"));
+    /// The reference of `parts` if they are consistent and every derivative stays
+    /// reachable; else why not.
+    pub fn from_parts(p: &Parts) -> Result<Self, String> {
+        let Parts { target, rest, active, start, duration, coefficients } = *p;
         if rest.to_bits() != target.to_bits() {
-            return Err(invalid(format!("the value held at rest {rest} is not the target {target}")));
+            return Err(format!("the value held at rest {rest} is not the target {target}"));
         }
         if !reachable(target) {
-            return Err(invalid(format!("target {target} is not finite or too large")));
+            return Err(format!("target {target} is not finite or too large"));
         }
         if !active {
-            // What `write` writes for no transition.
+            // What `parts` gives for no transition.
             if start.to_bits() != 0
                 || duration.to_bits() != 1f64.to_bits()
                 || coefficients.iter().any(|c| c.to_bits() != 0)
             {
-                return Err(invalid("an inactive transition carries data".into()));
+                return Err("an inactive transition carries data".into());
             }
             return Ok(Reference { target, rest, transition: None });
         }
         if !start.is_finite() || !duration.is_finite() || duration <= 0.0 {
-            return Err(invalid(format!("transition from t = {start} s lasting {duration} s")));
+            return Err(format!("transition from t = {start} s lasting {duration} s"));
         }
         let tr = Transition::from_coefficients(start, duration, coefficients);
         // |d^k w/dt^k| on the transition is at most the sum of the magnitudes of its Horner
@@ -188,9 +200,7 @@ impl Reference {
         for k in 0..5 {
             let bound: f64 = tr.horner.iter().map(|row| row[k].abs()).sum();
             if !reachable(bound) || !reachable(tr.end_value) {
-                return Err(invalid(format!(
-                    "derivative {k} of the transition reaches {bound:e}: not finite or too large"
-                )));
+                return Err(format!("derivative {k} of the transition reaches {bound:e}: not finite or too large"));
             }
         }
         Ok(Reference { target, rest, transition: Some(tr) })
@@ -258,5 +268,24 @@ mod tests {
         }
         let end = r.evaluate(8.0);
         assert!((end[0] + 1.0).abs() < 1e-12 && end[1..].iter().all(|d| *d == 0.0));
+    }
+
+    #[test]
+    fn a_reference_comes_back_from_its_parts_and_inconsistent_parts_are_refused() {
+        let mut r = Reference::at_rest(0.5);
+        assert_eq!(Reference::from_parts(&r.parts()), Ok(r));
+        assert!(r.retarget(1.0, 2.0, 4.0));
+        assert_eq!(Reference::from_parts(&r.parts()), Ok(r));
+        let p = r.parts();
+        for (bad, expect) in [
+            (Parts { rest: 1.0, ..p }, "held at rest"),
+            (Parts { target: f64::NAN, rest: f64::NAN, ..p }, "target NaN"),
+            (Parts { duration: 0.0, ..p }, "lasting 0 s"),
+            (Parts { active: false, ..p }, "inactive transition carries data"),
+            (Parts { coefficients: [1e200; 10], ..p }, "derivative 0"),
+        ] {
+            let e = Reference::from_parts(&bad).unwrap_err();
+            assert!(e.contains(expect), "{e}");
+        }
     }
 }
