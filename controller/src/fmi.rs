@@ -32,9 +32,10 @@ impl Log for Context<'_> {
 
 impl Measurement {
     pub fn from_values(v: &Values) -> Self {
+        let (q, qd) = crane_interface::split(MEASUREMENTS.map(|r| v.real(r)));
         Measurement {
-            q: [v.real(Y_T), v.real(PHI_R), v.real(B_C), v.real(PHI_L)],
-            qd: [v.real(V_T), v.real(OMEGA_R), v.real(V_C), v.real(OMEGA_L)],
+            q,
+            qd,
             op: OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) },
             targets: [v.real(Y_L_TARGET), v.real(PHI_L_TARGET)],
         }
@@ -42,7 +43,8 @@ impl Measurement {
 }
 
 /// The scheduled-gain outputs, which need the gain design.
-const GAIN_OUTPUTS: [u32; 9] = [K_Y1, K_Y2, K_Y3, K_Y4, K_B1, K_B2, K_B3, K_B4, SCHEDULE_CLAMPED];
+const GAIN_OUTPUTS: [u32; 9] =
+    [K_Y1.vr(), K_Y2.vr(), K_Y3.vr(), K_Y4.vr(), K_B1.vr(), K_B2.vr(), K_B3.vr(), K_B4.vr(), SCHEDULE_CLAMPED.vr()];
 
 /// The controller FMU.
 #[derive(Clone, Debug)]
@@ -231,7 +233,7 @@ impl CoSimModel for CraneController {
         }
         let cfg = running.law.config();
         for (axis, (reference, vr)) in saved.law.references.iter().zip([Y_L_TARGET, PHI_L_TARGET]).enumerate() {
-            let var = &VARIABLES[vr as usize];
+            let var = &VARIABLES[vr.vr() as usize];
             if !var.admits(reference.target()) {
                 return Err(invalid(format!(
                     "reference target {} is outside the range of {}",

@@ -38,4 +38,9 @@ pub use law::{Config, Log, Measurement, TickOutput};
 // the top of the C header that cbindgen writes (crate root first, then the modules).
 pub const MAX_TRANSITION_TIME: f64 = 1e9;
 
-fmu::export_fmu!(CraneController, "CraneController_");
+// The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
+// (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
+#[cfg(not(feature = "fmi-prefix"))]
+fmu::export_fmu!(CraneController);
+#[cfg(feature = "fmi-prefix")]
+fmu::export_fmu!(CraneController, prefix = "CraneController_");

@@ -2,14 +2,14 @@
 //! single-variable ranges cannot express (the FMI layer has checked those ranges already).
 //! The FMU and the C API (whose configuration struct fills the same values) both come here.
 
-use fmu::{ModelError, Values};
+use crane_interface::{DriveFriction, Mechanics};
+use fmu::{FromValues, IntegerRef, ModelError, Values};
 
 use crate::design::{AxisTuning, Bryson, ModelParameters};
 use crate::feedforward::Mode;
 use crate::law::Config;
 use crate::schedule::{self, Grid};
 use crate::variables::*;
-use crate::Friction;
 
 impl Config {
     pub fn from_values(v: &Values) -> Result<Config, ModelError> {
@@ -18,58 +18,39 @@ impl Config {
             if v.real(lo) >= v.real(hi) {
                 return Err(ModelError::new(format!(
                     "{} = {} must be below {} = {}",
-                    name(lo),
+                    name(lo.vr()),
                     v.real(lo),
-                    name(hi),
+                    name(hi.vr()),
                     v.real(hi)
                 )));
             }
         }
-        for (c, s) in [(F_COULOMB_T, F_STATIC_T), (F_COULOMB_C, F_STATIC_C)] {
+        for (c, s) in DriveFriction::COULOMB_STATIC.map(|(c, s)| (FRICTION[c], FRICTION[s])) {
             if v.real(s) < v.real(c) {
-                return Err(ModelError::new(format!("{} must be at least {}", name(s), name(c))));
+                return Err(ModelError::new(format!("{} must be at least {}", name(s.vr()), name(c.vr()))));
             }
         }
         // Checked before any table is allocated, whoever built the values.
-        let grid_points = |vr: u32| {
+        let grid_points = |vr: IntegerRef| {
             usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
                 || {
                     ModelError::new(format!(
                         "{} = {} is outside [2, {}]",
-                        name(vr),
+                        name(vr.vr()),
                         v.integer(vr),
                         schedule::MAX_GRID_POINTS
                     ))
                 },
             )
         };
-        let mode = Mode::from_integer(v.integer(FEEDFORWARD))
-            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.integer(FEEDFORWARD))))?;
+        let mode = Mode::from_integer(v.enumeration(FEEDFORWARD))
+            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.enumeration(FEEDFORWARD))))?;
+        let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
+        let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
         Ok(Config {
-            model: ModelParameters {
-                m_T: v.real(M_T),
-                J_MT: v.real(J_MT),
-                k_GT: v.real(K_GT),
-                J_MC: v.real(J_MC),
-                k_GC: v.real(K_GC),
-                J_Lx: v.real(J_LX),
-                s_L: v.real(S_L),
-                d_T: v.real(D_T),
-                d_C: v.real(D_C),
-                g: v.real(G),
-            },
-            trolley_friction: Friction {
-                coulomb: v.real(F_COULOMB_T),
-                static_: v.real(F_STATIC_T),
-                stribeck_velocity: v.real(V_STRIBECK_T),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
-            carriage_friction: Friction {
-                coulomb: v.real(F_COULOMB_C),
-                static_: v.real(F_STATIC_C),
-                stribeck_velocity: v.real(V_STRIBECK_C),
-                regularisation_velocity: v.real(V_FRICTION_REG),
-            },
+            model,
+            trolley_friction,
+            carriage_friction,
             mode,
             friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
             observer: v.boolean(OBSERVER),
@@ -91,7 +72,7 @@ impl Config {
             rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
             mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
             certificate_margin: v.real(CERTIFICATE_MARGIN),
-            force_limit: [v.real(TAU_MT_MAX) * v.real(K_GT), v.real(TAU_MC_MAX) * v.real(K_GC)],
+            force_limit: [v.real(TAU_MT_MAX) * model.k_GT, v.real(TAU_MC_MAX) * model.k_GC],
             period: v.real(T_S),
             transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
             speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
