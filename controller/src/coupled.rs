@@ -422,7 +422,7 @@ mod controller_tests {
     #[test]
     fn the_integrators_hold_while_a_torque_saturates() {
         let mut v = values(1, true);
-        let mut c = CraneController::configured(&v, None).unwrap();
+        let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);
         m.q[0] = 1e-4;
@@ -432,18 +432,18 @@ mod controller_tests {
             let out = c.tick(&m, k as f64 * 1e-3, None);
             assert!(!out.saturated.contains(&true));
         }
-        let z = c.integral();
+        let z = c.state().integral;
         let e_y = 1e-4 + 0.6 * 1e-4; // y_L = y_T + s_L φ_L
         assert!((z[0] - 0.1 * e_y).abs() < 1e-12 && (z[1] - 0.1 * 1e-4).abs() < 1e-12, "{z:?}");
         // With a torque limit the same error saturates: the integrators stay where they were.
         v.set_real(TAU_MC_MAX, 1e-3);
-        let mut c = CraneController::configured(&v, None).unwrap();
+        let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         c.start(&m, 0.0);
         for k in 0..100 {
             let out = c.tick(&m, k as f64 * 1e-3, None);
             assert!(out.saturated[1]);
         }
-        assert_eq!(c.integral(), [0.0, 0.0]);
+        assert_eq!(c.state().integral, [0.0, 0.0]);
     }
 
     #[test]

@@ -1,0 +1,136 @@
+//! The parameters: the law's [`Config`] from the variable values, with the checks that
+//! single-variable ranges cannot express (the FMI layer has checked those ranges already).
+//! The FMU and the C API (whose configuration struct fills the same values) both come here.
+
+use crane_interface::{DriveFriction, Mechanics};
+use fmu::{FromValues, IntegerRef, ModelError, Values};
+
+use crate::certificate::Robustness;
+use crate::coupled::{CoupledTuning, Scheme};
+use crate::design::{AxisTuning, Bryson, ModelParameters};
+use crate::feedforward::Mode;
+use crate::law::Config;
+use crate::schedule::{self, Grid};
+use crate::variables::*;
+
+impl Config {
+    pub fn from_values(v: &Values) -> Result<Config, ModelError> {
+        let name = |vr: u32| VARIABLES[vr as usize].name;
+        for (lo, hi) in [(M_L_MIN, M_L_MAX), (L_R0_MIN, L_R0_MAX)] {
+            if v.real(lo) >= v.real(hi) {
+                return Err(ModelError::new(format!(
+                    "{} = {} must be below {} = {}",
+                    name(lo.vr()),
+                    v.real(lo),
+                    name(hi.vr()),
+                    v.real(hi)
+                )));
+            }
+        }
+        for (c, s) in DriveFriction::COULOMB_STATIC.map(|(c, s)| (FRICTION[c], FRICTION[s])) {
+            if v.real(s) < v.real(c) {
+                return Err(ModelError::new(format!("{} must be at least {}", name(s.vr()), name(c.vr()))));
+            }
+        }
+        // Checked before any table is allocated, whoever built the values.
+        let grid_points = |vr: IntegerRef| {
+            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
+                || {
+                    ModelError::new(format!(
+                        "{} = {} is outside [2, {}]",
+                        name(vr.vr()),
+                        v.integer(vr),
+                        schedule::MAX_GRID_POINTS
+                    ))
+                },
+            )
+        };
+        let mode = Mode::from_integer(v.enumeration(FEEDFORWARD))
+            .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.enumeration(FEEDFORWARD))))?;
+        let scheme = Scheme::from_integer(v.enumeration(DESIGN)).ok_or_else(|| {
+            ModelError::new(format!("design = {} is not 0 (paper) or 1 (coupled)", v.enumeration(DESIGN)))
+        })?;
+        if v.boolean(INTEGRAL_ACTION) && scheme == Scheme::Paper {
+            return Err(ModelError::new(
+                "integral_action = true needs design = coupled (1): the paper's per-axis design has no integrators",
+            ));
+        }
+        let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
+        let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
+        Ok(Config {
+            scheme,
+            coupled: CoupledTuning {
+                position: [v.real(BRYSON_C_Y_L), v.real(BRYSON_C_PHI_L), v.real(BRYSON_C_PHI_R), v.real(BRYSON_C_B_C)],
+                velocity: [
+                    v.real(BRYSON_C_V_T),
+                    v.real(BRYSON_C_OMEGA_R),
+                    v.real(BRYSON_C_V_C),
+                    v.real(BRYSON_C_OMEGA_L),
+                ],
+                integral: [v.real(BRYSON_INT_Y_L), v.real(BRYSON_INT_PHI_L)],
+                force: [v.real(BRYSON_C_F_MT), v.real(BRYSON_C_F_MC)],
+                alpha: v.real(ALPHA_C),
+                integral_action: v.boolean(INTEGRAL_ACTION),
+            },
+            robust: Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
+            model,
+            trolley_friction,
+            carriage_friction,
+            mode,
+            friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
+            observer: v.boolean(OBSERVER),
+            alpha_0: v.real(ALPHA_0),
+            y: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_Y_T), v.real(BRYSON_Y_L), v.real(BRYSON_V_T), v.real(BRYSON_V_L)],
+                    force: v.real(BRYSON_F_MT),
+                },
+                alpha: v.real(ALPHA_Y),
+            },
+            b: AxisTuning {
+                bryson: Bryson {
+                    state: [v.real(BRYSON_B_C), v.real(BRYSON_PHI_L), v.real(BRYSON_V_C), v.real(BRYSON_OMEGA_L)],
+                    force: v.real(BRYSON_F_MC),
+                },
+                alpha: v.real(ALPHA_B),
+            },
+            rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
+            mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
+            certificate_margin: v.real(CERTIFICATE_MARGIN),
+            force_limit: [v.real(TAU_MT_MAX) * model.k_GT, v.real(TAU_MC_MAX) * model.k_GC],
+            period: v.real(T_S),
+            transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
+            speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
+            acceleration_limit: [v.real(A_MAX_Y), v.real(DOMEGA_MAX_PHI)],
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trajectory::Reference;
+    use crate::MAX_TRANSITION_TIME;
+
+    #[test]
+    fn table_sizes_are_checked_before_anything_is_allocated() {
+        for n in [-1, 0, 1, 201, i32::MAX] {
+            let mut v = Values::from_start(VARIABLES);
+            v.set_integer(M_L_POINTS, n);
+            let err = Config::from_values(&v).unwrap_err();
+            assert!(err.0.contains("m_L_points") && err.0.contains("200"), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_tiny_speed_limit_gives_a_finite_transition() {
+        let mut v = Values::from_start(VARIABLES);
+        v.set_real(V_MAX_Y, 5e-324);
+        v.set_real(A_MAX_Y, 5e-324);
+        let cfg = Config::from_values(&v).unwrap();
+        assert_eq!(cfg.duration(0, 2.0), MAX_TRANSITION_TIME);
+        let mut r = Reference::at_rest(0.0);
+        assert!(r.retarget(0.0, 2.0, cfg.duration(0, 2.0)));
+        assert!(r.evaluate(1.0).iter().all(|d| d.is_finite()));
+    }
+}
