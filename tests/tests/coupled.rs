@@ -95,6 +95,27 @@ fn the_coupled_design_with_integral_action_meets_the_fig8_goals_on_the_mismatch_
     assert!(paper.phi_deg > 10.0 * coupled.phi_deg, "paper {} deg", paper.phi_deg);
 }
 
+#[test]
+fn the_coupled_design_meets_the_sweep_goal_at_the_corners_of_the_table() {
+    // The sweep's goal, phi_L max <= 0.05 deg on the mismatch plant, at the four corners of
+    // 400-2000 kg x 2-8 m (the whole sweep: README), and the paper's design far off there.
+    let fmus = fmus();
+    for (m, l) in [(400.0, 2.0), (400.0, 8.0), (2000.0, 2.0), (2000.0, 8.0)] {
+        let at = |controller: &[(&str, Value)]| {
+            let mut s = fig8(controller, 16.0);
+            s.plant.insert("m_L".into(), Value::Real(m));
+            s.plant.insert("l_R0".into(), Value::Real(l));
+            run(&fmus, &s)
+        };
+        let coupled = at(&[("design", Value::Int(1)), ("integral_action", Value::Bool(true))]);
+        let paper = at(&[("design", Value::Int(0))]);
+        println!("m_L = {m} kg, l_R0 = {l} m: phi_L max {:.4} deg (paper {:.4})", coupled.phi_deg, paper.phi_deg);
+        assert!(coupled.phi_deg < 0.05, "m_L = {m}, l_R0 = {l}: {} deg", coupled.phi_deg);
+        assert!(coupled.y < 1e-3, "m_L = {m}, l_R0 = {l}: {} mm", coupled.y * 1e3);
+        assert!(paper.phi_deg > 0.1, "m_L = {m}, l_R0 = {l}: paper {} deg", paper.phi_deg);
+    }
+}
+
 fn message_of(host: &Host, parts: &[&str]) -> bool {
     host.said(ERROR, parts)
 }
