@@ -162,6 +162,20 @@ fn the_fmu_refuses_an_unknown_design_and_a_stiff_integral_weight_naming_the_para
     );
     lib.free(c);
 
+    // A schedule the design cannot solve (α_c = 100 s⁻¹: the Riccati equation of A + α_c I
+    // does not converge): refused naming the weights, the operating point and the pole.
+    let host = Host::new();
+    let c = controller_in_initialization(&lib, &host);
+    unsafe { assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK) };
+    assert_eq!(lib.set_real(c, &["alpha_c"], &[100.0]), OK);
+    assert_eq!(lib.exit(c), ERROR);
+    assert!(
+        message_of(&host, &["design = coupled", "cannot be solved", "alpha_c", "m_L = ", "l_R0 = ", "pole"]),
+        "{:?}",
+        host.messages()
+    );
+    lib.free(c);
+
     // The defaults of the coupled design are certified, and the log says with what margin.
     let host = Host::new();
     let c = controller_in_initialization(&lib, &host);
