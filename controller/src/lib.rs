@@ -12,8 +12,11 @@ pub mod capi;
 pub mod care;
 pub mod design;
 pub mod feedforward;
+pub mod load_observer;
 pub mod observer;
+pub mod rest_loop;
 pub mod schedule;
+pub mod static_feedforward;
 pub mod trajectory;
 pub mod variables;
 
@@ -44,6 +47,10 @@ pub struct Config {
     pub mode: Mode,
     pub friction_feedforward: bool,
     pub observer: bool,
+    /// Beyond the paper: [`rest_loop`], [`static_feedforward`], [`load_observer`].
+    pub friction_aware_observer: bool,
+    pub exact_static_feedforward: bool,
+    pub load_moment_observer: bool,
     pub alpha_0: f64,
     pub y: AxisTuning,
     pub b: AxisTuning,
@@ -119,6 +126,9 @@ impl Config {
             mode,
             friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
             observer: v.boolean(OBSERVER),
+            friction_aware_observer: v.boolean(FRICTION_AWARE_OBSERVER),
+            exact_static_feedforward: v.boolean(EXACT_STATIC_FEEDFORWARD),
+            load_moment_observer: v.boolean(LOAD_MOMENT_OBSERVER),
             alpha_0: v.real(ALPHA_0),
             y: AxisTuning {
                 bryson: Bryson {
@@ -186,6 +196,7 @@ pub struct CraneController {
     design: Option<Arc<Design>>,
     references: [Reference; 2],
     observers: [Observer; 2],
+    load_observer: load_observer::LoadObserver,
     /// e^{−α0 T_s}, the observers' discrete decay per period.
     decay: f64,
     start_time: f64,
@@ -201,6 +212,26 @@ pub struct CraneController {
 /// The reduced design models (8)–(15) of both axes at an operating point.
 fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] {
     [p.y_reduced(op), p.b_reduced(op.m_L)]
+}
+
+/// The reference state of the feedforward: the flat inverse, with the exact static
+/// relations when configured.
+fn reference_state(
+    cfg: &Config,
+    m: &Measurement,
+    wy: &trajectory::Derivatives,
+    wphi: &trajectory::Derivatives,
+) -> feedforward::ReferenceState {
+    let mut r = feedforward::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
+    if cfg.exact_static_feedforward {
+        static_feedforward::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
+    }
+    r
+}
+
+/// The model data of the b-axis load-moment observer at an operating point.
+fn load_model(cfg: &Config, op: &OperatingPoint) -> load_observer::LoadModel {
+    load_observer::LoadModel { m_l: op.m_L, g: cfg.model.g, s_l: cfg.model.s_L, alpha_0: cfg.alpha_0 }
 }
 
 /// A certified gain schedule and the exact parameter values it was computed from.
@@ -396,6 +427,7 @@ impl CraneController {
             for (o, a) in self.observers.iter_mut().zip(&obs) {
                 o.reset(a, cfg.alpha_0);
             }
+            self.load_observer.reset(&obs[1], &load_model(&cfg, &m.op));
             self.last = TickOutput {
                 reference: r,
                 y_l_ref: m.targets[0],
@@ -408,14 +440,24 @@ impl CraneController {
 
     fn reference_at(&self, cfg: &Config, m: &Measurement, t: f64) -> feedforward::ReferenceState {
         let (wy, wphi) = (self.references[0].evaluate(t), self.references[1].evaluate(t));
-        feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi)
+        reference_state(cfg, m, &wy, &wphi)
     }
 
     /// One controller period at time t. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, ctx: Option<&Context>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
-        let CraneController { config, schedule, references, observers, decay, warned_clamp, scheduled, last, .. } =
-            self;
+        let CraneController {
+            config,
+            schedule,
+            references,
+            observers,
+            load_observer,
+            decay,
+            warned_clamp,
+            scheduled,
+            last,
+            ..
+        } = self;
         let (Some(cfg), Some(schedule)) = (config.as_deref(), schedule.as_deref()) else {
             return TickOutput::default();
         };
@@ -427,7 +469,7 @@ impl CraneController {
             }
         }
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
-        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let mut r = reference_state(cfg, m, &wy, &wphi);
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
@@ -447,10 +489,6 @@ impl CraneController {
         let lever = m.op.l_R0 + cfg.model.s_L;
         let x_y = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[0], q[0] + lever * q[1], qd[0], qd[0] + lever * qd[1]);
         let x_b = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[2], q[3], qd[2], qd[3]);
-        let u_fb = [
-            -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
-            -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
-        ];
         let u_nf = if cfg.friction_feedforward {
             [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
         } else {
@@ -458,8 +496,28 @@ impl CraneController {
         };
         let observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
         let observer_gains = &at.observer_gains;
-        let estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
+        let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
+        let lm = load_model(cfg, &m.op);
+        if cfg.load_moment_observer {
+            // The b-axis estimate is the extended observer's: force d̂₁ and load moment d̂₂.
+            let d = load_observer.estimate(&observed[1], &lm);
+            estimate[1] = d[0];
+            if cfg.observer {
+                r.q[2] += load_observer::LoadObserver::carriage_shift(d[1], &lm, wphi[0]);
+            }
+        }
+        let u_fb = [
+            -gains.k_y.dot(&(x_y(&m.q, &m.qd) - x_y(&r.q, &r.qd))),
+            -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
+        ];
         let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
+        // The friction the observers take as known: the model at the measured velocity
+        // (friction-aware, see rest_loop), else the feedforward's (the paper's).
+        let known_friction = if cfg.friction_aware_observer {
+            [cfg.trolley_friction.force(m.qd[0]), cfg.carriage_friction.force(m.qd[2])]
+        } else {
+            u_nf
+        };
         let u_lf = [r.force_trolley, r.force_carriage];
         let k_g = [cfg.model.k_GT, cfg.model.k_GC];
         let mut out = TickOutput {
@@ -479,7 +537,10 @@ impl CraneController {
             // The observer sees the force actually applied (anti-windup), less the
             // friction feedforward (it estimates what that leaves).
             if let Some(g) = &observer_gains[i] {
-                observers[i].update(&observed[i], g, applied - u_nf[i], cfg.alpha_0, *decay);
+                observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
+            }
+            if i == 1 && cfg.load_moment_observer {
+                load_observer.update(&observed[1], &lm, applied - known_friction[1], *decay);
             }
         }
         *last = out;
@@ -514,6 +575,7 @@ impl CoSimModel for CraneController {
             design: None,
             references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],
             observers: [Observer::default(); 2],
+            load_observer: Default::default(),
             decay: 1.0,
             start_time: 0.0,
             next_tick: 0,
@@ -619,6 +681,7 @@ impl CoSimModel for CraneController {
         for o in &self.observers {
             w.f64(o.rho);
         }
+        w.f64s(&self.load_observer.rho);
         w.f64(self.start_time);
         w.u64(self.next_tick);
         w.bool(self.warned_clamp);
@@ -653,6 +716,8 @@ impl CoSimModel for CraneController {
         for o in &mut observers {
             o.rho = r.f64()?;
         }
+        let mut load_observer = load_observer::LoadObserver::default();
+        r.f64s(&mut load_observer.rho)?;
         let start_time = r.f64()?;
         let next_tick = r.u64()?;
         let warned_clamp = r.bool()?;
@@ -682,6 +747,8 @@ impl CoSimModel for CraneController {
         let numbers = [
             ("observer state rho_T", observers[0].rho),
             ("observer state rho_C", observers[1].rho),
+            ("load observer state rho_1", load_observer.rho[0]),
+            ("load observer state rho_2", load_observer.rho[1]),
             ("torque tau_MT", o.torque[0]),
             ("torque tau_MC", o.torque[1]),
             ("estimate F_FT_hat", o.estimate[0]),
@@ -736,6 +803,7 @@ impl CoSimModel for CraneController {
         }
         self.references = references;
         self.observers = observers;
+        self.load_observer = load_observer;
         self.start_time = start_time;
         self.next_tick = next_tick;
         self.warned_clamp = warned_clamp;

@@ -91,6 +91,10 @@ fmu::variables! {
     FEEDFORWARD = Variable::enumeration("feedforward", &FEEDFORWARD_TYPE, "Linear feedforward: none, decentralised or central").parameter(2.0);
     FRICTION_FEEDFORWARD = Variable::boolean("friction_feedforward", "Nonlinear friction feedforward at the reference velocities").parameter(1.0);
     OBSERVER = Variable::boolean("observer", "Disturbance observers and their compensation u_DC").parameter(1.0);
+    // Beyond the paper (all false: the paper's scheme, bit for bit).
+    FRICTION_AWARE_OBSERVER = Variable::boolean("friction_aware_observer", "The observers take the friction model at the measured velocity as known and estimate only its error (false: all friction beyond the feedforward, as the paper; true keeps the friction's slope in the loop at rest: no hunting)").parameter(1.0);
+    EXACT_STATIC_FEEDFORWARD = Variable::boolean("exact_static_feedforward", "Static feedforward from the nonlinear model: b_C = -s_L tan(phi_L), F_MC = m_L g sin(phi_L) (false: the linear -s_L phi_L, m_L g phi_L of the paper)").parameter(1.0);
+    LOAD_MOMENT_OBSERVER = Variable::boolean("load_moment_observer", "The b-axis observer also estimates the load's moment error and moves the b_C reference to where the load rests at phi_L,ref (false: the paper's force observer only)").parameter(1.0);
 
     // Feedback design: prescribed stability and Bryson maxima (weights 1/max^2).
     ALPHA_Y = Variable::real("alpha_y", "1/s", "Prescribed stability of the y-axis design model (poles left of -alpha_y)").parameter(0.5).range(0.0, 100.0);

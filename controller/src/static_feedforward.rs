@@ -1,0 +1,132 @@
+//! The static part of the feedforward from the nonlinear model (design note §7): a held
+//! tilt φ_L rests where the load's centre of gravity hangs under the rope end,
+//!
+//!   b_C cos φ_L + s_L sin φ_L = 0, i.e. b_C = −s_L tan φ_L,
+//!
+//! and the carriage drive holds F_MC = m_L g sin φ_L. The flat inverse of the linear model
+//! ([`crate::feedforward`]) uses the first terms of these, −s_L φ_L and m_L g φ_L; its
+//! dynamic part (the φ̈_L and ÿ_L terms) stays as it is. [`apply`] replaces the static terms
+//! of a reference state by the exact ones, with their time derivatives for the reference
+//! velocity ḃ_C (friction feedforward, feedback) and acceleration b̈_C (drive force).
+
+use crate::design::{ModelParameters, OperatingPoint};
+use crate::feedforward::{Mode, ReferenceState};
+use crate::trajectory::Derivatives;
+
+/// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
+pub fn rest_carriage(s_l: f64, phi: &Derivatives) -> [f64; 3] {
+    let (t, sec2) = (phi[0].tan(), 1.0 / phi[0].cos().powi(2));
+    // d/dt tan φ = sec²φ φ̇;  d²/dt² tan φ = sec²φ (φ̈ + 2 tan φ φ̇²)
+    [-s_l * t, -s_l * sec2 * phi[1], -s_l * sec2 * (phi[2] + 2.0 * t * phi[1] * phi[1])]
+}
+
+/// The carriage force holding the load at rest at φ_L: m_L g sin φ_L.
+pub fn holding_force(m_l: f64, g: f64, phi_l: f64) -> f64 {
+    m_l * g * phi_l.sin()
+}
+
+/// The load's static moment balance about the rope end that a carriage displacement leaves,
+/// m_L g (b_C cos φ_L + s_L sin φ_L): zero at the rest relation.
+pub fn moment_residual(m_l: f64, g: f64, s_l: f64, b_c: f64, phi_l: f64) -> f64 {
+    m_l * g * (b_c * phi_l.cos() + s_l * phi_l.sin())
+}
+
+/// Replaces the linear static terms −s_L φ_L (with derivatives) and m_L g φ_L of the carriage
+/// reference by the exact rest relations; the dynamic terms of the flat inverse are kept.
+/// With `Mode::None` only the static reference state is changed (it has no forces).
+pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &OperatingPoint, phi: &Derivatives) {
+    let s = p.s_L;
+    // What feedforward::carriage used: φ_L, φ̇_L, φ̈_L in its static term (only φ_L for
+    // Mode::None, whose reference is static).
+    let used: Derivatives = match mode {
+        Mode::None => [phi[0], phi[1], 0.0, 0.0, 0.0],
+        _ => *phi,
+    };
+    let exact = rest_carriage(s, &used);
+    let linear = [-s * used[0], -s * used[1], -s * used[2]];
+    r.q[2] += exact[0] - linear[0];
+    r.qd[2] += exact[1] - linear[1];
+    if mode != Mode::None {
+        // Row 3 of (1): J_MC k_GC² b̈_C + d_C ḃ_C + m_L g φ_L → the same with the exact terms.
+        let j = p.J_MC * p.k_GC * p.k_GC;
+        r.force_carriage +=
+            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + holding_force(op.m_L, p.g, phi[0])
+                - op.m_L * p.g * phi[0];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::feedforward;
+
+    const P: ModelParameters = ModelParameters {
+        m_T: 1500.0,
+        J_MT: 0.02,
+        k_GT: 150.0,
+        J_MC: 0.002,
+        k_GC: 628.0,
+        J_Lx: 250.0,
+        s_L: 0.6,
+        d_T: 500.0,
+        d_C: 1000.0,
+        g: 9.81,
+    };
+    const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+
+    #[test]
+    fn a_held_tilt_puts_the_centre_of_gravity_under_the_rope_end() {
+        for deg in [-20.0f64, -6.0, 0.0, 6.0, 15.0, 20.0] {
+            let phi = deg.to_radians();
+            let mut r = feedforward::reference(Mode::Central, &P, &OP, &[0.0; 5], &[phi, 0.0, 0.0, 0.0, 0.0]);
+            apply(&mut r, Mode::Central, &P, &OP, &[phi, 0.0, 0.0, 0.0, 0.0]);
+            let b = r.q[2];
+            // b_C cos φ + s sin φ = 0: the load's moment about the rope end vanishes.
+            assert!(moment_residual(OP.m_L, P.g, P.s_L, b, phi).abs() < 1e-9, "{deg}°: b_C = {b}");
+            // The drive holds the load's weight component along the carriage.
+            let f = OP.m_L * P.g * phi.sin();
+            assert!((r.force_carriage - f).abs() < 1e-9 * (1.0 + f.abs()), "{deg}°: {}", r.force_carriage);
+            // And the trolley stands under the load: y_T = y_L.
+            assert_eq!(r.q[0], 0.0);
+        }
+    }
+
+    #[test]
+    fn the_exact_relations_agree_with_the_linear_ones_to_first_order() {
+        let phi = 1e-4;
+        let exact = rest_carriage(P.s_L, &[phi, 0.0, 0.0, 0.0, 0.0])[0];
+        assert!((exact + P.s_L * phi).abs() < 1e-12);
+        // The difference is third order: s φ³ / 3.
+        let phi = 0.2f64;
+        let exact = rest_carriage(P.s_L, &[phi, 0.0, 0.0, 0.0, 0.0])[0];
+        assert!(((exact + P.s_L * phi) + P.s_L * phi.powi(3) / 3.0).abs() < P.s_L * phi.powi(5));
+    }
+
+    #[test]
+    fn the_derivatives_are_those_of_the_rest_relation_along_the_trajectory() {
+        // φ(t) = 0.3 sin t: compare with central differences of −s tan φ(t).
+        let phi_at = |t: f64| [0.3 * t.sin(), 0.3 * t.cos(), -0.3 * t.sin(), -0.3 * t.cos(), 0.3 * t.sin()];
+        let b = |t: f64| rest_carriage(P.s_L, &phi_at(t))[0];
+        let (t, h) = (0.7, 1e-4);
+        let d = rest_carriage(P.s_L, &phi_at(t));
+        assert!((d[1] - (b(t + h) - b(t - h)) / (2.0 * h)).abs() < 1e-7);
+        assert!((d[2] - (b(t + h) - 2.0 * b(t) + b(t - h)) / (h * h)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn the_dynamic_part_of_the_flat_inverse_is_kept() {
+        // Moving through 0°, the exact static terms change nothing to first order: the
+        // reference equals the linear one where φ = 0.
+        let phi = [0.0, 0.05, 0.02, -0.01, 0.003];
+        let y = [0.0, 0.3, 0.1, 0.02, -0.01];
+        let linear = feedforward::reference(Mode::Central, &P, &OP, &y, &phi);
+        let mut exact = linear;
+        apply(&mut exact, Mode::Central, &P, &OP, &phi);
+        assert!((exact.q[2] - linear.q[2]).abs() < 1e-15);
+        assert!((exact.qd[2] - linear.qd[2]).abs() < 1e-15);
+        // b̈ differs by −2 s tan φ sec² φ φ̇² = 0 at φ = 0, and the force by the same.
+        assert!((exact.force_carriage - linear.force_carriage).abs() < 1e-9);
+        assert_eq!(exact.q[0], linear.q[0]);
+        assert_eq!(exact.force_trolley, linear.force_trolley);
+    }
+}
