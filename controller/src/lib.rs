@@ -229,9 +229,9 @@ fn reference_state(
     r
 }
 
-/// The model data of the b-axis load-moment observer at an operating point.
+/// The model of the load-moment observer at an operating point.
 fn load_model(cfg: &Config, op: &OperatingPoint) -> load_observer::LoadModel {
-    load_observer::LoadModel { m_l: op.m_L, g: cfg.model.g, s_l: cfg.model.s_L, alpha_0: cfg.alpha_0 }
+    load_observer::LoadModel::new(&cfg.model, op, cfg.alpha_0)
 }
 
 /// A certified gain schedule and the exact parameter values it was computed from.
@@ -427,7 +427,7 @@ impl CraneController {
             for (o, a) in self.observers.iter_mut().zip(&obs) {
                 o.reset(a, cfg.alpha_0);
             }
-            self.load_observer.reset(&obs[1], &load_model(&cfg, &m.op));
+            self.load_observer.reset(&m.qd, &load_model(&cfg, &m.op));
             self.last = TickOutput {
                 reference: r,
                 y_l_ref: m.targets[0],
@@ -500,10 +500,10 @@ impl CraneController {
         let lm = load_model(cfg, &m.op);
         if cfg.load_moment_observer {
             // The b-axis estimate is the extended observer's: force d̂₁ and load moment d̂₂.
-            let d = load_observer.estimate(&observed[1], &lm);
-            estimate[1] = d[0];
+            let d = load_observer.estimate(&m.qd, &lm);
+            estimate[1] = d[2];
             if cfg.observer {
-                r.q[2] += load_observer::LoadObserver::carriage_shift(d[1], &lm, wphi[0]);
+                r.q[2] += load_observer::LoadObserver::carriage_shift(d[3], &lm, wphi[0]);
             }
         }
         let u_fb = [
@@ -528,6 +528,7 @@ impl CraneController {
             estimate,
             ..Default::default()
         };
+        let mut applied_lin = [0.0; 2];
         for i in 0..2 {
             let u = u_lf[i] + u_nf[i] + u_fb[i] + u_dc[i];
             let limit = cfg.force_limit[i];
@@ -539,9 +540,10 @@ impl CraneController {
             if let Some(g) = &observer_gains[i] {
                 observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
             }
-            if i == 1 && cfg.load_moment_observer {
-                load_observer.update(&observed[1], &lm, applied - known_friction[1], *decay);
-            }
+            applied_lin[i] = applied - known_friction[i];
+        }
+        if cfg.load_moment_observer {
+            load_observer.update(&m.q, &m.qd, &lm, applied_lin, *decay);
         }
         *last = out;
         out
@@ -747,8 +749,10 @@ impl CoSimModel for CraneController {
         let numbers = [
             ("observer state rho_T", observers[0].rho),
             ("observer state rho_C", observers[1].rho),
-            ("load observer state rho_1", load_observer.rho[0]),
-            ("load observer state rho_2", load_observer.rho[1]),
+            ("load observer state rho_T", load_observer.rho[0]),
+            ("load observer state rho_R", load_observer.rho[1]),
+            ("load observer state rho_C", load_observer.rho[2]),
+            ("load observer state rho_L", load_observer.rho[3]),
             ("torque tau_MT", o.torque[0]),
             ("torque tau_MC", o.torque[1]),
             ("estimate F_FT_hat", o.estimate[0]),

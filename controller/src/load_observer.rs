@@ -8,72 +8,91 @@
 //! reference b_C = −s_L tan φ_L puts it, and the feedback ends in a compromise between the
 //! b_C and φ_L errors (0.9° at 6° for s_L +5 %) that a force estimate cannot move.
 //!
-//! This observer estimates both, d = [d₁, d₂] in M q̈ + D q̇ + G(q) = [u, 0] + f_coupling − d
-//! (G the gravity terms of the nonlinear model at rest, design note §2), each with an
-//! integrator model, from the measured state: d̂ = ρ − α0 M q̇,
-//! ρ̇ = −α0 ρ + α0² M q̇ + α0 (known forces), so that the error obeys ė = −α0 e on the
-//! design model. d̂₁ is compensated at the drive like the paper's F̂_FC; d̂₂ moves the
-//! carriage reference to where the load rests at the reference angle:
-//! b_C = −s_L tan φ_L − d̂₂ / (m_L g cos φ_L).
+//! This observer estimates a disturbance on every row of the full model (1)–(5),
+//! M q̈ + D q̇ + G(q) = F_u u − d, q = [y_T, φ_R, b_C, φ_L] (G the gravity terms of the
+//! nonlinear model, design note §2), each with an integrator model, from the measured
+//! state: d̂ = ρ − α0 M q̇, ρ̇ = −α0 ρ + α0² M q̇ + α0 (F_u u − D q̇ − G(q)), so that the error
+//! obeys ė = −α0 e on the model. It must be the full model: on the b-axis design model the
+//! rope's own swing (ÿ_S other than its reference) is a "disturbance" of the load row, and
+//! moving the carriage reference with it closes a loop through the rope that is unstable
+//! (measured: 30° oscillations). d̂_C (row 3) is compensated at the carriage drive like the
+//! paper's F̂_FC; d̂₄, the load's moment, moves the carriage reference to where the load
+//! rests at the reference angle: b_C = −s_L tan φ_L − d̂₄ / (m_L g cos φ_L).
 
-use nalgebra::Vector2;
+use nalgebra::{Matrix4, Vector4};
 
-use crate::observer::AxisMeasurement;
+use crate::design::{ModelParameters, OperatingPoint};
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct LoadObserver {
-    pub rho: [f64; 2],
+    pub rho: [f64; 4],
 }
 
-/// The gravity terms G(q) of the b-axis rows at rest: [m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)].
-pub fn gravity(m_l: f64, g: f64, s_l: f64, b_c: f64, phi_l: f64) -> Vector2<f64> {
-    Vector2::new(m_l * g * phi_l.sin(), crate::static_feedforward::moment_residual(m_l, g, s_l, b_c, phi_l))
+/// The gravity terms G(q) of the nonlinear model (design note §2, h at rest):
+/// [0, m l g sin φ_R, m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)].
+pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector4<f64> {
+    let (m, g) = (op.m_L, p.g);
+    Vector4::new(
+        0.0,
+        m * op.l_R0 * g * q[1].sin(),
+        m * g * q[3].sin(),
+        crate::static_feedforward::moment_residual(m, g, p.s_L, q[2], q[3]),
+    )
 }
 
-/// The model's quantities the observer needs besides the measurement.
+/// The model the observer runs on at an operating point: M and D of (2), (3).
 #[derive(Clone, Copy, Debug)]
 pub struct LoadModel {
-    pub m_l: f64,
-    pub g: f64,
-    pub s_l: f64,
+    pub p: ModelParameters,
+    pub op: OperatingPoint,
+    pub m: Matrix4<f64>,
+    pub d: Matrix4<f64>,
     pub alpha_0: f64,
+}
+
+impl LoadModel {
+    pub fn new(p: &ModelParameters, op: &OperatingPoint, alpha_0: f64) -> Self {
+        let (m, d, _) = p.linear(op);
+        LoadModel { p: *p, op: *op, m, d, alpha_0 }
+    }
 }
 
 impl LoadObserver {
     /// Starts with d̂ = 0.
-    pub fn reset(&mut self, m: &AxisMeasurement, p: &LoadModel) {
-        let r = p.alpha_0 * (m.model.m * m.qd);
-        self.rho = [r[0], r[1]];
+    pub fn reset(&mut self, qd: &[f64; 4], lm: &LoadModel) {
+        let r = lm.alpha_0 * (lm.m * Vector4::from(*qd));
+        self.rho = [r[0], r[1], r[2], r[3]];
     }
 
-    /// d̂ = ρ − α0 M q̇: [force on the carriage drive, moment on the load].
-    pub fn estimate(&self, m: &AxisMeasurement, p: &LoadModel) -> Vector2<f64> {
-        Vector2::new(self.rho[0], self.rho[1]) - p.alpha_0 * (m.model.m * m.qd)
+    /// d̂ = ρ − α0 M q̇: forces on y_T and b_C, moments on the rope and the load.
+    pub fn estimate(&self, qd: &[f64; 4], lm: &LoadModel) -> Vector4<f64> {
+        Vector4::from(self.rho) - lm.alpha_0 * (lm.m * Vector4::from(*qd))
     }
 
-    /// The carriage reference that lets the load rest at φ_L despite the moment d̂₂:
-    /// the shift −d̂₂ / (m_L g cos φ_L) of b_C.
-    pub fn carriage_shift(moment: f64, p: &LoadModel, phi_ref: f64) -> f64 {
-        -moment / (p.m_l * p.g * phi_ref.cos())
+    /// The carriage reference that lets the load rest at φ_L despite the moment d̂₄:
+    /// the shift −d̂₄ / (m_L g cos φ_L) of b_C.
+    pub fn carriage_shift(moment: f64, lm: &LoadModel, phi_ref: f64) -> f64 {
+        -moment / (lm.op.m_L * lm.p.g * phi_ref.cos())
     }
 
-    /// Advances ρ over one period with the drive force `u_lin` (applied, less the friction
-    /// the controller accounts for itself), exact for inputs held over the period;
-    /// `decay` = e^{−α0 T_s}.
-    pub fn update(&mut self, m: &AxisMeasurement, p: &LoadModel, u_lin: f64, decay: f64) {
-        let a0 = p.alpha_0;
-        let known =
-            Vector2::new(u_lin, 0.0) + m.coupling - m.model.d * m.qd - gravity(p.m_l, p.g, p.s_l, m.q[0], m.q[1]);
-        let r = a0 * a0 * (m.model.m * m.qd) + a0 * known;
+    /// Advances ρ over one period with the drive forces `u` = [trolley, carriage] (applied,
+    /// less the friction the controller accounts for itself), exact for inputs held over
+    /// the period; `decay` = e^{−α0 T_s}.
+    pub fn update(&mut self, q: &[f64; 4], qd: &[f64; 4], lm: &LoadModel, u: [f64; 2], decay: f64) {
+        let a0 = lm.alpha_0;
+        let v = Vector4::from(*qd);
+        let known = Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * v - gravity(&lm.p, &lm.op, q);
+        let r = a0 * a0 * (lm.m * v) + a0 * known;
         let k = (1.0 - decay) / a0;
-        self.rho = [decay * self.rho[0] + k * r[0], decay * self.rho[1] + k * r[1]];
+        for i in 0..4 {
+            self.rho[i] = decay * self.rho[i] + k * r[i];
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::ModelParameters;
 
     const P: ModelParameters = ModelParameters {
         m_T: 1500.0,
@@ -87,60 +106,61 @@ mod tests {
         d_C: 1000.0,
         g: 9.81,
     };
+    const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 800.0 };
 
     #[test]
     fn at_rest_it_finds_the_moment_of_a_misplaced_centre_of_gravity_and_the_shift_that_removes_it() {
         // The real load's centre of gravity is 5 % lower: it rests at b_C = −1.05 s tan φ.
-        let (m_l, phi) = (800.0, 6f64.to_radians());
+        let phi = 6f64.to_radians();
         let s_true = P.s_L * 1.05;
         let b_rest = -s_true * phi.tan();
-        let model = P.b_reduced(m_l);
-        let meas =
-            AxisMeasurement { model, q: Vector2::new(b_rest, phi), qd: Vector2::zeros(), coupling: Vector2::zeros() };
-        let lm = LoadModel { m_l, g: P.g, s_l: P.s_L, alpha_0: 5.0 };
+        let q = [0.3, 0.0, b_rest, phi];
+        let lm = LoadModel::new(&P, &OP, 5.0);
         let mut o = LoadObserver::default();
-        o.reset(&meas, &lm);
-        let u = m_l * P.g * phi.sin() + 40.0; // the holding force and 40 N of friction
+        o.reset(&[0.0; 4], &lm);
+        let u = [25.0, OP.m_L * P.g * phi.sin() + 40.0]; // friction 25 N, 40 N
         let decay = (-lm.alpha_0 * 1e-3f64).exp();
         for _ in 0..5000 {
-            o.update(&meas, &lm, u, decay);
+            o.update(&q, &[0.0; 4], &lm, u, decay);
         }
-        let d = o.estimate(&meas, &lm);
-        assert!((d[0] - 40.0).abs() < 1e-6, "force {}", d[0]);
-        // d₂ = m g (s_true − s) sin φ.
-        let d2 = m_l * P.g * (s_true - P.s_L) * phi.sin();
-        assert!((d[1] - d2).abs() < 1e-6 * d2.abs(), "moment {} vs {d2}", d[1]);
+        let d = o.estimate(&[0.0; 4], &lm);
+        assert!((d[0] - 25.0).abs() < 1e-6 && d[1].abs() < 1e-6, "{d}");
+        assert!((d[2] - 40.0).abs() < 1e-6, "force {}", d[2]);
+        // d₄ = m g (s_true − s) sin φ.
+        let d4 = OP.m_L * P.g * (s_true - P.s_L) * phi.sin();
+        assert!((d[3] - d4).abs() < 1e-6 * d4.abs(), "moment {} vs {d4}", d[3]);
         let b_ref = crate::static_feedforward::rest_carriage(P.s_L, &[phi, 0.0, 0.0, 0.0, 0.0])[0]
-            + LoadObserver::carriage_shift(d[1], &lm, phi);
+            + LoadObserver::carriage_shift(d[3], &lm, phi);
         assert!((b_ref - b_rest).abs() < 1e-9, "{b_ref} vs {b_rest}");
     }
 
     #[test]
-    fn the_estimation_error_decays_at_alpha_0_during_motion() {
-        // The design model driven by a known force and constant disturbances: the estimate's
-        // error shrinks by e^{-α0 t}.
-        let m_l = 930.0;
-        let model = P.b_reduced(m_l);
-        let lm = LoadModel { m_l, g: P.g, s_l: P.s_L, alpha_0: 5.0 };
-        let d = Vector2::new(120.0, -35.0);
+    fn the_estimation_error_decays_at_alpha_0_while_the_crane_swings() {
+        // The linear model driven by known forces and constant disturbances: the estimate's
+        // error shrinks by e^{-α0 t}, whatever the rope does.
+        let lm = LoadModel::new(&P, &OP, 5.0);
+        let (_, _, k) = P.linear(&OP);
+        let d = Vector4::new(-60.0, 15.0, 120.0, -35.0);
         let h = 1e-4;
-        let (mut q, mut qd) = (Vector2::new(0.0, 0.0), Vector2::new(0.0, 0.0));
-        let minv = model.m.try_inverse().unwrap();
+        let (mut q, mut qd) = (Vector4::<f64>::zeros(), Vector4::<f64>::zeros());
+        let minv = lm.m.try_inverse().unwrap();
         let mut o = LoadObserver::default();
-        let meas = |q: Vector2<f64>, qd: Vector2<f64>| AxisMeasurement { model, q, qd, coupling: Vector2::zeros() };
-        o.reset(&meas(q, qd), &lm);
+        o.reset(&[0.0; 4], &lm);
         let decay = (-lm.alpha_0 * h).exp();
         let e0 = d.norm();
-        let mut t = 0.0;
+        let mut t = 0.0f64;
         while t < 1.0 {
-            let u = 300.0 * (3.0 * t).sin() - 5000.0 * q[0] - 20000.0 * q[1] - 800.0 * qd[0];
-            o.update(&meas(q, qd), &lm, u, decay);
-            let acc = minv * (Vector2::new(u, 0.0) - model.d * qd - gravity(m_l, P.g, P.s_L, q[0], q[1]) - d);
+            let u = [800.0 * (2.0 * t).sin(), 300.0 * (3.0 * t).sin() - 5000.0 * q[2] - 20000.0 * q[3] - 800.0 * qd[2]];
+            let (qa, qda): ([f64; 4], [f64; 4]) = (q.into(), qd.into());
+            o.update(&qa, &qda, &lm, u, decay);
+            // The linear plant: G(q) ≈ K q for the small angles of this run.
+            let _ = k;
+            let acc = minv * (Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * qd - gravity(&P, &OP, &qa) - d);
             q += qd * h;
             qd += acc * h;
             t += h;
         }
-        let e = (d - o.estimate(&meas(q, qd), &lm)).norm();
+        let e = (d - o.estimate(&qd.into(), &lm)).norm();
         // e^{-5} = 0.0067; the Euler integration of the test adds a little.
         assert!(e < 0.02 * e0, "error {e} from {e0}");
     }
