@@ -102,13 +102,15 @@ fn fmt_opt(x: Option<f64>, scale: f64, digits: usize) -> String {
 
 fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
     println!(
-        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}",
-        "run", "yL max", "yL ss", "phiL max", "phiL ss", "tauT pk", "tauC pk", "sway"
+        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7}",
+        "run", "yL max", "yL ss", "phiL max", "phiL ss", "tauT pk", "tauC pk", "sway", "settl y", "settl p"
     );
     println!(
-        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8}",
-        "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)"
+        "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7}",
+        "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)", "", ""
     );
+    // "-": the run has no hold of 60 s, hence no steady state.
+    let opt = |x: Option<f64>, scale: f64, digits: usize| fmt_opt(x, scale, digits);
     for r in runs {
         let m = &r.metrics;
         let mut label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);
@@ -116,15 +118,17 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
             label = format!("{label} m={ml:.0} l={l:.1}");
         }
         println!(
-            "{:<34} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>8.4}",
+            "{:<34} {:>9.3} {:>9} {:>9.4} {:>9} {:>8.2} {:>8.2} {:>8} {:>7} {:>7}",
             label,
             m.y_L_max_error * 1e3,
-            m.y_L_steady_error * 1e3,
+            opt(m.y_L_steady_error, 1e3, 3),
             m.phi_L_max_error_deg,
-            m.phi_L_steady_error_deg,
+            opt(m.phi_L_steady_error_deg, 1.0, 4),
             m.tau_MT_peak,
             m.tau_MC_peak,
-            m.residual_sway_deg
+            opt(m.residual_sway_deg, 1.0, 4),
+            opt(m.y_L_settling, 1.0, 2),
+            opt(m.phi_L_settling, 1.0, 2),
         );
     }
     for s in scenarios {
