@@ -144,17 +144,38 @@ def run(scenario, case, variant, dist, mismatch, op=None):
         ctrl.free()
 
 
-def metrics(rows, step):
+# The runner's metrics (runner/src/metrics.rs): steady state only in holds of at least 60 s.
+STEADY_HOLD, STEADY_WINDOW, SETTLING_WINDOW = 60.0, 10.0, 30.0
+
+
+def holds(rows, step, minimum):
+    """Index ranges [start, end) of the intervals of constant references of at least `minimum` s."""
     col = {c: rows[:, i] for i, c in enumerate(COLUMNS)}
     refs = np.stack([col["y_L_ref"], col["phi_L_ref"]], axis=1)
     change = np.concatenate([[True], np.any(refs[1:] != refs[:-1], axis=1)])
-    per_second = int(round(1.0 / step))
     starts = list(np.flatnonzero(change)) + [len(rows)]
-    windows = [(b - per_second, b) for a, b in zip(starts[:-1], starts[1:]) if b - a >= per_second]
-    steady = lambda x: max((np.max(np.abs(x[a:b])) for a, b in windows), default=0.0)
-    return dict(y_L_max_error=np.max(np.abs(col["e_y"])), y_L_steady_error=steady(col["e_y"]),
-                phi_L_max_error_deg=np.degrees(np.max(np.abs(col["e_phi"]))),
-                phi_L_steady_error_deg=np.degrees(steady(col["e_phi"])))
+    n = int(round(minimum / step))
+    return [(a, b) for a, b in zip(starts[:-1], starts[1:]) if b - a >= n]
+
+
+def metrics(rows, step):
+    """max errors over the run; steady error = largest error in the last 10 s of each hold of at
+    least 60 s; settling = envelope of the last 30 s of a hold over the 30 s before (above 1:
+    the error grows). None without such a hold (the paper-shaped runs)."""
+    col = {c: rows[:, i] for i, c in enumerate(COLUMNS)}
+    long_holds = holds(rows, step, STEADY_HOLD)
+    w, n = int(round(STEADY_WINDOW / step)), int(round(SETTLING_WINDOW / step))
+    amax = lambda x: float(np.max(np.abs(x))) if len(x) else 0.0
+    steady = lambda x: max(amax(x[b - w:b]) for _, b in long_holds) if long_holds else None
+    ratio = lambda last, before: 0.0 if last == 0.0 else (last / before if before > 0.0 else float("inf"))
+    settling = lambda x: max(ratio(amax(x[b - n:b]), amax(x[b - 2 * n:b - n])) for _, b in long_holds) if long_holds else None
+    deg = lambda x: None if x is None else float(np.degrees(x))
+    return dict(y_L_max_error=amax(col["e_y"]), y_L_steady_error=steady(col["e_y"]),
+                phi_L_max_error_deg=float(np.degrees(amax(col["e_phi"]))),
+                phi_L_steady_error_deg=deg(steady(col["e_phi"])),
+                y_L_settling=settling(col["e_y"]), phi_L_settling=settling(col["e_phi"]),
+                tau_MT_peak=amax(col["tau_MT"]), tau_MC_peak=amax(col["tau_MC"]),
+                residual_sway_deg=deg(steady(col["phi_R"])), holds=len(long_holds))
 
 
 def write_csv(path, rows):
@@ -350,10 +371,14 @@ def main(argv=None):
                                 f"central (fig8) vs decentralised (fig7) feedforward, {variant} variant: 2 m move, phi_L,ref = 0",
                                 [("central", traces[("fig8", "", variant)]), ("decentralised", traces[("fig7", "", variant)])],
                                 torque_limits(load_scenario("fig8", sdir), {}, dist))
-    print(f"{'run':<34} {'yL max mm':>10} {'yL ss mm':>9} {'phiL max deg':>13} {'phiL ss deg':>12}")
+    fmt = lambda x, k, d: "-" if x is None else f"{x * k:.{d}f}"
+    print(f"{'run':<34} {'yL max mm':>10} {'yL ss mm':>9} {'phiL max deg':>13} {'phiL ss deg':>12} "
+          f"{'tauT pk':>8} {'tauC pk':>8} {'settl y':>8} {'settl p':>8}")
     for label, m in results:
-        print(f"{label:<34} {1e3 * m['y_L_max_error']:>10.3f} {1e3 * m['y_L_steady_error']:>9.3f} "
-              f"{m['phi_L_max_error_deg']:>13.4f} {m['phi_L_steady_error_deg']:>12.4f}")
+        print(f"{label:<34} {1e3 * m['y_L_max_error']:>10.3f} {fmt(m['y_L_steady_error'], 1e3, 3):>9} "
+              f"{m['phi_L_max_error_deg']:>13.4f} {fmt(m['phi_L_steady_error_deg'], 1, 4):>12} "
+              f"{m['tau_MT_peak']:>8.2f} {m['tau_MC_peak']:>8.2f} "
+              f"{fmt(m['y_L_settling'], 1, 2):>8} {fmt(m['phi_L_settling'], 1, 2):>8}")
     return results
 
 
