@@ -79,6 +79,34 @@ fn main() {
             }
             println!("{row}");
         }
+        // Quasi-linear loop over the trolley velocity amplitude V (friction as its describing
+        // function), the carriage at rest.
+        {
+            let p = PlantSide { model: plant, op, slope: [0.0, slope(&pc, 0.0)] };
+            let base = ControllerSide {
+                model: cfg.model,
+                op: ctrl_op,
+                gains,
+                alpha_0: cfg.alpha_0,
+                observer: true,
+                model_slope: [0.0; 2],
+            };
+            let aware = ControllerSide { model_slope: [0.0, slope(&fc, 0.0)], ..base };
+            println!("{name}: quasi-linear loop over the trolley velocity amplitude V (describing function N_F(V))");
+            println!("{:>10} {:>12} {:>18} {:>18}", "V mm/s", "N_F N.s/m", "paper observer", "friction-aware");
+            for v in [1e-5, 1e-4, 5e-4, 1e-3, 2e-3, 3e-3, 4e-3, 4.5e-3, 5e-3, 6e-3, 7.5e-3, 1e-2, 2e-2, 5e-2, 1e-1] {
+                let n = rest_loop::describing_function(|x| pt.force(x), v);
+                let a = rest_loop::rightmost(&rest_loop::quasi_linear(&p, &base, &pt, None, v).unwrap());
+                let b = rest_loop::rightmost(&rest_loop::quasi_linear(&p, &aware, &pt, Some(&ft), v).unwrap());
+                println!(
+                    "{:>10.2} {:>12.0} {:>18} {:>18}",
+                    v * 1e3,
+                    n,
+                    format!("{:+.3}{:+.3}i", a.re, a.im.abs()),
+                    format!("{:+.3}{:+.3}i", b.re, b.im.abs())
+                );
+            }
+        }
         // Describing function: the trolley's friction as the nonlinearity, the rest of the loop
         // linear with the carriage at rest (its slope at v = 0).
         for (label, observer) in [("paper observer", true), ("observer off", false)] {

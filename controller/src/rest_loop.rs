@@ -169,3 +169,131 @@ pub fn describing_function(f: impl Fn(f64) -> f64, amplitude: f64) -> f64 {
     }
     s / n as f64 * 2.0 / amplitude
 }
+
+/// The slope of a friction law at v (central difference, exact enough for the analysis).
+pub fn slope(f: &crate::Friction, v: f64) -> f64 {
+    let h = 1e-7;
+    (f.force(v + h) - f.force(v - h)) / (2.0 * h)
+}
+
+/// The quasi-linear loop of an oscillation of trolley velocity amplitude V (describing
+/// function): the trolley's friction as its describing function N_F(V), the observer's
+/// friction model (when it has one) as N_F̃(V), the carriage at rest. A limit cycle can
+/// only exist at an amplitude where this loop has a pole on the imaginary axis; stable
+/// for every V: no limit cycle of the trolley friction.
+pub fn quasi_linear(
+    plant: &PlantSide,
+    ctrl: &ControllerSide,
+    plant_friction: &crate::Friction,
+    model_friction: Option<&crate::Friction>,
+    amplitude: f64,
+) -> Option<Mat10> {
+    let mut p = *plant;
+    p.slope[0] = describing_function(|v| plant_friction.force(v), amplitude);
+    let mut c = *ctrl;
+    c.model_slope[0] = model_friction.map_or(0.0, |f| describing_function(|v| f.force(v), amplitude));
+    closed_loop(&p, &c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variables::VARIABLES;
+    use crate::{CraneController, Friction};
+
+    /// The default controller at fig8's operating point; the plant nominal or the mismatch
+    /// variant (s_L +5 %, J_Lx +10 %, friction 1.5x, m_L measured 3 % high).
+    fn setup(mismatch: bool) -> (PlantSide, ControllerSide, [Friction; 2], [Friction; 2]) {
+        let c = CraneController::configured(&fmu::Values::from_start(VARIABLES), None).unwrap();
+        let cfg = c.config().unwrap();
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        let (mut plant, mut ctrl_op, mut k) = (cfg.model, op, 1.0);
+        if mismatch {
+            plant.s_L *= 1.05;
+            plant.J_Lx *= 1.10;
+            ctrl_op.m_L *= 1.03;
+            k = 1.5;
+        }
+        let scaled = |f: &Friction| Friction {
+            coulomb: f.coulomb * k,
+            static_: f.static_ * k,
+            stribeck_velocity: f.stribeck_velocity * k,
+            regularisation_velocity: f.regularisation_velocity,
+        };
+        let model = [cfg.trolley_friction, cfg.carriage_friction];
+        let real = [scaled(&model[0]), scaled(&model[1])];
+        let gains = c.schedule().unwrap().gains(&ctrl_op);
+        let ctrl = ControllerSide {
+            model: cfg.model,
+            op: ctrl_op,
+            gains,
+            alpha_0: cfg.alpha_0,
+            observer: true,
+            model_slope: [0.0; 2],
+        };
+        (PlantSide { model: plant, op, slope: [0.0; 2] }, ctrl, real, model)
+    }
+
+    #[test]
+    fn the_papers_observer_makes_rest_unstable_through_the_sticking_friction() {
+        for mismatch in [false, true] {
+            let (mut p, mut c, real, _) = setup(mismatch);
+            // Both drives in the sticking part of the law (v = 0): slope F_s / v_ε.
+            p.slope = [slope(&real[0], 0.0), slope(&real[1], 0.0)];
+            let paper = rightmost(&closed_loop(&p, &c).unwrap());
+            c.observer = false;
+            let off = rightmost(&closed_loop(&p, &c).unwrap());
+            // Measured with the FMUs: a limit cycle of period 3.7 s growing from rest.
+            assert!(paper.re > 0.02 && (1.3..1.7).contains(&paper.im.abs()), "{mismatch}: {paper}");
+            assert!(off.re < -0.01, "{mismatch}: {off}");
+            // Without friction the paper's loop is stable: the friction's slope is the cause.
+            c.observer = true;
+            p.slope = [0.0; 2];
+            assert!(rightmost(&closed_loop(&p, &c).unwrap()).re < -0.5);
+        }
+    }
+
+    #[test]
+    fn the_describing_function_predicts_the_measured_limit_cycle_and_none_with_the_friction_aware_observer() {
+        for mismatch in [false, true] {
+            let (mut p, c, real, model) = setup(mismatch);
+            p.slope[1] = slope(&real[1], 0.0);
+            let mut aware = c;
+            aware.model_slope[1] = slope(&model[1], 0.0);
+            // Amplitudes 0.01 … 300 mm/s.
+            let amplitudes: Vec<f64> = (0..=90).map(|i| 1e-5 * 10f64.powf(i as f64 / 20.0)).collect();
+            let mut unstable_up_to = 0.0;
+            for &v in &amplitudes {
+                let paper = rightmost(&quasi_linear(&p, &c, &real[0], None, v).unwrap());
+                if paper.re > 0.0 {
+                    unstable_up_to = v;
+                }
+                let ours = rightmost(&quasi_linear(&p, &aware, &real[0], Some(&model[0]), v).unwrap());
+                assert!(ours.re < 0.0, "{mismatch}, V = {v}: {ours}");
+            }
+            // The paper's loop is unstable for small oscillations and stable for large ones:
+            // the oscillation grows to the amplitude in between (measured: v_T up to 6.2 mm/s
+            // nominal).
+            assert!((2e-3..2e-2).contains(&unstable_up_to), "{mismatch}: {unstable_up_to}");
+        }
+    }
+
+    #[test]
+    fn the_friction_aware_observer_keeps_every_slope_of_the_law_stable_at_rest() {
+        // Linearised at any drive velocity of 0 … 50 mm/s (the Stribeck region included),
+        // the other drive at rest.
+        for mismatch in [false, true] {
+            let (mut p, mut c, real, model) = setup(mismatch);
+            for i in 0..=50 {
+                let v = i as f64 * 1e-3;
+                for axis in 0..2 {
+                    let vel = if axis == 0 { [v, 0.0] } else { [0.0, v] };
+                    p.slope = [slope(&real[0], vel[0]), slope(&real[1], vel[1])];
+                    c.model_slope = [slope(&model[0], vel[0]), slope(&model[1], vel[1])];
+                    let pole = rightmost(&closed_loop(&p, &c).unwrap());
+                    assert!(pole.re < -0.005, "{mismatch}, axis {axis}, v = {v}: {pole}");
+                }
+            }
+        }
+    }
+}
