@@ -494,7 +494,12 @@ impl CraneController {
         } else {
             [0.0, 0.0]
         };
-        let observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
+        let mut observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
+        if cfg.exact_static_feedforward {
+            // The observers' statics are the nonlinear ones too (else a held tilt shows them
+            // the linearisation error as a disturbance): G(q) in place of K q.
+            static_feedforward::nonlinear_statics(&mut observed[1], m.op.m_L, cfg.model.g, cfg.model.s_L);
+        }
         let observer_gains = &at.observer_gains;
         let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
         let lm = load_model(cfg, &m.op);

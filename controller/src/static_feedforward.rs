@@ -55,6 +55,15 @@ pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &Opera
     }
 }
 
+/// Makes the b-axis observer's model use the gravity terms of the nonlinear model at rest,
+/// [m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)], in place of its linear K q: the known
+/// forces gain K q − G(q).
+pub fn nonlinear_statics(m: &mut crate::observer::AxisMeasurement, m_l: f64, g: f64, s_l: f64) {
+    let (b, phi) = (m.q[0], m.q[1]);
+    let exact = nalgebra::Vector2::new(holding_force(m_l, g, phi), moment_residual(m_l, g, s_l, b, phi));
+    m.coupling += m.model.k * m.q - exact;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
