@@ -4,7 +4,7 @@
 //!
 //!     cargo run --release -p controller --example hunting
 
-use crane_controller::design::{ModelParameters, OperatingPoint};
+use crane_controller::design::OperatingPoint;
 use crane_controller::rest_loop::{self, ControllerSide, PlantSide};
 use crane_controller::variables::VARIABLES;
 use crane_controller::{CraneController, Friction};

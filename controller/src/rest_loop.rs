@@ -150,8 +150,7 @@ pub fn friction_response(p: &PlantSide, a: &Mat10, axis: usize, omega: f64) -> C
     let mut m = DMatrix::<Complex<f64>>::zeros(10, 10);
     for r in 0..10 {
         for k in 0..10 {
-            m[(r, k)] = Complex::new(if r == k { 0.0 } else { 0.0 }, if r == k { omega } else { 0.0 })
-                - Complex::new(a[(r, k)], 0.0);
+            m[(r, k)] = Complex::new(0.0, if r == k { omega } else { 0.0 }) - Complex::new(a[(r, k)], 0.0);
         }
     }
     let x = m.lu().solve(&b).expect("jω is not a pole");
