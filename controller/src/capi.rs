@@ -53,6 +53,9 @@ pub struct CraneControllerConfig {
     pub feedforward: i32,
     pub friction_feedforward: bool,
     pub observer: bool,
+    pub friction_aware_observer: bool,
+    pub exact_static_feedforward: bool,
+    pub load_moment_observer: bool,
     pub alpha_y: f64,
     pub alpha_b: f64,
     pub alpha_0: f64,
@@ -153,7 +156,8 @@ fields!(
     real tau_MT_max, real tau_MC_max, real T_s, real transition_time_y, real transition_time_phi, real v_max_y,
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target;
     integer feedforward, integer m_L_points, integer l_R0_points;
-    boolean friction_feedforward, boolean observer
+    boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
+    boolean load_moment_observer
 );
 
 fn vr(name: &str) -> u32 {
