@@ -688,7 +688,6 @@ impl CoSimModel for CraneController {
         for o in &self.observers {
             w.f64(o.rho);
         }
-        w.f64s(&self.load_observer.rho);
         w.f64(self.start_time);
         w.u64(self.next_tick);
         w.bool(self.warned_clamp);
@@ -710,6 +709,7 @@ impl CoSimModel for CraneController {
         w.f64s(g.k_y.as_slice());
         w.f64s(g.k_b.as_slice());
         w.bool(g.clamped);
+        w.f64s(&self.load_observer.rho);
     }
 
     fn load_state(&mut self, _values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -723,8 +723,6 @@ impl CoSimModel for CraneController {
         for o in &mut observers {
             o.rho = r.f64()?;
         }
-        let mut load_observer = load_observer::LoadObserver::default();
-        r.f64s(&mut load_observer.rho)?;
         let start_time = r.f64()?;
         let next_tick = r.u64()?;
         let warned_clamp = r.bool()?;
@@ -744,6 +742,8 @@ impl CoSimModel for CraneController {
         r.f64s(g.k_y.as_mut_slice())?;
         r.f64s(g.k_b.as_mut_slice())?;
         g.clamped = r.bool()?;
+        let mut load_observer = load_observer::LoadObserver::default();
+        r.f64s(&mut load_observer.rho)?;
         if !has_gains {
             return Err(invalid("an initialised controller has scheduled gains".into()));
         }

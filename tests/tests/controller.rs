@@ -19,6 +19,16 @@ fn nominal_controller() -> CraneController {
 
 const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
 
+/// The paper's scheme: its observer on the b-axis design model (the defaults add the
+/// friction-aware and load-moment observers, tested in control_goals.rs and the controller).
+fn paper_values() -> Values {
+    let mut v = Values::from_start(cv::VARIABLES);
+    for b in [cv::FRICTION_AWARE_OBSERVER, cv::EXACT_STATIC_FEEDFORWARD, cv::LOAD_MOMENT_OBSERVER] {
+        v.set_boolean(b, false);
+    }
+    v
+}
+
 /// Full-state feedback matrix of the two decentralised laws.
 fn k_fb(c: &CraneController, op: &OperatingPoint) -> SMatrix<f64, 2, 8> {
     let g = c.schedule().unwrap().gains(op);
@@ -113,7 +123,7 @@ fn hold_force(model: &crane_controller::design::AxisModel, x: &mut SVector<f64, 
 
 #[test]
 fn the_observer_estimates_a_constant_friction_force_with_the_designed_time_constant() {
-    let mut c = nominal_controller();
+    let mut c = CraneController::configured(&paper_values(), None).unwrap();
     let cfg = c.config().unwrap().clone();
     let alpha0 = cfg.alpha_0;
     // The b-axis design model at rest, with a constant friction force on the carriage.
@@ -246,7 +256,7 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     // The carriage limit (100 N) is below the friction (120 N): the drive saturates for
     // the whole run, the carriage is dragged back, and the observer, fed the force actually
     // applied, still estimates the true friction.
-    let mut values = Values::from_start(cv::VARIABLES);
+    let mut values = paper_values();
     values.set_real(cv::TAU_MC_MAX, 100.0 / 628.0);
     let mut c = CraneController::configured(&values, None).unwrap();
     let cfg = c.config().unwrap().clone();
