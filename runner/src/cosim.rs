@@ -4,34 +4,77 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::error::{Error, Result};
 use crate::fmi2::Fmu;
 use crate::scenario::{Mismatch, Scenario, Value, Variant};
 use crate::sim::{import_fmu, Sim, VarType};
 
-/// The plant measurements the controller reads, by the same names on both sides.
-pub const MEASUREMENTS: [&str; 8] = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"];
+pub use crate::system::{connections, osp_system_structure, MEASUREMENTS};
+use crate::system::{Connection, Simulator, Transfer};
 
-/// Columns recorded at every communication point (before the step).
-pub const COLUMNS: [&str; 14] = [
-    "t",
-    "y_L",
-    "y_L_ref",
-    "e_y",
-    "phi_L",
-    "phi_L_ref",
-    "e_phi",
-    "y_T",
-    "phi_R",
-    "b_C",
-    "tau_MT",
-    "tau_MC",
-    "F_FT_hat",
-    "F_FC_hat",
-];
+/// Where a trace column's value comes from.
+#[derive(Clone, Copy, Debug)]
+enum Source {
+    /// The communication point.
+    Time,
+    /// A plant output, by name.
+    Plant(&'static str),
+    /// A controller output, by name.
+    Controller(&'static str),
+    /// A plant output minus a controller output (a tracking error).
+    Difference(&'static str, &'static str),
+}
+
+impl Source {
+    /// The variable this column reads from `simulator`, if any.
+    fn read_from(self, simulator: Simulator) -> Option<&'static str> {
+        match (self, simulator) {
+            (Source::Plant(name), Simulator::Plant) | (Source::Controller(name), Simulator::Controller) => Some(name),
+            (Source::Difference(name, _), Simulator::Plant) | (Source::Difference(_, name), Simulator::Controller) => {
+                Some(name)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The columns recorded at every communication point (before the step), with their
+/// sources: the load position and angle (φ_L exact, not the measured one), their references
+/// and errors, the coordinates y_T, φ_R, b_C, the torques and the observer estimates.
+const TRACE: [(&str, Source); 14] = {
+    use Source::*;
+    [
+        ("t", Time),
+        ("y_L", Plant("y_L")),
+        ("y_L_ref", Controller("y_L_ref")),
+        ("e_y", Difference("y_L", "y_L_ref")),
+        ("phi_L", Plant("phi_L_exact")),
+        ("phi_L_ref", Controller("phi_L_ref")),
+        ("e_phi", Difference("phi_L_exact", "phi_L_ref")),
+        ("y_T", Plant("y_T")),
+        ("phi_R", Plant("phi_R")),
+        ("b_C", Plant("b_C")),
+        ("tau_MT", Controller("tau_MT")),
+        ("tau_MC", Controller("tau_MC")),
+        ("F_FT_hat", Controller("F_FT_hat")),
+        ("F_FC_hat", Controller("F_FC_hat")),
+    ]
+};
+
+/// The names of the trace columns (the CSV's), in order.
+pub const COLUMNS: [&str; TRACE.len()] = {
+    let mut names = [""; TRACE.len()];
+    let mut i = 0;
+    while i < TRACE.len() {
+        names[i] = TRACE[i].0;
+        i += 1;
+    }
+    names
+};
 
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
-    pub rows: Vec<[f64; 14]>,
+    pub rows: Vec<[f64; COLUMNS.len()]>,
 }
 
 impl Trace {
@@ -49,7 +92,7 @@ pub struct Fmus {
 }
 
 impl Fmus {
-    pub fn load(dist: &Path, scenario_dir: &Path) -> Result<Fmus, String> {
+    pub fn load(dist: &Path, scenario_dir: &Path) -> Result<Fmus> {
         Ok(Fmus {
             plant: import_fmu(&dist.join("CranePlant.fmu"))?,
             controller: import_fmu(&dist.join("CraneController.fmu"))?,
@@ -78,26 +121,31 @@ fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<
 }
 
 /// Sets scenario values on an instance, checking names and types.
-pub fn apply(sim: &mut Sim, which: &str, values: &BTreeMap<String, Value>, names: &[String]) -> Result<(), String> {
+pub fn apply(sim: &mut Sim, which: &str, values: &BTreeMap<String, Value>, names: &[String]) -> Result<()> {
     for (name, value) in values {
         let Some(kind) = sim.has(name) else {
             let hint = closest(name, names.iter().map(String::as_str))
                 .map(|c| format!(" (did you mean {c}?)"))
                 .unwrap_or_default();
-            return Err(format!("unknown {which} variable '{name}'{hint}"));
+            return Err(Error::scenario(format!("unknown {which} variable '{name}'{hint}")));
         };
         let result = match (kind, value) {
             (VarType::Real, Value::Real(x)) => sim.try_set(name, *x),
             (VarType::Real, Value::Int(i)) => sim.try_set(name, *i as f64),
             (VarType::Integer, Value::Int(i)) => {
-                let i = i32::try_from(*i)
-                    .map_err(|_| format!("{which} variable '{name}': {i} does not fit an FMI Integer"))?;
+                let i = i32::try_from(*i).map_err(|_| {
+                    Error::scenario(format!("{which} variable '{name}': {i} does not fit an FMI Integer"))
+                })?;
                 sim.set_integer(name, i)
             }
             (VarType::Boolean, Value::Bool(b)) => sim.set_bool(name, *b),
-            _ => return Err(format!("{which} variable '{name}' is a {kind:?}; the scenario gives {value:?}")),
+            _ => {
+                return Err(Error::scenario(format!(
+                    "{which} variable '{name}' is a {kind:?}; the scenario gives {value:?}"
+                )))
+            }
         };
-        result.map_err(|e| format!("the {which} refused {name} = {value:?}: {e}"))?;
+        result.map_err(|e| e.context(format!("the {which} refused {name} = {value:?}")))?;
     }
     Ok(())
 }
@@ -156,40 +204,6 @@ pub enum Master {
     Jacobi,
 }
 
-/// The couplings between the two FMUs: (from simulator, variable, to simulator, variable).
-pub fn connections() -> Vec<(&'static str, &'static str, &'static str, &'static str)> {
-    let mut c: Vec<_> = MEASUREMENTS.iter().map(|m| ("plant", *m, "controller", *m)).collect();
-    c.push(("plant", "m_L_meas", "controller", "m_L"));
-    c.push(("plant", "l_R0_meas", "controller", "l_R0"));
-    c.push(("controller", "tau_MT", "plant", "tau_MT"));
-    c.push(("controller", "tau_MC", "plant", "tau_MC"));
-    c
-}
-
-/// The OSP system structure (libcosim's configuration) of the coupled system, for FMUs
-/// lying beside it.
-pub fn osp_system_structure(step: f64) -> String {
-    let mut s = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    s.push_str("<!-- Generated by the runner (cosim, option osp): the CranePlant and CraneController coupling. -->\n");
-    s.push_str(
-        "<OspSystemStructure xmlns=\"http://opensimulationplatform.com/MSMI/OSPSystemStructure\" version=\"0.1\">\n",
-    );
-    s.push_str(&format!(
-        "  <StartTime>0.0</StartTime>\n  <BaseStepSize>{step}</BaseStepSize>\n  <Algorithm>fixedStep</Algorithm>\n"
-    ));
-    s.push_str("  <Simulators>\n");
-    s.push_str(&format!("    <Simulator name=\"plant\" source=\"CranePlant.fmu\" stepSize=\"{step}\"/>\n"));
-    s.push_str(&format!("    <Simulator name=\"controller\" source=\"CraneController.fmu\" stepSize=\"{step}\"/>\n"));
-    s.push_str("  </Simulators>\n  <Connections>\n");
-    for (a, va, b, vb) in connections() {
-        s.push_str(&format!(
-            "    <VariableConnection>\n      <Variable simulator=\"{a}\" name=\"{va}\"/>\n      <Variable simulator=\"{b}\" name=\"{vb}\"/>\n    </VariableConnection>\n"
-        ));
-    }
-    s.push_str("  </Connections>\n</OspSystemStructure>\n");
-    s
-}
-
 /// Runs one closed loop.
 pub fn run(
     fmus: &Fmus,
@@ -197,11 +211,49 @@ pub fn run(
     case: Option<&crate::scenario::Case>,
     variant: Variant,
     op: Option<OperatingPoint>,
-) -> Result<Trace, String> {
+) -> Result<Trace> {
     run_with(fmus, scenario, case, variant, op, Master::GaussSeidel)
 }
 
-/// Runs one closed loop with the given master algorithm.
+/// The variables of one instance read in one batched fmi2GetReal per step: first the
+/// outputs of its every-step connections (in their order, so that they pass on as one
+/// slice), then the ones the trace records besides; found by name.
+struct Reads {
+    names: Vec<&'static str>,
+    vrs: Vec<u32>,
+    values: Vec<f64>,
+}
+
+impl Reads {
+    fn new(sim: &Sim, connected: &[&'static str], traced: impl Iterator<Item = &'static str>) -> Result<Reads> {
+        let mut names = connected.to_vec();
+        for name in traced {
+            if !names.contains(&name) {
+                names.push(name);
+            }
+        }
+        let vrs = sim.try_vrs(&names)?;
+        Ok(Reads { values: vec![0.0; names.len()], names, vrs })
+    }
+
+    fn index(&self, name: &str) -> usize {
+        self.names.iter().position(|n| *n == name).expect("a traced variable is read")
+    }
+}
+
+/// A trace column resolved to the read buffers.
+#[derive(Clone, Copy)]
+enum Cell {
+    Time,
+    Plant(usize),
+    Controller(usize),
+    Difference(usize, usize),
+}
+
+/// Runs one closed loop with the given master algorithm. The couplings are the system's
+/// [`connections`]: before the controller's initialisation every plant → controller one;
+/// then, in each communication step, the every-step ones (Gauss–Seidel: the controller's
+/// torques of this step reach the plant in this step; Jacobi: those of the previous step).
 pub fn run_with(
     fmus: &Fmus,
     scenario: &Scenario,
@@ -209,7 +261,7 @@ pub fn run_with(
     variant: Variant,
     op: Option<OperatingPoint>,
     master: Master,
-) -> Result<Trace, String> {
+) -> Result<Trace> {
     let empty = BTreeMap::new();
     let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
     let mut plant = Sim::new(&fmus.plant, "plant")?;
@@ -217,19 +269,17 @@ pub fn run_with(
     let plant_names = variable_names(&fmus.plant);
     let ctrl_names = variable_names(&fmus.controller);
     apply(&mut plant, "plant", &plant_values(fmus, scenario, case_plant, variant, op), &plant_names)?;
-    plant.start().map_err(|e| format!("plant: {e}"))?;
+    plant.start().map_err(|e| e.context("plant"))?;
     let mut controller_values = scenario.controller.clone();
     controller_values.extend(case_ctrl.clone());
     apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
-    let m_l = plant.try_get("m_L_meas")?;
-    let l_r0 = plant.try_get("l_R0_meas")?;
-    let meas = plant.get_many(&MEASUREMENTS)?;
-    for (n, v) in MEASUREMENTS.iter().zip(&meas) {
-        ctrl.try_set(n, *v)?;
+    let links = connections();
+    // The controller initialises from the plant's initial outputs.
+    for c in links.iter().filter(|c| c.from == Simulator::Plant) {
+        let v = plant.try_get(c.output)?;
+        ctrl.try_set(c.input, v)?;
     }
-    ctrl.try_set("m_L", m_l)?;
-    ctrl.try_set("l_R0", l_r0)?;
-    ctrl.start().map_err(|e| format!("controller: {e}"))?;
+    ctrl.start().map_err(|e| e.context("controller"))?;
 
     let h = scenario.step;
     let n = (scenario.duration / h).round() as usize;
@@ -237,54 +287,59 @@ pub fn run_with(
     targets.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next = 0;
     let mut trace = Trace { rows: Vec::with_capacity(n) };
-    // Value references resolved once; buffers reused: the loop does no lookups.
-    // One read of the plant per step: the measurements, then y_L and the exact φ_L.
-    let plant_out = plant.vrs(&[&MEASUREMENTS[..], &["y_L", "phi_L_exact"]].concat());
-    let ctrl_meas = ctrl.vrs(&MEASUREMENTS);
-    let ctrl_out = ctrl.vrs(&["tau_MT", "tau_MC", "y_L_ref", "phi_L_ref", "F_FT_hat", "F_FC_hat"]);
-    let plant_tau = plant.vrs(&["tau_MT", "tau_MC"]);
-    let (mut p, mut c) = ([0.0; 10], [0.0; 6]);
-    ctrl.instance.get_real(&ctrl_out, &mut c).map_err(|e| format!("controller fmi2GetReal: {e}"))?;
-    let fail = |who: &str, what: &str, t: f64, e: &dyn std::fmt::Display| format!("{who} {what} at t = {t}: {e}");
+    // Value references resolved once; buffers reused: the loop does no lookups. One read
+    // per instance and step.
+    let every_step = |from: Simulator| -> Vec<&Connection> {
+        links.iter().filter(|c| c.from == from && c.transfer == Transfer::EveryStep).collect()
+    };
+    let (measured, driven) = (every_step(Simulator::Plant), every_step(Simulator::Controller));
+    let outputs = |c: &[&Connection]| c.iter().map(|c| c.output).collect::<Vec<_>>();
+    let inputs = |c: &[&Connection]| c.iter().map(|c| c.input).collect::<Vec<_>>();
+    let traced = |s: Simulator| TRACE.iter().filter_map(move |(_, source)| source.read_from(s));
+    let mut p = Reads::new(&plant, &outputs(&measured), traced(Simulator::Plant))?;
+    let mut c = Reads::new(&ctrl, &outputs(&driven), traced(Simulator::Controller))?;
+    let ctrl_in = ctrl.try_vrs(&inputs(&measured))?;
+    let plant_in = plant.try_vrs(&inputs(&driven))?;
+    let cells = TRACE.map(|(_, source)| match source {
+        Source::Time => Cell::Time,
+        Source::Plant(name) => Cell::Plant(p.index(name)),
+        Source::Controller(name) => Cell::Controller(c.index(name)),
+        Source::Difference(a, b) => Cell::Difference(p.index(a), c.index(b)),
+    });
+    ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| e.context("controller fmi2GetReal"))?;
+    let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {
             if let Some(y) = targets[next].y_L {
-                ctrl.try_set("y_L_target", y).map_err(|e| format!("controller at t = {t}: {e}"))?;
+                ctrl.try_set("y_L_target", y).map_err(|e| e.context(format!("controller at t = {t}")))?;
             }
             if let Some(phi) = targets[next].phi_L_deg {
-                ctrl.try_set("phi_L_target", phi.to_radians()).map_err(|e| format!("controller at t = {t}: {e}"))?;
+                ctrl.try_set("phi_L_target", phi.to_radians())
+                    .map_err(|e| e.context(format!("controller at t = {t}")))?;
             }
             next += 1;
         }
-        plant.instance.get_real(&plant_out, &mut p).map_err(|e| fail("plant", "fmi2GetReal", t, &e))?;
-        ctrl.instance.set_real(&ctrl_meas, &p[..8]).map_err(|e| fail("controller", "fmi2SetReal", t, &e))?;
+        plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, e))?;
+        let to_controller = &p.values[..ctrl_in.len()];
+        ctrl.instance.set_real(&ctrl_in, to_controller).map_err(|e| fail("controller", "fmi2SetReal", t, e))?;
         if master == Master::Jacobi {
-            plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
+            let to_plant = &c.values[..plant_in.len()];
+            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
-        ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, &e))?;
-        ctrl.instance.get_real(&ctrl_out, &mut c).map_err(|e| fail("controller", "fmi2GetReal", t, &e))?;
+        ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, e))?;
+        ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| fail("controller", "fmi2GetReal", t, e))?;
         if master == Master::GaussSeidel {
-            plant.instance.set_real(&plant_tau, &c[..2]).map_err(|e| fail("plant", "fmi2SetReal", t, &e))?;
+            let to_plant = &c.values[..plant_in.len()];
+            plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
-        let (y_l, phi_l) = (p[8], p[9]);
-        trace.rows.push([
-            t,
-            y_l,
-            c[2],
-            y_l - c[2],
-            phi_l,
-            c[3],
-            phi_l - c[3],
-            p[0],
-            p[1],
-            p[2],
-            c[0],
-            c[1],
-            c[4],
-            c[5],
-        ]);
-        plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, &e))?;
+        trace.rows.push(cells.map(|cell| match cell {
+            Cell::Time => t,
+            Cell::Plant(i) => p.values[i],
+            Cell::Controller(j) => c.values[j],
+            Cell::Difference(i, j) => p.values[i] - c.values[j],
+        }));
+        plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, e))?;
     }
     Ok(trace)
 }
