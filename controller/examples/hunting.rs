@@ -17,8 +17,8 @@ fn main() {
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
     let nominal_plant = cfg.model;
     let mut mismatch_plant = cfg.model;
-    mismatch_plant.s_L *= 1.05;
-    mismatch_plant.J_Lx *= 1.10;
+    mismatch_plant.0.s_L *= 1.05;
+    mismatch_plant.0.J_Lx *= 1.10;
     let measured = |m: f64| OperatingPoint { l_R0: 4.85, m_L: m };
     let ft = cfg.trolley_friction;
     let fc = cfg.carriage_friction;

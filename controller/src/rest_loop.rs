@@ -208,8 +208,8 @@ mod tests {
         let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
         let (mut plant, mut ctrl_op, mut k) = (cfg.model, op, 1.0);
         if mismatch {
-            plant.s_L *= 1.05;
-            plant.J_Lx *= 1.10;
+            plant.0.s_L *= 1.05;
+            plant.0.J_Lx *= 1.10;
             ctrl_op.m_L *= 1.03;
             k = 1.5;
         }

@@ -69,18 +69,7 @@ mod tests {
     use super::*;
     use crate::feedforward;
 
-    const P: ModelParameters = ModelParameters {
-        m_T: 1500.0,
-        J_MT: 0.02,
-        k_GT: 150.0,
-        J_MC: 0.002,
-        k_GC: 628.0,
-        J_Lx: 250.0,
-        s_L: 0.6,
-        d_T: 500.0,
-        d_C: 1000.0,
-        g: 9.81,
-    };
+    const P: ModelParameters = ModelParameters(crane_interface::Mechanics::NOMINAL);
     const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
 
     #[test]
