@@ -132,6 +132,14 @@ fn main() {
                         let wc = w0 + (w - w0) * g0.im / (g0.im - g.im);
                         let gc = rest_loop::friction_response(&p, &a, 0, wc);
                         let need = 1.0 / gc.re;
+                        let largest = rest_loop::describing_function(|x| pt.force(x), 1e-7);
+                        if need > largest {
+                            println!(
+                                "{name}, {label}: G(jω) = 1/N at ω = {wc:.3} rad/s needs N = {need:.0} N.s/m, above the law's largest {largest:.0}: no limit cycle there"
+                            );
+                            prev = Some((w, g));
+                            continue;
+                        }
                         // Amplitude V with N(V) = need (N decreases with V beyond the peak).
                         let mut amp = f64::NAN;
                         for j in 1..20000 {
