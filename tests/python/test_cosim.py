@@ -35,7 +35,7 @@ def test_fmpy_master_gives_the_rust_runners_numbers(tmp_path):
     for variant in ["nominal", "mismatch"]:
         h1, a = read_csv(tmp_path / "rust" / f"fig8-{variant}.csv")
         h2, b = read_csv(tmp_path / "py" / f"fig8-{variant}.csv")
-        assert h1 == h2 and a.shape == b.shape and a.shape[0] == 16000
+        assert h1 == h2 and a.shape == b.shape and a.shape[0] == 129000  # the move and a 120 s hold
         worst = np.max(np.abs(a - b))
         print(f"fig8 {variant}: largest difference fmpy vs Rust runner {worst:.1e}")
         assert worst < 1e-9
