@@ -484,8 +484,12 @@ mod tests {
         let c = running();
         let bytes = saved(&c);
         // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
-        // offsets the forged-state tests edit), then the last tick's outputs and gains.
-        assert_eq!(bytes.len(), 2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1);
+        // offsets the forged-state tests edit), then the last tick's outputs and gains, and
+        // last the four ρ of the load-moment observer.
+        assert_eq!(
+            bytes.len(),
+            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8
+        );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
         assert_eq!(bytes[250..258], 50u64.to_le_bytes());
@@ -523,7 +527,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 15);
+        assert_eq!(checked, 16);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

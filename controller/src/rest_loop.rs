@@ -122,10 +122,139 @@ pub fn closed_loop(p: &PlantSide, c: &ControllerSide) -> Option<Mat10> {
     Some(a)
 }
 
+/// The same loop with the b-axis observer replaced by the full-model observer of
+/// [`crate::load_observer`] (`load_moment_observer`): z = [q, q̇, ρ_T, ρ_F (4)], the carriage
+/// compensated with d̂_C and its reference moved by −d̂_L / (m_L g) (linearised at rest).
+pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Option<DMatrix<f64>> {
+    const N: usize = 13;
+    let (mm, d, k) = p.model.linear(&p.op);
+    let d = d + SMatrix::<f64, 4, 4>::from_diagonal(&Vector4::new(p.slope[0], 0.0, p.slope[1], 0.0));
+    let minv = mm.try_inverse()?;
+    let (mc, dc, kc) = c.model.linear(&c.op);
+    let dc = dc + SMatrix::<f64, 4, 4>::from_diagonal(&Vector4::new(c.model_slope[0], 0.0, c.model_slope[1], 0.0));
+    let a0 = c.alpha_0;
+    let lever = c.op.l_R0 + c.model.s_L;
+    let (ky, kb) = (&c.gains.k_y, &c.gains.k_b);
+    let mut ku = DMatrix::<f64>::zeros(2, N);
+    ku[(0, 0)] = -(ky[0] + ky[1]);
+    ku[(0, 1)] = -ky[1] * lever;
+    ku[(0, 4)] = -(ky[2] + ky[3]);
+    ku[(0, 5)] = -ky[3] * lever;
+    ku[(1, 2)] = -kb[0];
+    ku[(1, 3)] = -kb[1];
+    ku[(1, 6)] = -kb[2];
+    ku[(1, 7)] = -kb[3];
+    let ym = observer_models(c)[0];
+    let yminv = ym.m.try_inverse()?;
+    let h3 = -a0 / yminv[(0, 0)];
+    // d̂_F = ρ_F − α0 M_c q̇ as rows over z.
+    let mut dhat = DMatrix::<f64>::zeros(4, N);
+    for r in 0..4 {
+        dhat[(r, 9 + r)] = 1.0;
+        for j in 0..4 {
+            dhat[(r, 4 + j)] = -a0 * mc[(r, j)];
+        }
+    }
+    if c.observer {
+        ku[(0, 8)] += 1.0;
+        ku[(0, 4)] += h3;
+        // u_C += d̂_C + k_b1 · (−d̂_L / (m g)), the shift of the b_C reference.
+        let shift = -kb[0] / (c.op.m_L * c.model.g);
+        for col in 0..N {
+            ku[(1, col)] += dhat[(2, col)] + shift * dhat[(3, col)];
+        }
+    }
+    let mut a = DMatrix::<f64>::zeros(N, N);
+    for i in 0..4 {
+        a[(i, 4 + i)] = 1.0;
+    }
+    for r in 0..4 {
+        for col in 0..N {
+            let mut v = minv[(r, 0)] * ku[(0, col)] + minv[(r, 2)] * ku[(1, col)];
+            for j in 0..4 {
+                if col < 4 {
+                    v -= minv[(r, j)] * k[(j, col)];
+                } else if col < 8 {
+                    v -= minv[(r, j)] * d[(j, col - 4)];
+                }
+            }
+            a[(4 + r, col)] = v;
+        }
+    }
+    // The y-axis observer as in `closed_loop`.
+    {
+        let row0 = Vector2::new(yminv[(0, 0)], yminv[(0, 1)]);
+        let coord = [0usize, 1];
+        a[(8, 8)] -= a0;
+        a[(8, 4)] -= a0 * h3;
+        for col in 0..N {
+            a[(8, col)] -= h3 * row0[0] * ku[(0, col)];
+        }
+        for jj in 0..2 {
+            for (kk, &qk) in coord.iter().enumerate() {
+                a[(8, qk)] += h3 * row0[jj] * ym.k[(jj, kk)];
+                a[(8, 4 + qk)] += h3 * row0[jj] * ym.d[(jj, kk)];
+            }
+        }
+        a[(8, 4)] += h3 * row0[0] * c.model_slope[0];
+    }
+    // ρ̇_F = −α0 ρ_F + α0² M_c q̇ + α0 (F_u u − D_c q̇ − K_c q).
+    for r in 0..4 {
+        a[(9 + r, 9 + r)] -= a0;
+        for j in 0..4 {
+            a[(9 + r, 4 + j)] += a0 * a0 * mc[(r, j)] - a0 * dc[(r, j)];
+            a[(9 + r, j)] -= a0 * kc[(r, j)];
+        }
+        let input = match r {
+            0 => Some(0),
+            2 => Some(1),
+            _ => None,
+        };
+        if let Some(i) = input {
+            for col in 0..N {
+                a[(9 + r, col)] += a0 * ku[(i, col)];
+            }
+        }
+    }
+    // The observer states are forces (10³ N) beside metres and radians: a diagonal
+    // similarity brings them to the same scale (same eigenvalues) for the eigenvalue iteration.
+    let scale = 1e4;
+    for r in 8..N {
+        for col in 0..N {
+            if col < 8 {
+                a[(r, col)] /= scale;
+            }
+        }
+    }
+    for r in 0..8 {
+        for col in 8..N {
+            a[(r, col)] *= scale;
+        }
+    }
+    Some(a)
+}
+
+/// The rightmost eigenvalue of a square matrix (NaN if the eigenvalue iteration does not
+/// converge: bounded, as in the certificate).
+pub fn rightmost_dyn(a: &DMatrix<f64>) -> Complex<f64> {
+    nalgebra::linalg::Schur::try_new(a.clone(), 1e-12, 100_000).map_or(Complex::new(f64::NAN, f64::NAN), |s| {
+        s.complex_eigenvalues().iter().copied().fold(Complex::new(f64::NEG_INFINITY, 0.0), |m, l| {
+            if l.re > m.re {
+                l
+            } else {
+                m
+            }
+        })
+    })
+}
+
 /// All eigenvalues of the loop.
 pub fn poles(a: &Mat10) -> Vec<Complex<f64>> {
     let d = DMatrix::from_column_slice(10, 10, a.as_slice());
-    let mut p: Vec<Complex<f64>> = d.complex_eigenvalues().iter().copied().collect();
+    let Some(schur) = nalgebra::linalg::Schur::try_new(d, f64::EPSILON, 10_000) else {
+        return vec![Complex::new(f64::NAN, f64::NAN)];
+    };
+    let mut p: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
     p.sort_by(|x, y| y.re.total_cmp(&x.re));
     p
 }
@@ -294,5 +423,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_load_moment_observer_keeps_the_loop_stable_over_the_schedule_and_measurement_errors() {
+        // Every (m_L, l_R0) of the sweep, both drives at rest (sticking slopes) or sliding
+        // (no slope), the mismatch plant, and the measured m_L ±20 %, l_R0 ±3 %.
+        let (_, c0, real, model) = setup(true);
+        let mut worst = Complex::new(f64::NEG_INFINITY, 0.0);
+        let cfg_c = CraneController::configured(&fmu::Values::from_start(VARIABLES), None).unwrap();
+        let schedule = cfg_c.schedule().unwrap();
+        for m in [400.0, 800.0, 1200.0, 1600.0, 2000.0] {
+            for l in [2.0, 4.0, 6.0, 8.0] {
+                for (em, el) in [(0.03, 0.0), (0.2, 0.0), (-0.2, 0.0), (0.03, 0.03), (0.03, -0.03)] {
+                    for rest in [true, false] {
+                        let op = OperatingPoint { l_R0: l, m_L: m };
+                        let mut plant_model = c0.model;
+                        plant_model.0.s_L *= 1.05;
+                        plant_model.0.J_Lx *= 1.10;
+                        let v = if rest { [0.0, 0.0] } else { [0.3, 0.05] };
+                        let p =
+                            PlantSide { model: plant_model, op, slope: [slope(&real[0], v[0]), slope(&real[1], v[1])] };
+                        let ctrl_op = OperatingPoint { l_R0: l * (1.0 + el), m_L: m * (1.0 + em) };
+                        let c = ControllerSide {
+                            op: ctrl_op,
+                            gains: schedule.gains(&ctrl_op),
+                            model_slope: [slope(&model[0], v[0]), slope(&model[1], v[1])],
+                            ..c0
+                        };
+                        let pole = rightmost_dyn(&closed_loop_with_load_observer(&p, &c).unwrap());
+                        assert!(pole.re < 0.0, "m {m}, l {l}, errors {em}/{el}, rest {rest}: {pole}");
+                        if pole.re > worst.re {
+                            worst = pole;
+                        }
+                    }
+                }
+            }
+        }
+        println!("rightmost pole over the sweep grid and measurement errors: {worst}");
     }
 }
