@@ -60,7 +60,8 @@ def runner_fig8_every_100th_step(tmp_path):
     subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True, capture_output=True)
     with open(tmp_path / "fig8-nominal.csv") as f:
         rows = list(csv.DictReader(f))
-    return np.array([[float(r[k]) for k in ["t [s]", "y_L [m]", "y_L_ref [m]", "phi_L [rad]", "tau_MT [N.m]", "tau_MC [N.m]"]] for r in rows[::100]])
+    # The C programs run the first 16 s (the move and 7 s of the hold).
+    return np.array([[float(r[k]) for k in ["t [s]", "y_L [m]", "y_L_ref [m]", "phi_L [rad]", "tau_MT [N.m]", "tau_MC [N.m]"]] for r in rows[:16000:100]])
 
 
 def bundle():
