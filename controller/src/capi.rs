@@ -54,6 +54,9 @@ pub struct CraneControllerConfig {
     pub feedforward: i32,
     pub friction_feedforward: bool,
     pub observer: bool,
+    pub friction_aware_observer: bool,
+    pub exact_static_feedforward: bool,
+    pub load_moment_observer: bool,
     pub alpha_y: f64,
     pub alpha_b: f64,
     pub alpha_0: f64,
@@ -209,7 +212,8 @@ fields!(
     real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design;
-    boolean friction_feedforward, boolean observer, boolean integral_action
+    boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
+    boolean load_moment_observer, boolean integral_action
 );
 
 /// The typed reference of a configuration field's variable.

@@ -314,6 +314,7 @@ impl Saved {
             law: State {
                 references: [Reference::at_rest(0.0); 2],
                 observers: Default::default(),
+                load_observer: Default::default(),
                 warned_clamp: false,
                 last: TickOutput::default(),
                 integral: [0.0; 2],
@@ -327,11 +328,11 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 35] {
+    fn fields(&mut self) -> [Field<'_>; 36] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
-        let State { references: _, observers: [obs_t, obs_c], warned_clamp, last, integral } = law;
+        let State { references: _, observers: [obs_t, obs_c], load_observer, warned_clamp, last, integral } = law;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -378,7 +379,9 @@ impl Saved {
             Numbers("scheduled gain", gains.k_y.as_mut_slice()),
             Numbers("scheduled gain", gains.k_b.as_mut_slice()),
             Flag(&mut gains.clamped),
-            // Last, so that the published layout before it stays as it was.
+            // Last, so that the paper's fields keep their offsets.
+            Numbers("load observer state rho", &mut load_observer.rho),
+            // After them, the two integrals of the coupled design's integral action.
             Numbers("integrals of the y_L and phi_L errors", integral),
         ]
     }
@@ -485,10 +488,11 @@ mod tests {
         let bytes = saved(&c);
         // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
         // offsets the forged-state tests edit), then the last tick's outputs and gains, and
-        // the two integrals of the coupled design's integral action.
+        // last the four ρ of the load-moment observer, then the two integrals of the coupled
+        // design's integral action.
         assert_eq!(
             bytes.len(),
-            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 2 * 8
+            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8 + 2 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -527,7 +531,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 16);
+        assert_eq!(checked, 17);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

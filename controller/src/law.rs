@@ -10,9 +10,10 @@ use nalgebra::{SVector, Vector2, Vector4};
 
 use crate::design::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
 use crate::feedforward::{self, Mode, ReferenceState};
+use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
 use crate::schedule::{GainSchedule, Gains, Grid, ScheduleError};
-use crate::trajectory::{Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
+use crate::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
 use crate::{certificate, coupled};
 use crate::{Friction, MAX_TRANSITION_TIME};
 
@@ -33,6 +34,11 @@ pub struct Config {
     pub mode: Mode,
     pub friction_feedforward: bool,
     pub observer: bool,
+    /// Beyond the paper: [`crate::rest_loop`], [`crate::static_feedforward`],
+    /// [`crate::load_observer`].
+    pub friction_aware_observer: bool,
+    pub exact_static_feedforward: bool,
+    pub load_moment_observer: bool,
     pub alpha_0: f64,
     pub y: AxisTuning,
     pub b: AxisTuning,
@@ -108,6 +114,21 @@ impl Measurement {
             },
         ]
     }
+}
+
+/// The reference state of the feedforward: the flat inverse, with the exact static
+/// relations when configured.
+fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
+    let mut r = feedforward::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
+    if cfg.exact_static_feedforward {
+        crate::static_feedforward::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
+    }
+    r
+}
+
+/// The model of the load-moment observer at an operating point.
+fn load_model(cfg: &Config, op: &OperatingPoint) -> LoadModel {
+    LoadModel::new(&cfg.model, op, cfg.alpha_0)
 }
 
 /// What one tick decided, for the outputs.
@@ -302,6 +323,8 @@ impl AtOperatingPoint {
 pub struct State {
     pub references: [Reference; 2],
     pub observers: [Observer; 2],
+    /// The full-model observer of `load_moment_observer`.
+    pub load_observer: LoadObserver,
     /// The schedule-clamp warning was given (once per run).
     pub warned_clamp: bool,
     pub last: TickOutput,
@@ -334,6 +357,7 @@ impl Controller {
             state: State {
                 references: [Reference::at_rest(0.0), Reference::at_rest(0.0)],
                 observers: [Observer::default(); 2],
+                load_observer: LoadObserver::default(),
                 warned_clamp: false,
                 last: TickOutput::default(),
                 integral: [0.0; 2],
@@ -377,11 +401,12 @@ impl Controller {
         let s = &mut self.state;
         s.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
         let (wy, wphi) = (s.references[0].evaluate(t0), s.references[1].evaluate(t0));
-        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let r = reference_state(&cfg, m, &wy, &wphi);
         let obs = m.observed(&cfg.model, r.suspension_acceleration);
         for (o, a) in s.observers.iter_mut().zip(&obs) {
             o.reset(a, cfg.alpha_0);
         }
+        s.load_observer.reset(&m.qd, &load_model(&cfg, &m.op));
         s.integral = [0.0; 2];
         s.last = TickOutput {
             reference: r,
@@ -396,7 +421,7 @@ impl Controller {
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
         let Controller { config, schedule, decay, state, scheduled } = self;
-        let State { references, observers, warned_clamp, last, integral } = state;
+        let State { references, observers, load_observer, warned_clamp, last, integral } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
@@ -408,7 +433,7 @@ impl Controller {
             }
         }
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
-        let r = feedforward::reference(cfg.mode, &cfg.model, &m.op, &wy, &wphi);
+        let mut r = reference_state(cfg, m, &wy, &wphi);
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
@@ -428,6 +453,29 @@ impl Controller {
         let lever = m.op.l_R0 + cfg.model.s_L;
         let x_y = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[0], q[0] + lever * q[1], qd[0], qd[0] + lever * qd[1]);
         let x_b = |q: &[f64; 4], qd: &[f64; 4]| Vector4::new(q[2], q[3], qd[2], qd[3]);
+        let u_nf = if cfg.friction_feedforward {
+            [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
+        } else {
+            [0.0, 0.0]
+        };
+        let mut observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
+        if cfg.exact_static_feedforward {
+            // The observers' statics are the nonlinear ones too (else a held tilt shows them
+            // the linearisation error as a disturbance): G(q) in place of K q.
+            crate::static_feedforward::nonlinear_statics(&mut observed[1], m.op.m_L, cfg.model.g, cfg.model.s_L);
+        }
+        let observer_gains = &at.observer_gains;
+        let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
+        let lm = load_model(cfg, &m.op);
+        if cfg.load_moment_observer {
+            // The b-axis estimate is the full-model observer's: force on the carriage d̂_C,
+            // and the load's moment d̂_L moves the carriage reference.
+            let d = load_observer.estimate(&m.qd, &lm);
+            estimate[1] = d[2];
+            if cfg.observer {
+                r.q[2] += LoadObserver::carriage_shift(d[3], &lm, wphi[0]);
+            }
+        }
         // The coupled design: u_FB = −K (x − x_ref) − K_i z on the full state.
         let error = SVector::<f64, 8>::from_fn(|i, _| if i < 4 { m.q[i] - r.q[i] } else { m.qd[i - 4] - r.qd[i - 4] });
         let u_fb = match &at.coupled {
@@ -440,15 +488,14 @@ impl Controller {
                 -gains.k_b.dot(&(x_b(&m.q, &m.qd) - x_b(&r.q, &r.qd))),
             ],
         };
-        let u_nf = if cfg.friction_feedforward {
-            [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
-        } else {
-            [0.0, 0.0]
-        };
-        let observed = m.observed_with(&at.models, &cfg.model, r.suspension_acceleration);
-        let observer_gains = &at.observer_gains;
-        let estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
         let u_dc = if cfg.observer { estimate } else { [0.0, 0.0] };
+        // The friction the observers take as known: the model at the measured velocity
+        // (friction-aware, see rest_loop), else the feedforward's (the paper's).
+        let known_friction = if cfg.friction_aware_observer {
+            [cfg.trolley_friction.force(m.qd[0]), cfg.carriage_friction.force(m.qd[2])]
+        } else {
+            u_nf
+        };
         let u_lf = [r.force_trolley, r.force_carriage];
         let k_g = [cfg.model.k_GT, cfg.model.k_GC];
         let mut out = TickOutput {
@@ -459,6 +506,7 @@ impl Controller {
             estimate,
             ..Default::default()
         };
+        let mut applied_lin = [0.0; 2];
         for i in 0..2 {
             let u = u_lf[i] + u_nf[i] + u_fb[i] + u_dc[i];
             let limit = cfg.force_limit[i];
@@ -468,8 +516,12 @@ impl Controller {
             // The observer sees the force actually applied (anti-windup), less the
             // friction feedforward (it estimates what that leaves).
             if let Some(g) = &observer_gains[i] {
-                observers[i].update(&observed[i], g, applied - u_nf[i], cfg.alpha_0, *decay);
+                observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
             }
+            applied_lin[i] = applied - known_friction[i];
+        }
+        if cfg.load_moment_observer {
+            load_observer.update(&m.q, &m.qd, &lm, applied_lin, *decay);
         }
         // Integral action with anti-windup: the integrators hold while a torque saturates.
         // The load position from the nonlinear geometry, so that a held tilt ends with y_L

@@ -7,6 +7,11 @@
 //! - u_FB = −kᵀ(x − x_ref) with LQR gains interpolated from tables ([`schedule`]);
 //! - u_DC = F̂ from reduced disturbance observers ([`observer`]).
 //!
+//! Beyond the paper, each selectable (all off: the paper's scheme): observers that know the
+//! friction model at the measured velocity (no hunting at rest, [`rest_loop`]), the static
+//! feedforward from the nonlinear model ([`static_feedforward`]) and a full-model observer
+//! of the load's moment that moves the carriage reference ([`load_observer`]).
+//!
 //! Layout: [`law`] is the control law (configuration, measurements, one tick; no FMI
 //! types), [`sampler`] the tick grid, [`params`] the configuration from the parameter
 //! values, [`fmi`] the FMU (values ↔ law, the FMU state) and `capi` the native C API; the
@@ -22,10 +27,13 @@ pub mod design;
 pub mod feedforward;
 pub mod fmi;
 pub mod law;
+pub mod load_observer;
 pub mod observer;
 pub mod params;
+pub mod rest_loop;
 pub mod sampler;
 pub mod schedule;
+pub mod static_feedforward;
 pub mod trajectory;
 pub mod variables;
 

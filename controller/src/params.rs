@@ -79,6 +79,9 @@ impl Config {
             mode,
             friction_feedforward: v.boolean(FRICTION_FEEDFORWARD),
             observer: v.boolean(OBSERVER),
+            friction_aware_observer: v.boolean(FRICTION_AWARE_OBSERVER),
+            exact_static_feedforward: v.boolean(EXACT_STATIC_FEEDFORWARD),
+            load_moment_observer: v.boolean(LOAD_MOMENT_OBSERVER),
             alpha_0: v.real(ALPHA_0),
             y: AxisTuning {
                 bryson: Bryson {

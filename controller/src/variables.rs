@@ -128,6 +128,11 @@ fmu::variables! {
     OMEGA_MAX_PHI: Real = real("omega_max_phi", "rad/s", "Peak load angular speed of a phi_L transition (0 = no limit)").parameter(0.0).range(0.0, 100.0);
     DOMEGA_MAX_PHI: Real = real("domega_max_phi", "rad/s2", "Peak load angular acceleration of a phi_L transition (0 = no limit)").parameter(0.0).range(0.0, 100.0);
 
+    // Beyond the paper (all false: the paper's scheme, bit for bit).
+    FRICTION_AWARE_OBSERVER: Boolean = boolean("friction_aware_observer", "The observers take the friction model at the measured velocity as known and estimate only its error (false: all friction beyond the feedforward, as the paper; true keeps the friction's slope in the loop at rest: no hunting)").parameter(true);
+    EXACT_STATIC_FEEDFORWARD: Boolean = boolean("exact_static_feedforward", "Static feedforward from the nonlinear model: b_C = -s_L tan(phi_L), F_MC = m_L g sin(phi_L) (false: the linear -s_L phi_L, m_L g phi_L of the paper)").parameter(true);
+    LOAD_MOMENT_OBSERVER: Boolean = boolean("load_moment_observer", "The b-axis observer also estimates the load's moment error (full-model observer) and moves the b_C reference to where the load rests at phi_L,ref (false: the paper's force observer only)").parameter(true);
+
     // The coupled design (design = coupled): Bryson maxima of the full-model LQR, its
     // integral action, and the load-data errors the certificate proves the loop tolerates.
     DESIGN: Enumeration = enumeration("design", &DESIGN_TYPE, "Feedback design: paper (per-axis LQR) or coupled (one LQR on the full model)").parameter(0);
