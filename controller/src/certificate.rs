@@ -12,10 +12,11 @@
 //! measured coordinates and the applied force), so the certificate follows the observer as
 //! it is written.
 
-use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2};
+use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
 use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme};
 use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
 use crate::schedule::{GainSchedule, Grid};
 use crate::Config;
@@ -30,6 +31,9 @@ pub struct LoopStructure {
     pub period: f64,
     /// The error integrators run (coupled design with integral action).
     pub integral: bool,
+    /// The full-model load-moment observer replaces the b-axis estimate and shifts the
+    /// carriage reference (`load_moment_observer`).
+    pub load_moment_observer: bool,
 }
 
 /// The feedback at one operating point as the controller applies it on the full state:
@@ -100,6 +104,41 @@ fn probe_observer(model: &ReducedModel, alpha_0: f64, decay: f64) -> Option<Obse
     Some(ObserverMap { a, f, e_rho, e })
 }
 
+/// The load-moment observer as a linear map, probed from its code at rest (its gravity
+/// terms are linearised by central differences): ρ⁺ = a ρ + F [q; q̇; u], d̂ = ρ + E q̇.
+struct LoadObserverMap {
+    decay: f64,
+    /// 4 × 10: q (4), q̇ (4), u (2).
+    f: SMatrix<f64, 4, 10>,
+    /// 4 × 4 on q̇.
+    e: SMatrix<f64, 4, 4>,
+}
+
+fn probe_load_observer(lm: &LoadModel, decay: f64) -> LoadObserverMap {
+    let step = |x: &[f64; 10]| {
+        let mut o = LoadObserver::default();
+        let (q, qd) = ([x[0], x[1], x[2], x[3]], [x[4], x[5], x[6], x[7]]);
+        o.update(&q, &qd, lm, [x[8], x[9]], decay);
+        (Vector4::from(o.rho), o.estimate(&qd, lm))
+    };
+    let mut f = SMatrix::<f64, 4, 10>::zeros();
+    let mut e = SMatrix::<f64, 4, 4>::zeros();
+    for j in 0..10 {
+        let h = if j < 4 { 1e-6 } else { 1.0 };
+        let (mut xp, mut xm) = ([0.0; 10], [0.0; 10]);
+        xp[j] = h;
+        xm[j] = -h;
+        let ((rp, ep), (rm, em)) = (step(&xp), step(&xm));
+        f.set_column(j, &((rp - rm) / (2.0 * h)));
+        if (4..8).contains(&j) {
+            e.set_column(j - 4, &((ep - em) / (2.0 * h)));
+        }
+    }
+    let mut o = LoadObserver { rho: [1.0, 0.0, 0.0, 0.0] };
+    o.update(&[0.0; 4], &[0.0; 4], lm, [0.0, 0.0], decay);
+    LoadObserverMap { decay: o.rho[0], f, e }
+}
+
 /// Zero-order-hold discretisation of ẋ = A x + B u over T.
 fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut m = DMatrix::<f64>::zeros(10, 10);
@@ -120,7 +159,10 @@ pub fn closed_loop(
 ) -> Option<DMatrix<f64>> {
     let (a, b) = p.full_state_space(plant)?;
     let (ad, bd) = discretise(&a, &b, s.period);
-    let n = if s.integral { 12 } else { 10 };
+    // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
+    let lo = 10;
+    let zi = if s.load_moment_observer { 14 } else { 10 };
+    let n = if s.integral { zi + 2 } else { zi };
     let decay = (-s.alpha_0 * s.period).exp();
     let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
     let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
@@ -133,15 +175,39 @@ pub fn closed_loop(
             g[(i, j)] = -fb.k[(i, j)];
         }
         if s.integral {
-            g[(i, 10)] = -fb.k_i[(i, 0)];
-            g[(i, 11)] = -fb.k_i[(i, 1)];
+            g[(i, zi)] = -fb.k_i[(i, 0)];
+            g[(i, zi + 1)] = -fb.k_i[(i, 1)];
         }
-        if s.observer {
+        // With the load-moment observer its d̂_C is the carriage's estimate.
+        if s.observer && !(i == 1 && s.load_moment_observer) {
             let m = &maps[i];
             g[(i, 8 + i)] += m.e_rho;
             for (c, &q) in coords[i].iter().enumerate() {
                 g[(i, q)] += m.e[c];
                 g[(i, 4 + q)] += m.e[2 + c];
+            }
+        }
+    }
+    let load = s.load_moment_observer.then(|| {
+        let lm = LoadModel::new(p, controller, s.alpha_0);
+        (lm, probe_load_observer(&lm, decay))
+    });
+    if let (Some((lm, map)), true) = (&load, s.observer) {
+        // d̂ = ρ_L + E q̇; u_C gets d̂_C (row 3), and the carriage reference moves by
+        // −d̂₄/(m_L g) (at φ_L,ref = 0), which the feedback sees as −K[:, b_C] of it.
+        let shift = LoadObserver::carriage_shift(1.0, lm, 0.0);
+        for i in 0..2 {
+            let w_c = if i == 1 { 1.0 } else { 0.0 };
+            let w_l = fb.k[(i, 2)] * shift;
+            for r in 0..4 {
+                let c = w_c * if r == 2 { 1.0 } else { 0.0 } + w_l * if r == 3 { 1.0 } else { 0.0 };
+                if c == 0.0 {
+                    continue;
+                }
+                g[(i, lo + r)] += c;
+                for j in 0..4 {
+                    g[(i, 4 + j)] += c * map.e[(r, j)];
+                }
             }
         }
     }
@@ -161,13 +227,27 @@ pub fn closed_loop(
             phi[(row, 4 + q)] += m.f[2 + c];
         }
     }
+    if let Some((_, map)) = &load {
+        for r in 0..4 {
+            let row = lo + r;
+            phi[(row, row)] += map.decay;
+            for j in 0..8 {
+                phi[(row, j)] += map.f[(r, j)];
+            }
+            for i in 0..2 {
+                for j in 0..n {
+                    phi[(row, j)] += map.f[(r, 8 + i)] * g[(i, j)];
+                }
+            }
+        }
+    }
     if s.integral {
         let c = output_matrix(p, controller);
         for r in 0..2 {
             for j in 0..8 {
-                phi[(10 + r, j)] = s.period * c[(r, j)];
+                phi[(zi + r, j)] = s.period * c[(r, j)];
             }
-            phi[(10 + r, 10 + r)] = 1.0;
+            phi[(zi + r, zi + r)] = 1.0;
         }
     }
     Some(phi)
@@ -177,9 +257,35 @@ pub fn closed_loop(
 /// s = ln z / T_s (NaN if the eigenvalues did not converge).
 pub fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
     let nan = Complex::new(f64::NAN, f64::NAN);
-    let Some(schur) = nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 10_000) else { return nan };
+    let Some(schur) = nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 1_000) else {
+        // Repeated eigenvalues (the load-moment observer's four error modes all sit at
+        // e^{−α0 T_s} on the exact model) can stall the Schur iteration: then the bound
+        // ρ(Φ) ≤ ‖Φ^k‖^{1/k} (k = 2^20 by repeated squaring), which is rigorous, serves for
+        // the real part; the imaginary part is not known (0).
+        return Complex::new(spectral_radius_bound(phi).ln() / period, 0.0);
+    };
     let ev = schur.complex_eigenvalues();
     ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).map_or(nan, |z| z.ln() / period)
+}
+
+/// ‖Φ^k‖^{1/k} for k = 2^20, an upper bound of the spectral radius (Frobenius norm,
+/// renormalised after each squaring).
+fn spectral_radius_bound(phi: &DMatrix<f64>) -> f64 {
+    let mut m = phi.clone();
+    let mut log_scale = 0.0;
+    let squarings = 20;
+    for j in 0..squarings {
+        let norm = m.norm();
+        if !norm.is_finite() || norm == 0.0 {
+            return if norm == 0.0 { 0.0 } else { f64::NAN };
+        }
+        // m holds Φ^(2^j) / e^(log_scale); log_scale accumulates log ‖·‖ weighted by 2^(n−j).
+        log_scale += norm.ln() * 2f64.powi(squarings - j);
+        m /= norm;
+        m = &m * &m;
+    }
+    let norm = m.norm();
+    ((log_scale + norm.ln()) / 2f64.powi(squarings)).exp()
 }
 
 /// Relative errors of the load data the loop must tolerate.
@@ -297,6 +403,7 @@ pub fn structure(c: &Config) -> LoopStructure {
         alpha_0: c.alpha_0,
         period: c.period,
         integral: c.scheme == Scheme::Coupled && c.coupled.integral_action,
+        load_moment_observer: c.load_moment_observer,
     }
 }
 
@@ -442,7 +549,8 @@ mod tests {
         let g = schedule.gains(&OP);
         let fb = paper_feedback(&c.model, &OP, &g.k_y, &g.k_b);
         let continuous = rightmost_pole(&c.model.full_closed_loop(&OP, &g.k_y, &g.k_b).unwrap());
-        let s = LoopStructure { observer: false, alpha_0: 5.0, period: 1e-5, integral: false };
+        let s =
+            LoopStructure { observer: false, alpha_0: 5.0, period: 1e-5, integral: false, load_moment_observer: false };
         let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
         // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.
         let sampled = worst_pole(&phi, s.period);
