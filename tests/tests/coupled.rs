@@ -11,6 +11,14 @@ use fmu_tests::raw::{Lib, ERROR, OK};
 use runner::cosim::{self, Fmus};
 use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
 
+/// The paper's scheme: its design and its observers (the switches beyond the paper off).
+const PAPER_SCHEME: [(&str, Value); 4] = [
+    ("design", Value::Int(0)),
+    ("friction_aware_observer", Value::Bool(false)),
+    ("exact_static_feedforward", Value::Bool(false)),
+    ("load_moment_observer", Value::Bool(false)),
+];
+
 fn fmus() -> Fmus {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     fmu_tests::require_artifacts();
@@ -67,8 +75,19 @@ fn run(fmus: &Fmus, s: &Scenario) -> Errors {
 #[test]
 fn the_coupled_design_with_integral_action_meets_the_fig8_goals_on_the_mismatch_plant() {
     let fmus = fmus();
-    let coupled = run(&fmus, &fig8(&[("design", Value::Int(1)), ("integral_action", Value::Bool(true))], 40.0));
-    let paper = run(&fmus, &fig8(&[("design", Value::Int(0))], 16.0));
+    // The integrators take the place of the load-moment observer (with both, y_L max 1.0 mm).
+    let coupled = run(
+        &fmus,
+        &fig8(
+            &[
+                ("design", Value::Int(1)),
+                ("integral_action", Value::Bool(true)),
+                ("load_moment_observer", Value::Bool(false)),
+            ],
+            40.0,
+        ),
+    );
+    let paper = run(&fmus, &fig8(&PAPER_SCHEME, 16.0));
     println!(
         "coupled: y_L {:.3} mm, phi_L {:.4} deg, last 10 s {:.3} mm {:.4} deg, torques {:.2} / {:.2} N.m; paper: {:.3} mm, {:.4} deg",
         coupled.y * 1e3,
@@ -107,8 +126,12 @@ fn the_coupled_design_meets_the_sweep_goal_at_the_corners_of_the_table() {
             s.plant.insert("l_R0".into(), Value::Real(l));
             run(&fmus, &s)
         };
-        let coupled = at(&[("design", Value::Int(1)), ("integral_action", Value::Bool(true))]);
-        let paper = at(&[("design", Value::Int(0))]);
+        let coupled = at(&[
+            ("design", Value::Int(1)),
+            ("integral_action", Value::Bool(true)),
+            ("load_moment_observer", Value::Bool(false)),
+        ]);
+        let paper = at(&PAPER_SCHEME);
         println!("m_L = {m} kg, l_R0 = {l} m: phi_L max {:.4} deg (paper {:.4})", coupled.phi_deg, paper.phi_deg);
         assert!(coupled.phi_deg < 0.05, "m_L = {m}, l_R0 = {l}: {} deg", coupled.phi_deg);
         assert!(coupled.y < 1e-3, "m_L = {m}, l_R0 = {l}: {} mm", coupled.y * 1e3);
