@@ -425,7 +425,7 @@ impl Field<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::DESIGNS;
+    use crate::law::{forget_recent_designs, DESIGNS};
 
     fn designs() -> usize {
         DESIGNS.with(|n| n.get())
@@ -438,6 +438,8 @@ mod tests {
     #[test]
     fn a_design_is_reused_while_its_parameters_are_unchanged() {
         let mut v = Values::from_start(VARIABLES);
+        // Weights no other test uses, so that no design of them is in the process's cache.
+        v.set_real(BRYSON_F_MT, 2999.25);
         let before = designs();
         let a = CraneController::configured_reusing(&v, None, None).unwrap();
         assert_eq!(designs(), before + 1);
@@ -452,7 +454,15 @@ mod tests {
         v.set_real(BRYSON_F_MC, 4400.0);
         let c = CraneController::configured_reusing(&v, None, b.design.as_ref()).unwrap();
         assert_eq!(designs(), before + 2);
+        // Another instance with the same parameters gets the same design from the process's
+        // recent designs; after they are forgotten, a fresh design equals it.
+        let again = CraneController::configured(&v, None).unwrap();
+        assert!(Arc::ptr_eq(design_of(&again).schedule(), design_of(&c).schedule()));
+        assert_eq!(designs(), before + 2);
+        forget_recent_designs();
         let fresh = CraneController::configured(&v, None).unwrap();
+        assert_eq!(designs(), before + 3);
+        assert!(!Arc::ptr_eq(design_of(&fresh).schedule(), design_of(&c).schedule()));
         let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
         assert_eq!(c.schedule().unwrap().gains(&op), fresh.schedule().unwrap().gains(&op));
         assert_ne!(c.schedule().unwrap().gains(&op), a.schedule().unwrap().gains(&op));

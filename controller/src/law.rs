@@ -148,6 +148,20 @@ pub struct TickOutput {
 pub struct Design {
     key: DesignKey,
     schedule: Arc<GainSchedule>,
+    /// The logDesign messages of the design, replayed when another instance reuses it.
+    messages: Vec<String>,
+}
+
+/// The designs computed last in this process, so that a master creating instance after
+/// instance with the same parameters pays for the design and its certificate once (a
+/// design is a pure function of its key, so a reused one is bit-identical).
+static RECENT_DESIGNS: std::sync::Mutex<Vec<Arc<Design>>> = std::sync::Mutex::new(Vec::new());
+const RECENT_DESIGNS_KEPT: usize = 4;
+
+/// Empties the process's recent designs, so that the next design is computed from scratch.
+#[cfg(test)]
+pub(crate) fn forget_recent_designs() {
+    RECENT_DESIGNS.lock().unwrap().clear();
 }
 
 /// Every parameter the gain design and its certificate depend on, as bits: equal keys give
@@ -195,7 +209,7 @@ fn design_key(c: &Config) -> DesignKey {
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 20] {
+fn coupled_key(c: &Config) -> [f64; 21] {
     let t = &c.coupled;
     [
         c.scheme as i32 as f64,
@@ -218,6 +232,7 @@ fn coupled_key(c: &Config) -> [f64; 20] {
         c.alpha_0,
         c.period,
         f64::from(u8::from(c.observer)),
+        f64::from(u8::from(c.load_moment_observer)),
     ]
 }
 
@@ -226,6 +241,27 @@ thread_local! {
     /// Gain designs computed on this thread (unit tests: a design is computed once per
     /// parameter set). Through the FMU the same count is the number of logDesign messages.
     pub(crate) static DESIGNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// Passes the design's messages on and keeps a copy for the instances that reuse it.
+struct Recorder<'a> {
+    inner: Option<&'a dyn Log>,
+    messages: &'a std::cell::RefCell<Vec<String>>,
+}
+
+impl Log for Recorder<'_> {
+    fn design(&self, message: &str) {
+        self.messages.borrow_mut().push(message.to_string());
+        if let Some(log) = self.inner {
+            log.design(message);
+        }
+    }
+
+    fn warn(&self, message: &str) {
+        if let Some(log) = self.inner {
+            log.warn(message);
+        }
+    }
 }
 
 impl Design {
@@ -237,10 +273,27 @@ impl Design {
         log: Option<&dyn Log>,
     ) -> Result<Arc<Design>, ScheduleError> {
         let key = design_key(config);
-        match previous {
-            Some(d) if d.key == key => Ok(d.clone()),
-            _ => Ok(Arc::new(Design { key, schedule: Arc::new(Self::schedule_for(config, log)?) })),
+        if let Some(d) = previous.filter(|d| d.key == key) {
+            return Ok(d.clone());
         }
+        let recent = RECENT_DESIGNS.lock().ok().and_then(|r| r.iter().find(|d| d.key == key).cloned());
+        if let Some(d) = recent {
+            if let Some(log) = log {
+                d.messages.iter().for_each(|m| log.design(m));
+            }
+            return Ok(d);
+        }
+        let messages = std::cell::RefCell::new(Vec::new());
+        let recorder = Recorder { inner: log, messages: &messages };
+        let schedule = Arc::new(Self::schedule_for(config, Some(&recorder))?);
+        let design = Arc::new(Design { key, schedule, messages: messages.into_inner() });
+        if let Ok(mut r) = RECENT_DESIGNS.lock() {
+            if r.len() == RECENT_DESIGNS_KEPT {
+                r.remove(0);
+            }
+            r.push(design.clone());
+        }
+        Ok(design)
     }
 
     fn schedule_for(config: &Config, log: Option<&dyn Log>) -> Result<GainSchedule, ScheduleError> {
