@@ -52,16 +52,7 @@ pub fn paper_feedback(
     k_y: &nalgebra::Vector4<f64>,
     k_b: &nalgebra::Vector4<f64>,
 ) -> FullFeedback {
-    let lever = op.l_R0 + p.s_L;
-    let mut k = SMatrix::<f64, 2, 8>::zeros();
-    k[(0, 0)] = k_y[0] + k_y[1];
-    k[(0, 1)] = k_y[1] * lever;
-    k[(0, 4)] = k_y[2] + k_y[3];
-    k[(0, 5)] = k_y[3] * lever;
-    k[(1, 2)] = k_b[0];
-    k[(1, 3)] = k_b[1];
-    k[(1, 6)] = k_b[2];
-    k[(1, 7)] = k_b[3];
+    let k = p.decentral_gain(op, k_y, k_b);
     FullFeedback { k, k_i: Matrix2::zeros() }
 }
 

@@ -137,22 +137,27 @@ impl ModelParameters {
         self.b_reduced(m_l).state_space(Vector2::new(1.0, 0.0))
     }
 
-    /// The full 8-state closed loop with both decentralised feedbacks acting through the
-    /// states they are designed on (u = −K_FB x, seed (23)).
-    pub fn full_closed_loop(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> Option<Mat8> {
-        let (a, b) = self.full_state_space(op)?;
+    /// The paper's per-axis gains acting on the full state (seed (23)): x_y = [y_T, y_T +
+    /// (l_R0+s_L) φ_R, ẏ_T, ẏ_T + (l_R0+s_L) φ̇_R], x_b = [b_C, φ_L, ḃ_C, φ̇_L].
+    pub fn decentral_gain(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> SMatrix<f64, 2, 8> {
         let lever = op.l_R0 + self.s_L;
         let mut k = SMatrix::<f64, 2, 8>::zeros();
-        // x_y = [y_T, y_T + lever φ_R, ẏ_T, ẏ_T + lever φ̇_R]
         k[(0, 0)] = k_y[0] + k_y[1];
         k[(0, 1)] = k_y[1] * lever;
         k[(0, 4)] = k_y[2] + k_y[3];
         k[(0, 5)] = k_y[3] * lever;
-        // x_b = [b_C, φ_L, ḃ_C, φ̇_L]
         k[(1, 2)] = k_b[0];
         k[(1, 3)] = k_b[1];
         k[(1, 6)] = k_b[2];
         k[(1, 7)] = k_b[3];
+        k
+    }
+
+    /// The full 8-state closed loop with both decentralised feedbacks acting through the
+    /// states they are designed on (u = −K_FB x, seed (23)).
+    pub fn full_closed_loop(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> Option<Mat8> {
+        let (a, b) = self.full_state_space(op)?;
+        let k = self.decentral_gain(op, k_y, k_b);
         Some(a - b * k)
     }
 }
