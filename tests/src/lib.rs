@@ -151,8 +151,10 @@ pub const DESIGN_PARAMETERS: [(&str, f64); 12] = [
     ("s_L", 0.61),
     ("d_T", 501.0),
     ("d_C", 1001.0),
-    ("alpha_y", 0.51),
-    ("alpha_b", 0.51),
+    // Slightly softer than the defaults (0.5): the defaults' whole-loop certificate holds with
+    // a small margin at the robustness corners, and 0.51 with the other changes fails there.
+    ("alpha_y", 0.49),
+    ("alpha_b", 0.49),
     ("bryson_y_T", 0.752),
     ("bryson_y_L", 1.206),
     ("bryson_b_C", 0.0619),
