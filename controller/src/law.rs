@@ -152,11 +152,24 @@ pub struct Design {
     messages: Vec<String>,
 }
 
-/// The designs computed last in this process, so that a master creating instance after
-/// instance with the same parameters pays for the design and its certificate once (a
-/// design is a pure function of its key, so a reused one is bit-identical).
-static RECENT_DESIGNS: std::sync::Mutex<Vec<Arc<Design>>> = std::sync::Mutex::new(Vec::new());
+/// The designs alive in this process (held by an instance or a snapshot), so that a master
+/// creating instance after instance with the same parameters pays for the design and its
+/// certificate once (a design is a pure function of its key, so a reused one is
+/// bit-identical). Weak: a design lives as long as something uses it, and the list is
+/// emptied (its buffer freed) when the last one goes, so nothing outlives the instances.
+static RECENT_DESIGNS: std::sync::Mutex<Vec<std::sync::Weak<Design>>> = std::sync::Mutex::new(Vec::new());
 const RECENT_DESIGNS_KEPT: usize = 4;
+
+impl Drop for Design {
+    fn drop(&mut self) {
+        if let Ok(mut r) = RECENT_DESIGNS.lock() {
+            r.retain(|d| d.strong_count() > 0);
+            if r.is_empty() {
+                *r = Vec::new();
+            }
+        }
+    }
+}
 
 /// Empties the process's recent designs, so that the next design is computed from scratch.
 #[cfg(test)]
@@ -276,7 +289,9 @@ impl Design {
         if let Some(d) = previous.filter(|d| d.key == key) {
             return Ok(d.clone());
         }
-        let recent = RECENT_DESIGNS.lock().ok().and_then(|r| r.iter().find(|d| d.key == key).cloned());
+        // Upgraded outside the lock: a design dropped here takes the lock in its Drop.
+        let alive: Vec<std::sync::Weak<Design>> = RECENT_DESIGNS.lock().map(|r| r.clone()).unwrap_or_default();
+        let recent = alive.iter().filter_map(std::sync::Weak::upgrade).find(|d| d.key == key);
         if let Some(d) = recent {
             if let Some(log) = log {
                 d.messages.iter().for_each(|m| log.design(m));
@@ -288,10 +303,11 @@ impl Design {
         let schedule = Arc::new(Self::schedule_for(config, Some(&recorder))?);
         let design = Arc::new(Design { key, schedule, messages: messages.into_inner() });
         if let Ok(mut r) = RECENT_DESIGNS.lock() {
+            r.retain(|d| d.strong_count() > 0);
             if r.len() == RECENT_DESIGNS_KEPT {
                 r.remove(0);
             }
-            r.push(design.clone());
+            r.push(Arc::downgrade(&design));
         }
         Ok(design)
     }

@@ -631,6 +631,9 @@ fn ten_thousand_lifecycles_keep_memory_flat() {
     }
     for model in MODELS {
         let lib = Lib::packaged(model);
+        // A master that keeps one instance while it creates and frees others: the controller
+        // then reuses that instance's certified design instead of designing 11 000 times.
+        let keeper = lib.ready("keeper");
         let cycle = |i: usize| {
             let c = lib.ready("cycle");
             assert_eq!(lib.step(c, 0.0, 1e-3), OK);
@@ -653,6 +656,7 @@ fn ten_thousand_lifecycles_keep_memory_flat() {
         let after = resident_kib();
         println!("{model}: resident {before} KiB before, {after} KiB after {n} more cycles");
         assert!(after <= before + 1024, "{model}: memory grew from {before} to {after} KiB over {n} cycles");
+        lib.free(keeper);
     }
 }
 
