@@ -90,6 +90,8 @@ pub struct CraneControllerConfig {
     pub design: i32,
     /// Coupled design only: integrators on the y_L and phi_L errors.
     pub integral_action: bool,
+    /// With integral action: also the y_L error's integrator (false: phi_L alone).
+    pub integral_y_L: bool,
     pub alpha_c: f64,
     pub bryson_c_y_L: f64,
     pub bryson_c_phi_L: f64,
@@ -106,6 +108,8 @@ pub struct CraneControllerConfig {
     /// Relative load-data errors the stability certificate covers.
     pub robust_m_L: f64,
     pub robust_l_R0: f64,
+    /// Time constant of the positions between encoder counts (0: the counts).
+    pub encoder_filter_time: f64,
     /// Initial targets (the reference starts at rest there).
     pub y_L_target: f64,
     pub phi_L_target: f64,
@@ -209,11 +213,11 @@ fields!(
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target, real alpha_c,
     real bryson_c_y_L, real bryson_c_phi_L, real bryson_c_phi_R, real bryson_c_b_C, real bryson_c_v_T,
     real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
-    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0;
+    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
-    boolean load_moment_observer, boolean integral_action
+    boolean load_moment_observer, boolean integral_action, boolean integral_y_L
 );
 
 /// The typed reference of a configuration field's variable.

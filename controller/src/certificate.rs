@@ -29,8 +29,8 @@ pub struct LoopStructure {
     pub alpha_0: f64,
     /// Sampling period T_s.
     pub period: f64,
-    /// The error integrators run (coupled design with integral action).
-    pub integral: bool,
+    /// Which error integrators run, [y_L, φ_L] (coupled design with integral action).
+    pub integral: [bool; 2],
     /// The full-model load-moment observer replaces the b-axis estimate and shifts the
     /// carriage reference (`load_moment_observer`).
     pub load_moment_observer: bool,
@@ -153,7 +153,8 @@ pub fn closed_loop(
     // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
     let lo = 10;
     let zi = if s.load_moment_observer { 14 } else { 10 };
-    let n = if s.integral { zi + 2 } else { zi };
+    let integrated: Vec<usize> = (0..2).filter(|&j| s.integral[j]).collect();
+    let n = zi + integrated.len();
     let decay = (-s.alpha_0 * s.period).exp();
     let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
     let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
@@ -165,9 +166,8 @@ pub fn closed_loop(
         for j in 0..8 {
             g[(i, j)] = -fb.k[(i, j)];
         }
-        if s.integral {
-            g[(i, zi)] = -fb.k_i[(i, 0)];
-            g[(i, zi + 1)] = -fb.k_i[(i, 1)];
+        for (r, &j) in integrated.iter().enumerate() {
+            g[(i, zi + r)] = -fb.k_i[(i, j)];
         }
         // With the load-moment observer its d̂_C is the carriage's estimate.
         if s.observer && !(i == 1 && s.load_moment_observer) {
@@ -232,14 +232,12 @@ pub fn closed_loop(
             }
         }
     }
-    if s.integral {
-        let c = output_matrix(p, controller);
-        for r in 0..2 {
-            for j in 0..8 {
-                phi[(zi + r, j)] = s.period * c[(r, j)];
-            }
-            phi[(zi + r, zi + r)] = 1.0;
+    let c = output_matrix(p, controller);
+    for (r, &output) in integrated.iter().enumerate() {
+        for j in 0..8 {
+            phi[(zi + r, j)] = s.period * c[(output, j)];
         }
+        phi[(zi + r, zi + r)] = 1.0;
     }
     Some(phi)
 }
@@ -393,7 +391,7 @@ pub fn structure(c: &Config) -> LoopStructure {
         observer: c.observer,
         alpha_0: c.alpha_0,
         period: c.period,
-        integral: c.scheme == Scheme::Coupled && c.coupled.integral_action,
+        integral: if c.scheme == Scheme::Coupled { c.coupled.integrators() } else { [false; 2] },
         load_moment_observer: c.load_moment_observer,
     }
 }
@@ -403,7 +401,7 @@ fn robustness_text(c: &Config) -> String {
         "the whole sampled loop (T_s = {} s, observers {}, {}) at every grid point and cell centre, for plants with m_L within ±{} % and l_R0 within ±{} % of the controller's values",
         c.period,
         if c.observer { "compensating" } else { "not compensating" },
-        if structure(c).integral { "error integrators" } else { "no integrators" },
+        match structure(c).integral { [true, _] => "error integrators (y_L, phi_L)", [false, true] => "the phi_L error integrator", [false, false] => "no integrators" },
         100.0 * c.robust.mass,
         100.0 * c.robust.rope
     )
@@ -452,8 +450,16 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Res
 pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, String> {
     let p = &c.model;
     let t = &c.coupled;
-    let weights =
-        if t.integral_action { "bryson_c_*, alpha_c, bryson_int_y_L, bryson_int_phi_L" } else { "bryson_c_*, alpha_c" };
+    let integral_weights = match t.integrators() {
+        [true, _] => format!("bryson_int_y_L = {} m.s, bryson_int_phi_L = {} rad.s", t.integral[0], t.integral[1]),
+        [false, true] => format!("bryson_int_phi_L = {} rad.s", t.integral[1]),
+        [false, false] => String::new(),
+    };
+    let weights = match t.integrators() {
+        [true, _] => "bryson_c_*, alpha_c, bryson_int_y_L, bryson_int_phi_L",
+        [false, true] => "bryson_c_*, alpha_c, bryson_int_phi_L",
+        [false, false] => "bryson_c_*, alpha_c",
+    };
     let schedule = CoupledSchedule::design(p, c.rope, c.mass, t).map_err(|e| {
         let pole = e.failure.pole;
         let pole = if pole.re.is_nan() {
@@ -479,22 +485,25 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
                 let plain = CoupledTuning { integral_action: false, ..*t };
                 lqr(p, &f.controller, &plain).is_ok_and(|g| {
                     let fb = FullFeedback { k: g.k, k_i: Matrix2::zeros() };
-                    let s = LoopStructure { integral: false, ..s };
+                    let s = LoopStructure { integral: [false; 2], ..s };
                     closed_loop(p, &f.controller, &f.plant, &fb, &s)
                         .is_some_and(|phi| worst_pole(&phi, s.period).re < -c.certificate_margin)
                 })
             };
             let advice = if blame_integral {
                 format!(
-                    "the integral weights bryson_int_y_L = {} m.s, bryson_int_phi_L = {} rad.s are too stiff (the loop without integrators holds here): raise them",
-                    t.integral[0], t.integral[1]
+                    "the integral weights {integral_weights} are too stiff (the loop without integrators holds here): raise them"
                 )
             } else {
                 "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
             };
             Err(format!(
                 "stability certificate failed (design = coupled{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
-                if t.integral_action { ", integral_action" } else { "" },
+                match t.integrators() {
+                    [true, _] => ", integral_action",
+                    [false, true] => ", integral_action on phi_L (integral_y_L = false)",
+                    [false, false] => "",
+                },
                 f.describe(),
                 c.certificate_margin,
                 robustness_text(c),
@@ -540,8 +549,13 @@ mod tests {
         let g = schedule.gains(&OP);
         let fb = paper_feedback(&c.model, &OP, &g.k_y, &g.k_b);
         let continuous = rightmost_pole(&c.model.full_closed_loop(&OP, &g.k_y, &g.k_b).unwrap());
-        let s =
-            LoopStructure { observer: false, alpha_0: 5.0, period: 1e-5, integral: false, load_moment_observer: false };
+        let s = LoopStructure {
+            observer: false,
+            alpha_0: 5.0,
+            period: 1e-5,
+            integral: [false; 2],
+            load_moment_observer: false,
+        };
         let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
         // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.
         let sampled = worst_pole(&phi, s.period);

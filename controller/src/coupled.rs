@@ -48,8 +48,18 @@ pub struct CoupledTuning {
     pub force: [f64; 2],
     /// All poles of the design model left of −alpha.
     pub alpha: f64,
-    /// With the two error integrators.
+    /// With the error integrators (`integral_action`).
     pub integral_action: bool,
+    /// With integral action: also the y_L error's integrator (`integral_y_L`), else the
+    /// φ_L error's alone.
+    pub integral_y_l: bool,
+}
+
+impl CoupledTuning {
+    /// Which error integrators run: [∫(y_L − y_L,ref), ∫(φ_L − φ_L,ref)].
+    pub fn integrators(&self) -> [bool; 2] {
+        [self.integral_action && self.integral_y_l, self.integral_action]
+    }
 }
 
 /// The coupled feedback at one operating point: u_FB = −K (x − x_ref) − K_i ∫(y − y_ref) dt
@@ -190,7 +200,9 @@ pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Resul
     let singular = CareFailure { why: "the mass matrix is singular", pole: Complex::new(f64::NAN, f64::NAN) };
     let (a8, b8) = p.full_state_space(op).ok_or(singular)?;
     let c = output_matrix(p, op);
-    let n = if t.integral_action { 10 } else { 8 };
+    // The integrators that run, as the states x₈, x₉ … of the augmented model.
+    let integrated: Vec<usize> = (0..2).filter(|&j| t.integrators()[j]).collect();
+    let n = 8 + integrated.len();
     let mut a = DMatrix::<f64>::zeros(n, n);
     a.view_mut((0, 0), (8, 8)).copy_from(&a8);
     let mut b = DMatrix::<f64>::zeros(n, 2);
@@ -211,10 +223,9 @@ pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Resul
     for (i, &v) in t.velocity.iter().enumerate() {
         rows.push((unit(4 + i), v));
     }
-    if t.integral_action {
-        a.view_mut((8, 0), (2, 8)).copy_from(&c);
-        rows.push((unit(8), t.integral[0]));
-        rows.push((unit(9), t.integral[1]));
+    for (row, &j) in integrated.iter().enumerate() {
+        a.view_mut((8 + row, 0), (1, 8)).copy_from(&c.row(j));
+        rows.push((unit(8 + row), t.integral[j]));
     }
     let mut q = DMatrix::<f64>::zeros(n, n);
     for (r, max) in &rows {
@@ -228,8 +239,8 @@ pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Resul
     let k = r_inv * b.transpose() * x;
     let mut gains = CoupledGains { k: SMatrix::zeros(), k_i: Matrix2::zeros() };
     gains.k.copy_from(&k.columns(0, 8));
-    if t.integral_action {
-        gains.k_i.copy_from(&k.columns(8, 2));
+    for (column, &j) in integrated.iter().enumerate() {
+        gains.k_i.column_mut(j).copy_from(&k.column(8 + column));
     }
     Ok(gains)
 }
@@ -312,8 +323,9 @@ mod tests {
 
     #[test]
     fn the_coupled_lqr_places_every_design_pole_left_of_minus_alpha_at_every_table_point() {
-        for integral in [false, true] {
-            let c = config(Scheme::Coupled, integral);
+        for (integral, y_l) in [(false, false), (true, false), (true, true)] {
+            let mut c = config(Scheme::Coupled, integral);
+            c.coupled.integral_y_l = y_l;
             let t = &c.coupled;
             let s = CoupledSchedule::design(&c.model, c.rope, c.mass, t).unwrap();
             for i in 0..c.rope.points {
@@ -325,11 +337,21 @@ mod tests {
                     let closed = a - b * g.k;
                     let pole = rightmost_pole(&closed);
                     if integral {
-                        // The augmented loop [x; z], ż = C x.
-                        let mut big = DMatrix::<f64>::zeros(10, 10);
+                        // The augmented loop [x; z], ż = C x, with the integrators that run.
+                        let active: Vec<usize> = (0..2).filter(|&j| t.integrators()[j]).collect();
+                        let n = 8 + active.len();
+                        let mut big = DMatrix::<f64>::zeros(n, n);
                         big.view_mut((0, 0), (8, 8)).copy_from(&closed);
-                        big.view_mut((0, 8), (8, 2)).copy_from(&(-(b * g.k_i)));
-                        big.view_mut((8, 0), (2, 8)).copy_from(&output_matrix(&c.model, &op));
+                        let (bk, cm) = (-(b * g.k_i), output_matrix(&c.model, &op));
+                        for (r, &j) in active.iter().enumerate() {
+                            big.view_mut((0, 8 + r), (8, 1)).copy_from(&bk.column(j));
+                            big.view_mut((8 + r, 0), (1, 8)).copy_from(&cm.row(j));
+                            assert_eq!(
+                                g.k_i.column(1 - j).norm() == 0.0,
+                                active.len() == 1,
+                                "idle integrators have no gain"
+                            );
+                        }
                         let ev = big.complex_eigenvalues();
                         assert!(ev.iter().all(|l| l.re < -t.alpha), "{op:?}: {ev}");
                     } else {
@@ -388,13 +410,20 @@ mod controller_tests {
             let err = CraneController::configured(&values(d, false), None).unwrap_err();
             assert!(err.0.contains("design") && err.0.contains(&d.to_string()), "{err}");
         }
-        let err = CraneController::configured(&values(0, true), None).unwrap_err();
-        assert!(err.0.contains("integral_action") && err.0.contains("coupled"), "{err}");
+    }
+
+    #[test]
+    fn the_papers_design_leaves_integral_action_idle() {
+        let with = CraneController::configured(&values(0, true), None).unwrap();
+        let without = CraneController::configured(&values(0, false), None).unwrap();
+        assert!(!with.config().unwrap().coupled.integral_action);
+        assert_eq!(format!("{:?}", with.config()), format!("{:?}", without.config()));
     }
 
     #[test]
     fn a_too_stiff_integral_weight_fails_the_certificate_naming_it_the_point_and_the_pole() {
         let mut v = values(1, true);
+        v.set_boolean(INTEGRAL_Y_L, true);
         v.set_real(BRYSON_INT_Y_L, 1e-4);
         let err = CraneController::configured(&v, None).unwrap_err().0;
         for part in ["bryson_int_y_L", "m_L = ", "l_R0 = ", "pole", "rad/s", "integral_action"] {
@@ -422,6 +451,7 @@ mod controller_tests {
     #[test]
     fn the_integrators_hold_while_a_torque_saturates() {
         let mut v = values(1, true);
+        v.set_boolean(INTEGRAL_Y_L, true);
         let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);
@@ -448,7 +478,9 @@ mod controller_tests {
 
     #[test]
     fn the_coupled_feedback_is_the_scheduled_gain_on_the_state_error() {
-        let v = values(1, false);
+        let mut v = values(1, false);
+        // The measured positions as they are (no encoder filter between counts).
+        v.set_real(ENCODER_FILTER_TIME, 0.0);
         let mut c = CraneController::configured(&v, None).unwrap();
         let mut m = at_rest([0.0, 0.0]);
         m.q[1] = 1e-4;

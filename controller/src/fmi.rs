@@ -318,6 +318,7 @@ impl Saved {
                 warned_clamp: false,
                 last: TickOutput::default(),
                 integral: [0.0; 2],
+                encoders: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -328,11 +329,12 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 36] {
+    fn fields(&mut self) -> [Field<'_>; 38] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
-        let State { references: _, observers: [obs_t, obs_c], load_observer, warned_clamp, last, integral } = law;
+        let State { references: _, observers: [obs_t, obs_c], load_observer, warned_clamp, last, integral, encoders } =
+            law;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -383,6 +385,9 @@ impl Saved {
             Numbers("load observer state rho", &mut load_observer.rho),
             // After them, the two integrals of the coupled design's integral action.
             Numbers("integrals of the y_L and phi_L errors", integral),
+            // Then the positions between encoder counts and the last measured velocities.
+            Numbers("encoder filter positions", &mut encoders.position),
+            Numbers("encoder filter velocities", &mut encoders.velocity),
         ]
     }
 }
@@ -499,10 +504,10 @@ mod tests {
         // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
         // offsets the forged-state tests edit), then the last tick's outputs and gains, and
         // last the four ρ of the load-moment observer, then the two integrals of the coupled
-        // design's integral action.
+        // design's integral action, then the encoder filter's four positions and velocities.
         assert_eq!(
             bytes.len(),
-            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8 + 2 * 8
+            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8 + 2 * 8 + 8 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -541,7 +546,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 17);
+        assert_eq!(checked, 19);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use nalgebra::{SVector, Vector2, Vector4};
 
 use crate::design::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
+use crate::encoder_filter::EncoderFilter;
 use crate::feedforward::{self, Mode, ReferenceState};
 use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
@@ -55,6 +56,8 @@ pub struct Config {
     pub coupled: coupled::CoupledTuning,
     /// The load-data errors the whole-loop certificate covers ([`certificate`]).
     pub robust: certificate::Robustness,
+    /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
+    pub encoder_filter_time: f64,
 }
 
 impl Config {
@@ -222,11 +225,12 @@ fn design_key(c: &Config) -> DesignKey {
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 21] {
+fn coupled_key(c: &Config) -> [f64; 22] {
     let t = &c.coupled;
     [
         c.scheme as i32 as f64,
         f64::from(u8::from(t.integral_action)),
+        f64::from(u8::from(t.integral_y_l)),
         t.alpha,
         t.position[0],
         t.position[1],
@@ -399,6 +403,8 @@ pub struct State {
     pub last: TickOutput,
     /// ∫(y_L − y_L,ref) dt and ∫(φ_L − φ_L,ref) dt (integral action of the coupled design).
     pub integral: [f64; 2],
+    /// The positions between encoder counts.
+    pub encoders: EncoderFilter,
 }
 
 /// The running control law.
@@ -430,6 +436,7 @@ impl Controller {
                 warned_clamp: false,
                 last: TickOutput::default(),
                 integral: [0.0; 2],
+                encoders: EncoderFilter::default(),
             },
             scheduled: None,
         }
@@ -477,6 +484,7 @@ impl Controller {
         }
         s.load_observer.reset(&m.qd, &load_model(&cfg, &m.op));
         s.integral = [0.0; 2];
+        s.encoders.reset(&m.q, &m.qd);
         s.last = TickOutput {
             reference: r,
             y_l_ref: m.targets[0],
@@ -490,10 +498,11 @@ impl Controller {
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
         let Controller { config, schedule, decay, state, scheduled } = self;
-        let State { references, observers, load_observer, warned_clamp, last, integral } = state;
+        let State { references, observers, load_observer, warned_clamp, last, integral, encoders } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
+        let m = &Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m };
         for (axis, reference) in references.iter_mut().enumerate() {
             let target = m.targets[axis];
             if target != reference.target() {
@@ -595,9 +604,12 @@ impl Controller {
         // Integral action with anti-windup: the integrators hold while a torque saturates.
         // The load position from the nonlinear geometry, so that a held tilt ends with y_L
         // on its reference (the linear C x differs by b_C (1 − cos φ_L) + s_L (φ_L − sin φ_L)).
+        let integrators = cfg.coupled.integrators();
         if at.coupled.is_some() && cfg.coupled.integral_action && !out.saturated.contains(&true) {
-            let y_l = m.q[0] + m.op.l_R0 * m.q[1].sin() + m.q[2] * m.q[3].cos() + cfg.model.s_L * m.q[3].sin();
-            integral[0] += cfg.period * (y_l - wy[0]);
+            if integrators[0] {
+                let y_l = m.q[0] + m.op.l_R0 * m.q[1].sin() + m.q[2] * m.q[3].cos() + cfg.model.s_L * m.q[3].sin();
+                integral[0] += cfg.period * (y_l - wy[0]);
+            }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
         }
         *last = out;

@@ -24,6 +24,7 @@ pub mod care;
 pub mod certificate;
 pub mod coupled;
 pub mod design;
+pub mod encoder_filter;
 pub mod feedforward;
 pub mod fmi;
 pub mod law;

@@ -50,11 +50,6 @@ impl Config {
         let scheme = Scheme::from_integer(v.enumeration(DESIGN)).ok_or_else(|| {
             ModelError::new(format!("design = {} is not 0 (paper) or 1 (coupled)", v.enumeration(DESIGN)))
         })?;
-        if v.boolean(INTEGRAL_ACTION) && scheme == Scheme::Paper {
-            return Err(ModelError::new(
-                "integral_action = true needs design = coupled (1): the paper's per-axis design has no integrators",
-            ));
-        }
         let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
         let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
         Ok(Config {
@@ -70,9 +65,12 @@ impl Config {
                 integral: [v.real(BRYSON_INT_Y_L), v.real(BRYSON_INT_PHI_L)],
                 force: [v.real(BRYSON_C_F_MT), v.real(BRYSON_C_F_MC)],
                 alpha: v.real(ALPHA_C),
-                integral_action: v.boolean(INTEGRAL_ACTION),
+                // The paper's per-axis design has no integrators: there the switch is idle.
+                integral_action: v.boolean(INTEGRAL_ACTION) && scheme == Scheme::Coupled,
+                integral_y_l: v.boolean(INTEGRAL_Y_L),
             },
             robust: Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
+            encoder_filter_time: v.real(ENCODER_FILTER_TIME),
             model,
             trolley_friction,
             carriage_friction,

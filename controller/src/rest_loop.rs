@@ -234,6 +234,43 @@ pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Opti
     Some(a)
 }
 
+/// The coupled design's continuous loop [x, ∫(y_L − y_L,ref), ∫(φ_L − φ_L,ref)] with an
+/// extra viscous term σ on the trolley and the carriage (the friction law's describing
+/// function N_F(V) at the velocity amplitude V, from F_s/v_ε at creep down to 0), the
+/// observers off. An integrator that does not run stays as a filter nothing reads (pole
+/// −10). Hunting at rest needs a σ of the friction's range where this loop is unstable:
+/// with the y_L integrator it is from σ_T ≈ 1.5·10⁵ N·s/m (the trolley held by friction
+/// cannot null both errors with the carriage alone), with φ_L's alone from ≈ 4.5·10⁵.
+pub fn coupled_closed_loop(
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    t: &crate::coupled::CoupledTuning,
+    sigma: [f64; 2],
+) -> Option<DMatrix<f64>> {
+    let g = crate::coupled::lqr(p, op, t).ok()?;
+    let (mm, _, _) = p.linear(op);
+    let (a8, b8) = p.full_state_space(op)?;
+    let minv = mm.try_inverse()?;
+    let s = minv * SMatrix::<f64, 4, 4>::from_diagonal(&Vector4::new(sigma[0], 0.0, sigma[1], 0.0));
+    let c = crate::coupled::output_matrix(p, op);
+    let mut a = DMatrix::<f64>::zeros(10, 10);
+    a.view_mut((0, 0), (8, 8)).copy_from(&(a8 - b8 * g.k));
+    for i in 0..4 {
+        for j in 0..4 {
+            a[(4 + i, 4 + j)] -= s[(i, j)];
+        }
+    }
+    a.view_mut((0, 8), (8, 2)).copy_from(&(-b8 * g.k_i));
+    a.view_mut((8, 0), (2, 8)).copy_from(&c);
+    // An integrator that does not run is a filter nothing reads (its pole at −1).
+    for (j, on) in t.integrators().into_iter().enumerate() {
+        if !on {
+            a[(8 + j, 8 + j)] = -10.0;
+        }
+    }
+    Some(a)
+}
+
 /// The rightmost eigenvalue of a square matrix (NaN if the eigenvalue iteration does not
 /// converge: bounded, as in the certificate).
 pub fn rightmost_dyn(a: &DMatrix<f64>) -> Complex<f64> {
@@ -328,6 +365,29 @@ mod tests {
     use super::*;
     use crate::variables::VARIABLES;
     use crate::{CraneController, Friction};
+
+    #[test]
+    fn the_y_l_integrator_hunts_against_a_held_trolley_and_the_phi_l_one_alone_does_not() {
+        let c = CraneController::configured(&fmu::Values::from_start(VARIABLES), None).unwrap();
+        let cfg = c.config().unwrap();
+        assert!(
+            cfg.coupled.integral_action && !cfg.coupled.integral_y_l,
+            "the default runs the phi_L integrator alone"
+        );
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        let both = crate::coupled::CoupledTuning { integral_y_l: true, ..cfg.coupled };
+        let worst = |t: &crate::coupled::CoupledTuning, s: f64| {
+            rightmost_dyn(&coupled_closed_loop(&cfg.model, &op, t, [s, 0.0]).unwrap()).re
+        };
+        // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε.
+        let creep = cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity;
+        assert!(worst(&cfg.coupled, creep) < 0.0, "{}", worst(&cfg.coupled, creep));
+        assert!(worst(&both, creep) > 0.1, "{}", worst(&both, creep));
+        // A moving trolley (small slopes): both hold.
+        for s in [0.0, 1e2, 1e3, 1e4, 1e5] {
+            assert!(worst(&both, s) < -0.1 && worst(&cfg.coupled, s) < -0.1, "σ = {s}");
+        }
+    }
 
     /// The default controller at fig8's operating point; the plant nominal or the mismatch
     /// variant (s_L +5 %, J_Lx +10 %, friction 1.5x, m_L measured 3 % high).

@@ -131,12 +131,12 @@ fmu::variables! {
     // Beyond the paper (all false: the paper's scheme, bit for bit).
     FRICTION_AWARE_OBSERVER: Boolean = boolean("friction_aware_observer", "The observers take the friction model at the measured velocity as known and estimate only its error (false: all friction beyond the feedforward, as the paper; true keeps the friction's slope in the loop at rest: no hunting)").parameter(true);
     EXACT_STATIC_FEEDFORWARD: Boolean = boolean("exact_static_feedforward", "Static feedforward from the nonlinear model: b_C = -s_L tan(phi_L), F_MC = m_L g sin(phi_L) (false: the linear -s_L phi_L, m_L g phi_L of the paper)").parameter(true);
-    LOAD_MOMENT_OBSERVER: Boolean = boolean("load_moment_observer", "The b-axis observer also estimates the load's moment error (full-model observer) and moves the b_C reference to where the load rests at phi_L,ref (false: the paper's force observer only)").parameter(true);
+    LOAD_MOMENT_OBSERVER: Boolean = boolean("load_moment_observer", "The b-axis observer also estimates the load's moment error (full-model observer) and moves the b_C reference to where the load rests at phi_L,ref (false: the paper's force observer only; the coupled design's phi_L integrator does this work)").parameter(false);
 
     // The coupled design (design = coupled): Bryson maxima of the full-model LQR, its
     // integral action, and the load-data errors the certificate proves the loop tolerates.
-    DESIGN: Enumeration = enumeration("design", &DESIGN_TYPE, "Feedback design: paper (per-axis LQR) or coupled (one LQR on the full model)").parameter(0);
-    INTEGRAL_ACTION: Boolean = boolean("integral_action", "Coupled design: integrators on the y_L and phi_L errors (anti-windup: held while a torque saturates)").parameter(false);
+    DESIGN: Enumeration = enumeration("design", &DESIGN_TYPE, "Feedback design: paper (per-axis LQR) or coupled (one LQR on the full model)").parameter(1);
+    INTEGRAL_ACTION: Boolean = boolean("integral_action", "Coupled design: an integrator on the phi_L error, and on the y_L error with integral_y_L (anti-windup: held while a torque saturates)").parameter(true);
     ALPHA_C: Real = real("alpha_c", "1/s", "Coupled design: prescribed stability of the full design model (poles left of -alpha_c)").parameter(0.5).range(0.0, 100.0);
     BRYSON_C_Y_L: Real = real("bryson_c_y_L", "m", "Coupled weight: largest acceptable y_L error").parameter(0.01).range(1e-6, 1e6);
     BRYSON_C_PHI_L: Real = real("bryson_c_phi_L", "rad", "Coupled weight: largest acceptable phi_L error").parameter(0.003).range(1e-6, 1e6);
@@ -152,6 +152,8 @@ fmu::variables! {
     BRYSON_INT_PHI_L: Real = real("bryson_int_phi_L", "rad.s", "Integral weight (integral_action): largest acceptable integral of the phi_L error").parameter(3e-4).range(1e-9, 1e6);
     ROBUST_M_L: Real = real("robust_m_L", "1", "Certificate: the loop must stay stable for a plant load mass off by up to this relative error").parameter(0.2).range(0.0, 0.9);
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
+    INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
+    ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(0.1).range(0.0, 100.0);
 }
 
 #[cfg(test)]

@@ -45,7 +45,7 @@ def test_every_scenario_runs_from_the_runner(tmp_path):
     r = cosim("fig3", "fig6", "fig7", "fig8", "sweep", "--out", str(tmp_path))
     summary = json.loads((tmp_path / "summary.json").read_text())
     runs = {(s["scenario"], s["case"], s["variant"]) for s in summary}
-    assert ("fig6", "observer", "mismatch") in runs and ("fig6", "no-observer", "nominal") in runs
+    assert ("fig6", "observer", "mismatch") in runs and ("fig6", "no-rejection", "nominal") in runs
     assert ("fig7", "", "mismatch") in runs and ("fig8", "", "nominal") in runs
     sweep = [s for s in summary if s["scenario"].startswith("sweep")]
     assert len(sweep) == 20

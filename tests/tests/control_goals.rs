@@ -29,6 +29,8 @@ fn paper(mut s: Scenario) -> Scenario {
     for p in PAPER {
         s.controller.insert(p.into(), Value::Bool(false));
     }
+    s.controller.insert("design".into(), Value::Int(0));
+    s.controller.insert("encoder_filter_time".into(), Value::Real(0.0));
     s
 }
 
@@ -94,6 +96,54 @@ fn no_hunting_at_rest_after_the_move_but_the_papers_observer_hunts() {
     assert!(theirs.y_L_steady_error.unwrap() > 1e-3, "{theirs:?}");
 }
 
+/// The largest torque step between two periods over the last 10 s (N·m), per drive.
+fn largest_torque_step_at_rest(f: &Fmus, s: &Scenario, v: Variant) -> [f64; 2] {
+    let trace = cosim::run(f, s, None, v, None).unwrap();
+    let n = (10.0 / s.step).round() as usize;
+    ["tau_MT", "tau_MC"].map(|c| {
+        let tau = trace.column(c);
+        tau[tau.len() - n..].windows(2).map(|w| (w[1] - w[0]).abs()).fold(0.0, f64::max)
+    })
+}
+
+#[test]
+fn the_torques_do_not_chatter_at_rest_between_encoder_counts() {
+    let f = fmus();
+    let ours = largest_torque_step_at_rest(&f, &scenario("fig8"), Variant::Mismatch);
+    let mut counts = scenario("fig8");
+    counts.controller.insert("encoder_filter_time".into(), Value::Real(0.0));
+    let theirs = largest_torque_step_at_rest(&f, &counts, Variant::Mismatch);
+    println!("largest torque step in the last 10 s of fig8 (mismatch): filter {ours:?} N.m, counts {theirs:?} N.m");
+    // A carriage count flipping moves the torques by about 0.56 / 0.5 N.m.
+    assert!(theirs[0] > 0.3 && theirs[1] > 0.3, "{theirs:?}");
+    assert!(ours[0] < 0.05 && ours[1] < 0.05, "{ours:?}");
+}
+
+#[test]
+fn a_centre_of_gravity_five_percent_off_leaves_the_held_tilt_exact() {
+    let f = fmus();
+    for factor in [0.95, 1.05] {
+        let mut s = held_tilt(6.0);
+        s.plant.insert("s_L".into(), Value::Real(0.6 * factor));
+        let m = run(&f, &s, None, Variant::Nominal);
+        println!("s_L x{factor}: {m:?}");
+        assert!(m.phi_L_steady_error_deg.unwrap() <= 0.01, "s_L x{factor}: {m:?}");
+    }
+}
+
+#[test]
+fn a_y_l_integrator_hunts_against_the_trolleys_static_friction() {
+    // rest_loop::coupled_closed_loop: with the y_L integrator the loop is unstable once the
+    // trolley creeps in the friction's tanh region (σ_T above 1.5e5 N.s/m), and the held
+    // trolley cannot null both errors with the carriage alone.
+    let f = fmus();
+    let mut s = long_fig8();
+    s.controller.insert("integral_y_L".into(), Value::Bool(true));
+    let hunting = run(&f, &s, None, Variant::Nominal);
+    println!("integral_y_L = true, nominal: {hunting:?}");
+    assert!(hunting.y_L_steady_error.unwrap() > 2e-4 && hunting.y_L_settling.unwrap() > 0.95, "{hunting:?}");
+}
+
 fn held_tilt(deg: f64) -> Scenario {
     let mut s = scenario("fig8");
     s.name = format!("tilt{deg}");
@@ -118,7 +168,7 @@ fn the_observer_makes_fig6_ten_times_better_under_model_mismatch() {
     let f = fmus();
     let s = scenario("fig6");
     let on = run(&f, &s, Some("observer"), Variant::Mismatch);
-    let off = run(&f, &s, Some("no-observer"), Variant::Mismatch);
+    let off = run(&f, &s, Some("no-rejection"), Variant::Mismatch);
     let (a, b) = (on.phi_L_steady_error_deg.unwrap(), off.phi_L_steady_error_deg.unwrap());
     println!("fig6 mismatch steady phi_L: observer {a:.4}°, without {b:.4}°, ratio {:.0}", b / a);
     assert!(b >= 10.0 * a, "observer {a}°, without {b}°");
