@@ -110,6 +110,8 @@ pub struct CraneControllerConfig {
     pub robust_l_R0: f64,
     /// Time constant of the positions between encoder counts (0: the counts).
     pub encoder_filter_time: f64,
+    /// The rest-loop friction check of the certificate (multiple of the model's friction; 0: off).
+    pub certificate_friction: f64,
     /// Initial targets (the reference starts at rest there).
     pub y_L_target: f64,
     pub phi_L_target: f64,
@@ -213,7 +215,7 @@ fields!(
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target, real alpha_c,
     real bryson_c_y_L, real bryson_c_phi_L, real bryson_c_phi_R, real bryson_c_b_C, real bryson_c_v_T,
     real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
-    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time;
+    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time, real certificate_friction;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,

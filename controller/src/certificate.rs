@@ -34,6 +34,11 @@ pub struct LoopStructure {
     /// The full-model load-moment observer replaces the b-axis estimate and shifts the
     /// carriage reference (`load_moment_observer`).
     pub load_moment_observer: bool,
+    /// The friction law's slopes at rest as viscous terms (N·s/m): on the plant's trolley and
+    /// carriage, and inside the observers (`friction_aware_observer`: they take the model's
+    /// friction at the measured velocity as known). Zero: friction left out.
+    pub plant_slope: [f64; 2],
+    pub model_slope: [f64; 2],
 }
 
 /// The feedback at one operating point as the controller applies it on the full state:
@@ -148,7 +153,10 @@ pub fn closed_loop(
     fb: &FullFeedback,
     s: &LoopStructure,
 ) -> Option<DMatrix<f64>> {
-    let (a, b) = p.full_state_space(plant)?;
+    let mut rubbing = *p;
+    rubbing.0.d_T += s.plant_slope[0];
+    rubbing.0.d_C += s.plant_slope[1];
+    let (a, b) = rubbing.full_state_space(plant)?;
     let (ad, bd) = discretise(&a, &b, s.period);
     // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
     let lo = 10;
@@ -217,6 +225,8 @@ pub fn closed_loop(
             phi[(row, q)] += m.f[c];
             phi[(row, 4 + q)] += m.f[2 + c];
         }
+        // Its input is the applied force less the friction it takes as known.
+        phi[(row, 4 + coords[i][0])] -= m.f[4] * s.model_slope[i];
     }
     if let Some((_, map)) = &load {
         for r in 0..4 {
@@ -393,6 +403,8 @@ pub fn structure(c: &Config) -> LoopStructure {
         period: c.period,
         integral: if c.scheme == Scheme::Coupled { c.coupled.integrators() } else { [false; 2] },
         load_moment_observer: c.load_moment_observer,
+        plant_slope: [0.0; 2],
+        model_slope: [0.0; 2],
     }
 }
 
@@ -405,6 +417,73 @@ fn robustness_text(c: &Config) -> String {
         100.0 * c.robust.mass,
         100.0 * c.robust.rope
     )
+}
+
+/// The loop at rest with the drives' friction: the friction law F(v) linearised at creep as
+/// a viscous slope σ = F_s / v_ε on the plant's drive (the describing function of the law
+/// at small velocity amplitudes; larger amplitudes give smaller slopes, checked by the
+/// regular certificate at σ = 0), and, with `friction_aware_observer`, the model's slope
+/// inside the observers, which take the model's friction at the measured velocity as known.
+/// Measured mechanism (rest_loop.rs, examples/friction_certificate.rs): where this loop has
+/// a pole right of the axis the load hunts at rest with that pole's frequency (the coupled
+/// design with the trolley velocity weighted softly: +0.048 ± 1.80i rad/s for a plant
+/// friction 1.5 × the model's, a 3.5 s limit cycle of 0.7 mm in simulation). Checked at the
+/// grid points and cell centres on the plant the controller measures, for each drive and for
+/// both at once at 1 × and `certificate_friction` × the model's friction. Returns the worst
+/// finding with its slopes, None when not checked.
+pub fn certify_friction(
+    c: &Config,
+    feedback: &dyn Fn(&OperatingPoint) -> FullFeedback,
+) -> Result<Option<(Finding, [f64; 2])>, String> {
+    let factor = c.certificate_friction;
+    if factor == 0.0 {
+        return Ok(None);
+    }
+    let creep = [
+        c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
+        c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
+    ];
+    let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
+    let base = structure(c);
+    let mut worst: Option<(Finding, [f64; 2])> = None;
+    for (op, interpolated) in points(&c.rope, &c.mass) {
+        let fb = feedback(&op);
+        for k in [1.0, factor] {
+            for slope in [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]] {
+                let s = LoopStructure { plant_slope: slope, model_slope, ..base };
+                let pole = closed_loop(&c.model, &op, &op, &fb, &s)
+                    .map_or(Complex::new(f64::NAN, f64::NAN), |phi| worst_pole(&phi, s.period));
+                let finding = Finding { controller: op, plant: op, interpolated, pole };
+                if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                    return Err(format!(
+                        "the loop at rest hunts: with the drives' friction at creep as viscous slopes sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m ({} x the model's static friction over v_friction_reg on the drive(s) checked), {} is not left of -certificate_margin = -{} rad/s; \
+                         remedies: a firmer trolley velocity weight (smaller bryson_c_v_T), friction_aware_observer = true, or certificate_friction = 0 to accept hunting at rest (the paper's observer hunts)",
+                        slope[0],
+                        slope[1],
+                        k,
+                        finding.describe(),
+                        c.certificate_margin
+                    ));
+                }
+                if worst.is_none_or(|(w, _)| pole.re > w.pole.re) {
+                    worst = Some((finding, slope));
+                }
+            }
+        }
+    }
+    Ok(worst)
+}
+
+fn log_friction(c: &Config, log: DesignLog, name: &str, worst: &Option<(Finding, [f64; 2])>) {
+    if let (Some(log), Some((f, slope))) = (log, worst) {
+        log(&format!(
+            "design = {name}: rest loop with friction slopes up to {} x the model's at every grid point and cell centre: worst at {} (sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m)",
+            c.certificate_friction,
+            f.describe(),
+            slope[0],
+            slope[1]
+        ));
+    }
 }
 
 /// Where the certificate reports its outcome (the FMU: the logDesign category).
@@ -441,6 +520,8 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Res
         )),
         ok => {
             log_certified(c, log, "paper", &ok);
+            let worst = certify_friction(c, &feedback).map_err(|e| format!("stability certificate failed (design = paper): {e}"))?;
+            log_friction(c, log, "paper", &worst);
             Ok(())
         }
     }
@@ -511,6 +592,9 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
         }
         ok => {
             log_certified(c, log, "coupled", &ok);
+            let worst = certify_friction(c, &feedback)
+                .map_err(|e| format!("stability certificate failed (design = coupled): {e}"))?;
+            log_friction(c, log, "coupled", &worst);
             Ok(schedule)
         }
     }
@@ -530,6 +614,33 @@ mod tests {
     }
 
     const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+
+    #[test]
+    fn the_rest_loop_check_refuses_the_soft_weights_that_hunt_and_the_papers_observer() {
+        use crate::variables::*;
+        let configured = |v: &fmu::Values| crate::CraneController::configured(v, None).map(|_| ()).map_err(|e| e.0);
+        let mut v = fmu::Values::from_start(VARIABLES);
+        assert_eq!(configured(&v), Ok(()), "the defaults");
+        // The trolley velocity and y_L weighted softly (the first coupled defaults): a plant
+        // friction 1.5 x the model's hunts at rest (measured: 0.7 mm, 3.2 s).
+        v.set_real(BRYSON_C_V_T, 0.1);
+        v.set_real(BRYSON_C_Y_L, 0.01);
+        let err = configured(&v).unwrap_err();
+        for part in ["hunts", "sigma_T", "bryson_c_v_T", "certificate_friction", "pole"] {
+            assert!(err.contains(part), "{part}: {err}");
+        }
+        v.set_real(CERTIFICATE_FRICTION, 0.0);
+        assert_eq!(configured(&v), Ok(()));
+        // The paper's scheme: its observer takes all friction as a disturbance and hunts.
+        let mut v = fmu::Values::from_start(VARIABLES);
+        v.set_enumeration(DESIGN, 0);
+        v.set_boolean(FRICTION_AWARE_OBSERVER, false);
+        v.set_boolean(EXACT_STATIC_FEEDFORWARD, false);
+        let err = configured(&v).unwrap_err();
+        assert!(err.contains("design = paper") && err.contains("hunts"), "{err}");
+        v.set_real(CERTIFICATE_FRICTION, 0.0);
+        assert_eq!(configured(&v), Ok(()));
+    }
 
     #[test]
     fn the_paper_gains_on_the_full_state_are_the_full_closed_loop_of_the_design_module() {
@@ -555,6 +666,8 @@ mod tests {
             period: 1e-5,
             integral: [false; 2],
             load_moment_observer: false,
+            plant_slope: [0.0; 2],
+            model_slope: [0.0; 2],
         };
         let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
         // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.

@@ -58,6 +58,9 @@ pub struct Config {
     pub robust: certificate::Robustness,
     /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
     pub encoder_filter_time: f64,
+    /// The certificate's rest loop covers drive friction up to this multiple of the model's
+    /// ([`certificate::certify_friction`]); 0: not checked.
+    pub certificate_friction: f64,
 }
 
 impl Config {
@@ -220,8 +223,22 @@ fn design_key(c: &Config) -> DesignKey {
     ]
     .into_iter()
     .chain(coupled_key(c))
+    .chain(friction_key(c))
     .map(f64::to_bits)
     .collect()
+}
+
+/// What the certificate's rest-loop friction check adds to the key.
+fn friction_key(c: &Config) -> [f64; 6] {
+    let (t, k) = (&c.trolley_friction, &c.carriage_friction);
+    [
+        c.certificate_friction,
+        f64::from(u8::from(c.friction_aware_observer)),
+        t.static_,
+        t.regularisation_velocity,
+        k.static_,
+        k.regularisation_velocity,
+    ]
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.

@@ -71,6 +71,7 @@ impl Config {
             },
             robust: Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
             encoder_filter_time: v.real(ENCODER_FILTER_TIME),
+            certificate_friction: v.real(CERTIFICATE_FRICTION),
             model,
             trolley_friction,
             carriage_friction,

@@ -138,11 +138,11 @@ fmu::variables! {
     DESIGN: Enumeration = enumeration("design", &DESIGN_TYPE, "Feedback design: paper (per-axis LQR) or coupled (one LQR on the full model)").parameter(1);
     INTEGRAL_ACTION: Boolean = boolean("integral_action", "Coupled design: an integrator on the phi_L error, and on the y_L error with integral_y_L (anti-windup: held while a torque saturates)").parameter(true);
     ALPHA_C: Real = real("alpha_c", "1/s", "Coupled design: prescribed stability of the full design model (poles left of -alpha_c)").parameter(0.5).range(0.0, 100.0);
-    BRYSON_C_Y_L: Real = real("bryson_c_y_L", "m", "Coupled weight: largest acceptable y_L error").parameter(0.01).range(1e-6, 1e6);
+    BRYSON_C_Y_L: Real = real("bryson_c_y_L", "m", "Coupled weight: largest acceptable y_L error").parameter(0.003).range(1e-6, 1e6);
     BRYSON_C_PHI_L: Real = real("bryson_c_phi_L", "rad", "Coupled weight: largest acceptable phi_L error").parameter(0.003).range(1e-6, 1e6);
     BRYSON_C_PHI_R: Real = real("bryson_c_phi_R", "rad", "Coupled weight: largest acceptable rope angle error").parameter(0.05).range(1e-6, 1e6);
     BRYSON_C_B_C: Real = real("bryson_c_b_C", "m", "Coupled weight: largest acceptable b_C error").parameter(0.05).range(1e-6, 1e6);
-    BRYSON_C_V_T: Real = real("bryson_c_v_T", "m/s", "Coupled weight: largest acceptable trolley velocity error").parameter(0.1).range(1e-6, 1e6);
+    BRYSON_C_V_T: Real = real("bryson_c_v_T", "m/s", "Coupled weight: largest acceptable trolley velocity error").parameter(0.025).range(1e-6, 1e6);
     BRYSON_C_OMEGA_R: Real = real("bryson_c_omega_R", "rad/s", "Coupled weight: largest acceptable rope angular velocity error").parameter(0.05).range(1e-6, 1e6);
     BRYSON_C_V_C: Real = real("bryson_c_v_C", "m/s", "Coupled weight: largest acceptable carriage velocity error").parameter(0.02).range(1e-6, 1e6);
     BRYSON_C_OMEGA_L: Real = real("bryson_c_omega_L", "rad/s", "Coupled weight: largest acceptable load angular velocity error").parameter(0.01).range(1e-6, 1e6);
@@ -153,7 +153,8 @@ fmu::variables! {
     ROBUST_M_L: Real = real("robust_m_L", "1", "Certificate: the loop must stay stable for a plant load mass off by up to this relative error").parameter(0.2).range(0.0, 0.9);
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
     INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
-    ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(0.1).range(0.0, 100.0);
+    ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(1.0).range(0.0, 100.0);
+    CERTIFICATE_FRICTION: Real = real("certificate_friction", "1", "Certificate: the loop at rest, with the drives' friction as the slope of the friction law (up to this multiple of the model's friction) and the observers as they run, must be stable (else the load hunts at rest); 0: not checked (the paper's observer hunts)").parameter(1.5).range(0.0, 100.0);
 }
 
 #[cfg(test)]

@@ -31,6 +31,7 @@ fn paper(mut s: Scenario) -> Scenario {
     }
     s.controller.insert("design".into(), Value::Int(0));
     s.controller.insert("encoder_filter_time".into(), Value::Real(0.0));
+    s.controller.insert("certificate_friction".into(), Value::Real(0.0));
     s
 }
 
@@ -85,7 +86,12 @@ fn no_hunting_at_rest_after_the_move_but_the_papers_observer_hunts() {
     let ours = run(&f, &long_fig8(), None, Variant::Nominal);
     println!("default: {ours:?}");
     assert!(ours.y_L_steady_error.unwrap() <= 1e-5, "{ours:?}");
-    assert!(ours.y_L_settling.unwrap() < 1.0 && ours.phi_L_settling.unwrap() < 1.0, "decaying: {ours:?}");
+    // Decaying, or already at numerical zero (where the envelope ratio is rounding noise).
+    let settled = |ratio: Option<f64>, steady: Option<f64>| ratio.unwrap() < 1.0 || steady.unwrap() < 1e-9;
+    assert!(
+        settled(ours.y_L_settling, ours.y_L_steady_error) && settled(ours.phi_L_settling, ours.phi_L_steady_error_deg),
+        "decaying: {ours:?}"
+    );
     let mismatch = run(&f, &long_fig8(), None, Variant::Mismatch);
     println!("default, mismatch: {mismatch:?}");
     assert!(!grows(&mismatch), "{mismatch:?}");
@@ -132,16 +138,34 @@ fn a_centre_of_gravity_five_percent_off_leaves_the_held_tilt_exact() {
 }
 
 #[test]
-fn a_y_l_integrator_hunts_against_the_trolleys_static_friction() {
-    // rest_loop::coupled_closed_loop: with the y_L integrator the loop is unstable once the
-    // trolley creeps in the friction's tanh region (σ_T above 1.5e5 N.s/m), and the held
-    // trolley cannot null both errors with the carriage alone.
+fn a_y_l_integrator_hunts_against_the_trolleys_static_friction_and_the_certificate_says_where() {
+    // rest_loop::coupled_closed_loop: with the y_L integrator the trolley held by friction
+    // cannot null both errors with the carriage alone. The certificate's rest loop refuses
+    // it, naming the operating point (m_L = 400 kg, l_R0 = 3 m) and a plant friction 1.5 x
+    // the model's; run there anyway, it hunts, and the default (phi_L integrator) settles.
     let f = fmus();
     let mut s = long_fig8();
     s.controller.insert("integral_y_L".into(), Value::Bool(true));
-    let hunting = run(&f, &s, None, Variant::Nominal);
-    println!("integral_y_L = true, nominal: {hunting:?}");
-    assert!(hunting.y_L_steady_error.unwrap() > 2e-4 && hunting.y_L_settling.unwrap() > 0.95, "{hunting:?}");
+    let refused = cosim::run(&f, &s, None, Variant::Nominal, None).unwrap_err().to_string();
+    assert!(refused.contains("the loop at rest hunts") && refused.contains("m_L = 400.0 kg"), "{refused}");
+    let at = |y_l_integrator: bool| {
+        let mut s = long_fig8();
+        s.plant.insert("m_L".into(), Value::Real(400.0));
+        s.plant.insert("l_R0".into(), Value::Real(3.0));
+        for (name, nominal) in
+            [("F_static_T", 350.0), ("F_coulomb_T", 250.0), ("F_static_C", 250.0), ("F_coulomb_C", 150.0)]
+        {
+            s.plant.insert(name.into(), Value::Real(1.5 * nominal));
+        }
+        s.controller.insert("integral_y_L".into(), Value::Bool(y_l_integrator));
+        s.controller.insert("certificate_friction".into(), Value::Real(0.0));
+        run(&f, &s, None, Variant::Nominal)
+    };
+    let hunting = at(true);
+    let settled = at(false);
+    println!("1.5 x friction, 400 kg, 3 m: y_L integrator {hunting:?}\nphi_L integrator alone {settled:?}");
+    assert!(hunting.y_L_steady_error.unwrap() > 3e-5 && hunting.y_L_settling.unwrap() > 0.95, "{hunting:?}");
+    assert!(settled.y_L_steady_error.unwrap() < 1e-5 && settled.y_L_settling.unwrap() < 0.5, "{settled:?}");
 }
 
 fn held_tilt(deg: f64) -> Scenario {

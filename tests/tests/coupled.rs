@@ -12,9 +12,10 @@ use runner::cosim::{self, Fmus};
 use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
 
 /// The paper's scheme: its design and its observers (the switches beyond the paper off).
-const PAPER_SCHEME: [(&str, Value); 5] = [
+const PAPER_SCHEME: [(&str, Value); 6] = [
     ("design", Value::Int(0)),
     ("encoder_filter_time", Value::Real(0.0)),
+    ("certificate_friction", Value::Real(0.0)),
     ("friction_aware_observer", Value::Bool(false)),
     ("exact_static_feedforward", Value::Bool(false)),
     ("load_moment_observer", Value::Bool(false)),
@@ -178,6 +179,7 @@ fn the_fmu_refuses_an_unknown_design_and_a_stiff_integral_weight_naming_the_para
     unsafe {
         assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
         assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_y_L"), 1, &1), OK);
     }
     assert_eq!(lib.set_real(c, &["bryson_int_y_L"], &[1e-4]), OK);
     assert_eq!(lib.exit(c), ERROR);
@@ -236,6 +238,7 @@ fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
         assert!(h.is_null() && last().contains("design"), "{}", last());
         config.design = 1;
         config.integral_action = true;
+        config.integral_y_L = true;
         config.bryson_int_y_L = 1e-4;
         assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_BAD_CONFIGURATION);
         let msg = last();
@@ -243,6 +246,10 @@ fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
             assert!(msg.contains(part), "{part}: {msg}");
         }
         config.bryson_int_y_L = 0.01;
+        // The y_L integrator fails the rest-loop friction check with the default weights.
+        assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_BAD_CONFIGURATION);
+        assert!(last().contains("the loop at rest hunts"), "{}", last());
+        config.integral_y_L = false;
         assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_OK);
         crane_controller_destroy(h);
     }
