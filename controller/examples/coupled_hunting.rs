@@ -30,7 +30,7 @@ fn main() {
     let cfg = c.config().unwrap().clone();
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
     let p = cfg.model;
-    let with = cfg.coupled;
+    let with = CoupledTuning { integral_y_l: true, ..cfg.coupled };
     let phi_only = CoupledTuning { integral_y_l: false, ..with };
     let without = CoupledTuning { integral_action: false, ..with };
     let variants = [("both", &with), ("phi_L only", &phi_only), ("none", &without)];

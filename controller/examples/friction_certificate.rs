@@ -60,6 +60,20 @@ fn main() {
         let g = schedule.gains(&op);
         let fb = FullFeedback { k: g.k, k_i: g.k_i };
         let s0 = certificate::structure(&cfg);
+        let table = |op: &OperatingPoint| {
+            let g = schedule.gains(op);
+            FullFeedback { k: g.k, k_i: g.k_i }
+        };
+        match certificate::certify_friction(&cfg, &table) {
+            Ok(Some((worst, slope))) => println!(
+                "{name}: the certificate's rest loop over the table: worst at {} (sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m)",
+                worst.describe(),
+                slope[0],
+                slope[1]
+            ),
+            Ok(None) => println!("{name}: the rest-loop check is off"),
+            Err(e) => println!("{name}: {e}"),
+        }
         let creep = [
             cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
             cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,

@@ -441,6 +441,8 @@ mod controller_tests {
         v.set_real(BRYSON_C_PHI_L, 1e-4);
         v.set_real(ROBUST_L_R0, 0.0);
         v.set_real(ROBUST_M_L, 0.0);
+        // This is about the load data, not about friction at rest.
+        v.set_real(CERTIFICATE_FRICTION, 0.0);
         assert!(CraneController::configured(&v, None).is_ok());
         v.set_real(ROBUST_L_R0, 0.05);
         let err = CraneController::configured(&v, None).unwrap_err().0;
@@ -452,6 +454,8 @@ mod controller_tests {
     fn the_integrators_hold_while_a_torque_saturates() {
         let mut v = values(1, true);
         v.set_boolean(INTEGRAL_Y_L, true);
+        // (The y_L integrator fails the rest-loop friction check: not the point here.)
+        v.set_real(CERTIFICATE_FRICTION, 0.0);
         let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);

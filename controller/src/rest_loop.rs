@@ -239,8 +239,10 @@ pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Opti
 /// function N_F(V) at the velocity amplitude V, from F_s/v_ε at creep down to 0), the
 /// observers off. An integrator that does not run stays as a filter nothing reads (pole
 /// −10). Hunting at rest needs a σ of the friction's range where this loop is unstable:
-/// with the y_L integrator it is from σ_T ≈ 1.5·10⁵ N·s/m (the trolley held by friction
-/// cannot null both errors with the carriage alone), with φ_L's alone from ≈ 4.5·10⁵.
+/// with the y_L integrator (the trolley held by friction cannot null both errors with the
+/// carriage alone) from σ_T ≈ 4.5·10⁵ N·s/m with the default weights (1.5·10⁵ with the
+/// first, softer ones), with φ_L's alone from ≈ 10⁶ (4.5·10⁵); a carriage held harder than
+/// ≈ 7·10⁵ N·s/m (2.8 × its creep slope) cannot set φ_L, and the φ_L integrator hunts.
 pub fn coupled_closed_loop(
     p: &ModelParameters,
     op: &OperatingPoint,
@@ -379,10 +381,11 @@ mod tests {
         let worst = |t: &crate::coupled::CoupledTuning, s: f64| {
             rightmost_dyn(&coupled_closed_loop(&cfg.model, &op, t, [s, 0.0]).unwrap()).re
         };
-        // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε.
-        let creep = cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity;
-        assert!(worst(&cfg.coupled, creep) < 0.0, "{}", worst(&cfg.coupled, creep));
-        assert!(worst(&both, creep) > 0.1, "{}", worst(&both, creep));
+        // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε, of a plant
+        // friction 1.5 × the model's (the mismatch variant's).
+        let creep = 1.5 * cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity;
+        assert!(worst(&cfg.coupled, creep) < -0.05, "{}", worst(&cfg.coupled, creep));
+        assert!(worst(&both, creep) > 0.02, "{}", worst(&both, creep));
         // A moving trolley (small slopes): both hold.
         for s in [0.0, 1e2, 1e3, 1e4, 1e5] {
             assert!(worst(&both, s) < -0.1 && worst(&cfg.coupled, s) < -0.1, "σ = {s}");
