@@ -68,11 +68,11 @@ fmu::variables! {
     PHI_L_REF: Real = real("phi_L_ref", "rad", "Reference load angle").output();
     Y_T_REF: Real = real("y_T_ref", "m", "Reference trolley position from the flat inverse").output();
     B_C_REF: Real = real("b_C_ref", "m", "Reference carriage displacement from the flat inverse").output();
-    K_Y1: Real = real("k_y[1]", "N/m", "Scheduled y-axis gain on y_T (u_FB = -k_y'(x_y - x_y,ref), x_y = [y_T, y_L, v_T, v_L])").output();
+    K_Y1: Real = real("k_y[1]", "N/m", "Scheduled y-axis gain on y_T (design = paper: u_FB = -k_y'(x_y - x_y,ref), x_y = [y_T, y_L, v_T, v_L]; 0 with design = coupled)").output();
     K_Y2: Real = real("k_y[2]", "N/m", "Scheduled y-axis gain on y_L = y_T + (l_R0 + s_L) phi_R").output();
     K_Y3: Real = real("k_y[3]", "N.s/m", "Scheduled y-axis gain on dy_T/dt").output();
     K_Y4: Real = real("k_y[4]", "N.s/m", "Scheduled y-axis gain on dy_L/dt").output();
-    K_B1: Real = real("k_b[1]", "N/m", "Scheduled b-axis gain on b_C (x_b = [b_C, phi_L, v_C, omega_L])").output();
+    K_B1: Real = real("k_b[1]", "N/m", "Scheduled b-axis gain on b_C (design = paper; x_b = [b_C, phi_L, v_C, omega_L]; 0 with design = coupled)").output();
     K_B2: Real = real("k_b[2]", "N/rad", "Scheduled b-axis gain on phi_L").output();
     K_B3: Real = real("k_b[3]", "N.s/m", "Scheduled b-axis gain on db_C/dt").output();
     K_B4: Real = real("k_b[4]", "N.s/rad", "Scheduled b-axis gain on dphi_L/dt").output();

@@ -203,7 +203,10 @@ fn the_default_schedule_is_certified_and_a_bad_tuning_is_refused_with_the_point_
     }
     assert_eq!((cfg.mass.min, cfg.mass.max, cfg.rope.min, cfg.rope.max), (400.0, 2000.0, 2.0, 8.0));
 
+    // The paper's per-axis design (the default is the coupled one, which these weights do not
+    // enter).
     let mut values = Values::from_start(cv::VARIABLES);
+    values.set_enumeration(cv::DESIGN, 0);
     values.set_real(cv::BRYSON_PHI_L, 0.5f64.to_radians());
     values.set_real(cv::BRYSON_OMEGA_L, 0.05);
     let err =
@@ -243,6 +246,7 @@ fn ticks_fall_on_the_sampling_grid_whatever_the_communication_step() {
 fn the_fmu_refuses_a_tuning_the_certificate_rejects() {
     let fmu = import("CraneController");
     let mut s = new_sim(&fmu, "bad-tuning");
+    s.set_integer("design", 0);
     s.set("bryson_phi_L", 0.5f64.to_radians());
     s.set("bryson_omega_L", 0.05);
     s.instance.setup_experiment(None, 0.0, None).unwrap();

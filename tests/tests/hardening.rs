@@ -386,6 +386,11 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
                 let c = lib.instantiate("probe");
                 assert_eq!(lib.setup(c), OK);
                 assert_eq!(lib.enter(c), OK);
+                // The controller's per-axis gain outputs move with the schedule in the
+                // paper's design; the coupled one (the default) reports them as 0.
+                if model == "CraneController" {
+                    assert_eq!(unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &0) }, OK);
+                }
                 let base = read(c).expect("the start values are consistent");
                 let ok = unsafe { lib.api.fmi2SetReal(c, &var.value_reference, 1, &x) } == OK;
                 let after = if ok { read(c) } else { None };
