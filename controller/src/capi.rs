@@ -113,6 +113,14 @@ pub struct CraneControllerConfig {
     /// Initial targets (the reference starts at rest there).
     pub y_L_target: f64,
     pub phi_L_target: f64,
+    /// 0 measured (the velocity fields of the measurements), 1 estimated (a Kalman filter on
+    /// the position and angle fields alone; the velocity fields are ignored).
+    pub velocity_source: i32,
+    pub estimator_position_noise: f64,
+    pub estimator_angle_noise: f64,
+    pub estimator_force_noise: f64,
+    pub estimator_disturbance_drift: f64,
+    pub estimator_moment_drift: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -213,9 +221,11 @@ fields!(
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target, real alpha_c,
     real bryson_c_y_L, real bryson_c_phi_L, real bryson_c_phi_R, real bryson_c_b_C, real bryson_c_v_T,
     real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
-    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time;
+    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time,
+    real estimator_position_noise, real estimator_angle_noise, real estimator_force_noise,
+    real estimator_disturbance_drift, real estimator_moment_drift;
     integer m_L_points, integer l_R0_points;
-    enumeration feedforward, enumeration design;
+    enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L
 );

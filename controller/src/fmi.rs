@@ -319,6 +319,7 @@ impl Saved {
                 last: TickOutput::default(),
                 integral: [0.0; 2],
                 encoders: Default::default(),
+                velocity_estimator: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -329,12 +330,20 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 38] {
+    fn fields(&mut self) -> [Field<'_>; 40] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
-        let State { references: _, observers: [obs_t, obs_c], load_observer, warned_clamp, last, integral, encoders } =
-            law;
+        let State {
+            references: _,
+            observers: [obs_t, obs_c],
+            load_observer,
+            warned_clamp,
+            last,
+            integral,
+            encoders,
+            velocity_estimator,
+        } = law;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -388,6 +397,9 @@ impl Saved {
             // Then the positions between encoder counts and the last measured velocities.
             Numbers("encoder filter positions", &mut encoders.position),
             Numbers("encoder filter velocities", &mut encoders.velocity),
+            // Then the velocity estimator's state [q, qd, d] and the last period's force.
+            Numbers("velocity estimator state", &mut velocity_estimator.state),
+            Numbers("velocity estimator input", &mut velocity_estimator.input),
         ]
     }
 }
@@ -504,10 +516,26 @@ mod tests {
         // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
         // offsets the forged-state tests edit), then the last tick's outputs and gains, and
         // last the four ρ of the load-moment observer, then the two integrals of the coupled
-        // design's integral action, then the encoder filter's four positions and velocities.
+        // design's integral action, then the encoder filter's four positions and velocities,
+        // then the velocity estimator's twelve states and two inputs.
         assert_eq!(
             bytes.len(),
-            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8 + 2 * 8 + 8 * 8
+            2 * 113
+                + 4 * 8
+                + 1
+                + 2 * 8
+                + 2
+                + 2 * 8
+                + 2 * 8
+                + 8 * 8
+                + 3 * 8
+                + 1
+                + 8 * 8
+                + 1
+                + 4 * 8
+                + 2 * 8
+                + 8 * 8
+                + 14 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -546,7 +574,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 19);
+        assert_eq!(checked, 21);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

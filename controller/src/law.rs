@@ -15,6 +15,7 @@ use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
 use crate::schedule::{GainSchedule, Gains, Grid, ScheduleError};
 use crate::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
+use crate::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator, VelocitySource};
 use crate::{certificate, coupled};
 use crate::{Friction, MAX_TRANSITION_TIME};
 
@@ -58,6 +59,9 @@ pub struct Config {
     pub robust: certificate::Robustness,
     /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
     pub encoder_filter_time: f64,
+    /// Velocities measured or estimated from the encoders ([`crate::velocity_estimator`]).
+    pub velocity_source: VelocitySource,
+    pub estimator: estimator::EstimatorTuning,
 }
 
 impl Config {
@@ -220,6 +224,7 @@ fn design_key(c: &Config) -> DesignKey {
     ]
     .into_iter()
     .chain(coupled_key(c))
+    .chain(estimator::key(c))
     .map(f64::to_bits)
     .collect()
 }
@@ -324,6 +329,7 @@ impl Design {
                 log.design(m)
             }
         };
+        estimator::check(config, Some(&design_log)).map_err(ScheduleError::Refused)?;
         // The coupled design first: its refusals name its own parameters.
         let coupled = match config.scheme {
             coupled::Scheme::Coupled => {
@@ -367,6 +373,8 @@ struct AtOperatingPoint {
     observer_gains: [Option<observer::Gains>; 2],
     /// The coupled gains (design = coupled); the paper's k_y, k_b are then reported as 0.
     coupled: Option<coupled::CoupledGains>,
+    /// The velocity estimator's model and gain (velocity_source = estimated).
+    estimator: Option<EstimatorModel>,
 }
 
 /// The paper's gains as reported: zero when the coupled design runs.
@@ -387,6 +395,7 @@ impl AtOperatingPoint {
             coupled: schedule.coupled.as_ref().map(|c| c.gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
+            estimator: estimator::at(cfg, &op),
         }
     }
 }
@@ -405,6 +414,8 @@ pub struct State {
     pub integral: [f64; 2],
     /// The positions between encoder counts.
     pub encoders: EncoderFilter,
+    /// The estimate of velocity_source = estimated.
+    pub velocity_estimator: VelocityEstimator,
 }
 
 /// The running control law.
@@ -437,6 +448,7 @@ impl Controller {
                 last: TickOutput::default(),
                 integral: [0.0; 2],
                 encoders: EncoderFilter::default(),
+                velocity_estimator: VelocityEstimator::default(),
             },
             scheduled: None,
         }
@@ -474,6 +486,11 @@ impl Controller {
     /// Puts the references at rest at the current targets and zeroes the estimates.
     pub fn start(&mut self, m: &Measurement, t0: f64) {
         let cfg = self.config.clone();
+        // Encoders only: the velocity inputs are not read; the load starts at rest.
+        let m = &match cfg.velocity_source {
+            VelocitySource::Measured => *m,
+            VelocitySource::Estimated => Measurement { qd: [0.0; 4], ..*m },
+        };
         let s = &mut self.state;
         s.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
         let (wy, wphi) = (s.references[0].evaluate(t0), s.references[1].evaluate(t0));
@@ -485,6 +502,7 @@ impl Controller {
         s.load_observer.reset(&m.qd, &load_model(&cfg, &m.op));
         s.integral = [0.0; 2];
         s.encoders.reset(&m.q, &m.qd);
+        s.velocity_estimator.reset(&m.q);
         s.last = TickOutput {
             reference: r,
             y_l_ref: m.targets[0],
@@ -498,11 +516,22 @@ impl Controller {
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
         // Disjoint borrows: the configuration is read while the running state changes.
         let Controller { config, schedule, decay, state, scheduled } = self;
-        let State { references, observers, load_observer, warned_clamp, last, integral, encoders } = state;
+        let State { references, observers, load_observer, warned_clamp, last, integral, encoders, velocity_estimator } =
+            state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
-        let m = &Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m };
+        let at: &AtOperatingPoint = match scheduled {
+            Some(at) if at.op == m.op => at,
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+        };
+        let m = &match &at.estimator {
+            Some(model) => {
+                let (q, qd) = velocity_estimator.update(model, &m.q);
+                Measurement { q, qd, ..*m }
+            }
+            None => Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m },
+        };
         for (axis, reference) in references.iter_mut().enumerate() {
             let target = m.targets[axis];
             if target != reference.target() {
@@ -512,10 +541,6 @@ impl Controller {
         }
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
-        let at: &AtOperatingPoint = match scheduled {
-            Some(at) if at.op == m.op => at,
-            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
-        };
         let gains = at.gains;
         if gains.clamped && !*warned_clamp {
             *warned_clamp = true;
@@ -597,6 +622,7 @@ impl Controller {
                 observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
             }
             applied_lin[i] = applied - known_friction[i];
+            velocity_estimator.input[i] = applied_lin[i];
         }
         if cfg.load_moment_observer {
             load_observer.update(&m.q, &m.qd, &lm, applied_lin, *decay);

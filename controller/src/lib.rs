@@ -37,6 +37,7 @@ pub mod schedule;
 pub mod static_feedforward;
 pub mod trajectory;
 pub mod variables;
+pub mod velocity_estimator;
 
 /// The friction law the plant simulates, for the friction feedforward.
 pub use crane_friction::Friction;

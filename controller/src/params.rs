@@ -12,6 +12,7 @@ use crate::feedforward::Mode;
 use crate::law::Config;
 use crate::schedule::{self, Grid};
 use crate::variables::*;
+use crate::velocity_estimator::{EstimatorTuning, VelocitySource};
 
 impl Config {
     pub fn from_values(v: &Values) -> Result<Config, ModelError> {
@@ -71,6 +72,18 @@ impl Config {
             },
             robust: Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
             encoder_filter_time: v.real(ENCODER_FILTER_TIME),
+            velocity_source: VelocitySource::from_integer(v.enumeration(VELOCITY_SOURCE)).ok_or_else(|| {
+                ModelError::new(format!(
+                    "velocity_source = {} is not 0 (measured) or 1 (estimated)",
+                    v.enumeration(VELOCITY_SOURCE)
+                ))
+            })?,
+            estimator: EstimatorTuning {
+                measurement_noise: [v.real(ESTIMATOR_POSITION_NOISE), v.real(ESTIMATOR_ANGLE_NOISE)],
+                force_noise: v.real(ESTIMATOR_FORCE_NOISE),
+                disturbance_drift: v.real(ESTIMATOR_DISTURBANCE_DRIFT),
+                moment_drift: v.real(ESTIMATOR_MOMENT_DRIFT),
+            },
             model,
             trolley_friction,
             carriage_friction,

@@ -30,6 +30,21 @@ pub const FEEDFORWARD_TYPE: EnumerationType = EnumerationType {
     ],
 };
 
+/// The declared type of `velocity_source`; the values are those of
+/// `velocity_estimator::VelocitySource`.
+pub const VELOCITY_SOURCE_TYPE: EnumerationType = EnumerationType {
+    name: "VelocitySource",
+    description: "Where the law takes the velocities from: the velocity inputs or an estimator on the position and angle encoders",
+    items: &[
+        EnumerationItem { name: "measured", value: 0, description: "The velocity inputs v_T, omega_R, v_C, omega_L" },
+        EnumerationItem {
+            name: "estimated",
+            value: 1,
+            description: "A steady-state Kalman filter on the full linear model from the position and angle inputs alone (the velocity inputs are ignored)",
+        },
+    ],
+};
+
 /// The declared type of `design`; the values are those of `coupled::Scheme`.
 pub const DESIGN_TYPE: EnumerationType = EnumerationType {
     name: "Design",
@@ -154,6 +169,15 @@ fmu::variables! {
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
     INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
     ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(0.1).range(0.0, 100.0);
+
+    // Encoders only (velocity_estimator): velocities and positions between counts from the
+    // position and angle inputs alone.
+    VELOCITY_SOURCE: Enumeration = enumeration("velocity_source", &VELOCITY_SOURCE_TYPE, "Velocities for the law: measured (the velocity inputs) or estimated (Kalman filter on the position and angle encoders; the velocity inputs and encoder_filter_time are then unused)").parameter(0);
+    ESTIMATOR_POSITION_NOISE: Real = real("estimator_position_noise", "m", "velocity_source = estimated: standard deviation of the y_T and b_C measurement error (an encoder count / sqrt(12))").parameter(2.887e-5).range(1e-9, 1.0);
+    ESTIMATOR_ANGLE_NOISE: Real = real("estimator_angle_noise", "rad", "velocity_source = estimated: standard deviation of the phi_R and phi_L measurement error (an encoder count / sqrt(12))").parameter(5.038e-5).range(1e-9, 1.0);
+    ESTIMATOR_FORCE_NOISE: Real = real("estimator_force_noise", "N", "velocity_source = estimated: standard deviation of the unknown force at each drive per period (model error); larger: a faster, noisier estimate").parameter(20.0).range(1e-6, 1e6);
+    ESTIMATOR_DISTURBANCE_DRIFT: Real = real("estimator_disturbance_drift", "N", "velocity_source = estimated: random walk of the force the model misses at each drive (friction), standard deviation after 1 s").parameter(50.0).range(1e-6, 1e6);
+    ESTIMATOR_MOMENT_DRIFT: Real = real("estimator_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the rope and on the load (load data), standard deviation after 1 s").parameter(1.0).range(1e-6, 1e6);
 }
 
 #[cfg(test)]

@@ -3,6 +3,7 @@
 
 pub mod dynamics;
 pub mod variables;
+pub mod velocity_output;
 
 use std::sync::Arc;
 
@@ -46,6 +47,7 @@ struct Sensors {
     angle_resolution: f64,
     mass_factor: f64,
     rope_length_factor: f64,
+    velocity: velocity_output::VelocitySensor,
 }
 
 /// x rounded to a multiple of `resolution` (0 = exact). A resolution so fine against x that
@@ -148,6 +150,8 @@ impl CranePlant {
                 || q[dynamics::B_C] == fresh.crane.carriage_travel.max,
         };
         *self = fresh;
+        let qd = self.x.state().qd;
+        self.sensors.velocity.start(&[qd[0], qd[1], qd[2], qd[3]]);
         self.write_outputs(values);
         Ok(())
     }
@@ -188,6 +192,13 @@ impl CranePlant {
         ((h / self.max_substep) * (1.0 - 1e-12)).ceil().max(1.0)
     }
 
+    /// The position and angle outputs: the state quantised as the encoders count.
+    fn counts(&self) -> [f64; 4] {
+        let (q, s) = (&self.x.state().q, &self.sensors);
+        let resolution = [s.position_resolution, s.angle_resolution, s.position_resolution, s.angle_resolution];
+        std::array::from_fn(|i| quantise(q[i], resolution[i]))
+    }
+
     /// Current true state (for tests and tools linking the plant as a library).
     pub fn state(&self) -> &CraneState {
         self.x.state()
@@ -226,6 +237,14 @@ impl CoSimModel for CranePlant {
                 angle_resolution: values.real(ENCODER_RESOLUTION_ANGLE),
                 mass_factor: 1.0 + values.real(M_L_MEAS_ERROR),
                 rope_length_factor: 1.0 + values.real(L_R0_MEAS_ERROR),
+                velocity: velocity_output::VelocitySensor::new(
+                    // Out-of-range values never pass the layer's range check.
+                    velocity_output::Mode::from_integer(values.enumeration(VELOCITY_OUTPUT))
+                        .unwrap_or(velocity_output::Mode::Exact),
+                    [VELOCITY_NOISE_V_T, VELOCITY_NOISE_OMEGA_R, VELOCITY_NOISE_V_C, VELOCITY_NOISE_OMEGA_L]
+                        .map(|r| values.real(r)),
+                    values.integer(VELOCITY_NOISE_SEED),
+                ),
             },
             max_substep: values.real(MAX_SUBSTEP),
             checked: None,
@@ -277,7 +296,11 @@ impl CoSimModel for CranePlant {
                 ctx.info("logEndStops", &format!("the {what} left its end stop at t = {:.6} s", t + h));
             }
         }
+        let before = self.counts();
         self.x = x;
+        let after = self.counts();
+        let qd = x.state().qd;
+        self.sensors.velocity.after_step(&before, &after, &[qd[0], qd[1], qd[2], qd[3]], h);
         self.contacts = contacts;
         self.write_outputs(values);
         Ok(())
@@ -286,12 +309,7 @@ impl CoSimModel for CranePlant {
     fn write_outputs(&self, v: &mut Values) {
         let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
-        let (position, angle) = (s.position_resolution, s.angle_resolution);
-        let resolution = [position, angle, position, angle];
-        let measured = crane_interface::join(
-            std::array::from_fn(|i| quantise(q[i], resolution[i])),
-            std::array::from_fn(|i| qd[i]),
-        );
+        let measured = crane_interface::join(self.counts(), s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
         for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
             v.set_real(r, x);
         }
@@ -311,6 +329,7 @@ impl CoSimModel for CranePlant {
         w.f64s(self.x.state().qd.as_slice());
         w.bool(self.contacts.trolley);
         w.bool(self.contacts.carriage);
+        self.sensors.velocity.save(w);
     }
 
     fn load_state(&mut self, _values: &Values, _time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -318,6 +337,7 @@ impl CoSimModel for CranePlant {
         r.f64s(x.q.as_mut_slice())?;
         r.f64s(x.qd.as_mut_slice())?;
         let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
+        self.sensors.velocity.load(r)?;
         // Named as the outputs that measure them, in the order of q and q̇.
         let names = MEASUREMENTS.map(|r| VARIABLES[r.vr() as usize].name);
         if let Some((name, v)) = names.iter().zip(x.q.iter().chain(x.qd.iter())).find(|(_, v)| !v.is_finite()) {

@@ -56,6 +56,14 @@ fmu::variables! {
     ENCODER_RESOLUTION_ANGLE: Real = real("encoder_resolution_angle", "rad", "Quantisation of the phi_R and phi_L outputs (0 = exact)").parameter(0.0).range(0.0, 0.1);
     M_L_MEAS_ERROR: Real = real("m_L_meas_error", "1", "Relative error of the load mass measurement m_L_meas").parameter(0.0).range(-0.5, 0.5);
     L_R0_MEAS_ERROR: Real = real("l_R0_meas_error", "1", "Relative error of the rope length measurement l_R0_meas").parameter(0.0).range(-0.5, 0.5);
+
+    // What the velocity outputs report (crate::velocity_output: the FMI semantics).
+    VELOCITY_OUTPUT: Enumeration = enumeration("velocity_output", &crate::velocity_output::VELOCITY_OUTPUT_TYPE, "Velocity outputs: exact, differenced (encoder counts differenced over the communication step, the previous communication point's counts) or noisy (exact + seeded Gaussian noise)").parameter(0);
+    VELOCITY_NOISE_V_T: Real = real("velocity_noise_v_T", "m/s", "velocity_output = noisy: standard deviation of the noise on v_T").parameter(1e-3).range(0.0, 10.0);
+    VELOCITY_NOISE_OMEGA_R: Real = real("velocity_noise_omega_R", "rad/s", "velocity_output = noisy: standard deviation of the noise on omega_R").parameter(1e-3).range(0.0, 10.0);
+    VELOCITY_NOISE_V_C: Real = real("velocity_noise_v_C", "m/s", "velocity_output = noisy: standard deviation of the noise on v_C").parameter(1e-3).range(0.0, 10.0);
+    VELOCITY_NOISE_OMEGA_L: Real = real("velocity_noise_omega_L", "rad/s", "velocity_output = noisy: standard deviation of the noise on omega_L").parameter(1e-3).range(0.0, 10.0);
+    VELOCITY_NOISE_SEED: Integer = integer("velocity_noise_seed", "velocity_output = noisy: seed of the noise generator (fmi2Reset and FMU states reproduce the sequence)").parameter(1).range(0, 2147483647);
 }
 
 fmu::record! {

@@ -1,0 +1,318 @@
+//! Velocities from the position and angle encoders alone (`velocity_source = estimated`).
+//!
+//! A real crane's drives give encoder counts, not velocities; differencing 0.1 mm counts
+//! over 1 ms reads 0.1 m/s per count step, and through the velocity gains that chatters the
+//! torques to their limits. The estimator is a steady-state Kalman filter on the
+//! controller's own linear model (design.rs `full_state_space`, ẋ = A x + B F), augmented by
+//! a constant force disturbance d per drive (what friction and load data leave of the
+//! applied force), discretised exactly at T_s (zero-order hold of the applied force):
+//!
+//!   z = [q, q̇, d],  z⁻ₖ = Φ ẑₖ₋₁ + Γ Fₖ₋₁,  ẑₖ = z⁻ₖ + L (qₖ − C z⁻ₖ),
+//!
+//! with qₖ the four counts, C = [I 0 0], Fₖ₋₁ the force the law applied in the last period
+//! (after saturation) less the friction feedforward at the reference velocity, and
+//! L = P Cᵀ (C P Cᵀ + R)⁻¹ from the filter's discrete Riccati equation
+//! P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + R)⁻¹ C P Φᵀ + Q (structured doubling). The weights are
+//! physical: R = diag(σ_y², σ_φ², σ_b², σ_φ²), the encoders' quantisation error (a count
+//! over √12); Q = Γ_w σ_F² Γ_wᵀ, an unknown force of standard deviation σ_F per period at
+//! each drive (`estimator_force_noise`), plus a random walk of d whose standard deviation
+//! grows by σ_d per √s (`estimator_disturbance_drift`). The ratio of Q to R sets the
+//! estimator's bandwidth: the slowest and fastest error poles are reported in logDesign.
+//!
+//! The law then uses q̂ and q̂̇ in place of the measured positions and velocities (the
+//! encoder filter is not needed: q̂ lies between counts already). For the linear model the
+//! estimation error e = z − ẑ obeys e⁺ = (I − L C) Φ e whatever the law does (the applied
+//! force is a known input): the loop's poles are those of the law with exact states and
+//! those of the estimator (separation). The whole-loop certificate's probing does not yet
+//! include the estimator; its poles are checked on the whole gain table at initialisation.
+
+use nalgebra::{Complex, SMatrix, SVector};
+
+use crate::design::{ModelParameters, OperatingPoint};
+use crate::law::Config;
+
+/// States: q (4), q̇ (4), d (4).
+pub const N: usize = 12;
+type MatN = SMatrix<f64, N, N>;
+
+/// Where the law takes its velocities from (the FMU's `velocity_source`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VelocitySource {
+    Measured = 0,
+    Estimated = 1,
+}
+
+impl VelocitySource {
+    pub fn from_integer(i: i32) -> Option<Self> {
+        match i {
+            0 => Some(VelocitySource::Measured),
+            1 => Some(VelocitySource::Estimated),
+            _ => None,
+        }
+    }
+}
+
+/// The filter's weights.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorTuning {
+    /// Standard deviation of the position and angle measurement errors [m, rad].
+    pub measurement_noise: [f64; 2],
+    /// Standard deviation of the unknown force at each drive per period [N].
+    pub force_noise: f64,
+    /// Random walk of the drive-force disturbances: standard deviation after 1 s [N].
+    pub disturbance_drift: f64,
+    /// Random walk of the moments on the rope and the load: standard deviation after 1 s [N·m].
+    pub moment_drift: f64,
+}
+
+/// The discretised model and the Kalman gain at one operating point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorModel {
+    phi: MatN,
+    gamma: SMatrix<f64, N, 2>,
+    gain: SMatrix<f64, N, 4>,
+}
+
+/// Φ, Γ of the augmented model at period T: exp of [[A_z T, B_z T], [0, 0]].
+fn discretise(p: &ModelParameters, op: &OperatingPoint, period: f64) -> Option<(MatN, SMatrix<f64, N, 2>)> {
+    let (a, b) = p.full_state_space(op)?;
+    let minv = p.linear(op).0.try_inverse()?;
+    let mut m = SMatrix::<f64, 14, 14>::zeros();
+    m.fixed_view_mut::<8, 8>(0, 0).copy_from(&(a * period));
+    // A generalised force per coordinate, constant over the period: M⁻¹ d in q̈.
+    m.fixed_view_mut::<4, 4>(4, 8).copy_from(&(minv * period));
+    m.fixed_view_mut::<8, 2>(0, 12).copy_from(&(b * period));
+    let e = m.exp();
+    Some((e.fixed_view::<N, N>(0, 0).into_owned(), e.fixed_view::<N, 2>(0, 12).into_owned()))
+}
+
+/// The stabilising solution of X = Aᵀ X (I + G X)⁻¹ A + H by the structured doubling
+/// algorithm (quadratic convergence, no inverse of A); None if it does not converge.
+fn dare_doubling(a: MatN, g: MatN, h: MatN) -> Option<MatN> {
+    let (mut a, mut g, mut h) = (a, g, h);
+    for _ in 0..80 {
+        let w = (MatN::identity() + g * h).try_inverse()?;
+        let wa = w * a;
+        let next_h = h + a.transpose() * h * wa;
+        let next_g = g + a * w * g * a.transpose();
+        a *= wa;
+        let change = (next_h - h).norm();
+        h = (next_h + next_h.transpose()) * 0.5;
+        g = (next_g + next_g.transpose()) * 0.5;
+        if !h.iter().all(|x| x.is_finite()) {
+            return None;
+        }
+        if change <= 1e-13 * h.norm() {
+            return Some(h);
+        }
+    }
+    None
+}
+
+impl EstimatorModel {
+    /// The filter at an operating point; None where the model is singular or the Riccati
+    /// equation has no solution.
+    pub fn new(p: &ModelParameters, op: &OperatingPoint, period: f64, t: &EstimatorTuning) -> Option<Self> {
+        let (phi, gamma) = discretise(p, op, period)?;
+        let mut c = SMatrix::<f64, 4, N>::zeros();
+        for i in 0..4 {
+            c[(i, i)] = 1.0;
+        }
+        let [sp, sa] = t.measurement_noise;
+        let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::<f64, 4>::new(sp * sp, sa * sa, sp * sp, sa * sa));
+        let r_inv = r.try_inverse()?;
+        let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise);
+        // d = [d_T, d_R, d_C, d_L] in the order of q: drive forces and moments.
+        let (force, moment) = (t.disturbance_drift.powi(2) * period, t.moment_drift.powi(2) * period);
+        for (i, w) in [force, moment, force, moment].into_iter().enumerate() {
+            q[(8 + i, 8 + i)] += w;
+        }
+        let p_pred = dare_doubling(phi.transpose(), c.transpose() * r_inv * c, q)?;
+        let gain = p_pred * c.transpose() * (c * p_pred * c.transpose() + r).try_inverse()?;
+        let model = EstimatorModel { phi, gamma, gain };
+        (model.spectral_radius() < 1.0).then_some(model)
+    }
+
+    /// The error map (I − L C) Φ.
+    fn error_map(&self) -> MatN {
+        let mut lc = MatN::zeros();
+        lc.fixed_view_mut::<N, 4>(0, 0).copy_from(&self.gain);
+        (MatN::identity() - lc) * self.phi
+    }
+
+    fn poles(&self) -> Option<SVector<Complex<f64>, N>> {
+        nalgebra::linalg::Schur::try_new(self.error_map(), f64::EPSILON, 10_000).map(|s| s.complex_eigenvalues())
+    }
+
+    fn spectral_radius(&self) -> f64 {
+        self.poles().map_or(f64::NAN, |p| p.iter().map(|z| z.norm()).fold(0.0, f64::max))
+    }
+
+    /// The slowest and fastest decay rates of the estimation error, −ln|z|/T [1/s].
+    pub fn bandwidth(&self, period: f64) -> (f64, f64) {
+        let rates = self.poles().map(|p| p.map(|z| -z.norm().ln() / period));
+        rates.map_or((f64::NAN, f64::NAN), |r| {
+            (r.iter().copied().fold(f64::INFINITY, f64::min), r.iter().copied().fold(0.0, f64::max))
+        })
+    }
+}
+
+/// The operating point the filter is computed at: inside the gain table, where
+/// [`check`] has verified it (the gains are clamped there too).
+fn clamped(c: &Config, op: &OperatingPoint) -> OperatingPoint {
+    OperatingPoint { l_R0: op.l_R0.clamp(c.rope.min, c.rope.max), m_L: op.m_L.clamp(c.mass.min, c.mass.max) }
+}
+
+/// The filter at the operating point of a tick (velocity_source = estimated), else None.
+pub fn at(c: &Config, op: &OperatingPoint) -> Option<EstimatorModel> {
+    match c.velocity_source {
+        VelocitySource::Measured => None,
+        VelocitySource::Estimated => EstimatorModel::new(&c.model, &clamped(c, op), c.period, &c.estimator),
+    }
+}
+
+/// What the check at initialisation depends on, for the design key.
+pub fn key(c: &Config) -> [f64; 6] {
+    let t = &c.estimator;
+    [
+        c.velocity_source as i32 as f64,
+        t.measurement_noise[0],
+        t.measurement_noise[1],
+        t.force_noise,
+        t.disturbance_drift,
+        t.moment_drift,
+    ]
+}
+
+/// With velocity_source = estimated: a stable filter at every point of the gain table and
+/// its cell centres, its error decay rates reported; a refusal names the parameters.
+pub fn check(c: &Config, log: Option<&dyn Fn(&str)>) -> Result<(), String> {
+    if c.velocity_source != VelocitySource::Estimated {
+        return Ok(());
+    }
+    let (mut slow, mut fast) = (f64::INFINITY, 0.0f64);
+    let half = |g: &crate::schedule::Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
+    for i in 0..c.rope.points {
+        for j in 0..c.mass.points {
+            for op in [
+                OperatingPoint { l_R0: c.rope.value(i), m_L: c.mass.value(j) },
+                OperatingPoint { l_R0: half(&c.rope, i), m_L: half(&c.mass, j) },
+            ] {
+                let model = EstimatorModel::new(&c.model, &op, c.period, &c.estimator).ok_or_else(|| {
+                    format!(
+                        "velocity_source = estimated: no stable Kalman filter at l_R0 = {} m, m_L = {} kg with estimator_position_noise = {}, \
+                         estimator_angle_noise = {}, estimator_force_noise = {}, estimator_disturbance_drift = {}, estimator_moment_drift = {} (T_s = {} s)",
+                        op.l_R0,
+                        op.m_L,
+                        c.estimator.measurement_noise[0],
+                        c.estimator.measurement_noise[1],
+                        c.estimator.force_noise,
+                        c.estimator.disturbance_drift,
+                        c.estimator.moment_drift,
+                        c.period
+                    )
+                })?;
+                let (s, f) = model.bandwidth(c.period);
+                (slow, fast) = (slow.min(s), fast.max(f));
+            }
+        }
+    }
+    if let Some(log) = log {
+        log(&format!(
+            "velocity estimator (Kalman filter on the encoders): error decay rates {slow:.3} to {fast:.1} 1/s over the gain table"
+        ));
+    }
+    Ok(())
+}
+
+/// The estimate between ticks (part of the FMU state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct VelocityEstimator {
+    /// ẑ = [q̂, q̂̇, d̂] (d: the generalised force on each coordinate the model misses).
+    pub state: [f64; N],
+    /// The force of the last period, the next prediction's input.
+    pub input: [f64; 2],
+}
+
+impl VelocityEstimator {
+    /// At rest at the measured positions, no disturbance.
+    pub fn reset(&mut self, q: &[f64; 4]) {
+        self.state = [0.0; N];
+        self.state[..4].copy_from_slice(q);
+        self.input = [0.0; 2];
+    }
+
+    /// One period with the counts q: the positions and velocities the law uses.
+    pub fn update(&mut self, model: &EstimatorModel, q: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+        let z = SVector::<f64, N>::from(self.state);
+        let predicted = model.phi * z + model.gamma * SVector::<f64, 2>::from(self.input);
+        let innovation = SVector::<f64, 4>::from(*q) - predicted.fixed_rows::<4>(0);
+        let z = predicted + model.gain * innovation;
+        self.state = z.into();
+        (std::array::from_fn(|i| z[i]), std::array::from_fn(|i| z[4 + i]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coupled::CoupledTuning;
+
+    fn model() -> ModelParameters {
+        ModelParameters(crane_interface::Mechanics::NOMINAL)
+    }
+
+    fn tuning() -> EstimatorTuning {
+        EstimatorTuning {
+            measurement_noise: [1e-4 / 12f64.sqrt(), 1.745e-4 / 12f64.sqrt()],
+            force_noise: 20.0,
+            disturbance_drift: 200.0,
+            moment_drift: 200.0,
+        }
+    }
+
+    #[test]
+    fn the_estimator_recovers_the_velocities_of_the_linear_model_from_quantised_counts() {
+        let p = model();
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        let t_s = 1e-3;
+        let e = EstimatorModel::new(&p, &op, t_s, &tuning()).expect("a filter");
+        let (slow, fast) = e.bandwidth(t_s);
+        assert!(slow > 0.0 && fast < 1.0 / t_s, "{slow} {fast}");
+        // Drive the exact discretised model with a force and a constant disturbance the
+        // estimator does not know; measure through 0.1 mm / 0.01 deg encoders.
+        let (phi, gamma) = discretise(&p, &op, t_s).unwrap();
+        let cfg = Config::from_values(&fmu::Values::from_start(crate::variables::VARIABLES)).unwrap();
+        let lqr = crate::coupled::lqr(&p, &op, &CoupledTuning { integral_action: false, ..cfg.coupled }).unwrap();
+        let mut x = SVector::<f64, N>::zeros();
+        x[8] = 150.0;
+        let mut est = VelocityEstimator::default();
+        est.reset(&[0.0; 4]);
+        let res = [1e-4, 1.745e-4, 1e-4, 1.745e-4];
+        let (mut worst_v, mut worst_diff) = (0.0f64, 0.0f64);
+        let mut last_count = 0.0;
+        for k in 0..20_000 {
+            let t = k as f64 * t_s;
+            let q: [f64; 4] = std::array::from_fn(|i| (x[i] / res[i]).round() * res[i]);
+            let (_, v) = est.update(&e, &q);
+            assert!(x.iter().all(|x| x.abs() < 1e3), "the loop diverged at {t} s");
+            if k > 10_000 {
+                worst_v = worst_v.max((v[0] - x[4]).abs());
+                worst_diff = worst_diff.max(((q[0] - last_count) / t_s - x[4]).abs());
+            }
+            last_count = q[0];
+            // The open-loop b-axis is unstable: the coupled LQR on the estimate holds it.
+            let mut z = SVector::<f64, 8>::zeros();
+            z.fixed_rows_mut::<4>(0).copy_from_slice(&est.state[..4]);
+            z.fixed_rows_mut::<4>(4).copy_from_slice(&v);
+            let u = -(lqr.k * z);
+            let force = [400.0 * (0.7 * t).sin() + u[0], 100.0 * (1.3 * t).sin() + u[1]];
+            est.input = force;
+            x = phi * x + gamma * SVector::<f64, 2>::from(force);
+        }
+        // Differenced counts are off by a count per period (0.1 m/s); the estimate by far less.
+        assert!(worst_diff > 0.05, "{worst_diff}");
+        assert!(worst_v < 0.1 * worst_diff, "estimate off by {worst_v} m/s, differenced counts by {worst_diff} m/s");
+        println!("error decay rates {slow:.3} to {fast:.1} 1/s; velocity error {worst_v:.2e} m/s (differenced {worst_diff:.2e})");
+    }
+}
