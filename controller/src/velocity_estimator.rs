@@ -266,8 +266,8 @@ mod tests {
         EstimatorTuning {
             measurement_noise: [1e-4 / 12f64.sqrt(), 1.745e-4 / 12f64.sqrt()],
             force_noise: 20.0,
-            disturbance_drift: 200.0,
-            moment_drift: 200.0,
+            disturbance_drift: 50.0,
+            moment_drift: 1.0,
         }
     }
 
@@ -314,5 +314,22 @@ mod tests {
         assert!(worst_diff > 0.05, "{worst_diff}");
         assert!(worst_v < 0.1 * worst_diff, "estimate off by {worst_v} m/s, differenced counts by {worst_diff} m/s");
         println!("error decay rates {slow:.3} to {fast:.1} 1/s; velocity error {worst_v:.2e} m/s (differenced {worst_diff:.2e})");
+    }
+
+    #[test]
+    fn the_default_tuning_has_a_stable_filter_on_the_whole_gain_table() {
+        let mut v = fmu::Values::from_start(crate::variables::VARIABLES);
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let cfg = Config::from_values(&v).unwrap();
+        assert_eq!(cfg.estimator.force_noise, tuning().force_noise);
+        let messages = std::cell::RefCell::new(Vec::new());
+        check(&cfg, Some(&|m: &str| messages.borrow_mut().push(m.to_string()))).unwrap();
+        println!("{}", messages.borrow()[0]);
+        assert!(messages.borrow()[0].contains("error decay rates"));
+        // Measured velocities: no filter.
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        assert!(at(&cfg, &op).is_some());
+        let measured = Config { velocity_source: VelocitySource::Measured, ..cfg.clone() };
+        assert!(at(&measured, &op).is_none());
     }
 }
