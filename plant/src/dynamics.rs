@@ -514,6 +514,52 @@ impl Crane {
         (r > e.max(0.0) + 0.01).then(|| (r.exp(), e.exp()))
     }
 
+    /// The velocities after the impact of the drives in `hit` on their stops (positions
+    /// already on the stops). Through the coupled masses the impulse that stops one drive
+    /// also kicks the other: a drive resting on its own stop would be thrown off it by a
+    /// rounding-sized velocity, fall back within the next step, and its impulse would in
+    /// turn throw the first one off: the two drives took turns every step. A drive resting
+    /// on its stop that its applied forces press back within this step stays held: its
+    /// stop's pressing force over the step takes up the kick, so both impulses are solved
+    /// together. A kick too strong for that lets it leave.
+    fn impact(&self, next: &CraneState, u: &DriveForces, hit: [bool; 2], h: f64) -> Option<Vec4> {
+        let m = Ldl4::of(&self.p.mass_matrix(&next.q))?;
+        let (after, _) = Self::project(&m, &next.qd, hit)?;
+        let mut held = hit;
+        let mut free = None;
+        for (k, &j) in STOP_COORDS.iter().enumerate() {
+            let t = self.travel(k);
+            let dir = if next.q[j] == t.max {
+                1.0
+            } else if next.q[j] == t.min {
+                -1.0
+            } else {
+                continue;
+            };
+            // Only a drive that the impulse sends away from its stop.
+            if hit[k] || after[j] * dir >= 0.0 {
+                continue;
+            }
+            let state = CraneState { q: next.q, qd: after };
+            let a: &Vec4 = free.get_or_insert_with(|| m.solve(&self.rhs(&state, u, &self.terms(&state))));
+            // Its acceleration towards the stop without the stops.
+            let pressed = a[j] * dir;
+            if pressed > 0.0 && -after[j] * dir <= pressed * h {
+                held[k] = true;
+            }
+        }
+        if held == hit {
+            return Some(after);
+        }
+        let (both, lambda) = Self::project(&m, &next.qd, held)?;
+        // Each hit drive's stop must still push; otherwise the first answer stands.
+        let pushes = (0..2).all(|k| {
+            let j = STOP_COORDS[k];
+            !hit[k] || lambda[k] * next.qd[j] <= 0.0
+        });
+        Some(if pushes { both } else { after })
+    }
+
     /// One classical Runge–Kutta step of length h, then the end-stop impact if a drive
     /// crossed its stop: the position is put back on the stop and the drive's velocity
     /// removed by a fully inelastic impulse through M (the load keeps swinging).
@@ -553,7 +599,7 @@ impl Crane {
             }
         }
         if hit[0] || hit[1] {
-            next.qd = Self::project(&Ldl4::of(&self.p.mass_matrix(&next.q))?, &next.qd, hit)?.0;
+            next.qd = self.impact(&next, u, hit, h)?;
         }
         let contacts =
             Contacts { trolley: self.at_stop(0, &next).is_some(), carriage: self.at_stop(1, &next).is_some() };
@@ -670,5 +716,53 @@ mod tests {
         assert!(contacts.carriage);
         // The load was moving with the carriage: it keeps swinging.
         assert!(next.qd[PHI_L].abs() > 0.0);
+    }
+
+    /// Flag changes (rising or falling, either drive) while constant forces press both drives
+    /// towards their stops for 10 s of 1 ms steps, and the flags at the end.
+    fn flag_changes_pressing(c: &Crane, u: DriveForces) -> (usize, Contacts) {
+        let mut x = CraneState { q: Vec4::zeros(), qd: Vec4::zeros() };
+        let mut prev = Contacts::default();
+        let mut changes = 0;
+        for _ in 0..10_000 {
+            let (next, contacts) = c.rk4_step(&x, &u, 1e-3).unwrap();
+            changes += usize::from(contacts.trolley != prev.trolley) + usize::from(contacts.carriage != prev.carriage);
+            prev = contacts;
+            x = next;
+        }
+        (changes, prev)
+    }
+
+    #[test]
+    fn both_drives_pressed_into_their_stops_rest_there_without_taking_turns() {
+        let mut c = crane();
+        c.trolley_travel = Travel { min: -0.5, max: 0.5 };
+        // The drives' full forces (20 N.m and 5 N.m at the gears) in all four corners, and
+        // a weaker trolley: the stopping impulse of one drive used to throw the other off
+        // its stop through the coupled masses, every step, for hundreds of milliseconds
+        // (475 to 1115 flag changes in these runs).
+        for (ft, fc) in [(3000.0, 3140.0), (3000.0, -3140.0), (-3000.0, 3140.0), (3000.0, 1000.0), (1500.0, 3140.0)] {
+            let (changes, end) = flag_changes_pressing(&c, DriveForces { trolley: ft, carriage: fc });
+            // Each drive reaches its stop; the load's swing may lift the carriage off once.
+            assert!(changes <= 6, "F = ({ft}, {fc}) N: {changes} flag changes");
+            assert_eq!(end, Contacts { trolley: true, carriage: true }, "F = ({ft}, {fc}) N");
+        }
+    }
+
+    #[test]
+    fn a_resting_drive_is_held_against_a_kick_its_press_takes_up_and_released_by_a_stronger_one() {
+        let c = Crane { friction_enabled: false, trolley_travel: Travel { min: -0.5, max: 0.5 }, ..crane() };
+        // The trolley arrives at its stop at 2 cm/s, the carriage rests on its lower stop
+        // under a tilted load: stopping the trolley alone would send the carriage off.
+        let x = CraneState { q: Vec4::new(0.5, 0.2, -0.3, -0.3), qd: Vec4::new(0.02, 0.0, 0.0, 0.0) };
+        let m = Ldl4::of(&c.p.mass_matrix(&x.q)).unwrap();
+        let (alone, _) = Crane::project(&m, &x.qd, [true, false]).unwrap();
+        assert!(alone[B_C] > 0.0, "the kick lifts the carriage off: {alone:?}");
+        let with = |carriage: f64| c.impact(&x, &DriveForces { trolley: 0.0, carriage }, [true, false], 1e-3).unwrap();
+        // Pressed with 3140 N, the stop's force over 1 ms holds the carriage.
+        let held = with(-3140.0);
+        assert_eq!((held[Y_T], held[B_C]), (0.0, 0.0));
+        // Pressed with 1 N it cannot: the first answer stands.
+        assert_eq!(with(-1.0), alone);
     }
 }

@@ -39,6 +39,11 @@ fn parameter_key(v: &Values) -> Vec<u64> {
         .collect()
 }
 
+/// How far (m) a drive must leave its end stop before its contact flag drops: well above the
+/// microns a load swinging against a resting drive lifts it by, well below any travel a
+/// controller commands.
+pub const END_STOP_HYSTERESIS: f64 = 1e-4;
+
 /// How the plant's measurements deviate from the truth.
 #[derive(Clone, Copy, Debug)]
 struct Sensors {
@@ -188,6 +193,18 @@ impl CranePlant {
         ((h / self.max_substep) * (1.0 - 1e-12)).ceil().max(1.0)
     }
 
+    /// The contact flags after a substep: a drive that touched its stop counts as in contact
+    /// until it has left the stop by more than [`END_STOP_HYSTERESIS`], so a load swinging
+    /// against a drive resting on its stop (lifting it off by microns for a step) is one
+    /// contact, one warning, not one per step.
+    fn held_contacts(&self, was: Contacts, now: Contacts, q: Vec4) -> Contacts {
+        let near = |x: f64, t: Travel| x - t.min <= END_STOP_HYSTERESIS || t.max - x <= END_STOP_HYSTERESIS;
+        Contacts {
+            trolley: now.trolley || (was.trolley && near(q[dynamics::Y_T], self.crane.trolley_travel)),
+            carriage: now.carriage || (was.carriage && near(q[dynamics::B_C], self.crane.carriage_travel)),
+        }
+    }
+
     /// Current true state (for tests and tools linking the plant as a library).
     pub fn state(&self) -> &CraneState {
         self.x.state()
@@ -265,7 +282,7 @@ impl CoSimModel for CranePlant {
                 ))
             })?;
             x = self.crane.evaluated(next);
-            contacts = c;
+            contacts = self.held_contacts(contacts, c, next.q);
         }
         for (was, is, what) in [
             (self.contacts.trolley, contacts.trolley, "trolley"),
@@ -405,5 +422,18 @@ mod tests {
         assert!(check(&v).is_ok(), "{:?}", check(&v));
         // A lighter carriage drive with substeps short enough passes.
         assert!(check(&values_with(&[("k_GC", 100.0), ("max_substep", 1e-5)])).is_ok());
+    }
+
+    #[test]
+    fn a_contact_lasts_until_the_drive_has_left_its_stop_by_the_hysteresis() {
+        let p = CranePlant::new(&values_with(&[]));
+        let (on, off) = (Contacts { trolley: true, carriage: true }, Contacts::default());
+        let q = |y: f64, b: f64| Vec4::new(y, 0.0, b, 0.0);
+        // Lifted off by a micron: still the same contact.
+        assert_eq!(p.held_contacts(on, off, q(10.0 - 1e-6, -0.3 + 1e-6)), on);
+        // Beyond the hysteresis the contact ends; a drive never in contact is not flagged.
+        assert_eq!(p.held_contacts(on, off, q(10.0 - 2e-4, -0.3 + 2e-4)), off);
+        assert_eq!(p.held_contacts(off, off, q(10.0 - 1e-6, -0.3 + 1e-6)), off);
+        assert_eq!(p.held_contacts(off, on, q(10.0, -0.3)), on);
     }
 }

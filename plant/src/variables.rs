@@ -21,8 +21,8 @@ fmu::variables! {
     L_R0_MEAS: Real = real("l_R0_meas", "m", "Measured rope length, l_R0*(1 + l_R0_meas_error)").output().initially_from_parameters();
     F_FT: Real = real("F_FT", "N", "Friction force acting on the trolley drive (the plant's true friction)").output().initially_from_parameters();
     F_FC: Real = real("F_FC", "N", "Friction force acting on the carriage drive (the plant's true friction)").output().initially_from_parameters();
-    END_STOP_T: Boolean = boolean("end_stop_T", "The trolley sits at an end of its travel").output().initially_from_parameters();
-    END_STOP_C: Boolean = boolean("end_stop_C", "The carriage sits at an end of its travel (stroke)").output().initially_from_parameters();
+    END_STOP_T: Boolean = boolean("end_stop_T", "The trolley is on an end stop: set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
+    END_STOP_C: Boolean = boolean("end_stop_C", "The carriage is on an end of its stroke: set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
 
     // Mechanical parameters (crane_interface: design note §5 nominal values), at their published
     // value references.
