@@ -72,9 +72,34 @@ pub const COLUMNS: [&str; TRACE.len()] = {
     names
 };
 
+/// The columns recorded besides [`COLUMNS`] in the runs of an envelope scenario (one with an
+/// `[expect]`), after them: (column, simulator, variable). Booleans as 0/1. A column whose
+/// variable the loaded FMU does not declare is left out of the trace (and a check that needs
+/// it fails, naming it), so a new controller output is wired by adding its line here.
+/// The `*_applied` columns are the plant's torque inputs over the step (after a
+/// `torque_delay_steps` delay), read back from the plant.
+pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("end_stop_T", Simulator::Plant, "end_stop_T"),
+    ("end_stop_C", Simulator::Plant, "end_stop_C"),
+    ("saturated_T", Simulator::Controller, "saturated_T"),
+    ("saturated_C", Simulator::Controller, "saturated_C"),
+    ("target_limited", Simulator::Controller, "target_limited"),
+    ("planned_duration_y", Simulator::Controller, "planned_duration_y"),
+    ("planned_duration_phi", Simulator::Controller, "planned_duration_phi"),
+    ("recovering", Simulator::Controller, "recovering"),
+    ("tau_MT_applied", Simulator::Plant, "tau_MT"),
+    ("tau_MC_applied", Simulator::Plant, "tau_MC"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
+    /// Names of the columns recorded besides [`COLUMNS`] (the envelope columns present).
+    pub extra_names: Vec<String>,
+    /// Their values, row after row (`extra_names.len()` per row).
+    pub extra: Vec<f64>,
+    /// Envelope columns left out because the FMU does not declare their variable, with why.
+    pub missing: Vec<String>,
 }
 
 impl Trace {
@@ -82,6 +107,95 @@ impl Trace {
         let i = COLUMNS.iter().position(|c| *c == name).expect("known column");
         self.rows.iter().map(|r| r[i]).collect()
     }
+
+    /// A column recorded besides [`COLUMNS`], if this trace has it.
+    pub fn extra_column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.extra_names.iter().position(|c| c == name)?;
+        let n = self.extra_names.len();
+        Some(self.extra.chunks_exact(n).map(|r| r[i]).collect())
+    }
+
+    /// Row `k` of the extra columns.
+    pub fn extra_row(&self, k: usize) -> &[f64] {
+        let n = self.extra_names.len();
+        &self.extra[k * n..(k + 1) * n]
+    }
+}
+
+/// The envelope columns of one simulator present in its FMU, split by type for one
+/// batched fmi2GetReal and one fmi2GetBoolean per step, with buffers reused.
+struct ExtraReads {
+    /// (trace position among the extra columns, index in `real_values`) per Real.
+    real_at: Vec<(usize, usize)>,
+    real_vrs: Vec<u32>,
+    real_values: Vec<f64>,
+    bool_at: Vec<(usize, usize)>,
+    bool_vrs: Vec<u32>,
+    bool_values: Vec<bool>,
+}
+
+impl ExtraReads {
+    fn read(&mut self, sim: &mut Sim, row: &mut [f64]) -> Result<()> {
+        if !self.real_vrs.is_empty() {
+            sim.instance.get_real(&self.real_vrs, &mut self.real_values)?;
+        }
+        if !self.bool_vrs.is_empty() {
+            sim.instance.get_boolean(&self.bool_vrs, &mut self.bool_values)?;
+        }
+        for &(col, i) in &self.real_at {
+            row[col] = self.real_values[i];
+        }
+        for &(col, i) in &self.bool_at {
+            row[col] = f64::from(u8::from(self.bool_values[i]));
+        }
+        Ok(())
+    }
+}
+
+/// Resolves the envelope columns against both instances: the extra columns' names, the
+/// reads per simulator, and the columns left out.
+fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
+    let mut names = Vec::new();
+    let mut missing = Vec::new();
+    let mut reads = [plant, ctrl].map(|_| ExtraReads {
+        real_at: Vec::new(),
+        real_vrs: Vec::new(),
+        real_values: Vec::new(),
+        bool_at: Vec::new(),
+        bool_vrs: Vec::new(),
+        bool_values: Vec::new(),
+    });
+    for &(column, simulator, variable) in ENVELOPE_COLUMNS {
+        let (sim, r) = match simulator {
+            Simulator::Plant => (plant, &mut reads[0]),
+            Simulator::Controller => (ctrl, &mut reads[1]),
+        };
+        let col = names.len();
+        match sim.has(variable) {
+            Some(VarType::Real) => {
+                r.real_at.push((col, r.real_vrs.len()));
+                r.real_vrs.push(sim.vr(variable));
+            }
+            Some(VarType::Boolean) => {
+                r.bool_at.push((col, r.bool_vrs.len()));
+                r.bool_vrs.push(sim.vr(variable));
+            }
+            other => {
+                let why = match other {
+                    None => "not declared",
+                    Some(_) => "neither Real nor Boolean",
+                };
+                missing.push(format!("{column}: the {} FMU's {variable} is {why}", simulator.name()));
+                continue;
+            }
+        }
+        names.push(column.to_string());
+    }
+    for r in &mut reads {
+        r.real_values = vec![0.0; r.real_vrs.len()];
+        r.bool_values = vec![false; r.bool_vrs.len()];
+    }
+    Ok((names, reads, missing))
 }
 
 /// The two imported FMUs and the definition of the mismatch variant.
@@ -262,6 +376,23 @@ pub fn run_with(
     op: Option<OperatingPoint>,
     master: Master,
 ) -> Result<Trace> {
+    let mut trace = Trace::default();
+    run_into(fmus, scenario, case, variant, op, master, &mut trace)?;
+    Ok(trace)
+}
+
+/// [`run_with`] into `trace`, which keeps the rows up to a failure: an envelope run that
+/// loses the load (a measurement beyond the controller's range) is reported with its trace.
+pub fn run_into(
+    fmus: &Fmus,
+    scenario: &Scenario,
+    case: Option<&crate::scenario::Case>,
+    variant: Variant,
+    op: Option<OperatingPoint>,
+    master: Master,
+    trace: &mut Trace,
+) -> Result<()> {
+    *trace = Trace::default();
     let empty = BTreeMap::new();
     let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
     let mut plant = Sim::new(&fmus.plant, "plant")?;
@@ -286,7 +417,23 @@ pub fn run_with(
     let mut targets: Vec<_> = scenario.targets.clone();
     targets.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next = 0;
-    let mut trace = Trace { rows: Vec::with_capacity(n) };
+    trace.rows.reserve(n);
+    let delay = case.and_then(|c| c.torque_delay_steps).unwrap_or(scenario.torque_delay_steps);
+    if delay > 0 && master == Master::Jacobi {
+        return Err(Error::scenario(format!(
+            "{}: torque_delay_steps = {delay} needs the Gauss-Seidel master (Jacobi already delays by one step)",
+            scenario.name
+        )));
+    }
+    let mut envelope = if scenario.expect.is_some() {
+        let (names, reads, missing) = envelope_reads(&plant, &ctrl)?;
+        trace.extra.reserve(n * names.len());
+        (trace.extra_names, trace.missing) = (names, missing);
+        Some(reads)
+    } else {
+        None
+    };
+    let mut extra_row = vec![0.0; trace.extra_names.len()];
     // Value references resolved once; buffers reused: the loop does no lookups. One read
     // per instance and step.
     let every_step = |from: Simulator| -> Vec<&Connection> {
@@ -307,6 +454,12 @@ pub fn run_with(
         Source::Difference(a, b) => Cell::Difference(p.index(a), c.index(b)),
     });
     ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| e.context("controller fmi2GetReal"))?;
+    // The torque delay: a ring of the last `delay` torques, oldest at `slot`; before the
+    // controller's first step the plant gets its initial outputs.
+    let width = plant_in.len();
+    let mut ring: Vec<f64> = c.values[..width].iter().copied().cycle().take(delay * width).collect();
+    let mut delayed = vec![0.0; width];
+    let mut slot = 0;
     let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
     for k in 0..n {
         let t = k as f64 * h;
@@ -330,8 +483,21 @@ pub fn run_with(
         ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, e))?;
         ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| fail("controller", "fmi2GetReal", t, e))?;
         if master == Master::GaussSeidel {
-            let to_plant = &c.values[..plant_in.len()];
+            let to_plant: &[f64] = if delay == 0 {
+                &c.values[..width]
+            } else {
+                let oldest = &mut ring[slot * width..(slot + 1) * width];
+                delayed.copy_from_slice(oldest);
+                oldest.copy_from_slice(&c.values[..width]);
+                slot = (slot + 1) % delay;
+                &delayed
+            };
             plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
+        }
+        if let Some([plant_extra, ctrl_extra]) = envelope.as_mut() {
+            plant_extra.read(&mut plant, &mut extra_row).map_err(|e| fail("plant", "fmi2Get", t, e))?;
+            ctrl_extra.read(&mut ctrl, &mut extra_row).map_err(|e| fail("controller", "fmi2Get", t, e))?;
+            trace.extra.extend_from_slice(&extra_row);
         }
         trace.rows.push(cells.map(|cell| match cell {
             Cell::Time => t,
@@ -341,5 +507,5 @@ pub fn run_with(
         }));
         plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, e))?;
     }
-    Ok(trace)
+    Ok(())
 }

@@ -40,6 +40,23 @@ pub struct RunSummary {
     /// The controller's torque limits (N.m), for the figures.
     #[serde(skip)]
     pub tau_max: [f64; 2],
+    /// For a scenario with `[expect]`: the envelope quantities, the checks and the verdict.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<metrics::Envelope>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub checks: Vec<metrics::Check>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<&'static str>,
+    /// Envelope columns the FMUs do not declare (left out of the trace).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub missing_columns: Vec<String>,
+}
+
+impl RunSummary {
+    /// False if a check of its `[expect]` failed.
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.pass)
+    }
 }
 
 fn run_label(s: &Scenario, case: &str, v: Variant) -> String {
@@ -58,6 +75,8 @@ pub fn column_unit(name: &str) -> &'static str {
         "phi_L" | "phi_L_ref" | "e_phi" | "phi_R" => "rad",
         "tau_MT" | "tau_MC" => "N.m",
         "F_FT_hat" | "F_FC_hat" => "N",
+        "tau_MT_applied" | "tau_MC_applied" => "N.m",
+        "planned_duration_y" | "planned_duration_phi" => "s",
         _ => "1",
     }
 }
@@ -67,11 +86,17 @@ pub fn csv_header() -> String {
     COLUMNS.iter().map(|c| format!("{c} [{}]", column_unit(c))).collect::<Vec<_>>().join(",")
 }
 
+/// The CSV: [`COLUMNS`], then the trace's extra (envelope) columns if it has any.
 pub fn write_csv(path: &Path, trace: &Trace) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(f, "{}", csv_header())?;
-    for r in &trace.rows {
-        let line: Vec<String> = r.iter().map(|v| format!("{v:.9e}")).collect();
+    let mut header = csv_header();
+    for c in &trace.extra_names {
+        header.push_str(&format!(",{c} [{}]", column_unit(c)));
+    }
+    writeln!(f, "{header}")?;
+    for (k, r) in trace.rows.iter().enumerate() {
+        let extra = if trace.extra_names.is_empty() { &[][..] } else { trace.extra_row(k) };
+        let line: Vec<String> = r.iter().chain(extra).map(|v| format!("{v:.9e}")).collect();
         writeln!(f, "{}", line.join(","))?;
     }
     f.flush()
@@ -81,31 +106,37 @@ pub fn write_csv(path: &Path, trace: &Trace) -> std::io::Result<()> {
 pub fn read_csv(path: &Path) -> Result<Trace> {
     let text = std::fs::read_to_string(path).map_err(Error::io(format!("reading {}", path.display())))?;
     let mut lines = text.lines();
-    if lines.next() != Some(csv_header().as_str()) {
+    let header = lines.next().unwrap_or("");
+    let base = csv_header();
+    let Some(rest) = header.strip_prefix(base.as_str()).filter(|r| r.is_empty() || r.starts_with(',')) else {
         return Err(Error::Trace(format!("{}: not a trace of this runner (header differs)", path.display())));
-    }
+    };
+    let extra_names: Vec<String> =
+        rest.split(',').skip(1).map(|c| c.split_once(" [").map_or(c, |(name, _)| name).to_string()).collect();
+    let width = COLUMNS.len() + extra_names.len();
     let mut rows = Vec::new();
+    let mut extra = Vec::new();
     for (i, line) in lines.enumerate() {
         let mut row = [0.0; COLUMNS.len()];
         let mut n = 0;
         for (k, field) in line.split(',').enumerate() {
-            let cell = row
-                .get_mut(k)
-                .ok_or_else(|| Error::Trace(format!("{} line {}: too many fields", path.display(), i + 2)))?;
-            *cell = field.parse().map_err(|e| Error::Trace(format!("{} line {}: {e}", path.display(), i + 2)))?;
+            if k >= width {
+                return Err(Error::Trace(format!("{} line {}: too many fields", path.display(), i + 2)));
+            }
+            let v = field.parse().map_err(|e| Error::Trace(format!("{} line {}: {e}", path.display(), i + 2)))?;
+            if k < COLUMNS.len() {
+                row[k] = v;
+            } else {
+                extra.push(v);
+            }
             n += 1;
         }
-        if n != COLUMNS.len() {
-            return Err(Error::Trace(format!(
-                "{} line {}: {n} fields, expected {}",
-                path.display(),
-                i + 2,
-                COLUMNS.len()
-            )));
+        if n != width {
+            return Err(Error::Trace(format!("{} line {}: {n} fields, expected {width}", path.display(), i + 2)));
         }
         rows.push(row);
     }
-    Ok(Trace { rows })
+    Ok(Trace { rows, extra_names, extra, missing: Vec::new() })
 }
 
 /// The torque limits a run's controller saturates at (N.m): the scenario's values, else
@@ -302,8 +333,18 @@ pub fn run_trajectory_with(
         let tau_max = if files { torque_limits(fmus, s, Some(case))? } else { [f64::NAN; 2] };
         case_limits.push(tau_max);
         for &v in &s.variants {
-            let trace = cosim::run_with(fmus, s, Some(case), v, op, master)
-                .map_err(|e| e.context(format!("scenario {}", s.name)))?;
+            let mut trace = Trace::default();
+            let ran = cosim::run_into(fmus, s, Some(case), v, op, master, &mut trace)
+                .map_err(|e| e.context(format!("scenario {}", s.name)));
+            // An envelope run that stops (the load lost beyond the controller's range) is a
+            // FAIL with its trace so far; any other scenario stops at the error.
+            let stopped = match ran {
+                Err(e) if s.expect.is_some() && !trace.rows.is_empty() => Some(e.to_string()),
+                other => {
+                    other?;
+                    None
+                }
+            };
             let label = run_label(s, &case.name, v);
             let (csv, plot) = if files {
                 let csv = out.join(format!("{label}.csv"));
@@ -315,6 +356,21 @@ pub fn run_trajectory_with(
             } else {
                 (None, None)
             };
+            let envelope = s.expect.as_ref().map(|x| metrics::envelope(&trace, s.step, x));
+            let mut checks =
+                s.expect.as_ref().zip(envelope.as_ref()).map(|(x, e)| metrics::check(e, x)).unwrap_or_default();
+            if let Some(why) = &stopped {
+                let t_end = trace.rows.last().map_or(0.0, |r| r[0]);
+                checks.insert(
+                    0,
+                    metrics::Check {
+                        what: format!("runs to {} s", s.duration),
+                        measured: format!("stopped at t = {t_end} s: {why}"),
+                        pass: false,
+                    },
+                );
+            }
+            let verdict = envelope.as_ref().map(|_| if checks.iter().all(|c| c.pass) { "PASS" } else { "FAIL" });
             out_runs.push(RunSummary {
                 scenario: s.name.clone(),
                 case: case.name.clone(),
@@ -325,6 +381,10 @@ pub fn run_trajectory_with(
                 csv,
                 plot,
                 tau_max,
+                envelope,
+                checks,
+                verdict,
+                missing_columns: trace.missing.clone(),
             });
             if files {
                 traces.push((case_limits.len() - 1, v, trace));
@@ -541,7 +601,7 @@ mod tests {
         assert!(COLUMNS.iter().all(|c| column_unit(c) != "1"), "every column has a unit");
         let rows = vec![[0.1; 14], std::array::from_fn(|i| i as f64 * -1.25e-7 + 3.0)];
         let path = std::env::temp_dir().join(format!("runner-csv-test-{}.csv", std::process::id()));
-        write_csv(&path, &Trace { rows: rows.clone() }).unwrap();
+        write_csv(&path, &Trace { rows: rows.clone(), ..Default::default() }).unwrap();
         let back = read_csv(&path).unwrap();
         std::fs::write(&path, "t,y_L\n0,0\n").unwrap();
         let foreign = read_csv(&path);

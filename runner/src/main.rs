@@ -1,8 +1,8 @@
 //! `cosim`: co-simulates the packaged CranePlant and CraneController FMUs.
 //!
 //! ```text
-//! cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master jacobi]
-//!       (default: fig8; Gauss-Seidel master)
+//! cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master jacobi] [--strict]
+//!       (default: fig8; Gauss-Seidel master; `envelope` names every envelope-* scenario)
 //! cosim --list
 //! cosim --osp FILE      writes the libcosim (OSP) system structure of the coupling
 //! cosim --ssp FILE      writes the SSP 1.0 archive of the coupled system (fig8 parameters)
@@ -24,22 +24,26 @@ struct Args {
     osp: Option<PathBuf>,
     ssp: Option<PathBuf>,
     master: runner::cosim::Master,
+    strict: bool,
 }
 
 const USAGE: &str = "\
-usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi]
+usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--strict]
        cosim --list
        cosim --osp FILE
        cosim --ssp FILE
        cosim --help
 
 Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with ./package.sh).
-  SCENARIO          a scenario of --scenarios (default: fig8; see --list)
+  SCENARIO          a scenario of --scenarios (default: fig8; see --list); `envelope` runs
+                    every envelope-* scenario (operating-envelope cases with [expect] checks)
   --out DIR         CSV, SVG plot per run and summary.json (default: out)
   --dist DIR        where the FMUs are (default: the workspace's dist/)
   --scenarios DIR   scenario files (default: the workspace's scenarios/)
   --master M        gauss-seidel (default: controller, then plant in each step) or jacobi
                     (both from the other's previous outputs, as libcosim)
+  --strict          exit status 1 if an [expect] check fails or an envelope run errs
+                    (without it, the PASS/FAIL table and summary.json report them)
   --list            lists the scenarios
   --osp FILE        writes the libcosim (OSP) system structure of the coupling
   --ssp FILE        writes the SSP 1.0 archive of the coupled system (fig8 parameters)
@@ -62,6 +66,7 @@ fn parse() -> Args {
         osp: None,
         ssp: None,
         master: Default::default(),
+        strict: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -70,6 +75,7 @@ fn parse() -> Args {
             "--dist" => a.dist = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
             "--scenarios" => a.scenario_dir = it.next().map(PathBuf::from).unwrap_or_else(|| usage()),
             "--list" => a.list = true,
+            "--strict" => a.strict = true,
             "--osp" => a.osp = Some(it.next().map(PathBuf::from).unwrap_or_else(|| usage())),
             "--ssp" => a.ssp = Some(it.next().map(PathBuf::from).unwrap_or_else(|| usage())),
             "--master" => {
@@ -191,8 +197,16 @@ fn main() {
         }
         return;
     }
-    let mut loaded = Vec::new();
+    let mut names = Vec::new();
     for name in &args.scenarios {
+        if name == "envelope" {
+            names.extend(available.keys().filter(|n| n.starts_with(scenario::ENVELOPE_PREFIX)).cloned());
+        } else {
+            names.push(name.clone());
+        }
+    }
+    let mut loaded = Vec::new();
+    for name in &names {
         match scenario::find(&args.scenario_dir, name) {
             Ok(s) => loaded.push(s),
             Err(e) => {
@@ -215,10 +229,16 @@ fn main() {
         }
     };
     let mut runs = Vec::new();
+    // Envelope scenarios probe what may fail: one that errs is reported and the others run.
+    let mut errored = Vec::new();
     for s in &loaded {
         eprintln!("cosim: running {} ({})", s.name, s.description);
         match runner::run_scenario(&args.dist, &args.scenario_dir, s, &args.out, args.master, &progress) {
             Ok(r) => runs.extend(r),
+            Err(e) if s.expect.is_some() => {
+                eprintln!("cosim: {}: FAIL: {e}", s.name);
+                errored.push((s.name.clone(), e.to_string()));
+            }
             Err(e) => {
                 eprintln!("cosim: {e}");
                 std::process::exit(1);
@@ -233,11 +253,69 @@ fn main() {
         }
     }
     print_table(&runs, &loaded);
+    let failed = print_envelope(&runs, &errored);
     let summary = args.out.join("summary.json");
-    let json = serde_json::to_string_pretty(&runs).expect("summaries serialise");
+    let json = if errored.is_empty() {
+        serde_json::to_string_pretty(&runs)
+    } else {
+        let errors: Vec<_> =
+            errored.iter().map(|(s, e)| serde_json::json!({"scenario": s, "verdict": "FAIL", "error": e})).collect();
+        serde_json::to_string_pretty(&serde_json::json!({"runs": runs, "errors": errors}))
+    }
+    .expect("summaries serialise");
     if let Err(e) = std::fs::write(&summary, json) {
         eprintln!("cosim: writing {}: {e}", summary.display());
         std::process::exit(1);
     }
     eprintln!("cosim: wrote CSV and SVG per run and {} in {}", summary.display(), args.out.display());
+    if failed && args.strict {
+        std::process::exit(1);
+    }
+}
+
+/// The envelope quantities and the `[expect]` verdict of every run that has them, then each
+/// failed check; returns whether anything failed.
+fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
+    let checked: Vec<&RunSummary> = runs.iter().filter(|r| r.envelope.is_some()).collect();
+    if checked.is_empty() && errored.is_empty() {
+        return false;
+    }
+    println!();
+    println!(
+        "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8}  verdict",
+        "envelope run", "stop", "contacts", "sat T", "sat C", "final yL", "final phi", "sway"
+    );
+    println!("{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8}", "", "(s)", "", "(s)", "(s)", "(mm)", "(deg)", "(deg)");
+    let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
+    for r in &checked {
+        let e = r.envelope.as_ref().expect("filtered");
+        let label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);
+        println!(
+            "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9.3} {:>9.4} {:>8.4}  {}",
+            label,
+            opt(e.end_stop_time),
+            e.end_stop_contacts.map_or("-".into(), |c| c.to_string()),
+            opt(e.saturation_T_longest),
+            opt(e.saturation_C_longest),
+            e.final_y_L_error_mm,
+            e.final_phi_L_error_deg,
+            e.sway_deg,
+            r.verdict.unwrap_or("-")
+        );
+    }
+    for r in &checked {
+        for c in r.checks.iter().filter(|c| !c.pass) {
+            println!("  FAIL {} {} {}: {} (measured {})", r.scenario, r.case, r.variant, c.what, c.measured);
+        }
+    }
+    let mut missing: Vec<&String> = checked.iter().flat_map(|r| &r.missing_columns).collect();
+    missing.sort();
+    missing.dedup();
+    for m in missing {
+        println!("  note: column left out: {m}");
+    }
+    for (s, e) in errored {
+        println!("  FAIL {s}: the run stopped: {e}");
+    }
+    !errored.is_empty() || checked.iter().any(|r| !r.passed())
 }

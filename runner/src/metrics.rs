@@ -10,6 +10,7 @@
 use serde::Serialize;
 
 use crate::cosim::Trace;
+use crate::scenario::Expect;
 
 /// The shortest hold that has a steady state (s).
 pub const STEADY_HOLD: f64 = 60.0;
@@ -107,6 +108,136 @@ pub fn compute(trace: &Trace, step: f64) -> Metrics {
     }
 }
 
+/// The window at the end of a run the final errors are taken over (s).
+pub const FINAL_WINDOW: f64 = 1.0;
+
+/// What an envelope scenario checks, from the trace's envelope columns. A quantity whose
+/// columns the trace lacks is None.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Envelope {
+    /// Total time (s) the trolley or the carriage rests on an end stop.
+    pub end_stop_time: Option<f64>,
+    /// Contacts: rising edges of `end_stop_T` and `end_stop_C` together (a drive on its stop
+    /// at the start counts as one).
+    pub end_stop_contacts: Option<usize>,
+    /// Longest uninterrupted saturation (s) of the trolley and of the carriage torque.
+    pub saturation_T_longest: Option<f64>,
+    pub saturation_C_longest: Option<f64>,
+    /// max |y_L − y_L,ref| (mm) and |φ_L − φ_L,ref| (deg) over the last [`FINAL_WINDOW`].
+    pub final_y_L_error_mm: f64,
+    pub final_phi_L_error_deg: f64,
+    /// max |φ_R| (deg) from the expectation's `sway_after` to the end.
+    pub sway_deg: f64,
+    /// Each flag the expectation names: whether it was raised (None: not in the trace).
+    pub flags: Vec<(String, Option<bool>)>,
+}
+
+/// Time (s) a 0/1 column is set, and its longest run of set samples (s).
+fn set_time(x: &[f64], step: f64) -> (f64, f64) {
+    let (mut total, mut run, mut longest) = (0usize, 0usize, 0usize);
+    for &v in x {
+        if v != 0.0 {
+            total += 1;
+            run += 1;
+            longest = longest.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    (total as f64 * step, longest as f64 * step)
+}
+
+fn rising_edges(x: &[f64]) -> usize {
+    let mut prev = 0.0;
+    x.iter()
+        .filter(|&&v| {
+            let rise = v != 0.0 && prev == 0.0;
+            prev = v;
+            rise
+        })
+        .count()
+}
+
+pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
+    let n = trace.rows.len();
+    let last = n.saturating_sub((FINAL_WINDOW / step).round() as usize);
+    let (ey, ephi, phi_r) = (trace.column("e_y"), trace.column("e_phi"), trace.column("phi_R"));
+    let from = ((expect.sway_after.unwrap_or(0.0) / step).round() as usize).min(n);
+    let stops = trace.extra_column("end_stop_T").zip(trace.extra_column("end_stop_C"));
+    let saturation = |name: &str| trace.extra_column(name).map(|x| set_time(&x, step).1);
+    Envelope {
+        end_stop_time: stops.as_ref().map(|(t, c)| {
+            let either: Vec<f64> = t.iter().zip(c).map(|(a, b)| a.max(*b)).collect();
+            set_time(&either, step).0
+        }),
+        end_stop_contacts: stops.as_ref().map(|(t, c)| rising_edges(t) + rising_edges(c)),
+        saturation_T_longest: saturation("saturated_T"),
+        saturation_C_longest: saturation("saturated_C"),
+        final_y_L_error_mm: max_abs(ey[last..].iter().copied()) * 1e3,
+        final_phi_L_error_deg: max_abs(ephi[last..].iter().copied()).to_degrees(),
+        sway_deg: max_abs(phi_r[from..].iter().copied()).to_degrees(),
+        flags: expect
+            .flags
+            .iter()
+            .map(|f| (f.clone(), trace.extra_column(f).map(|x| x.iter().any(|&v| v != 0.0))))
+            .collect(),
+    }
+}
+
+/// One `[expect]` limit against its measured value.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Check {
+    /// What is checked, with its limit, e.g. "end-stop time <= 0 s".
+    pub what: String,
+    /// The measured value, or why there is none.
+    pub measured: String,
+    pub pass: bool,
+}
+
+/// The checks of `expect` on a run's envelope. A quantity the trace cannot give (a column
+/// the FMU does not declare) fails.
+pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
+    let mut out = Vec::new();
+    let mut limit = |what: String, measured: Option<f64>, max: f64, unit: &str| {
+        out.push(match measured {
+            Some(v) => Check { what, measured: format!("{v:.4} {unit}"), pass: v <= max },
+            None => Check { what, measured: "not in the trace".into(), pass: false },
+        })
+    };
+    if let Some(max) = expect.max_end_stop_time {
+        limit(format!("end-stop time <= {max} s"), e.end_stop_time, max, "s");
+    }
+    if let Some(max) = expect.max_end_stop_contacts {
+        limit(format!("end-stop contacts <= {max}"), e.end_stop_contacts.map(|c| c as f64), max as f64, "");
+    }
+    if let Some(max) = expect.max_saturation_time {
+        let longest = e.saturation_T_longest.zip(e.saturation_C_longest).map(|(t, c)| t.max(c));
+        limit(format!("longest saturation <= {max} s"), longest, max, "s");
+    }
+    if let Some(max) = expect.final_y_L_error_mm {
+        limit(format!("final |y_L error| <= {max} mm"), Some(e.final_y_L_error_mm), max, "mm");
+    }
+    if let Some(max) = expect.final_phi_L_error_deg {
+        limit(format!("final |phi_L error| <= {max} deg"), Some(e.final_phi_L_error_deg), max, "deg");
+    }
+    if let Some(max) = expect.max_sway_deg {
+        let after = expect.sway_after.unwrap_or(0.0);
+        limit(format!("|phi_R| after {after} s <= {max} deg"), Some(e.sway_deg), max, "deg");
+    }
+    for (flag, raised) in &e.flags {
+        out.push(Check {
+            what: format!("{flag} raised"),
+            measured: match raised {
+                Some(true) => "raised".into(),
+                Some(false) => "never raised".into(),
+                None => "not in the trace (the FMU does not declare it)".into(),
+            },
+            pass: *raised == Some(true),
+        });
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -126,7 +257,7 @@ mod tests {
                 r
             })
             .collect();
-        Trace { rows }
+        Trace { rows, ..Default::default() }
     }
 
     /// 0.1 s steps: a hold of 20 s, a 1 s move, a hold of 80 s.

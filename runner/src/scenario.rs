@@ -37,6 +37,33 @@ pub struct Case {
     pub plant: BTreeMap<String, Value>,
     #[serde(default)]
     pub controller: BTreeMap<String, Value>,
+    /// Overrides the scenario's `torque_delay_steps` for this case.
+    pub torque_delay_steps: Option<usize>,
+}
+
+/// Limits an envelope scenario's runs must keep (`[expect]`), each checked on every run and
+/// reported PASS/FAIL. Absent keys are not checked. Giving an `[expect]` also records the
+/// envelope columns ([`crate::cosim::ENVELOPE_COLUMNS`]) in the trace.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Expect {
+    /// Longest total time (s) a drive may rest on an end stop (either drive).
+    pub max_end_stop_time: Option<f64>,
+    /// Most end-stop contacts (both drives together).
+    pub max_end_stop_contacts: Option<usize>,
+    /// Longest uninterrupted torque saturation (s) of either drive.
+    pub max_saturation_time: Option<f64>,
+    /// Largest |y_L − y_L,ref| (mm) over the last second of the run.
+    pub final_y_L_error_mm: Option<f64>,
+    /// Largest |φ_L − φ_L,ref| (deg) over the last second of the run.
+    pub final_phi_L_error_deg: Option<f64>,
+    /// Largest |φ_R| (deg) from `sway_after` (s) to the end of the run.
+    pub max_sway_deg: Option<f64>,
+    /// Start of the interval `max_sway_deg` checks (s, 0 by default).
+    pub sway_after: Option<f64>,
+    /// Boolean outputs (trace columns) that must be raised at least once.
+    #[serde(default)]
+    pub flags: Vec<String>,
 }
 
 /// The paper's measured figures for the table (seed §8), where it gives them.
@@ -94,7 +121,16 @@ pub struct Scenario {
     pub sweep_m_L: Vec<f64>,
     #[serde(default)]
     pub sweep_l_R0: Vec<f64>,
+    /// A pure delay between controller and plant: the plant gets the torques the controller
+    /// computed this many communication steps earlier (0: none).
+    #[serde(default)]
+    pub torque_delay_steps: usize,
+    /// Envelope checks; see [`Expect`].
+    pub expect: Option<Expect>,
 }
+
+/// The scenario group that `cosim envelope` runs: every scenario whose name starts so.
+pub const ENVELOPE_PREFIX: &str = "envelope-";
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord)]
 #[serde(rename_all = "lowercase")]
