@@ -26,7 +26,30 @@ COLUMNS = ["t", "y_L", "y_L_ref", "e_y", "phi_L", "phi_L_ref", "e_phi", "y_T", "
            "tau_MT", "tau_MC", "F_FT_hat", "F_FC_hat"]
 # SI units of the columns (angles in rad), for the CSV header "name [unit]" as the runner writes it.
 UNITS = dict(t="s", y_L="m", y_L_ref="m", e_y="m", phi_L="rad", phi_L_ref="rad", e_phi="rad", y_T="m", phi_R="rad",
-             b_C="m", tau_MT="N.m", tau_MC="N.m", F_FT_hat="N", F_FC_hat="N")
+             b_C="m", tau_MT="N.m", tau_MC="N.m", F_FT_hat="N", F_FC_hat="N", tau_MT_applied="N.m",
+             tau_MC_applied="N.m", planned_duration_y="s", planned_duration_phi="s")
+# The runner's envelope columns (runner/src/cosim.rs ENVELOPE_COLUMNS), recorded for a scenario
+# with an [expect]: (column, "plant" or "controller", variable). One the FMU does not declare
+# is left out, and a check that needs it fails.
+ENVELOPE_COLUMNS = [
+    ("end_stop_T", "plant", "end_stop_T"), ("end_stop_C", "plant", "end_stop_C"),
+    ("saturated_T", "controller", "saturated_T"), ("saturated_C", "controller", "saturated_C"),
+    ("target_limited", "controller", "target_limited"),
+    ("planned_duration_y", "controller", "planned_duration_y"),
+    ("planned_duration_phi", "controller", "planned_duration_phi"),
+    ("recovering", "controller", "recovering"),
+    ("tau_MT_applied", "plant", "tau_MT"), ("tau_MC_applied", "plant", "tau_MC"),
+]
+ENVELOPE_PREFIX = "envelope-"
+FINAL_WINDOW = 1.0
+
+
+class Trace:
+    """The fixed columns (rows), the envelope columns present (extra: name -> array) and, for a
+    run that stopped, why."""
+
+    def __init__(self, rows, extra=None, missing=(), stopped=None):
+        self.rows, self.extra, self.missing, self.stopped = rows, extra or {}, list(missing), stopped
 
 
 class Unit:
@@ -65,7 +88,10 @@ class Unit:
         self.fmu.exitInitializationMode()
 
     def free(self):
-        self.fmu.terminate()
+        try:
+            self.fmu.terminate()
+        except Exception:  # an instance in the error state cannot terminate; it is freed anyway
+            pass
         self.fmu.freeInstance()
         shutil.rmtree(self.dir, ignore_errors=True)
 
@@ -97,6 +123,14 @@ def plant_values(plant, scenario, case, variant, op, mismatch):
 
 
 def run(scenario, case, variant, dist, mismatch, op=None):
+    """The fixed trace columns as an array (what the paper's figures use)."""
+    return run_trace(scenario, case, variant, dist, mismatch, op).rows
+
+
+def run_trace(scenario, case, variant, dist, mismatch, op=None):
+    """One closed loop as a Trace. A scenario with [expect] also records the envelope columns,
+    and a run of it that fails (the load lost beyond the controller's range) keeps its rows so
+    far; torque_delay_steps (scenario or case) delays the torques by that many steps."""
     plant = Unit(str(dist / "CranePlant.fmu"), "plant")
     ctrl = Unit(str(dist / "CraneController.fmu"), "controller")
     try:
@@ -126,6 +160,27 @@ def run(scenario, case, variant, dist, mismatch, op=None):
         obs_vr = [plant.vr(n) for n in ["y_L", "phi_L_exact", "y_T", "phi_R", "b_C"]]
         target_vr = {"y_L": ctrl.vr("y_L_target"), "phi_L_deg": ctrl.vr("phi_L_target")}
         rows = np.empty((n, len(COLUMNS)))
+        envelope = "expect" in scenario
+        units = {"plant": plant, "controller": ctrl}
+        extra_cols, missing = [], []
+        for column, who, variable in ENVELOPE_COLUMNS if envelope else []:
+            v = units[who].vars.get(variable)
+            if v is None or v.type not in ("Real", "Boolean"):
+                missing.append(f"{column}: the {who} FMU's {variable} is {'not declared' if v is None else 'neither Real nor Boolean'}")
+            else:
+                extra_cols.append((column, units[who], v.type, v.valueReference))
+        extra = np.zeros((n, len(extra_cols)))
+        delay = int(case.get("torque_delay_steps", scenario.get("torque_delay_steps", 0)))
+        # A ring of the last `delay` torques, from the controller's initial outputs.
+        ring = [list(ctrl.fmu.getReal(out_vr[:2])) for _ in range(delay)]
+        slot = 0
+
+        def read_extra(k, who):
+            for j, (_, unit, kind, vr) in enumerate(extra_cols):
+                if unit is who:
+                    extra[k, j] = float(unit.fmu.getBoolean([vr])[0]) if kind == "Boolean" else unit.fmu.getReal([vr])[0]
+
+        stopped = None
         for k in range(n):
             t = k * h
             while nxt < len(targets) and targets[nxt]["t"] <= t + 1e-9:
@@ -134,14 +189,27 @@ def run(scenario, case, variant, dist, mismatch, op=None):
                 if "phi_L_deg" in targets[nxt]:
                     ctrl.fmu.setReal([target_vr["phi_L_deg"]], [np.radians(targets[nxt]["phi_L_deg"])])
                 nxt += 1
-            ctrl.fmu.setReal(ctrl_meas_vr, plant.fmu.getReal(meas_vr))
-            ctrl.fmu.doStep(t, h)
-            c = ctrl.fmu.getReal(out_vr)
-            plant.fmu.setReal(tau_vr, c[:2])
-            p = plant.fmu.getReal(obs_vr)
-            rows[k] = [t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]
-            plant.fmu.doStep(t, h)
-        return rows
+            try:
+                ctrl.fmu.setReal(ctrl_meas_vr, plant.fmu.getReal(meas_vr))
+                ctrl.fmu.doStep(t, h)
+                c = ctrl.fmu.getReal(out_vr)
+                tau = list(c[:2])
+                if delay:
+                    tau, ring[slot] = ring[slot], tau
+                    slot = (slot + 1) % delay
+                plant.fmu.setReal(tau_vr, tau)
+                p = plant.fmu.getReal(obs_vr)
+                rows[k] = [t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]
+                read_extra(k, plant)
+                read_extra(k, ctrl)
+                plant.fmu.doStep(t, h)
+            except Exception as e:  # fmpy's FMICallException: an envelope run reports it
+                if not envelope or k == 0:
+                    raise
+                stopped = f"stopped at t = {t} s: {e}"
+                rows, extra = rows[:k], extra[:k]
+                break
+        return Trace(rows, {name: extra[:, j] for j, (name, *_) in enumerate(extra_cols)}, missing, stopped)
     finally:
         plant.free()
         ctrl.free()
@@ -181,11 +249,73 @@ def metrics(rows, step):
                 residual_sway_deg=deg(steady(col["phi_R"])), holds=len(long_holds))
 
 
-def write_csv(path, rows):
+def envelope(trace, step, expect):
+    """The runner's envelope quantities (runner/src/metrics.rs `envelope`)."""
+    col = {c: trace.rows[:, i] for i, c in enumerate(COLUMNS)}
+    n = len(trace.rows)
+    last = max(0, n - int(round(FINAL_WINDOW / step)))
+    amax = lambda x: float(np.max(np.abs(x))) if len(x) else 0.0
+
+    def set_time(x):
+        on = np.asarray(x) != 0.0
+        longest = run = 0
+        for v in on:
+            run = run + 1 if v else 0
+            longest = max(longest, run)
+        return float(np.count_nonzero(on)) * step, longest * step
+
+    rises = lambda x: int(np.count_nonzero((np.asarray(x) != 0.0) & (np.concatenate([[0.0], x[:-1]]) == 0.0)))
+    ex = trace.extra
+    stops = ("end_stop_T" in ex and "end_stop_C" in ex)
+    sat = lambda name: set_time(ex[name])[1] if name in ex else None
+    start = min(n, int(round(expect.get("sway_after", 0.0) / step)))
+    return dict(
+        end_stop_time=set_time(np.maximum(ex["end_stop_T"], ex["end_stop_C"]))[0] if stops else None,
+        end_stop_contacts=rises(ex["end_stop_T"]) + rises(ex["end_stop_C"]) if stops else None,
+        saturation_T_longest=sat("saturated_T"), saturation_C_longest=sat("saturated_C"),
+        final_y_L_error_mm=amax(col["e_y"][last:]) * 1e3,
+        final_phi_L_error_deg=float(np.degrees(amax(col["e_phi"][last:]))),
+        sway_deg=float(np.degrees(amax(col["phi_R"][start:]))),
+        flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])})
+
+
+def check(e, expect, stopped=None):
+    """The [expect] checks as (what, measured, pass), as the runner's `check`."""
+    out = []
+    if stopped:
+        out.append(("runs to the end", stopped, False))
+
+    def limit(what, value, maximum, unit):
+        out.append((what, "not in the trace", False) if value is None else (what, f"{value:.4f} {unit}", value <= maximum))
+
+    if "max_end_stop_time" in expect:
+        limit(f"end-stop time <= {expect['max_end_stop_time']} s", e["end_stop_time"], expect["max_end_stop_time"], "s")
+    if "max_end_stop_contacts" in expect:
+        limit(f"end-stop contacts <= {expect['max_end_stop_contacts']}", e["end_stop_contacts"], expect["max_end_stop_contacts"], "")
+    if "max_saturation_time" in expect:
+        t, c = e["saturation_T_longest"], e["saturation_C_longest"]
+        limit(f"longest saturation <= {expect['max_saturation_time']} s", None if t is None or c is None else max(t, c),
+              expect["max_saturation_time"], "s")
+    if "final_y_L_error_mm" in expect:
+        limit(f"final |y_L error| <= {expect['final_y_L_error_mm']} mm", e["final_y_L_error_mm"], expect["final_y_L_error_mm"], "mm")
+    if "final_phi_L_error_deg" in expect:
+        limit(f"final |phi_L error| <= {expect['final_phi_L_error_deg']} deg", e["final_phi_L_error_deg"],
+              expect["final_phi_L_error_deg"], "deg")
+    if "max_sway_deg" in expect:
+        limit(f"|phi_R| after {expect.get('sway_after', 0.0)} s <= {expect['max_sway_deg']} deg", e["sway_deg"],
+              expect["max_sway_deg"], "deg")
+    for flag, raised in e["flags"].items():
+        out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
+    return out
+
+
+def write_csv(path, rows, extra=None):
+    extra = extra or {}
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow([f"{c} [{UNITS[c]}]" for c in COLUMNS])
-        w.writerows([[f"{v:.9e}" for v in r] for r in rows])
+        w.writerow([f"{c} [{UNITS[c]}]" for c in COLUMNS] + [f"{c} [{UNITS.get(c, '1')}]" for c in extra])
+        cols = list(extra.values())
+        w.writerows([[f"{v:.9e}" for v in r] + [f"{c[k]:.9e}" for c in cols] for k, r in enumerate(rows)])
 
 
 def torque_limits(scenario, case, dist):
@@ -321,6 +451,7 @@ def main(argv=None):
     ap.add_argument("--dist", default=str(ROOT / "dist"))
     ap.add_argument("--scenario-dir", default=str(ROOT / "scenarios"))
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--strict", action="store_true", help="exit status 1 if an [expect] check fails")
     args = ap.parse_args(argv)
     out, dist, sdir = pathlib.Path(args.out), pathlib.Path(args.dist), pathlib.Path(args.scenario_dir)
     for fmu in ["CranePlant.fmu", "CraneController.fmu"]:
@@ -331,7 +462,11 @@ def main(argv=None):
         mismatch = tomllib.load(f)
     results = []
     traces = {}
+    verdicts = []
+    names = []
     for name in args.scenarios:
+        names += sorted(p.stem for p in sdir.glob(f"{ENVELOPE_PREFIX}*.toml")) if name == "envelope" else [name]
+    for name in names:
         s = load_scenario(name, sdir)
         if s["kind"] == "gains":
             run_gains(s, dist, out, not args.no_plots)
@@ -350,8 +485,13 @@ def main(argv=None):
             limits = torque_limits(s, case, dist)
             for variant in s["variants"]:
                 label = "-".join(x for x in [s["name"], case["name"], variant] if x)
-                rows = run(s, case, variant, dist, mismatch)
-                write_csv(out / f"{label}.csv", rows)
+                trace = run_trace(s, case, variant, dist, mismatch)
+                rows = trace.rows
+                write_csv(out / f"{label}.csv", rows, trace.extra)
+                if "expect" in s:
+                    e = envelope(trace, s["step"], s["expect"])
+                    checks = check(e, s["expect"], trace.stopped)
+                    verdicts.append((label, e, checks, trace.missing))
                 if not args.no_plots:
                     plot_run(out / f"{label}.png", f"{label}: {s['description']}", rows, limits)
                 traces[(s["name"], case["name"], variant)] = rows
@@ -382,7 +522,32 @@ def main(argv=None):
               f"{m['phi_L_max_error_deg']:>13.4f} {fmt(m['phi_L_steady_error_deg'], 1, 4):>12} "
               f"{m['tau_MT_peak']:>8.2f} {m['tau_MC_peak']:>8.2f} "
               f"{fmt(m['y_L_settling'], 1, 2):>8} {fmt(m['phi_L_settling'], 1, 2):>8}")
+    failed = print_envelope(verdicts)
+    if failed and args.strict:
+        raise SystemExit(1)
     return results
+
+
+def print_envelope(verdicts):
+    """The envelope table with PASS/FAIL per run and the failed checks; True if any failed."""
+    if not verdicts:
+        return False
+    opt = lambda x: "-" if x is None else f"{x:.3f}"
+    print(f"\n{'envelope run':<44} {'stop s':>8} {'contacts':>8} {'sat T s':>8} {'sat C s':>8} {'final yL mm':>11} "
+          f"{'final phi deg':>13} {'sway deg':>8}  verdict")
+    for label, e, checks, _ in verdicts:
+        verdict = "PASS" if all(c[2] for c in checks) else "FAIL"
+        contacts = "-" if e["end_stop_contacts"] is None else str(e["end_stop_contacts"])
+        print(f"{label:<44} {opt(e['end_stop_time']):>8} {contacts:>8} {opt(e['saturation_T_longest']):>8} "
+              f"{opt(e['saturation_C_longest']):>8} {e['final_y_L_error_mm']:>11.3f} {e['final_phi_L_error_deg']:>13.4f} "
+              f"{e['sway_deg']:>8.4f}  {verdict}")
+    for label, _, checks, _ in verdicts:
+        for what, measured, ok in checks:
+            if not ok:
+                print(f"  FAIL {label}: {what} (measured {measured})")
+    for m in sorted({m for *_, missing in verdicts for m in missing}):
+        print(f"  note: column left out: {m}")
+    return any(not all(c[2] for c in checks) for _, _, checks, _ in verdicts)
 
 
 if __name__ == "__main__":

@@ -200,7 +200,8 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
     let mut out = Vec::new();
     let mut limit = |what: String, measured: Option<f64>, max: f64, unit: &str| {
         out.push(match measured {
-            Some(v) => Check { what, measured: format!("{v:.4} {unit}"), pass: v <= max },
+            // Durations are sample counts times the step: 3 x 0.1 s may exceed 0.3 s by an ulp.
+            Some(v) => Check { what, measured: format!("{v:.4} {unit}"), pass: v <= max + 1e-9 * max.abs().max(1.0) },
             None => Check { what, measured: "not in the trace".into(), pass: false },
         })
     };

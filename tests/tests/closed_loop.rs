@@ -34,6 +34,8 @@ fn the_controller_moves_the_load_2_m_and_tilts_it_6_degrees_and_back() {
         base: None,
         sweep_m_L: vec![],
         sweep_l_R0: vec![],
+        torque_delay_steps: 0,
+        expect: None,
     };
     let trace = cosim::run(&fmus(), &scenario, None, Variant::Nominal, None).unwrap();
     let (y, phi) = (trace.column("y_L"), trace.column("phi_L"));

@@ -48,6 +48,8 @@ fn fig8(controller: &[(&str, Value)], duration: f64) -> Scenario {
         base: None,
         sweep_m_L: vec![],
         sweep_l_R0: vec![],
+        torque_delay_steps: 0,
+        expect: None,
     }
 }
 

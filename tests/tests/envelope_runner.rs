@@ -1,0 +1,236 @@
+//! Issue 11 items 6 and 7: the plant's end stops through the packaged FMU (one warning per
+//! contact, stable flags while both drives rest on their stops), and the runner's envelope
+//! support (torque delay, envelope columns and metrics, `[expect]` verdicts).
+
+use std::path::PathBuf;
+use std::sync::{Mutex, Once};
+
+use runner::cosim::{self, Fmus, Trace, COLUMNS};
+use runner::metrics;
+use runner::scenario::{self, Case, Expect, Scenario, Target, Value, Variant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn fmus() -> Fmus {
+    fmu_tests::require_artifacts();
+    Fmus::load(&root().join("dist"), &root().join("scenarios")).expect("./package.sh builds dist/")
+}
+
+// ---------------------------------------------------------------------------------------
+// The plant FMU's messages: fmi-sys forwards them to `log`, with the instance as target.
+
+struct Capture;
+
+static MESSAGES: Mutex<Vec<(String, String)>> = Mutex::new(Vec::new());
+
+impl log::Log for Capture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        MESSAGES.lock().unwrap().push((record.target().to_string(), record.args().to_string()));
+    }
+    fn flush(&self) {}
+}
+
+fn capture_messages() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        log::set_logger(&Capture).expect("no other logger in this test binary");
+        log::set_max_level(log::LevelFilter::Trace);
+    });
+}
+
+fn warnings_of(instance: &str, containing: &str) -> usize {
+    MESSAGES.lock().unwrap().iter().filter(|(t, m)| t == instance && m.contains(containing)).count()
+}
+
+/// Both drives pushed by their full torques towards their stops (the trolley's at ±0.5 m),
+/// 10 s of 1 ms steps: (flag changes of both flags, "reached its end stop" warnings, flags
+/// at the end).
+fn press_both(instance: &str, tau_mt: f64, tau_mc: f64) -> (usize, usize, (bool, bool)) {
+    let fmu = fmu_tests::import("CranePlant");
+    let mut sim = fmu_tests::new_sim(&fmu, instance);
+    sim.initialise(&[("y_T_min", -0.5), ("y_T_max", 0.5)], &[]);
+    sim.set("tau_MT", tau_mt);
+    sim.set("tau_MC", tau_mc);
+    let mut prev = (false, false);
+    let mut changes = 0;
+    for _ in 0..10_000 {
+        sim.step(1e-3);
+        let now = (sim.get_bool("end_stop_T"), sim.get_bool("end_stop_C"));
+        changes += usize::from(now.0 != prev.0) + usize::from(now.1 != prev.1);
+        prev = now;
+    }
+    (changes, warnings_of(instance, "reached its end stop"), prev)
+}
+
+#[test]
+fn both_drives_on_their_stops_keep_their_flags_and_warn_once_per_contact() {
+    capture_messages();
+    // Before the fix these runs changed the flags 475-1115 times (the two drives took turns
+    // on their stops every step), with a warning each time.
+    for (i, (tau_mt, tau_mc)) in [(20.0, 5.0), (20.0, -5.0), (-20.0, 5.0), (10.0, 5.0)].into_iter().enumerate() {
+        let (changes, warnings, end) = press_both(&format!("press-{i}"), tau_mt, tau_mc);
+        // Each drive reaches its stop; the load's swing may lift the carriage off once.
+        assert!(changes <= 6, "tau = ({tau_mt}, {tau_mc}): {changes} flag changes");
+        assert!((2..=3).contains(&warnings), "tau = ({tau_mt}, {tau_mc}): {warnings} warnings");
+        assert_eq!(end, (true, true), "tau = ({tau_mt}, {tau_mc}): both drives end on their stops");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The runner.
+
+/// A short run of the 930 kg crane: a 0.2 m move in 3 s at 0.2 s, 4 s in all.
+fn short_move(expect: Option<Expect>) -> Scenario {
+    let mut s = scenario::find(&root().join("scenarios"), "fig8").unwrap();
+    s.name = "short-move".into();
+    s.duration = 4.0;
+    s.variants = vec![Variant::Nominal];
+    s.targets = vec![Target { t: 0.2, y_L: Some(0.2), phi_L_deg: None }];
+    s.controller.insert("transition_time_y".into(), Value::Real(3.0));
+    s.paper = Default::default();
+    s.expect = expect;
+    s
+}
+
+fn column(trace: &Trace, name: &str) -> Vec<f64> {
+    trace.extra_column(name).unwrap_or_else(|| panic!("{name} is traced: {:?}", trace.extra_names))
+}
+
+#[test]
+fn a_torque_delay_gives_the_plant_the_torques_of_n_steps_before() {
+    let f = fmus();
+    let s = short_move(Some(Expect::default()));
+    let run = |delay: usize| {
+        let case = Case { name: format!("delay-{delay}"), torque_delay_steps: Some(delay), ..Default::default() };
+        cosim::run(&f, &s, Some(&case), Variant::Nominal, None).unwrap()
+    };
+    let undelayed = run(0);
+    let (tau, applied) = (undelayed.column("tau_MT"), column(&undelayed, "tau_MT_applied"));
+    assert_eq!(tau, applied, "without a delay the plant gets this step's torque");
+    let n = 7;
+    let delayed = run(n);
+    let (tau, applied) = (delayed.column("tau_MT"), column(&delayed, "tau_MT_applied"));
+    let (tau_c, applied_c) = (delayed.column("tau_MC"), column(&delayed, "tau_MC_applied"));
+    for k in n..tau.len() {
+        assert_eq!(applied[k], tau[k - n], "trolley torque at step {k}");
+        assert_eq!(applied_c[k], tau_c[k - n], "carriage torque at step {k}");
+    }
+    // The first n steps get the controller's initial output, all the same.
+    assert!(applied[..n].iter().all(|&x| x == applied[0]));
+    // The delay changes the loop: the torques differ from the undelayed run's.
+    assert!(tau.iter().zip(undelayed.column("tau_MT")).any(|(a, b)| a != &b));
+}
+
+#[test]
+fn an_expect_the_run_violates_is_a_fail_and_one_it_keeps_a_pass() {
+    let f = fmus();
+    let out = std::env::temp_dir().join(format!("envelope-runner-{}", std::process::id()));
+    std::fs::create_dir_all(&out).unwrap();
+    let verdict = |expect: Expect| {
+        let runs = runner::run_trajectory(&f, &short_move(Some(expect)), &out, None, false).unwrap();
+        assert_eq!(runs.len(), 1);
+        runs.into_iter().next().unwrap()
+    };
+    // The move saturates nothing and keeps off the stops; the load is still moving at the end.
+    let kept = verdict(Expect {
+        max_end_stop_time: Some(0.0),
+        max_end_stop_contacts: Some(0),
+        max_saturation_time: Some(0.5),
+        ..Default::default()
+    });
+    assert_eq!(kept.verdict, Some("PASS"), "{:?}", kept.checks);
+    let e = kept.envelope.as_ref().unwrap();
+    assert_eq!((e.end_stop_time, e.end_stop_contacts), (Some(0.0), Some(0)));
+    let violated = verdict(Expect {
+        final_y_L_error_mm: Some(1e-6),
+        flags: vec!["end_stop_C".into(), "no_such_output".into()],
+        ..Default::default()
+    });
+    assert_eq!(violated.verdict, Some("FAIL"));
+    let failed: Vec<&str> = violated.checks.iter().filter(|c| !c.pass).map(|c| c.what.as_str()).collect();
+    assert_eq!(failed, ["final |y_L error| <= 0.000001 mm", "end_stop_C raised", "no_such_output raised"]);
+    assert!(violated.checks[2].measured.contains("not in the trace"), "{:?}", violated.checks);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_scenario_without_expect_traces_the_columns_it_always_did() {
+    let f = fmus();
+    let trace = cosim::run(&f, &short_move(None), None, Variant::Nominal, None).unwrap();
+    assert!(trace.extra_names.is_empty() && trace.extra.is_empty());
+}
+
+/// A trace with the envelope columns given, 0.1 s steps.
+fn envelope_trace(columns: &[(&str, &[f64])]) -> Trace {
+    let n = columns[0].1.len();
+    let names: Vec<String> = columns.iter().map(|c| c.0.to_string()).collect();
+    let extra = (0..n).flat_map(|k| columns.iter().map(move |c| c.1[k])).collect();
+    let rows = (0..n)
+        .map(|k| {
+            let mut r = [0.0; COLUMNS.len()];
+            r[0] = k as f64 * 0.1;
+            r
+        })
+        .collect();
+    Trace { rows, extra_names: names, extra, missing: Vec::new() }
+}
+
+#[test]
+fn a_contact_is_counted_once_and_saturation_by_its_longest_interval() {
+    let stop_t: &[f64] = &[0., 0., 1., 1., 1., 1., 0., 0., 0., 0.];
+    let stop_c: &[f64] = &[0., 0., 0., 1., 1., 0., 0., 0., 0., 1.];
+    let chatter: &[f64] = &[1., 0., 1., 0., 1., 0., 1., 0., 1., 0.];
+    let sat: &[f64] = &[1., 1., 0., 1., 1., 1., 0., 0., 1., 0.];
+    let t = envelope_trace(&[
+        ("end_stop_T", stop_t),
+        ("end_stop_C", stop_c),
+        ("saturated_T", sat),
+        ("saturated_C", chatter),
+        ("target_limited", chatter),
+    ]);
+    let expect = Expect { flags: vec!["target_limited".into(), "recovering".into()], ..Default::default() };
+    let e = metrics::envelope(&t, 0.1, &expect);
+    // Time on a stop: either drive (rows 2-5 and 9); contacts: one per rising edge.
+    assert!((e.end_stop_time.unwrap() - 0.5).abs() < 1e-12, "{e:?}");
+    assert_eq!(e.end_stop_contacts, Some(3));
+    assert!((e.saturation_T_longest.unwrap() - 0.3).abs() < 1e-12, "{e:?}");
+    assert!((e.saturation_C_longest.unwrap() - 0.1).abs() < 1e-12, "{e:?}");
+    assert_eq!(e.flags, vec![("target_limited".to_string(), Some(true)), ("recovering".to_string(), None)]);
+    // A chattering flag counts every rise: the defect the plant's fix removes shows here.
+    let chattering = envelope_trace(&[("end_stop_T", chatter), ("end_stop_C", &[0.0; 10])]);
+    assert_eq!(metrics::envelope(&chattering, 0.1, &expect).end_stop_contacts, Some(5));
+    let checks =
+        metrics::check(&e, &Expect { max_end_stop_contacts: Some(2), max_saturation_time: Some(0.3), ..expect });
+    let verdicts: Vec<(bool, &str)> = checks.iter().map(|c| (c.pass, c.what.as_str())).collect();
+    assert_eq!(
+        verdicts,
+        [
+            (false, "end-stop contacts <= 2"),
+            (true, "longest saturation <= 0.3 s"),
+            (true, "target_limited raised"),
+            (false, "recovering raised")
+        ]
+    );
+}
+
+#[test]
+fn every_envelope_scenario_loads_with_expectations_and_stays_out_of_the_default_set() {
+    let dir = root().join("scenarios");
+    let names: Vec<String> =
+        scenario::available(&dir).unwrap().into_keys().filter(|n| n.starts_with(scenario::ENVELOPE_PREFIX)).collect();
+    assert!(names.len() >= 7, "{names:?}");
+    for n in &names {
+        let s = scenario::find(&dir, n).unwrap();
+        assert!(s.expect.is_some(), "{n} has an [expect]");
+    }
+    let delays: Vec<Option<usize>> =
+        scenario::find(&dir, "envelope-torque-delay").unwrap().cases.iter().map(|c| c.torque_delay_steps).collect();
+    assert!(delays.contains(&Some(20)) && delays.contains(&Some(30)), "{delays:?}");
+    let sway = scenario::find(&dir, "envelope-sway").unwrap();
+    assert_eq!(sway.plant.get("phi_R_0"), Some(&Value::Real(0.0523599)));
+}
