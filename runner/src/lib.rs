@@ -360,12 +360,13 @@ pub fn run_trajectory_with(
             let mut checks =
                 s.expect.as_ref().zip(envelope.as_ref()).map(|(x, e)| metrics::check(e, x)).unwrap_or_default();
             if let Some(why) = &stopped {
-                let t_end = trace.rows.last().map_or(0.0, |r| r[0]);
+                // The step that failed: the one after the last recorded row.
+                let t_end = trace.rows.len() as f64 * s.step;
                 checks.insert(
                     0,
                     metrics::Check {
                         what: format!("runs to {} s", s.duration),
-                        measured: format!("stopped at t = {t_end} s: {why}"),
+                        measured: format!("stopped at t = {t_end:.3} s: {why}"),
                         pass: false,
                     },
                 );

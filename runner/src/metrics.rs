@@ -198,32 +198,34 @@ pub struct Check {
 /// the FMU does not declare) fails.
 pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
     let mut out = Vec::new();
-    let mut limit = |what: String, measured: Option<f64>, max: f64, unit: &str| {
-        out.push(match measured {
-            // Durations are sample counts times the step: 3 x 0.1 s may exceed 0.3 s by an ulp.
-            Some(v) => Check { what, measured: format!("{v:.4} {unit}"), pass: v <= max + 1e-9 * max.abs().max(1.0) },
-            None => Check { what, measured: "not in the trace".into(), pass: false },
-        })
+    let limit = |what: String, measured: Option<f64>, max: f64, unit: &str| match measured {
+        // Durations are sample counts times the step: 3 x 0.1 s may exceed 0.3 s by an ulp.
+        Some(v) => Check { what, measured: format!("{v:.4} {unit}"), pass: v <= max + 1e-9 * max.abs().max(1.0) },
+        None => Check { what, measured: "not in the trace".into(), pass: false },
     };
     if let Some(max) = expect.max_end_stop_time {
-        limit(format!("end-stop time <= {max} s"), e.end_stop_time, max, "s");
+        out.push(limit(format!("end-stop time <= {max} s"), e.end_stop_time, max, "s"));
     }
     if let Some(max) = expect.max_end_stop_contacts {
-        limit(format!("end-stop contacts <= {max}"), e.end_stop_contacts.map(|c| c as f64), max as f64, "");
+        let what = format!("end-stop contacts <= {max}");
+        out.push(match e.end_stop_contacts {
+            Some(c) => Check { what, measured: c.to_string(), pass: c <= max },
+            None => Check { what, measured: "not in the trace".into(), pass: false },
+        });
     }
     if let Some(max) = expect.max_saturation_time {
         let longest = e.saturation_T_longest.zip(e.saturation_C_longest).map(|(t, c)| t.max(c));
-        limit(format!("longest saturation <= {max} s"), longest, max, "s");
+        out.push(limit(format!("longest saturation <= {max} s"), longest, max, "s"));
     }
     if let Some(max) = expect.final_y_L_error_mm {
-        limit(format!("final |y_L error| <= {max} mm"), Some(e.final_y_L_error_mm), max, "mm");
+        out.push(limit(format!("final |y_L error| <= {max} mm"), Some(e.final_y_L_error_mm), max, "mm"));
     }
     if let Some(max) = expect.final_phi_L_error_deg {
-        limit(format!("final |phi_L error| <= {max} deg"), Some(e.final_phi_L_error_deg), max, "deg");
+        out.push(limit(format!("final |phi_L error| <= {max} deg"), Some(e.final_phi_L_error_deg), max, "deg"));
     }
     if let Some(max) = expect.max_sway_deg {
         let after = expect.sway_after.unwrap_or(0.0);
-        limit(format!("|phi_R| after {after} s <= {max} deg"), Some(e.sway_deg), max, "deg");
+        out.push(limit(format!("|phi_R| after {after} s <= {max} deg"), Some(e.sway_deg), max, "deg"));
     }
     for (flag, raised) in &e.flags {
         out.push(Check {
