@@ -200,6 +200,27 @@ pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
         series,
         levels: Vec::new(),
     };
+    // An envelope run's flags, each lifted by 1.5 above the one before so that all show.
+    const FLAGS: [(&str, &str); 5] = [
+        ("end_stop_T", ORANGE),
+        ("end_stop_C", BLUE),
+        ("saturated_T", PURPLE),
+        ("saturated_C", RED),
+        ("target_limited", GREEN),
+    ];
+    let flags: Vec<(&str, &str, Vec<f64>)> = FLAGS
+        .iter()
+        .filter_map(|&(name, color)| trace.extra_column(name).map(|x| (name, color, x)))
+        .enumerate()
+        .map(|(i, (name, color, x))| (name, color, x.into_iter().map(|v| v + 1.5 * i as f64).collect()))
+        .collect();
+    let flag_panel = (!flags.is_empty()).then(|| {
+        panel(
+            "envelope flags (each 0/1, lifted by 1.5 per flag)",
+            "flag",
+            flags.iter().map(|(name, color, y)| line(name, y, color, "")).collect(),
+        )
+    });
     svg::render(
         title,
         2,
@@ -238,7 +259,10 @@ pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
                 "force (N)",
                 vec![line("F_FT,hat (trolley)", &ft, PURPLE, ""), line("F_FC,hat (carriage)", &fc, ORANGE, "")],
             ),
-        ],
+        ]
+        .into_iter()
+        .chain(flag_panel)
+        .collect::<Vec<_>>(),
     )
 }
 
