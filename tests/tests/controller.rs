@@ -23,9 +23,13 @@ const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
 /// friction-aware and load-moment observers, tested in control_goals.rs and the controller).
 fn paper_values() -> Values {
     let mut v = Values::from_start(cv::VARIABLES);
-    for b in [cv::FRICTION_AWARE_OBSERVER, cv::EXACT_STATIC_FEEDFORWARD, cv::LOAD_MOMENT_OBSERVER] {
+    for b in [cv::FRICTION_AWARE_OBSERVER, cv::EXACT_STATIC_FEEDFORWARD, cv::LOAD_MOMENT_OBSERVER, cv::INTEGRAL_ACTION] {
         v.set_boolean(b, false);
     }
+    v.set_enumeration(cv::DESIGN, 0);
+    v.set_real(cv::ENCODER_FILTER_TIME, 0.0);
+    // The paper's observer hunts at rest (README): accepted for the paper's scheme.
+    v.set_real(cv::CERTIFICATE_FRICTION, 0.0);
     v
 }
 
