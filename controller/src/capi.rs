@@ -110,9 +110,26 @@ pub struct CraneControllerConfig {
     pub robust_l_R0: f64,
     /// Time constant of the positions between encoder counts (0: the counts).
     pub encoder_filter_time: f64,
-    /// Initial targets (the reference starts at rest there).
+    /// Initial targets (with bumpless_start the references start at the measured load and
+    /// the first step plans a transition to them; else they start at rest there).
     pub y_L_target: f64,
     pub phi_L_target: f64,
+    /// Operating envelope: feasible targets, transitions planned within the drives, recovery.
+    pub envelope: bool,
+    /// The references start at rest at the measured load pose.
+    pub bumpless_start: bool,
+    /// The controller's idea of the trolley travel and carriage stroke (the end stops).
+    pub y_T_min: f64,
+    pub y_T_max: f64,
+    pub b_C_min: f64,
+    pub b_C_max: f64,
+    pub travel_margin: f64,
+    pub stroke_margin: f64,
+    pub holding_share: f64,
+    pub transition_share: f64,
+    pub recovery_saturation_time: f64,
+    pub recovery_error_y_L: f64,
+    pub recovery_error_phi_L: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -171,6 +188,15 @@ pub struct CraneControllerOutputs {
     pub saturated_T: bool,
     pub saturated_C: bool,
     pub schedule_clamped: bool,
+    /// A target is beyond the envelope and was clamped.
+    pub target_limited: bool,
+    /// The references were re-planned from the measured state; that transition runs.
+    pub recovering: bool,
+    /// This step logged a warning: `crane_controller_last_warning` has its text.
+    pub warning: bool,
+    /// Durations of the last planned y_L and phi_L transitions (s).
+    pub planned_duration_y: f64,
+    pub planned_duration_phi: f64,
 }
 
 /// Maps the configuration's fields to the variables of the same names, both ways.
@@ -213,11 +239,14 @@ fields!(
     real a_max_y, real omega_max_phi, real domega_max_phi, real y_L_target, real phi_L_target, real alpha_c,
     real bryson_c_y_L, real bryson_c_phi_L, real bryson_c_phi_R, real bryson_c_b_C, real bryson_c_v_T,
     real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
-    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time;
+    real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time,
+    real y_T_min, real y_T_max, real b_C_min, real b_C_max, real travel_margin, real stroke_margin, real holding_share,
+    real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
-    boolean load_moment_observer, boolean integral_action, boolean integral_y_L
+    boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
+    boolean bumpless_start
 );
 
 /// The typed reference of a configuration field's variable.
@@ -272,6 +301,21 @@ pub struct CraneControllerHandle {
     targets: [f64; 2],
     started: bool,
     error: Message,
+    /// The last warning of the law (a clamped target, a lengthened transition, a recovery).
+    warning: std::cell::RefCell<Message>,
+    warnings: std::cell::Cell<u64>,
+}
+
+/// The law's warnings into the handle's fixed buffer (no allocation of its own).
+struct Warnings<'a>(&'a std::cell::RefCell<Message>, &'a std::cell::Cell<u64>);
+
+impl crate::law::Log for Warnings<'_> {
+    fn design(&self, _message: &str) {}
+
+    fn warn(&self, message: &str) {
+        self.0.borrow_mut().set(message);
+        self.1.set(self.1.get() + 1);
+    }
 }
 
 thread_local! {
@@ -340,6 +384,8 @@ pub unsafe extern "C" fn crane_controller_create(
                     values,
                     started: false,
                     error: Message([0; MESSAGE_BYTES]),
+                    warning: std::cell::RefCell::new(Message([0; MESSAGE_BYTES])),
+                    warnings: std::cell::Cell::new(0),
                 });
                 // SAFETY: as above.
                 unsafe { *handle = Box::into_raw(h) };
@@ -372,8 +418,10 @@ pub unsafe extern "C" fn crane_controller_set_targets(handle: *mut CraneControll
 }
 
 /// One controller period: measurements in, torques and status out. The first call starts
-/// the references at rest at the targets; call k runs the tick at t = k·T_s. Allocates
-/// nothing.
+/// the references at rest at the measured load (bumpless_start; else at the targets) and
+/// plans the transitions to the targets; call k runs the tick at t = k·T_s. Allocates
+/// nothing, except the text of a warning (a clamped target, a lengthened transition, a
+/// recovery: `warning` in the outputs).
 ///
 /// # Safety
 /// `handle` is NULL or from `crane_controller_create`; `input` NULL or valid; `output` NULL
@@ -406,7 +454,10 @@ pub unsafe extern "C" fn crane_controller_step(
             h.sampler.restart(0.0);
             h.started = true;
         }
-        let out = h.controller.tick(&m, h.sampler.take(), None);
+        let before = h.warnings.get();
+        let log = Warnings(&h.warning, &h.warnings);
+        let out = h.controller.tick(&m, h.sampler.take(), Some(&log));
+        let env = h.controller.state().envelope;
         let g = out.gains.unwrap_or(crate::schedule::Gains {
             k_y: Default::default(),
             k_b: Default::default(),
@@ -422,6 +473,11 @@ pub unsafe extern "C" fn crane_controller_step(
             saturated_T: out.saturated[0],
             saturated_C: out.saturated[1],
             schedule_clamped: g.clamped,
+            target_limited: env.limited.contains(&true),
+            recovering: env.recovering,
+            warning: h.warnings.get() != before,
+            planned_duration_y: env.planned_duration[0],
+            planned_duration_phi: env.planned_duration[1],
         };
         CRANE_CONTROLLER_OK
     })
@@ -442,6 +498,21 @@ pub unsafe extern "C" fn crane_controller_reset(handle: *mut CraneControllerHand
         h.targets = [h.values.real(vars::Y_L_TARGET), h.values.real(vars::PHI_L_TARGET)];
         CRANE_CONTROLLER_OK
     })
+}
+
+/// The last warning of this handle (empty before the first); a NUL-terminated string valid
+/// until the next step.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_last_warning(handle: *const CraneControllerHandle) -> *const c_char {
+    // SAFETY: per the contract.
+    match unsafe { handle.as_ref() } {
+        // The buffer lives in the handle: the pointer outlasts the borrow.
+        Some(h) => h.warning.try_borrow().map_or(c"".as_ptr(), |m| m.0.as_ptr() as *const c_char),
+        None => c"".as_ptr(),
+    }
 }
 
 /// Frees the handle; NULL is ignored.

@@ -452,6 +452,8 @@ mod controller_tests {
     fn the_integrators_hold_while_a_torque_saturates() {
         let mut v = values(1, true);
         v.set_boolean(INTEGRAL_Y_L, true);
+        // The references at the targets, off the measured load.
+        v.set_boolean(BUMPLESS_START, false);
         let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);
@@ -481,6 +483,7 @@ mod controller_tests {
         let mut v = values(1, false);
         // The measured positions as they are (no encoder filter between counts).
         v.set_real(ENCODER_FILTER_TIME, 0.0);
+        v.set_boolean(BUMPLESS_START, false);
         let mut c = CraneController::configured(&v, None).unwrap();
         let mut m = at_rest([0.0, 0.0]);
         m.q[1] = 1e-4;

@@ -204,6 +204,11 @@ impl CoSimModel for CraneController {
         v.set_real(F_FC_HAT, o.estimate[1]);
         v.set_boolean(SATURATED_T, o.saturated[0]);
         v.set_boolean(SATURATED_C, o.saturated[1]);
+        let env = self.running.as_ref().map(|r| r.law.state().envelope).unwrap_or_default();
+        v.set_boolean(TARGET_LIMITED, env.limited.contains(&true));
+        v.set_real(PLANNED_DURATION_Y, env.planned_duration[0]);
+        v.set_real(PLANNED_DURATION_PHI, env.planned_duration[1]);
+        v.set_boolean(RECOVERING, env.recovering);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -319,6 +324,7 @@ impl Saved {
                 last: TickOutput::default(),
                 integral: [0.0; 2],
                 encoders: Default::default(),
+                envelope: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -329,12 +335,30 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 38] {
+    fn fields(&mut self) -> [Field<'_>; 48] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
-        let State { references: _, observers: [obs_t, obs_c], load_observer, warned_clamp, last, integral, encoders } =
-            law;
+        let State {
+            references: _,
+            observers: [obs_t, obs_c],
+            load_observer,
+            warned_clamp,
+            last,
+            integral,
+            encoders,
+            envelope,
+        } = law;
+        let crate::envelope::EnvelopeState {
+            requested,
+            warned: [warned_y, warned_phi],
+            limited: [limited_y, limited_phi],
+            planned_duration,
+            recovering,
+            saturated_time,
+            pending_start,
+            start_pose,
+        } = envelope;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -388,6 +412,19 @@ impl Saved {
             // Then the positions between encoder counts and the last measured velocities.
             Numbers("encoder filter positions", &mut encoders.position),
             Numbers("encoder filter velocities", &mut encoders.velocity),
+            // Then the operating envelope: the target inputs last seen and whether their
+            // clamps were reported, the clamps, the planned durations, the recovery, the
+            // saturation timer and the bumpless start.
+            Numbers("envelope requested targets", requested),
+            Flag(warned_y),
+            Flag(warned_phi),
+            Flag(limited_y),
+            Flag(limited_phi),
+            Numbers("planned durations", planned_duration),
+            Flag(recovering),
+            Numbers("saturation time", one(saturated_time)),
+            Flag(pending_start),
+            Numbers("start pose", start_pose),
         ]
     }
 }
@@ -504,10 +541,33 @@ mod tests {
         // Two references (113 bytes each), then ρ_T, ρ_C, t_0 and the next tick (the
         // offsets the forged-state tests edit), then the last tick's outputs and gains, and
         // last the four ρ of the load-moment observer, then the two integrals of the coupled
-        // design's integral action, then the encoder filter's four positions and velocities.
+        // design's integral action, then the encoder filter's four positions and velocities, then
+        // the envelope's requested targets, four flags, planned durations, recovery flag,
+        // saturation timer, pending start and start pose.
         assert_eq!(
             bytes.len(),
-            2 * 113 + 4 * 8 + 1 + 2 * 8 + 2 + 2 * 8 + 2 * 8 + 8 * 8 + 3 * 8 + 1 + 8 * 8 + 1 + 4 * 8 + 2 * 8 + 8 * 8
+            2 * 113
+                + 4 * 8
+                + 1
+                + 2 * 8
+                + 2
+                + 2 * 8
+                + 2 * 8
+                + 8 * 8
+                + 3 * 8
+                + 1
+                + 8 * 8
+                + 1
+                + 4 * 8
+                + 2 * 8
+                + 8 * 8
+                + 2 * 8
+                + 4
+                + 2 * 8
+                + 1
+                + 8
+                + 1
+                + 2 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -546,7 +606,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 19);
+        assert_eq!(checked, 23);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

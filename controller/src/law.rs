@@ -58,6 +58,10 @@ pub struct Config {
     pub robust: certificate::Robustness,
     /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
     pub encoder_filter_time: f64,
+    /// The operating envelope ([`crate::envelope`]).
+    pub envelope: crate::envelope::Limits,
+    /// The references start at the measured load pose ([`crate::envelope::start_pose`]).
+    pub bumpless_start: bool,
 }
 
 impl Config {
@@ -121,7 +125,7 @@ impl Measurement {
 
 /// The reference state of the feedforward: the flat inverse, with the exact static
 /// relations when configured.
-fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
+pub(crate) fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
     let mut r = feedforward::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
     if cfg.exact_static_feedforward {
         crate::static_feedforward::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
@@ -405,6 +409,8 @@ pub struct State {
     pub integral: [f64; 2],
     /// The positions between encoder counts.
     pub encoders: EncoderFilter,
+    /// Targets, planned durations and recovery of the operating envelope.
+    pub envelope: crate::envelope::EnvelopeState,
 }
 
 /// The running control law.
@@ -437,6 +443,7 @@ impl Controller {
                 last: TickOutput::default(),
                 integral: [0.0; 2],
                 encoders: EncoderFilter::default(),
+                envelope: Default::default(),
             },
             scheduled: None,
         }
@@ -471,11 +478,19 @@ impl Controller {
         &self.state.last
     }
 
-    /// Puts the references at rest at the current targets and zeroes the estimates.
+    /// Puts the references at rest at the measured load pose (bumpless start; else at the
+    /// targets) and zeroes the estimates; the first tick plans the transitions to the targets.
     pub fn start(&mut self, m: &Measurement, t0: f64) {
         let cfg = self.config.clone();
         let s = &mut self.state;
-        s.references = [Reference::at_rest(m.targets[0]), Reference::at_rest(m.targets[1])];
+        let pose = crate::envelope::start_pose(&cfg, m);
+        s.references = [Reference::at_rest(pose[0]), Reference::at_rest(pose[1])];
+        s.envelope = crate::envelope::EnvelopeState {
+            requested: m.targets,
+            pending_start: true,
+            start_pose: pose,
+            ..Default::default()
+        };
         let (wy, wphi) = (s.references[0].evaluate(t0), s.references[1].evaluate(t0));
         let r = reference_state(&cfg, m, &wy, &wphi);
         let obs = m.observed(&cfg.model, r.suspension_acceleration);
@@ -487,8 +502,8 @@ impl Controller {
         s.encoders.reset(&m.q, &m.qd);
         s.last = TickOutput {
             reference: r,
-            y_l_ref: m.targets[0],
-            phi_l_ref: m.targets[1],
+            y_l_ref: pose[0],
+            phi_l_ref: pose[1],
             gains: self.schedule.as_ref().map(|schedule| reported_gains(schedule, &m.op)),
             ..TickOutput::default()
         };
@@ -496,20 +511,17 @@ impl Controller {
 
     /// One controller period at time t. No allocation. Without gains nothing changes.
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
+        if crate::envelope::restart_needed(&self.config, &self.state.envelope, m) {
+            self.start(m, t);
+        }
         // Disjoint borrows: the configuration is read while the running state changes.
         let Controller { config, schedule, decay, state, scheduled } = self;
-        let State { references, observers, load_observer, warned_clamp, last, integral, encoders } = state;
+        let State { references, observers, load_observer, warned_clamp, last, integral, encoders, envelope } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
         let m = &Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m };
-        for (axis, reference) in references.iter_mut().enumerate() {
-            let target = m.targets[axis];
-            if target != reference.target() {
-                let from = reference.evaluate(t)[0];
-                reference.retarget(t, target, cfg.duration(axis, target - from));
-            }
-        }
+        crate::envelope::prepare(cfg, m, references, envelope, integral, t, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
         let at: &AtOperatingPoint = match scheduled {
@@ -612,6 +624,7 @@ impl Controller {
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
         }
+        crate::envelope::finish(cfg, envelope, out.saturated);
         *last = out;
         out
     }

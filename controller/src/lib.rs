@@ -25,6 +25,7 @@ pub mod certificate;
 pub mod coupled;
 pub mod design;
 pub mod encoder_filter;
+pub mod envelope;
 pub mod feedforward;
 pub mod fmi;
 pub mod law;

@@ -52,7 +52,21 @@ impl Config {
         })?;
         let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
         let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
+        let envelope = crate::envelope::Limits {
+            enabled: v.boolean(ENVELOPE),
+            travel: [v.real(ENVELOPE_Y_T_MIN), v.real(ENVELOPE_Y_T_MAX)],
+            stroke: [v.real(ENVELOPE_B_C_MIN), v.real(ENVELOPE_B_C_MAX)],
+            travel_margin: v.real(TRAVEL_MARGIN),
+            stroke_margin: v.real(STROKE_MARGIN),
+            holding_share: v.real(HOLDING_SHARE),
+            transition_share: v.real(TRANSITION_SHARE),
+            recovery_time: v.real(RECOVERY_SATURATION_TIME),
+            recovery_error: [v.real(RECOVERY_ERROR_Y_L), v.real(RECOVERY_ERROR_PHI_L)],
+        };
+        envelope.check().map_err(ModelError::new)?;
         Ok(Config {
+            envelope,
+            bumpless_start: v.boolean(BUMPLESS_START),
             scheme,
             coupled: CoupledTuning {
                 position: [v.real(BRYSON_C_Y_L), v.real(BRYSON_C_PHI_L), v.real(BRYSON_C_PHI_R), v.real(BRYSON_C_B_C)],

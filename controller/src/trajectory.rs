@@ -141,15 +141,24 @@ impl Reference {
     /// A new target at t starts a transition from the current reference state.
     pub fn retarget(&mut self, t: f64, target: f64, duration: f64) -> bool {
         let from = self.evaluate(t);
-        match Transition::new(t, duration, &from, target) {
-            Some(tr) => {
-                self.transition = Some(tr);
-                self.target = target;
-                self.rest = target;
+        match Reference::planned(t, &from, target, duration) {
+            Some(r) => {
+                *self = r;
                 true
             }
             None => false,
         }
+    }
+
+    /// A transition from any state `from` (value and derivatives 1…4 at t, e.g. the measured
+    /// one after a saturation) to rest at `target`.
+    pub fn planned(t: f64, from: &Derivatives, target: f64, duration: f64) -> Option<Self> {
+        Transition::new(t, duration, from, target).map(|tr| Reference { target, transition: Some(tr), rest: target })
+    }
+
+    /// When the transition in progress ends (t itself at rest).
+    pub fn end(&self, t: f64) -> f64 {
+        self.transition.map_or(t, |tr| tr.end().max(t))
     }
 
     /// Start and duration of the transition in progress, if any.

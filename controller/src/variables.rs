@@ -154,6 +154,26 @@ fmu::variables! {
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
     INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
     ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(0.1).range(0.0, 100.0);
+
+    // The operating envelope (controller::envelope): targets the drives can reach and hold,
+    // transitions planned within the drives, recovery after a long saturation, bumpless start.
+    ENVELOPE: Boolean = boolean("envelope", "Operating envelope: targets clamped to what the drives can hold within the travel and stroke, transitions lengthened until their feedforward stays within transition_share of the torque limits, re-planning from the measured state after a long saturation or a large error (false: targets and durations as given)").parameter(true);
+    BUMPLESS_START: Boolean = boolean("bumpless_start", "At start the references rest at the measured load position and angle, and a target that differs starts a planned transition (false: they start at rest at the targets)").parameter(true);
+    ENVELOPE_Y_T_MIN: Real = real("y_T_min", "m", "Lower end of the trolley travel (the plant's end stop)").parameter(-10.0).range(-1e4, 1e4);
+    ENVELOPE_Y_T_MAX: Real = real("y_T_max", "m", "Upper end of the trolley travel (the plant's end stop)").parameter(10.0).range(-1e4, 1e4);
+    ENVELOPE_B_C_MIN: Real = real("b_C_min", "m", "Lower end of the carriage stroke (the plant's end stop)").parameter(-0.3).range(-10.0, 10.0);
+    ENVELOPE_B_C_MAX: Real = real("b_C_max", "m", "Upper end of the carriage stroke (the plant's end stop)").parameter(0.3).range(-10.0, 10.0);
+    TRAVEL_MARGIN: Real = real("travel_margin", "m", "Envelope: distance the trolley reference keeps from the ends of its travel").parameter(0.2).range(0.0, 1e3);
+    STROKE_MARGIN: Real = real("stroke_margin", "m", "Envelope: distance the carriage reference keeps from the ends of its stroke").parameter(0.05).range(0.0, 10.0);
+    HOLDING_SHARE: Real = real("holding_share", "1", "Envelope: share of the carriage force limit k_GC*tau_MC_max a held tilt may need (m_L g sin(phi_L))").parameter(0.8).range(0.01, 1.0);
+    TRANSITION_SHARE: Real = real("transition_share", "1", "Envelope: share of the torque limits (of what the holding force leaves) the feedforward of a transition may use").parameter(0.6).range(0.01, 1.0);
+    RECOVERY_SATURATION_TIME: Real = real("recovery_saturation_time", "s", "Envelope: a drive saturated this long makes the controller re-plan its references from the measured state").parameter(0.5).range(1e-3, 1e4);
+    RECOVERY_ERROR_Y_L: Real = real("recovery_error_y_L", "m", "Envelope: a y_L error beyond this makes the controller re-plan its references from the measured state").parameter(0.5).range(1e-3, 1e4);
+    RECOVERY_ERROR_PHI_L: Real = real("recovery_error_phi_L", "rad", "Envelope: a phi_L error beyond this makes the controller re-plan its references from the measured state").parameter(0.1).range(1e-3, 10.0);
+    TARGET_LIMITED: Boolean = boolean("target_limited", "A target lies beyond what the drives can reach and hold (envelope): the reference goes to the nearest feasible value").output();
+    PLANNED_DURATION_Y: Real = real("planned_duration_y", "s", "Duration of the last planned y_L transition (at least transition_time_y; lengthened within the drives)").output();
+    PLANNED_DURATION_PHI: Real = real("planned_duration_phi", "s", "Duration of the last planned phi_L transition (at least transition_time_phi; lengthened within the drives)").output();
+    RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output();
 }
 
 #[cfg(test)]

@@ -1,0 +1,380 @@
+//! The operating envelope (issue 11): what the drives can reach and hold, and transitions
+//! that stay within them.
+//!
+//! - Feasible targets: a held tilt needs the carriage force m_L g sin φ_L (at most
+//!   `holding_share` of k_GC·τ_MC,max) and rests at b_C = −s_L tan φ_L (inside the stroke less
+//!   its margin); at rest the trolley stands under the load (y_T = y_L less the static offset
+//!   of the carriage), inside its travel less its margin. A target beyond is clamped.
+//! - Planned transitions: the shortest duration (at least the requested one) whose
+//!   feedforward forces stay within `transition_share` of what the holding force leaves of
+//!   the limits, and whose y_T,ref, b_C,ref stay inside the travel and stroke, searched at
+//!   retarget time only (bounded: a geometric ladder of durations, then bisection, each
+//!   candidate checked at a fixed number of samples).
+//! - Recovery: a drive saturated longer than `recovery_saturation_time`, or a load error
+//!   beyond `recovery_error_*`, re-plans both references from the measured state.
+//! - Bumpless start: the references start at rest at the measured load pose.
+
+use crate::design::OperatingPoint;
+use crate::feedforward::ReferenceState;
+use crate::law::{Config, Log, Measurement};
+use crate::trajectory::{Derivatives, Reference};
+use crate::MAX_TRANSITION_TIME;
+
+/// The envelope's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    pub enabled: bool,
+    /// The trolley travel [y_T,min, y_T,max] and the carriage stroke [b_C,min, b_C,max] (m).
+    pub travel: [f64; 2],
+    pub stroke: [f64; 2],
+    pub travel_margin: f64,
+    pub stroke_margin: f64,
+    pub holding_share: f64,
+    pub transition_share: f64,
+    pub recovery_time: f64,
+    /// y_L (m) and φ_L (rad) errors that start a recovery.
+    pub recovery_error: [f64; 2],
+}
+
+impl Limits {
+    /// The trolley and carriage ranges the references keep to.
+    fn ranges(&self) -> [[f64; 2]; 2] {
+        [
+            [self.travel[0] + self.travel_margin, self.travel[1] - self.travel_margin],
+            [self.stroke[0] + self.stroke_margin, self.stroke[1] - self.stroke_margin],
+        ]
+    }
+
+    /// Why these limits admit no rest position at 0, if they do not.
+    pub fn check(&self) -> Result<(), String> {
+        let [t, s] = self.ranges();
+        if !(t[0] < t[1]) {
+            return Err(format!(
+                "travel_margin = {} leaves nothing of the trolley travel [{}, {}] m",
+                self.travel_margin, self.travel[0], self.travel[1]
+            ));
+        }
+        if !(s[0] < 0.0 && 0.0 < s[1]) {
+            return Err(format!(
+                "the carriage stroke [{}, {}] m less stroke_margin = {} m must contain b_C = 0",
+                self.stroke[0], self.stroke[1], self.stroke_margin
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the envelope keeps between ticks (part of the FMU state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnvelopeState {
+    /// The target inputs last seen: a new one may be warned about again.
+    pub requested: [f64; 2],
+    /// A clamp of the current requested target was reported.
+    pub warned: [bool; 2],
+    /// The requested target is beyond the envelope (clamped).
+    pub limited: [bool; 2],
+    /// Duration of the last planned transition per axis (0 before the first).
+    pub planned_duration: [f64; 2],
+    /// A recovery transition is under way.
+    pub recovering: bool,
+    /// How long a drive has been saturated without a break (s).
+    pub saturated_time: f64,
+    /// The law was started and has not ticked yet.
+    pub pending_start: bool,
+    /// The measured load pose [y_L, φ_L] the references started from.
+    pub start_pose: [f64; 2],
+}
+
+/// The load position y_L and angle φ_L from the measurement by the nonlinear geometry, and
+/// their velocities.
+pub fn measured_load(m: &Measurement, s_l: f64) -> [[f64; 2]; 2] {
+    let ([y_t, phi_r, b_c, phi_l], [v_t, w_r, v_c, w_l]) = (m.q, m.qd);
+    let l = m.op.l_R0;
+    let y = y_t + l * phi_r.sin() + b_c * phi_l.cos() + s_l * phi_l.sin();
+    let v = v_t + l * phi_r.cos() * w_r + v_c * phi_l.cos() - b_c * phi_l.sin() * w_l + s_l * phi_l.cos() * w_l;
+    [[y, v], [phi_l, w_l]]
+}
+
+/// The static carriage position and holding force of a tilt held at φ_L, as the
+/// feedforward computes them (exact or linear statics).
+fn statics(cfg: &Config, m_l: f64, phi: f64) -> (f64, f64) {
+    let p = &cfg.model;
+    if cfg.exact_static_feedforward {
+        (-p.s_L * phi.tan(), m_l * p.g * phi.sin())
+    } else {
+        (-p.s_L * phi, m_l * p.g * phi)
+    }
+}
+
+/// The targets the drives can reach and hold at the operating point: each requested target
+/// clamped into the envelope.
+pub fn feasible_targets(cfg: &Config, op: &OperatingPoint, requested: [f64; 2]) -> [f64; 2] {
+    let lim = &cfg.envelope;
+    let [travel, stroke] = lim.ranges();
+    let p = &cfg.model;
+    // Holding: m g |sin φ| ≤ share F_max (linear statics: m g |φ|).
+    let hold = lim.holding_share * cfg.force_limit[1] / (op.m_L * p.g);
+    let phi_hold = if cfg.exact_static_feedforward { hold.min(1.0).asin() } else { hold };
+    // Stroke: b_C = −s_L tan φ (or −s_L φ) inside the stroke.
+    let (mut lo, mut hi) = (-phi_hold, phi_hold);
+    if p.s_L > 0.0 {
+        let bound = |b: f64| if cfg.exact_static_feedforward { (-b / p.s_L).atan() } else { -b / p.s_L };
+        lo = lo.max(bound(stroke[1]));
+        hi = hi.min(bound(stroke[0]));
+    }
+    let phi = requested[1].clamp(lo.min(0.0), hi.max(0.0));
+    // At rest y_T = y_L − (b_C cos φ + s_L sin φ).
+    let (b, _) = statics(cfg, op.m_L, phi);
+    let offset = b * phi.cos() + p.s_L * phi.sin();
+    let y = requested[0].clamp(travel[0] + offset, travel[1] + offset);
+    [y, phi]
+}
+
+/// How much of the envelope a reference state uses (≤ 1: inside), per constraint: trolley
+/// force, carriage force, y_T,ref, b_C,ref.
+fn usage(cfg: &Config, op: &OperatingPoint, r: &ReferenceState, phi: f64) -> [f64; 4] {
+    let lim = &cfg.envelope;
+    let [travel, stroke] = lim.ranges();
+    let share = lim.transition_share;
+    let friction = if cfg.friction_feedforward {
+        [cfg.trolley_friction.force(r.qd[0]), cfg.carriage_friction.force(r.qd[2])]
+    } else {
+        [0.0; 2]
+    };
+    let f_t = (r.force_trolley + friction[0]).abs() / (share * cfg.force_limit[0]);
+    // The carriage may use the share of what holding the tilt leaves of its limit.
+    let (_, hold) = statics(cfg, op.m_L, phi);
+    let hold = hold.abs().min(cfg.force_limit[1]);
+    let f_c = (r.force_carriage + friction[1]).abs() / (hold + share * (cfg.force_limit[1] - hold));
+    let within = |x: f64, [lo, hi]: [f64; 2]| if x >= 0.0 { x / hi } else { x / lo };
+    let centre = 0.5 * (travel[0] + travel[1]);
+    let y_t = within(r.q[0] - centre, [travel[0] - centre, travel[1] - centre]);
+    [f_t, f_c, y_t, within(r.q[2], stroke)]
+}
+
+/// Samples of a candidate transition checked against the envelope.
+const SAMPLES: usize = 64;
+/// The ladder of durations: each 1.25 times the last, at most this many rungs.
+const RUNGS: usize = 64;
+const RUNG_FACTOR: f64 = 1.25;
+/// Bisection steps between the last infeasible and the first feasible rung.
+const BISECTIONS: usize = 12;
+
+/// A planned transition of one axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    pub reference: Reference,
+    pub duration: f64,
+    /// Longer than requested.
+    pub lengthened: bool,
+    /// No candidate stayed inside the envelope; the one using least of it was taken.
+    pub infeasible: bool,
+}
+
+/// The worst use of the envelope by the references (axis 0: y_L, 1: φ_L) over
+/// [t, t + horizon], relative to what the start already uses (a plan cannot do better than
+/// where it starts).
+fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
+    let at = |time: f64| {
+        let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
+        usage(cfg, &m.op, &crate::law::reference_state(cfg, m, &wy, &wphi), wphi[0])
+    };
+    let start = at(t);
+    let mut worst = 0.0f64;
+    for j in 0..=SAMPLES {
+        let u = at(t + horizon * j as f64 / SAMPLES as f64);
+        for (x, x0) in u.iter().zip(start) {
+            worst = worst.max(x / x0.max(1.0));
+        }
+    }
+    worst
+}
+
+/// The shortest transition of `axis` from `from` at t to rest at `target`, at least
+/// `requested` long, that keeps the envelope with the other axis's reference as it is.
+/// Bounded work: at most RUNGS + BISECTIONS candidates of SAMPLES + 1 samples each.
+pub fn plan(
+    cfg: &Config,
+    m: &Measurement,
+    refs: &[Reference; 2],
+    axis: usize,
+    t: f64,
+    from: &Derivatives,
+    target: f64,
+    requested: f64,
+) -> Option<Plan> {
+    if !cfg.envelope.enabled {
+        let reference = Reference::planned(t, from, target, requested)?;
+        return Some(Plan { reference, duration: requested, lengthened: false, infeasible: false });
+    }
+    let candidate = |d: f64| -> Option<(Reference, f64)> {
+        let r = Reference::planned(t, from, target, d)?;
+        let mut both = *refs;
+        both[axis] = r;
+        let horizon = (t + d).max(refs[1 - axis].end(t)) - t;
+        Some((r, worst(cfg, m, &both, t, horizon)))
+    };
+    let first = candidate(requested)?;
+    let plain = Plan { reference: first.0, duration: requested, lengthened: false, infeasible: false };
+    if first.1 <= 1.0 {
+        return Some(plain);
+    }
+    let mut best = (first.1, plain);
+    let (mut lo, mut d) = (requested, requested);
+    let mut feasible = None;
+    for _ in 0..RUNGS {
+        lo = d;
+        d = (d * RUNG_FACTOR).min(MAX_TRANSITION_TIME);
+        let Some((r, w)) = candidate(d) else { break };
+        if w < best.0 {
+            best = (w, Plan { reference: r, duration: d, lengthened: true, infeasible: true });
+        }
+        if w <= 1.0 {
+            feasible = Some((r, d));
+            break;
+        }
+        if d >= MAX_TRANSITION_TIME {
+            break;
+        }
+    }
+    let Some((mut r, mut hi)) = feasible else {
+        return Some(best.1);
+    };
+    for _ in 0..BISECTIONS {
+        let mid = 0.5 * (lo + hi);
+        match candidate(mid) {
+            Some((rm, w)) if w <= 1.0 => (r, hi) = (rm, mid),
+            _ => lo = mid,
+        }
+    }
+    Some(Plan { reference: r, duration: hi, lengthened: true, infeasible: false })
+}
+
+const AXES: [&str; 2] = ["y_L", "phi_L"];
+const UNITS: [&str; 2] = ["m", "rad"];
+
+/// Starts a planned transition of `axis` from `from`, reporting a lengthened duration.
+#[allow(clippy::too_many_arguments)]
+fn start_transition(
+    cfg: &Config,
+    m: &Measurement,
+    refs: &mut [Reference; 2],
+    env: &mut EnvelopeState,
+    axis: usize,
+    t: f64,
+    from: &Derivatives,
+    target: f64,
+    log: Option<&dyn Log>,
+) {
+    let requested = cfg.duration(axis, target - from[0]);
+    let Some(p) = plan(cfg, m, refs, axis, t, from, target, requested) else { return };
+    refs[axis] = p.reference;
+    env.planned_duration[axis] = p.duration;
+    if let (true, Some(log)) = (p.lengthened, log) {
+        log.warn(&format!(
+            "the {} transition to {target} {} at t = {t} s takes {:.3} s instead of {requested} s{}",
+            AXES[axis],
+            UNITS[axis],
+            p.duration,
+            if p.infeasible {
+                ": no duration keeps its feedforward within the drives and the stroke (the least demanding one is used)"
+            } else {
+                ", so that its feedforward stays within transition_share of the torque limits and inside the travel and stroke"
+            }
+        ));
+    }
+}
+
+/// Before a tick's control law: the feasible targets, transitions towards them, and a
+/// recovery from the measured state when the loop has lost its reference.
+pub fn prepare(
+    cfg: &Config,
+    m: &Measurement,
+    refs: &mut [Reference; 2],
+    env: &mut EnvelopeState,
+    integral: &mut [f64; 2],
+    t: f64,
+    log: Option<&dyn Log>,
+) {
+    env.pending_start = false;
+    let targets = if cfg.envelope.enabled { feasible_targets(cfg, &m.op, m.targets) } else { m.targets };
+    for axis in 0..2 {
+        if m.targets[axis].to_bits() != env.requested[axis].to_bits() {
+            env.requested[axis] = m.targets[axis];
+            env.warned[axis] = false;
+        }
+        env.limited[axis] = targets[axis] != m.targets[axis];
+        if env.limited[axis] && !env.warned[axis] {
+            env.warned[axis] = true;
+            if let Some(log) = log {
+                log.warn(&format!(
+                    "{}_target = {} {} is beyond what the drives can reach and hold at m_L = {} kg (holding_share, travel, stroke): the reference goes to {} {}",
+                    AXES[axis], m.targets[axis], UNITS[axis], m.op.m_L, targets[axis], UNITS[axis]
+                ));
+            }
+        }
+    }
+    for axis in 0..2 {
+        if targets[axis] != refs[axis].target() {
+            let from = refs[axis].evaluate(t);
+            start_transition(cfg, m, refs, env, axis, t, &from, targets[axis], log);
+        }
+    }
+    if !cfg.envelope.enabled {
+        return;
+    }
+    if env.recovering && refs.iter().all(|r| r.end(t) <= t) {
+        env.recovering = false;
+    }
+    let load = measured_load(m, cfg.model.s_L);
+    let error = [load[0][0] - refs[0].evaluate(t)[0], load[1][0] - refs[1].evaluate(t)[0]];
+    let lost = error.iter().zip(cfg.envelope.recovery_error).any(|(e, max)| e.abs() > max);
+    if env.saturated_time < cfg.envelope.recovery_time && !lost {
+        return;
+    }
+    // The load from where it is, as it moves, to rest at the targets; the integrators
+    // start again (what they held belonged to the lost reference).
+    if !env.recovering {
+        if let Some(log) = log {
+            log.warn(&format!(
+                "at t = {t} s {}: the references are re-planned from the measured load (y_L = {:.4} m, phi_L = {:.4} rad) to the targets",
+                if lost {
+                    format!("the load is {:.4} m / {:.4} rad off its reference", error[0], error[1])
+                } else {
+                    format!("a drive has been saturated for {:.3} s", env.saturated_time)
+                },
+                load[0][0],
+                load[1][0]
+            ));
+        }
+    }
+    env.recovering = true;
+    env.saturated_time = 0.0;
+    *integral = [0.0; 2];
+    *refs = [Reference::at_rest(load[0][0]), Reference::at_rest(load[1][0])];
+    for axis in 0..2 {
+        let [x, v] = load[axis];
+        start_transition(cfg, m, refs, env, axis, t, &[x, v, 0.0, 0.0, 0.0], targets[axis], None);
+    }
+}
+
+/// After a tick: how long a drive has been saturated.
+pub fn finish(cfg: &Config, env: &mut EnvelopeState, saturated: [bool; 2]) {
+    env.saturated_time = if saturated.contains(&true) { env.saturated_time + cfg.period } else { 0.0 };
+}
+
+/// Where the references start: the measured load pose (bumpless start) or the targets.
+pub fn start_pose(cfg: &Config, m: &Measurement) -> [f64; 2] {
+    if cfg.bumpless_start {
+        let load = measured_load(m, cfg.model.s_L);
+        [load[0][0], load[1][0]]
+    } else {
+        m.targets
+    }
+}
+
+/// At the first tick: the measurement the start saw was not the first one (an FMU master
+/// that sets the inputs only before the first step), so the start is redone from this one.
+pub fn restart_needed(cfg: &Config, env: &EnvelopeState, m: &Measurement) -> bool {
+    env.pending_start && cfg.bumpless_start && start_pose(cfg, m).map(f64::to_bits) != env.start_pose.map(f64::to_bits)
+}
