@@ -95,6 +95,17 @@ pub fn measured_load(m: &Measurement, s_l: f64) -> [[f64; 2]; 2] {
     [[y, v], [phi_l, w_l]]
 }
 
+/// The measured load position and angle, with their rates, as reference derivatives (the
+/// higher ones 0). Tried and dropped: reading the flat relations backwards (ÿ_L = −g φ_R,
+/// φ̈_L from the carriage's offset) so that a swinging load's reference starts with its
+/// swing. The carriage reference then differs from the measured b_C by (s_L/g) ÿ_L, which
+/// the stiff coupled feedback answers at both torque limits, and φ_L's own mode is too fast
+/// for a polynomial of a transition's seconds; a switch-on with 3° sway latched on the stroke.
+pub fn measured_derivatives(cfg: &Config, m: &Measurement) -> [Derivatives; 2] {
+    let [[y, v], [phi, w]] = measured_load(m, cfg.model.s_L);
+    [[y, v, 0.0, 0.0, 0.0], [phi, w, 0.0, 0.0, 0.0]]
+}
+
 /// The static carriage position and holding force of a tilt held at φ_L, as the
 /// feedforward computes them (exact or linear statics).
 fn statics(cfg: &Config, m_l: f64, phi: f64) -> (f64, f64) {
@@ -152,6 +163,8 @@ fn usage(cfg: &Config, op: &OperatingPoint, r: &ReferenceState, phi: f64) -> [f6
     [f_t, f_c, y_t, within(r.q[2], stroke)]
 }
 
+/// How much more than at its start a plan that starts beyond the envelope may use.
+const START_TOLERANCE: f64 = 1.05;
 /// Samples of a candidate transition checked against the envelope.
 const SAMPLES: usize = 64;
 /// The ladder of durations: each 1.25 times the last, at most this many rungs.
@@ -184,7 +197,8 @@ fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: 
     for j in 0..=SAMPLES {
         let u = at(t + horizon * j as f64 / SAMPLES as f64);
         for (x, x0) in u.iter().zip(start) {
-            worst = worst.max(x / x0.max(1.0));
+            // Beyond the envelope at the start already: a little worse than there at most.
+            worst = worst.max(if x0 > 1.0 { x / (START_TOLERANCE * x0) } else { *x });
         }
     }
     worst
@@ -351,10 +365,10 @@ pub fn prepare(
     env.recovering = true;
     env.saturated_time = 0.0;
     *integral = [0.0; 2];
-    *refs = [Reference::at_rest(load[0][0]), Reference::at_rest(load[1][0])];
+    let from = measured_derivatives(cfg, m);
+    *refs = from.map(|d| starting_at(cfg, t, &d));
     for axis in 0..2 {
-        let [x, v] = load[axis];
-        start_transition(cfg, m, refs, env, axis, t, &[x, v, 0.0, 0.0, 0.0], targets[axis], None);
+        start_transition(cfg, m, refs, env, axis, t, &from[axis], targets[axis], None);
     }
 }
 
@@ -363,11 +377,31 @@ pub fn finish(cfg: &Config, env: &mut EnvelopeState, saturated: [bool; 2]) {
     env.saturated_time = if saturated.contains(&true) { env.saturated_time + cfg.period } else { 0.0 };
 }
 
-/// Where the references start: the measured load pose (bumpless start) or the targets.
+/// A reference whose value and derivatives at t are `d`: at rest there when the load rests,
+/// else a transition from d to rest at d's position, which carries the measured motion until
+/// the next retarget plans from it.
+pub fn starting_at(cfg: &Config, t: f64, d: &Derivatives) -> Reference {
+    if d[1..].iter().all(|x| *x == 0.0) {
+        return Reference::at_rest(d[0]);
+    }
+    Reference::planned(t, d, d[0], cfg.duration(0, 0.0).max(cfg.duration(1, 0.0))).unwrap_or(Reference::at_rest(d[0]))
+}
+
+/// Where the references start: at the measured load with its motion (bumpless start), or at
+/// rest at the targets.
+pub fn start_references(cfg: &Config, m: &Measurement, t0: f64) -> [Reference; 2] {
+    if cfg.bumpless_start {
+        measured_derivatives(cfg, m).map(|d| starting_at(cfg, t0, &d))
+    } else {
+        m.targets.map(Reference::at_rest)
+    }
+}
+
+/// The pose the references start from (to see whether the first tick's measurement differs).
 pub fn start_pose(cfg: &Config, m: &Measurement) -> [f64; 2] {
     if cfg.bumpless_start {
-        let load = measured_load(m, cfg.model.s_L);
-        [load[0][0], load[1][0]]
+        let d = measured_derivatives(cfg, m);
+        [d[0][0], d[1][0]]
     } else {
         m.targets
     }

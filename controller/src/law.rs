@@ -484,7 +484,7 @@ impl Controller {
         let cfg = self.config.clone();
         let s = &mut self.state;
         let pose = crate::envelope::start_pose(&cfg, m);
-        s.references = [Reference::at_rest(pose[0]), Reference::at_rest(pose[1])];
+        s.references = crate::envelope::start_references(&cfg, m, t0);
         s.envelope = crate::envelope::EnvelopeState {
             requested: m.targets,
             pending_start: true,
@@ -502,8 +502,8 @@ impl Controller {
         s.encoders.reset(&m.q, &m.qd);
         s.last = TickOutput {
             reference: r,
-            y_l_ref: pose[0],
-            phi_l_ref: pose[1],
+            y_l_ref: wy[0],
+            phi_l_ref: wphi[0],
             gains: self.schedule.as_ref().map(|schedule| reported_gains(schedule, &m.op)),
             ..TickOutput::default()
         };
