@@ -1,0 +1,275 @@
+//! The controller's operating envelope (issue 11 items 1–3 and 5): targets the drives can
+//! reach and hold, transitions planned within the drives, recovery and the bumpless start,
+//! through the packaged FMUs with the runner's master, the FMU's exported functions and the
+//! native C API. Each case is also run with the feature off, where the old defect shows.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use fmi_sys::fmi2 as b;
+use fmu_tests::host::Host;
+use fmu_tests::raw::{Lib, OK, WARNING};
+use runner::cosim::{self, Fmus, Trace};
+use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
+
+fn fmus() -> Fmus {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    fmu_tests::require_artifacts();
+    Fmus::load(&root.join("dist"), &root.join("scenarios")).expect("./package.sh builds dist/")
+}
+
+/// A run of `duration` s at m_L, l_R0 = 4.85 m with these plant and controller values and
+/// targets (t, y_L, φ_L in degrees).
+fn scenario(
+    m_l: f64,
+    duration: f64,
+    plant: &[(&str, f64)],
+    controller: &[(&str, Value)],
+    targets: &[(f64, Option<f64>, Option<f64>)],
+) -> Scenario {
+    Scenario {
+        name: "envelope".into(),
+        description: "operating envelope".into(),
+        kind: Kind::Trajectory,
+        duration,
+        step: 1e-3,
+        variants: vec![Variant::Nominal],
+        plant: [("m_L", m_l), ("l_R0", 4.85)]
+            .iter()
+            .chain(plant)
+            .map(|(k, v)| (k.to_string(), Value::Real(*v)))
+            .collect::<BTreeMap<_, _>>(),
+        controller: controller.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+        targets: targets.iter().map(|&(t, y, phi)| Target { t, y_L: y, phi_L_deg: phi }).collect(),
+        cases: vec![],
+        paper: PaperFigures::default(),
+        base: None,
+        sweep_m_L: vec![],
+        sweep_l_R0: vec![],
+    }
+}
+
+/// What a run shows: None when the load was lost so far that the run stopped (the plant's
+/// load angle leaves the controller's input range: the load turned over on the stroke).
+#[derive(Debug)]
+struct Outcome {
+    /// A drive at an end stop (b_C at ±0.3 m, y_T at ±10 m) at some point.
+    contact: bool,
+    /// The final load position and angle (exact), and the largest |φ_L| of the last 5 s (°).
+    y_l: f64,
+    phi_l_late_deg: f64,
+    /// The longest stretch at a torque limit (s) per drive, and the largest |φ_L| (°).
+    saturated: [f64; 2],
+    phi_l_max_deg: f64,
+}
+
+fn outcome(trace: &Trace) -> Outcome {
+    let max_abs = |x: &[f64]| x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (b_c, y_t, phi) = (trace.column("b_C"), trace.column("y_T"), trace.column("phi_L"));
+    let contact = b_c.iter().any(|b| b.abs() >= 0.3 - 1e-9) || y_t.iter().any(|y| y.abs() >= 10.0 - 1e-9);
+    let longest = |name: &str, limit: f64| {
+        let (mut run, mut longest) = (0usize, 0usize);
+        for tau in trace.column(name) {
+            run = if tau.abs() >= limit * (1.0 - 1e-9) { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        longest as f64 * 1e-3
+    };
+    let late = phi.len() - 5000;
+    Outcome {
+        contact,
+        y_l: *trace.column("y_L").last().unwrap(),
+        phi_l_late_deg: max_abs(&phi[late..]).to_degrees(),
+        saturated: [longest("tau_MT", 20.0), longest("tau_MC", 5.0)],
+        phi_l_max_deg: max_abs(&phi).to_degrees(),
+    }
+}
+
+fn run(f: &Fmus, s: &Scenario) -> Option<Outcome> {
+    let o = cosim::run(f, s, None, Variant::Nominal, None).ok().map(|t| outcome(&t));
+    println!("{:?}: {o:?}", s.controller);
+    o
+}
+
+/// The old behaviour: no envelope, references starting at the targets.
+const OFF: [(&str, Value); 2] = [("envelope", Value::Bool(false)), ("bumpless_start", Value::Bool(false))];
+
+/// Lost: the run stopped, or a drive reached an end stop.
+fn lost(o: &Option<Outcome>) -> bool {
+    o.as_ref().is_none_or(|o| o.contact)
+}
+
+#[test]
+fn a_tilt_the_carriage_cannot_hold_is_clamped_and_the_load_comes_back_to_0() {
+    let f = fmus();
+    // 2000 kg at 10°: m_L g sin φ_L = 3407 N, beyond k_GC tau_MC,max = 3140 N.
+    let s = |c: &[(&str, Value)]| scenario(2000.0, 61.0, &[], c, &[(1.0, None, Some(10.0)), (31.0, None, Some(0.0))]);
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact, "{on:?}");
+    // Held at the clamp (80 % of the carriage force: 7.36°), back at 0 within 0.05°.
+    assert!((on.phi_l_max_deg - 7.36).abs() < 0.1, "{on:?}");
+    assert!(on.phi_l_late_deg <= 0.05, "{on:?}");
+    assert!(lost(&run(&f, &s(&OFF))), "without the envelope the load latches on the stroke");
+}
+
+#[test]
+fn a_25_degree_tilt_of_930_kg_is_clamped_without_end_stop_contact() {
+    let f = fmus();
+    let s = |c: &[(&str, Value)]| scenario(930.0, 61.0, &[], c, &[(1.0, None, Some(25.0)), (31.0, None, Some(0.0))]);
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact && on.phi_l_max_deg < 16.5 && on.phi_l_late_deg <= 0.05, "{on:?}");
+    assert!(on.saturated == [0.0, 0.0], "{on:?}");
+    assert!(lost(&run(&f, &s(&OFF))));
+}
+
+#[test]
+fn a_move_retargeted_mid_way_is_planned_within_the_drives_and_ends_within_a_millimetre() {
+    let f = fmus();
+    let s = |c: &[(&str, Value)]| {
+        let mut c = c.to_vec();
+        c.push(("transition_time_y", Value::Real(3.0)));
+        scenario(930.0, 40.0, &[], &c, &[(0.0, Some(2.0), None), (3.0, Some(0.5), None)])
+    };
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact && (on.y_l - 0.5).abs() <= 1e-3, "{on:?}");
+    assert!(on.saturated == [0.0, 0.0], "{on:?}");
+    assert!(lost(&run(&f, &s(&OFF))));
+}
+
+#[test]
+fn a_5_m_move_in_10_ms_is_lengthened_and_ends_within_a_millimetre() {
+    let f = fmus();
+    let s = |c: &[(&str, Value)]| {
+        let mut c = c.to_vec();
+        c.push(("transition_time_y", Value::Real(0.01)));
+        scenario(930.0, 40.0, &[], &c, &[(1.0, Some(5.0), None)])
+    };
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact && (on.y_l - 5.0).abs() <= 1e-3 && on.saturated == [0.0, 0.0], "{on:?}");
+    assert!(lost(&run(&f, &s(&OFF))));
+}
+
+#[test]
+fn a_start_with_the_trolley_at_3_m_plans_a_transition_to_0_without_saturation() {
+    let f = fmus();
+    let s = |c: &[(&str, Value)]| scenario(930.0, 30.0, &[("y_T_0", 3.0)], c, &[]);
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact && on.y_l.abs() <= 1e-3 && on.saturated == [0.0, 0.0], "{on:?}");
+    // The references at the targets: the trolley rides its torque limit towards 0.
+    let off = run(&f, &s(&OFF)).unwrap();
+    assert!(off.saturated[0] > 0.5, "{off:?}");
+}
+
+/// The controller FMU in-process, exited from initialization with the measurements at
+/// their start values (a master that sets them only before the first step).
+fn controller(lib: &Lib, host: &Host, reals: &[(&str, f64)], bools: &[(&str, bool)]) -> b::fmi2Component {
+    let c =
+        lib.instantiate_with(Some(c"envelope"), b::fmi2Type_fmi2CoSimulation, Some(&lib.guid), Some(host.callbacks()));
+    assert!(!c.is_null());
+    unsafe {
+        // Every category: the warnings too.
+        assert_eq!(lib.api.fmi2SetDebugLogging(c, 1, 0, std::ptr::null()), OK);
+        assert_eq!(lib.api.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib.api.fmi2EnterInitializationMode(c), OK);
+        for (name, x) in bools {
+            assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr(name), 1, &i32::from(*x)), OK);
+        }
+    }
+    let (names, values): (Vec<&str>, Vec<f64>) = reals.iter().copied().unzip();
+    assert_eq!(lib.set_real(c, &names, &values), OK);
+    assert_eq!(lib.exit(c), OK);
+    c
+}
+
+fn boolean(lib: &Lib, c: b::fmi2Component, name: &str) -> bool {
+    let mut x = 0;
+    assert_eq!(unsafe { lib.api.fmi2GetBoolean(c, &lib.vr(name), 1, &mut x) }, OK);
+    x != 0
+}
+
+#[test]
+fn the_fmu_starts_from_the_first_measurement_when_the_master_sets_it_after_initialization() {
+    let lib = Lib::packaged("CraneController");
+    for bumpless in [true, false] {
+        let host = Host::new();
+        let c = controller(&lib, &host, &[], &[("bumpless_start", bumpless), ("envelope", bumpless)]);
+        // The trolley stands at 3 m, the target is 0: set before the first step only.
+        assert_eq!(lib.set_real(c, &["y_T"], &[3.0]), OK);
+        assert_eq!(lib.step(c, 0.0, 1e-3), OK);
+        let (_, out) = lib.get_real(c, &["y_L_ref", "tau_MT", "planned_duration_y"]);
+        if bumpless {
+            // From the measured 3 m, at rest, a planned transition (transition_time_y) to 0.
+            assert!((out[0] - 3.0).abs() < 1e-9 && out[2] >= 8.0, "{out:?}");
+            assert!(out[1].abs() < 20.0, "{out:?}");
+        } else {
+            assert_eq!(out[0], 0.0);
+            assert_eq!(out[1].abs(), 20.0, "the old start: at the torque limit");
+        }
+        lib.free(c);
+    }
+}
+
+#[test]
+fn the_fmu_flags_a_clamped_target_and_warns_once() {
+    let lib = Lib::packaged("CraneController");
+    for envelope in [true, false] {
+        let host = Host::new();
+        let c = controller(&lib, &host, &[("m_L", 2000.0)], &[("envelope", envelope)]);
+        assert_eq!(lib.set_real(c, &["phi_L_target"], &[10f64.to_radians()]), OK);
+        for k in 0..100 {
+            assert_eq!(lib.step(c, k as f64 * 1e-3, 1e-3), OK);
+        }
+        let warned = host.messages().iter().filter(|(s, m)| *s == WARNING && m.contains("phi_L_target")).count();
+        assert_eq!(boolean(&lib, c, "target_limited"), envelope);
+        assert_eq!(warned, usize::from(envelope), "{:?}", host.messages());
+        let (_, out) = lib.get_real(c, &["planned_duration_phi"]);
+        assert!(out[0] >= 4.0, "{out:?}");
+        lib.free(c);
+    }
+}
+
+/// The position of a measurement in the C API's `measured` array.
+fn measurement(name: &str) -> usize {
+    crane_interface::MEASUREMENTS.iter().position(|s| s.name == name).unwrap()
+}
+
+#[test]
+fn the_c_api_starts_from_the_measured_load_when_targets_are_set_before_the_first_step() {
+    use crane_controller::capi::*;
+    for bumpless in [true, false] {
+        unsafe {
+            let mut config = CraneControllerConfig::default();
+            assert_eq!(crane_controller_config_default(&mut config), CRANE_CONTROLLER_OK);
+            config.bumpless_start = bumpless;
+            config.envelope = bumpless;
+            let mut h = std::ptr::null_mut();
+            assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_OK);
+            assert_eq!(crane_controller_set_targets(h, 0.0, 0.0), CRANE_CONTROLLER_OK);
+            let mut input = CraneControllerMeasurements { m_L: 930.0, l_R0: 4.85, ..Default::default() };
+            input.measured[measurement("y_T")] = 3.0;
+            let mut out = CraneControllerOutputs::default();
+            assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
+            if bumpless {
+                assert!((out.y_L_ref - 3.0).abs() < 1e-9 && out.planned_duration_y >= 8.0, "{out:?}");
+                assert!(!out.saturated_T, "{out:?}");
+            } else {
+                assert_eq!(out.y_L_ref, 0.0);
+                assert!(out.saturated_T, "{out:?}");
+            }
+            // A target beyond the carriage: clamped, flagged, with a warning to read.
+            input.m_L = 2000.0;
+            assert_eq!(crane_controller_set_targets(h, 0.0, 0.3), CRANE_CONTROLLER_OK);
+            assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
+            assert_eq!((out.target_limited, out.warning), (bumpless, bumpless), "{out:?}");
+            let text = std::ffi::CStr::from_ptr(crane_controller_last_warning(h)).to_string_lossy().into_owned();
+            assert_eq!(text.contains("phi_L"), bumpless, "{text}");
+            // After a reset the start is again from the measurement.
+            assert_eq!(crane_controller_reset(h), CRANE_CONTROLLER_OK);
+            input.m_L = 930.0;
+            input.measured[measurement("y_T")] = -2.0;
+            assert_eq!(crane_controller_step(h, &input, &mut out), CRANE_CONTROLLER_OK);
+            assert_eq!(out.y_L_ref == -2.0, bumpless, "{out:?}");
+            crane_controller_destroy(h);
+        }
+    }
+}
