@@ -48,13 +48,13 @@ impl Limits {
     /// Why these limits admit no rest position at 0, if they do not.
     pub fn check(&self) -> Result<(), String> {
         let [t, s] = self.ranges();
-        if !(t[0] < t[1]) {
+        if t[0] >= t[1] {
             return Err(format!(
                 "travel_margin = {} leaves nothing of the trolley travel [{}, {}] m",
                 self.travel_margin, self.travel[0], self.travel[1]
             ));
         }
-        if !(s[0] < 0.0 && 0.0 < s[1]) {
+        if s[0] >= 0.0 || s[1] <= 0.0 {
             return Err(format!(
                 "the carriage stroke [{}, {}] m less stroke_margin = {} m must contain b_C = 0",
                 self.stroke[0], self.stroke[1], self.stroke_margin
@@ -207,6 +207,7 @@ fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: 
 /// The shortest transition of `axis` from `from` at t to rest at `target`, at least
 /// `requested` long, that keeps the envelope with the other axis's reference as it is.
 /// Bounded work: at most RUNGS + BISECTIONS candidates of SAMPLES + 1 samples each.
+#[allow(clippy::too_many_arguments)]
 pub fn plan(
     cfg: &Config,
     m: &Measurement,
