@@ -258,6 +258,9 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     // applied, still estimates the true friction.
     let mut values = paper_values();
     values.set_real(cv::TAU_MC_MAX, 100.0 / 628.0);
+    // No recovery: after 0.5 s at the limit it would re-plan the y_L reference from the
+    // dragged load, whose coupling into the carriage this b-axis-only plant does not have.
+    values.set_boolean(cv::ENVELOPE, false);
     let mut c = CraneController::configured(&values, None).unwrap();
     let cfg = c.config().unwrap().clone();
     let model = cfg.model.b_axis(OP.m_L).unwrap();
