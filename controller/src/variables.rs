@@ -170,10 +170,10 @@ fmu::variables! {
     RECOVERY_SATURATION_TIME: Real = real("recovery_saturation_time", "s", "Envelope: a drive saturated this long makes the controller re-plan its references from the measured state").parameter(0.5).range(1e-3, 1e4);
     RECOVERY_ERROR_Y_L: Real = real("recovery_error_y_L", "m", "Envelope: a y_L error beyond this makes the controller re-plan its references from the measured state").parameter(0.5).range(1e-3, 1e4);
     RECOVERY_ERROR_PHI_L: Real = real("recovery_error_phi_L", "rad", "Envelope: a phi_L error beyond this makes the controller re-plan its references from the measured state").parameter(0.1).range(1e-3, 10.0);
-    TARGET_LIMITED: Boolean = boolean("target_limited", "A target lies beyond what the drives can reach and hold (envelope): the reference goes to the nearest feasible value").output();
-    PLANNED_DURATION_Y: Real = real("planned_duration_y", "s", "Duration of the last planned y_L transition (at least transition_time_y; lengthened within the drives)").output();
-    PLANNED_DURATION_PHI: Real = real("planned_duration_phi", "s", "Duration of the last planned phi_L transition (at least transition_time_phi; lengthened within the drives)").output();
-    RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output();
+    TARGET_LIMITED: Boolean = boolean("target_limited", "A target lies beyond what the drives can reach and hold (envelope): the reference goes to the nearest feasible value").output().initially_from_parameters();
+    PLANNED_DURATION_Y: Real = real("planned_duration_y", "s", "Duration of the last planned y_L transition (at least transition_time_y; lengthened within the drives)").output().initially_from_parameters();
+    PLANNED_DURATION_PHI: Real = real("planned_duration_phi", "s", "Duration of the last planned phi_L transition (at least transition_time_phi; lengthened within the drives)").output().initially_from_parameters();
+    RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output().initially_from_parameters();
 }
 
 #[cfg(test)]
