@@ -265,6 +265,50 @@ pub fn plan(
     Some(Plan { reference: r, duration: hi, lengthened: true, infeasible: false })
 }
 
+/// Room for the longest warning; a longer one is cut.
+const WARNING_BYTES: usize = 480;
+
+/// A warning formatted on the stack: a tick that warns allocates nothing either.
+struct Text {
+    bytes: [u8; WARNING_BYTES],
+    len: usize,
+}
+
+impl std::fmt::Write for Text {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        let mut n = s.len().min(WARNING_BYTES - self.len);
+        while !s.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.bytes[self.len..self.len + n].copy_from_slice(&s.as_bytes()[..n]);
+        self.len += n;
+        Ok(())
+    }
+}
+
+fn warn(log: &dyn Log, args: std::fmt::Arguments) {
+    let mut t = Text { bytes: [0; WARNING_BYTES], len: 0 };
+    let _ = std::fmt::write(&mut t, args);
+    log.warn(std::str::from_utf8(&t.bytes[..t.len]).unwrap_or("envelope warning"));
+}
+
+/// Why a recovery starts, for its warning.
+struct Reason {
+    lost: bool,
+    error: [f64; 2],
+    saturated: f64,
+}
+
+impl std::fmt::Display for Reason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.lost {
+            write!(f, "the load is {:.4} m / {:.4} rad off its reference", self.error[0], self.error[1])
+        } else {
+            write!(f, "a drive has been saturated for {:.3} s", self.saturated)
+        }
+    }
+}
+
 const AXES: [&str; 2] = ["y_L", "phi_L"];
 const UNITS: [&str; 2] = ["m", "rad"];
 
@@ -286,17 +330,20 @@ fn start_transition(
     refs[axis] = p.reference;
     env.planned_duration[axis] = p.duration;
     if let (true, Some(log)) = (p.lengthened, log) {
-        log.warn(&format!(
-            "the {} transition to {target} {} at t = {t} s takes {:.3} s instead of {requested} s{}",
-            AXES[axis],
-            UNITS[axis],
-            p.duration,
-            if p.infeasible {
-                ": no duration keeps its feedforward within the drives and the stroke (the least demanding one is used)"
-            } else {
-                ", so that its feedforward stays within transition_share of the torque limits and inside the travel and stroke"
-            }
-        ));
+        warn(
+            log,
+            format_args!(
+                "the {} transition to {target} {} at t = {t} s takes {:.3} s instead of {requested} s{}",
+                AXES[axis],
+                UNITS[axis],
+                p.duration,
+                if p.infeasible {
+                    ": no duration keeps its feedforward within the drives and the stroke (the least demanding one is used)"
+                } else {
+                    ", so that its feedforward stays within transition_share of the torque limits and inside the travel and stroke"
+                }
+            ),
+        );
     }
 }
 
@@ -322,7 +369,7 @@ pub fn prepare(
         if env.limited[axis] && !env.warned[axis] {
             env.warned[axis] = true;
             if let Some(log) = log {
-                log.warn(&format!(
+                warn(log, format_args!(
                     "{}_target = {} {} is beyond what the drives can reach and hold at m_L = {} kg (holding_share, travel, stroke): the reference goes to {} {}",
                     AXES[axis], m.targets[axis], UNITS[axis], m.op.m_L, targets[axis], UNITS[axis]
                 ));
@@ -351,13 +398,9 @@ pub fn prepare(
     // start again (what they held belonged to the lost reference).
     if !env.recovering {
         if let Some(log) = log {
-            log.warn(&format!(
+            warn(log, format_args!(
                 "at t = {t} s {}: the references are re-planned from the measured load (y_L = {:.4} m, phi_L = {:.4} rad) to the targets",
-                if lost {
-                    format!("the load is {:.4} m / {:.4} rad off its reference", error[0], error[1])
-                } else {
-                    format!("a drive has been saturated for {:.3} s", env.saturated_time)
-                },
+                Reason { lost, error, saturated: env.saturated_time },
                 load[0][0],
                 load[1][0]
             ));
