@@ -159,10 +159,10 @@ fmu::variables! {
     // transitions planned within the drives, recovery after a long saturation, bumpless start.
     ENVELOPE: Boolean = boolean("envelope", "Operating envelope: targets clamped to what the drives can hold within the travel and stroke, transitions lengthened until their feedforward stays within transition_share of the torque limits, re-planning from the measured state after a long saturation or a large error (false: targets and durations as given)").parameter(true);
     BUMPLESS_START: Boolean = boolean("bumpless_start", "At start the references rest at the measured load position and angle, and a target that differs starts a planned transition (false: they start at rest at the targets)").parameter(true);
-    ENVELOPE_Y_T_MIN: Real = real("y_T_min", "m", "Lower end of the trolley travel (the plant's end stop)").parameter(-10.0).range(-1e4, 1e4);
-    ENVELOPE_Y_T_MAX: Real = real("y_T_max", "m", "Upper end of the trolley travel (the plant's end stop)").parameter(10.0).range(-1e4, 1e4);
-    ENVELOPE_B_C_MIN: Real = real("b_C_min", "m", "Lower end of the carriage stroke (the plant's end stop)").parameter(-0.3).range(-10.0, 10.0);
-    ENVELOPE_B_C_MAX: Real = real("b_C_max", "m", "Upper end of the carriage stroke (the plant's end stop)").parameter(0.3).range(-10.0, 10.0);
+    ENVELOPE_Y_T_MIN: Real = real("y_T_min", "m", "Lower end of the trolley travel").parameter(-10.0).range(-1e4, 1e4);
+    ENVELOPE_Y_T_MAX: Real = real("y_T_max", "m", "Upper end of the trolley travel").parameter(10.0).range(-1e4, 1e4);
+    ENVELOPE_B_C_MIN: Real = real("b_C_min", "m", "Lower end of the carriage stroke").parameter(-0.3).range(-10.0, 10.0);
+    ENVELOPE_B_C_MAX: Real = real("b_C_max", "m", "Upper end of the carriage stroke").parameter(0.3).range(-10.0, 10.0);
     TRAVEL_MARGIN: Real = real("travel_margin", "m", "Envelope: distance the trolley reference keeps from the ends of its travel").parameter(0.2).range(0.0, 1e3);
     STROKE_MARGIN: Real = real("stroke_margin", "m", "Envelope: distance the carriage reference keeps from the ends of its stroke").parameter(0.05).range(0.0, 10.0);
     HOLDING_SHARE: Real = real("holding_share", "1", "Envelope: share of the carriage force limit k_GC*tau_MC_max a held tilt may need (m_L g sin(phi_L))").parameter(0.8).range(0.01, 1.0);
