@@ -309,6 +309,9 @@ impl std::fmt::Display for Reason {
     }
 }
 
+/// How far a clamped target may move (m or rad) before the reference follows it.
+const CLAMP_DEADBAND: f64 = 1e-4;
+
 const AXES: [&str; 2] = ["y_L", "phi_L"];
 const UNITS: [&str; 2] = ["m", "rad"];
 
@@ -377,7 +380,9 @@ pub fn prepare(
         }
     }
     for axis in 0..2 {
-        if targets[axis] != refs[axis].target() {
+        // A clamp that follows a noisy m_L measurement would re-plan at every tick.
+        let follows = env.limited[axis] && (targets[axis] - refs[axis].target()).abs() <= CLAMP_DEADBAND;
+        if targets[axis] != refs[axis].target() && !follows {
             let from = refs[axis].evaluate(t);
             start_transition(cfg, m, refs, env, axis, t, &from, targets[axis], log);
         }
@@ -597,12 +602,18 @@ mod tests {
         let s = c.state();
         assert_eq!(s.envelope.limited, [false, true]);
         assert!(s.references[1].target() < ten && !s.envelope.recovering);
+        // A measured mass that wanders a little moves the clamp by less than the deadband:
+        // no new transition at every tick.
+        let reference = s.references[1];
+        let wandering = Measurement { op: OperatingPoint { m_L: 2000.5, ..m.op }, ..m };
+        c.tick(&wandering, 0.02, Some(&log));
+        assert_eq!(c.state().references[1], reference);
         // The load found 1 m from its reference: re-planned from where it is.
         let off = Measurement { q: [1.0, 0.0, 0.0, 0.0], ..m };
-        c.tick(&off, 0.02, Some(&log));
+        c.tick(&off, 0.021, Some(&log));
         let s = c.state();
         assert!(s.envelope.recovering && log.count("re-planned") == 1, "{:?}", log.0);
-        assert_eq!(s.references[0].evaluate(0.02)[0], 1.0);
+        assert_eq!(s.references[0].evaluate(0.021)[0], 1.0);
         assert_eq!(s.integral, [0.0; 2]);
         // Off: no recovery.
         let mut c = Controller::designed(
