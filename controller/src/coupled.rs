@@ -456,6 +456,8 @@ mod controller_tests {
         v.set_boolean(INTEGRAL_Y_L, true);
         // (The y_L integrator fails the rest-loop friction check: not the point here.)
         v.set_real(CERTIFICATE_FRICTION, 0.0);
+        // The references at the targets, off the measured load.
+        v.set_boolean(BUMPLESS_START, false);
         let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);
@@ -485,6 +487,7 @@ mod controller_tests {
         let mut v = values(1, false);
         // The measured positions as they are (no encoder filter between counts).
         v.set_real(ENCODER_FILTER_TIME, 0.0);
+        v.set_boolean(BUMPLESS_START, false);
         let mut c = CraneController::configured(&v, None).unwrap();
         let mut m = at_rest([0.0, 0.0]);
         m.q[1] = 1e-4;

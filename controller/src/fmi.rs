@@ -204,6 +204,11 @@ impl CoSimModel for CraneController {
         v.set_real(F_FC_HAT, o.estimate[1]);
         v.set_boolean(SATURATED_T, o.saturated[0]);
         v.set_boolean(SATURATED_C, o.saturated[1]);
+        let env = self.running.as_ref().map(|r| r.law.state().envelope).unwrap_or_default();
+        v.set_boolean(TARGET_LIMITED, env.limited.contains(&true));
+        v.set_real(PLANNED_DURATION_Y, env.planned_duration[0]);
+        v.set_real(PLANNED_DURATION_PHI, env.planned_duration[1]);
+        v.set_boolean(RECOVERING, env.recovering);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -320,6 +325,7 @@ impl Saved {
                 integral: [0.0; 2],
                 encoders: Default::default(),
                 velocity_estimator: Default::default(),
+                envelope: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -330,7 +336,7 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 40] {
+    fn fields(&mut self) -> [Field<'_>; 50] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
@@ -343,7 +349,18 @@ impl Saved {
             integral,
             encoders,
             velocity_estimator,
+            envelope,
         } = law;
+        let crate::envelope::EnvelopeState {
+            requested,
+            warned: [warned_y, warned_phi],
+            limited: [limited_y, limited_phi],
+            planned_duration,
+            recovering,
+            saturated_time,
+            pending_start,
+            start_pose,
+        } = envelope;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -400,6 +417,19 @@ impl Saved {
             // Then the velocity estimator's state [q, qd, d] and the last period's force.
             Numbers("velocity estimator state", &mut velocity_estimator.state),
             Numbers("velocity estimator input", &mut velocity_estimator.input),
+            // Then the operating envelope: the target inputs last seen and whether their
+            // clamps were reported, the clamps, the planned durations, the recovery, the
+            // saturation timer and the bumpless start.
+            Numbers("envelope requested targets", requested),
+            Flag(warned_y),
+            Flag(warned_phi),
+            Flag(limited_y),
+            Flag(limited_phi),
+            Numbers("planned durations", planned_duration),
+            Flag(recovering),
+            Numbers("saturation time", one(saturated_time)),
+            Flag(pending_start),
+            Numbers("start pose", start_pose),
         ]
     }
 }
@@ -517,7 +547,9 @@ mod tests {
         // offsets the forged-state tests edit), then the last tick's outputs and gains, and
         // last the four ρ of the load-moment observer, then the two integrals of the coupled
         // design's integral action, then the encoder filter's four positions and velocities,
-        // then the velocity estimator's twelve states and two inputs.
+        // then the velocity estimator's twelve states and two inputs, then the envelope's
+        // requested targets, four flags, planned durations, recovery flag, saturation timer,
+        // pending start and start pose.
         assert_eq!(
             bytes.len(),
             2 * 113
@@ -536,6 +568,13 @@ mod tests {
                 + 2 * 8
                 + 8 * 8
                 + 14 * 8
+                + 2 * 8
+                + 4
+                + 2 * 8
+                + 1
+                + 8
+                + 1
+                + 2 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -574,7 +613,7 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 21);
+        assert_eq!(checked, 25);
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

@@ -23,7 +23,8 @@ const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
 /// friction-aware and load-moment observers, tested in control_goals.rs and the controller).
 fn paper_values() -> Values {
     let mut v = Values::from_start(cv::VARIABLES);
-    for b in [cv::FRICTION_AWARE_OBSERVER, cv::EXACT_STATIC_FEEDFORWARD, cv::LOAD_MOMENT_OBSERVER, cv::INTEGRAL_ACTION] {
+    for b in [cv::FRICTION_AWARE_OBSERVER, cv::EXACT_STATIC_FEEDFORWARD, cv::LOAD_MOMENT_OBSERVER, cv::INTEGRAL_ACTION]
+    {
         v.set_boolean(b, false);
     }
     v.set_enumeration(cv::DESIGN, 0);
@@ -266,6 +267,9 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     // applied, still estimates the true friction.
     let mut values = paper_values();
     values.set_real(cv::TAU_MC_MAX, 100.0 / 628.0);
+    // No recovery: after 0.5 s at the limit it would re-plan the y_L reference from the
+    // dragged load, whose coupling into the carriage this b-axis-only plant does not have.
+    values.set_boolean(cv::ENVELOPE, false);
     let mut c = CraneController::configured(&values, None).unwrap();
     let cfg = c.config().unwrap().clone();
     let model = cfg.model.b_axis(OP.m_L).unwrap();
