@@ -558,7 +558,8 @@ fn forged_controller_states_are_refused_with_a_message() {
         ("bryson_F_MT", f64::INFINITY, "bryson_F_MT"),
         ("m_L_min", 3000.0, "m_L_min"),
         ("tau_MT", 1.0, "tau_MT"),
-        ("k_y[1]", 0.0, "k_y[1]"),
+        // (The coupled default reports k_y as 0: a forged 1 is not its design.)
+        ("k_y[1]", 1.0, "k_y[1]"),
     ] {
         on.refuses(&real_edit(name, x), expect, &format!("{name} = {x}"));
     }
@@ -701,6 +702,12 @@ fn with_design_log(lib: &Lib, instance: &str) -> fmi2Component {
     let c = lib.instantiate(instance);
     let category = CString::new("logDesign").unwrap();
     assert_eq!(unsafe { lib.api.fmi2SetDebugLogging(c, 1, 1, &category.as_ptr()) }, OK);
+    // The paper's per-axis design, whose tables DESIGN_PARAMETERS alter (the coupled default
+    // designs from its own weights).
+    assert_eq!(unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &0) }, OK);
+    // The references at rest at the targets (not at the measured load): what the checks of
+    // the outputs before the first step below assume.
+    assert_eq!(unsafe { lib.api.fmi2SetBoolean(c, &lib.vr("bumpless_start"), 1, &0) }, OK);
     c
 }
 
@@ -768,6 +775,9 @@ fn the_gain_design_runs_once_per_parameter_set() {
     assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK);
     assert_eq!(lib.setup(c), OK);
     assert_eq!(lib.enter(c), OK);
+    // fmi2Reset brought back the start values: the paper's design again.
+    assert_eq!(unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &0) }, OK);
+    assert_eq!(unsafe { lib.api.fmi2SetBoolean(c, &lib.vr("bumpless_start"), 1, &0) }, OK);
     for (name, x) in DESIGN_PARAMETERS {
         assert_eq!(lib.set_real(c, &[name], &[x]), OK);
     }
