@@ -415,6 +415,8 @@ def run_gains(scenario, dist, out, plots):
     table = []
     for m in masses:
         c = Unit(str(dist / "CraneController.fmu"), "gains")
+        for name, value in scenario.get("controller", {}).items():
+            c.set(name, value)
         c.set("m_L", m)
         c.set("l_R0", l0)
         c.start()

@@ -125,8 +125,10 @@ pub struct Scenario {
     /// computed this many communication steps earlier (0: none).
     #[serde(default)]
     pub torque_delay_steps: usize,
-    /// Envelope checks; see [`Expect`].
-    pub expect: Option<Expect>,
+    /// Envelope checks; see [`Expect`]. Boxed: the `Option` is then a pointer, all of it
+    /// initialised (unboxed, its `None` lives in a niche of `Expect` and the optimised code
+    /// read `Expect`'s other, unset bytes before the branch: valgrind's memcheck flagged it).
+    pub expect: Option<Box<Expect>>,
 }
 
 /// The scenario group that `cosim envelope` runs: every scenario whose name starts so.
@@ -179,7 +181,12 @@ pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch> {
 
 pub fn load(path: &Path) -> Result<Scenario> {
     let text = std::fs::read_to_string(path).map_err(Error::io(format!("cannot read {}", path.display())))?;
-    let s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
+    let mut s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
+    // Each case carries its own delay (the scenario's unless it sets one): no unset Option
+    // whose missing payload a branchless read would touch.
+    for case in &mut s.cases {
+        case.torque_delay_steps.get_or_insert(s.torque_delay_steps);
+    }
     if s.step <= 0.0 || s.duration <= 0.0 {
         return Err(Error::scenario(format!("{}: duration and step must be positive", path.display())));
     }

@@ -66,6 +66,9 @@ int main(void) {
     if (crane_controller_create(&config, &ctrl) != CRANE_CONTROLLER_BAD_CONFIGURATION || ctrl != NULL) return 5;
     fprintf(stderr, "refused as expected: %s\n", crane_controller_last_error(NULL));
     crane_controller_config_default(&config);
+    /* The paper's per-axis design, whose b-axis weights these are (the default is the
+     * coupled design). */
+    config.design = 0;
     config.bryson_phi_L = 0.5 * 3.141592653589793 / 180.0;
     config.bryson_omega_L = 0.05;
     if (crane_controller_create(&config, &ctrl) != CRANE_CONTROLLER_BAD_CONFIGURATION) return 6;

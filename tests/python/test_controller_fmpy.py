@@ -28,6 +28,8 @@ def start(md_vars, name):
 
 
 def reported_gains(fmu, m_L, l_R0, **start_values):
+    # The paper's per-axis design reports these gains (the coupled default reports 0).
+    start_values.setdefault("design", 0)
     res = fmpy.simulate_fmu(fmu, stop_time=0.002, step_size=1e-3, output_interval=1e-3,
                             start_values=dict(m_L=m_L, l_R0=l_R0, **start_values), output=GAINS)
     row = res[-1]

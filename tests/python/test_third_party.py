@@ -1,6 +1,7 @@
 """Third-party checks of both FMUs: fmu-manipulation-toolbox's conformity check, a libcosim
 load-and-run of each FMU alone, and valgrind memcheck of a closed-loop run through the
 FMUs' C ABI."""
+import re
 import shutil
 import subprocess
 
@@ -40,7 +41,8 @@ def test_valgrind_memcheck_of_a_closed_loop_run(tmp_path):
     (scen / "variants").mkdir(parents=True)
     shutil.copy(ROOT / "scenarios" / "variants" / "mismatch.toml", scen / "variants")
     text = (ROOT / "scenarios" / "fig8.toml").read_text()
-    text = text.replace("duration = 16.0", 'duration = 1.5\nvariants = ["mismatch"]').replace("t = 1.0", "t = 0.2")
+    text = re.sub(r"^duration = .*$", 'duration = 1.5\nvariants = ["mismatch"]', text, count=1, flags=re.M).replace("t = 1.0", "t = 0.2")
+    assert "duration = 1.5" in text
     (scen / "short.toml").write_text(text)
     r = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
                         str(ROOT / "target" / "release" / "cosim"), "short", "--scenarios", str(scen), "--out", str(tmp_path / "out")],
