@@ -93,7 +93,7 @@ fn short_move(expect: Option<Expect>) -> Scenario {
     s.targets = vec![Target { t: 0.2, y_L: Some(0.2), phi_L_deg: None }];
     s.controller.insert("transition_time_y".into(), Value::Real(3.0));
     s.paper = Default::default();
-    s.expect = expect;
+    s.expect = expect.map(Box::new);
     s
 }
 
