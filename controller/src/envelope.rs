@@ -90,8 +90,10 @@ pub struct EnvelopeState {
 pub fn measured_load(m: &Measurement, s_l: f64) -> [[f64; 2]; 2] {
     let ([y_t, phi_r, b_c, phi_l], [v_t, w_r, v_c, w_l]) = (m.q, m.qd);
     let l = m.op.l_R0;
-    let y = y_t + l * phi_r.sin() + b_c * phi_l.cos() + s_l * phi_l.sin();
-    let v = v_t + l * phi_r.cos() * w_r + v_c * phi_l.cos() - b_c * phi_l.sin() * w_l + s_l * phi_l.cos() * w_l;
+    // Every tick: one sin_cos per angle.
+    let ((sin_r, cos_r), (sin_l, cos_l)) = (phi_r.sin_cos(), phi_l.sin_cos());
+    let y = y_t + l * sin_r + b_c * cos_l + s_l * sin_l;
+    let v = v_t + l * cos_r * w_r + v_c * cos_l - b_c * sin_l * w_l + s_l * cos_l * w_l;
     [[y, v], [phi_l, w_l]]
 }
 
@@ -352,9 +354,11 @@ fn start_transition(
 
 /// Before a tick's control law: the feasible targets, transitions towards them, and a
 /// recovery from the measured state when the loop has lost its reference.
+#[allow(clippy::too_many_arguments)]
 pub fn prepare(
     cfg: &Config,
     m: &Measurement,
+    feasible: &std::cell::Cell<Option<([u64; 2], [f64; 2])>>,
     refs: &mut [Reference; 2],
     env: &mut EnvelopeState,
     integral: &mut [f64; 2],
@@ -362,7 +366,19 @@ pub fn prepare(
     log: Option<&dyn Log>,
 ) {
     env.pending_start = false;
-    let targets = if cfg.envelope.enabled { feasible_targets(cfg, &m.op, m.targets) } else { m.targets };
+    let targets = if cfg.envelope.enabled {
+        let key = m.targets.map(f64::to_bits);
+        match feasible.get() {
+            Some((k, targets)) if k == key => targets,
+            _ => {
+                let targets = feasible_targets(cfg, &m.op, m.targets);
+                feasible.set(Some((key, targets)));
+                targets
+            }
+        }
+    } else {
+        m.targets
+    };
     for axis in 0..2 {
         if m.targets[axis].to_bits() != env.requested[axis].to_bits() {
             env.requested[axis] = m.targets[axis];
@@ -394,7 +410,7 @@ pub fn prepare(
         env.recovering = false;
     }
     let load = measured_load(m, cfg.model.s_L);
-    let error = [load[0][0] - refs[0].evaluate(t)[0], load[1][0] - refs[1].evaluate(t)[0]];
+    let error = [load[0][0] - refs[0].value(t), load[1][0] - refs[1].value(t)];
     let lost = error.iter().zip(cfg.envelope.recovery_error).any(|(e, max)| e.abs() > max);
     if env.saturated_time < cfg.envelope.recovery_time && !lost {
         return;
@@ -524,7 +540,7 @@ mod tests {
         let mut env = EnvelopeState::default();
         let mut refs = [Reference::at_rest(0.0); 2];
         let m = at_rest([0.0; 4], 2000.0, [0.0, ten]);
-        prepare(&off, &m, &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
+        prepare(&off, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
         assert_eq!((refs[1].target(), env.limited), (ten, [false, false]));
     }
 
@@ -568,14 +584,14 @@ mod tests {
         let m = at_rest([0.0; 4], 930.0, [2.0, 0.0]);
         let mut refs = [Reference::at_rest(0.0); 2];
         let mut env = EnvelopeState::default();
-        prepare(&cfg, &m, &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
+        prepare(&cfg, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
         assert!(env.planned_duration[0] > 3.0, "{env:?}");
         let before = refs[0].evaluate(3.0);
         assert!(before[1] > 0.1, "moving: {before:?}");
         let m = Measurement { targets: [0.5, 0.0], ..m };
         // Measured where the reference is: no recovery, a retarget.
         let here = Measurement { q: [before[0], 0.0, 0.0, 0.0], ..m };
-        prepare(&cfg, &here, &mut refs, &mut env, &mut [0.0; 2], 3.0, None);
+        prepare(&cfg, &here, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 3.0, None);
         let after = refs[0].evaluate(3.0);
         for k in 0..5 {
             assert!((after[k] - before[k]).abs() <= 1e-9 * (1.0 + before[k].abs()), "derivative {k}");

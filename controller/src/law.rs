@@ -386,9 +386,13 @@ impl Design {
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
 /// observer gains.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct AtOperatingPoint {
     op: OperatingPoint,
+    /// The last requested targets and their feasible values at this operating point
+    /// ([`crate::envelope::feasible_targets`], a pure function of both): the targets change
+    /// rarely, so its trigonometry runs when they do.
+    feasible: std::cell::Cell<Option<([u64; 2], [f64; 2])>>,
     gains: Gains,
     models: [ReducedModel; 2],
     observer_gains: [Option<observer::Gains>; 2],
@@ -417,6 +421,7 @@ impl AtOperatingPoint {
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
             estimator: estimator::at(cfg, &op),
+            feasible: std::cell::Cell::new(None),
         }
     }
 }
@@ -576,7 +581,7 @@ impl Controller {
             }
             None => Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m },
         };
-        crate::envelope::prepare(cfg, m, references, envelope, integral, t, log);
+        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
         let gains = at.gains;

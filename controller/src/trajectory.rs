@@ -86,6 +86,15 @@ impl Transition {
         self.start + self.duration
     }
 
+    /// w at t alone (as `evaluate(t)[0]`, a fifth of the work).
+    pub fn value(&self, t: f64) -> f64 {
+        if t >= self.end() {
+            return self.end_value;
+        }
+        let tau = ((t - self.start) / self.duration).max(0.0);
+        self.horner.iter().rev().fold(0.0, |w, row| w * tau + row[0])
+    }
+
     /// w, ẇ, …, w⁽⁴⁾ at t (held at the end value after the end).
     pub fn evaluate(&self, t: f64) -> Derivatives {
         if t >= self.end() {
@@ -135,6 +144,14 @@ impl Reference {
         match &self.transition {
             Some(tr) => tr.evaluate(t),
             None => [self.rest, 0.0, 0.0, 0.0, 0.0],
+        }
+    }
+
+    /// The reference value at t alone.
+    pub fn value(&self, t: f64) -> f64 {
+        match &self.transition {
+            Some(tr) => tr.value(t),
+            None => self.rest,
         }
     }
 
@@ -226,6 +243,15 @@ mod tests {
         let expected = [0.0, 0.0, 0.0, 0.0, 0.0, 126.0, -420.0, 540.0, -315.0, 70.0];
         for (c, e) in tr.coefficients.iter().zip(expected) {
             assert!((c - e).abs() < 1e-9, "{c} vs {e}");
+        }
+    }
+
+    #[test]
+    fn the_value_alone_is_the_first_lane_bit_for_bit() {
+        let tr = Transition::new(0.3, 2.5, &[0.1, 0.2, -0.3, 0.4, 0.0], 1.7).unwrap();
+        for k in 0..400 {
+            let t = k as f64 * 0.01;
+            assert_eq!(tr.value(t).to_bits(), tr.evaluate(t)[0].to_bits(), "t = {t}");
         }
     }
 
