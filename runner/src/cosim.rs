@@ -381,16 +381,6 @@ pub fn run_with(
     Ok(trace)
 }
 
-/// The torque delay of a run: the case's, else the scenario's. Branches on the case's
-/// `Option` before its payload is read (an unset `Option<usize>` has no payload, and a
-/// branchless select of it reads uninitialised bytes: valgrind's memcheck reports it).
-fn delay_steps(scenario: &Scenario, case: Option<&crate::scenario::Case>) -> usize {
-    match case {
-        Some(crate::scenario::Case { torque_delay_steps: Some(n), .. }) => std::hint::black_box(*n),
-        _ => scenario.torque_delay_steps,
-    }
-}
-
 /// [`run_with`] into `trace`, which keeps the rows up to a failure: an envelope run that
 /// loses the load (a measurement beyond the controller's range) is reported with its trace.
 pub fn run_into(
@@ -428,7 +418,7 @@ pub fn run_into(
     targets.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next = 0;
     trace.rows.reserve(n);
-    let delay = delay_steps(scenario, case);
+    let delay = case.and_then(|c| c.torque_delay_steps).unwrap_or(scenario.torque_delay_steps);
     if delay > 0 && master == Master::Jacobi {
         return Err(Error::scenario(format!(
             "{}: torque_delay_steps = {delay} needs the Gauss-Seidel master (Jacobi already delays by one step)",

@@ -347,13 +347,13 @@ pub fn run_trajectory_with(
     files: bool,
     master: cosim::Master,
 ) -> Result<Vec<RunSummary>> {
-    let default_case = scenario::Case { torque_delay_steps: Some(s.torque_delay_steps), ..Default::default() };
-    let cases: Vec<&scenario::Case> = if s.cases.is_empty() { vec![&default_case] } else { s.cases.iter().collect() };
+    let default_case = [scenario::Case::default()];
+    let cases: &[scenario::Case] = if s.cases.is_empty() { &default_case } else { &s.cases };
     let mut out_runs = Vec::new();
     // Traces kept for the comparison figures: (case index, variant, trace).
     let mut traces: Vec<(usize, Variant, Trace)> = Vec::new();
     let mut case_limits = Vec::new();
-    for &case in &cases {
+    for case in cases {
         let tau_max = if files { torque_limits(fmus, s, Some(case))? } else { [f64::NAN; 2] };
         case_limits.push(tau_max);
         for &v in &s.variants {

@@ -181,12 +181,7 @@ pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch> {
 
 pub fn load(path: &Path) -> Result<Scenario> {
     let text = std::fs::read_to_string(path).map_err(Error::io(format!("cannot read {}", path.display())))?;
-    let mut s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
-    // Each case carries its own delay (the scenario's unless it sets one): no unset Option
-    // whose missing payload a branchless read would touch.
-    for case in &mut s.cases {
-        case.torque_delay_steps.get_or_insert(s.torque_delay_steps);
-    }
+    let s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
     if s.step <= 0.0 || s.duration <= 0.0 {
         return Err(Error::scenario(format!("{}: duration and step must be positive", path.display())));
     }
