@@ -276,7 +276,39 @@ def envelope(trace, step, expect):
         final_y_L_error_mm=amax(col["e_y"][last:]) * 1e3,
         final_phi_L_error_deg=float(np.degrees(amax(col["e_phi"][last:]))),
         sway_deg=float(np.degrees(amax(col["phi_R"][start:]))),
-        flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])})
+        flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])},
+        torque_noise=[rms_above_20_hz(col["tau_MT"], step), rms_above_20_hz(col["tau_MC"], step)])
+
+
+def high_pass(x, f0, q, fs):
+    """One biquad high-pass section (bilinear transform, corner prewarped), as the runner's."""
+    w0 = 2.0 * np.pi * f0 / fs
+    alpha = np.sin(w0) / (2.0 * q)
+    c, a0 = np.cos(w0), 1.0 + alpha
+    b0, b1, b2 = (1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0
+    a1, a2 = -2.0 * c / a0, (1.0 - alpha) / a0
+    y = np.empty(len(x))
+    x1 = x2 = y1 = y2 = 0.0
+    for k, x0 in enumerate(x):
+        y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2
+        x2, x1, y2, y1 = x1, x0, y1, y0
+        y[k] = y0
+    return y
+
+
+def rms_above_20_hz(x, step):
+    """rms above 20 Hz: a 4th-order Butterworth high-pass forwards and backwards, after the
+    first 2 s, without the filtered signal's first and last 0.5 s (as the runner)."""
+    skip, edge = int(2.0 / step), int(0.5 / step)
+    if len(x) <= skip + 2 * edge:
+        return 0.0
+    y = np.asarray(x[skip:], dtype=float)
+    for _ in range(2):
+        for q in (0.5411961, 1.30656296):
+            y = high_pass(y, 20.0, q, 1.0 / step)
+        y = y[::-1]
+    mid = y[edge:len(y) - edge]
+    return float(np.sqrt(np.mean(mid * mid)))
 
 
 def check(e, expect, stopped=None):
@@ -304,6 +336,11 @@ def check(e, expect, stopped=None):
     if "max_sway_deg" in expect:
         limit(f"|phi_R| after {expect.get('sway_after', 0.0)} s <= {expect['max_sway_deg']} deg", e["sway_deg"],
               expect["max_sway_deg"], "deg")
+    if "max_torque_noise" in expect:
+        t, c = expect["max_torque_noise"]
+        nt, nc = e["torque_noise"]
+        out.append((f"torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)", f"{nt:.4f} / {nc:.4f} N.m",
+                    nt <= t and nc <= c))
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out
@@ -536,13 +573,13 @@ def print_envelope(verdicts):
         return False
     opt = lambda x: "-" if x is None else f"{x:.3f}"
     print(f"\n{'envelope run':<44} {'stop s':>8} {'contacts':>8} {'sat T s':>8} {'sat C s':>8} {'final yL mm':>11} "
-          f"{'final phi deg':>13} {'sway deg':>8}  verdict")
+          f"{'final phi deg':>13} {'sway deg':>8} {'noise T':>8} {'noise C':>8}  verdict")
     for label, e, checks, _ in verdicts:
         verdict = "PASS" if all(c[2] for c in checks) else "FAIL"
         contacts = "-" if e["end_stop_contacts"] is None else str(e["end_stop_contacts"])
         print(f"{label:<44} {opt(e['end_stop_time']):>8} {contacts:>8} {opt(e['saturation_T_longest']):>8} "
               f"{opt(e['saturation_C_longest']):>8} {e['final_y_L_error_mm']:>11.3f} {e['final_phi_L_error_deg']:>13.4f} "
-              f"{e['sway_deg']:>8.4f}  {verdict}")
+              f"{e['sway_deg']:>8.4f} {e['torque_noise'][0]:>8.3f} {e['torque_noise'][1]:>8.3f}  {verdict}")
     for label, _, checks, _ in verdicts:
         for what, measured, ok in checks:
             if not ok:

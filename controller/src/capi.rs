@@ -140,6 +140,8 @@ pub struct CraneControllerConfig {
     pub recovery_saturation_time: f64,
     pub recovery_error_y_L: f64,
     pub recovery_error_phi_L: f64,
+    /// A start or recovery carries the load's measured swing (its pendulum mode).
+    pub catch_swing: bool,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -258,7 +260,7 @@ fields!(
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start
+    boolean bumpless_start, boolean catch_swing
 );
 
 /// The typed reference of a configuration field's variable.

@@ -39,6 +39,9 @@ pub struct LoopStructure {
     /// friction at the measured velocity as known). Zero: friction left out.
     pub plant_slope: [f64; 2],
     pub model_slope: [f64; 2],
+    /// A pure delay of this many periods between the torques computed and the torques the
+    /// plant applies (the observers see the torques as computed): the delay margin.
+    pub delay: usize,
 }
 
 /// The feedback at one operating point as the controller applies it on the full state:
@@ -162,7 +165,9 @@ pub fn closed_loop(
     let lo = 10;
     let zi = if s.load_moment_observer { 14 } else { 10 };
     let integrated: Vec<usize> = (0..2).filter(|&j| s.integral[j]).collect();
-    let n = zi + integrated.len();
+    // With a delay, the torques of the last `delay` periods, newest first, follow.
+    let di = zi + integrated.len();
+    let n = di + 2 * s.delay;
     let decay = (-s.alpha_0 * s.period).exp();
     let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
     let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
@@ -211,7 +216,16 @@ pub fn closed_loop(
         }
     }
     let mut phi = DMatrix::<f64>::zeros(n, n);
-    phi.view_mut((0, 0), (8, n)).copy_from(&(&bd * &g));
+    if s.delay == 0 {
+        phi.view_mut((0, 0), (8, n)).copy_from(&(&bd * &g));
+    } else {
+        // The plant applies the oldest torques; the newest are this period's u = G X.
+        phi.view_mut((0, n - 2), (8, 2)).copy_from(&bd);
+        phi.view_mut((di, 0), (2, n)).copy_from(&g);
+        for r in 2..2 * s.delay {
+            phi[(di + r, di + r - 2)] = 1.0;
+        }
+    }
     let mut top = phi.view_mut((0, 0), (8, 8));
     top += &ad;
     for i in 0..2 {
@@ -405,6 +419,7 @@ pub fn structure(c: &Config) -> LoopStructure {
         load_moment_observer: c.load_moment_observer,
         plant_slope: [0.0; 2],
         model_slope: [0.0; 2],
+        delay: 0,
     }
 }
 
@@ -668,6 +683,7 @@ mod tests {
             load_moment_observer: false,
             plant_slope: [0.0; 2],
             model_slope: [0.0; 2],
+            delay: 0,
         };
         let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
         // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.

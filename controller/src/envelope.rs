@@ -14,6 +14,8 @@
 //!   beyond `recovery_error_*`, re-plans both references from the measured state.
 //! - Bumpless start: the references start at rest at the measured load pose.
 
+use nalgebra::{Matrix2, Vector2};
+
 use crate::design::OperatingPoint;
 use crate::feedforward::ReferenceState;
 use crate::law::{Config, Log, Measurement};
@@ -97,15 +99,90 @@ pub fn measured_load(m: &Measurement, s_l: f64) -> [[f64; 2]; 2] {
     [[y, v], [phi_l, w_l]]
 }
 
-/// The measured load position and angle, with their rates, as reference derivatives (the
-/// higher ones 0). Tried and dropped: reading the flat relations backwards (ÿ_L = −g φ_R,
-/// φ̈_L from the carriage's offset) so that a swinging load's reference starts with its
-/// swing. The carriage reference then differs from the measured b_C by (s_L/g) ÿ_L, which
-/// the stiff coupled feedback answers at both torque limits, and φ_L's own mode is too fast
-/// for a polynomial of a transition's seconds; a switch-on with 3° sway latched on the stroke.
+/// The measured load as reference derivatives: position and angle with their rates, and,
+/// when the load swings, the swing of its slow pendulum mode in the higher derivatives, so
+/// that a reference starting there carries the swing and the feedback does not answer it at
+/// the torque limits.
+///
+/// With the drives held (ÿ_T = b̈_C = 0), the linear model (1)–(5) leaves the pendulum
+/// p = [φ_R, ψ], ψ = φ_L − φ_L,eq the load's tilt from its equilibrium at the measured
+/// carriage (b_C = b_static(φ_L,eq)), with M_p p̈ + K_p p = 0, M_p = [[m l², m l s], [m l s,
+/// m s² + J_Lx]], K_p = diag(m g l, m g s). Its slow mode (ω_s ≈ √(g/(l+s)), ψ ≈ 1.09 φ_R at
+/// the fig8 point) is the load's swing; the fast one (≈ 5 rad/s there) a tilt of the load
+/// against its rope. The slow mode's part of the measured p and ṗ gives, by the flat
+/// relations read backwards, ÿ_L = −g φ_R, φ̈_L = ψ̈ = −ω_s² ψ and their derivatives: for a
+/// load swinging in that mode the reference state is the measured one, the drives at rest
+/// (measured: a 3° swing caught with no saturation, where the references at rest rode the
+/// trolley's limit for 1.47 s).
+///
+/// A load tilted against its rope (the fast mode excited as much as the slow one) gets
+/// rates only, as before: tried, a reference carrying only the slow part then leaves the
+/// fast tilt to a carriage that answers it at its limits, and the load latched on the
+/// stroke. The swing's share fades from 1 to 0 as the fast mode's amplitude grows from
+/// [`FAST_MODE_SHARE`] to twice that of the slow one's.
 pub fn measured_derivatives(cfg: &Config, m: &Measurement) -> [Derivatives; 2] {
     let [[y, v], [phi, w]] = measured_load(m, cfg.model.s_L);
-    [[y, v, 0.0, 0.0, 0.0], [phi, w, 0.0, 0.0, 0.0]]
+    let Some(slow) = slow_swing(cfg, m).filter(|_| cfg.catch_swing) else {
+        return [[y, v, 0.0, 0.0, 0.0], [phi, w, 0.0, 0.0, 0.0]];
+    };
+    let g = cfg.model.g;
+    let w2 = slow.omega * slow.omega;
+    let [[phi_r, psi], [w_r, w_psi]] = slow.part.map(|x| x.map(|x| slow.share * x));
+    [[y, v, -g * phi_r, -g * w_r, g * w2 * phi_r], [phi, w, -w2 * psi, -w2 * w_psi, w2 * w2 * psi]]
+}
+
+/// Up to this ratio of the fast mode's amplitude to the slow one's, a swing is carried whole
+/// by the reference; from twice it, not at all.
+pub const FAST_MODE_SHARE: f64 = 0.15;
+
+/// The slow pendulum mode's part of the measured swing.
+struct SlowSwing {
+    omega: f64,
+    /// [[φ_R, ψ], [φ̇_R, ψ̇]] of the slow mode.
+    part: [[f64; 2]; 2],
+    /// How much of it the reference carries (0…1).
+    share: f64,
+}
+
+fn slow_swing(cfg: &Config, m: &Measurement) -> Option<SlowSwing> {
+    let p = &cfg.model;
+    let (ml, l, s, g) = (m.op.m_L, m.op.l_R0, p.s_L, p.g);
+    let ([_, phi_r, b_c, phi_l], [_, w_r, v_c, w_l]) = (m.q, m.qd);
+    // The tilt from the equilibrium at the measured carriage, by the statics the
+    // feedforward uses (b = −s tan φ or −s φ): a held tilt does not swing.
+    let (psi, w_psi) = match (s > 0.0, cfg.exact_static_feedforward) {
+        (false, _) => return None,
+        (true, true) => {
+            let r = b_c / s;
+            (phi_l + r.atan(), w_l + v_c / s / (1.0 + r * r))
+        }
+        (true, false) => (phi_l + b_c / s, w_l + v_c / s),
+    };
+    if [phi_r, psi, w_r, w_psi].iter().all(|x| *x == 0.0) {
+        return None;
+    }
+    let mp = Matrix2::new(ml * l * l, ml * l * s, ml * l * s, ml * s * s + p.J_Lx);
+    let kp = Matrix2::new(ml * g * l, 0.0, 0.0, ml * g * s);
+    // M⁻¹K of a 2 × 2 pendulum has real positive eigenvalues; the smaller is the swing's.
+    let a = mp.try_inverse()? * kp;
+    let (tr, det) = (a.trace(), a.determinant());
+    let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
+    let (slow, fast) = (0.5 * tr - disc, 0.5 * tr + disc);
+    if !(slow > 0.0 && fast > slow) {
+        return None;
+    }
+    // Unit eigenvectors (a₀₁ = m l s (…) ≠ 0 for s > 0); p = V c.
+    let mode = |lambda: f64| Vector2::new(a[(0, 1)], lambda - a[(0, 0)]).normalize();
+    let (v_slow, v_fast) = (mode(slow), mode(fast));
+    let vinv = Matrix2::from_columns(&[v_slow, v_fast]).try_inverse()?;
+    let (c, cd) = (vinv * Vector2::new(phi_r, psi), vinv * Vector2::new(w_r, w_psi));
+    let (omega, omega_fast) = (slow.sqrt(), fast.sqrt());
+    let amplitude = [c[0].hypot(cd[0] / omega), c[1].hypot(cd[1] / omega_fast)];
+    let ratio = amplitude[1] / amplitude[0].max(f64::MIN_POSITIVE);
+    let share = ((2.0 * FAST_MODE_SHARE - ratio) / FAST_MODE_SHARE).clamp(0.0, 1.0);
+    let (ps, vs) = (v_slow * c[0], v_slow * cd[0]);
+    let part = [[ps[0], ps[1]], [vs[0], vs[1]]];
+    (share > 0.0 && part.iter().flatten().all(|x| x.is_finite())).then_some(SlowSwing { omega, part, share })
 }
 
 /// The static carriage position and holding force of a tilt held at φ_L, as the
@@ -431,7 +508,7 @@ pub fn prepare(
     env.saturated_time = 0.0;
     *integral = [0.0; 2];
     let from = measured_derivatives(cfg, m);
-    *refs = from.map(|d| starting_at(cfg, t, &d));
+    *refs = [0, 1].map(|axis| starting_at(cfg, axis, t, &from[axis]));
     for axis in 0..2 {
         start_transition(cfg, m, refs, env, axis, t, &from[axis], targets[axis], None);
     }
@@ -445,18 +522,21 @@ pub fn finish(cfg: &Config, env: &mut EnvelopeState, saturated: [bool; 2]) {
 /// A reference whose value and derivatives at t are `d`: at rest there when the load rests,
 /// else a transition from d to rest at d's position, which carries the measured motion until
 /// the next retarget plans from it.
-pub fn starting_at(cfg: &Config, t: f64, d: &Derivatives) -> Reference {
+pub fn starting_at(cfg: &Config, axis: usize, t: f64, d: &Derivatives) -> Reference {
     if d[1..].iter().all(|x| *x == 0.0) {
         return Reference::at_rest(d[0]);
     }
-    Reference::planned(t, d, d[0], cfg.duration(0, 0.0).max(cfg.duration(1, 0.0))).unwrap_or(Reference::at_rest(d[0]))
+    Reference::planned(t, d, d[0], cfg.duration(axis, 0.0)).unwrap_or(Reference::at_rest(d[0]))
 }
 
 /// Where the references start: at the measured load with its motion (bumpless start), or at
 /// rest at the targets.
 pub fn start_references(cfg: &Config, m: &Measurement, t0: f64) -> [Reference; 2] {
     if cfg.bumpless_start {
-        measured_derivatives(cfg, m).map(|d| starting_at(cfg, t0, &d))
+        {
+            let from = measured_derivatives(cfg, m);
+            [0, 1].map(|axis| starting_at(cfg, axis, t0, &from[axis]))
+        }
     } else {
         m.targets.map(Reference::at_rest)
     }
@@ -510,6 +590,50 @@ mod tests {
         fn count(&self, part: &str) -> usize {
             self.0.borrow().iter().filter(|m| m.contains(part)).count()
         }
+    }
+
+    /// The reference state of measured derivatives, against the measurement.
+    fn reference_error(cfg: &Config, m: &Measurement) -> f64 {
+        let [wy, wphi] = measured_derivatives(cfg, m);
+        let r = crate::law::reference_state(cfg, m, &wy, &wphi);
+        (0..4).map(|i| (r.q[i] - m.q[i]).abs().max((r.qd[i] - m.qd[i]).abs())).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_load_swinging_in_its_pendulum_mode_starts_a_reference_equal_to_the_measured_state() {
+        let cfg = config(|_| {});
+        // The held-drive pendulum's slow mode at 930 kg, 4.85 m: phi_L = 1.0886282 phi_R
+        // (scipy.linalg.eigh of K_p, M_p), at the turning point and mid-swing.
+        let (phi_r, ratio, omega) = (0.0523599, 1.0886282, 1.3351430);
+        let turning = at_rest([0.0, phi_r, 0.0, ratio * phi_r], 930.0, [0.0; 2]);
+        let moving = Measurement { q: [0.0; 4], qd: [0.0, omega * phi_r, 0.0, omega * ratio * phi_r], ..turning };
+        for m in [turning, moving] {
+            let e = reference_error(&cfg, &m);
+            // The linear model's flat relations against the nonlinear geometry: a few
+            // tenths of a millimetre (the bumpless start alone leaves the swing's 0.25 m).
+            assert!(e < 5e-4, "{e} at {m:?}");
+            let rates_only = config(|v| v.set_boolean(CATCH_SWING, false));
+            assert!(reference_error(&rates_only, &m) > 0.05, "without catch_swing");
+        }
+        let [wy, wphi] = measured_derivatives(&cfg, &turning);
+        assert!((wy[2] + cfg.model.g * phi_r).abs() < 1e-9 && wphi[2] < 0.0, "{wy:?} {wphi:?}");
+    }
+
+    #[test]
+    fn a_load_tilted_against_its_rope_or_held_tilted_starts_from_its_rates_alone() {
+        let cfg = config(|_| {});
+        // The rope at 3 deg, the load level: the fast mode as large as the slow one.
+        let tilted = at_rest([0.0, 0.0523599, 0.0, 0.0], 930.0, [0.0; 2]);
+        // A tilt held by the carriage at its static position b_C = -s_L tan(phi_L).
+        let held = at_rest([0.0, 0.0, -cfg.model.s_L * 0.1f64.tan(), 0.1], 930.0, [0.0; 2]);
+        for m in [tilted, held] {
+            let [wy, wphi] = measured_derivatives(&cfg, &m);
+            assert!(wy[2..].iter().chain(&wphi[2..]).all(|d| d.abs() < 1e-12), "{wy:?} {wphi:?}");
+        }
+        // Between the two: the swing's share fades continuously.
+        let mixed = at_rest([0.0, 0.0523599, 0.0, 1.0886282 * 0.0523599 * 0.75], 930.0, [0.0; 2]);
+        let s = slow_swing(&cfg, &mixed).map_or(0.0, |s| s.share);
+        assert!(s > 0.0 && s < 1.0, "{s}");
     }
 
     #[test]

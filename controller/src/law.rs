@@ -69,6 +69,8 @@ pub struct Config {
     pub envelope: crate::envelope::Limits,
     /// The references start at the measured load pose ([`crate::envelope::start_pose`]).
     pub bumpless_start: bool,
+    /// Starts and recoveries carry the measured swing (`catch_swing`).
+    pub catch_swing: bool,
 }
 
 impl Config {

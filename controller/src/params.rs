@@ -68,6 +68,7 @@ impl Config {
         Ok(Config {
             envelope,
             bumpless_start: v.boolean(BUMPLESS_START),
+            catch_swing: v.boolean(CATCH_SWING),
             scheme,
             coupled: CoupledTuning {
                 position: [v.real(BRYSON_C_Y_L), v.real(BRYSON_C_PHI_L), v.real(BRYSON_C_PHI_R), v.real(BRYSON_C_B_C)],

@@ -199,6 +199,7 @@ fmu::variables! {
     PLANNED_DURATION_Y: Real = real("planned_duration_y", "s", "Duration of the last planned y_L transition (at least transition_time_y; lengthened within the drives)").output().initially_from_parameters();
     PLANNED_DURATION_PHI: Real = real("planned_duration_phi", "s", "Duration of the last planned phi_L transition (at least transition_time_phi; lengthened within the drives)").output().initially_from_parameters();
     RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output().initially_from_parameters();
+    CATCH_SWING: Boolean = boolean("catch_swing", "A start or recovery with the load swinging: the references carry the measured swing of the load's pendulum mode, so that it is caught by a planned transition rather than by the feedback at the torque limits (false: they start from the measured position and rates alone)").parameter(true);
 }
 
 #[cfg(test)]

@@ -130,6 +130,50 @@ pub struct Envelope {
     pub sway_deg: f64,
     /// Each flag the expectation names: whether it was raised (None: not in the trace).
     pub flags: Vec<(String, Option<bool>)>,
+    /// rms (N·m) of the commanded torques above 20 Hz, trolley and carriage
+    /// ([`rms_above_20_hz`]): chatter that never holds a limit for long.
+    pub torque_noise: [f64; 2],
+}
+
+/// One biquad section (direct form I) of a high-pass with corner f0 and quality q at the
+/// sampling rate fs (bilinear transform with the corner prewarped).
+fn biquad_high_pass(x: &[f64], f0: f64, q: f64, fs: f64) -> Vec<f64> {
+    let w0 = std::f64::consts::TAU * f0 / fs;
+    let alpha = w0.sin() / (2.0 * q);
+    let (c, a0) = (w0.cos(), 1.0 + alpha);
+    let (b0, b1, b2) = ((1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0);
+    let (a1, a2) = (-2.0 * c / a0, (1.0 - alpha) / a0);
+    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
+    x.iter()
+        .map(|&x0| {
+            let y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            (x2, x1, y2, y1) = (x1, x0, y1, y0);
+            y0
+        })
+        .collect()
+}
+
+/// The rms of a trace above 20 Hz: a 4th-order Butterworth high-pass run forwards and
+/// backwards (no phase shift), after the first 2 s, without the first and last 0.5 s of
+/// the filtered signal (the filter's transients). 0 for a trace shorter than 3 s.
+pub fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
+    let fs = 1.0 / step;
+    let (skip, edge) = ((2.0 / step) as usize, (0.5 / step) as usize);
+    if x.len() <= skip + 2 * edge {
+        return 0.0;
+    }
+    let mut y = x[skip..].to_vec();
+    for pass in 0..2 {
+        for q in [0.541_196_1, 1.306_562_96] {
+            y = biquad_high_pass(&y, 20.0, q, fs);
+        }
+        if pass == 0 {
+            y.reverse();
+        }
+    }
+    y.reverse();
+    let mid = &y[edge..y.len() - edge];
+    (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt()
 }
 
 /// Time (s) a 0/1 column is set, and its longest run of set samples (s).
@@ -181,6 +225,7 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
             .iter()
             .map(|f| (f.clone(), trace.extra_column(f).map(|x| x.iter().any(|&v| v != 0.0))))
             .collect(),
+        torque_noise: ["tau_MT", "tau_MC"].map(|c| rms_above_20_hz(&trace.column(c), step)),
     }
 }
 
@@ -226,6 +271,14 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
     if let Some(max) = expect.max_sway_deg {
         let after = expect.sway_after.unwrap_or(0.0);
         out.push(limit(format!("|phi_R| after {after} s <= {max} deg"), Some(e.sway_deg), max, "deg"));
+    }
+    if let Some([t, c]) = expect.max_torque_noise {
+        let [nt, nc] = e.torque_noise;
+        out.push(Check {
+            what: format!("torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)"),
+            measured: format!("{nt:.4} / {nc:.4} N.m"),
+            pass: nt <= t && nc <= c,
+        });
     }
     for (flag, raised) in &e.flags {
         out.push(Check {

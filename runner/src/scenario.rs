@@ -64,6 +64,9 @@ pub struct Expect {
     /// Boolean outputs (trace columns) that must be raised at least once.
     #[serde(default)]
     pub flags: Vec<String>,
+    /// Largest rms (N·m) of the trolley and the carriage torque above 20 Hz over the run
+    /// after its first 2 s: a loop that chatters at its torque limits without holding them.
+    pub max_torque_noise: Option<[f64; 2]>,
 }
 
 /// The paper's measured figures for the table (seed §8), where it gives them.

@@ -110,45 +110,6 @@ fn noisy_velocities_repeat_after_reset_and_from_a_saved_state() {
     assert_ne!(noisy_run(&mut other, 300), first);
 }
 
-/// One biquad section (direct form I) of a high-pass with corner f0 and quality q at the
-/// sampling rate fs (bilinear transform with the corner prewarped).
-fn biquad_high_pass(x: &[f64], f0: f64, q: f64, fs: f64) -> Vec<f64> {
-    let w0 = std::f64::consts::TAU * f0 / fs;
-    let alpha = w0.sin() / (2.0 * q);
-    let (c, a0) = (w0.cos(), 1.0 + alpha);
-    let (b0, b1, b2) = ((1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0);
-    let (a1, a2) = (-2.0 * c / a0, (1.0 - alpha) / a0);
-    let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
-    x.iter()
-        .map(|&x0| {
-            let y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
-            (x2, x1, y2, y1) = (x1, x0, y1, y0);
-            y0
-        })
-        .collect()
-}
-
-/// The rms of a trace above 20 Hz: a 4th-order Butterworth high-pass run forwards and
-/// backwards (no phase shift), after the first 2 s, without the first and last 0.5 s of
-/// the filtered signal (the filter's transients).
-fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
-    let fs = 1.0 / step;
-    let skip = (2.0 / step) as usize;
-    let mut y = x[skip..].to_vec();
-    for pass in 0..2 {
-        for q in [0.541_196_1, 1.306_562_96] {
-            y = biquad_high_pass(&y, 20.0, q, fs);
-        }
-        if pass == 0 {
-            y.reverse();
-        }
-    }
-    y.reverse();
-    let edge = (0.5 / step) as usize;
-    let mid = &y[edge..y.len() - edge];
-    (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt()
-}
-
 #[test]
 fn the_high_pass_measures_what_lies_above_20_hz() {
     let step = 1e-3;
@@ -157,7 +118,7 @@ fn the_high_pass_measures_what_lies_above_20_hz() {
     let x: Vec<f64> = (0..20_000)
         .map(|k| 10.0 * (std::f64::consts::TAU * t(k)).sin() + (std::f64::consts::TAU * 100.0 * t(k)).sin())
         .collect();
-    let rms = rms_above_20_hz(&x, step);
+    let rms = runner::metrics::rms_above_20_hz(&x, step);
     assert!((rms - 0.5f64.sqrt()).abs() < 0.02, "{rms}");
 }
 
@@ -177,7 +138,7 @@ fn run(fmus: &Fmus, s: &Scenario) -> Result<Measured, String> {
     let late = ey.len() - 10_000;
     let (tau_t, tau_c) = (trace.column("tau_MT"), trace.column("tau_MC"));
     let m = Measured {
-        noise: [rms_above_20_hz(&tau_t, s.step), rms_above_20_hz(&tau_c, s.step)],
+        noise: [runner::metrics::rms_above_20_hz(&tau_t, s.step), runner::metrics::rms_above_20_hz(&tau_c, s.step)],
         y_max_mm: 1e3 * max_abs(&ey),
         phi_max_deg: max_abs(&ephi).to_degrees(),
         phi_late_deg: max_abs(&ephi[late..]).to_degrees(),

@@ -163,6 +163,22 @@ fn a_start_with_the_trolley_at_3_m_plans_a_transition_to_0_without_saturation() 
     assert!(off.as_ref().is_none_or(|o| o.saturated[0] > 0.5), "{off:?}");
 }
 
+#[test]
+fn a_load_switched_on_mid_swing_is_caught_by_a_planned_transition_without_saturation() {
+    let f = fmus();
+    // The turning point of a 3 deg swing in the held-drive pendulum's slow mode (phi_L =
+    // 1.0886 phi_R at 930 kg, 4.85 m), the target at the trolley.
+    let swing = [("phi_R_0", 0.0523599), ("phi_L_0", 0.0570005)];
+    let s = |c: &[(&str, Value)]| scenario(930.0, 30.0, &swing, c, &[]);
+    let on = run(&f, &s(&[])).expect("the load is kept");
+    assert!(!on.contact && on.saturated == [0.0, 0.0] && on.y_l.abs() <= 1e-3, "{on:?}");
+    assert!(on.phi_l_late_deg <= 0.05, "{on:?}");
+    // The references from the measured position and rates alone: the feedback answers the
+    // swing with the trolley at its torque limit (measured 1.47 s).
+    let off = run(&f, &s(&[("catch_swing", Value::Bool(false))])).expect("the load is kept");
+    assert!(off.saturated[0] > 0.5, "{off:?}");
+}
+
 /// The controller FMU in-process, exited from initialization with the measurements at
 /// their start values (a master that sets them only before the first step).
 fn controller(lib: &Lib, host: &Host, reals: &[(&str, f64)], bools: &[(&str, bool)]) -> b::fmi2Component {
