@@ -281,6 +281,31 @@ pub fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
     ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).map_or(nan, |z| z.ln() / period)
 }
 
+/// The delay margin at one operating point, in periods: the longest pure torque delay d
+/// (the plant applies the torques computed d periods before; the observers see them as
+/// computed) such that the sampled loop of `s` keeps every pole inside the unit circle for
+/// every delay from 0 to d, up to `max` (None: unstable without delay). Each delay is
+/// checked (stability need not be monotonic in the delay); an analysis, not run at
+/// initialisation: the loop grows by two states per period of delay.
+pub fn delay_margin(
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+    max: usize,
+) -> Option<usize> {
+    let stable = |delay: usize| {
+        let s = LoopStructure { delay, ..*s };
+        closed_loop(p, op, op, fb, &s).is_some_and(|phi| worst_pole(&phi, s.period).re < 0.0)
+    };
+    let first_unstable = (0..=max).find(|&d| !stable(d));
+    match first_unstable {
+        Some(0) => None,
+        Some(d) => Some(d - 1),
+        None => Some(max),
+    }
+}
+
 /// ‖Φ^k‖^{1/k} for k = 2^20, an upper bound of the spectral radius (Frobenius norm,
 /// renormalised after each squaring).
 fn spectral_radius_bound(phi: &DMatrix<f64>) -> f64 {

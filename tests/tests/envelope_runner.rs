@@ -234,3 +234,39 @@ fn every_envelope_scenario_loads_with_expectations_and_stays_out_of_the_default_
     let sway = scenario::find(&dir, "envelope-sway").unwrap();
     assert_eq!(sway.plant.get("phi_R_0"), Some(&Value::Real(0.0523599)));
 }
+
+/// The delay margin of the sampled loop (`certificate::delay_margin`, linear) against the
+/// co-simulation with the nonlinear plant and its friction: quiet at the margin, chattering
+/// (torque noise above 20 Hz) two periods beyond it, on the torque-delay scenario's move.
+#[test]
+fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_to_chatter() {
+    use crane_controller::certificate::{self, FullFeedback};
+    use crane_controller::coupled::CoupledSchedule;
+    use crane_controller::design::OperatingPoint;
+    let values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
+    let controller = crane_controller::CraneController::configured(&values, None).unwrap();
+    let cfg = controller.config().unwrap();
+    let schedule = CoupledSchedule::design(&cfg.model, cfg.rope, cfg.mass, &cfg.coupled).unwrap();
+    let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+    let g = schedule.gains(&op);
+    let fb = FullFeedback { k: g.k, k_i: g.k_i };
+    let margin = certificate::delay_margin(&cfg.model, &op, &fb, &certificate::structure(cfg), 60).unwrap();
+    println!("delay margin of the default design at 930 kg, 4.85 m: {margin} periods of {} s", cfg.period);
+    assert!((2..60).contains(&margin), "{margin}");
+
+    let f = fmus();
+    let s = scenario::find(&root().join("scenarios"), "envelope-torque-delay").unwrap();
+    let noise = |delay: usize, variant: Variant| {
+        let case = Case { name: format!("delay-{delay}"), torque_delay_steps: Some(delay), ..Default::default() };
+        let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
+        let n = ["tau_MT", "tau_MC"].map(|c| metrics::rms_above_20_hz(&t.column(c), s.step));
+        println!("delay {delay} periods, {variant:?}: torque noise above 20 Hz {n:?} N.m");
+        n
+    };
+    for variant in [Variant::Nominal, Variant::Mismatch] {
+        let [t, c] = noise(margin, variant);
+        assert!(t < 0.05 && c < 0.05, "quiet at the margin: {t} {c}");
+        let [t, c] = noise(margin + 2, variant);
+        assert!(t.max(c) > 0.3, "chatter beyond it: {t} {c}");
+    }
+}
