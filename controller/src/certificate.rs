@@ -16,8 +16,10 @@ use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
 use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme};
 use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::eigen::{self, Square};
 use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
+use crate::parallel;
 use crate::schedule::{GainSchedule, Grid};
 use crate::Config;
 
@@ -135,13 +137,59 @@ fn probe_load_observer(lm: &LoadModel, decay: f64) -> LoadObserverMap {
     LoadObserverMap { decay: o.rho[0], f, e }
 }
 
-/// Zero-order-hold discretisation of ẋ = A x + B u over T.
-fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let mut m = DMatrix::<f64>::zeros(10, 10);
-    m.view_mut((0, 0), (8, 8)).copy_from(&(a * period));
-    m.view_mut((0, 8), (8, 2)).copy_from(&(b * period));
-    let e = m.exp();
-    (e.view((0, 0), (8, 8)).into_owned(), e.view((0, 8), (8, 2)).into_owned())
+/// Zero-order-hold discretisation of ẋ = A x + B u over T: Φ = e^{AT}, Γ = ∫₀ᵀ e^{As} ds B.
+/// With Ψ = Σₖ (Ah)ᵏ/(k+1)! (Horner), Φ_h = I + Ah Ψ and Γ_h = h Ψ B over h = T/2ˢ, where
+/// s halvings bring θ = ‖Ah‖₁ to ≤ 1/2; the series is cut where its remainder
+/// θ^{K+1}/(K+2)! (times 1/(1−θ) ≤ 2) is below 10⁻¹⁸, then s squarings
+/// [Φ Γ; 0 I]² = [Φ² ΦΓ+Γ; 0 I] give the period.
+fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (SMatrix<f64, 8, 8>, SMatrix<f64, 8, 2>) {
+    let norm1 = |m: &SMatrix<f64, 8, 8>| m.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
+    let mut h = period;
+    let mut squarings = 0;
+    while norm1(a) * h.abs() > 0.5 && squarings < 60 {
+        h *= 0.5;
+        squarings += 1;
+    }
+    let ah = a * h;
+    let theta = norm1(&ah);
+    // Degree K: the first whose remainder bound θ^{K+1}/(K+2)! is below 1e-18.
+    let mut degree = 0;
+    let mut bound = theta / 2.0;
+    while bound > 1e-18 && degree < 30 {
+        degree += 1;
+        bound *= theta / (degree as f64 + 2.0);
+    }
+    let identity = SMatrix::<f64, 8, 8>::identity();
+    let mut psi = identity;
+    for k in (1..=degree).rev() {
+        psi = identity + (ah * psi) / (k as f64 + 1.0);
+    }
+    let mut phi = identity + ah * psi;
+    let mut gamma = psi * b * h;
+    for _ in 0..squarings {
+        gamma += phi * gamma;
+        phi *= phi;
+    }
+    (phi, gamma)
+}
+
+/// The observers of the controller scheduled at one operating point, probed once for all
+/// the plants and friction slopes checked there.
+struct Probed {
+    maps: [ObserverMap; 2],
+    load: Option<(LoadModel, LoadObserverMap)>,
+    output: SMatrix<f64, 2, 8>,
+}
+
+fn probe(p: &ModelParameters, controller: &OperatingPoint, s: &LoopStructure) -> Option<Probed> {
+    let decay = (-s.alpha_0 * s.period).exp();
+    let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
+    let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
+    let load = s.load_moment_observer.then(|| {
+        let lm = LoadModel::new(p, controller, s.alpha_0);
+        (lm, probe_load_observer(&lm, decay))
+    });
+    Some(Probed { maps, load, output: output_matrix(p, controller) })
 }
 
 /// The sampled closed loop X⁺ = Φ X, X = [x (8), ρ_T, ρ_C, z_y, z_φ] (z only with integral
@@ -153,6 +201,20 @@ pub fn closed_loop(
     fb: &FullFeedback,
     s: &LoopStructure,
 ) -> Option<DMatrix<f64>> {
+    let probed = probe(p, controller, s)?;
+    let phi = loop_matrix(p, &probed, plant, fb, s)?;
+    Some(DMatrix::from_fn(phi.n, phi.n, |i, j| phi.a[i][j]))
+}
+
+/// [`closed_loop`] in a fixed buffer, with the observers probed beforehand.
+#[allow(clippy::needless_range_loop)]
+fn loop_matrix(
+    p: &ModelParameters,
+    probed: &Probed,
+    plant: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+) -> Option<Square> {
     let mut rubbing = *p;
     rubbing.0.d_T += s.plant_slope[0];
     rubbing.0.d_C += s.plant_slope[1];
@@ -161,41 +223,43 @@ pub fn closed_loop(
     // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
     let lo = 10;
     let zi = if s.load_moment_observer { 14 } else { 10 };
-    let integrated: Vec<usize> = (0..2).filter(|&j| s.integral[j]).collect();
-    let n = zi + integrated.len();
-    let decay = (-s.alpha_0 * s.period).exp();
-    let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
-    let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
+    let mut integrated = [0usize; 2];
+    let mut count = 0;
+    for j in 0..2 {
+        if s.integral[j] {
+            integrated[count] = j;
+            count += 1;
+        }
+    }
+    let integrated = &integrated[..count];
+    let n = zi + count;
+    let maps = &probed.maps;
     // The axis coordinates of each observer in q.
     let coords = [[0usize, 1], [2, 3]];
     // u = G X.
-    let mut g = DMatrix::<f64>::zeros(2, n);
+    let mut g = [[0.0; eigen::MAX]; 2];
     for i in 0..2 {
         for j in 0..8 {
-            g[(i, j)] = -fb.k[(i, j)];
+            g[i][j] = -fb.k[(i, j)];
         }
         for (r, &j) in integrated.iter().enumerate() {
-            g[(i, zi + r)] = -fb.k_i[(i, j)];
+            g[i][zi + r] = -fb.k_i[(i, j)];
         }
         // With the load-moment observer its d̂_C is the carriage's estimate.
         if s.observer && !(i == 1 && s.load_moment_observer) {
             let m = &maps[i];
-            g[(i, 8 + i)] += m.e_rho;
+            g[i][8 + i] += m.e_rho;
             for (c, &q) in coords[i].iter().enumerate() {
-                g[(i, q)] += m.e[c];
-                g[(i, 4 + q)] += m.e[2 + c];
+                g[i][q] += m.e[c];
+                g[i][4 + q] += m.e[2 + c];
             }
         }
     }
-    let load = s.load_moment_observer.then(|| {
-        let lm = LoadModel::new(p, controller, s.alpha_0);
-        (lm, probe_load_observer(&lm, decay))
-    });
-    if let (Some((lm, map)), true) = (&load, s.observer) {
+    if let (Some((lm, map)), true) = (&probed.load, s.observer) {
         // d̂ = ρ_L + E q̇; u_C gets d̂_C (row 3), and the carriage reference moves by
         // −d̂₄/(m_L g) (at φ_L,ref = 0), which the feedback sees as −K[:, b_C] of it.
         let shift = LoadObserver::carriage_shift(1.0, lm, 0.0);
-        for i in 0..2 {
+        for (i, gi) in g.iter_mut().enumerate() {
             let w_c = if i == 1 { 1.0 } else { 0.0 };
             let w_l = fb.k[(i, 2)] * shift;
             for r in 0..4 {
@@ -203,51 +267,56 @@ pub fn closed_loop(
                 if c == 0.0 {
                     continue;
                 }
-                g[(i, lo + r)] += c;
+                gi[lo + r] += c;
                 for j in 0..4 {
-                    g[(i, 4 + j)] += c * map.e[(r, j)];
+                    gi[4 + j] += c * map.e[(r, j)];
                 }
             }
         }
     }
-    let mut phi = DMatrix::<f64>::zeros(n, n);
-    phi.view_mut((0, 0), (8, n)).copy_from(&(&bd * &g));
-    let mut top = phi.view_mut((0, 0), (8, 8));
-    top += &ad;
+    let mut phi = Square::zeros(n);
+    let x = &mut phi.a;
+    for (r, row) in x.iter_mut().enumerate().take(8) {
+        for j in 0..n {
+            row[j] = bd[(r, 0)] * g[0][j] + bd[(r, 1)] * g[1][j];
+        }
+        for j in 0..8 {
+            row[j] += ad[(r, j)];
+        }
+    }
     for i in 0..2 {
         let m = &maps[i];
-        let row = 8 + i;
+        let row = &mut x[8 + i];
         for j in 0..n {
-            phi[(row, j)] = m.f[4] * g[(i, j)];
+            row[j] = m.f[4] * g[i][j];
         }
-        phi[(row, row)] += m.a;
+        row[8 + i] += m.a;
         for (c, &q) in coords[i].iter().enumerate() {
-            phi[(row, q)] += m.f[c];
-            phi[(row, 4 + q)] += m.f[2 + c];
+            row[q] += m.f[c];
+            row[4 + q] += m.f[2 + c];
         }
         // Its input is the applied force less the friction it takes as known.
-        phi[(row, 4 + coords[i][0])] -= m.f[4] * s.model_slope[i];
+        row[4 + coords[i][0]] -= m.f[4] * s.model_slope[i];
     }
-    if let Some((_, map)) = &load {
+    if let Some((_, map)) = &probed.load {
         for r in 0..4 {
-            let row = lo + r;
-            phi[(row, row)] += map.decay;
+            let row = &mut x[lo + r];
+            row[lo + r] += map.decay;
             for j in 0..8 {
-                phi[(row, j)] += map.f[(r, j)];
+                row[j] += map.f[(r, j)];
             }
-            for i in 0..2 {
+            for (i, gi) in g.iter().enumerate() {
                 for j in 0..n {
-                    phi[(row, j)] += map.f[(r, 8 + i)] * g[(i, j)];
+                    row[j] += map.f[(r, 8 + i)] * gi[j];
                 }
             }
         }
     }
-    let c = output_matrix(p, controller);
     for (r, &output) in integrated.iter().enumerate() {
         for j in 0..8 {
-            phi[(zi + r, j)] = s.period * c[(output, j)];
+            x[zi + r][j] = s.period * probed.output[(output, j)];
         }
-        phi[(zi + r, zi + r)] = 1.0;
+        x[zi + r][zi + r] = 1.0;
     }
     Some(phi)
 }
@@ -255,16 +324,50 @@ pub fn closed_loop(
 /// The eigenvalue of largest modulus of a sampled loop as the equivalent continuous pole
 /// s = ln z / T_s (NaN if the eigenvalues did not converge).
 pub fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
-    let nan = Complex::new(f64::NAN, f64::NAN);
-    let Some(schur) = nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 1_000) else {
+    let mut m = Square::zeros(phi.nrows());
+    for i in 0..phi.nrows() {
+        for j in 0..phi.ncols() {
+            m.a[i][j] = phi[(i, j)];
+        }
+    }
+    pole(&m, period)
+}
+
+fn pole(phi: &Square, period: f64) -> Complex<f64> {
+    match eigen::dominant(phi) {
+        Some(z) => z.ln() / period,
         // Repeated eigenvalues (the load-moment observer's four error modes all sit at
-        // e^{−α0 T_s} on the exact model) can stall the Schur iteration: then the bound
+        // e^{−α0 T_s} on the exact model) can stall the QR iteration: then the bound
         // ρ(Φ) ≤ ‖Φ^k‖^{1/k} (k = 2^20 by repeated squaring), which is rigorous, serves for
         // the real part; the imaginary part is not known (0).
-        return Complex::new(spectral_radius_bound(phi).ln() / period, 0.0);
-    };
-    let ev = schur.complex_eigenvalues();
-    ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).map_or(nan, |z| z.ln() / period)
+        None => {
+            let m = DMatrix::from_fn(phi.n, phi.n, |i, j| phi.a[i][j]);
+            Complex::new(spectral_radius_bound(&m).ln() / period, 0.0)
+        }
+    }
+}
+
+/// The worst pole of the loop of `plant` with the probed controller (NaN where the plant
+/// model is singular), computed once per distinct loop: `seen` holds the loops of the
+/// current controller point, so a plant variant or slope set that repeats another (a zero
+/// load-data error, equal friction slopes) takes the pole already found.
+fn checked_pole(
+    p: &ModelParameters,
+    probed: Option<&Probed>,
+    plant: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+    seen: &mut Vec<([u64; 4], Complex<f64>)>,
+) -> Complex<f64> {
+    let key = [plant.l_R0, plant.m_L, s.plant_slope[0], s.plant_slope[1]].map(f64::to_bits);
+    if let Some((_, pole)) = seen.iter().find(|(k, _)| *k == key) {
+        return *pole;
+    }
+    let pole = probed
+        .and_then(|probed| loop_matrix(p, probed, plant, fb, s))
+        .map_or(Complex::new(f64::NAN, f64::NAN), |phi| pole(&phi, s.period));
+    seen.push((key, pole));
+    pole
 }
 
 /// ‖Φ^k‖^{1/k} for k = 2^20, an upper bound of the spectral radius (Frobenius norm,
@@ -357,30 +460,42 @@ pub fn certify(
     p: &ModelParameters,
     rope: &Grid,
     mass: &Grid,
-    feedback: &dyn Fn(&OperatingPoint) -> FullFeedback,
+    feedback: &(dyn Fn(&OperatingPoint) -> FullFeedback + Sync),
     s: &LoopStructure,
     robust: &Robustness,
     margin: f64,
 ) -> Outcome {
-    let mut worst: Option<Finding> = None;
-    let mut checked = 0;
-    for (op, interpolated) in points(rope, mass) {
-        let fb = feedback(&op);
+    let plants = |op: &OperatingPoint| {
+        let mut v = [*op; 9];
+        let mut k = 0;
         for fm in [0.0, -1.0, 1.0] {
             for fl in [0.0, -1.0, 1.0] {
-                let plant =
+                v[k] =
                     OperatingPoint { l_R0: op.l_R0 * (1.0 + fl * robust.rope), m_L: op.m_L * (1.0 + fm * robust.mass) };
-                let pole = closed_loop(p, &op, &plant, &fb, s)
-                    .map_or(Complex::new(f64::NAN, f64::NAN), |phi| worst_pole(&phi, s.period));
-                let finding = Finding { controller: op, plant, interpolated, pole };
-                checked += 1;
-                // NaN (not converged, singular model) fails as well.
-                if pole.re.is_nan() || pole.re >= -margin {
-                    return Outcome::Failed(finding);
-                }
-                if worst.is_none_or(|w| pole.re > w.pole.re) {
-                    worst = Some(finding);
-                }
+                k += 1;
+            }
+        }
+        v
+    };
+    let points = points(rope, mass);
+    let poles = parallel::map(&points, |(op, _)| {
+        let fb = feedback(op);
+        let probed = probe(p, op, s);
+        let mut seen = Vec::with_capacity(9);
+        plants(op).map(|plant| checked_pole(p, probed.as_ref(), &plant, &fb, s, &mut seen))
+    });
+    let mut worst: Option<Finding> = None;
+    let mut checked = 0;
+    for ((op, interpolated), poles) in points.into_iter().zip(poles) {
+        for (plant, pole) in plants(&op).into_iter().zip(poles) {
+            let finding = Finding { controller: op, plant, interpolated, pole };
+            checked += 1;
+            // NaN (not converged, singular model) fails as well.
+            if pole.re.is_nan() || pole.re >= -margin {
+                return Outcome::Failed(finding);
+            }
+            if worst.is_none_or(|w| pole.re > w.pole.re) {
+                worst = Some(finding);
             }
         }
     }
@@ -433,7 +548,7 @@ fn robustness_text(c: &Config) -> String {
 /// finding with its slopes, None when not checked.
 pub fn certify_friction(
     c: &Config,
-    feedback: &dyn Fn(&OperatingPoint) -> FullFeedback,
+    feedback: &(dyn Fn(&OperatingPoint) -> FullFeedback + Sync),
 ) -> Result<Option<(Finding, [f64; 2])>, String> {
     let factor = c.certificate_friction;
     if factor == 0.0 {
@@ -445,17 +560,27 @@ pub fn certify_friction(
     ];
     let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
     let base = structure(c);
+    let slopes =
+        [1.0, factor].map(|k| [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]]);
+    let slopes = [slopes[0][0], slopes[0][1], slopes[0][2], slopes[1][0], slopes[1][1], slopes[1][2]];
+    let points = points(&c.rope, &c.mass);
+    let poles = parallel::map(&points, |(op, _)| {
+        let fb = feedback(op);
+        // The slopes do not enter the observers' probing.
+        let probed = probe(&c.model, op, &LoopStructure { model_slope, ..base });
+        let mut seen = Vec::with_capacity(6);
+        slopes.map(|slope| {
+            let s = LoopStructure { plant_slope: slope, model_slope, ..base };
+            checked_pole(&c.model, probed.as_ref(), op, &fb, &s, &mut seen)
+        })
+    });
     let mut worst: Option<(Finding, [f64; 2])> = None;
-    for (op, interpolated) in points(&c.rope, &c.mass) {
-        let fb = feedback(&op);
-        for k in [1.0, factor] {
-            for slope in [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]] {
-                let s = LoopStructure { plant_slope: slope, model_slope, ..base };
-                let pole = closed_loop(&c.model, &op, &op, &fb, &s)
-                    .map_or(Complex::new(f64::NAN, f64::NAN), |phi| worst_pole(&phi, s.period));
-                let finding = Finding { controller: op, plant: op, interpolated, pole };
-                if pole.re.is_nan() || pole.re >= -c.certificate_margin {
-                    return Err(format!(
+    for ((op, interpolated), poles) in points.into_iter().zip(poles) {
+        for (index, (slope, pole)) in slopes.into_iter().zip(poles).enumerate() {
+            let k = if index < 3 { 1.0 } else { factor };
+            let finding = Finding { controller: op, plant: op, interpolated, pole };
+            if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                return Err(format!(
                         "the loop at rest hunts: with the drives' friction at creep as viscous slopes sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m ({} x the model's static friction over v_friction_reg on the drive(s) checked), {} is not left of -certificate_margin = -{} rad/s; \
                          remedies: a firmer trolley velocity weight (smaller bryson_c_v_T), friction_aware_observer = true, or certificate_friction = 0 to accept hunting at rest (the paper's observer hunts)",
                         slope[0],
@@ -464,10 +589,9 @@ pub fn certify_friction(
                         finding.describe(),
                         c.certificate_margin
                     ));
-                }
-                if worst.is_none_or(|(w, _)| pole.re > w.pole.re) {
-                    worst = Some((finding, slope));
-                }
+            }
+            if worst.is_none_or(|(w, _)| pole.re > w.pole.re) {
+                worst = Some((finding, slope));
             }
         }
     }
@@ -600,6 +724,146 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
     }
 }
 
+/// The certificate's loop and pole as first written (nalgebra's dynamic matrix exponential
+/// and Schur decomposition, the observers probed for each loop): the reference the fixed-size
+/// computation is compared with.
+#[cfg(test)]
+mod reference {
+    use super::*;
+
+    /// Zero-order-hold discretisation of ẋ = A x + B u over T.
+    fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut m = DMatrix::<f64>::zeros(10, 10);
+        m.view_mut((0, 0), (8, 8)).copy_from(&(a * period));
+        m.view_mut((0, 8), (8, 2)).copy_from(&(b * period));
+        let e = m.exp();
+        (e.view((0, 0), (8, 8)).into_owned(), e.view((0, 8), (8, 2)).into_owned())
+    }
+
+    /// The sampled closed loop X⁺ = Φ X, X = [x (8), ρ_T, ρ_C, z_y, z_φ] (z only with integral
+    /// action), of the plant at `plant` and the controller scheduled at `controller`.
+    pub(super) fn closed_loop(
+        p: &ModelParameters,
+        controller: &OperatingPoint,
+        plant: &OperatingPoint,
+        fb: &FullFeedback,
+        s: &LoopStructure,
+    ) -> Option<DMatrix<f64>> {
+        let mut rubbing = *p;
+        rubbing.0.d_T += s.plant_slope[0];
+        rubbing.0.d_C += s.plant_slope[1];
+        let (a, b) = rubbing.full_state_space(plant)?;
+        let (ad, bd) = discretise(&a, &b, s.period);
+        // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
+        let lo = 10;
+        let zi = if s.load_moment_observer { 14 } else { 10 };
+        let integrated: Vec<usize> = (0..2).filter(|&j| s.integral[j]).collect();
+        let n = zi + integrated.len();
+        let decay = (-s.alpha_0 * s.period).exp();
+        let models = [p.y_reduced(controller), p.b_reduced(controller.m_L)];
+        let maps = [probe_observer(&models[0], s.alpha_0, decay)?, probe_observer(&models[1], s.alpha_0, decay)?];
+        // The axis coordinates of each observer in q.
+        let coords = [[0usize, 1], [2, 3]];
+        // u = G X.
+        let mut g = DMatrix::<f64>::zeros(2, n);
+        for i in 0..2 {
+            for j in 0..8 {
+                g[(i, j)] = -fb.k[(i, j)];
+            }
+            for (r, &j) in integrated.iter().enumerate() {
+                g[(i, zi + r)] = -fb.k_i[(i, j)];
+            }
+            // With the load-moment observer its d̂_C is the carriage's estimate.
+            if s.observer && !(i == 1 && s.load_moment_observer) {
+                let m = &maps[i];
+                g[(i, 8 + i)] += m.e_rho;
+                for (c, &q) in coords[i].iter().enumerate() {
+                    g[(i, q)] += m.e[c];
+                    g[(i, 4 + q)] += m.e[2 + c];
+                }
+            }
+        }
+        let load = s.load_moment_observer.then(|| {
+            let lm = LoadModel::new(p, controller, s.alpha_0);
+            (lm, probe_load_observer(&lm, decay))
+        });
+        if let (Some((lm, map)), true) = (&load, s.observer) {
+            // d̂ = ρ_L + E q̇; u_C gets d̂_C (row 3), and the carriage reference moves by
+            // −d̂₄/(m_L g) (at φ_L,ref = 0), which the feedback sees as −K[:, b_C] of it.
+            let shift = LoadObserver::carriage_shift(1.0, lm, 0.0);
+            for i in 0..2 {
+                let w_c = if i == 1 { 1.0 } else { 0.0 };
+                let w_l = fb.k[(i, 2)] * shift;
+                for r in 0..4 {
+                    let c = w_c * if r == 2 { 1.0 } else { 0.0 } + w_l * if r == 3 { 1.0 } else { 0.0 };
+                    if c == 0.0 {
+                        continue;
+                    }
+                    g[(i, lo + r)] += c;
+                    for j in 0..4 {
+                        g[(i, 4 + j)] += c * map.e[(r, j)];
+                    }
+                }
+            }
+        }
+        let mut phi = DMatrix::<f64>::zeros(n, n);
+        phi.view_mut((0, 0), (8, n)).copy_from(&(&bd * &g));
+        let mut top = phi.view_mut((0, 0), (8, 8));
+        top += &ad;
+        for i in 0..2 {
+            let m = &maps[i];
+            let row = 8 + i;
+            for j in 0..n {
+                phi[(row, j)] = m.f[4] * g[(i, j)];
+            }
+            phi[(row, row)] += m.a;
+            for (c, &q) in coords[i].iter().enumerate() {
+                phi[(row, q)] += m.f[c];
+                phi[(row, 4 + q)] += m.f[2 + c];
+            }
+            // Its input is the applied force less the friction it takes as known.
+            phi[(row, 4 + coords[i][0])] -= m.f[4] * s.model_slope[i];
+        }
+        if let Some((_, map)) = &load {
+            for r in 0..4 {
+                let row = lo + r;
+                phi[(row, row)] += map.decay;
+                for j in 0..8 {
+                    phi[(row, j)] += map.f[(r, j)];
+                }
+                for i in 0..2 {
+                    for j in 0..n {
+                        phi[(row, j)] += map.f[(r, 8 + i)] * g[(i, j)];
+                    }
+                }
+            }
+        }
+        let c = output_matrix(p, controller);
+        for (r, &output) in integrated.iter().enumerate() {
+            for j in 0..8 {
+                phi[(zi + r, j)] = s.period * c[(output, j)];
+            }
+            phi[(zi + r, zi + r)] = 1.0;
+        }
+        Some(phi)
+    }
+
+    /// The eigenvalue of largest modulus of a sampled loop as the equivalent continuous pole
+    /// s = ln z / T_s (NaN if the eigenvalues did not converge).
+    pub(super) fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
+        let nan = Complex::new(f64::NAN, f64::NAN);
+        let Some(schur) = nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 1_000) else {
+            // Repeated eigenvalues (the load-moment observer's four error modes all sit at
+            // e^{−α0 T_s} on the exact model) can stall the Schur iteration: then the bound
+            // ρ(Φ) ≤ ‖Φ^k‖^{1/k} (k = 2^20 by repeated squaring), which is rigorous, serves for
+            // the real part; the imaginary part is not known (0).
+            return Complex::new(spectral_radius_bound(phi).ln() / period, 0.0);
+        };
+        let ev = schur.complex_eigenvalues();
+        ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm())).map_or(nan, |z| z.ln() / period)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -614,6 +878,118 @@ mod tests {
     }
 
     const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+
+    /// Every loop the certificates check (the 9 plants and the 6 friction slope sets at
+    /// every grid point and cell centre), for the default configuration and variants of
+    /// each structure: the fixed-size loop matrix agrees with the reference computation
+    /// (the first implementation) to 1e-12 relative, and its worst pole with nalgebra's
+    /// Schur decomposition of the balanced reference matrix to 1e-7. Against the reference's
+    /// own pole (Schur of the unbalanced matrix, off by up to 1e-4 where a pole is ill-conditioned):
+    /// the same verdict.
+    #[test]
+    fn the_fixed_size_loops_and_poles_agree_with_the_reference_computation() {
+        use crate::variables::*;
+        type Variant = (&'static str, fn(&mut Values));
+        let variants: [Variant; 8] = [
+            ("defaults", |_| {}),
+            ("paper", |v| v.set_enumeration(DESIGN, 0)),
+            ("paper as published", |v| {
+                v.set_enumeration(DESIGN, 0);
+                v.set_boolean(FRICTION_AWARE_OBSERVER, false);
+                v.set_boolean(EXACT_STATIC_FEEDFORWARD, false);
+            }),
+            ("coupled without integrators", |v| v.set_boolean(INTEGRAL_ACTION, false)),
+            ("coupled with both integrators", |v| v.set_boolean(INTEGRAL_Y_L, true)),
+            ("coupled, load-moment observer", |v| v.set_boolean(LOAD_MOMENT_OBSERVER, true)),
+            ("paper, load-moment observer", |v| {
+                v.set_enumeration(DESIGN, 0);
+                v.set_boolean(LOAD_MOMENT_OBSERVER, true);
+            }),
+            ("observers off", |v| v.set_boolean(OBSERVER, false)),
+        ];
+        let (mut worst_matrix, mut worst_pole_error, mut stalled) = (0.0f64, 0.0f64, 0);
+        let mut unbalanced_error = 0.0f64;
+        let balanced_schur = |m: &DMatrix<f64>, period: f64| {
+            let mut sq = Square::zeros(m.nrows());
+            for i in 0..m.nrows() {
+                for j in 0..m.ncols() {
+                    sq.a[i][j] = m[(i, j)];
+                }
+            }
+            eigen::balance(&mut sq);
+            let b = DMatrix::from_fn(sq.n, sq.n, |i, j| sq.a[i][j]);
+            let ev = nalgebra::linalg::Schur::try_new(b, f64::EPSILON, 1_000)?.complex_eigenvalues();
+            let z = ev.iter().copied().max_by(|a, b| a.norm().total_cmp(&b.norm()))?;
+            Some(z.ln() / period)
+        };
+        for (name, set) in variants {
+            let mut v = Values::from_start(VARIABLES);
+            set(&mut v);
+            let c = Config::from_values(&v).unwrap();
+            let p = &c.model;
+            let paper = GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
+            let coupled =
+                (c.scheme == Scheme::Coupled).then(|| CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).unwrap());
+            let feedback = |op: &OperatingPoint| match &coupled {
+                Some(s) => {
+                    let g = s.gains(op);
+                    FullFeedback { k: g.k, k_i: g.k_i }
+                }
+                None => {
+                    let g = paper.gains(op);
+                    paper_feedback(p, op, &g.k_y, &g.k_b)
+                }
+            };
+            let base = structure(&c);
+            let creep = [
+                c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
+                c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
+            ];
+            let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
+            let k = c.certificate_friction;
+            for (op, _) in points(&c.rope, &c.mass) {
+                let fb = feedback(&op);
+                let mut loops = Vec::new();
+                for fm in [0.0, -1.0, 1.0] {
+                    for fl in [0.0, -1.0, 1.0] {
+                        let plant = OperatingPoint {
+                            l_R0: op.l_R0 * (1.0 + fl * c.robust.rope),
+                            m_L: op.m_L * (1.0 + fm * c.robust.mass),
+                        };
+                        loops.push((plant, base));
+                    }
+                }
+                for slope in [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]] {
+                    loops.push((op, LoopStructure { plant_slope: slope, model_slope, ..base }));
+                }
+                for (plant, s) in loops {
+                    let ours = closed_loop(p, &op, &plant, &fb, &s).unwrap();
+                    let theirs = reference::closed_loop(p, &op, &plant, &fb, &s).unwrap();
+                    let e = (&ours - &theirs).amax() / theirs.amax();
+                    worst_matrix = worst_matrix.max(e);
+                    assert!(e < 1e-12, "{name}, {op:?}, {plant:?}: {e:e}");
+                    let (a, b) = (worst_pole(&ours, s.period), reference::worst_pole(&theirs, s.period));
+                    if nalgebra::linalg::Schur::try_new(theirs.clone(), f64::EPSILON, 1_000).is_none() {
+                        // The reference's Schur iteration stalled and it reports the bound ‖Φᵏ‖^{1/k}.
+                        stalled += 1;
+                        assert!(a.re <= b.re + 1e-9, "{name}, {op:?}, {plant:?}: {a} vs bound {b}");
+                        continue;
+                    }
+                    // The same verdict as the reference (margin 0).
+                    assert_eq!(a.re < 0.0, b.re < 0.0, "{name}, {op:?}, {plant:?}, {s:?}: {a} vs {b}");
+                    let e = (a - b).norm() / b.norm();
+                    unbalanced_error = unbalanced_error.max(e);
+                    let Some(b) = balanced_schur(&theirs, s.period) else { continue };
+                    let e = (a - b).norm() / b.norm();
+                    worst_pole_error = worst_pole_error.max(e);
+                    assert!(e < 1e-7, "{name}, {op:?}, {plant:?}, {s:?}: {a} vs {b}");
+                }
+            }
+        }
+        eprintln!(
+            "largest relative differences: loop matrix {worst_matrix:e}, worst pole {worst_pole_error:e} (balanced Schur), {unbalanced_error:e} (the reference's pole); reference stalled on {stalled} loops"
+        );
+    }
 
     #[test]
     fn the_rest_loop_check_refuses_the_soft_weights_that_hunt_and_the_papers_observer() {

@@ -91,10 +91,6 @@ pub fn output_matrix(p: &ModelParameters, op: &OperatingPoint) -> SMatrix<f64, 2
     c
 }
 
-fn norm1(m: &DMatrix<f64>) -> f64 {
-    m.column_iter().map(|c| c.iter().map(|x| x.abs()).sum::<f64>()).fold(0.0, f64::max)
-}
-
 /// Relative residual of AᵀX + XA − XGX + Q = 0.
 pub fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
     let lin = a.transpose() * x + x * a;
@@ -102,23 +98,79 @@ pub fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatri
     (&lin - &quad + q).norm() / (q.norm() + lin.norm() + quad.norm()).max(f64::MIN_POSITIVE)
 }
 
-/// AᵀX + XA = −C by its Kronecker form (n² unknowns; n ≤ 10 here).
+/// AᵀX + XA = −C for symmetric C by its Kronecker form on the symmetric matrices: the
+/// n(n+1)/2 unknowns X_ij, i ≤ j (n ≤ 10 here). The map X ↦ AᵀX + XA keeps symmetry, so
+/// where the full n²-unknown system has a unique solution it is this symmetric one.
 fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
-    let at = a.transpose();
-    let mut k = DMatrix::<f64>::zeros(n * n, n * n);
+    let m = n * (n + 1) / 2;
+    // Unknown of X_ij = X_ji.
+    let index = |i: usize, j: usize| {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        i * n - i * (i + 1) / 2 + j
+    };
+    let mut k = DMatrix::<f64>::zeros(m, m);
+    let mut rhs = nalgebra::DVector::<f64>::zeros(m);
     for i in 0..n {
+        for j in i..n {
+            let row = index(i, j);
+            // (AᵀX)_ij = Σ_l A_li X_lj, (XA)_ij = Σ_l X_il A_lj.
+            for l in 0..n {
+                k[(row, index(l, j))] += a[(l, i)];
+                k[(row, index(i, l))] += a[(l, j)];
+            }
+            rhs[row] = -0.5 * (c[(i, j)] + c[(j, i)]);
+        }
+    }
+    let x = k.lu().solve(&rhs)?;
+    Some(DMatrix::from_fn(n, n, |i, j| x[index(i, j)]))
+}
+
+/// The largest Hamiltonian the coupled design solves: 2 × (8 states + 2 integrators).
+const MAX_HAMILTONIAN: usize = 20;
+type Buffer = [[f64; MAX_HAMILTONIAN]; MAX_HAMILTONIAN];
+
+fn buffer_norm1(m: &Buffer, n: usize) -> f64 {
+    (0..n).map(|j| (0..n).map(|i| m[i][j].abs()).sum::<f64>()).fold(0.0, f64::max)
+}
+
+/// The inverse of the n × n matrix in `m` (Gauss–Jordan elimination with partial
+/// pivoting, no allocation), None if a pivot is zero.
+fn invert(m: &Buffer, n: usize) -> Option<Buffer> {
+    let mut a = *m;
+    let mut inv = [[0.0; MAX_HAMILTONIAN]; MAX_HAMILTONIAN];
+    for (i, row) in inv.iter_mut().enumerate().take(n) {
+        row[i] = 1.0;
+    }
+    for k in 0..n {
+        let p = (k..n).max_by(|&x, &y| a[x][k].abs().total_cmp(&a[y][k].abs()))?;
+        let pivot = a[p][k];
+        if pivot == 0.0 || !pivot.is_finite() {
+            return None;
+        }
+        a.swap(p, k);
+        inv.swap(p, k);
+        let scale = 1.0 / pivot;
         for j in 0..n {
-            for r in 0..n {
-                k[(n * i + r, n * i + j)] += at[(r, j)];
-                k[(n * j + r, n * i + r)] += at[(j, i)];
+            a[k][j] *= scale;
+            inv[k][j] *= scale;
+        }
+        let (pivot_row, pivot_inv) = (a[k], inv[k]);
+        for i in 0..n {
+            if i == k {
+                continue;
+            }
+            let f = a[i][k];
+            if f == 0.0 {
+                continue;
+            }
+            for j in 0..n {
+                a[i][j] -= f * pivot_row[j];
+                inv[i][j] -= f * pivot_inv[j];
             }
         }
     }
-    let rhs = nalgebra::DVector::from_column_slice((-c).as_slice());
-    let x = k.lu().solve(&rhs)?;
-    let x = DMatrix::from_column_slice(n, n, x.as_slice());
-    Some((&x + x.transpose()) * 0.5)
+    Some(inv)
 }
 
 /// The Hamiltonian's eigenvalue nearest the imaginary axis.
@@ -141,22 +193,36 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMat
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let fail = |why| CareFailure { why, pole: critical_eigenvalue(&h) };
 
-    let mut z = h.clone();
+    let size = 2 * n;
+    assert!(size <= MAX_HAMILTONIAN, "{n} states exceed the coupled design's {}", MAX_HAMILTONIAN / 2);
+    let mut z = [[0.0; MAX_HAMILTONIAN]; MAX_HAMILTONIAN];
+    for (i, row) in z.iter_mut().enumerate().take(size) {
+        for (j, x) in row.iter_mut().enumerate().take(size) {
+            *x = h[(i, j)];
+        }
+    }
     let mut converged = false;
     for _ in 0..200 {
-        let Some(inv) = z.clone().try_inverse() else { return Err(fail("the Hamiltonian is singular")) };
-        let c = (norm1(&inv) / norm1(&z)).sqrt();
+        let Some(inv) = invert(&z, size) else { return Err(fail("the Hamiltonian is singular")) };
+        let c = (buffer_norm1(&inv, size) / buffer_norm1(&z, size)).sqrt();
         if !c.is_finite() || c == 0.0 {
             return Err(fail("the Hamiltonian is singular"));
         }
-        let next = (&z * c + inv / c) * 0.5;
-        let change = norm1(&(&next - &z));
-        z = next;
-        if change <= 1e-12 * norm1(&z) {
+        let mut change = [0.0f64; MAX_HAMILTONIAN];
+        for i in 0..size {
+            for j in 0..size {
+                let next = (z[i][j] * c + inv[i][j] / c) * 0.5;
+                change[j] += (next - z[i][j]).abs();
+                z[i][j] = next;
+            }
+        }
+        let change = change.iter().copied().fold(0.0, f64::max);
+        if change <= 1e-12 * buffer_norm1(&z, size) {
             converged = true;
             break;
         }
     }
+    let z = DMatrix::from_fn(size, size, |i, j| z[i][j]);
     if !converged {
         return Err(fail(
             "the sign iteration of the Hamiltonian did not converge (an eigenvalue near the imaginary axis)",
@@ -268,12 +334,16 @@ impl CoupledSchedule {
         mass: Grid,
         t: &CoupledTuning,
     ) -> Result<CoupledSchedule, ScheduleFailure> {
-        let mut table = Vec::with_capacity(rope.points * mass.points);
+        let mut ops = Vec::with_capacity(rope.points * mass.points);
         for i in 0..rope.points {
             for j in 0..mass.points {
-                let op = OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) };
-                table.push(lqr(p, &op, t).map_err(|failure| ScheduleFailure { op, failure })?);
+                ops.push(OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) });
             }
+        }
+        let solved = crate::parallel::map(&ops, |op| lqr(p, op, t));
+        let mut table = Vec::with_capacity(ops.len());
+        for (op, gains) in ops.into_iter().zip(solved) {
+            table.push(gains.map_err(|failure| ScheduleFailure { op, failure })?);
         }
         Ok(CoupledSchedule { rope, mass, table })
     }

@@ -1,0 +1,79 @@
+//! The whole-loop certificate's and the rest-loop check's worst findings, in full precision,
+//! for the default configuration and variants of each loop structure:
+//! `cargo run --release -p controller --example certificate_report`. For comparing the
+//! certificate's results across changes of its numerics.
+use crane_controller::certificate::{self, FullFeedback, Outcome};
+use crane_controller::coupled::{CoupledSchedule, Scheme};
+use crane_controller::design::OperatingPoint;
+use crane_controller::law::Config;
+use crane_controller::schedule::GainSchedule;
+use crane_controller::variables::*;
+use fmu::Values;
+
+/// A name and what it changes of the defaults.
+type Variant = (&'static str, fn(&mut Values));
+
+fn main() {
+    let variants: [Variant; 8] = [
+        ("defaults", |_| {}),
+        ("paper", |v| v.set_enumeration(DESIGN, 0)),
+        ("paper as published", |v| {
+            v.set_enumeration(DESIGN, 0);
+            v.set_boolean(FRICTION_AWARE_OBSERVER, false);
+            v.set_boolean(EXACT_STATIC_FEEDFORWARD, false);
+        }),
+        ("coupled without integrators", |v| v.set_boolean(INTEGRAL_ACTION, false)),
+        ("coupled with both integrators", |v| v.set_boolean(INTEGRAL_Y_L, true)),
+        ("coupled, load-moment observer", |v| v.set_boolean(LOAD_MOMENT_OBSERVER, true)),
+        ("paper, load-moment observer", |v| {
+            v.set_enumeration(DESIGN, 0);
+            v.set_boolean(LOAD_MOMENT_OBSERVER, true);
+        }),
+        ("observers off", |v| v.set_boolean(OBSERVER, false)),
+    ];
+    for (name, set) in variants {
+        let mut v = Values::from_start(VARIABLES);
+        set(&mut v);
+        let c = Config::from_values(&v).unwrap();
+        let p = &c.model;
+        let paper = GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
+        let coupled =
+            (c.scheme == Scheme::Coupled).then(|| CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).unwrap());
+        let feedback = |op: &OperatingPoint| match &coupled {
+            Some(s) => {
+                let g = s.gains(op);
+                FullFeedback { k: g.k, k_i: g.k_i }
+            }
+            None => {
+                let g = paper.gains(op);
+                certificate::paper_feedback(p, op, &g.k_y, &g.k_b)
+            }
+        };
+        let outcome = certificate::certify(
+            p,
+            &c.rope,
+            &c.mass,
+            &feedback,
+            &certificate::structure(&c),
+            &c.robust,
+            c.certificate_margin,
+        );
+        let f = match outcome {
+            Outcome::Certified { worst, checked } => format!(
+                "certified ({checked}): {:?} {:?} {:.17e} {:+.17e}",
+                worst.controller, worst.plant, worst.pole.re, worst.pole.im
+            ),
+            Outcome::Failed(f) => {
+                format!("FAILED: {:?} {:?} {:.17e} {:+.17e}", f.controller, f.plant, f.pole.re, f.pole.im)
+            }
+        };
+        println!("{name}: certify {f}");
+        match certificate::certify_friction(&c, &feedback) {
+            Ok(Some((w, slope))) => {
+                println!("{name}: friction {:?} {slope:?} {:.17e} {:+.17e}", w.controller, w.pole.re, w.pole.im)
+            }
+            Ok(None) => println!("{name}: friction not checked"),
+            Err(e) => println!("{name}: friction refused: {e}"),
+        }
+    }
+}
