@@ -151,22 +151,19 @@ fn invert(m: &Buffer, n: usize) -> Option<Buffer> {
         a.swap(p, k);
         inv.swap(p, k);
         let scale = 1.0 / pivot;
-        for j in 0..n {
-            a[k][j] *= scale;
-            inv[k][j] *= scale;
-        }
+        a[k][..n].iter_mut().for_each(|x| *x *= scale);
+        inv[k][..n].iter_mut().for_each(|x| *x *= scale);
         let (pivot_row, pivot_inv) = (a[k], inv[k]);
         for i in 0..n {
-            if i == k {
-                continue;
-            }
             let f = a[i][k];
-            if f == 0.0 {
+            if i == k || f == 0.0 {
                 continue;
             }
-            for j in 0..n {
-                a[i][j] -= f * pivot_row[j];
-                inv[i][j] -= f * pivot_inv[j];
+            for (x, p) in a[i][..n].iter_mut().zip(&pivot_row[..n]) {
+                *x -= f * p;
+            }
+            for (x, p) in inv[i][..n].iter_mut().zip(&pivot_inv[..n]) {
+                *x -= f * p;
             }
         }
     }
@@ -209,11 +206,11 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMat
             return Err(fail("the Hamiltonian is singular"));
         }
         let mut change = [0.0f64; MAX_HAMILTONIAN];
-        for i in 0..size {
-            for j in 0..size {
-                let next = (z[i][j] * c + inv[i][j] / c) * 0.5;
-                change[j] += (next - z[i][j]).abs();
-                z[i][j] = next;
+        for (row, inv_row) in z.iter_mut().zip(&inv).take(size) {
+            for ((x, y), d) in row[..size].iter_mut().zip(&inv_row[..size]).zip(&mut change[..size]) {
+                let next = (*x * c + y / c) * 0.5;
+                *d += (next - *x).abs();
+                *x = next;
             }
         }
         let change = change.iter().copied().fold(0.0, f64::max);
@@ -242,7 +239,9 @@ pub fn care(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMat
     x = (&x + x.transpose()) * 0.5;
     let mut best = (residual(a, g, q, &x), x.clone());
     for _ in 0..10 {
-        if best.0 < 1e-14 {
+        // The residual's rounding floor is about 1e-13 (8 to 10 states): below 1e-12 a
+        // further step moves X within rounding only.
+        if best.0 < 1e-12 {
             break;
         }
         let ak = a - g * &x;
