@@ -160,11 +160,24 @@ fn discretise(a: &SMatrix<f64, 8, 8>, b: &SMatrix<f64, 8, 2>, period: f64) -> (S
         bound *= theta / (degree as f64 + 2.0);
     }
     let identity = SMatrix::<f64, 8, 8>::identity();
+    // The mechanical model's A = [0 I; −M⁻¹K −M⁻¹D]: its upper half a shift.
+    let mechanical = a.fixed_view::<4, 4>(0, 0) == SMatrix::<f64, 4, 4>::zeros()
+        && a.fixed_view::<4, 4>(0, 4) == SMatrix::<f64, 4, 4>::identity();
+    let lower = ah.fixed_rows::<4>(4).into_owned();
+    let times_ah = |x: &SMatrix<f64, 8, 8>| {
+        if !mechanical {
+            return ah * x;
+        }
+        let mut y = SMatrix::<f64, 8, 8>::zeros();
+        y.fixed_rows_mut::<4>(0).copy_from(&(x.fixed_rows::<4>(4) * h));
+        y.fixed_rows_mut::<4>(4).copy_from(&(lower * x));
+        y
+    };
     let mut psi = identity;
     for k in (1..=degree).rev() {
-        psi = identity + (ah * psi) / (k as f64 + 1.0);
+        psi = identity + times_ah(&psi) / (k as f64 + 1.0);
     }
-    let mut phi = identity + ah * psi;
+    let mut phi = identity + times_ah(&psi);
     let mut gamma = psi * b * h;
     for _ in 0..squarings {
         gamma += phi * gamma;
@@ -909,6 +922,7 @@ mod tests {
         ];
         let (mut worst_matrix, mut worst_pole_error, mut stalled) = (0.0f64, 0.0f64, 0);
         let mut unbalanced_error = 0.0f64;
+        let mut unbalanced_at = String::new();
         let balanced_schur = |m: &DMatrix<f64>, period: f64| {
             let mut sq = Square::zeros(m.nrows());
             for i in 0..m.nrows() {
@@ -978,6 +992,12 @@ mod tests {
                     // The same verdict as the reference (margin 0).
                     assert_eq!(a.re < 0.0, b.re < 0.0, "{name}, {op:?}, {plant:?}, {s:?}: {a} vs {b}");
                     let e = (a - b).norm() / b.norm();
+                    if e > unbalanced_error {
+                        unbalanced_at = format!(
+                            "{name}, controller {op:?}, plant {plant:?}, slopes {:?}: {a} vs the reference's {b}",
+                            s.plant_slope
+                        );
+                    }
                     unbalanced_error = unbalanced_error.max(e);
                     let Some(b) = balanced_schur(&theirs, s.period) else { continue };
                     let e = (a - b).norm() / b.norm();
@@ -987,7 +1007,7 @@ mod tests {
             }
         }
         eprintln!(
-            "largest relative differences: loop matrix {worst_matrix:e}, worst pole {worst_pole_error:e} (balanced Schur), {unbalanced_error:e} (the reference's pole); reference stalled on {stalled} loops"
+            "largest relative differences: loop matrix {worst_matrix:e}, worst pole {worst_pole_error:e} (balanced Schur), {unbalanced_error:e} (the reference's pole, at {unbalanced_at}); reference stalled on {stalled} loops"
         );
     }
 
