@@ -159,7 +159,9 @@ fn invert(m: &Buffer, n: usize) -> Option<Buffer> {
             if i == k || f == 0.0 {
                 continue;
             }
-            for (x, p) in a[i][..n].iter_mut().zip(&pivot_row[..n]) {
+            // Columns before k are unit columns already, zero in the pivot row.
+            a[i][k] = 0.0;
+            for (x, p) in a[i][k + 1..n].iter_mut().zip(&pivot_row[k + 1..n]) {
                 *x -= f * p;
             }
             for (x, p) in inv[i][..n].iter_mut().zip(&pivot_inv[..n]) {

@@ -293,11 +293,11 @@ pub fn dominant(m: &Square) -> Option<Complex<f64>> {
     let unresolved = eigenvalues(m, &mut ev);
     let mut best: Option<Complex<f64>> = None;
     for z in ev.iter().take(m.n).filter(|z| !z.re.is_nan()) {
-        if best.is_none_or(|b| z.norm() >= b.norm()) {
+        if best.is_none_or(|b| z.norm_sqr() >= b.norm_sqr()) {
             best = Some(*z);
         }
     }
-    best.filter(|b| b.norm() > unresolved).map(|z| if z.im > 0.0 { z.conj() } else { z })
+    best.filter(|b| b.norm_sqr() > unresolved * unresolved).map(|z| if z.im > 0.0 { z.conj() } else { z })
 }
 
 #[cfg(test)]
