@@ -10,27 +10,8 @@ use crane_controller::schedule::GainSchedule;
 use crane_controller::variables::*;
 use fmu::Values;
 
-/// A name and what it changes of the defaults.
-type Variant = (&'static str, fn(&mut Values));
-
 fn main() {
-    let variants: [Variant; 8] = [
-        ("defaults", |_| {}),
-        ("paper", |v| v.set_enumeration(DESIGN, 0)),
-        ("paper as published", |v| {
-            v.set_enumeration(DESIGN, 0);
-            v.set_boolean(FRICTION_AWARE_OBSERVER, false);
-            v.set_boolean(EXACT_STATIC_FEEDFORWARD, false);
-        }),
-        ("coupled without integrators", |v| v.set_boolean(INTEGRAL_ACTION, false)),
-        ("coupled with both integrators", |v| v.set_boolean(INTEGRAL_Y_L, true)),
-        ("coupled, load-moment observer", |v| v.set_boolean(LOAD_MOMENT_OBSERVER, true)),
-        ("paper, load-moment observer", |v| {
-            v.set_enumeration(DESIGN, 0);
-            v.set_boolean(LOAD_MOMENT_OBSERVER, true);
-        }),
-        ("observers off", |v| v.set_boolean(OBSERVER, false)),
-    ];
+    let variants = certificate::structure_variants();
     for (name, set) in variants {
         let mut v = Values::from_start(VARIABLES);
         set(&mut v);
