@@ -81,3 +81,7 @@ def test_fmpy_and_the_runner_agree_on_an_envelope_scenario(tmp_path, scenarios):
     checks = fmpy_cosim.check(e, expect)
     # The start from a swinging rope saturates the trolley; the unknown flag fails.
     assert [c[2] for c in checks] == [True, True, False] and e["end_stop_contacts"] == 0
+    # The torque noise above 20 Hz: the same filter and figure as the runner's.
+    rust = next(x for x in summary if x["case"] == "delay" and x["variant"] == "nominal")
+    assert min(e["torque_noise"]) > 0 and np.allclose(e["torque_noise"], rust["envelope"]["torque_noise"], rtol=1e-6, atol=0), (
+        e["torque_noise"], rust["envelope"]["torque_noise"])

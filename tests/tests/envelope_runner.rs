@@ -270,3 +270,36 @@ fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_
         assert!(t.max(c) > 0.3, "chatter beyond it: {t} {c}");
     }
 }
+
+/// The torque-noise check: a 35 Hz torque ripple (the delayed loop's chatter) at 1 ms steps
+/// fails a limit it exceeds on either drive, a slow torque swing of the same amplitude
+/// (a move) passes.
+#[test]
+fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
+    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
+    let trace = |f_t: f64, f_c: f64, amplitude: f64| {
+        let rows = (0..10_000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let mut r = [0.0; COLUMNS.len()];
+                r[0] = t;
+                r[col("tau_MT")] = amplitude * (std::f64::consts::TAU * f_t * t).sin();
+                r[col("tau_MC")] = amplitude * (std::f64::consts::TAU * f_c * t).sin();
+                r
+            })
+            .collect();
+        Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
+    };
+    let expect = Expect { max_torque_noise: Some([0.3, 0.1]), ..Default::default() };
+    let verdict = |t: &Trace| {
+        let e = metrics::envelope(t, 1e-3, &expect);
+        (metrics::check(&e, &expect)[0].pass, e.torque_noise)
+    };
+    // 1 N·m at 35 Hz: rms 0.71 N·m above 20 Hz.
+    let (pass, noise) = verdict(&trace(35.0, 0.5, 1.0));
+    assert!(!pass && (noise[0] - 0.5f64.sqrt()).abs() < 0.03 && noise[1] < 0.01, "{noise:?}");
+    let (pass, noise) = verdict(&trace(0.5, 35.0, 1.0));
+    assert!(!pass && noise[1] > 0.6, "the carriage alone: {noise:?}");
+    let (pass, noise) = verdict(&trace(0.5, 0.5, 1.0));
+    assert!(pass && noise[0] < 0.01 && noise[1] < 0.01, "{noise:?}");
+}
