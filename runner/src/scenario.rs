@@ -134,6 +134,31 @@ pub struct Scenario {
     pub expect: Option<Box<Expect>>,
 }
 
+impl Scenario {
+    /// A closed-loop run of `duration` s at the default step, both variants, nothing set:
+    /// the start of a scenario built in code (`Scenario { plant, targets, ..Scenario::trajectory(…) }`).
+    pub fn trajectory(name: &str, description: &str, duration: f64) -> Scenario {
+        Scenario {
+            name: name.into(),
+            description: description.into(),
+            kind: Kind::Trajectory,
+            duration,
+            step: default_step(),
+            variants: default_variants(),
+            plant: BTreeMap::new(),
+            controller: BTreeMap::new(),
+            targets: Vec::new(),
+            cases: Vec::new(),
+            paper: PaperFigures::default(),
+            base: None,
+            sweep_m_L: Vec::new(),
+            sweep_l_R0: Vec::new(),
+            torque_delay_steps: 0,
+            expect: None,
+        }
+    }
+}
+
 /// The scenario group that `cosim envelope` runs: every scenario whose name starts so.
 pub const ENVELOPE_PREFIX: &str = "envelope-";
 

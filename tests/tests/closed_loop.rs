@@ -1,11 +1,10 @@
 //! Both FMUs coupled through FMI by the runner's master: the controller moves and tilts
 //! the load.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use runner::cosim::{self, Fmus};
-use runner::scenario::{Kind, PaperFigures, Scenario, Target, Variant};
+use runner::scenario::{Scenario, Target, Variant};
 
 fn fmus() -> Fmus {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -16,26 +15,13 @@ fn fmus() -> Fmus {
 #[test]
 fn the_controller_moves_the_load_2_m_and_tilts_it_6_degrees_and_back() {
     let scenario = Scenario {
-        name: "move-and-tilt".into(),
-        description: "2 m, then 6 degrees and back".into(),
-        kind: Kind::Trajectory,
-        duration: 30.0,
-        step: 1e-3,
         variants: vec![Variant::Nominal],
-        plant: BTreeMap::new(),
-        controller: BTreeMap::new(),
         targets: vec![
             Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None },
             Target { t: 12.0, y_L: None, phi_L_deg: Some(6.0) },
             Target { t: 22.0, y_L: None, phi_L_deg: Some(0.0) },
         ],
-        cases: vec![],
-        paper: PaperFigures::default(),
-        base: None,
-        sweep_m_L: vec![],
-        sweep_l_R0: vec![],
-        torque_delay_steps: 0,
-        expect: None,
+        ..Scenario::trajectory("move-and-tilt", "2 m, then 6 degrees and back", 30.0)
     };
     let trace = cosim::run(&fmus(), &scenario, None, Variant::Nominal, None).unwrap();
     let (y, phi) = (trace.column("y_L"), trace.column("phi_L"));

@@ -9,7 +9,7 @@ use fmi_sys::fmi2 as b;
 use fmu_tests::host::Host;
 use fmu_tests::raw::{Lib, ERROR, OK};
 use runner::cosim::{self, Fmus};
-use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
+use runner::scenario::{Scenario, Target, Value, Variant};
 
 /// The paper's scheme: its design and its observers (the switches beyond the paper off).
 const PAPER_SCHEME: [(&str, Value); 6] = [
@@ -31,11 +31,6 @@ fn fmus() -> Fmus {
 /// controller parameters, on the mismatch plant (encoders on).
 fn fig8(controller: &[(&str, Value)], duration: f64) -> Scenario {
     Scenario {
-        name: "fig8-coupled".into(),
-        description: "fig8 move".into(),
-        kind: Kind::Trajectory,
-        duration,
-        step: 1e-3,
         variants: vec![Variant::Mismatch],
         plant: BTreeMap::from([("m_L".into(), Value::Real(930.0)), ("l_R0".into(), Value::Real(4.85))]),
         controller: controller
@@ -44,13 +39,7 @@ fn fig8(controller: &[(&str, Value)], duration: f64) -> Scenario {
             .chain([("feedforward".into(), Value::Int(2))])
             .collect(),
         targets: vec![Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None }],
-        cases: vec![],
-        paper: PaperFigures::default(),
-        base: None,
-        sweep_m_L: vec![],
-        sweep_l_R0: vec![],
-        torque_delay_steps: 0,
-        expect: None,
+        ..Scenario::trajectory("fig8-coupled", "fig8 move", duration)
     }
 }
 

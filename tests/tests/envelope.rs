@@ -10,7 +10,7 @@ use fmi_sys::fmi2 as b;
 use fmu_tests::host::Host;
 use fmu_tests::raw::{Lib, OK, WARNING};
 use runner::cosim::{self, Fmus, Trace};
-use runner::scenario::{Kind, PaperFigures, Scenario, Target, Value, Variant};
+use runner::scenario::{Scenario, Target, Value, Variant};
 
 fn fmus() -> Fmus {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -28,11 +28,6 @@ fn scenario(
     targets: &[(f64, Option<f64>, Option<f64>)],
 ) -> Scenario {
     Scenario {
-        name: "envelope".into(),
-        description: "operating envelope".into(),
-        kind: Kind::Trajectory,
-        duration,
-        step: 1e-3,
         variants: vec![Variant::Nominal],
         plant: [("m_L", m_l), ("l_R0", 4.85)]
             .iter()
@@ -41,13 +36,7 @@ fn scenario(
             .collect::<BTreeMap<_, _>>(),
         controller: controller.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
         targets: targets.iter().map(|&(t, y, phi)| Target { t, y_L: y, phi_L_deg: phi }).collect(),
-        cases: vec![],
-        paper: PaperFigures::default(),
-        base: None,
-        sweep_m_L: vec![],
-        sweep_l_R0: vec![],
-        torque_delay_steps: 0,
-        expect: None,
+        ..Scenario::trajectory("envelope", "operating envelope", duration)
     }
 }
 
