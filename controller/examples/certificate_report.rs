@@ -2,11 +2,9 @@
 //! for the default configuration and variants of each loop structure:
 //! `cargo run --release -p controller --example certificate_report`. For comparing the
 //! certificate's results across changes of its numerics.
-use crane_controller::certificate::{self, FullFeedback, Outcome};
-use crane_controller::coupled::{CoupledSchedule, Scheme};
+use crane_controller::certificate::{self, Outcome};
 use crane_controller::design::OperatingPoint;
 use crane_controller::law::Config;
-use crane_controller::schedule::GainSchedule;
 use crane_controller::variables::*;
 use fmu::Values;
 
@@ -17,19 +15,8 @@ fn main() {
         set(&mut v);
         let c = Config::from_values(&v).unwrap();
         let p = &c.model;
-        let paper = GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
-        let coupled =
-            (c.scheme == Scheme::Coupled).then(|| CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).unwrap());
-        let feedback = |op: &OperatingPoint| match &coupled {
-            Some(s) => {
-                let g = s.gains(op);
-                FullFeedback { k: g.k, k_i: g.k_i }
-            }
-            None => {
-                let g = paper.gains(op);
-                certificate::paper_feedback(p, op, &g.k_y, &g.k_b)
-            }
-        };
+        let table = certificate::TableFeedback::of(&c).unwrap();
+        let feedback = |op: &OperatingPoint| table.at(op);
         let outcome = certificate::certify(
             p,
             &c.rope,

@@ -1,18 +1,18 @@
 //! The delay margin of the whole sampled loop (certificate::delay_margin): the longest pure
 //! torque delay, in periods, for which the loop stays stable, at a few points of the gain
-//! table, for the default configuration and for weight variants.
+//! table, for the default configuration and for weight variants (either design).
 //!
 //!     VARIANTS="bryson_c_F_MC=1000;bryson_c_v_C=0.05" cargo run --release -p controller --example delay_margin
 //!
-//! A variant is a comma-separated list of `name=value` of Real parameters (by their FMU
-//! names); POINTS="l_R0,m_L;..." overrides the points.
+//! A variant is a comma-separated list of `name=value` of Real, Enumeration or Boolean
+//! parameters (by their FMU names, e.g. `design=0`); POINTS="l_R0,m_L;..." overrides the
+//! points.
 
-use crane_controller::certificate::{self, FullFeedback};
-use crane_controller::coupled::CoupledSchedule;
+use crane_controller::certificate;
 use crane_controller::design::OperatingPoint;
 use crane_controller::variables::VARIABLES;
 use crane_controller::CraneController;
-use fmu::{RealRef, Values};
+use fmu::{BooleanRef, EnumerationRef, RealRef, Values};
 
 fn main() {
     let list = std::env::var("VARIANTS").unwrap_or_default();
@@ -34,8 +34,15 @@ fn main() {
         let mut v = Values::from_start(VARIABLES);
         for kv in variant.split(',').filter(|s| !s.is_empty()) {
             let (name, x) = kv.split_once('=').expect("name=value");
-            let r = RealRef::named(VARIABLES, name).unwrap_or_else(|| panic!("no Real parameter {name}"));
-            v.set_real(r, x.parse().expect("a number"));
+            if let Some(r) = RealRef::named(VARIABLES, name) {
+                v.set_real(r, x.parse().expect("a number"));
+            } else if let Some(e) = EnumerationRef::named(VARIABLES, name) {
+                v.set_enumeration(e, x.parse().expect("an integer"));
+            } else if let Some(b) = BooleanRef::named(VARIABLES, name) {
+                v.set_boolean(b, x.parse().expect("true or false"));
+            } else {
+                panic!("no Real, Enumeration or Boolean parameter {name}");
+            }
         }
         let label = if variant.is_empty() { "default" } else { variant };
         let controller = match CraneController::configured(&v, None) {
@@ -46,13 +53,11 @@ fn main() {
             }
         };
         let cfg = controller.config().expect("configured").clone();
-        let schedule = CoupledSchedule::design(&cfg.model, cfg.rope, cfg.mass, &cfg.coupled).expect("designed");
+        let table = certificate::TableFeedback::of(&cfg).expect("designed");
         let s = certificate::structure(&cfg);
         print!("{label}:");
         for op in &points {
-            let g = schedule.gains(op);
-            let fb = FullFeedback { k: g.k, k_i: g.k_i };
-            match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
+            match certificate::delay_margin(&cfg.model, op, &table.at(op), &s, 60) {
                 Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
                 None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
             }

@@ -956,6 +956,41 @@ mod reference {
     }
 }
 
+/// The feedback a configuration runs over its gain table, as the certificates see it (the
+/// paper's per-axis gains on the full state, or the coupled design's): for analyses and
+/// reports built on the certificate's loops.
+pub struct TableFeedback {
+    model: ModelParameters,
+    paper: GainSchedule,
+    coupled: Option<CoupledSchedule>,
+}
+
+impl TableFeedback {
+    /// The configuration's gain tables (the coupled one only with `design = coupled`).
+    pub fn of(c: &Config) -> Option<TableFeedback> {
+        let paper = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).ok()?;
+        let coupled = match c.scheme {
+            Scheme::Coupled => Some(CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?),
+            Scheme::Paper => None,
+        };
+        Some(TableFeedback { model: c.model, paper, coupled })
+    }
+
+    /// The feedback at an operating point, interpolated as at run time.
+    pub fn at(&self, op: &OperatingPoint) -> FullFeedback {
+        match &self.coupled {
+            Some(s) => {
+                let g = s.gains(op);
+                FullFeedback { k: g.k, k_i: g.k_i }
+            }
+            None => {
+                let g = self.paper.gains(op);
+                paper_feedback(&self.model, op, &g.k_y, &g.k_b)
+            }
+        }
+    }
+}
+
 /// A named change of the default parameter values.
 pub type Variant = (&'static str, fn(&mut fmu::Values));
 
@@ -1030,19 +1065,8 @@ mod tests {
             set(&mut v);
             let c = Config::from_values(&v).unwrap();
             let p = &c.model;
-            let paper = GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
-            let coupled =
-                (c.scheme == Scheme::Coupled).then(|| CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).unwrap());
-            let feedback = |op: &OperatingPoint| match &coupled {
-                Some(s) => {
-                    let g = s.gains(op);
-                    FullFeedback { k: g.k, k_i: g.k_i }
-                }
-                None => {
-                    let g = paper.gains(op);
-                    paper_feedback(p, op, &g.k_y, &g.k_b)
-                }
-            };
+            let table = TableFeedback::of(&c).unwrap();
+            let feedback = |op: &OperatingPoint| table.at(op);
             let base = structure(&c);
             let creep = [
                 c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,

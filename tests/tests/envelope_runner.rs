@@ -240,16 +240,13 @@ fn every_envelope_scenario_loads_with_expectations_and_stays_out_of_the_default_
 /// (torque noise above 20 Hz) two periods beyond it, on the torque-delay scenario's move.
 #[test]
 fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_to_chatter() {
-    use crane_controller::certificate::{self, FullFeedback};
-    use crane_controller::coupled::CoupledSchedule;
+    use crane_controller::certificate::{self, TableFeedback};
     use crane_controller::design::OperatingPoint;
     let values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
     let controller = crane_controller::CraneController::configured(&values, None).unwrap();
     let cfg = controller.config().unwrap();
-    let schedule = CoupledSchedule::design(&cfg.model, cfg.rope, cfg.mass, &cfg.coupled).unwrap();
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
-    let g = schedule.gains(&op);
-    let fb = FullFeedback { k: g.k, k_i: g.k_i };
+    let fb = TableFeedback::of(cfg).unwrap().at(&op);
     let margin = certificate::delay_margin(&cfg.model, &op, &fb, &certificate::structure(cfg), 60).unwrap();
     println!("delay margin of the default design at 930 kg, 4.85 m: {margin} periods of {} s", cfg.period);
     assert!((2..60).contains(&margin), "{margin}");
