@@ -218,7 +218,7 @@ pub fn closed_loop(
     s: &LoopStructure,
 ) -> Option<DMatrix<f64>> {
     let probed = probe(p, controller, s)?;
-    let (phi, g, bd) = loop_parts(p, &probed, plant, fb, s)?;
+    let (phi, (g, bd)) = loop_parts(p, &probed, plant, fb, s)?;
     let n0 = phi.n;
     let undelayed = DMatrix::from_fn(n0, n0, |i, j| phi.a[i][j]);
     if s.delay == 0 {
@@ -248,7 +248,6 @@ pub fn closed_loop(
 }
 
 /// [`closed_loop`] in a fixed buffer, with the observers probed beforehand.
-#[allow(clippy::needless_range_loop)]
 fn loop_matrix(
     p: &ModelParameters,
     probed: &Probed,
@@ -256,7 +255,7 @@ fn loop_matrix(
     fb: &FullFeedback,
     s: &LoopStructure,
 ) -> Option<Square> {
-    loop_parts(p, probed, plant, fb, s).map(|(phi, _, _)| phi)
+    loop_parts(p, probed, plant, fb, s).map(|(phi, _)| phi)
 }
 
 /// The feedback u = G X of a loop (2 × its size) and the plant's sampled input matrix Γ.
@@ -271,7 +270,7 @@ fn loop_parts(
     plant: &OperatingPoint,
     fb: &FullFeedback,
     s: &LoopStructure,
-) -> Option<(Square, [[f64; eigen::MAX]; 2], SMatrix<f64, 8, 2>)> {
+) -> Option<(Square, LoopInput)> {
     let mut rubbing = *p;
     rubbing.0.d_T += s.plant_slope[0];
     rubbing.0.d_C += s.plant_slope[1];
@@ -375,8 +374,7 @@ fn loop_parts(
         }
         x[zi + r][zi + r] = 1.0;
     }
-    let input: LoopInput = (g, bd);
-    Some((phi, input.0, input.1))
+    Some((phi, (g, bd)))
 }
 
 /// The eigenvalue of largest modulus of a sampled loop as the equivalent continuous pole

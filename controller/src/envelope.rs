@@ -545,8 +545,9 @@ pub fn start_references(cfg: &Config, m: &Measurement, t0: f64) -> [Reference; 2
 /// The pose the references start from (to see whether the first tick's measurement differs).
 pub fn start_pose(cfg: &Config, m: &Measurement) -> [f64; 2] {
     if cfg.bumpless_start {
-        let d = measured_derivatives(cfg, m);
-        [d[0][0], d[1][0]]
+        // The pose alone: the swing's decomposition is not needed for it.
+        let [[y, _], [phi, _]] = measured_load(m, cfg.model.s_L);
+        [y, phi]
     } else {
         m.targets
     }
