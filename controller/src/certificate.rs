@@ -21,6 +21,7 @@ use crate::load_observer::{LoadModel, LoadObserver};
 use crate::observer::{self, AxisMeasurement, Observer};
 use crate::parallel;
 use crate::schedule::{GainSchedule, Grid};
+use crate::velocity_estimator::EstimatorModel;
 use crate::Config;
 
 /// What runs besides the feedback gains.
@@ -44,6 +45,9 @@ pub struct LoopStructure {
     /// A pure delay of this many periods between the torques computed and the torques the
     /// plant applies (the observers see the torques as computed): the delay margin.
     pub delay: usize,
+    /// `velocity_source = estimated`: the law sees the Kalman filter's estimate, designed
+    /// with these weights at the controller's operating point ([`estimated_closed_loop`]).
+    pub estimator: Option<crate::velocity_estimator::EstimatorTuning>,
 }
 
 /// The feedback at one operating point as the controller applies it on the full state:
@@ -195,6 +199,7 @@ struct Probed {
     maps: [ObserverMap; 2],
     load: Option<(LoadModel, LoadObserverMap)>,
     output: SMatrix<f64, 2, 8>,
+    estimator: Option<EstimatorModel>,
 }
 
 fn probe(p: &ModelParameters, controller: &OperatingPoint, s: &LoopStructure) -> Option<Probed> {
@@ -205,7 +210,11 @@ fn probe(p: &ModelParameters, controller: &OperatingPoint, s: &LoopStructure) ->
         let lm = LoadModel::new(p, controller, s.alpha_0);
         (lm, probe_load_observer(&lm, decay))
     });
-    Some(Probed { maps, load, output: output_matrix(p, controller) })
+    let estimator = match &s.estimator {
+        Some(t) => Some(EstimatorModel::new(p, controller, s.period, t)?),
+        None => None,
+    };
+    Some(Probed { maps, load, output: output_matrix(p, controller), estimator })
 }
 
 /// The sampled closed loop X⁺ = Φ X, X = [x (8), ρ_T, ρ_C, z_y, z_φ] (z only with integral
@@ -218,6 +227,13 @@ pub fn closed_loop(
     s: &LoopStructure,
 ) -> Option<DMatrix<f64>> {
     let probed = probe(p, controller, s)?;
+    if let Some(estimator) = &probed.estimator {
+        // The delayed loop is built for measured velocities only.
+        if s.delay != 0 {
+            return None;
+        }
+        return estimated_loop(p, &probed, plant, fb, s, estimator, [1.0; 4]);
+    }
     let (phi, (g, bd)) = loop_parts(p, &probed, plant, fb, s)?;
     let n0 = phi.n;
     let undelayed = DMatrix::from_fn(n0, n0, |i, j| phi.a[i][j]);
@@ -243,6 +259,93 @@ pub fn closed_loop(
     }
     for r in 2..2 * s.delay {
         big[(n0 + r, n0 + r - 2)] = 1.0;
+    }
+    Some(big)
+}
+
+/// [`closed_loop`] with `velocity_source = estimated` ([`LoopStructure::estimator`]): the
+/// law, its observers and its integrators see the Kalman filter's ẑ = [q̂, q̂̇, d̂] in place of
+/// the plant's state. The filter (velocity_estimator.rs) runs
+/// ẑₖ = (I − L C)(Φ_e ẑₖ₋₁ + Γ_e wₖ₋₁) + L C xₖ on the positions C x, with wₖ = uₖ − σ_model q̂̇
+/// the force the law applied less the friction it takes as known at the estimated velocity.
+/// The loop's state is [x (8), ẑₖ₋₁ (12), wₖ₋₁ (2), the controller's own states]. The
+/// encoders read `sensor_gains` × the true coordinates (y_T, φ_R, b_C, φ_L): a quantiser's
+/// describing function lies between 0 and 4/π, so the range of gains a loop tolerates says
+/// whether the counts can sustain an oscillation of a few counts.
+pub fn estimated_closed_loop(
+    p: &ModelParameters,
+    controller: &OperatingPoint,
+    plant: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+    sensor_gains: [f64; 4],
+) -> Option<DMatrix<f64>> {
+    let probed = probe(p, controller, s)?;
+    estimated_loop(p, &probed, plant, fb, s, probed.estimator.as_ref()?, sensor_gains)
+}
+
+fn estimated_loop(
+    p: &ModelParameters,
+    probed: &Probed,
+    plant: &OperatingPoint,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+    estimator: &EstimatorModel,
+    gains: [f64; 4],
+) -> Option<DMatrix<f64>> {
+    const NZ: usize = crate::velocity_estimator::N;
+    let (phi, (g, _)) = loop_parts(p, probed, plant, fb, &LoopStructure { delay: 0, ..*s })?;
+    let mut rubbing = *p;
+    rubbing.0.d_T += s.plant_slope[0];
+    rubbing.0.d_C += s.plant_slope[1];
+    let (a, b) = rubbing.full_state_space(plant)?;
+    let (ad, _) = discretise(&a, &b, s.period);
+    let n0 = phi.n;
+    let rest = n0 - 8;
+    // Φ = [[A_d + M_xx, M_xr], [M_rx, M_rr]]: the columns of x in M are what the controller
+    // measures; here it measures the estimate S ẑₖ = S T [x, ẑₖ₋₁, wₖ₋₁].
+    let measured = DMatrix::from_fn(n0, n0, |i, j| phi.a[i][j] - if i < 8 && j < 8 { ad[(i, j)] } else { 0.0 });
+    let n = 8 + NZ + 2 + rest;
+    let (xi, zi, wi, ri) = (0, 8, 8 + NZ, 8 + NZ + 2);
+    // T: ẑₖ as a map of the loop's state (rows of ẑ, columns of the loop).
+    let lc = {
+        let mut m = SMatrix::<f64, NZ, NZ>::zeros();
+        m.fixed_view_mut::<NZ, 4>(0, 0).copy_from(&estimator.gain);
+        m
+    };
+    let corrected = SMatrix::<f64, NZ, NZ>::identity() - lc;
+    let mut t = DMatrix::<f64>::zeros(NZ, n);
+    for (c, k) in gains.iter().enumerate() {
+        t.view_mut((0, xi + c), (NZ, 1)).copy_from(&(estimator.gain.column(c) * *k));
+    }
+    t.view_mut((0, zi), (NZ, NZ)).copy_from(&(corrected * estimator.phi));
+    t.view_mut((0, wi), (NZ, 2)).copy_from(&(corrected * estimator.gamma));
+    // What the controller measures, as a map of the loop's state: [S T; 0 I] onto its
+    // columns [x (8), controller states].
+    let mut seen = DMatrix::<f64>::zeros(n0, n);
+    seen.view_mut((0, 0), (8, n)).copy_from(&t.rows(0, 8));
+    for r in 0..rest {
+        seen[(8 + r, ri + r)] = 1.0;
+    }
+    let mut big = DMatrix::<f64>::zeros(n, n);
+    // x⁺ and the controller's states.
+    let driven = &measured * &seen;
+    big.view_mut((xi, 0), (8, n)).copy_from(&driven.rows(0, 8));
+    for i in 0..8 {
+        for j in 0..8 {
+            big[(xi + i, xi + j)] += ad[(i, j)];
+        }
+    }
+    big.view_mut((ri, 0), (rest, n)).copy_from(&driven.rows(8, rest));
+    // ẑₖ is stored for the next period.
+    big.view_mut((zi, 0), (NZ, n)).copy_from(&t);
+    // wₖ = uₖ − σ_model q̂̇ (trolley, carriage).
+    let gm = DMatrix::from_fn(2, n0, |i, j| g[i][j]);
+    let u = &gm * &seen;
+    for i in 0..2 {
+        for j in 0..n {
+            big[(wi + i, j)] = u[(i, j)] - s.model_slope[i] * t[(4 + 2 * i, j)];
+        }
     }
     Some(big)
 }
@@ -381,9 +484,13 @@ fn loop_parts(
 /// s = ln z / T_s (NaN if the eigenvalues did not converge).
 pub fn worst_pole(phi: &DMatrix<f64>, period: f64) -> Complex<f64> {
     if phi.nrows() > eigen::MAX {
-        // A delayed loop (an analysis, not the certificate): nalgebra's eigenvalues.
+        // A delayed loop or one with the velocity estimator: nalgebra's eigenvalues, of the
+        // balanced matrix (unbalanced, the loops' mixed scales of forces and millimetres put
+        // them off by up to 1e-4 relative, 0.1 rad/s in s at T_s = 1 ms).
         let nan = Complex::new(f64::NAN, f64::NAN);
-        return nalgebra::linalg::Schur::try_new(phi.clone(), f64::EPSILON, 10_000).map_or(nan, |schur| {
+        let mut balanced = phi.clone();
+        nalgebra::linalg::balancing::balance_parlett_reinsch(&mut balanced);
+        return nalgebra::linalg::Schur::try_new(balanced, f64::EPSILON, 10_000).map_or(nan, |schur| {
             let ev = schur.complex_eigenvalues();
             ev.iter().copied().max_by(|a, b| a.norm_sqr().total_cmp(&b.norm_sqr())).map_or(nan, |z| z.ln() / period)
         });
@@ -427,9 +534,14 @@ fn checked_pole(
     if let Some((_, pole)) = seen.iter().find(|(k, _)| *k == key) {
         return *pole;
     }
-    let pole = probed
-        .and_then(|probed| loop_matrix(p, probed, plant, fb, s))
-        .map_or(Complex::new(f64::NAN, f64::NAN), |phi| pole(&phi, s.period));
+    let nan = Complex::new(f64::NAN, f64::NAN);
+    let pole = match probed {
+        Some(probed @ Probed { estimator: Some(e), .. }) => {
+            estimated_loop(p, probed, plant, fb, s, e, [1.0; 4]).map_or(nan, |phi| worst_pole(&phi, s.period))
+        }
+        Some(probed) => loop_matrix(p, probed, plant, fb, s).map_or(nan, |phi| pole(&phi, s.period)),
+        None => nan,
+    };
     seen.push((key, pole));
     pole
 }
@@ -610,6 +722,7 @@ pub fn structure(c: &Config) -> LoopStructure {
         plant_slope: [0.0; 2],
         model_slope: [0.0; 2],
         delay: 0,
+        estimator: (c.velocity_source == crate::velocity_estimator::VelocitySource::Estimated).then_some(c.estimator),
     }
 }
 
@@ -672,12 +785,17 @@ pub fn certify_friction(
             if pole.re.is_nan() || pole.re >= -c.certificate_margin {
                 return Err(format!(
                         "the loop at rest hunts: with the drives' friction at creep as viscous slopes sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m ({} x the model's static friction over v_friction_reg on the drive(s) checked), {} is not left of -certificate_margin = -{} rad/s; \
-                         remedies: a firmer trolley velocity weight (smaller bryson_c_v_T), friction_aware_observer = true, or certificate_friction = 0 to accept hunting at rest (the paper's observer hunts)",
+                         remedies: {}",
                         slope[0],
                         slope[1],
                         k,
                         finding.describe(),
-                        c.certificate_margin
+                        c.certificate_margin,
+                        if base.estimator.is_some() {
+                            "velocity_source = estimated narrows this margin (the law sees the Kalman filter's velocities, which lag the drives'): velocity_source = measured, or a certificate_friction as low as the loop holds to accept hunting at rest above it"
+                        } else {
+                            "a firmer trolley velocity weight (smaller bryson_c_v_T), friction_aware_observer = true, or certificate_friction = 0 to accept hunting at rest (the paper's observer hunts)"
+                        }
                     ));
             }
             if worst.is_none_or(|(w, _)| pole.re > w.pole.re) {
@@ -1176,6 +1294,7 @@ mod tests {
             plant_slope: [0.0; 2],
             model_slope: [0.0; 2],
             delay: 0,
+            estimator: None,
         };
         let phi = closed_loop(&c.model, &OP, &OP, &fb, &s).unwrap();
         // The observers' own poles at −α0 = −5 rad/s are left of the slowest loop pole.
@@ -1242,5 +1361,80 @@ mod tests {
             eprintln!("{scheme:?} integral {integral}: {}", worst.describe());
             assert!(worst.pole.re < -0.3, "{}", worst.describe());
         }
+    }
+
+    fn sorted_spectrum(m: &DMatrix<f64>) -> Vec<Complex<f64>> {
+        let mut m = m.clone();
+        nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
+        let mut ev: Vec<_> = nalgebra::linalg::Schur::new(m).complex_eigenvalues().iter().copied().collect();
+        ev.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        ev
+    }
+
+    /// On the exact model without friction the loop with the Kalman filter separates: its
+    /// eigenvalues are the loop's with measured states, the filter's error map (I − L C) Φ_e
+    /// and two zeros (the stored force w, a function of the rest). Every controller state
+    /// (observers, the φ_L integrator) is in the loop, so a wrong substitution of the
+    /// estimate for the measurement, or a period's slip in the filter's timing, breaks it.
+    #[test]
+    fn the_loop_with_the_estimator_has_the_separated_poles_on_the_exact_model() {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let c = Config::from_values(&v).unwrap();
+        let schedule = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
+        let g = schedule.gains(&OP);
+        let fb = FullFeedback { k: g.k, k_i: g.k_i };
+        let s = structure(&c);
+        let estimated = estimated_closed_loop(&c.model, &OP, &OP, &fb, &s, [1.0; 4]).unwrap();
+        let measured = closed_loop(&c.model, &OP, &OP, &fb, &LoopStructure { estimator: None, ..s }).unwrap();
+        let filter = EstimatorModel::new(&c.model, &OP, c.period, &c.estimator).unwrap();
+        let mut lc = SMatrix::<f64, 12, 12>::zeros();
+        lc.fixed_view_mut::<12, 4>(0, 0).copy_from(&filter.gain);
+        let error_map = (SMatrix::<f64, 12, 12>::identity() - lc) * filter.phi;
+        let n0 = measured.nrows();
+        assert_eq!(estimated.nrows(), n0 + 14);
+        let mut expected = DMatrix::<f64>::zeros(n0 + 14, n0 + 14);
+        expected.view_mut((0, 0), (n0, n0)).copy_from(&measured);
+        expected.view_mut((n0, n0), (12, 12)).copy_from(&error_map);
+        let (got, want) = (sorted_spectrum(&estimated), sorted_spectrum(&expected));
+        let worst = got.iter().zip(&want).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(worst < 1e-6, "spectra differ by {worst:e}");
+        // Off the exact model it does not separate: at rest with the carriage held by 1.5 ×
+        // the model's creep slope (400 kg, 2 m) the loop with measured velocities holds and
+        // the one with the filter's does not.
+        let light = OperatingPoint { l_R0: 2.0, m_L: 400.0 };
+        let g = schedule.gains(&light);
+        let fb = FullFeedback { k: g.k, k_i: g.k_i };
+        let creep = [
+            c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
+            c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
+        ];
+        let rest = LoopStructure { plant_slope: [creep[0], 1.5 * creep[1]], model_slope: creep, ..s };
+        let with_filter =
+            worst_pole(&estimated_closed_loop(&c.model, &light, &light, &fb, &rest, [1.0; 4]).unwrap(), c.period);
+        let measured = worst_pole(
+            &closed_loop(&c.model, &light, &light, &fb, &LoopStructure { estimator: None, ..rest }).unwrap(),
+            c.period,
+        );
+        assert!(measured.re < 0.0 && with_filter.re > 0.0, "measured {measured}, estimated {with_filter}");
+    }
+
+    /// The certificates run the loop with the estimator: with the default weights it holds
+    /// the model's friction at rest but not 1.5 × (where the co-simulation of fig8-encoders'
+    /// mismatch plant hunts), so the default `certificate_friction` refuses it, naming the
+    /// estimator; 1.2 × passes.
+    #[test]
+    fn the_rest_loop_check_covers_the_estimator_and_refuses_what_it_cannot_hold() {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let Err(err) = crate::CraneController::configured(&v, None) else { panic!("accepted at 1.5 x") };
+        let err = err.0;
+        assert!(err.contains("the loop at rest hunts") && err.contains("velocity_source = estimated"), "{err}");
+        v.set_real(crate::variables::CERTIFICATE_FRICTION, 1.2);
+        assert!(crate::CraneController::configured(&v, None).is_ok());
+        // With measured velocities the same weights hold 1.5 ×.
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 0);
+        v.set_real(crate::variables::CERTIFICATE_FRICTION, 1.5);
+        assert!(crate::CraneController::configured(&v, None).is_ok());
     }
 }

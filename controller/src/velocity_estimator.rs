@@ -10,7 +10,8 @@
 //!   z = [q, q̇, d],  z⁻ₖ = Φ ẑₖ₋₁ + Γ Fₖ₋₁,  ẑₖ = z⁻ₖ + L (qₖ − C z⁻ₖ),
 //!
 //! with qₖ the four counts, C = [I 0 0], Fₖ₋₁ the force the law applied in the last period
-//! (after saturation) less the friction feedforward at the reference velocity, and
+//! (after saturation) less the friction it takes as known (with `friction_aware_observer`
+//! the model's at the estimated velocity, else the feedforward's at the reference's), and
 //! L = P Cᵀ (C P Cᵀ + R)⁻¹ from the filter's discrete Riccati equation
 //! P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + R)⁻¹ C P Φᵀ + Q (structured doubling). The weights are
 //! physical: R = diag(σ_y², σ_φ², σ_b², σ_φ²), the encoders' quantisation error (a count
@@ -23,8 +24,17 @@
 //! encoder filter is not needed: q̂ lies between counts already). For the linear model the
 //! estimation error e = z − ẑ obeys e⁺ = (I − L C) Φ e whatever the law does (the applied
 //! force is a known input): the loop's poles are those of the law with exact states and
-//! those of the estimator (separation). The whole-loop certificate's probing does not yet
-//! include the estimator; its poles are checked on the whole gain table at initialisation.
+//! those of the estimator (separation). That holds only for the exact model: the
+//! certificates (certificate.rs `estimated_closed_loop`) check the loop with the filter in it,
+//! for the plants with load-data errors and at rest with the drives' creep slopes, where the
+//! friction the law takes as known at the estimated velocity and the filter's lag matter:
+//! with the default weights the rest loop holds to about 1.2 × the model's friction (against
+//! 1.5 × with measured velocities), so `certificate_friction` must be lowered to run this.
+//! Also measured with that loop (`cargo run --release -p controller --example
+//! estimator_rest_loop`): its tolerance of an encoder reading k × the true position is
+//! k ≥ 0.80–0.96 for y_T and k ≤ 1.06–1.28 for φ_R (five table points), narrower than a quantiser's
+//! describing function (0.8–1.27 for 0.7–3.5 counts): at rest the counts sustain an
+//! oscillation of a few counts (fig8-encoders' hold: y_T ±0.5 mm, τ_MT ±4.4 N·m, 0.5 Hz).
 
 use nalgebra::{Complex, SMatrix, SVector};
 
@@ -68,9 +78,9 @@ pub struct EstimatorTuning {
 /// The discretised model and the Kalman gain at one operating point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EstimatorModel {
-    phi: MatN,
-    gamma: SMatrix<f64, N, 2>,
-    gain: SMatrix<f64, N, 4>,
+    pub(crate) phi: MatN,
+    pub(crate) gamma: SMatrix<f64, N, 2>,
+    pub(crate) gain: SMatrix<f64, N, 4>,
 }
 
 /// Φ, Γ of the augmented model at period T: exp of [[A_z T, B_z T], [0, 0]].

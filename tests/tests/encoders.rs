@@ -206,6 +206,7 @@ fn a_restored_fmu_state_continues_the_estimator_bit_identically() {
     let fmu = import("CraneController");
     let mut sim = new_sim(&fmu, "estimator-state");
     sim.set_integer("velocity_source", 1);
+    sim.set("certificate_friction", 1.2);
     sim.start().expect("initialisation");
     sim.set("m_L", 930.0);
     sim.set("l_R0", 4.85);
@@ -231,4 +232,23 @@ fn a_restored_fmu_state_continues_the_estimator_bit_identically() {
     assert!(!sim.instance.set_fmu_state(&saved).is_error());
     sim.time = t_saved;
     assert_eq!(drive(&mut sim, 400), reference);
+}
+
+/// The certificates check the loop with the estimator in it: at rest it holds 1.2 × the
+/// model's friction, not the default 1.5 × that measured velocities hold, so switching to
+/// the estimator alone is refused at fmi2ExitInitializationMode (the message, which names
+/// velocity_source, is tested in certificate.rs) until certificate_friction accepts it.
+#[test]
+fn the_estimator_is_refused_where_its_rest_loop_is_not_certified() {
+    let fmu = import("CraneController");
+    let mut sim = new_sim(&fmu, "estimator-refused");
+    sim.set_integer("velocity_source", 1);
+    let err = sim.start().expect_err("the default certificate_friction refuses the estimator");
+    assert!(err.contains("fmi2ExitInitializationMode"), "{err}");
+    let mut sim = new_sim(&fmu, "estimator-accepted");
+    sim.set_integer("velocity_source", 1);
+    sim.set("certificate_friction", 1.2);
+    sim.start().expect("1.2 x is certified");
+    let mut sim = new_sim(&fmu, "measured");
+    sim.start().expect("measured velocities hold the default 1.5 x");
 }
