@@ -142,6 +142,12 @@ pub struct CraneControllerConfig {
     pub recovery_error_phi_L: f64,
     /// A start or recovery carries the load's measured swing (its pendulum mode).
     pub catch_swing: bool,
+    /// Friction-regime gains (coupled design): a softer table for a sliding drive, blended in
+    /// by tanh²(speed / sliding_velocity) (m/s), with these feedback force maxima (N).
+    pub sliding_gains: bool,
+    pub bryson_s_F_MT: f64,
+    pub bryson_s_F_MC: f64,
+    pub sliding_velocity: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -255,12 +261,13 @@ fields!(
     real estimator_position_noise, real estimator_angle_noise, real estimator_force_noise,
     real estimator_disturbance_drift, real estimator_moment_drift, real certificate_friction,
     real y_T_min, real y_T_max, real b_C_min, real b_C_max, real travel_margin, real stroke_margin, real holding_share,
-    real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L;
+    real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
+    real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains
 );
 
 /// The typed reference of a configuration field's variable.

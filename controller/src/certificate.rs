@@ -14,7 +14,7 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme};
+use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme, Sliding};
 use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::eigen::{self, Square};
 use crate::load_observer::{LoadModel, LoadObserver};
@@ -927,9 +927,114 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
             let worst = certify_friction(c, &feedback)
                 .map_err(|e| format!("stability certificate failed (design = coupled): {e}"))?;
             log_friction(c, log, "coupled", &worst);
-            Ok(schedule)
+            match &c.sliding {
+                Some(sliding) => certify_sliding(c, schedule, sliding, log),
+                None => Ok(schedule),
+            }
         }
     }
+}
+
+/// `sliding_gains`: the sliding table, and the loops of every regime the blend joins —
+/// each drive's row from the stiff table (creeping) or the sliding one (sliding). With both
+/// rows sliding, and with one of each, the whole-loop certificate (σ = 0, the 3 × 3 plants);
+/// with one drive creeping and the other sliding, the rest-loop check for the creeping one
+/// (its creep slope at 1 × and `certificate_friction` × the model's, in plant and observers;
+/// the sliding drive's friction has no slope). The blends in between are not checked.
+fn certify_sliding(
+    c: &Config,
+    schedule: CoupledSchedule,
+    sliding: &Sliding,
+    log: DesignLog,
+) -> Result<CoupledSchedule, String> {
+    let schedule = schedule.with_sliding(&c.model, &c.coupled, sliding).map_err(|e| {
+        format!(
+            "sliding_gains: the sliding table's LQR (bryson_s_F_MT = {}, bryson_s_F_MC = {} N) cannot be solved at m_L = {} kg, l_R0 = {} m: {}",
+            sliding.force[0], sliding.force[1], e.op.m_L, e.op.l_R0, e.failure.why
+        )
+    })?;
+    let rows = |op: &OperatingPoint, shares: [f64; 2]| {
+        let stiff = schedule.gains(op);
+        let soft = schedule.sliding_gains(op).expect("designed above");
+        let g = Sliding::blend(&stiff, &soft, shares);
+        FullFeedback { k: g.k, k_i: g.k_i }
+    };
+    let s = structure(c);
+    let regimes: [(&str, [f64; 2]); 3] = [
+        ("both drives sliding", [1.0, 1.0]),
+        ("the trolley sliding", [1.0, 0.0]),
+        ("the carriage sliding", [0.0, 1.0]),
+    ];
+    let mut worst: Option<(Finding, &str)> = None;
+    for (name, shares) in regimes {
+        let feedback = |op: &OperatingPoint| rows(op, shares);
+        match certify(&c.model, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin) {
+            Outcome::Failed(f) => {
+                return Err(format!(
+                    "stability certificate failed (sliding_gains, {name}): {} is not left of -certificate_margin = -{} rad/s, checking {}; soften less (raise bryson_s_F_MT, bryson_s_F_MC towards bryson_c_F_MT, bryson_c_F_MC)",
+                    f.describe(),
+                    c.certificate_margin,
+                    robustness_text(c)
+                ))
+            }
+            Outcome::Certified { worst: w, .. } => {
+                if worst.is_none_or(|(f, _)| w.pole.re > f.pole.re) {
+                    worst = Some((w, name));
+                }
+            }
+        }
+    }
+    let factor = c.certificate_friction;
+    if factor > 0.0 {
+        let creep = [
+            c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
+            c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
+        ];
+        let aware = c.friction_aware_observer;
+        let points = points(&c.rope, &c.mass);
+        // (shares, creeping drive): the other drive slides.
+        let cases = [([0.0, 1.0], 0usize), ([1.0, 0.0], 1usize)];
+        let poles = parallel::map(&points, |(op, _)| {
+            cases.map(|(shares, creeping)| {
+                let fb = rows(op, shares);
+                [1.0, factor].map(|k| {
+                    let mut plant_slope = [0.0; 2];
+                    plant_slope[creeping] = k * creep[creeping];
+                    let mut model_slope = [0.0; 2];
+                    if aware {
+                        model_slope[creeping] = creep[creeping];
+                    }
+                    let ls = LoopStructure { plant_slope, model_slope, ..s };
+                    let probed = probe(&c.model, op, &ls);
+                    checked_pole(&c.model, probed.as_ref(), op, &fb, &ls, &mut Vec::new())
+                })
+            })
+        });
+        for ((op, interpolated), poles) in points.into_iter().zip(poles) {
+            for ((_, creeping), poles) in cases.into_iter().zip(poles) {
+                for (k, pole) in [1.0, factor].into_iter().zip(poles) {
+                    if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                        let finding = Finding { controller: op, plant: op, interpolated, pole };
+                        return Err(format!(
+                            "stability certificate failed (sliding_gains): the loop at rest hunts with the {} creeping ({} x the model's creep slope) and the {} sliding: {} is not left of -certificate_margin = -{} rad/s; soften less (raise bryson_s_F_MT, bryson_s_F_MC) or lower certificate_friction",
+                            ["trolley", "carriage"][creeping],
+                            k,
+                            ["carriage", "trolley"][creeping],
+                            finding.describe(),
+                            c.certificate_margin
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if let (Some(log), Some((w, name))) = (log, worst) {
+        log(&format!(
+            "sliding_gains: the sliding table certified in every regime of the blend: worst with {name} at {}",
+            w.describe()
+        ));
+    }
+    Ok(schedule)
 }
 
 /// The certificate's loop and pole as first written (nalgebra's dynamic matrix exponential
@@ -1086,10 +1191,22 @@ impl TableFeedback {
     pub fn of(c: &Config) -> Option<TableFeedback> {
         let paper = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).ok()?;
         let coupled = match c.scheme {
-            Scheme::Coupled => Some(CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?),
+            Scheme::Coupled => {
+                let stiff = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?;
+                Some(match &c.sliding {
+                    Some(sliding) => stiff.with_sliding(&c.model, &c.coupled, sliding).ok()?,
+                    None => stiff,
+                })
+            }
             Scheme::Paper => None,
         };
         Some(TableFeedback { model: c.model, paper, coupled })
+    }
+
+    /// With `sliding_gains`: the feedback with both drives sliding (None without).
+    pub fn sliding_at(&self, op: &OperatingPoint) -> Option<FullFeedback> {
+        let g = self.coupled.as_ref()?.sliding_gains(op)?;
+        Some(FullFeedback { k: g.k, k_i: g.k_i })
     }
 
     /// The feedback at an operating point, interpolated as at run time.
@@ -1436,5 +1553,28 @@ mod tests {
         v.set_enumeration(crate::variables::VELOCITY_SOURCE, 0);
         v.set_real(crate::variables::CERTIFICATE_FRICTION, 1.5);
         assert!(crate::CraneController::configured(&v, None).is_ok());
+    }
+
+    /// sliding_gains: the sliding table is designed and certified in every regime of the
+    /// blend at initialisation (the defaults pass); the paper's design has no second table.
+    #[test]
+    fn the_sliding_table_is_certified_in_each_regime_and_needs_the_coupled_design() {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_boolean(crate::variables::SLIDING_GAINS, true);
+        let log = std::cell::RefCell::new(Vec::<String>::new());
+        let c = Config::from_values(&v).unwrap();
+        let schedule = design_coupled(&c, Some(&|m: &str| log.borrow_mut().push(m.to_string()))).unwrap();
+        assert!(schedule.sliding_gains(&OP).is_some());
+        assert!(
+            log.borrow().iter().any(|m| m.contains("sliding_gains: the sliding table certified")),
+            "{:?}",
+            log.borrow()
+        );
+        // Softer where it slides: smaller velocity gains on both drives.
+        let (stiff, soft) = (schedule.gains(&OP), schedule.sliding_gains(&OP).unwrap());
+        assert!(soft.k[(0, 4)].abs() < stiff.k[(0, 4)].abs() && soft.k[(1, 6)].abs() < stiff.k[(1, 6)].abs());
+        v.set_enumeration(crate::variables::DESIGN, 0);
+        let Err(e) = Config::from_values(&v) else { panic!("sliding_gains with design = paper accepted") };
+        assert!(e.0.contains("sliding_gains") && e.0.contains("design = coupled"), "{}", e.0);
     }
 }

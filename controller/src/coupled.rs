@@ -312,6 +312,44 @@ pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Resul
     Ok(gains)
 }
 
+/// Friction-regime gains (`sliding_gains`): a drive that slides gets the feedback row of a
+/// softer table (its own force maxima), blended in by its speed. Measured why (README, the
+/// delay margin): the stiff table's delay margin is ≥ 60 ms where the drives creep (the
+/// friction's creep slope damps the loop) but 5 ms where they slide.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sliding {
+    /// Largest acceptable feedback forces F_MT, F_MC of the sliding table (N).
+    pub force: [f64; 2],
+    /// The speed scale v_s of the blend (m/s).
+    pub velocity: f64,
+}
+
+impl Sliding {
+    /// The sliding table's share of a drive's feedback at its speed v: tanh²(v/v_s), the
+    /// share of its creep slope the friction law F_s tanh(v/v_ε) has lost there when v_s = v_ε
+    /// (the slope falls as sech²): the stiffness the rest loop needs goes with the slope that
+    /// asks for it.
+    pub fn share(&self, v: f64) -> f64 {
+        let t = (v / self.velocity).tanh();
+        t * t
+    }
+
+    /// The rows of `stiff` and `sliding` as the law blends them: row i from the sliding
+    /// table by `shares[i]`.
+    pub fn blend(stiff: &CoupledGains, sliding: &CoupledGains, shares: [f64; 2]) -> CoupledGains {
+        let mut out = *stiff;
+        for (i, w) in shares.into_iter().enumerate() {
+            for j in 0..8 {
+                out.k[(i, j)] = (1.0 - w) * stiff.k[(i, j)] + w * sliding.k[(i, j)];
+            }
+            for j in 0..2 {
+                out.k_i[(i, j)] = (1.0 - w) * stiff.k_i[(i, j)] + w * sliding.k_i[(i, j)];
+            }
+        }
+        out
+    }
+}
+
 /// The coupled gains over the (l_R0, m_L) table.
 #[derive(Clone, Debug)]
 pub struct CoupledSchedule {
@@ -319,6 +357,8 @@ pub struct CoupledSchedule {
     pub mass: Grid,
     /// Rope-major.
     table: Vec<CoupledGains>,
+    /// The sliding table of `sliding_gains`, on the same grid (empty without).
+    sliding: Vec<CoupledGains>,
 }
 
 /// An operating point of the table where the coupled LQR has no solution.
@@ -346,15 +386,35 @@ impl CoupledSchedule {
         for (op, gains) in ops.into_iter().zip(solved) {
             table.push(gains.map_err(|failure| ScheduleFailure { op, failure })?);
         }
-        Ok(CoupledSchedule { rope, mass, table })
+        Ok(CoupledSchedule { rope, mass, table, sliding: Vec::new() })
+    }
+
+    /// With the sliding table of `sliding`: the same design with its force maxima.
+    pub fn with_sliding(
+        self,
+        p: &ModelParameters,
+        t: &CoupledTuning,
+        sliding: &Sliding,
+    ) -> Result<Self, ScheduleFailure> {
+        let soft = CoupledSchedule::design(p, self.rope, self.mass, &CoupledTuning { force: sliding.force, ..*t })?;
+        Ok(CoupledSchedule { sliding: soft.table, ..self })
     }
 
     /// Bilinear in (l_R0, m_L), clamped to the table like the paper's gains; no allocation.
     pub fn gains(&self, op: &OperatingPoint) -> CoupledGains {
-        let (i, fl, _) = self.rope.locate(op.l_R0);
-        let (j, fm, _) = self.mass.locate(op.m_L);
-        let (j1, i1) = ((j + 1).min(self.mass.points - 1), (i + 1).min(self.rope.points - 1));
-        let at = |i: usize, j: usize| &self.table[i * self.mass.points + j];
+        Self::interpolate(&self.table, &self.rope, &self.mass, op)
+    }
+
+    /// The sliding table's gains at `op` (None without `sliding_gains`).
+    pub fn sliding_gains(&self, op: &OperatingPoint) -> Option<CoupledGains> {
+        (!self.sliding.is_empty()).then(|| Self::interpolate(&self.sliding, &self.rope, &self.mass, op))
+    }
+
+    fn interpolate(table: &[CoupledGains], rope: &Grid, mass: &Grid, op: &OperatingPoint) -> CoupledGains {
+        let (i, fl, _) = rope.locate(op.l_R0);
+        let (j, fm, _) = mass.locate(op.m_L);
+        let (j1, i1) = ((j + 1).min(mass.points - 1), (i + 1).min(rope.points - 1));
+        let at = |i: usize, j: usize| &table[i * mass.points + j];
         // As the paper's table: (a (1−fm) + b fm)(1−fl) + (c (1−fm) + d fm) fl.
         let k = (at(i, j).k * (1.0 - fm) + at(i, j1).k * fm) * (1.0 - fl)
             + (at(i1, j).k * (1.0 - fm) + at(i1, j1).k * fm) * fl;
@@ -376,6 +436,35 @@ mod tests {
         v.set_enumeration(crate::variables::DESIGN, scheme as i32);
         v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
         crate::Config::from_values(&v).unwrap()
+    }
+
+    /// sliding_gains: at rest the stiff table alone, at speed the sliding one, each drive's
+    /// row by its own speed, the share following the friction's lost creep slope.
+    #[test]
+    fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3 };
+        assert_eq!(sliding.share(0.0), 0.0);
+        assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
+        assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
+        assert!(sliding.share(0.02) > 1.0 - 1e-15);
+        // 1 − share is the friction law's slope relative to its creep slope (sech²).
+        let f = crane_friction::Friction {
+            coulomb: 350.0,
+            static_: 350.0,
+            stribeck_velocity: 1.0,
+            regularisation_velocity: 1e-3,
+        };
+        let slope = |v: f64| (f.force(v + 1e-9) - f.force(v - 1e-9)) / 2e-9;
+        for v in [2e-4, 1e-3, 3e-3] {
+            assert!(((1.0 - sliding.share(v)) - slope(v) / slope(0.0)).abs() < 1e-5, "{v}");
+        }
+        let stiff = CoupledGains { k: SMatrix::from_element(1.0), k_i: Matrix2::from_element(2.0) };
+        let soft = CoupledGains { k: SMatrix::from_element(3.0), k_i: Matrix2::from_element(4.0) };
+        let g = Sliding::blend(&stiff, &soft, [1.0, 0.0]);
+        assert!(g.k.row(0).iter().all(|&x| x == 3.0) && g.k.row(1).iter().all(|&x| x == 1.0));
+        assert!(g.k_i.row(0).iter().all(|&x| x == 4.0) && g.k_i.row(1).iter().all(|&x| x == 2.0));
+        let g = Sliding::blend(&stiff, &soft, [0.25, 0.5]);
+        assert_eq!((g.k[(0, 3)], g.k[(1, 7)], g.k_i[(1, 0)]), (1.5, 2.0, 3.0));
     }
 
     #[test]

@@ -71,6 +71,8 @@ pub struct Config {
     pub bumpless_start: bool,
     /// Starts and recoveries carry the measured swing (`catch_swing`).
     pub catch_swing: bool,
+    /// Friction-regime gains (`sliding_gains`; coupled design only).
+    pub sliding: Option<coupled::Sliding>,
 }
 
 impl Config {
@@ -253,9 +255,13 @@ fn friction_key(c: &Config) -> [f64; 6] {
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 22] {
+fn coupled_key(c: &Config) -> [f64; 25] {
     let t = &c.coupled;
+    let sliding = c.sliding.map_or([0.0; 3], |s| [s.force[0], s.force[1], s.velocity]);
     [
+        sliding[0],
+        sliding[1],
+        sliding[2],
         c.scheme as i32 as f64,
         f64::from(u8::from(t.integral_action)),
         f64::from(u8::from(t.integral_y_l)),
@@ -400,6 +406,8 @@ struct AtOperatingPoint {
     observer_gains: [Option<observer::Gains>; 2],
     /// The coupled gains (design = coupled); the paper's k_y, k_b are then reported as 0.
     coupled: Option<coupled::CoupledGains>,
+    /// The sliding table's gains (`sliding_gains`).
+    sliding: Option<coupled::CoupledGains>,
     /// The velocity estimator's model and gain (velocity_source = estimated).
     estimator: Option<EstimatorModel>,
 }
@@ -420,6 +428,7 @@ impl AtOperatingPoint {
             op,
             gains: reported_gains(schedule, &op),
             coupled: schedule.coupled.as_ref().map(|c| c.gains(&op)),
+            sliding: schedule.coupled.as_ref().and_then(|c| c.sliding_gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
             estimator: estimator::at(cfg, &op),
@@ -627,7 +636,12 @@ impl Controller {
         // The coupled design: u_FB = −K (x − x_ref) − K_i z on the full state.
         let error = SVector::<f64, 8>::from_fn(|i, _| if i < 4 { m.q[i] - r.q[i] } else { m.qd[i - 4] - r.qd[i - 4] });
         let u_fb = match &at.coupled {
-            Some(c) => {
+            Some(stiff) => {
+                // sliding_gains: each drive's row from the sliding table by its speed.
+                let c = match (&at.sliding, &cfg.sliding) {
+                    (Some(soft), Some(s)) => coupled::Sliding::blend(stiff, soft, [s.share(m.qd[0]), s.share(m.qd[2])]),
+                    _ => *stiff,
+                };
                 let u = -(c.k * error) - c.k_i * Vector2::from(*integral);
                 [u[0], u[1]]
             }

@@ -69,6 +69,18 @@ impl Config {
             envelope,
             bumpless_start: v.boolean(BUMPLESS_START),
             catch_swing: v.boolean(CATCH_SWING),
+            sliding: match (v.boolean(SLIDING_GAINS), scheme) {
+                (false, _) => None,
+                (true, Scheme::Coupled) => Some(crate::coupled::Sliding {
+                    force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
+                    velocity: v.real(SLIDING_VELOCITY),
+                }),
+                (true, Scheme::Paper) => {
+                    return Err(ModelError::new(
+                        "sliding_gains = true needs design = coupled (the paper's per-axis design has one table)",
+                    ))
+                }
+            },
             scheme,
             coupled: CoupledTuning {
                 position: [v.real(BRYSON_C_Y_L), v.real(BRYSON_C_PHI_L), v.real(BRYSON_C_PHI_R), v.real(BRYSON_C_B_C)],

@@ -173,7 +173,7 @@ fmu::variables! {
 
     // Encoders only (velocity_estimator): velocities and positions between counts from the
     // position and angle inputs alone.
-    VELOCITY_SOURCE: Enumeration = enumeration("velocity_source", &VELOCITY_SOURCE_TYPE, "Velocities for the law: measured (the velocity inputs) or estimated (Kalman filter on the position and angle encoders; the velocity inputs and encoder_filter_time are then unused)").parameter(0);
+    VELOCITY_SOURCE: Enumeration = enumeration("velocity_source", &VELOCITY_SOURCE_TYPE, "Velocities for the law: measured (the velocity inputs) or estimated (Kalman filter on the position and angle encoders; the velocity inputs and encoder_filter_time are then unused; the certificates include the filter, whose rest loop holds only 1.2 x the model's friction with the default weights: set certificate_friction = 1.2)").parameter(0);
     ESTIMATOR_POSITION_NOISE: Real = real("estimator_position_noise", "m", "velocity_source = estimated: standard deviation of the y_T and b_C measurement error (an encoder count / sqrt(12))").parameter(2.887e-5).range(1e-9, 1.0);
     ESTIMATOR_ANGLE_NOISE: Real = real("estimator_angle_noise", "rad", "velocity_source = estimated: standard deviation of the phi_R and phi_L measurement error (an encoder count / sqrt(12))").parameter(5.038e-5).range(1e-9, 1.0);
     ESTIMATOR_FORCE_NOISE: Real = real("estimator_force_noise", "N", "velocity_source = estimated: standard deviation of the unknown force at each drive per period (model error); larger: a faster, noisier estimate").parameter(20.0).range(1e-6, 1e6);
@@ -200,6 +200,12 @@ fmu::variables! {
     PLANNED_DURATION_PHI: Real = real("planned_duration_phi", "s", "Duration of the last planned phi_L transition (at least transition_time_phi; lengthened within the drives)").output().initially_from_parameters();
     RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output().initially_from_parameters();
     CATCH_SWING: Boolean = boolean("catch_swing", "A start or recovery with the load swinging: the references carry the measured swing of the load's pendulum mode, so that it is caught by a planned transition rather than by the feedback at the torque limits (false: they start from the measured position and rates alone)").parameter(true);
+    // Friction-regime gains (coupled design): the stiff table where a drive creeps, a softer
+    // one where it slides, blended by the drive's speed (law.rs, certificate.rs).
+    SLIDING_GAINS: Boolean = boolean("sliding_gains", "Coupled design: a second, softer gain table (bryson_s_F_MT, bryson_s_F_MC) for a drive that slides, blended in by its speed (sliding_velocity); the stiff table, which the rest-loop friction check needs, stays where the drive creeps. Sliding, the friction no longer damps the loop and the softer gains tolerate a longer torque delay").parameter(false);
+    BRYSON_S_F_MT: Real = real("bryson_s_F_MT", "N", "sliding_gains: largest acceptable trolley feedback force of the sliding table (the stiff table's is bryson_c_F_MT)").parameter(600.0).range(1.0, 1e6);
+    BRYSON_S_F_MC: Real = real("bryson_s_F_MC", "N", "sliding_gains: largest acceptable carriage feedback force of the sliding table (the stiff table's is bryson_c_F_MC)").parameter(150.0).range(1.0, 1e6);
+    SLIDING_VELOCITY: Real = real("sliding_velocity", "m/s", "sliding_gains: speed scale of the blend: a drive's feedback row is the sliding table's by tanh^2(v/sliding_velocity), the share of its creep slope the friction has lost at that speed when this is the friction's v_friction_reg").parameter(0.001).range(1e-6, 1.0);
 }
 
 #[cfg(test)]

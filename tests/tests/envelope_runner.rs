@@ -268,6 +268,53 @@ fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_
     }
 }
 
+/// Why friction-regime gains (`sliding_gains`) and what they buy, measured on the sampled loop
+/// and in the co-simulation: the default table's delay margin is short with the drives
+/// sliding and long where they creep (the friction's creep slope damps the loop); the
+/// sliding table's is long; blended by each drive's speed, the 20 ms torque delay that makes
+/// the default chatter stays quiet, nominal and mismatch.
+#[test]
+fn sliding_gains_keep_a_20_ms_torque_delay_quiet_where_the_default_chatters() {
+    use crane_controller::certificate::{self, TableFeedback};
+    use crane_controller::design::OperatingPoint;
+    let mut values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
+    values.set_boolean(crane_controller::variables::SLIDING_GAINS, true);
+    let controller = crane_controller::CraneController::configured(&values, None).unwrap();
+    let cfg = controller.config().unwrap();
+    let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+    let table = TableFeedback::of(cfg).unwrap();
+    let s = certificate::structure(cfg);
+    let margin = |fb, s: &certificate::LoopStructure| certificate::delay_margin(&cfg.model, &op, fb, s, 60).unwrap();
+    let creep = [
+        cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
+        cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
+    ];
+    let creeping = certificate::LoopStructure { plant_slope: creep, model_slope: creep, ..s };
+    let (stiff_sliding, stiff_creeping, soft) =
+        (margin(&table.at(&op), &s), margin(&table.at(&op), &creeping), margin(&table.sliding_at(&op).unwrap(), &s));
+    println!(
+        "delay margins (periods): stiff table sliding {stiff_sliding}, creeping {stiff_creeping}; sliding table {soft}"
+    );
+    assert!(stiff_sliding < 10 && stiff_creeping >= 30 && soft >= 25, "{stiff_sliding} {stiff_creeping} {soft}");
+
+    let f = fmus();
+    let dir = root().join("scenarios");
+    let noise = |name: &str, variant: Variant| {
+        let s = scenario::find(&dir, name).unwrap();
+        let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(20)).expect("a 20 ms case").clone();
+        let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
+        let n = ["tau_MT", "tau_MC"].map(|c| metrics::rms_above_20_hz(&t.column(c), s.step));
+        println!("{name}, 20 ms, {variant:?}: torque noise above 20 Hz {n:?} N.m");
+        n
+    };
+    for variant in [Variant::Nominal, Variant::Mismatch] {
+        let [t, c] = noise("envelope-torque-delay-sliding", variant);
+        assert!(t < 0.1 && c < 0.1, "sliding gains at 20 ms: {t} {c}");
+        let [t, c] = noise("envelope-torque-delay", variant);
+        assert!(t.max(c) > 0.3, "the default at 20 ms: {t} {c}");
+    }
+}
+
 /// The torque-noise check: a 35 Hz torque ripple (the delayed loop's chatter) at 1 ms steps
 /// fails a limit it exceeds on either drive, a slow torque swing of the same amplitude
 /// (a move) passes.
