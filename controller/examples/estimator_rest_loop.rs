@@ -3,7 +3,7 @@
 //! drives' creep slopes (1 × the model's, and 1.5 × on the trolley, the carriage, both, as certificate::certify_friction checks), for
 //! the default configuration and for variants.
 //!
-//!     VARIANTS="estimator_moment_drift=0.03" cargo run --release -p controller --example estimator_rest_loop
+//!     VARIANTS="estimator_rope_moment_drift=1" cargo run --release -p controller --example estimator_rest_loop
 
 use crane_controller::certificate::{self, LoopStructure};
 use crane_controller::design::OperatingPoint;

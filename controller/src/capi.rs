@@ -124,6 +124,7 @@ pub struct CraneControllerConfig {
     pub estimator_force_noise: f64,
     pub estimator_disturbance_drift: f64,
     pub estimator_moment_drift: f64,
+    pub estimator_rope_moment_drift: f64,
     /// Operating envelope: feasible targets, transitions planned within the drives, recovery.
     pub envelope: bool,
     /// The references start at rest at the measured load pose.
@@ -259,7 +260,8 @@ fields!(
     real bryson_c_omega_R, real bryson_c_v_C, real bryson_c_omega_L, real bryson_c_F_MT, real bryson_c_F_MC,
     real bryson_int_y_L, real bryson_int_phi_L, real robust_m_L, real robust_l_R0, real encoder_filter_time,
     real estimator_position_noise, real estimator_angle_noise, real estimator_force_noise,
-    real estimator_disturbance_drift, real estimator_moment_drift, real certificate_friction,
+    real estimator_disturbance_drift, real estimator_moment_drift, real estimator_rope_moment_drift,
+    real certificate_friction,
     real y_T_min, real y_T_max, real b_C_min, real b_C_max, real travel_margin, real stroke_margin, real holding_share,
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity;

@@ -1536,6 +1536,38 @@ mod tests {
         assert!(measured.re < 0.0 && with_filter.re > 0.0, "measured {measured}, estimated {with_filter}");
     }
 
+    /// Why the rope's moment drift is small: a fast one lets the filter read a trolley count
+    /// against a rope-angle count as a moment on the rope, and the loop then tolerates little
+    /// error in the trolley encoder (a quantiser's describing function is 0.80–0.96 over 1.5–4.5
+    /// counts, where the hold hunted). With the default (0.03 N·m) a trolley reading 12 % low
+    /// leaves the loop stable at 930 kg, 4.85 m; with the load's drift (1 N·m) on the rope too
+    /// it does not.
+    #[test]
+    fn a_slow_rope_moment_drift_lets_the_loop_tolerate_the_trolley_encoders_error() {
+        let mut v = Values::from_start(crate::variables::VARIABLES);
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let mut worst_with_trolley_reading_low = |rope_drift: f64| {
+            v.set_real(crate::variables::ESTIMATOR_ROPE_MOMENT_DRIFT, rope_drift);
+            let c = Config::from_values(&v).unwrap();
+            let schedule = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
+            let g = schedule.gains(&OP);
+            let fb = FullFeedback { k: g.k, k_i: g.k_i };
+            let s = structure(&c);
+            let exact = worst_pole(&estimated_closed_loop(&c.model, &OP, &OP, &fb, &s, [1.0; 4]).unwrap(), c.period);
+            let low = worst_pole(
+                &estimated_closed_loop(&c.model, &OP, &OP, &fb, &s, [0.88, 1.0, 1.0, 1.0]).unwrap(),
+                c.period,
+            );
+            (exact, low)
+        };
+        let default =
+            Values::from_start(crate::variables::VARIABLES).real(crate::variables::ESTIMATOR_ROPE_MOMENT_DRIFT);
+        let (exact, low) = worst_with_trolley_reading_low(default);
+        assert!(exact.re < 0.0 && low.re < 0.0, "rope drift {default}: exact {exact}, reading low {low}");
+        let (exact, low) = worst_with_trolley_reading_low(1.0);
+        assert!(exact.re < 0.0 && low.re > 0.0, "rope drift 1: exact {exact}, reading low {low}");
+    }
+
     /// The certificates run the loop with the estimator: with the default weights it holds
     /// the model's friction at rest but not 1.5 × (where the co-simulation of fig8-encoders'
     /// mismatch plant hunts), so the default `certificate_friction` refuses it, naming the

@@ -110,7 +110,7 @@ impl Config {
                 measurement_noise: [v.real(ESTIMATOR_POSITION_NOISE), v.real(ESTIMATOR_ANGLE_NOISE)],
                 force_noise: v.real(ESTIMATOR_FORCE_NOISE),
                 disturbance_drift: v.real(ESTIMATOR_DISTURBANCE_DRIFT),
-                moment_drift: v.real(ESTIMATOR_MOMENT_DRIFT),
+                moment_drift: [v.real(ESTIMATOR_ROPE_MOMENT_DRIFT), v.real(ESTIMATOR_MOMENT_DRIFT)],
             },
             model,
             trolley_friction,

@@ -178,7 +178,7 @@ fmu::variables! {
     ESTIMATOR_ANGLE_NOISE: Real = real("estimator_angle_noise", "rad", "velocity_source = estimated: standard deviation of the phi_R and phi_L measurement error (an encoder count / sqrt(12))").parameter(5.038e-5).range(1e-9, 1.0);
     ESTIMATOR_FORCE_NOISE: Real = real("estimator_force_noise", "N", "velocity_source = estimated: standard deviation of the unknown force at each drive per period (model error); larger: a faster, noisier estimate").parameter(20.0).range(1e-6, 1e6);
     ESTIMATOR_DISTURBANCE_DRIFT: Real = real("estimator_disturbance_drift", "N", "velocity_source = estimated: random walk of the force the model misses at each drive (friction), standard deviation after 1 s").parameter(50.0).range(1e-6, 1e6);
-    ESTIMATOR_MOMENT_DRIFT: Real = real("estimator_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the rope and on the load (load data), standard deviation after 1 s").parameter(1.0).range(1e-6, 1e6);
+    ESTIMATOR_MOMENT_DRIFT: Real = real("estimator_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the load (load data: inertia, centre of gravity), standard deviation after 1 s").parameter(1.0).range(1e-6, 1e6);
 
     // The operating envelope (controller::envelope): targets the drives can reach and hold,
     // transitions planned within the drives, recovery after a long saturation, bumpless start.
@@ -206,6 +206,8 @@ fmu::variables! {
     BRYSON_S_F_MT: Real = real("bryson_s_F_MT", "N", "sliding_gains: largest acceptable trolley feedback force of the sliding table (the stiff table's is bryson_c_F_MT)").parameter(600.0).range(1.0, 1e6);
     BRYSON_S_F_MC: Real = real("bryson_s_F_MC", "N", "sliding_gains: largest acceptable carriage feedback force of the sliding table (the stiff table's is bryson_c_F_MC)").parameter(150.0).range(1.0, 1e6);
     SLIDING_VELOCITY: Real = real("sliding_velocity", "m/s", "sliding_gains: speed scale of the blend: a drive's feedback row is the sliding table's by tanh^2(v/sliding_velocity), the share of its creep slope the friction has lost at that speed when this is the friction's v_friction_reg").parameter(0.001).range(1e-6, 1.0);
+    // Appended (value references stay): the rope's moment drift, split from the load's.
+    ESTIMATOR_ROPE_MOMENT_DRIFT: Real = real("estimator_rope_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the rope, standard deviation after 1 s; small, because a fast one lets the filter explain a trolley count against a rope-angle count as a moment, which narrows the loop's tolerance of the counts (the encoders-only hold hunts more)").parameter(0.03).range(1e-6, 1e6);
 }
 
 #[cfg(test)]

@@ -17,8 +17,12 @@
 //! physical: R = diag(σ_y², σ_φ², σ_b², σ_φ²), the encoders' quantisation error (a count
 //! over √12); Q = Γ_w σ_F² Γ_wᵀ, an unknown force of standard deviation σ_F per period at
 //! each drive (`estimator_force_noise`), plus a random walk of d whose standard deviation
-//! grows by σ_d per √s (`estimator_disturbance_drift`). The ratio of Q to R sets the
-//! estimator's bandwidth: the slowest and fastest error poles are reported in logDesign.
+//! grows by σ_d per √s (`estimator_disturbance_drift` at the drives,
+//! `estimator_rope_moment_drift` on the rope, `estimator_moment_drift` on the load). The
+//! ratio of Q to R sets the estimator's bandwidth: the slowest and fastest error poles are
+//! reported in logDesign. The rope's drift is small (0.03 N·m against the load's 1 N·m): a
+//! fast one lets the filter read a trolley count against a rope-angle count as a moment on
+//! the rope, which narrows what the loop tolerates of the trolley encoder's error (below).
 //!
 //! The law then uses q̂ and q̂̇ in place of the measured positions and velocities (the
 //! encoder filter is not needed: q̂ lies between counts already). For the linear model the
@@ -31,10 +35,12 @@
 //! with the default weights the rest loop holds to about 1.2 × the model's friction (against
 //! 1.5 × with measured velocities), so `certificate_friction` must be lowered to run this.
 //! Also measured with that loop (`cargo run --release -p controller --example
-//! estimator_rest_loop`): its tolerance of an encoder reading k × the true position is
-//! k ≥ 0.80–0.96 for y_T and k ≤ 1.06–1.28 for φ_R (five table points), narrower than a quantiser's
+//! estimator_rest_loop`): at the creep slope its tolerance of an encoder reading k × the true
+//! position is k ≥ 0.76–0.90 for y_T and k ≤ 1.22–2.14 for φ_R (five table points; with the
+//! rope's drift at 1 N·m k ≥ 0.80–0.96 and k ≤ 1.06–1.28), still inside a quantiser's
 //! describing function (0.8–1.27 for 0.7–3.5 counts): at rest the counts sustain an
-//! oscillation of a few counts (fig8-encoders' hold: y_T ±0.5 mm, τ_MT ±4.4 N·m, 0.5 Hz).
+//! oscillation of a few counts (fig8-encoders' hold: y_T ±0.4 mm, τ_MT ±3.3 N·m, about 0.5 Hz;
+//! with the rope's drift at 1 N·m ±0.5 mm, ±4.4 N·m).
 
 use nalgebra::{Complex, SMatrix, SVector};
 
@@ -71,8 +77,8 @@ pub struct EstimatorTuning {
     pub force_noise: f64,
     /// Random walk of the drive-force disturbances: standard deviation after 1 s [N].
     pub disturbance_drift: f64,
-    /// Random walk of the moments on the rope and the load: standard deviation after 1 s [N·m].
-    pub moment_drift: f64,
+    /// Random walk of the moments on the rope and on the load: standard deviation after 1 s [N·m].
+    pub moment_drift: [f64; 2],
 }
 
 /// The discretised model and the Kalman gain at one operating point.
@@ -133,8 +139,9 @@ impl EstimatorModel {
         let r_inv = r.try_inverse()?;
         let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise);
         // d = [d_T, d_R, d_C, d_L] in the order of q: drive forces and moments.
-        let (force, moment) = (t.disturbance_drift.powi(2) * period, t.moment_drift.powi(2) * period);
-        for (i, w) in [force, moment, force, moment].into_iter().enumerate() {
+        let force = t.disturbance_drift.powi(2) * period;
+        let [rope, load] = t.moment_drift.map(|w| w * w * period);
+        for (i, w) in [force, rope, force, load].into_iter().enumerate() {
             q[(8 + i, 8 + i)] += w;
         }
         let p_pred = dare_doubling(phi.transpose(), c.transpose() * r_inv * c, q)?;
@@ -182,7 +189,7 @@ pub fn at(c: &Config, op: &OperatingPoint) -> Option<EstimatorModel> {
 }
 
 /// What the check at initialisation depends on, for the design key.
-pub fn key(c: &Config) -> [f64; 6] {
+pub fn key(c: &Config) -> [f64; 7] {
     let t = &c.estimator;
     [
         c.velocity_source as i32 as f64,
@@ -190,7 +197,8 @@ pub fn key(c: &Config) -> [f64; 6] {
         t.measurement_noise[1],
         t.force_noise,
         t.disturbance_drift,
-        t.moment_drift,
+        t.moment_drift[0],
+        t.moment_drift[1],
     ]
 }
 
@@ -211,14 +219,15 @@ pub fn check(c: &Config, log: Option<&dyn Fn(&str)>) -> Result<(), String> {
                 let model = EstimatorModel::new(&c.model, &op, c.period, &c.estimator).ok_or_else(|| {
                     format!(
                         "velocity_source = estimated: no stable Kalman filter at l_R0 = {} m, m_L = {} kg with estimator_position_noise = {}, \
-                         estimator_angle_noise = {}, estimator_force_noise = {}, estimator_disturbance_drift = {}, estimator_moment_drift = {} (T_s = {} s)",
+                         estimator_angle_noise = {}, estimator_force_noise = {}, estimator_disturbance_drift = {}, estimator_rope_moment_drift = {}, estimator_moment_drift = {} (T_s = {} s)",
                         op.l_R0,
                         op.m_L,
                         c.estimator.measurement_noise[0],
                         c.estimator.measurement_noise[1],
                         c.estimator.force_noise,
                         c.estimator.disturbance_drift,
-                        c.estimator.moment_drift,
+                        c.estimator.moment_drift[0],
+                        c.estimator.moment_drift[1],
                         c.period
                     )
                 })?;
@@ -277,7 +286,7 @@ mod tests {
             measurement_noise: [1e-4 / 12f64.sqrt(), 1.745e-4 / 12f64.sqrt()],
             force_noise: 20.0,
             disturbance_drift: 50.0,
-            moment_drift: 1.0,
+            moment_drift: [0.03, 1.0],
         }
     }
 

@@ -156,14 +156,14 @@ fn run(fmus: &Fmus, s: &Scenario) -> Result<Measured, String> {
 /// and 0.1 N·m (carriage); errors within twice issue 10's fig8 mismatch goals.
 fn meets_the_goals(m: &Measured) -> bool {
     // Issue 10: y_L max and steady 0.5 mm, φ_L max 0.03°, φ_L steady 0.005°. The φ_L steady
-    // goal (0.01°) is missed by the estimator's default tuning (measured 0.0107°, issue 11
-    // open): the bound here is what it holds, 0.012°.
+    // error is held by a hair (0.0098° measured; 0.0105° with the rope's moment drift at the
+    // load's 1 N·m).
     m.noise[0] <= 0.3
         && m.noise[1] <= 0.1
         && m.y_max_mm <= 1.0
         && m.y_late_mm <= 1.0
         && m.phi_max_deg <= 0.06
-        && m.phi_late_deg <= 0.012
+        && m.phi_late_deg <= 0.01
 }
 
 fn with(s: &Scenario, name: &str, velocity_output: i64, velocity_source: i64) -> Scenario {
