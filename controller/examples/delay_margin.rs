@@ -11,14 +11,11 @@
 
 use crane_controller::certificate;
 use crane_controller::design::OperatingPoint;
-use crane_controller::variables::VARIABLES;
-use crane_controller::CraneController;
-use fmu::{BooleanRef, EnumerationRef, RealRef, Values};
+
+#[path = "support/variants.rs"]
+mod variants;
 
 fn main() {
-    let list = std::env::var("VARIANTS").unwrap_or_default();
-    let mut variants: Vec<&str> = vec![""];
-    variants.extend(list.split(';').filter(|v| !v.is_empty()));
     let points: Vec<OperatingPoint> = match std::env::var("POINTS") {
         Ok(p) => p
             .split(';')
@@ -31,29 +28,7 @@ fn main() {
             .map(|(l, m)| OperatingPoint { l_R0: l, m_L: m })
             .to_vec(),
     };
-    for variant in variants {
-        let mut v = Values::from_start(VARIABLES);
-        for kv in variant.split(',').filter(|s| !s.is_empty()) {
-            let (name, x) = kv.split_once('=').expect("name=value");
-            if let Some(r) = RealRef::named(VARIABLES, name) {
-                v.set_real(r, x.parse().expect("a number"));
-            } else if let Some(e) = EnumerationRef::named(VARIABLES, name) {
-                v.set_enumeration(e, x.parse().expect("an integer"));
-            } else if let Some(b) = BooleanRef::named(VARIABLES, name) {
-                v.set_boolean(b, x.parse().expect("true or false"));
-            } else {
-                panic!("no Real, Enumeration or Boolean parameter {name}");
-            }
-        }
-        let label = if variant.is_empty() { "default" } else { variant };
-        let controller = match CraneController::configured(&v, None) {
-            Ok(c) => c,
-            Err(e) => {
-                println!("{label}: refused: {}", e.0);
-                continue;
-            }
-        };
-        let cfg = controller.config().expect("configured").clone();
+    for (label, cfg) in variants::configured(|_| {}) {
         let table = certificate::TableFeedback::of(&cfg).expect("designed");
         let mut s = certificate::structure(&cfg);
         // CREEP=k: both drives at k × the model's creep slope (the plant), the observers with

@@ -7,43 +7,22 @@
 
 use crane_controller::certificate::{self, LoopStructure};
 use crane_controller::design::OperatingPoint;
-use crane_controller::variables::{CERTIFICATE_FRICTION, VARIABLES, VELOCITY_SOURCE};
-use crane_controller::CraneController;
-use fmu::{BooleanRef, EnumerationRef, RealRef, Values};
+use crane_controller::variables::{CERTIFICATE_FRICTION, VELOCITY_SOURCE};
+use fmu::Values;
+
+#[path = "support/variants.rs"]
+mod variants;
 
 fn main() {
-    let list = std::env::var("VARIANTS").unwrap_or_default();
-    let mut variants: Vec<&str> = vec![""];
-    variants.extend(list.split(';').filter(|v| !v.is_empty()));
     let points = [(4.85, 930.0), (2.0, 400.0), (8.0, 400.0), (2.0, 2000.0), (8.0, 2000.0)]
         .map(|(l, m)| OperatingPoint { l_R0: l, m_L: m });
-    for variant in variants {
-        let mut v = Values::from_start(VARIABLES);
+    let estimated = |v: &mut Values| {
         v.set_enumeration(VELOCITY_SOURCE, 1);
         // The analysis shows the rest loop's poles; the check at initialisation would refuse
         // the default weights at 1.5 × (it holds 1.2 ×).
         v.set_real(CERTIFICATE_FRICTION, 0.0);
-        for kv in variant.split(',').filter(|s| !s.is_empty()) {
-            let (name, x) = kv.split_once('=').expect("name=value");
-            if let Some(r) = RealRef::named(VARIABLES, name) {
-                v.set_real(r, x.parse().expect("a number"));
-            } else if let Some(e) = EnumerationRef::named(VARIABLES, name) {
-                v.set_enumeration(e, x.parse().expect("an integer"));
-            } else if let Some(b) = BooleanRef::named(VARIABLES, name) {
-                v.set_boolean(b, x.parse().expect("true or false"));
-            } else {
-                panic!("no Real, Enumeration or Boolean parameter {name}");
-            }
-        }
-        let label = if variant.is_empty() { "default" } else { variant };
-        let controller = match CraneController::configured(&v, None) {
-            Ok(c) => c,
-            Err(e) => {
-                println!("{label}: refused: {}", e.0);
-                continue;
-            }
-        };
-        let cfg = controller.config().expect("configured").clone();
+    };
+    for (label, cfg) in variants::configured(estimated) {
         let table = certificate::TableFeedback::of(&cfg).expect("designed");
         let base = certificate::structure(&cfg);
         let creep = [
