@@ -7,7 +7,11 @@
 //! A variant is a comma-separated list of `name=value` of Real, Enumeration or Boolean
 //! parameters (by their FMU names, e.g. `design=0`); POINTS="l_R0,m_L;..." overrides the
 //! points. CREEP=k puts both drives at k × the model's creep slope (the loop where they
-//! creep); with `sliding_gains=true` the sliding table's margin is printed as well.
+//! creep). With `sliding_gains=true` also: the blends the law passes through as a drive
+//! speeds up (sliding share w, the friction's slope (1 − w) × the creep slope), the sliding
+//! table on the friction's steepest falling flank (Stribeck), the sliding table at creep
+//! (where `sliding_hold_time` keeps it for a moment after a drive stops: the loop's worst
+//! pole is printed, it is not stable at rest) and the sliding table alone.
 
 use crane_controller::certificate;
 use crane_controller::design::OperatingPoint;
@@ -49,6 +53,83 @@ fn main() {
             }
         }
         println!();
+        // sliding_gains: between creep and sliding, the blend the law uses at a speed where the
+        // sliding share is w (tanh²(v/sliding_velocity)): rows (1 − w) stiff + w sliding, and
+        // the friction's slope at that speed, (1 − w) × the model's creep slope, in the plant
+        // and in the friction-aware observers' model.
+        if cfg.sliding.is_some() {
+            let creep = [
+                cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
+                cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
+            ];
+            for w in [0.1, 0.25, 0.5, 0.75, 0.9, 0.97] {
+                print!("{label}, sliding share {w}:");
+                for op in &points {
+                    let (stiff, soft) = (table.at(op), table.sliding_at(op).expect("a sliding table"));
+                    let fb = certificate::FullFeedback {
+                        k: stiff.k * (1.0 - w) + soft.k * w,
+                        k_i: stiff.k_i * (1.0 - w) + soft.k_i * w,
+                    };
+                    let mut s = certificate::structure(&cfg);
+                    s.plant_slope = creep.map(|c| (1.0 - w) * c);
+                    s.model_slope = if cfg.friction_aware_observer { s.plant_slope } else { [0.0; 2] };
+                    match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
+                        Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
+                        None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
+                    }
+                }
+                println!();
+            }
+        }
+        // sliding_gains: the sliding table where the friction falls with speed most steeply
+        // (the Stribeck hump's flank: a negative slope, in the plant and the observers' model).
+        if cfg.sliding.is_some() {
+            let steepest = |f: &crane_controller::Friction| {
+                let h = 1e-6;
+                (1..2000)
+                    .map(|i| i as f64 * 1e-5)
+                    .map(|v| (f.force(v + h) - f.force(v - h)) / (2.0 * h))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let slope = [steepest(&cfg.trolley_friction), steepest(&cfg.carriage_friction)];
+            print!("{label}, sliding table on the Stribeck flank ({:.0} / {:.0} N.s/m):", slope[0], slope[1]);
+            for op in &points {
+                let fb = table.sliding_at(op).expect("a sliding table");
+                let mut s = certificate::structure(&cfg);
+                s.plant_slope = slope;
+                s.model_slope = if cfg.friction_aware_observer { slope } else { [0.0; 2] };
+                match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
+                    Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
+                    None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
+                }
+            }
+            println!();
+        }
+        // sliding_gains: the sliding table kept (sliding_hold_time) while the drives creep.
+        if cfg.sliding.is_some() {
+            let creep = [
+                cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
+                cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
+            ];
+            print!("{label}, sliding table at creep:");
+            for op in &points {
+                let fb = table.sliding_at(op).expect("a sliding table");
+                let mut s = certificate::structure(&cfg);
+                s.plant_slope = creep;
+                s.model_slope = if cfg.friction_aware_observer { creep } else { [0.0; 2] };
+                let p0 = certificate::worst_pole(
+                    &certificate::closed_loop(&cfg.model, op, op, &fb, &s).expect("a loop"),
+                    cfg.period,
+                );
+                match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
+                    Some(d) => {
+                        print!("  {} m / {} kg: {:.0} ms ({:+.3})", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3, p0.re)
+                    }
+                    None => print!("  {} m / {} kg: unstable ({:+.3}{:+.2}i)", op.l_R0, op.m_L, p0.re, p0.im),
+                }
+            }
+            println!();
+        }
         // sliding_gains: the sliding table with both drives sliding.
         if cfg.sliding.is_some() {
             print!("{label}, both sliding (sliding table):");

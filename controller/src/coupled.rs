@@ -322,6 +322,8 @@ pub struct Sliding {
     pub force: [f64; 2],
     /// The speed scale v_s of the blend (m/s).
     pub velocity: f64,
+    /// The time constant of the shares' decay once a drive slows down (s; 0: none).
+    pub hold_time: f64,
 }
 
 impl Sliding {
@@ -332,6 +334,19 @@ impl Sliding {
     pub fn share(&self, v: f64) -> f64 {
         let t = (v / self.velocity).tanh();
         t * t
+    }
+
+    /// The shares of this tick from the drives' speeds and the last tick's shares: the larger
+    /// of the share at the speed and the last one decayed over a period. A drive reverses
+    /// during a move within tens of milliseconds; at its turning point the stiff rows would
+    /// meet a torque delay with their short margin (the friction's creep slope, which lends
+    /// them theirs, is there only for that moment), so the sliding rows stay while the last
+    /// share decays. A drive that has stopped has the stiff rows back after a few hold times;
+    /// until then the sliding rows run at creep, a loop that is not stable at rest (its
+    /// growth, ≤ 0.5 s⁻¹ at the table's points, is bounded by the decay).
+    pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], period: f64) -> [f64; 2] {
+        let decay = if self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
+        [0, 1].map(|i| self.share(speeds[i]).max(decay * last[i]))
     }
 
     /// The rows of `stiff` and `sliding` as the law blends them: row i from the sliding
@@ -442,7 +457,7 @@ mod tests {
     /// row by its own speed, the share following the friction's lost creep slope.
     #[test]
     fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3 };
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0 };
         assert_eq!(sliding.share(0.0), 0.0);
         assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
         assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
@@ -465,6 +480,36 @@ mod tests {
         assert!(g.k_i.row(0).iter().all(|&x| x == 4.0) && g.k_i.row(1).iter().all(|&x| x == 2.0));
         let g = Sliding::blend(&stiff, &soft, [0.25, 0.5]);
         assert_eq!((g.k[(0, 3)], g.k[(1, 7)], g.k_i[(1, 0)]), (1.5, 2.0, 3.0));
+    }
+
+    /// A drive reversing in a move keeps the sliding rows through its turning point; one that
+    /// has stopped gets the stiff rows back within a few hold times; hold 0 is the speed alone.
+    #[test]
+    fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2 };
+        let period = 1e-3;
+        // The trolley reverses at 0.2 m/s² through zero speed (10 ms below 1 mm/s); the
+        // carriage stops from 20 mm/s and stays.
+        let mut shares = [0.0; 2];
+        let mut lowest_during_reversal = 1.0f64;
+        for k in 0..2000 {
+            let t = k as f64 * period;
+            let trolley = 0.2 * (t - 0.5);
+            let carriage = if t < 0.5 { 0.02 } else { 0.0 };
+            shares = sliding.shares([trolley, carriage], shares, period);
+            if t > 0.4 && t < 0.6 {
+                lowest_during_reversal = lowest_during_reversal.min(shares[0]);
+            }
+            if (t - 0.5).abs() < 0.5 * period {
+                assert!(sliding.share(trolley) < 1e-6, "at the turning point the speed alone gives the stiff rows");
+            }
+        }
+        // tanh²(2) = 0.93 at 2 mm/s, 10 ms before the turn, decayed over the 20 ms below it.
+        assert!(lowest_during_reversal > 0.85, "{lowest_during_reversal}");
+        // 1.5 s at rest: e^(−1.5 / 0.2) of the share is left.
+        assert!(shares[1] < 1e-3 && shares[1] > 0.0, "{}", shares[1]);
+        let memoryless = Sliding { hold_time: 0.0, ..sliding };
+        assert_eq!(memoryless.shares([0.0, 2e-3], [1.0, 1.0], period), [0.0, sliding.share(2e-3)]);
     }
 
     #[test]

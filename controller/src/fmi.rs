@@ -236,6 +236,9 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.check()?;
         }
+        if let Some(x) = saved.law.sliding_share.iter().find(|x| !(0.0..=1.0).contains(*x)) {
+            return Err(invalid(format!("sliding share {x} is not within [0, 1]")));
+        }
         let cfg = running.law.config();
         for (axis, (reference, vr)) in saved.law.references.iter().zip([Y_L_TARGET, PHI_L_TARGET]).enumerate() {
             let var = &VARIABLES[vr.vr() as usize];
@@ -326,6 +329,7 @@ impl Saved {
                 encoders: Default::default(),
                 velocity_estimator: Default::default(),
                 envelope: Default::default(),
+                sliding_share: [0.0; 2],
             },
             start_time: 0.0,
             next_tick: 0,
@@ -336,7 +340,7 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 50] {
+    fn fields(&mut self) -> [Field<'_>; 51] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
@@ -350,6 +354,7 @@ impl Saved {
             encoders,
             velocity_estimator,
             envelope,
+            sliding_share,
         } = law;
         let crate::envelope::EnvelopeState {
             requested,
@@ -430,6 +435,8 @@ impl Saved {
             Numbers("saturation time", one(saturated_time)),
             Flag(pending_start),
             Numbers("start pose", start_pose),
+            // Then the sliding shares of sliding_gains.
+            Numbers("sliding shares", sliding_share),
         ]
     }
 }
@@ -549,7 +556,7 @@ mod tests {
         // design's integral action, then the encoder filter's four positions and velocities,
         // then the velocity estimator's twelve states and two inputs, then the envelope's
         // requested targets, four flags, planned durations, recovery flag, saturation timer,
-        // pending start and start pose.
+        // pending start and start pose, and last the two sliding shares.
         assert_eq!(
             bytes.len(),
             2 * 113
@@ -574,6 +581,7 @@ mod tests {
                 + 1
                 + 8
                 + 1
+                + 2 * 8
                 + 2 * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
@@ -613,7 +621,14 @@ mod tests {
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
             checked += 1;
         }
-        assert_eq!(checked, 25);
+        assert_eq!(checked, 26);
+        // A sliding share outside [0, 1] would extrapolate the blend: refused.
+        let mut s = Saved::of(c.running.as_ref().unwrap());
+        s.law.sliding_share = [0.5, 1.5];
+        let mut w = StateWriter::default();
+        s.fields().iter().for_each(|field| field.write(&mut w));
+        let err = d.load_state(&v, 0.05, &mut StateReader::new(&w.into_bytes())).unwrap_err();
+        assert!(err.to_string().contains("sliding share 1.5"), "{err}");
         // Truncated anywhere: refused as truncated.
         let bytes = saved(&c);
         for n in [0, 100, 226, 258, bytes.len() - 1] {

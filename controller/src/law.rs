@@ -455,6 +455,9 @@ pub struct State {
     pub velocity_estimator: VelocityEstimator,
     /// Targets, planned durations and recovery of the operating envelope.
     pub envelope: crate::envelope::EnvelopeState,
+    /// sliding_gains: each drive's sliding share of the last tick (it decays, so a drive that
+    /// passes through zero speed in a move keeps the sliding table).
+    pub sliding_share: [f64; 2],
 }
 
 /// The running control law.
@@ -489,6 +492,7 @@ impl Controller {
                 encoders: EncoderFilter::default(),
                 velocity_estimator: VelocityEstimator::default(),
                 envelope: Default::default(),
+                sliding_share: [0.0; 2],
             },
             scheduled: None,
         }
@@ -551,6 +555,7 @@ impl Controller {
         s.integral = [0.0; 2];
         s.encoders.reset(&m.q, &m.qd);
         s.velocity_estimator.reset(&m.q);
+        s.sliding_share = [0.0; 2];
         s.last = TickOutput {
             reference: r,
             y_l_ref: wy[0],
@@ -577,6 +582,7 @@ impl Controller {
             encoders,
             velocity_estimator,
             envelope,
+            sliding_share,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
@@ -639,7 +645,10 @@ impl Controller {
             Some(stiff) => {
                 // sliding_gains: each drive's row from the sliding table by its speed.
                 let c = match (&at.sliding, &cfg.sliding) {
-                    (Some(soft), Some(s)) => coupled::Sliding::blend(stiff, soft, [s.share(m.qd[0]), s.share(m.qd[2])]),
+                    (Some(soft), Some(s)) => {
+                        *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, cfg.period);
+                        coupled::Sliding::blend(stiff, soft, *sliding_share)
+                    }
                     _ => *stiff,
                 };
                 let u = -(c.k * error) - c.k_i * Vector2::from(*integral);

@@ -74,6 +74,7 @@ impl Config {
                 (true, Scheme::Coupled) => Some(crate::coupled::Sliding {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
+                    hold_time: v.real(SLIDING_HOLD_TIME),
                 }),
                 (true, Scheme::Paper) => {
                     return Err(ModelError::new(

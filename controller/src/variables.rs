@@ -208,6 +208,7 @@ fmu::variables! {
     SLIDING_VELOCITY: Real = real("sliding_velocity", "m/s", "sliding_gains: speed scale of the blend: a drive's feedback row is the sliding table's by tanh^2(v/sliding_velocity), the share of its creep slope the friction has lost at that speed when this is the friction's v_friction_reg").parameter(0.001).range(1e-6, 1.0);
     // Appended (value references stay): the rope's moment drift, split from the load's.
     ESTIMATOR_ROPE_MOMENT_DRIFT: Real = real("estimator_rope_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the rope, standard deviation after 1 s; small, because a fast one lets the filter explain a trolley count against a rope-angle count as a moment, which narrows the loop's tolerance of the counts (the encoders-only hold hunts more)").parameter(0.03).range(1e-6, 1e6);
+    SLIDING_HOLD_TIME: Real = real("sliding_hold_time", "s", "sliding_gains: a drive's sliding share decays with this time constant once it slows down (the share is the larger of tanh^2(v/sliding_velocity) and the decayed last one), so a drive that passes through zero speed during a move keeps the sliding table instead of meeting a torque delay with the stiff one; 0: the share follows the speed alone").parameter(0.2).range(0.0, 10.0);
 }
 
 #[cfg(test)]

@@ -271,10 +271,12 @@ fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_
 /// Why friction-regime gains (`sliding_gains`) and what they buy, measured on the sampled loop
 /// and in the co-simulation: the default table's delay margin is short with the drives
 /// sliding and long where they creep (the friction's creep slope damps the loop); the
-/// sliding table's is long; blended by each drive's speed, the 20 ms torque delay that makes
-/// the default chatter stays quiet, nominal and mismatch.
+/// sliding table's is long; blended by each drive's speed, with the share held through a
+/// drive's reversal (`sliding_hold_time`), the 20 and 30 ms torque delays stay quiet, nominal
+/// and mismatch, where the default chatters at 20 ms; without the hold the stiff rows meet
+/// the 30 ms delay at every reversal in the move.
 #[test]
-fn sliding_gains_keep_a_20_ms_torque_delay_quiet_where_the_default_chatters() {
+fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_default_chatters() {
     use crane_controller::certificate::{self, TableFeedback};
     use crane_controller::design::OperatingPoint;
     let mut values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
@@ -295,23 +297,30 @@ fn sliding_gains_keep_a_20_ms_torque_delay_quiet_where_the_default_chatters() {
     println!(
         "delay margins (periods): stiff table sliding {stiff_sliding}, creeping {stiff_creeping}; sliding table {soft}"
     );
-    assert!(stiff_sliding < 10 && stiff_creeping >= 30 && soft >= 25, "{stiff_sliding} {stiff_creeping} {soft}");
+    assert!(stiff_sliding < 10 && stiff_creeping >= 30 && soft >= 30, "{stiff_sliding} {stiff_creeping} {soft}");
 
     let f = fmus();
     let dir = root().join("scenarios");
-    let noise = |name: &str, variant: Variant| {
-        let s = scenario::find(&dir, name).unwrap();
-        let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(20)).expect("a 20 ms case").clone();
+    let noise = |name: &str, delay: usize, variant: Variant, hold: Option<f64>| {
+        let mut s = scenario::find(&dir, name).unwrap();
+        if let Some(h) = hold {
+            s.controller.insert("sliding_hold_time".into(), Value::Real(h));
+        }
+        let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(delay)).expect("the delay's case").clone();
         let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
         let n = ["tau_MT", "tau_MC"].map(|c| metrics::rms_above_20_hz(&t.column(c), s.step));
-        println!("{name}, 20 ms, {variant:?}: torque noise above 20 Hz {n:?} N.m");
+        println!("{name}, {delay} ms, {variant:?}, hold {hold:?}: torque noise above 20 Hz {n:?} N.m");
         n
     };
     for variant in [Variant::Nominal, Variant::Mismatch] {
-        let [t, c] = noise("envelope-torque-delay-sliding", variant);
-        assert!(t < 0.1 && c < 0.1, "sliding gains at 20 ms: {t} {c}");
-        let [t, c] = noise("envelope-torque-delay", variant);
+        for delay in [20, 30] {
+            let [t, c] = noise("envelope-torque-delay-sliding", delay, variant, None);
+            assert!(t < 0.1 && c < 0.1, "sliding gains at {delay} ms: {t} {c}");
+        }
+        let [t, c] = noise("envelope-torque-delay", 20, variant, None);
         assert!(t.max(c) > 0.3, "the default at 20 ms: {t} {c}");
+        let [t, c] = noise("envelope-torque-delay-sliding", 30, variant, Some(0.0));
+        assert!(t.max(c) > 0.1, "sliding gains without the hold at 30 ms: {t} {c}");
     }
 }
 
