@@ -1608,5 +1608,10 @@ mod tests {
         v.set_enumeration(crate::variables::DESIGN, 0);
         let Err(e) = Config::from_values(&v) else { panic!("sliding_gains with design = paper accepted") };
         assert!(e.0.contains("sliding_gains") && e.0.contains("design = coupled"), "{}", e.0);
+        // Nor with the estimated velocities (the blend follows the speeds).
+        v.set_enumeration(crate::variables::DESIGN, 1);
+        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let Err(e) = Config::from_values(&v) else { panic!("sliding_gains with velocity_source = estimated accepted") };
+        assert!(e.0.contains("sliding_gains") && e.0.contains("velocity_source = measured"), "{}", e.0);
     }
 }

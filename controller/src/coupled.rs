@@ -336,16 +336,17 @@ impl Sliding {
         t * t
     }
 
-    /// The shares of this tick from the drives' speeds and the last tick's shares: the larger
-    /// of the share at the speed and the last one decayed over a period. A drive reverses
-    /// during a move within tens of milliseconds; at its turning point the stiff rows would
-    /// meet a torque delay with their short margin (the friction's creep slope, which lends
-    /// them theirs, is there only for that moment), so the sliding rows stay while the last
-    /// share decays. A drive that has stopped has the stiff rows back after a few hold times;
-    /// until then the sliding rows run at creep, a loop that is not stable at rest (its
-    /// growth, ≤ 0.5 s⁻¹ at the table's points, is bounded by the decay).
-    pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], period: f64) -> [f64; 2] {
-        let decay = if self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
+    /// The shares of this tick from the drives' speeds and the last tick's shares: while the
+    /// references move, the larger of the share at the speed and the last one decayed over a
+    /// period. A drive reverses during a move within tens of milliseconds; at its turning
+    /// point the stiff rows would meet a torque delay with their short margin (the friction's
+    /// creep slope, which lends them theirs, is there only for that moment), so the sliding
+    /// rows stay while the last share decays. With the references at rest the share is the
+    /// speed's alone: the sliding rows at creep make a loop that is not stable at rest
+    /// (growth up to 0.5 s⁻¹ at the table's points), and a hold there lets that loop's own
+    /// oscillation keep them (fig6's held 6° tilt, mismatch: a 1.1 Hz cycle of ±0.07°).
+    pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], period: f64, moving: bool) -> [f64; 2] {
+        let decay = if moving && self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
         [0, 1].map(|i| self.share(speeds[i]).max(decay * last[i]))
     }
 
@@ -483,7 +484,8 @@ mod tests {
     }
 
     /// A drive reversing in a move keeps the sliding rows through its turning point; one that
-    /// has stopped gets the stiff rows back within a few hold times; hold 0 is the speed alone.
+    /// has stopped gets the stiff rows back within a few hold times; hold 0, or references at
+    /// rest, is the speed alone.
     #[test]
     fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
         let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2 };
@@ -496,7 +498,7 @@ mod tests {
             let t = k as f64 * period;
             let trolley = 0.2 * (t - 0.5);
             let carriage = if t < 0.5 { 0.02 } else { 0.0 };
-            shares = sliding.shares([trolley, carriage], shares, period);
+            shares = sliding.shares([trolley, carriage], shares, period, true);
             if t > 0.4 && t < 0.6 {
                 lowest_during_reversal = lowest_during_reversal.min(shares[0]);
             }
@@ -509,7 +511,9 @@ mod tests {
         // 1.5 s at rest: e^(−1.5 / 0.2) of the share is left.
         assert!(shares[1] < 1e-3 && shares[1] > 0.0, "{}", shares[1]);
         let memoryless = Sliding { hold_time: 0.0, ..sliding };
-        assert_eq!(memoryless.shares([0.0, 2e-3], [1.0, 1.0], period), [0.0, sliding.share(2e-3)]);
+        assert_eq!(memoryless.shares([0.0, 2e-3], [1.0, 1.0], period, true), [0.0, sliding.share(2e-3)]);
+        // With the references at rest the speed alone counts.
+        assert_eq!(sliding.shares([0.0, 2e-3], [1.0, 1.0], period, false), [0.0, sliding.share(2e-3)]);
     }
 
     #[test]

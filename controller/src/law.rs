@@ -646,7 +646,8 @@ impl Controller {
                 // sliding_gains: each drive's row from the sliding table by its speed.
                 let c = match (&at.sliding, &cfg.sliding) {
                     (Some(soft), Some(s)) => {
-                        *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, cfg.period);
+                        let moving = references.iter().any(|r| r.end(t) > t);
+                        *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, cfg.period, moving);
                         coupled::Sliding::blend(stiff, soft, *sliding_share)
                     }
                     _ => *stiff,

@@ -71,6 +71,14 @@ impl Config {
             catch_swing: v.boolean(CATCH_SWING),
             sliding: match (v.boolean(SLIDING_GAINS), scheme) {
                 (false, _) => None,
+                // The share follows each drive's speed: the filter's estimate at rest (the counts'
+                // hunt of a few counts, about 1 mm/s) keeps switching the tables (fig8-encoders:
+                // y_L steady 1.16 mm instead of 0.21 mm).
+                (true, _) if v.enumeration(VELOCITY_SOURCE) == VelocitySource::Estimated as i32 => {
+                    return Err(ModelError::new(
+                        "sliding_gains = true needs velocity_source = measured: the blend follows each drive's speed, and the estimated speed at rest (the counts' hunt) keeps switching the tables",
+                    ))
+                }
                 (true, Scheme::Coupled) => Some(crate::coupled::Sliding {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
