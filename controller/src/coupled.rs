@@ -324,6 +324,8 @@ pub struct Sliding {
     pub velocity: f64,
     /// The time constant of the shares' decay once a drive slows down (s; 0: none).
     pub hold_time: f64,
+    /// The speed scale of the share while the references are at rest (m/s).
+    pub rest_velocity: f64,
 }
 
 impl Sliding {
@@ -336,18 +338,21 @@ impl Sliding {
         t * t
     }
 
-    /// The shares of this tick from the drives' speeds and the last tick's shares: while the
-    /// references move, the larger of the share at the speed and the last one decayed over a
-    /// period. A drive reverses during a move within tens of milliseconds; at its turning
-    /// point the stiff rows would meet a torque delay with their short margin (the friction's
-    /// creep slope, which lends them theirs, is there only for that moment), so the sliding
-    /// rows stay while the last share decays. With the references at rest the share is the
-    /// speed's alone: the sliding rows at creep make a loop that is not stable at rest
-    /// (growth up to 0.5 s⁻¹ at the table's points), and a hold there lets that loop's own
-    /// oscillation keep them (fig6's held 6° tilt, mismatch: a 1.1 Hz cycle of ±0.07°).
+    /// The shares of this tick from the drives' speeds and the last tick's shares: the larger
+    /// of the share at the speed and the last one decayed over a period. A drive reverses
+    /// during a move within tens of milliseconds; at its turning point the stiff rows would
+    /// meet a torque delay with their short margin (the friction's creep slope, which lends
+    /// them theirs, is there only for that moment), so the sliding rows stay while the last
+    /// share decays. With the references at rest the speed scale is `rest_velocity`: the
+    /// sliding rows at creep make a loop that is not stable at rest (growth up to 0.5 s⁻¹ at
+    /// the table's points), and on the speed scale of the move that loop's own small cycle
+    /// keeps them (held tilts with the carriage near its limit: fig6 mismatch ±0.12°, fig7,
+    /// envelope-tilt-930); a drive that really slides at rest (settling after a move with a
+    /// torque delay) still gets them.
     pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], period: f64, moving: bool) -> [f64; 2] {
-        let decay = if moving && self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
-        [0, 1].map(|i| self.share(speeds[i]).max(decay * last[i]))
+        let decay = if self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
+        let scale = if moving { 1.0 } else { self.velocity / self.rest_velocity };
+        [0, 1].map(|i| self.share(scale * speeds[i]).max(decay * last[i]))
     }
 
     /// The rows of `stiff` and `sliding` as the law blends them: row i from the sliding
@@ -458,7 +463,7 @@ mod tests {
     /// row by its own speed, the share following the friction's lost creep slope.
     #[test]
     fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0 };
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0, rest_velocity: 1e-3 };
         assert_eq!(sliding.share(0.0), 0.0);
         assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
         assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
@@ -484,11 +489,11 @@ mod tests {
     }
 
     /// A drive reversing in a move keeps the sliding rows through its turning point; one that
-    /// has stopped gets the stiff rows back within a few hold times; hold 0, or references at
-    /// rest, is the speed alone.
+    /// has stopped gets the stiff rows back within a few hold times; hold 0 is the speed
+    /// alone; with the references at rest the speed counts on the slower rest scale.
     #[test]
     fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2 };
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2, rest_velocity: 0.01 };
         let period = 1e-3;
         // The trolley reverses at 0.2 m/s² through zero speed (10 ms below 1 mm/s); the
         // carriage stops from 20 mm/s and stays.
@@ -512,8 +517,10 @@ mod tests {
         assert!(shares[1] < 1e-3 && shares[1] > 0.0, "{}", shares[1]);
         let memoryless = Sliding { hold_time: 0.0, ..sliding };
         assert_eq!(memoryless.shares([0.0, 2e-3], [1.0, 1.0], period, true), [0.0, sliding.share(2e-3)]);
-        // With the references at rest the speed alone counts.
-        assert_eq!(sliding.shares([0.0, 2e-3], [1.0, 1.0], period, false), [0.0, sliding.share(2e-3)]);
+        // With the references at rest the speed counts on the rest scale: a 2 mm/s cycle
+        // keeps a share of tanh²(0.2) = 0.04, a 20 mm/s slide all of it.
+        let at_rest = memoryless.shares([2e-3, 2e-2], [0.0; 2], period, false);
+        assert!(at_rest[0] < 0.04 && at_rest[1] > 0.9, "{at_rest:?}");
     }
 
     #[test]

@@ -83,6 +83,7 @@ impl Config {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
                     hold_time: v.real(SLIDING_HOLD_TIME),
+                    rest_velocity: v.real(SLIDING_REST_VELOCITY),
                 }),
                 (true, Scheme::Paper) => {
                     return Err(ModelError::new(

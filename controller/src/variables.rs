@@ -209,6 +209,7 @@ fmu::variables! {
     // Appended (value references stay): the rope's moment drift, split from the load's.
     ESTIMATOR_ROPE_MOMENT_DRIFT: Real = real("estimator_rope_moment_drift", "N.m", "velocity_source = estimated: random walk of the moment the model misses on the rope, standard deviation after 1 s; small, because a fast one lets the filter explain a trolley count against a rope-angle count as a moment, which narrows the loop's tolerance of the counts (the encoders-only hold hunts more)").parameter(0.03).range(1e-6, 1e6);
     SLIDING_HOLD_TIME: Real = real("sliding_hold_time", "s", "sliding_gains: a drive's sliding share decays with this time constant once it slows down (the share is the larger of tanh^2(v/sliding_velocity) and the decayed last one), so a drive that passes through zero speed during a move keeps the sliding table instead of meeting a torque delay with the stiff one; 0: the share follows the speed alone").parameter(0.2).range(0.0, 10.0);
+    SLIDING_REST_VELOCITY: Real = real("sliding_rest_velocity", "m/s", "sliding_gains: the speed scale of the blend while the references are at rest (in a move it is sliding_velocity): the sliding table's loop at creep is not stable at rest, and on the move's scale its own small cycle would keep it at a held tilt; a drive that slides at rest still gets it").parameter(0.01).range(1e-6, 1.0);
 }
 
 #[cfg(test)]
