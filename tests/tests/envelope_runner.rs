@@ -324,6 +324,35 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_default_chatters() {
     }
 }
 
+/// sliding_gains at a held tilt: the sliding rows at creep make a loop that is not stable at
+/// rest, and on the move's speed scale its own small cycle keeps them (fig6's 6° hold,
+/// mismatch, a cycle of about ±0.1°); on the rest scale (`sliding_rest_velocity`) the hold is
+/// as still as the default's.
+#[test]
+fn sliding_gains_hold_a_tilt_without_a_cycle() {
+    let f = fmus();
+    let hold_error = |rest_velocity: Option<f64>| {
+        let mut s = scenario::find(&root().join("scenarios"), "fig6").unwrap();
+        s.controller.insert("sliding_gains".into(), Value::Bool(true));
+        if let Some(v) = rest_velocity {
+            s.controller.insert("sliding_rest_velocity".into(), Value::Real(v));
+        }
+        let case = s.cases.iter().find(|c| c.name == "observer").expect("the observer case").clone();
+        let t = cosim::run(&f, &s, Some(&case), Variant::Mismatch, None).unwrap();
+        let (time, e) = (t.column("t"), t.column("e_phi"));
+        // The last 10 s of the 6° hold (the target returns to 0 at 65 s).
+        let worst =
+            time.iter().zip(&e).filter(|(t, _)| (55.0..65.0).contains(*t)).map(|(_, e)| e.abs()).fold(0.0, f64::max);
+        println!(
+            "fig6 mismatch, sliding_gains, rest velocity {rest_velocity:?}: |phi_L error| in 55-65 s {:.4} deg",
+            worst.to_degrees()
+        );
+        worst.to_degrees()
+    };
+    assert!(hold_error(None) < 0.01);
+    assert!(hold_error(Some(0.001)) > 0.05);
+}
+
 /// The torque-noise check: a 35 Hz torque ripple (the delayed loop's chatter) at 1 ms steps
 /// fails a limit it exceeds on either drive, a slow torque swing of the same amplitude
 /// (a move) passes.
