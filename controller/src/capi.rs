@@ -153,6 +153,8 @@ pub struct CraneControllerConfig {
     pub sliding_hold_time: f64,
     /// The speed scale (m/s) of the blend while the references are at rest.
     pub sliding_rest_velocity: f64,
+    /// The sliding table's y_L weight (m).
+    pub bryson_s_y_L: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -269,7 +271,7 @@ fields!(
     real y_T_min, real y_T_max, real b_C_min, real b_C_max, real travel_margin, real stroke_margin, real holding_share,
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
-    real sliding_rest_velocity;
+    real sliding_rest_velocity, real bryson_s_y_L;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,

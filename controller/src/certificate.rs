@@ -1587,8 +1587,9 @@ mod tests {
         assert!(crate::CraneController::configured(&v, None).is_ok());
     }
 
-    /// sliding_gains: the sliding table is designed and certified in every regime of the
-    /// blend at initialisation (the defaults pass); the paper's design has no second table.
+    /// sliding_gains (on by default): the sliding table is designed and certified in every
+    /// regime of the blend at initialisation; the paper's design has no second table, nor
+    /// does the loop on estimated velocities (the stiff table alone runs there).
     #[test]
     fn the_sliding_table_is_certified_in_each_regime_and_needs_the_coupled_design() {
         let mut v = Values::from_start(crate::variables::VARIABLES);
@@ -1606,12 +1607,9 @@ mod tests {
         let (stiff, soft) = (schedule.gains(&OP), schedule.sliding_gains(&OP).unwrap());
         assert!(soft.k[(0, 4)].abs() < stiff.k[(0, 4)].abs() && soft.k[(1, 6)].abs() < stiff.k[(1, 6)].abs());
         v.set_enumeration(crate::variables::DESIGN, 0);
-        let Err(e) = Config::from_values(&v) else { panic!("sliding_gains with design = paper accepted") };
-        assert!(e.0.contains("sliding_gains") && e.0.contains("design = coupled"), "{}", e.0);
-        // Nor with the estimated velocities (the blend follows the speeds).
+        assert!(Config::from_values(&v).unwrap().sliding.is_none(), "the paper's design has one table");
         v.set_enumeration(crate::variables::DESIGN, 1);
         v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
-        let Err(e) = Config::from_values(&v) else { panic!("sliding_gains with velocity_source = estimated accepted") };
-        assert!(e.0.contains("sliding_gains") && e.0.contains("velocity_source = measured"), "{}", e.0);
+        assert!(Config::from_values(&v).unwrap().sliding.is_none(), "the estimate's speed does not switch tables");
     }
 }

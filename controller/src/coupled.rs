@@ -326,6 +326,9 @@ pub struct Sliding {
     pub hold_time: f64,
     /// The speed scale of the share while the references are at rest (m/s).
     pub rest_velocity: f64,
+    /// Largest acceptable y_L error of the sliding table (m): what the smaller force maxima
+    /// give up in the move (the load's centre of gravity off its model) it takes back.
+    pub y_l: f64,
 }
 
 impl Sliding {
@@ -410,14 +413,17 @@ impl CoupledSchedule {
         Ok(CoupledSchedule { rope, mass, table, sliding: Vec::new() })
     }
 
-    /// With the sliding table of `sliding`: the same design with its force maxima.
+    /// With the sliding table of `sliding`: the same design with its force maxima and y_L weight.
     pub fn with_sliding(
         self,
         p: &ModelParameters,
         t: &CoupledTuning,
         sliding: &Sliding,
     ) -> Result<Self, ScheduleFailure> {
-        let soft = CoupledSchedule::design(p, self.rope, self.mass, &CoupledTuning { force: sliding.force, ..*t })?;
+        let mut position = t.position;
+        position[0] = sliding.y_l;
+        let soft =
+            CoupledSchedule::design(p, self.rope, self.mass, &CoupledTuning { force: sliding.force, position, ..*t })?;
         Ok(CoupledSchedule { sliding: soft.table, ..self })
     }
 
@@ -463,7 +469,7 @@ mod tests {
     /// row by its own speed, the share following the friction's lost creep slope.
     #[test]
     fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0, rest_velocity: 1e-3 };
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0, rest_velocity: 1e-3, y_l: 2e-3 };
         assert_eq!(sliding.share(0.0), 0.0);
         assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
         assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
@@ -493,7 +499,7 @@ mod tests {
     /// alone; with the references at rest the speed counts on the slower rest scale.
     #[test]
     fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2, rest_velocity: 0.01 };
+        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2, rest_velocity: 0.01, y_l: 2e-3 };
         let period = 1e-3;
         // The trolley reverses at 0.2 m/s² through zero speed (10 ms below 1 mm/s); the
         // carriage stops from 20 mm/s and stays.
@@ -701,8 +707,10 @@ mod controller_tests {
     #[test]
     fn the_coupled_feedback_is_the_scheduled_gain_on_the_state_error() {
         let mut v = values(1, false);
-        // The measured positions as they are (no encoder filter between counts).
+        // The measured positions as they are (no encoder filter between counts); the stiff
+        // table alone (the carriage's 2 mm/s would blend in the sliding one).
         v.set_real(ENCODER_FILTER_TIME, 0.0);
+        v.set_boolean(crate::variables::SLIDING_GAINS, false);
         v.set_boolean(BUMPLESS_START, false);
         let mut c = CraneController::configured(&v, None).unwrap();
         let mut m = at_rest([0.0, 0.0]);

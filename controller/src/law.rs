@@ -255,13 +255,14 @@ fn friction_key(c: &Config) -> [f64; 6] {
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 25] {
+fn coupled_key(c: &Config) -> [f64; 26] {
     let t = &c.coupled;
-    let sliding = c.sliding.map_or([0.0; 3], |s| [s.force[0], s.force[1], s.velocity]);
+    let sliding = c.sliding.map_or([0.0; 4], |s| [s.force[0], s.force[1], s.velocity, s.y_l]);
     [
         sliding[0],
         sliding[1],
         sliding[2],
+        sliding[3],
         c.scheme as i32 as f64,
         f64::from(u8::from(t.integral_action)),
         f64::from(u8::from(t.integral_y_l)),

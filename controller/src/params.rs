@@ -72,24 +72,20 @@ impl Config {
             sliding: match (v.boolean(SLIDING_GAINS), scheme) {
                 (false, _) => None,
                 // The share follows each drive's speed: the filter's estimate at rest (the counts'
-                // hunt of a few counts, about 1 mm/s) keeps switching the tables (fig8-encoders:
-                // y_L steady 1.16 mm instead of 0.21 mm).
-                (true, _) if v.enumeration(VELOCITY_SOURCE) == VelocitySource::Estimated as i32 => {
-                    return Err(ModelError::new(
-                        "sliding_gains = true needs velocity_source = measured: the blend follows each drive's speed, and the estimated speed at rest (the counts' hunt) keeps switching the tables",
-                    ))
-                }
+                // hunt of a few counts, about 1 mm/s) would keep switching the tables
+                // (fig8-encoders: y_L steady 1.16 mm instead of 0.21 mm), so the stiff table
+                // alone runs there (logged with the design).
+                (true, _) if v.enumeration(VELOCITY_SOURCE) == VelocitySource::Estimated as i32 => None,
                 (true, Scheme::Coupled) => Some(crate::coupled::Sliding {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
                     hold_time: v.real(SLIDING_HOLD_TIME),
                     rest_velocity: v.real(SLIDING_REST_VELOCITY),
+                    y_l: v.real(BRYSON_S_Y_L),
                 }),
-                (true, Scheme::Paper) => {
-                    return Err(ModelError::new(
-                        "sliding_gains = true needs design = coupled (the paper's per-axis design has one table)",
-                    ))
-                }
+                // The paper's per-axis design has one table (like the bryson_c_* weights, the
+                // option belongs to the coupled design).
+                (true, Scheme::Paper) => None,
             },
             scheme,
             coupled: CoupledTuning {

@@ -238,7 +238,7 @@ pub fn check(c: &Config, log: Option<&dyn Fn(&str)>) -> Result<(), String> {
     }
     if let Some(log) = log {
         log(&format!(
-            "velocity estimator (Kalman filter on the encoders): error decay rates {slow:.3} to {fast:.1} 1/s over the gain table"
+            "velocity estimator (Kalman filter on the encoders): error decay rates {slow:.3} to {fast:.1} 1/s over the gain table; sliding_gains is not used with estimated velocities (the stiff table alone)"
         ));
     }
     Ok(())

@@ -253,19 +253,15 @@ fn the_estimator_is_refused_where_its_rest_loop_is_not_certified() {
     sim.start().expect("measured velocities hold the default 1.5 x");
 }
 
-/// sliding_gains blends by each drive's speed; the estimate at rest would keep switching the
-/// tables, so with velocity_source = estimated it is refused (the message is tested in
-/// certificate.rs).
+/// sliding_gains (on by default) blends by each drive's speed; the estimate at rest would keep
+/// switching the tables, so with velocity_source = estimated the stiff table runs alone: the
+/// torques are those of sliding_gains = false, bit for bit.
 #[test]
-fn sliding_gains_are_refused_with_estimated_velocities() {
-    let fmu = import("CraneController");
-    let mut sim = new_sim(&fmu, "sliding-estimated");
-    sim.set_integer("velocity_source", 1);
-    sim.set("certificate_friction", 1.2);
-    sim.set_bool("sliding_gains", true);
-    let err = sim.start().expect_err("refused");
-    assert!(err.contains("fmi2ExitInitializationMode"), "{err}");
-    let mut sim = new_sim(&fmu, "sliding-measured");
-    sim.set_bool("sliding_gains", true);
-    sim.start().expect("sliding gains with measured velocities");
+fn sliding_gains_are_not_used_with_estimated_velocities() {
+    let fmus = fmus();
+    let base = scenario::find(&root().join("scenarios"), "fig8-encoders").unwrap();
+    let default = run(&fmus, &with(&base, "estimated-default", 1, 1)).unwrap();
+    let mut stiff = with(&base, "estimated-stiff", 1, 1);
+    stiff.controller.insert("sliding_gains".into(), Value::Bool(false));
+    assert_eq!(run(&fmus, &stiff).unwrap().torque, default.torque);
 }
