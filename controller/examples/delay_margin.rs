@@ -13,8 +13,9 @@
 //! (where `sliding_hold_time` keeps it for a moment after a drive stops: the loop's worst
 //! pole is printed, it is not stable at rest) and the sliding table alone.
 
-use crane_controller::certificate;
+use crane_controller::certificate::{self, FullFeedback, LoopStructure};
 use crane_controller::design::OperatingPoint;
+use crane_controller::Config;
 
 #[path = "support/variants.rs"]
 mod variants;
@@ -34,114 +35,90 @@ fn main() {
     };
     for (label, cfg) in variants::configured(|_| {}) {
         let table = certificate::TableFeedback::of(&cfg).expect("designed");
-        let mut s = certificate::structure(&cfg);
+        let creep = creep_slopes(&cfg);
+        // The observers' model slope goes with the plant's (friction-aware observers).
+        let with_slopes = |plant_slope: [f64; 2], model_slope: [f64; 2]| LoopStructure {
+            plant_slope,
+            model_slope: if cfg.friction_aware_observer { model_slope } else { [0.0; 2] },
+            ..certificate::structure(&cfg)
+        };
         // CREEP=k: both drives at k × the model's creep slope (the plant), the observers with
-        // the model's (friction-aware): the loop where the drives creep.
-        if let Ok(k) = std::env::var("CREEP").map(|k| k.parse::<f64>().expect("a factor")) {
-            let creep = [
-                cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-                cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-            ];
-            s.plant_slope = creep.map(|c| k * c);
-            s.model_slope = if cfg.friction_aware_observer { creep } else { [0.0; 2] };
+        // the model's: the loop where the drives creep.
+        let s = match std::env::var("CREEP").map(|k| k.parse::<f64>().expect("a factor")) {
+            Ok(k) => with_slopes(creep.map(|c| k * c), creep),
+            Err(_) => certificate::structure(&cfg),
+        };
+        let title = if cfg.sliding.is_some() { format!("{label}, stiff table") } else { label.clone() };
+        margins(&title, &cfg, &points, false, |op| (table.at(op), s));
+        if cfg.sliding.is_none() {
+            continue;
         }
-        print!("{label}:");
-        for op in &points {
-            match certificate::delay_margin(&cfg.model, op, &table.at(op), &s, 60) {
-                Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
-                None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
-            }
+        let sliding = |op: &OperatingPoint| table.sliding_at(op).expect("a sliding table");
+        // Between creep and sliding, the blend the law uses at a speed where the sliding share
+        // is w (tanh²(v/sliding_velocity)): rows (1 − w) stiff + w sliding, and the friction's
+        // slope at that speed, (1 − w) × the model's creep slope.
+        for w in [0.1, 0.25, 0.5, 0.75, 0.9, 0.97] {
+            let s = with_slopes(creep.map(|c| (1.0 - w) * c), creep.map(|c| (1.0 - w) * c));
+            margins(&format!("{label}, sliding share {w}"), &cfg, &points, false, |op| {
+                let (stiff, soft) = (table.at(op), sliding(op));
+                (FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w }, s)
+            });
         }
-        println!();
-        // sliding_gains: between creep and sliding, the blend the law uses at a speed where the
-        // sliding share is w (tanh²(v/sliding_velocity)): rows (1 − w) stiff + w sliding, and
-        // the friction's slope at that speed, (1 − w) × the model's creep slope, in the plant
-        // and in the friction-aware observers' model.
-        if cfg.sliding.is_some() {
-            let creep = [
-                cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-                cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-            ];
-            for w in [0.1, 0.25, 0.5, 0.75, 0.9, 0.97] {
-                print!("{label}, sliding share {w}:");
-                for op in &points {
-                    let (stiff, soft) = (table.at(op), table.sliding_at(op).expect("a sliding table"));
-                    let fb = certificate::FullFeedback {
-                        k: stiff.k * (1.0 - w) + soft.k * w,
-                        k_i: stiff.k_i * (1.0 - w) + soft.k_i * w,
-                    };
-                    let mut s = certificate::structure(&cfg);
-                    s.plant_slope = creep.map(|c| (1.0 - w) * c);
-                    s.model_slope = if cfg.friction_aware_observer { s.plant_slope } else { [0.0; 2] };
-                    match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
-                        Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
-                        None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
-                    }
-                }
-                println!();
-            }
+        // The sliding table where the friction falls with speed most steeply (the Stribeck
+        // hump's flank: a negative slope).
+        let slope = [steepest_slope(&cfg.trolley_friction), steepest_slope(&cfg.carriage_friction)];
+        let title = format!("{label}, sliding table on the Stribeck flank ({:.0} / {:.0} N.s/m)", slope[0], slope[1]);
+        margins(&title, &cfg, &points, false, |op| (sliding(op), with_slopes(slope, slope)));
+        // The sliding table kept (sliding_hold_time) while the drives creep: not stable at rest.
+        margins(&format!("{label}, sliding table at creep"), &cfg, &points, true, |op| {
+            (sliding(op), with_slopes(creep, creep))
+        });
+        margins(&format!("{label}, both sliding (sliding table)"), &cfg, &points, false, |op| {
+            (sliding(op), certificate::structure(&cfg))
+        });
+    }
+}
+
+/// The drives' creep slopes F_s/v_ε of the controller's friction model.
+fn creep_slopes(cfg: &Config) -> [f64; 2] {
+    [&cfg.trolley_friction, &cfg.carriage_friction].map(|f| f.static_ / f.regularisation_velocity)
+}
+
+/// The friction law's most negative slope dF/dv over 0–20 mm/s.
+fn steepest_slope(f: &crane_controller::Friction) -> f64 {
+    let h = 1e-6;
+    (1..2000)
+        .map(|i| i as f64 * 1e-5)
+        .map(|v| (f.force(v + h) - f.force(v - h)) / (2.0 * h))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// One line: the delay margin at each point for the feedback and loop there (and, with
+/// `pole`, the undelayed loop's worst pole).
+fn margins(
+    title: &str,
+    cfg: &Config,
+    points: &[OperatingPoint],
+    pole: bool,
+    case: impl Fn(&OperatingPoint) -> (FullFeedback, LoopStructure),
+) {
+    print!("{title}:");
+    for op in points {
+        let (fb, s) = case(op);
+        let worst = || {
+            let p = certificate::worst_pole(
+                &certificate::closed_loop(&cfg.model, op, op, &fb, &s).expect("a loop"),
+                cfg.period,
+            );
+            format!(" ({:+.3}{:+.2}i)", p.re, p.im)
+        };
+        match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
+            Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
+            None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
         }
-        // sliding_gains: the sliding table where the friction falls with speed most steeply
-        // (the Stribeck hump's flank: a negative slope, in the plant and the observers' model).
-        if cfg.sliding.is_some() {
-            let steepest = |f: &crane_controller::Friction| {
-                let h = 1e-6;
-                (1..2000)
-                    .map(|i| i as f64 * 1e-5)
-                    .map(|v| (f.force(v + h) - f.force(v - h)) / (2.0 * h))
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let slope = [steepest(&cfg.trolley_friction), steepest(&cfg.carriage_friction)];
-            print!("{label}, sliding table on the Stribeck flank ({:.0} / {:.0} N.s/m):", slope[0], slope[1]);
-            for op in &points {
-                let fb = table.sliding_at(op).expect("a sliding table");
-                let mut s = certificate::structure(&cfg);
-                s.plant_slope = slope;
-                s.model_slope = if cfg.friction_aware_observer { slope } else { [0.0; 2] };
-                match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
-                    Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
-                    None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
-                }
-            }
-            println!();
-        }
-        // sliding_gains: the sliding table kept (sliding_hold_time) while the drives creep.
-        if cfg.sliding.is_some() {
-            let creep = [
-                cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-                cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-            ];
-            print!("{label}, sliding table at creep:");
-            for op in &points {
-                let fb = table.sliding_at(op).expect("a sliding table");
-                let mut s = certificate::structure(&cfg);
-                s.plant_slope = creep;
-                s.model_slope = if cfg.friction_aware_observer { creep } else { [0.0; 2] };
-                let p0 = certificate::worst_pole(
-                    &certificate::closed_loop(&cfg.model, op, op, &fb, &s).expect("a loop"),
-                    cfg.period,
-                );
-                match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
-                    Some(d) => {
-                        print!("  {} m / {} kg: {:.0} ms ({:+.3})", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3, p0.re)
-                    }
-                    None => print!("  {} m / {} kg: unstable ({:+.3}{:+.2}i)", op.l_R0, op.m_L, p0.re, p0.im),
-                }
-            }
-            println!();
-        }
-        // sliding_gains: the sliding table with both drives sliding.
-        if cfg.sliding.is_some() {
-            print!("{label}, both sliding (sliding table):");
-            for op in &points {
-                let fb = table.sliding_at(op).expect("a sliding table");
-                let s = certificate::structure(&cfg);
-                match certificate::delay_margin(&cfg.model, op, &fb, &s, 60) {
-                    Some(d) => print!("  {} m / {} kg: {:.0} ms", op.l_R0, op.m_L, d as f64 * cfg.period * 1e3),
-                    None => print!("  {} m / {} kg: unstable", op.l_R0, op.m_L),
-                }
-            }
-            println!();
+        if pole {
+            print!("{}", worst());
         }
     }
+    println!();
 }
