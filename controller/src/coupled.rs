@@ -337,7 +337,9 @@ impl Sliding {
     /// (the slope falls as sech²): the stiffness the rest loop needs goes with the slope that
     /// asks for it.
     pub fn share(&self, v: f64) -> f64 {
-        let t = (v / self.velocity).tanh();
+        // The friction law's own tanh (two ulps, cheaper than the library's: once per drive
+        // and tick).
+        let t = crane_friction::tanh(v / self.velocity);
         t * t
     }
 
@@ -352,10 +354,18 @@ impl Sliding {
     /// keeps them (held tilts with the carriage near its limit: fig6 mismatch ±0.12°, fig7,
     /// envelope-tilt-930); a drive that really slides at rest (settling after a move with a
     /// torque delay) still gets them.
-    pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], period: f64, moving: bool) -> [f64; 2] {
-        let decay = if self.hold_time > 0.0 { (-period / self.hold_time).exp() } else { 0.0 };
+    pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], decay: f64, moving: bool) -> [f64; 2] {
         let scale = if moving { 1.0 } else { self.velocity / self.rest_velocity };
         [0, 1].map(|i| self.share(scale * speeds[i]).max(decay * last[i]))
+    }
+
+    /// The decay of a share over one period, e^(−T_s / hold_time) (0 without a hold).
+    pub fn decay(&self, period: f64) -> f64 {
+        if self.hold_time > 0.0 {
+            (-period / self.hold_time).exp()
+        } else {
+            0.0
+        }
     }
 
     /// The rows of `stiff` and `sliding` as the law blends them: row i from the sliding
@@ -509,7 +519,7 @@ mod tests {
             let t = k as f64 * period;
             let trolley = 0.2 * (t - 0.5);
             let carriage = if t < 0.5 { 0.02 } else { 0.0 };
-            shares = sliding.shares([trolley, carriage], shares, period, true);
+            shares = sliding.shares([trolley, carriage], shares, sliding.decay(period), true);
             if t > 0.4 && t < 0.6 {
                 lowest_during_reversal = lowest_during_reversal.min(shares[0]);
             }
@@ -522,10 +532,13 @@ mod tests {
         // 1.5 s at rest: e^(−1.5 / 0.2) of the share is left.
         assert!(shares[1] < 1e-3 && shares[1] > 0.0, "{}", shares[1]);
         let memoryless = Sliding { hold_time: 0.0, ..sliding };
-        assert_eq!(memoryless.shares([0.0, 2e-3], [1.0, 1.0], period, true), [0.0, sliding.share(2e-3)]);
+        assert_eq!(
+            memoryless.shares([0.0, 2e-3], [1.0, 1.0], memoryless.decay(period), true),
+            [0.0, sliding.share(2e-3)]
+        );
         // With the references at rest the speed counts on the rest scale: a 2 mm/s cycle
         // keeps a share of tanh²(0.2) = 0.04, a 20 mm/s slide all of it.
-        let at_rest = memoryless.shares([2e-3, 2e-2], [0.0; 2], period, false);
+        let at_rest = memoryless.shares([2e-3, 2e-2], [0.0; 2], memoryless.decay(period), false);
         assert!(at_rest[0] < 0.04 && at_rest[1] > 0.9, "{at_rest:?}");
     }
 

@@ -469,6 +469,8 @@ pub struct Controller {
     schedule: Option<Arc<GainSchedule>>,
     /// e^{−α0 T_s}, the observers' discrete decay per period.
     decay: f64,
+    /// The sliding shares' decay per period (sliding_gains).
+    sliding_decay: f64,
     state: State,
     /// The gains of the last operating point: the schedule is a pure function of it and the
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
@@ -481,6 +483,7 @@ impl Controller {
     pub fn new(config: Config, schedule: Option<Arc<GainSchedule>>) -> Controller {
         Controller {
             decay: (-config.alpha_0 * config.period).exp(),
+            sliding_decay: config.sliding.map_or(0.0, |s| s.decay(config.period)),
             config: Arc::new(config),
             schedule,
             state: State {
@@ -572,7 +575,7 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, state, scheduled } = self;
         let State {
             references,
             observers,
@@ -648,7 +651,7 @@ impl Controller {
                 let c = match (&at.sliding, &cfg.sliding) {
                     (Some(soft), Some(s)) => {
                         let moving = references.iter().any(|r| r.end(t) > t);
-                        *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, cfg.period, moving);
+                        *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, *sliding_decay, moving);
                         coupled::Sliding::blend(stiff, soft, *sliding_share)
                     }
                     _ => *stiff,

@@ -44,7 +44,7 @@ impl Friction {
 /// through when it starts, stops or creeps: from one exponential, 1 − 2/(e^{2|x|} + 1),
 /// where that is accurate (|x| ≥ 0.55, so tanh |x| ≥ 1/2 and the subtraction loses
 /// nothing); nearer 0 from e^{−2|x|} − 1 computed without cancellation (exp_m1), as −t/(t + 2).
-fn tanh(x: f64) -> f64 {
+pub fn tanh(x: f64) -> f64 {
     let a = x.abs();
     if a >= 20.0 {
         // 1 − tanh 20 = 8.5e-18, below half an ulp of 1.
