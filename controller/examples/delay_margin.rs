@@ -35,7 +35,7 @@ fn main() {
     };
     for (label, cfg) in variants::configured(|_| {}) {
         let table = certificate::TableFeedback::of(&cfg).expect("designed");
-        let creep = creep_slopes(&cfg);
+        let creep = cfg.creep_slopes();
         // The observers' model slope goes with the plant's (friction-aware observers).
         let with_slopes = |plant_slope: [f64; 2], model_slope: [f64; 2]| LoopStructure {
             plant_slope,
@@ -77,11 +77,6 @@ fn main() {
             (sliding(op), certificate::structure(&cfg))
         });
     }
-}
-
-/// The drives' creep slopes F_s/v_ε of the controller's friction model.
-fn creep_slopes(cfg: &Config) -> [f64; 2] {
-    [&cfg.trolley_friction, &cfg.carriage_friction].map(|f| f.static_ / f.regularisation_velocity)
 }
 
 /// The friction law's most negative slope dF/dv over 0–20 mm/s.

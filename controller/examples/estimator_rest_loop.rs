@@ -25,10 +25,7 @@ fn main() {
     for (label, cfg) in variants::configured(estimated) {
         let table = certificate::TableFeedback::of(&cfg).expect("designed");
         let base = certificate::structure(&cfg);
-        let creep = [
-            cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-            cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-        ];
+        let creep = cfg.creep_slopes();
         let k_model: f64 = std::env::var("MODEL_SLOPE").ok().and_then(|v| v.parse().ok()).unwrap_or(1.0);
         let model_slope = if cfg.friction_aware_observer { creep.map(|c| k_model * c) } else { [0.0; 2] };
         println!("{label}:");

@@ -74,10 +74,7 @@ fn main() {
             Ok(None) => println!("{name}: the rest-loop check is off"),
             Err(e) => println!("{name}: {e}"),
         }
-        let creep = [
-            cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-            cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-        ];
+        let creep = cfg.creep_slopes();
         println!("\n{name}: rightmost pole (rad/s), trolley slope σ_T = k σ₀ (carriage at its σ₀) | carriage σ_C = k σ₀ (trolley at σ₀); observers: friction-aware, model slope 3σ₀, compensation held");
         let ks: Vec<f64> = std::env::var("KS").map_or(vec![0.0, 0.1, 0.3, 0.6, 1.0, 1.5, 2.0, 3.0, 10.0, 100.0], |k| {
             k.split(',').map(|x| x.parse().unwrap()).collect()

@@ -22,9 +22,8 @@ fn main() {
     let measured = |m: f64| OperatingPoint { l_R0: 4.85, m_L: m };
     let ft = cfg.trolley_friction;
     let fc = cfg.carriage_friction;
-    let slope0 = |f: &Friction| f.static_ / f.regularisation_velocity;
     let stribeck_min = |f: &Friction| -(f.static_ - f.coulomb) * 2f64.sqrt() * (-0.5f64).exp() / f.stribeck_velocity;
-    println!("friction slope at v = 0: trolley {:.0}, carriage {:.0} N.s/m", slope0(&ft), slope0(&fc));
+    println!("friction slope at v = 0: trolley {:.0}, carriage {:.0} N.s/m", ft.creep_slope(), fc.creep_slope());
     println!("most negative Stribeck slope: trolley {:.0}, carriage {:.0} N.s/m", stribeck_min(&ft), stribeck_min(&fc));
     let slope = |f: &Friction, v: f64| (f.force(v + 1e-7) - f.force(v - 1e-7)) / 2e-7;
     let scaled = |f: &Friction, k: f64| Friction {

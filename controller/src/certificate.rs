@@ -757,10 +757,7 @@ pub fn certify_friction(
     if factor == 0.0 {
         return Ok(None);
     }
-    let creep = [
-        c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
-        c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
-    ];
+    let creep = c.creep_slopes();
     let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
     let base = structure(c);
     let slopes =
@@ -986,10 +983,7 @@ fn certify_sliding(
     }
     let factor = c.certificate_friction;
     if factor > 0.0 {
-        let creep = [
-            c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
-            c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
-        ];
+        let creep = c.creep_slopes();
         let aware = c.friction_aware_observer;
         let points = points(&c.rope, &c.mass);
         // (shares, creeping drive): the other drive slides.
@@ -1301,10 +1295,7 @@ mod tests {
             let table = TableFeedback::of(&c).unwrap();
             let feedback = |op: &OperatingPoint| table.at(op);
             let base = structure(&c);
-            let creep = [
-                c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
-                c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
-            ];
+            let creep = c.creep_slopes();
             let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
             let k = c.certificate_friction;
             for (op, _) in points(&c.rope, &c.mass) {
@@ -1522,10 +1513,7 @@ mod tests {
         let light = OperatingPoint { l_R0: 2.0, m_L: 400.0 };
         let g = schedule.gains(&light);
         let fb = FullFeedback { k: g.k, k_i: g.k_i };
-        let creep = [
-            c.trolley_friction.static_ / c.trolley_friction.regularisation_velocity,
-            c.carriage_friction.static_ / c.carriage_friction.regularisation_velocity,
-        ];
+        let creep = c.creep_slopes();
         let rest = LoopStructure { plant_slope: [creep[0], 1.5 * creep[1]], model_slope: creep, ..s };
         let with_filter =
             worst_pole(&estimated_closed_loop(&c.model, &light, &light, &fb, &rest, [1.0; 4]).unwrap(), c.period);

@@ -483,7 +483,7 @@ pub fn prepare(
     if !cfg.envelope.enabled {
         return;
     }
-    if env.recovering && refs.iter().all(|r| r.end(t) <= t) {
+    if env.recovering && !refs.iter().any(|r| r.moving(t)) {
         env.recovering = false;
     }
     let load = measured_load(m, cfg.model.s_L);

@@ -76,6 +76,11 @@ pub struct Config {
 }
 
 impl Config {
+    /// The creep slopes F_s / v_ε of the model's trolley and carriage friction.
+    pub fn creep_slopes(&self) -> [f64; 2] {
+        [self.trolley_friction.creep_slope(), self.carriage_friction.creep_slope()]
+    }
+
     /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).
     pub fn duration(&self, axis: usize, distance: f64) -> f64 {
         let mut t = self.transition_time[axis];
@@ -650,7 +655,7 @@ impl Controller {
                 // sliding_gains: each drive's row from the sliding table by its speed.
                 let c = match (&at.sliding, &cfg.sliding) {
                     (Some(soft), Some(s)) => {
-                        let moving = references.iter().any(|r| r.end(t) > t);
+                        let moving = references.iter().any(|r| r.moving(t));
                         *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, *sliding_decay, moving);
                         coupled::Sliding::blend(stiff, soft, *sliding_share)
                     }

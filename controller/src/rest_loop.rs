@@ -383,7 +383,7 @@ mod tests {
         };
         // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε, of a plant
         // friction 1.5 × the model's (the mismatch variant's).
-        let creep = 1.5 * cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity;
+        let creep = 1.5 * cfg.trolley_friction.creep_slope();
         assert!(worst(&cfg.coupled, creep) < -0.05, "{}", worst(&cfg.coupled, creep));
         assert!(worst(&both, creep) > 0.02, "{}", worst(&both, creep));
         // A moving trolley (small slopes): both hold.

@@ -178,6 +178,11 @@ impl Reference {
         self.transition.map_or(t, |tr| tr.end().max(t))
     }
 
+    /// A transition is under way at t.
+    pub fn moving(&self, t: f64) -> bool {
+        self.end(t) > t
+    }
+
     /// Start and duration of the transition in progress, if any.
     pub fn transition_timing(&self) -> Option<(f64, f64)> {
         self.transition.map(|t| (t.start, t.duration))

@@ -20,6 +20,11 @@ pub struct Friction {
 }
 
 impl Friction {
+    /// The slope dF/dv at rest, F_s / v_ε: what a creeping drive feels as viscous damping.
+    pub fn creep_slope(&self) -> f64 {
+        self.static_ / self.regularisation_velocity
+    }
+
     /// The friction force at velocity v, with the sign of v.
     pub fn force(&self, v: f64) -> f64 {
         if v == 0.0 {

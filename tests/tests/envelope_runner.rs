@@ -289,10 +289,7 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters(
     let table = TableFeedback::of(cfg).unwrap();
     let s = certificate::structure(cfg);
     let margin = |fb, s: &certificate::LoopStructure| certificate::delay_margin(&cfg.model, &op, fb, s, 60).unwrap();
-    let creep = [
-        cfg.trolley_friction.static_ / cfg.trolley_friction.regularisation_velocity,
-        cfg.carriage_friction.static_ / cfg.carriage_friction.regularisation_velocity,
-    ];
+    let creep = cfg.creep_slopes();
     let creeping = certificate::LoopStructure { plant_slope: creep, model_slope: creep, ..s };
     let (stiff_sliding, stiff_creeping, soft) =
         (margin(&table.at(&op), &s), margin(&table.at(&op), &creeping), margin(&table.sliding_at(&op).unwrap(), &s));
