@@ -8,7 +8,9 @@
 //! parameters (by their FMU names, e.g. `design=0`); POINTS="l_R0,m_L;..." overrides the
 //! points. CREEP=k puts both drives at k × the model's creep slope (the loop where they
 //! creep). With `sliding_gains=true` also: the blends the law passes through as a drive
-//! speeds up (sliding share w, the friction's slope (1 − w) × the creep slope), the sliding
+//! speeds up (sliding share w, the friction's slope (1 − w) × the creep slope), the same with
+//! the references at rest (the share on `sliding_rest_velocity`'s scale, the friction's slope
+//! at the drives' speed: the blends a drive breaking away at rest meets), the sliding
 //! table on the friction's steepest falling flank (Stribeck), the sliding table at creep
 //! (where `sliding_hold_time` keeps it for a moment after a drive stops: the loop's worst
 //! pole is printed, it is not stable at rest) and the sliding table alone.
@@ -64,6 +66,27 @@ fn main() {
                 (FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w }, s)
             });
         }
+        // With the references at rest the share is on the slower scale sliding_rest_velocity
+        // while the friction's slope still falls on v_friction_reg: at a drive speed v, rows
+        // blended by the rest share and the friction's slope at v (both drives at v).
+        let rest = cfg.sliding.expect("sliding");
+        for v in [0.5e-3, 1e-3, 2e-3, 3e-3, 5e-3, 10e-3, 20e-3] {
+            let w = rest.share(v * rest.velocity / rest.rest_velocity);
+            let slope = [slope_at(&cfg.trolley_friction, v), slope_at(&cfg.carriage_friction, v)];
+            let title = format!(
+                "{label}, at rest, {:.1} mm/s (share {w:.2}, friction slope {:.0} / {:.0} N.s/m)",
+                v * 1e3,
+                slope[0],
+                slope[1]
+            );
+            margins(&title, &cfg, &points, false, |op| {
+                let (stiff, soft) = (table.at(op), sliding(op));
+                (
+                    FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w },
+                    with_slopes(slope, slope),
+                )
+            });
+        }
         // The sliding table where the friction falls with speed most steeply (the Stribeck
         // hump's flank: a negative slope).
         let slope = [steepest_slope(&cfg.trolley_friction), steepest_slope(&cfg.carriage_friction)];
@@ -81,11 +104,13 @@ fn main() {
 
 /// The friction law's most negative slope dF/dv over 0–20 mm/s.
 fn steepest_slope(f: &crane_controller::Friction) -> f64 {
+    (1..2000).map(|i| slope_at(f, i as f64 * 1e-5)).fold(f64::INFINITY, f64::min)
+}
+
+/// The friction law's slope dF/dv at v (central difference).
+fn slope_at(f: &crane_controller::Friction, v: f64) -> f64 {
     let h = 1e-6;
-    (1..2000)
-        .map(|i| i as f64 * 1e-5)
-        .map(|v| (f.force(v + h) - f.force(v - h)) / (2.0 * h))
-        .fold(f64::INFINITY, f64::min)
+    (f.force(v + h) - f.force(v - h)) / (2.0 * h)
 }
 
 /// One line: the delay margin at each point for the feedback and loop there (and, with

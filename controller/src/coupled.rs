@@ -329,6 +329,10 @@ pub struct Sliding {
     /// Largest acceptable y_L error of the sliding table (m): what the smaller force maxima
     /// give up in the move (the load's centre of gravity off its model) it takes back.
     pub y_l: f64,
+    /// Above this load mass (kg) the carriage's force maximum falls as
+    /// (heavy_mass / m_L)^heavy_exponent: see [`Sliding::force_at`].
+    pub heavy_mass: f64,
+    pub heavy_exponent: f64,
 }
 
 impl Sliding {
@@ -357,6 +361,19 @@ impl Sliding {
     pub fn shares(&self, speeds: [f64; 2], last: [f64; 2], decay: f64, moving: bool) -> [f64; 2] {
         let scale = if moving { 1.0 } else { self.velocity / self.rest_velocity };
         [0, 1].map(|i| self.share(scale * speeds[i]).max(decay * last[i]))
+    }
+
+    /// The sliding table's force maxima at the load mass m_L. Measured why
+    /// (examples/delay_margin.rs, the sliding table alone): with the same maxima its delay
+    /// margin falls with the load, from 30 ms at 400 kg and 27 ms at 930 kg to 23 ms at
+    /// 2000 kg, where a 30 ms torque delay keeps a 5.5 Hz cycle at the torque limits. The
+    /// carriage's row sets it (its maximum 250 → 90 N at 2000 kg: 23 → 31 ms; the trolley's
+    /// 600 → 300 N: + 1 ms). Falling as 1 / m_L above 1000 kg it gives 27–29 ms at
+    /// 1200–2000 kg; the price is the carriage's stiffness against a model error there
+    /// (fig8 mismatch at 2000 kg: φ_L max 0.026° → 0.039°).
+    pub fn force_at(&self, m_l: f64) -> [f64; 2] {
+        let softening = if m_l > self.heavy_mass { (self.heavy_mass / m_l).powf(self.heavy_exponent) } else { 1.0 };
+        [self.force[0], self.force[1] * softening]
     }
 
     /// The decay of a share over one period, e^(−T_s / hold_time) (0 without a hold).
@@ -409,13 +426,23 @@ impl CoupledSchedule {
         mass: Grid,
         t: &CoupledTuning,
     ) -> Result<CoupledSchedule, ScheduleFailure> {
+        Self::design_with(p, rope, mass, |_| *t)
+    }
+
+    /// The table with the tuning `t(op)` at each of its points.
+    fn design_with(
+        p: &ModelParameters,
+        rope: Grid,
+        mass: Grid,
+        t: impl Fn(&OperatingPoint) -> CoupledTuning + Sync,
+    ) -> Result<CoupledSchedule, ScheduleFailure> {
         let mut ops = Vec::with_capacity(rope.points * mass.points);
         for i in 0..rope.points {
             for j in 0..mass.points {
                 ops.push(OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) });
             }
         }
-        let solved = crate::parallel::map(&ops, |op| lqr(p, op, t));
+        let solved = crate::parallel::map(&ops, |op| lqr(p, op, &t(op)));
         let mut table = Vec::with_capacity(ops.len());
         for (op, gains) in ops.into_iter().zip(solved) {
             table.push(gains.map_err(|failure| ScheduleFailure { op, failure })?);
@@ -423,7 +450,8 @@ impl CoupledSchedule {
         Ok(CoupledSchedule { rope, mass, table, sliding: Vec::new() })
     }
 
-    /// With the sliding table of `sliding`: the same design with its force maxima and y_L weight.
+    /// With the sliding table of `sliding`: the same design with its force maxima (at each
+    /// point's load mass) and y_L weight.
     pub fn with_sliding(
         self,
         p: &ModelParameters,
@@ -432,8 +460,11 @@ impl CoupledSchedule {
     ) -> Result<Self, ScheduleFailure> {
         let mut position = t.position;
         position[0] = sliding.y_l;
-        let soft =
-            CoupledSchedule::design(p, self.rope, self.mass, &CoupledTuning { force: sliding.force, position, ..*t })?;
+        let soft = CoupledSchedule::design_with(p, self.rope, self.mass, |op| CoupledTuning {
+            force: sliding.force_at(op.m_L),
+            position,
+            ..*t
+        })?;
         Ok(CoupledSchedule { sliding: soft.table, ..self })
     }
 
@@ -479,7 +510,15 @@ mod tests {
     /// row by its own speed, the share following the friction's lost creep slope.
     #[test]
     fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.0, rest_velocity: 1e-3, y_l: 2e-3 };
+        let sliding = Sliding {
+            force: [600.0, 150.0],
+            velocity: 1e-3,
+            hold_time: 0.0,
+            rest_velocity: 1e-3,
+            y_l: 2e-3,
+            heavy_mass: 1000.0,
+            heavy_exponent: 1.0,
+        };
         assert_eq!(sliding.share(0.0), 0.0);
         assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
         assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
@@ -504,12 +543,42 @@ mod tests {
         assert_eq!((g.k[(0, 3)], g.k[(1, 7)], g.k_i[(1, 0)]), (1.5, 2.0, 3.0));
     }
 
+    /// sliding_gains at heavy loads: the carriage's force maximum falls as
+    /// (heavy_mass / m_L)^heavy_exponent above heavy_mass, the trolley's stays.
+    #[test]
+    fn the_sliding_tables_carriage_force_falls_above_the_heavy_mass() {
+        let sliding = Sliding {
+            force: [600.0, 250.0],
+            velocity: 1e-3,
+            hold_time: 0.2,
+            rest_velocity: 0.01,
+            y_l: 2e-3,
+            heavy_mass: 1000.0,
+            heavy_exponent: 1.0,
+        };
+        assert_eq!(sliding.force_at(400.0), [600.0, 250.0]);
+        assert_eq!(sliding.force_at(1000.0), [600.0, 250.0]);
+        assert_eq!(sliding.force_at(2000.0), [600.0, 125.0]);
+        let squared = Sliding { heavy_exponent: 2.0, ..sliding };
+        assert!((squared.force_at(2000.0)[1] - 62.5).abs() < 1e-12);
+        let even = Sliding { heavy_exponent: 0.0, ..sliding };
+        assert_eq!(even.force_at(2000.0), [600.0, 250.0]);
+    }
+
     /// A drive reversing in a move keeps the sliding rows through its turning point; one that
     /// has stopped gets the stiff rows back within a few hold times; hold 0 is the speed
     /// alone; with the references at rest the speed counts on the slower rest scale.
     #[test]
     fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
-        let sliding = Sliding { force: [600.0, 150.0], velocity: 1e-3, hold_time: 0.2, rest_velocity: 0.01, y_l: 2e-3 };
+        let sliding = Sliding {
+            force: [600.0, 150.0],
+            velocity: 1e-3,
+            hold_time: 0.2,
+            rest_velocity: 0.01,
+            y_l: 2e-3,
+            heavy_mass: 1000.0,
+            heavy_exponent: 1.0,
+        };
         let period = 1e-3;
         // The trolley reverses at 0.2 m/s² through zero speed (10 ms below 1 mm/s); the
         // carriage stops from 20 mm/s and stays.

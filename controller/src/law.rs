@@ -260,14 +260,17 @@ fn friction_key(c: &Config) -> [f64; 6] {
 }
 
 /// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 26] {
+fn coupled_key(c: &Config) -> [f64; 28] {
     let t = &c.coupled;
-    let sliding = c.sliding.map_or([0.0; 4], |s| [s.force[0], s.force[1], s.velocity, s.y_l]);
+    let sliding =
+        c.sliding.map_or([0.0; 6], |s| [s.force[0], s.force[1], s.velocity, s.y_l, s.heavy_mass, s.heavy_exponent]);
     [
         sliding[0],
         sliding[1],
         sliding[2],
         sliding[3],
+        sliding[4],
+        sliding[5],
         c.scheme as i32 as f64,
         f64::from(u8::from(t.integral_action)),
         f64::from(u8::from(t.integral_y_l)),

@@ -82,6 +82,8 @@ impl Config {
                     hold_time: v.real(SLIDING_HOLD_TIME),
                     rest_velocity: v.real(SLIDING_REST_VELOCITY),
                     y_l: v.real(BRYSON_S_Y_L),
+                    heavy_mass: v.real(BRYSON_S_HEAVY_MASS),
+                    heavy_exponent: v.real(BRYSON_S_HEAVY_EXPONENT),
                 }),
                 // The paper's per-axis design has one table (like the bryson_c_* weights, the
                 // option belongs to the coupled design).

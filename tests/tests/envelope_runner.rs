@@ -323,6 +323,65 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters(
     }
 }
 
+/// The sliding table at heavy loads (`bryson_s_heavy_mass`, `bryson_s_heavy_exponent`): with
+/// the same carriage force maximum throughout its delay margin is shortest at 2000 kg, where a
+/// 30 ms torque delay keeps a cycle at the torque limits (2 m rope, nominal and mismatch); with
+/// the maximum falling as 1 / m_L above 1000 kg the margin is back at the light loads' and the
+/// same delay stays quiet.
+#[test]
+fn the_sliding_table_softened_at_heavy_loads_keeps_a_30_ms_delay_quiet_at_2000_kg() {
+    use crane_controller::certificate::{self, TableFeedback};
+    use crane_controller::design::OperatingPoint;
+    let heavy = OperatingPoint { l_R0: 2.0, m_L: 2000.0 };
+    let light = OperatingPoint { l_R0: 2.0, m_L: 930.0 };
+    let margins = |exponent: Option<f64>| {
+        let mut values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
+        if let Some(e) = exponent {
+            values.set_real(crane_controller::variables::BRYSON_S_HEAVY_EXPONENT, e);
+        }
+        let controller = crane_controller::CraneController::configured(&values, None).unwrap();
+        let cfg = controller.config().unwrap();
+        let table = TableFeedback::of(cfg).unwrap();
+        [heavy, light].map(|op| {
+            certificate::delay_margin(
+                &cfg.model,
+                &op,
+                &table.sliding_at(&op).unwrap(),
+                &certificate::structure(cfg),
+                60,
+            )
+            .unwrap()
+        })
+    };
+    let ([soft_heavy, soft_light], [even_heavy, even_light]) = (margins(None), margins(Some(0.0)));
+    println!(
+        "sliding table delay margins (periods) at 2000 / 930 kg, 2 m: softened {soft_heavy} / {soft_light}, not {even_heavy} / {even_light}"
+    );
+    assert_eq!(soft_light, even_light, "light loads keep their table");
+    assert!(even_heavy < even_light && soft_heavy >= soft_light, "{soft_heavy} {even_heavy} {soft_light}");
+
+    let f = fmus();
+    let noise = |variant: Variant, settings: &[(&str, Value)]| {
+        let mut s = scenario::find(&root().join("scenarios"), "envelope-torque-delay").unwrap();
+        s.plant.insert("m_L".into(), Value::Real(heavy.m_L));
+        s.plant.insert("l_R0".into(), Value::Real(heavy.l_R0));
+        for (name, value) in settings {
+            s.controller.insert(name.to_string(), *value);
+        }
+        let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(30)).expect("the 30 ms case").clone();
+        let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
+        let n = ["tau_MT", "tau_MC"].map(|c| metrics::rms_above_20_hz(&t.column(c), s.step));
+        println!("2000 kg, 2 m, 30 ms, {variant:?}, {settings:?}: torque noise above 20 Hz {n:?} N.m");
+        n
+    };
+    for variant in [Variant::Nominal, Variant::Mismatch] {
+        let [t, c] = noise(variant, &[]);
+        assert!(t < 0.05 && c < 0.05, "softened: {t} {c}");
+        let [t, c] = noise(variant, &[("bryson_s_heavy_exponent", Value::Real(0.0))]);
+        assert!(t.max(c) > 0.2, "not softened: {t} {c}");
+    }
+}
+
 /// sliding_gains at a held tilt: the sliding rows at creep make a loop that is not stable at
 /// rest, and on the move's speed scale its own small cycle keeps them (fig6's 6° hold,
 /// mismatch, a cycle of about ±0.1°); on the rest scale (`sliding_rest_velocity`) the hold is
