@@ -506,19 +506,22 @@ mod tests {
         crate::Config::from_values(&v).unwrap()
     }
 
+    /// The friction-regime settings the tests vary.
+    const SLIDING: Sliding = Sliding {
+        force: [600.0, 150.0],
+        velocity: 1e-3,
+        hold_time: 0.2,
+        rest_velocity: 0.01,
+        y_l: 2e-3,
+        heavy_mass: 1000.0,
+        heavy_exponent: 1.0,
+    };
+
     /// sliding_gains: at rest the stiff table alone, at speed the sliding one, each drive's
     /// row by its own speed, the share following the friction's lost creep slope.
     #[test]
     fn the_sliding_blend_takes_each_row_by_its_drives_speed() {
-        let sliding = Sliding {
-            force: [600.0, 150.0],
-            velocity: 1e-3,
-            hold_time: 0.0,
-            rest_velocity: 1e-3,
-            y_l: 2e-3,
-            heavy_mass: 1000.0,
-            heavy_exponent: 1.0,
-        };
+        let sliding = Sliding { hold_time: 0.0, rest_velocity: 1e-3, ..SLIDING };
         assert_eq!(sliding.share(0.0), 0.0);
         assert!((sliding.share(1e-3) - 1f64.tanh().powi(2)).abs() < 1e-15);
         assert_eq!(sliding.share(-2e-3), sliding.share(2e-3));
@@ -547,15 +550,7 @@ mod tests {
     /// (heavy_mass / m_L)^heavy_exponent above heavy_mass, the trolley's stays.
     #[test]
     fn the_sliding_tables_carriage_force_falls_above_the_heavy_mass() {
-        let sliding = Sliding {
-            force: [600.0, 250.0],
-            velocity: 1e-3,
-            hold_time: 0.2,
-            rest_velocity: 0.01,
-            y_l: 2e-3,
-            heavy_mass: 1000.0,
-            heavy_exponent: 1.0,
-        };
+        let sliding = Sliding { force: [600.0, 250.0], ..SLIDING };
         assert_eq!(sliding.force_at(400.0), [600.0, 250.0]);
         assert_eq!(sliding.force_at(1000.0), [600.0, 250.0]);
         assert_eq!(sliding.force_at(2000.0), [600.0, 125.0]);
@@ -570,15 +565,7 @@ mod tests {
     /// alone; with the references at rest the speed counts on the slower rest scale.
     #[test]
     fn a_drive_keeps_its_sliding_share_through_a_reversal_and_loses_it_at_rest() {
-        let sliding = Sliding {
-            force: [600.0, 150.0],
-            velocity: 1e-3,
-            hold_time: 0.2,
-            rest_velocity: 0.01,
-            y_l: 2e-3,
-            heavy_mass: 1000.0,
-            heavy_exponent: 1.0,
-        };
+        let sliding = SLIDING;
         let period = 1e-3;
         // The trolley reverses at 0.2 m/s² through zero speed (10 ms below 1 mm/s); the
         // carriage stops from 20 mm/s and stays.
