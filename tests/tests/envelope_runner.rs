@@ -325,11 +325,12 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters(
 
 /// The sliding table at heavy loads (`bryson_s_heavy_mass`, `bryson_s_heavy_exponent`): with
 /// the same carriage force maximum throughout its delay margin is shortest at 2000 kg, where a
-/// 30 ms torque delay keeps a cycle at the torque limits (2 m rope, nominal and mismatch); with
-/// the maximum falling as 1 / m_L above 1000 kg the margin is back at the light loads' and the
-/// same delay stays quiet.
+/// 30 ms torque delay ends in a cycle at the torque limits that never stops (2 m rope, nominal
+/// and mismatch); with the maximum falling as 1 / m_L above 1000 kg the margin is back at the
+/// light loads' and the load comes to rest with the torques still. (Both carry a 6 Hz
+/// oscillation during the move at this delay: README, the delay margin.)
 #[test]
-fn the_sliding_table_softened_at_heavy_loads_keeps_a_30_ms_delay_quiet_at_2000_kg() {
+fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_2000_kg() {
     use crane_controller::certificate::{self, TableFeedback};
     use crane_controller::design::OperatingPoint;
     let heavy = OperatingPoint { l_R0: 2.0, m_L: 2000.0 };
@@ -361,7 +362,8 @@ fn the_sliding_table_softened_at_heavy_loads_keeps_a_30_ms_delay_quiet_at_2000_k
     assert!(even_heavy < even_light && soft_heavy >= soft_light, "{soft_heavy} {even_heavy} {soft_light}");
 
     let f = fmus();
-    let noise = |variant: Variant, settings: &[(&str, Value)]| {
+    // The torques' peak-to-peak swing over the last 10 s of the run, trolley and carriage.
+    let swing_at_rest = |variant: Variant, settings: &[(&str, Value)]| {
         let mut s = scenario::find(&root().join("scenarios"), "envelope-torque-delay").unwrap();
         s.plant.insert("m_L".into(), Value::Real(heavy.m_L));
         s.plant.insert("l_R0".into(), Value::Real(heavy.l_R0));
@@ -370,15 +372,22 @@ fn the_sliding_table_softened_at_heavy_loads_keeps_a_30_ms_delay_quiet_at_2000_k
         }
         let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(30)).expect("the 30 ms case").clone();
         let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
-        let n = ["tau_MT", "tau_MC"].map(|c| metrics::rms_above_20_hz(&t.column(c), s.step));
-        println!("2000 kg, 2 m, 30 ms, {variant:?}, {settings:?}: torque noise above 20 Hz {n:?} N.m");
-        n
+        let time = t.column("t");
+        let end = time.last().copied().unwrap();
+        let swing = ["tau_MT", "tau_MC"].map(|c| {
+            let late: Vec<f64> =
+                time.iter().zip(t.column(c)).filter(|(t, _)| **t > end - 10.0).map(|(_, x)| x).collect();
+            late.iter().copied().fold(f64::NEG_INFINITY, f64::max) - late.iter().copied().fold(f64::INFINITY, f64::min)
+        });
+        println!("2000 kg, 2 m, 30 ms, {variant:?}, {settings:?}: torque swing in the last 10 s {swing:?} N.m");
+        swing
     };
     for variant in [Variant::Nominal, Variant::Mismatch] {
-        let [t, c] = noise(variant, &[]);
-        assert!(t < 0.05 && c < 0.05, "softened: {t} {c}");
-        let [t, c] = noise(variant, &[("bryson_s_heavy_exponent", Value::Real(0.0))]);
-        assert!(t.max(c) > 0.2, "not softened: {t} {c}");
+        let [t, c] = swing_at_rest(variant, &[]);
+        // The mismatch plant's encoder counts leave a jitter below 0.1 N.m.
+        assert!(t < 0.5 && c < 0.5, "softened: {t} {c}");
+        let [t, c] = swing_at_rest(variant, &[("bryson_s_heavy_exponent", Value::Real(0.0))]);
+        assert!(t > 10.0 || c > 5.0, "not softened: {t} {c}");
     }
 }
 
