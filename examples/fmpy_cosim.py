@@ -277,15 +277,28 @@ def envelope(trace, step, expect):
         final_phi_L_error_deg=float(np.degrees(amax(col["e_phi"][last:]))),
         sway_deg=float(np.degrees(amax(col["phi_R"][start:]))),
         flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])},
-        torque_noise=[rms_above_20_hz(col["tau_MT"], step), rms_above_20_hz(col["tau_MC"], step)])
+        torque_noise=[rms_above_20_hz(col["tau_MT"], step), rms_above_20_hz(col["tau_MC"], step)],
+        torque_oscillation=[oscillation_3_to_20_hz(col["tau_MT"], step), oscillation_3_to_20_hz(col["tau_MC"], step)])
 
 
 def high_pass(x, f0, q, fs):
     """One biquad high-pass section (bilinear transform, corner prewarped), as the runner's."""
+    return biquad(x, f0, q, fs, low=False)
+
+
+def low_pass(x, f0, q, fs):
+    """The same section as a low-pass."""
+    return biquad(x, f0, q, fs, low=True)
+
+
+def biquad(x, f0, q, fs, low):
     w0 = 2.0 * np.pi * f0 / fs
     alpha = np.sin(w0) / (2.0 * q)
     c, a0 = np.cos(w0), 1.0 + alpha
-    b0, b1, b2 = (1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0
+    if low:
+        b0, b1, b2 = (1.0 - c) / 2.0 / a0, (1.0 - c) / a0, (1.0 - c) / 2.0 / a0
+    else:
+        b0, b1, b2 = (1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0
     a1, a2 = -2.0 * c / a0, (1.0 - alpha) / a0
     y = np.empty(len(x))
     x1 = x2 = y1 = y2 = 0.0
@@ -309,6 +322,24 @@ def rms_above_20_hz(x, step):
         y = y[::-1]
     mid = y[edge:len(y) - edge]
     return float(np.sqrt(np.mean(mid * mid)))
+
+
+def oscillation_3_to_20_hz(x, step):
+    """The largest 2 s rms in 3-20 Hz: 4th-order Butterworth high-pass at 3 Hz and low-pass at
+    20 Hz forwards and backwards, after the first 2 s, without the filtered signal's first and
+    last 0.5 s, windows every 0.5 s (as the runner)."""
+    skip, edge = int(2.0 / step), int(0.5 / step)
+    if len(x) <= skip + 2 * edge:
+        return 0.0
+    y = np.asarray(x[skip:], dtype=float)
+    for _ in range(2):
+        for q in (0.5411961, 1.30656296):
+            y = low_pass(high_pass(y, 3.0, q, 1.0 / step), 20.0, q, 1.0 / step)
+        y = y[::-1]
+    mid = y[edge:len(y) - edge]
+    window, stride = min(int(2.0 / step), len(mid)), max(int(0.5 / step), 1)
+    return max((float(np.sqrt(np.mean(mid[a:a + window] ** 2))) for a in range(0, len(mid) - window + 1, stride)),
+               default=0.0)
 
 
 def check(e, expect, stopped=None):
@@ -341,6 +372,11 @@ def check(e, expect, stopped=None):
         nt, nc = e["torque_noise"]
         out.append((f"torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)", f"{nt:.4f} / {nc:.4f} N.m",
                     nt <= t and nc <= c))
+    if "max_torque_oscillation" in expect:
+        t, c = expect["max_torque_oscillation"]
+        ot, oc = e["torque_oscillation"]
+        out.append((f"torque oscillation 3-20 Hz (largest 2 s rms) <= {t} / {c} N.m (trolley / carriage)",
+                    f"{ot:.4f} / {oc:.4f} N.m", ot <= t and oc <= c))
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out
@@ -573,13 +609,14 @@ def print_envelope(verdicts):
         return False
     opt = lambda x: "-" if x is None else f"{x:.3f}"
     print(f"\n{'envelope run':<44} {'stop s':>8} {'contacts':>8} {'sat T s':>8} {'sat C s':>8} {'final yL mm':>11} "
-          f"{'final phi deg':>13} {'sway deg':>8} {'noise T':>8} {'noise C':>8}  verdict")
+          f"{'final phi deg':>13} {'sway deg':>8} {'noise T':>8} {'noise C':>8} {'osc T':>8} {'osc C':>8}  verdict")
     for label, e, checks, _ in verdicts:
         verdict = "PASS" if all(c[2] for c in checks) else "FAIL"
         contacts = "-" if e["end_stop_contacts"] is None else str(e["end_stop_contacts"])
         print(f"{label:<44} {opt(e['end_stop_time']):>8} {contacts:>8} {opt(e['saturation_T_longest']):>8} "
               f"{opt(e['saturation_C_longest']):>8} {e['final_y_L_error_mm']:>11.3f} {e['final_phi_L_error_deg']:>13.4f} "
-              f"{e['sway_deg']:>8.4f} {e['torque_noise'][0]:>8.3f} {e['torque_noise'][1]:>8.3f}  {verdict}")
+              f"{e['sway_deg']:>8.4f} {e['torque_noise'][0]:>8.3f} {e['torque_noise'][1]:>8.3f} "
+              f"{e['torque_oscillation'][0]:>8.3f} {e['torque_oscillation'][1]:>8.3f}  {verdict}")
     for label, _, checks, _ in verdicts:
         for what, measured, ok in checks:
             if not ok:

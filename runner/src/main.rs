@@ -282,19 +282,30 @@ fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
     }
     println!();
     println!(
-        "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8}  verdict",
-        "envelope run", "stop", "contacts", "sat T", "sat C", "final yL", "final phi", "sway", "noise T", "noise C"
+        "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}  verdict",
+        "envelope run",
+        "stop",
+        "contacts",
+        "sat T",
+        "sat C",
+        "final yL",
+        "final phi",
+        "sway",
+        "noise T",
+        "noise C",
+        "osc T",
+        "osc C"
     );
     println!(
-        "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8}",
-        "", "(s)", "", "(s)", "(s)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)"
+        "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "", "(s)", "", "(s)", "(s)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(N.m)", "(N.m)"
     );
     let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
     for r in &checked {
         let e = r.envelope.as_ref().expect("filtered");
         let label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);
         println!(
-            "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9.3} {:>9.4} {:>8.4} {:>8.3} {:>8.3}  {}",
+            "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9.3} {:>9.4} {:>8.4} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}",
             label,
             opt(e.end_stop_time),
             e.end_stop_contacts.map_or("-".into(), |c| c.to_string()),
@@ -305,6 +316,8 @@ fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
             e.sway_deg,
             e.torque_noise[0],
             e.torque_noise[1],
+            e.torque_oscillation[0],
+            e.torque_oscillation[1],
             r.verdict.unwrap_or("-")
         );
     }

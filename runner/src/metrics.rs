@@ -133,15 +133,31 @@ pub struct Envelope {
     /// rms (N·m) of the commanded torques above 20 Hz, trolley and carriage
     /// ([`rms_above_20_hz`]): chatter that never holds a limit for long.
     pub torque_noise: [f64; 2],
+    /// The largest 2 s rms (N·m) of the commanded torques in 3–20 Hz, trolley and carriage
+    /// ([`oscillation_3_to_20_hz`]): a lightly damped loop's oscillation on a move.
+    pub torque_oscillation: [f64; 2],
 }
 
 /// One biquad section (direct form I) of a high-pass with corner f0 and quality q at the
 /// sampling rate fs (bilinear transform with the corner prewarped).
 fn biquad_high_pass(x: &[f64], f0: f64, q: f64, fs: f64) -> Vec<f64> {
+    biquad(x, f0, q, fs, false)
+}
+
+/// The same section as a low-pass.
+fn biquad_low_pass(x: &[f64], f0: f64, q: f64, fs: f64) -> Vec<f64> {
+    biquad(x, f0, q, fs, true)
+}
+
+fn biquad(x: &[f64], f0: f64, q: f64, fs: f64, low: bool) -> Vec<f64> {
     let w0 = std::f64::consts::TAU * f0 / fs;
     let alpha = w0.sin() / (2.0 * q);
     let (c, a0) = (w0.cos(), 1.0 + alpha);
-    let (b0, b1, b2) = ((1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0);
+    let (b0, b1, b2) = if low {
+        ((1.0 - c) / 2.0 / a0, (1.0 - c) / a0, (1.0 - c) / 2.0 / a0)
+    } else {
+        ((1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0)
+    };
     let (a1, a2) = (-2.0 * c / a0, (1.0 - alpha) / a0);
     let (mut x1, mut x2, mut y1, mut y2) = (0.0, 0.0, 0.0, 0.0);
     x.iter()
@@ -164,7 +180,7 @@ pub fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
     }
     let mut y = x[skip..].to_vec();
     for pass in 0..2 {
-        for q in [0.541_196_1, 1.306_562_96] {
+        for q in BUTTERWORTH_4 {
             y = biquad_high_pass(&y, 20.0, q, fs);
         }
         if pass == 0 {
@@ -174,6 +190,48 @@ pub fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
     y.reverse();
     let mid = &y[edge..y.len() - edge];
     (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt()
+}
+
+/// The 4th-order Butterworth sections' qualities.
+const BUTTERWORTH_4: [f64; 2] = [0.541_196_1, 1.306_562_96];
+
+/// The window of [`oscillation_3_to_20_hz`] (s) and its step.
+pub const OSCILLATION_WINDOW: f64 = 2.0;
+const OSCILLATION_WINDOW_STEP: f64 = 0.5;
+
+/// The largest rms of a trace in 3–20 Hz over a window of [`OSCILLATION_WINDOW`]: a
+/// 4th-order Butterworth high-pass at 3 Hz and low-pass at 20 Hz, each run forwards and
+/// backwards (no phase shift), after the first 2 s and without the filtered signal's first
+/// and last 0.5 s, as [`rms_above_20_hz`]; windows every 0.5 s. A lightly damped loop (a
+/// torque delay near its margin) oscillates at a few hertz on a move's torques, which the
+/// 20 Hz measure does not see and a move's own torques (below 3 Hz) do not reach. 0 for a
+/// trace shorter than 3 s.
+pub fn oscillation_3_to_20_hz(x: &[f64], step: f64) -> f64 {
+    let fs = 1.0 / step;
+    let (skip, edge) = ((2.0 / step) as usize, (0.5 / step) as usize);
+    if x.len() <= skip + 2 * edge {
+        return 0.0;
+    }
+    let mut y = x[skip..].to_vec();
+    // Forwards, then backwards over the reversed signal, which the second reversal restores.
+    for _ in 0..2 {
+        for q in BUTTERWORTH_4 {
+            y = biquad_high_pass(&y, 3.0, q, fs);
+            y = biquad_low_pass(&y, 20.0, q, fs);
+        }
+        y.reverse();
+    }
+    let mid = &y[edge..y.len() - edge];
+    let (window, stride) =
+        (((OSCILLATION_WINDOW / step) as usize).min(mid.len()), ((OSCILLATION_WINDOW_STEP / step) as usize).max(1));
+    let mut worst = 0.0f64;
+    let mut start = 0;
+    while start + window <= mid.len() {
+        let w = &mid[start..start + window];
+        worst = worst.max((w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt());
+        start += stride;
+    }
+    worst
 }
 
 /// Time (s) a 0/1 column is set, and its longest run of set samples (s).
@@ -226,6 +284,7 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
             .map(|f| (f.clone(), trace.extra_column(f).map(|x| x.iter().any(|&v| v != 0.0))))
             .collect(),
         torque_noise: ["tau_MT", "tau_MC"].map(|c| rms_above_20_hz(&trace.column(c), step)),
+        torque_oscillation: ["tau_MT", "tau_MC"].map(|c| oscillation_3_to_20_hz(&trace.column(c), step)),
     }
 }
 
@@ -278,6 +337,14 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
             what: format!("torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)"),
             measured: format!("{nt:.4} / {nc:.4} N.m"),
             pass: nt <= t && nc <= c,
+        });
+    }
+    if let Some([t, c]) = expect.max_torque_oscillation {
+        let [ot, oc] = e.torque_oscillation;
+        out.push(Check {
+            what: format!("torque oscillation 3-20 Hz (largest 2 s rms) <= {t} / {c} N.m (trolley / carriage)"),
+            measured: format!("{ot:.4} / {oc:.4} N.m"),
+            pass: ot <= t && oc <= c,
         });
     }
     for (flag, raised) in &e.flags {

@@ -67,6 +67,10 @@ pub struct Expect {
     /// Largest rms (N·m) of the trolley and the carriage torque above 20 Hz over the run
     /// after its first 2 s: a loop that chatters at its torque limits without holding them.
     pub max_torque_noise: Option<[f64; 2]>,
+    /// Largest rms (N·m) of the trolley and the carriage torque in 3–20 Hz over any 2 s of
+    /// the run after its first 2 s: a loop that oscillates on a move (a delay near its margin)
+    /// where the 20 Hz measure sees nothing.
+    pub max_torque_oscillation: Option<[f64; 2]>,
 }
 
 /// The paper's measured figures for the table (seed §8), where it gives them.

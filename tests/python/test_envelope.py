@@ -85,3 +85,6 @@ def test_fmpy_and_the_runner_agree_on_an_envelope_scenario(tmp_path, scenarios):
     rust = next(x for x in summary if x["case"] == "delay" and x["variant"] == "nominal")
     assert min(e["torque_noise"]) > 0 and np.allclose(e["torque_noise"], rust["envelope"]["torque_noise"], rtol=1e-6, atol=0), (
         e["torque_noise"], rust["envelope"]["torque_noise"])
+    # And the oscillation in 3-20 Hz.
+    assert min(e["torque_oscillation"]) > 0 and np.allclose(e["torque_oscillation"], rust["envelope"]["torque_oscillation"],
+                                                            rtol=1e-6, atol=0), (e["torque_oscillation"], rust["envelope"]["torque_oscillation"])

@@ -451,3 +451,39 @@ fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
     let (pass, noise) = verdict(&trace(0.5, 0.5, 1.0));
     assert!(pass && noise[0] < 0.01 && noise[1] < 0.01, "{noise:?}");
 }
+
+/// The oscillation check: a 6 Hz burst of 1 N·m for 3 s on a trolley torque that otherwise
+/// moves slowly (a lightly damped loop on a move) fails it with the burst's rms over 2 s, a
+/// 35 Hz ripple (chatter, the noise check's) and a 0.5 Hz swing (a move's torques) do not
+/// count, and the carriage is checked on its own.
+#[test]
+fn a_few_hertz_on_a_move_fails_the_oscillation_check_and_chatter_or_a_slow_swing_do_not() {
+    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
+    let sine = |f: f64, t: f64| (std::f64::consts::TAU * f * t).sin();
+    let trace = |tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64| {
+        let rows = (0..20_000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let mut r = [0.0; COLUMNS.len()];
+                r[0] = t;
+                r[col("tau_MT")] = tau_mt(t);
+                r[col("tau_MC")] = tau_mc(t);
+                r
+            })
+            .collect();
+        Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
+    };
+    let expect = Expect { max_torque_oscillation: Some([0.3, 0.3]), ..Default::default() };
+    let verdict = |t: &Trace| {
+        let e = metrics::envelope(t, 1e-3, &expect);
+        (metrics::check(&e, &expect)[0].pass, e.torque_oscillation)
+    };
+    let burst = |t: f64| if (5.0..8.0).contains(&t) { sine(6.0, t) } else { 0.0 };
+    let slow = |t: f64| 5.0 * sine(0.5, t);
+    let (pass, osc) = verdict(&trace(&|t| slow(t) + burst(t), &|_| 0.0));
+    assert!(!pass && (osc[0] - 0.5f64.sqrt()).abs() < 0.05 && osc[1] == 0.0, "{osc:?}");
+    let (pass, osc) = verdict(&trace(&|_| 0.0, &burst));
+    assert!(!pass && osc[1] > 0.6, "the carriage alone: {osc:?}");
+    let (pass, osc) = verdict(&trace(&|t| slow(t) + sine(35.0, t), &|t| sine(35.0, t)));
+    assert!(pass && osc[0] < 0.1 && osc[1] < 0.1, "{osc:?}");
+}
