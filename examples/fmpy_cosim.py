@@ -309,37 +309,45 @@ def biquad(x, f0, q, fs, low):
     return y
 
 
+def filtered_twice(x, step, filter):
+    """The trace after its first 2 s through `filter` forwards and backwards, without the
+    filtered signal's first and last 0.5 s; None for a trace shorter than 3 s (as the runner)."""
+    skip, edge = int(2.0 / step), int(0.5 / step)
+    if len(x) <= skip + 2 * edge:
+        return None
+    y = np.asarray(x[skip:], dtype=float)
+    for _ in range(2):
+        y = filter(y)[::-1]
+    return y[edge:len(y) - edge]
+
+
+BUTTERWORTH_4 = (0.5411961, 1.30656296)
+
+
 def rms_above_20_hz(x, step):
     """rms above 20 Hz: a 4th-order Butterworth high-pass forwards and backwards, after the
     first 2 s, without the filtered signal's first and last 0.5 s (as the runner)."""
-    skip, edge = int(2.0 / step), int(0.5 / step)
-    if len(x) <= skip + 2 * edge:
-        return 0.0
-    y = np.asarray(x[skip:], dtype=float)
-    for _ in range(2):
-        for q in (0.5411961, 1.30656296):
+    def high(y):
+        for q in BUTTERWORTH_4:
             y = high_pass(y, 20.0, q, 1.0 / step)
-        y = y[::-1]
-    mid = y[edge:len(y) - edge]
-    return float(np.sqrt(np.mean(mid * mid)))
+        return y
+    mid = filtered_twice(x, step, high)
+    return 0.0 if mid is None else float(np.sqrt(np.mean(mid * mid)))
 
 
 def oscillation_3_to_20_hz(x, step):
     """The largest 2 s rms in 3-20 Hz: 4th-order Butterworth high-pass at 3 Hz and low-pass at
     20 Hz forwards and backwards, after the first 2 s, without the filtered signal's first and
     last 0.5 s, windows every 0.5 s (as the runner)."""
-    skip, edge = int(2.0 / step), int(0.5 / step)
-    if len(x) <= skip + 2 * edge:
-        return 0.0
-    y = np.asarray(x[skip:], dtype=float)
-    for _ in range(2):
-        for q in (0.5411961, 1.30656296):
+    def band(y):
+        for q in BUTTERWORTH_4:
             y = low_pass(high_pass(y, 3.0, q, 1.0 / step), 20.0, q, 1.0 / step)
-        y = y[::-1]
-    mid = y[edge:len(y) - edge]
+        return y
+    mid = filtered_twice(x, step, band)
+    if mid is None:
+        return 0.0
     window, stride = min(int(2.0 / step), len(mid)), max(int(0.5 / step), 1)
-    return max((float(np.sqrt(np.mean(mid[a:a + window] ** 2))) for a in range(0, len(mid) - window + 1, stride)),
-               default=0.0)
+    return max(float(np.sqrt(np.mean(mid[a:a + window] ** 2))) for a in range(0, len(mid) - window + 1, stride))
 
 
 def check(e, expect, stopped=None):

@@ -169,27 +169,34 @@ fn biquad(x: &[f64], f0: f64, q: f64, fs: f64, low: bool) -> Vec<f64> {
         .collect()
 }
 
+/// A trace after its first 2 s through `filter` forwards and backwards (no phase shift),
+/// without the filtered signal's first and last 0.5 s (the filter's transients); None for a
+/// trace shorter than 3 s.
+fn filtered_twice(x: &[f64], step: f64, filter: impl Fn(Vec<f64>) -> Vec<f64>) -> Option<Vec<f64>> {
+    let (skip, edge) = ((2.0 / step) as usize, (0.5 / step) as usize);
+    if x.len() <= skip + 2 * edge {
+        return None;
+    }
+    let mut y = x[skip..].to_vec();
+    // Forwards, then backwards over the reversed signal, which the second reversal restores.
+    for _ in 0..2 {
+        y = filter(y);
+        y.reverse();
+    }
+    Some(y[edge..y.len() - edge].to_vec())
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
 /// The rms of a trace above 20 Hz: a 4th-order Butterworth high-pass run forwards and
 /// backwards (no phase shift), after the first 2 s, without the first and last 0.5 s of
 /// the filtered signal (the filter's transients). 0 for a trace shorter than 3 s.
 pub fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
     let fs = 1.0 / step;
-    let (skip, edge) = ((2.0 / step) as usize, (0.5 / step) as usize);
-    if x.len() <= skip + 2 * edge {
-        return 0.0;
-    }
-    let mut y = x[skip..].to_vec();
-    for pass in 0..2 {
-        for q in BUTTERWORTH_4 {
-            y = biquad_high_pass(&y, 20.0, q, fs);
-        }
-        if pass == 0 {
-            y.reverse();
-        }
-    }
-    y.reverse();
-    let mid = &y[edge..y.len() - edge];
-    (mid.iter().map(|v| v * v).sum::<f64>() / mid.len() as f64).sqrt()
+    let high_pass = |y: Vec<f64>| BUTTERWORTH_4.iter().fold(y, |y, &q| biquad_high_pass(&y, 20.0, q, fs));
+    filtered_twice(x, step, high_pass).map_or(0.0, |mid| rms(&mid))
 }
 
 /// The 4th-order Butterworth sections' qualities.
@@ -208,30 +215,15 @@ const OSCILLATION_WINDOW_STEP: f64 = 0.5;
 /// trace shorter than 3 s.
 pub fn oscillation_3_to_20_hz(x: &[f64], step: f64) -> f64 {
     let fs = 1.0 / step;
-    let (skip, edge) = ((2.0 / step) as usize, (0.5 / step) as usize);
-    if x.len() <= skip + 2 * edge {
+    let band_pass = |y: Vec<f64>| {
+        BUTTERWORTH_4.iter().fold(y, |y, &q| biquad_low_pass(&biquad_high_pass(&y, 3.0, q, fs), 20.0, q, fs))
+    };
+    let Some(mid) = filtered_twice(x, step, band_pass) else {
         return 0.0;
-    }
-    let mut y = x[skip..].to_vec();
-    // Forwards, then backwards over the reversed signal, which the second reversal restores.
-    for _ in 0..2 {
-        for q in BUTTERWORTH_4 {
-            y = biquad_high_pass(&y, 3.0, q, fs);
-            y = biquad_low_pass(&y, 20.0, q, fs);
-        }
-        y.reverse();
-    }
-    let mid = &y[edge..y.len() - edge];
+    };
     let (window, stride) =
         (((OSCILLATION_WINDOW / step) as usize).min(mid.len()), ((OSCILLATION_WINDOW_STEP / step) as usize).max(1));
-    let mut worst = 0.0f64;
-    let mut start = 0;
-    while start + window <= mid.len() {
-        let w = &mid[start..start + window];
-        worst = worst.max((w.iter().map(|v| v * v).sum::<f64>() / w.len() as f64).sqrt());
-        start += stride;
-    }
-    worst
+    (0..=mid.len() - window).step_by(stride).map(|a| rms(&mid[a..a + window])).fold(0.0, f64::max)
 }
 
 /// Time (s) a 0/1 column is set, and its longest run of set samples (s).

@@ -419,24 +419,33 @@ fn sliding_gains_hold_a_tilt_without_a_cycle() {
     assert!(hold_error(Some(0.001)) > 0.05);
 }
 
+fn sine(f: f64, t: f64) -> f64 {
+    (std::f64::consts::TAU * f * t).sin()
+}
+
+/// A trace of `duration` s at 1 ms with only the commanded torques set, as functions of time.
+fn torque_trace(duration: f64, tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64) -> Trace {
+    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
+    let rows = (0..(duration * 1e3).round() as usize)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let mut r = [0.0; COLUMNS.len()];
+            r[0] = t;
+            r[col("tau_MT")] = tau_mt(t);
+            r[col("tau_MC")] = tau_mc(t);
+            r
+        })
+        .collect();
+    Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
+}
+
 /// The torque-noise check: a 35 Hz torque ripple (the delayed loop's chatter) at 1 ms steps
 /// fails a limit it exceeds on either drive, a slow torque swing of the same amplitude
 /// (a move) passes.
 #[test]
 fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
-    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
     let trace = |f_t: f64, f_c: f64, amplitude: f64| {
-        let rows = (0..10_000)
-            .map(|k| {
-                let t = k as f64 * 1e-3;
-                let mut r = [0.0; COLUMNS.len()];
-                r[0] = t;
-                r[col("tau_MT")] = amplitude * (std::f64::consts::TAU * f_t * t).sin();
-                r[col("tau_MC")] = amplitude * (std::f64::consts::TAU * f_c * t).sin();
-                r
-            })
-            .collect();
-        Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
+        torque_trace(10.0, &|t| amplitude * sine(f_t, t), &|t| amplitude * sine(f_c, t))
     };
     let expect = Expect { max_torque_noise: Some([0.3, 0.1]), ..Default::default() };
     let verdict = |t: &Trace| {
@@ -458,21 +467,7 @@ fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
 /// count, and the carriage is checked on its own.
 #[test]
 fn a_few_hertz_on_a_move_fails_the_oscillation_check_and_chatter_or_a_slow_swing_do_not() {
-    let col = |name: &str| COLUMNS.iter().position(|c| *c == name).unwrap();
-    let sine = |f: f64, t: f64| (std::f64::consts::TAU * f * t).sin();
-    let trace = |tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64| {
-        let rows = (0..20_000)
-            .map(|k| {
-                let t = k as f64 * 1e-3;
-                let mut r = [0.0; COLUMNS.len()];
-                r[0] = t;
-                r[col("tau_MT")] = tau_mt(t);
-                r[col("tau_MC")] = tau_mc(t);
-                r
-            })
-            .collect();
-        Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
-    };
+    let trace = |tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64| torque_trace(20.0, tau_mt, tau_mc);
     let expect = Expect { max_torque_oscillation: Some([0.3, 0.3]), ..Default::default() };
     let verdict = |t: &Trace| {
         let e = metrics::envelope(t, 1e-3, &expect);
