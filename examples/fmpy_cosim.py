@@ -309,15 +309,15 @@ def biquad(x, f0, q, fs, low):
     return y
 
 
-def filtered_twice(x, step, filter):
-    """The trace after its first 2 s through `filter` forwards and backwards, without the
+def filtered_twice(x, step, apply):
+    """The trace after its first 2 s through `apply` forwards and backwards, without the
     filtered signal's first and last 0.5 s; None for a trace shorter than 3 s (as the runner)."""
     skip, edge = int(2.0 / step), int(0.5 / step)
     if len(x) <= skip + 2 * edge:
         return None
     y = np.asarray(x[skip:], dtype=float)
     for _ in range(2):
-        y = filter(y)[::-1]
+        y = apply(y)[::-1]
     return y[edge:len(y) - edge]
 
 
@@ -375,16 +375,14 @@ def check(e, expect, stopped=None):
     if "max_sway_deg" in expect:
         limit(f"|phi_R| after {expect.get('sway_after', 0.0)} s <= {expect['max_sway_deg']} deg", e["sway_deg"],
               expect["max_sway_deg"], "deg")
+    def torques(what, limit, measured):
+        (t, c), (mt, mc) = limit, measured
+        out.append((f"{what} <= {t} / {c} N.m (trolley / carriage)", f"{mt:.4f} / {mc:.4f} N.m", mt <= t and mc <= c))
+
     if "max_torque_noise" in expect:
-        t, c = expect["max_torque_noise"]
-        nt, nc = e["torque_noise"]
-        out.append((f"torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)", f"{nt:.4f} / {nc:.4f} N.m",
-                    nt <= t and nc <= c))
+        torques("torque noise > 20 Hz", expect["max_torque_noise"], e["torque_noise"])
     if "max_torque_oscillation" in expect:
-        t, c = expect["max_torque_oscillation"]
-        ot, oc = e["torque_oscillation"]
-        out.append((f"torque oscillation 3-20 Hz (largest 2 s rms) <= {t} / {c} N.m (trolley / carriage)",
-                    f"{ot:.4f} / {oc:.4f} N.m", ot <= t and oc <= c))
+        torques("torque oscillation 3-20 Hz (largest 2 s rms)", expect["max_torque_oscillation"], e["torque_oscillation"])
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out

@@ -56,15 +56,17 @@ fn main() {
             continue;
         }
         let sliding = |op: &OperatingPoint| table.sliding_at(op).expect("a sliding table");
+        // Both rows (1 − w) stiff + w sliding, as the law blends them at a sliding share w.
+        let blend = |op: &OperatingPoint, w: f64| {
+            let (stiff, soft) = (table.at(op), sliding(op));
+            FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w }
+        };
         // Between creep and sliding, the blend the law uses at a speed where the sliding share
         // is w (tanh²(v/sliding_velocity)): rows (1 − w) stiff + w sliding, and the friction's
         // slope at that speed, (1 − w) × the model's creep slope.
         for w in [0.1, 0.25, 0.5, 0.75, 0.9, 0.97] {
             let s = with_slopes(creep.map(|c| (1.0 - w) * c), creep.map(|c| (1.0 - w) * c));
-            margins(&format!("{label}, sliding share {w}"), &cfg, &points, false, |op| {
-                let (stiff, soft) = (table.at(op), sliding(op));
-                (FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w }, s)
-            });
+            margins(&format!("{label}, sliding share {w}"), &cfg, &points, false, |op| (blend(op, w), s));
         }
         // With the references at rest the share is on the slower scale sliding_rest_velocity
         // while the friction's slope still falls on v_friction_reg: at a drive speed v, rows
@@ -79,13 +81,7 @@ fn main() {
                 slope[0],
                 slope[1]
             );
-            margins(&title, &cfg, &points, false, |op| {
-                let (stiff, soft) = (table.at(op), sliding(op));
-                (
-                    FullFeedback { k: stiff.k * (1.0 - w) + soft.k * w, k_i: stiff.k_i * (1.0 - w) + soft.k_i * w },
-                    with_slopes(slope, slope),
-                )
-            });
+            margins(&title, &cfg, &points, false, |op| (blend(op, w), with_slopes(slope, slope)));
         }
         // The sliding table where the friction falls with speed most steeply (the Stribeck
         // hump's flank: a negative slope).

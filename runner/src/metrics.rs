@@ -203,7 +203,7 @@ pub fn rms_above_20_hz(x: &[f64], step: f64) -> f64 {
 const BUTTERWORTH_4: [f64; 2] = [0.541_196_1, 1.306_562_96];
 
 /// The window of [`oscillation_3_to_20_hz`] (s) and its step.
-pub const OSCILLATION_WINDOW: f64 = 2.0;
+const OSCILLATION_WINDOW: f64 = 2.0;
 const OSCILLATION_WINDOW_STEP: f64 = 0.5;
 
 /// The largest rms of a trace in 3–20 Hz over a window of [`OSCILLATION_WINDOW`]: a
@@ -323,21 +323,17 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
         let after = expect.sway_after.unwrap_or(0.0);
         out.push(limit(format!("|phi_R| after {after} s <= {max} deg"), Some(e.sway_deg), max, "deg"));
     }
-    if let Some([t, c]) = expect.max_torque_noise {
-        let [nt, nc] = e.torque_noise;
-        out.push(Check {
-            what: format!("torque noise > 20 Hz <= {t} / {c} N.m (trolley / carriage)"),
-            measured: format!("{nt:.4} / {nc:.4} N.m"),
-            pass: nt <= t && nc <= c,
-        });
+    // A limit on each drive's torque figure.
+    let torques = |what: &str, [t, c]: [f64; 2], [mt, mc]: [f64; 2]| Check {
+        what: format!("{what} <= {t} / {c} N.m (trolley / carriage)"),
+        measured: format!("{mt:.4} / {mc:.4} N.m"),
+        pass: mt <= t && mc <= c,
+    };
+    if let Some(limit) = expect.max_torque_noise {
+        out.push(torques("torque noise > 20 Hz", limit, e.torque_noise));
     }
-    if let Some([t, c]) = expect.max_torque_oscillation {
-        let [ot, oc] = e.torque_oscillation;
-        out.push(Check {
-            what: format!("torque oscillation 3-20 Hz (largest 2 s rms) <= {t} / {c} N.m (trolley / carriage)"),
-            measured: format!("{ot:.4} / {oc:.4} N.m"),
-            pass: ot <= t && oc <= c,
-        });
+    if let Some(limit) = expect.max_torque_oscillation {
+        out.push(torques("torque oscillation 3-20 Hz (largest 2 s rms)", limit, e.torque_oscillation));
     }
     for (flag, raised) in &e.flags {
         out.push(Check {
