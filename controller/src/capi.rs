@@ -159,6 +159,10 @@ pub struct CraneControllerConfig {
     /// (bryson_s_heavy_mass / m_L)^bryson_s_heavy_exponent.
     pub bryson_s_heavy_mass: f64,
     pub bryson_s_heavy_exponent: f64,
+    /// The encoders' counts (m on y_T and b_C, rad on phi_R and phi_L; 0: exact): the
+    /// positions between counts stay within half a count of the reading.
+    pub encoder_resolution_position: f64,
+    pub encoder_resolution_angle: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -275,7 +279,8 @@ fields!(
     real y_T_min, real y_T_max, real b_C_min, real b_C_max, real travel_margin, real stroke_margin, real holding_share,
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
-    real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent;
+    real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent,
+    real encoder_resolution_position, real encoder_resolution_angle;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,

@@ -16,6 +16,21 @@
 //! loop: the loop's linearisation (the whole-loop certificate) is that of the exact
 //! positions, and the counts reach the feedback low-passed at 1/τ. τ = 0 passes the counts
 //! through (the paper).
+//!
+//! A count says more than where the position is on average: the true position lies within
+//! half a count r of it (the plant rounds to the nearest count). With r known
+//! (`encoder_resolution_position`, `encoder_resolution_angle`), the pull acts only on what
+//! lies beyond that, and the result is kept inside it,
+//!
+//!   x̂ = clamp(x̂⁻ + (T/τ) dz(q_k − x̂⁻), q_k − r/2, q_k + r/2),  dz(e) = e − clamp(e, −r/2, r/2),
+//!
+//! so that at rest the positions stay where the measured velocities put them instead of
+//! settling on the count. Why: the pull alone hands the law an error of up to half a count
+//! at rest, which the integrator and the stiff rest gains answer by moving the drive across
+//! the boundary and back: with a held 16° tilt on the mismatch plant (0.1 mm / 0.01° counts)
+//! y_T and b_C each toggled by one count at 1.2 Hz, the torques by 0.51 / 0.20 N·m peak to
+//! peak. A velocity error moves the estimate by at most r within the interval before the
+//! clamp holds it, so the filter is never worse than the count.
 
 /// The filter's state: the four positions q̂ and the last measured velocities.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -32,8 +47,16 @@ impl EncoderFilter {
     }
 
     /// One period T with the counts q and velocities q̇; returns the positions the law uses.
-    /// τ = 0 (or τ ≤ T) returns the counts.
-    pub fn update(&mut self, q: &[f64; 4], qd: &[f64; 4], period: f64, time_constant: f64) -> [f64; 4] {
+    /// τ = 0 (or τ ≤ T) returns the counts. `resolution` = [position, angle] counts (on
+    /// y_T, b_C and φ_R, φ_L); 0 leaves that coordinate's pull as it is, without the interval.
+    pub fn update(
+        &mut self,
+        q: &[f64; 4],
+        qd: &[f64; 4],
+        period: f64,
+        time_constant: f64,
+        resolution: [f64; 2],
+    ) -> [f64; 4] {
         if time_constant <= period {
             self.reset(q, qd);
             return *q;
@@ -41,7 +64,14 @@ impl EncoderFilter {
         let k = period / time_constant;
         for i in 0..4 {
             let predicted = self.position[i] + 0.5 * period * (self.velocity[i] + qd[i]);
-            self.position[i] = predicted + k * (q[i] - predicted);
+            let half = 0.5 * resolution[i % 2];
+            self.position[i] = if half > 0.0 {
+                let error = q[i] - predicted;
+                let beyond = error - error.clamp(-half, half);
+                (predicted + k * beyond).clamp(q[i] - half, q[i] + half)
+            } else {
+                predicted + k * (q[i] - predicted)
+            };
         }
         self.velocity = *qd;
         self.position
@@ -60,7 +90,7 @@ mod tests {
     fn the_counts_pass_through_without_a_time_constant() {
         let mut f = EncoderFilter::default();
         let q = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(f.update(&q, &[0.5; 4], 1e-3, 0.0), q);
+        assert_eq!(f.update(&q, &[0.5; 4], 1e-3, 0.0, [0.0; 2]), q);
     }
 
     #[test]
@@ -73,7 +103,7 @@ mod tests {
         for k in 1..=5000 {
             let x = v * k as f64 * t_s;
             let q = count(x, res);
-            let out = f.update(&[q; 4], &[v; 4], t_s, 0.1);
+            let out = f.update(&[q; 4], &[v; 4], t_s, 0.1, [0.0; 2]);
             if k > 1000 {
                 worst_filter = worst_filter.max((out[0] - x).abs());
                 worst_count = worst_count.max((q - x).abs());
@@ -95,7 +125,7 @@ mod tests {
         for k in 1..=4000 {
             let t = k as f64 * t_s;
             let (x, v) = (x0 + 1e-5 * (w * t).sin(), 1e-5 * w * (w * t).cos());
-            let out = f.update(&[count(x, res); 4], &[v; 4], t_s, 0.1)[0];
+            let out = f.update(&[count(x, res); 4], &[v; 4], t_s, 0.1, [0.0; 2])[0];
             if k > 2000 {
                 (lo, hi) = (lo.min(out), hi.max(out));
             }
@@ -103,5 +133,53 @@ mod tests {
         // The counts jump by a whole count; the filter's output moves by a fraction of it.
         assert!(hi - lo < 0.35 * res, "{lo} {hi}");
         assert!((0.5 * (hi + lo) - x0).abs() < 0.3 * res, "{lo} {hi}");
+    }
+
+    #[test]
+    fn with_the_count_known_a_position_at_rest_between_counts_stays_where_it_is() {
+        // At rest 0.3 counts off the reading: the pull alone settles on the count, with the
+        // count known the filter keeps the position the velocities put it at.
+        let (res, t_s) = (1e-4, 1e-3);
+        let x = 2.3 * res;
+        let run = |resolution: [f64; 2]| {
+            let mut f = EncoderFilter::default();
+            f.reset(&[x; 4], &[0.0; 4]);
+            let mut out = [0.0; 4];
+            for _ in 0..20_000 {
+                out = f.update(&[count(x, res); 4], &[0.0; 4], t_s, 1.0, resolution);
+            }
+            out
+        };
+        let pulled = run([0.0; 2]);
+        assert!((pulled[0] - count(x, res)).abs() < 1e-3 * res, "{pulled:?}");
+        let kept = run([res, res]);
+        assert!(kept.iter().all(|&p| (p - x).abs() < 1e-12), "{kept:?}");
+    }
+
+    #[test]
+    fn with_the_count_known_the_positions_never_leave_half_a_count_of_the_reading() {
+        // A ramp at 1 mm/s with the velocity read 20 % high, and a start 3 counts off: the
+        // output stays inside [q − r/2, q + r/2] of every reading, and follows the ramp
+        // within a count.
+        let (res, angle, v, t_s) = (1e-4, 1.7e-4, 1e-3, 1e-3);
+        let mut f = EncoderFilter::default();
+        f.reset(&[3.0 * res, 3.0 * angle, 3.0 * res, 3.0 * angle], &[1.2 * v; 4]);
+        let mut worst = 0.0f64;
+        for k in 1..=5000 {
+            let x = v * k as f64 * t_s;
+            let q = [count(x, res), count(x, angle), count(x, res), count(x, angle)];
+            let out = f.update(&q, &[1.2 * v; 4], t_s, 0.1, [res, angle]);
+            for i in 0..4 {
+                let r = if i % 2 == 0 { res } else { angle };
+                assert!(
+                    (out[i] - q[i]).abs() <= 0.5 * r * (1.0 + 1e-12),
+                    "k {k}, coordinate {i}: {} vs {}",
+                    out[i],
+                    q[i]
+                );
+            }
+            worst = worst.max((out[0] - x).abs());
+        }
+        assert!(worst <= res, "{worst}");
     }
 }

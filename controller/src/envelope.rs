@@ -90,10 +90,27 @@ pub struct EnvelopeState {
 /// The load position y_L and angle φ_L from the measurement by the nonlinear geometry, and
 /// their velocities.
 pub fn measured_load(m: &Measurement, s_l: f64) -> [[f64; 2]; 2] {
-    let ([y_t, phi_r, b_c, phi_l], [v_t, w_r, v_c, w_l]) = (m.q, m.qd);
+    measured_load_with(m, s_l, &AngleTrig::of(m))
+}
+
+/// sin and cos of the measured angles φ_R and φ_L, computed once per tick for every use.
+#[derive(Clone, Copy, Debug)]
+pub struct AngleTrig {
+    pub rope: (f64, f64),
+    pub load: (f64, f64),
+}
+
+impl AngleTrig {
+    pub fn of(m: &Measurement) -> AngleTrig {
+        AngleTrig { rope: m.q[1].sin_cos(), load: m.q[3].sin_cos() }
+    }
+}
+
+/// [`measured_load`] with the angles' sin and cos already known.
+pub fn measured_load_with(m: &Measurement, s_l: f64, trig: &AngleTrig) -> [[f64; 2]; 2] {
+    let ([y_t, _, b_c, phi_l], [v_t, w_r, v_c, w_l]) = (m.q, m.qd);
     let l = m.op.l_R0;
-    // Every tick: one sin_cos per angle.
-    let ((sin_r, cos_r), (sin_l, cos_l)) = (phi_r.sin_cos(), phi_l.sin_cos());
+    let ((sin_r, cos_r), (sin_l, cos_l)) = (trig.rope, trig.load);
     let y = y_t + l * sin_r + b_c * cos_l + s_l * sin_l;
     let v = v_t + l * cos_r * w_r + v_c * cos_l - b_c * sin_l * w_l + s_l * cos_l * w_l;
     [[y, v], [phi_l, w_l]]
@@ -440,6 +457,7 @@ pub fn prepare(
     env: &mut EnvelopeState,
     integral: &mut [f64; 2],
     t: f64,
+    trig: &AngleTrig,
     log: Option<&dyn Log>,
 ) {
     env.pending_start = false;
@@ -486,7 +504,7 @@ pub fn prepare(
     if env.recovering && !refs.iter().any(|r| r.moving(t)) {
         env.recovering = false;
     }
-    let load = measured_load(m, cfg.model.s_L);
+    let load = measured_load_with(m, cfg.model.s_L, trig);
     let error = [load[0][0] - refs[0].value(t), load[1][0] - refs[1].value(t)];
     let lost = error.iter().zip(cfg.envelope.recovery_error).any(|(e, max)| e.abs() > max);
     if env.saturated_time < cfg.envelope.recovery_time && !lost {
@@ -665,7 +683,7 @@ mod tests {
         let mut env = EnvelopeState::default();
         let mut refs = [Reference::at_rest(0.0); 2];
         let m = at_rest([0.0; 4], 2000.0, [0.0, ten]);
-        prepare(&off, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
+        prepare(&off, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, &AngleTrig::of(&m), None);
         assert_eq!((refs[1].target(), env.limited), (ten, [false, false]));
     }
 
@@ -709,14 +727,14 @@ mod tests {
         let m = at_rest([0.0; 4], 930.0, [2.0, 0.0]);
         let mut refs = [Reference::at_rest(0.0); 2];
         let mut env = EnvelopeState::default();
-        prepare(&cfg, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, None);
+        prepare(&cfg, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, &AngleTrig::of(&m), None);
         assert!(env.planned_duration[0] > 3.0, "{env:?}");
         let before = refs[0].evaluate(3.0);
         assert!(before[1] > 0.1, "moving: {before:?}");
         let m = Measurement { targets: [0.5, 0.0], ..m };
         // Measured where the reference is: no recovery, a retarget.
         let here = Measurement { q: [before[0], 0.0, 0.0, 0.0], ..m };
-        prepare(&cfg, &here, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 3.0, None);
+        prepare(&cfg, &here, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 3.0, &AngleTrig::of(&here), None);
         let after = refs[0].evaluate(3.0);
         for k in 0..5 {
             assert!((after[k] - before[k]).abs() <= 1e-9 * (1.0 + before[k].abs()), "derivative {k}");

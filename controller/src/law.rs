@@ -59,6 +59,9 @@ pub struct Config {
     pub robust: certificate::Robustness,
     /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
     pub encoder_filter_time: f64,
+    /// The encoders' counts [position, angle] (0: exact): the filter keeps its positions within
+    /// half a count of the reading ([`crate::encoder_filter`]).
+    pub encoder_resolution: [f64; 2],
     /// The certificate's rest loop covers drive friction up to this multiple of the model's
     /// ([`certificate::certify_friction`]); 0: not checked.
     pub certificate_friction: f64,
@@ -608,9 +611,15 @@ impl Controller {
                 let (q, qd) = velocity_estimator.update(model, &m.q);
                 Measurement { q, qd, ..*m }
             }
-            None => Measurement { q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time), ..*m },
+            None => Measurement {
+                q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time, cfg.encoder_resolution),
+                ..*m
+            },
         };
-        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, log);
+        // Every tick: one sin_cos per measured angle, for the envelope, the observers' statics
+        // and the integrator.
+        let trig = crate::envelope::AngleTrig::of(m);
+        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &trig, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
         let gains = at.gains;
@@ -637,7 +646,13 @@ impl Controller {
         if cfg.exact_static_feedforward {
             // The observers' statics are the nonlinear ones too (else a held tilt shows them
             // the linearisation error as a disturbance): G(q) in place of K q.
-            crate::static_feedforward::nonlinear_statics(&mut observed[1], m.op.m_L, cfg.model.g, cfg.model.s_L);
+            crate::static_feedforward::nonlinear_statics(
+                &mut observed[1],
+                m.op.m_L,
+                cfg.model.g,
+                cfg.model.s_L,
+                trig.load,
+            );
         }
         let observer_gains = &at.observer_gains;
         let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
@@ -714,7 +729,7 @@ impl Controller {
         let integrators = cfg.coupled.integrators();
         if at.coupled.is_some() && cfg.coupled.integral_action && !out.saturated.contains(&true) {
             if integrators[0] {
-                let y_l = m.q[0] + m.op.l_R0 * m.q[1].sin() + m.q[2] * m.q[3].cos() + cfg.model.s_L * m.q[3].sin();
+                let y_l = m.q[0] + m.op.l_R0 * trig.rope.0 + m.q[2] * trig.load.1 + cfg.model.s_L * trig.load.0;
                 integral[0] += cfg.period * (y_l - wy[0]);
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);

@@ -15,7 +15,12 @@ use crate::trajectory::Derivatives;
 
 /// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
 pub fn rest_carriage(s_l: f64, phi: &Derivatives) -> [f64; 3] {
-    let (t, sec2) = (phi[0].tan(), 1.0 / phi[0].cos().powi(2));
+    rest_carriage_with_cos(s_l, phi, phi[0].cos())
+}
+
+/// [`rest_carriage`] with cos φ already known.
+fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
+    let (t, sec2) = (phi[0].tan(), 1.0 / cos.powi(2));
     // d/dt tan φ = sec²φ φ̇;  d²/dt² tan φ = sec²φ (φ̈ + 2 tan φ φ̇²)
     [-s_l * t, -s_l * sec2 * phi[1], -s_l * sec2 * (phi[2] + 2.0 * t * phi[1] * phi[1])]
 }
@@ -42,7 +47,9 @@ pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &Opera
         Mode::None => [phi[0], phi[1], 0.0, 0.0, 0.0],
         _ => *phi,
     };
-    let exact = rest_carriage(s, &used);
+    // One sin_cos for the rest relation's cos φ_L and the holding force's sin φ_L.
+    let (sin, cos) = phi[0].sin_cos();
+    let exact = rest_carriage_with_cos(s, &used, cos);
     let linear = [-s * used[0], -s * used[1], -s * used[2]];
     r.q[2] += exact[0] - linear[0];
     r.qd[2] += exact[1] - linear[1];
@@ -50,17 +57,24 @@ pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &Opera
         // Row 3 of (1): J_MC k_GC² b̈_C + d_C ḃ_C + m_L g φ_L → the same with the exact terms.
         let j = p.J_MC * p.k_GC * p.k_GC;
         r.force_carriage +=
-            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + holding_force(op.m_L, p.g, phi[0])
-                - op.m_L * p.g * phi[0];
+            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + op.m_L * p.g * sin - op.m_L * p.g * phi[0];
     }
 }
 
 /// Makes the b-axis observer's model use the gravity terms of the nonlinear model at rest,
 /// [m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)], in place of its linear K q: the known
 /// forces gain K q − G(q).
-pub fn nonlinear_statics(m: &mut crate::observer::AxisMeasurement, m_l: f64, g: f64, s_l: f64) {
-    let (b, phi) = (m.q[0], m.q[1]);
-    let exact = nalgebra::Vector2::new(holding_force(m_l, g, phi), moment_residual(m_l, g, s_l, b, phi));
+/// `sin_cos_phi`: sin and cos of the measured φ_L, m.q[1] (computed once per tick by the caller).
+pub fn nonlinear_statics(
+    m: &mut crate::observer::AxisMeasurement,
+    m_l: f64,
+    g: f64,
+    s_l: f64,
+    sin_cos_phi: (f64, f64),
+) {
+    let b = m.q[0];
+    let (sin, cos) = sin_cos_phi;
+    let exact = nalgebra::Vector2::new(m_l * g * sin, m_l * g * (b * cos + s_l * sin));
     m.coupling += m.model.k * m.q - exact;
 }
 

@@ -169,6 +169,10 @@ fmu::variables! {
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
     INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
     ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(1.0).range(0.0, 100.0);
+    // With encoder_filter_time > 0 and velocity_source = measured: the filter's positions stay
+    // within half a count of the reading and are pulled only by what lies beyond it.
+    ENCODER_RESOLUTION_POSITION: Real = crane_interface::ENCODER_RESOLUTION_POSITION.parameter();
+    ENCODER_RESOLUTION_ANGLE: Real = crane_interface::ENCODER_RESOLUTION_ANGLE.parameter();
     CERTIFICATE_FRICTION: Real = real("certificate_friction", "1", "Certificate: the loop at rest, with the drives' friction as the slope of the friction law (up to this multiple of the model's friction) and the observers as they run, must be stable (else the load hunts at rest); 0: not checked (the paper's observer hunts)").parameter(1.5).range(0.0, 100.0);
 
     // Encoders only (velocity_estimator): velocities and positions between counts from the

@@ -242,13 +242,39 @@ pub const LOAD_MASS: Parameter =
 pub const ROPE_LENGTH: Parameter =
     Parameter { name: "l_R0", unit: "m", description: "Rope length", nominal: 4.85, min: 0.1, max: 100.0 };
 
+/// The position encoders' count on y_T and b_C: the plant quantises those outputs to it, the
+/// controller's positions between counts stay within half a count of what it reads.
+pub const ENCODER_RESOLUTION_POSITION: Parameter = Parameter {
+    name: "encoder_resolution_position",
+    unit: "m",
+    description: "Count of the y_T and b_C encoders: the plant quantises these outputs to it (round to the nearest count); the controller keeps its positions between counts within half a count of the reading (0: exact, not used)",
+    nominal: 0.0,
+    min: 0.0,
+    max: 0.1,
+};
+
+/// The angle encoders' count on φ_R and φ_L (as [`ENCODER_RESOLUTION_POSITION`]).
+pub const ENCODER_RESOLUTION_ANGLE: Parameter = Parameter {
+    name: "encoder_resolution_angle",
+    unit: "rad",
+    description: "Count of the phi_R and phi_L encoders: the plant quantises these outputs to it (round to the nearest count); the controller keeps its angles between counts within half a count of the reading (0: exact, not used)",
+    nominal: 0.0,
+    min: 0.0,
+    max: 0.1,
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn names_are_unique_and_nominal_values_lie_in_their_ranges() {
-        let params = Mechanics::PARAMETERS.iter().chain(&DriveFriction::PARAMETERS).chain([&LOAD_MASS, &ROPE_LENGTH]);
+        let params = Mechanics::PARAMETERS.iter().chain(&DriveFriction::PARAMETERS).chain([
+            &LOAD_MASS,
+            &ROPE_LENGTH,
+            &ENCODER_RESOLUTION_POSITION,
+            &ENCODER_RESOLUTION_ANGLE,
+        ]);
         let mut names: Vec<&str> = MEASUREMENTS.iter().map(|s| s.name).collect();
         for p in params {
             assert!(p.min <= p.nominal && p.nominal <= p.max, "{}", p.name);

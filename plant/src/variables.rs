@@ -52,8 +52,8 @@ fmu::variables! {
 
     // Numerics and sensors.
     MAX_SUBSTEP: Real = real("max_substep", "s", "Longest internal Runge-Kutta step; a communication step is split into equal substeps no longer than this").parameter(1e-3).range(1e-6, 0.1);
-    ENCODER_RESOLUTION_POSITION: Real = real("encoder_resolution_position", "m", "Quantisation of the y_T and b_C outputs (0 = exact)").parameter(0.0).range(0.0, 0.1);
-    ENCODER_RESOLUTION_ANGLE: Real = real("encoder_resolution_angle", "rad", "Quantisation of the phi_R and phi_L outputs (0 = exact)").parameter(0.0).range(0.0, 0.1);
+    ENCODER_RESOLUTION_POSITION: Real = crane_interface::ENCODER_RESOLUTION_POSITION.parameter();
+    ENCODER_RESOLUTION_ANGLE: Real = crane_interface::ENCODER_RESOLUTION_ANGLE.parameter();
     M_L_MEAS_ERROR: Real = real("m_L_meas_error", "1", "Relative error of the load mass measurement m_L_meas").parameter(0.0).range(-0.5, 0.5);
     L_R0_MEAS_ERROR: Real = real("l_R0_meas_error", "1", "Relative error of the rope length measurement l_R0_meas").parameter(0.0).range(-0.5, 0.5);
 

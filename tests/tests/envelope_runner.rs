@@ -372,13 +372,7 @@ fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_200
         }
         let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(30)).expect("the 30 ms case").clone();
         let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
-        let time = t.column("t");
-        let end = time.last().copied().unwrap();
-        let swing = ["tau_MT", "tau_MC"].map(|c| {
-            let late: Vec<f64> =
-                time.iter().zip(t.column(c)).filter(|(t, _)| **t > end - 10.0).map(|(_, x)| x).collect();
-            late.iter().copied().fold(f64::NEG_INFINITY, f64::max) - late.iter().copied().fold(f64::INFINITY, f64::min)
-        });
+        let swing = late_swing(&t, ["tau_MT", "tau_MC"], 10.0);
         println!("2000 kg, 2 m, 30 ms, {variant:?}, {settings:?}: torque swing in the last 10 s {swing:?} N.m");
         swing
     };
@@ -389,6 +383,50 @@ fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_200
         let [t, c] = swing_at_rest(variant, &[("bryson_s_heavy_exponent", Value::Real(0.0))]);
         assert!(t > 10.0 || c > 5.0, "not softened: {t} {c}");
     }
+}
+
+/// The peak-to-peak swing of each column over the last `seconds` of a run.
+fn late_swing<const N: usize>(t: &Trace, columns: [&str; N], seconds: f64) -> [f64; N] {
+    let time = t.column("t");
+    let end = time.last().copied().unwrap();
+    columns.map(|c| {
+        let late: Vec<f64> =
+            time.iter().zip(t.column(c)).filter(|(t, _)| **t > end - seconds).map(|(_, x)| x).collect();
+        late.iter().copied().fold(f64::NEG_INFINITY, f64::max) - late.iter().copied().fold(f64::INFINITY, f64::min)
+    })
+}
+
+/// A held tilt on the mismatch plant's encoders (0.1 mm / 0.01°): with the pull towards the
+/// counts alone the law saw up to half a count of error at rest and y_T and b_C each
+/// toggled by one count at 1.2 Hz (torques 0.51 / 0.20 N·m peak to peak, φ_L 0.0034°); with
+/// the counts known (`encoder_resolution_*`, set in the scenario) the positions between
+/// counts stay where the measured velocities put them and the hold is still.
+#[test]
+fn knowing_the_encoder_counts_stills_a_held_tilt() {
+    let f = fmus();
+    let hold = |counts_known: bool| {
+        let mut s = scenario::find(&root().join("scenarios"), "envelope-tilt-930").unwrap();
+        assert!(
+            s.controller.contains_key("encoder_resolution_position"),
+            "the scenario tells the controller its counts"
+        );
+        if !counts_known {
+            for name in ["encoder_resolution_position", "encoder_resolution_angle"] {
+                s.controller.insert(name.into(), Value::Real(0.0));
+            }
+        }
+        let t = cosim::run(&f, &s, None, Variant::Mismatch, None).unwrap();
+        let [tau_t, tau_c, phi_l] = late_swing(&t, ["tau_MT", "tau_MC", "phi_L"], 10.0);
+        println!(
+            "held tilt, mismatch, counts known {counts_known}: last 10 s peak to peak tau {tau_t:.3} / {tau_c:.3} N.m, phi_L {:.5} deg",
+            phi_l.to_degrees()
+        );
+        [tau_t, tau_c, phi_l.to_degrees()]
+    };
+    let [t, c, phi] = hold(true);
+    assert!(t < 0.2 && c < 0.05 && phi < 0.0005, "counts known: {t} {c} {phi}");
+    let [t, c, phi] = hold(false);
+    assert!(t > 0.3 && c > 0.1 && phi > 0.002, "pull alone: {t} {c} {phi}");
 }
 
 /// sliding_gains at a held tilt: the sliding rows at creep make a loop that is not stable at
