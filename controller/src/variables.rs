@@ -169,10 +169,6 @@ fmu::variables! {
     ROBUST_L_R0: Real = real("robust_l_R0", "1", "Certificate: the loop must stay stable for a plant rope length off by up to this relative error").parameter(0.03).range(0.0, 0.9);
     INTEGRAL_Y_L: Boolean = boolean("integral_y_L", "Coupled design with integral_action: also integrate the y_L error (false: the phi_L error alone; a y_L integrator winds up against a trolley held by static friction: hunting)").parameter(false);
     ENCODER_FILTER_TIME: Real = real("encoder_filter_time", "s", "Time constant of the positions between encoder counts, from the measured velocities (0: the counts as they are, the paper); stops the torque chatter of a count flipping at rest").parameter(1.0).range(0.0, 100.0);
-    // With encoder_filter_time > 0 and velocity_source = measured: the filter's positions stay
-    // within half a count of the reading and are pulled only by what lies beyond it.
-    ENCODER_RESOLUTION_POSITION: Real = crane_interface::ENCODER_RESOLUTION_POSITION.parameter();
-    ENCODER_RESOLUTION_ANGLE: Real = crane_interface::ENCODER_RESOLUTION_ANGLE.parameter();
     CERTIFICATE_FRICTION: Real = real("certificate_friction", "1", "Certificate: the loop at rest, with the drives' friction as the slope of the friction law (up to this multiple of the model's friction) and the observers as they run, must be stable (else the load hunts at rest); 0: not checked (the paper's observer hunts)").parameter(1.5).range(0.0, 100.0);
 
     // Encoders only (velocity_estimator): velocities and positions between counts from the
@@ -217,6 +213,11 @@ fmu::variables! {
     BRYSON_S_Y_L: Real = real("bryson_s_y_L", "m", "sliding_gains: largest acceptable y_L error of the sliding table (the stiff table's is bryson_c_y_L): what its smaller force maxima give up in a move it takes back").parameter(0.002).range(1e-6, 1e6);
     BRYSON_S_HEAVY_MASS: Real = real("bryson_s_heavy_mass", "kg", "sliding_gains: above this load mass the sliding table's carriage force maximum falls as bryson_s_F_MC (bryson_s_heavy_mass / m_L)^bryson_s_heavy_exponent. A heavy load shortens the sliding table's delay margin and the carriage's row sets it (measured with 250 N throughout: 27 ms at 930 kg, 23 ms at 2000 kg; softened as 1 / m_L above 1000 kg: 27-29 ms at 1200-2000 kg)").parameter(1000.0).range(1.0, 1e5);
     BRYSON_S_HEAVY_EXPONENT: Real = real("bryson_s_heavy_exponent", "1", "sliding_gains: how fast the sliding table's carriage force maximum falls above bryson_s_heavy_mass (1: inversely with the load mass; 0: not at all). Its price is tracking at heavy loads (fig8 mismatch at 2000 kg: phi_L max 0.026 deg with 0, 0.039 deg with 1)").parameter(1.0).range(0.0, 10.0);
+    // Appended, so that the value references before them stay as they were.
+    // With encoder_filter_time > 0 and velocity_source = measured: the filter's positions stay
+    // within half a count of the reading and are pulled only by what lies beyond it.
+    ENCODER_RESOLUTION_POSITION: Real = crane_interface::ENCODER_RESOLUTION_POSITION.parameter();
+    ENCODER_RESOLUTION_ANGLE: Real = crane_interface::ENCODER_RESOLUTION_ANGLE.parameter();
 }
 
 #[cfg(test)]
