@@ -29,8 +29,9 @@
 //! at rest, which the integrator and the stiff rest gains answer by moving the drive across
 //! the boundary and back: with a held 16° tilt on the mismatch plant (0.1 mm / 0.01° counts)
 //! y_T and b_C each toggled by one count at 1.2 Hz, the torques by 0.51 / 0.20 N·m peak to
-//! peak. A velocity error moves the estimate by at most r within the interval before the
-//! clamp holds it, so the filter is never worse than the count.
+//! peak. A velocity error can move the estimate only to the interval's edge, so its error
+//! stays within one count (half a count from the reading, which lies within half a count
+//! of the truth).
 
 /// The filter's state: the four positions q̂ and the last measured velocities.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

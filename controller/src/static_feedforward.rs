@@ -25,9 +25,10 @@ fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
     [-s_l * t, -s_l * sec2 * phi[1], -s_l * sec2 * (phi[2] + 2.0 * t * phi[1] * phi[1])]
 }
 
-/// The carriage force holding the load at rest at φ_L: m_L g sin φ_L.
-pub fn holding_force(m_l: f64, g: f64, phi_l: f64) -> f64 {
-    m_l * g * phi_l.sin()
+/// The carriage force holding the load at rest at φ_L: m_L g sin φ_L (from sin φ_L, which
+/// the callers have at hand).
+pub fn holding_force(m_l: f64, g: f64, sin_phi_l: f64) -> f64 {
+    m_l * g * sin_phi_l
 }
 
 /// The load's static moment balance about the rope end that a carriage displacement leaves,
@@ -57,7 +58,8 @@ pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &Opera
         // Row 3 of (1): J_MC k_GC² b̈_C + d_C ḃ_C + m_L g φ_L → the same with the exact terms.
         let j = p.J_MC * p.k_GC * p.k_GC;
         r.force_carriage +=
-            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + op.m_L * p.g * sin - op.m_L * p.g * phi[0];
+            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + holding_force(op.m_L, p.g, sin)
+                - op.m_L * p.g * phi[0];
     }
 }
 
@@ -74,7 +76,7 @@ pub fn nonlinear_statics(
 ) {
     let b = m.q[0];
     let (sin, cos) = sin_cos_phi;
-    let exact = nalgebra::Vector2::new(m_l * g * sin, m_l * g * (b * cos + s_l * sin));
+    let exact = nalgebra::Vector2::new(holding_force(m_l, g, sin), m_l * g * (b * cos + s_l * sin));
     m.coupling += m.model.k * m.q - exact;
 }
 
