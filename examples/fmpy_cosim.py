@@ -42,6 +42,8 @@ ENVELOPE_COLUMNS = [
 ]
 ENVELOPE_PREFIX = "envelope-"
 FINAL_WINDOW = 1.0
+# The window at the end of a run the torques' final swing is taken over (s), as the runner's HOLD_WINDOW.
+HOLD_WINDOW = 10.0
 
 
 class Trace:
@@ -278,7 +280,14 @@ def envelope(trace, step, expect):
         sway_deg=float(np.degrees(amax(col["phi_R"][start:]))),
         flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])},
         torque_noise=[rms_above_20_hz(col["tau_MT"], step), rms_above_20_hz(col["tau_MC"], step)],
-        torque_oscillation=[oscillation_3_to_20_hz(col["tau_MT"], step), oscillation_3_to_20_hz(col["tau_MC"], step)])
+        torque_oscillation=[oscillation_3_to_20_hz(col["tau_MT"], step), oscillation_3_to_20_hz(col["tau_MC"], step)],
+        final_torque_swing=[final_swing(col["tau_MT"], step), final_swing(col["tau_MC"], step)])
+
+
+def final_swing(x, step):
+    """Peak-to-peak swing of the last HOLD_WINDOW seconds, as the runner's final_swing."""
+    late = np.asarray(x)[max(0, len(x) - int(round(HOLD_WINDOW / step))):]
+    return float(np.max(late) - np.min(late))
 
 
 def high_pass(x, f0, q, fs):
@@ -383,6 +392,8 @@ def check(e, expect, stopped=None):
         torques("torque noise > 20 Hz", expect["max_torque_noise"], e["torque_noise"])
     if "max_torque_oscillation" in expect:
         torques("torque oscillation 3-20 Hz (largest 2 s rms)", expect["max_torque_oscillation"], e["torque_oscillation"])
+    if "max_final_torque_swing" in expect:
+        torques("torque swing at rest (last 10 s, peak to peak)", expect["max_final_torque_swing"], e["final_torque_swing"])
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out

@@ -111,6 +111,10 @@ pub fn compute(trace: &Trace, step: f64) -> Metrics {
 /// The window at the end of a run the final errors are taken over (s).
 pub const FINAL_WINDOW: f64 = 1.0;
 
+/// The window at the end of a run the torques' final swing is taken over (s): several periods
+/// of the slowest hunting seen at rest (0.3–0.5 Hz).
+pub const HOLD_WINDOW: f64 = 10.0;
+
 /// What an envelope scenario checks, from the trace's envelope columns. A quantity whose
 /// columns the trace lacks is None.
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
@@ -136,6 +140,16 @@ pub struct Envelope {
     /// The largest 2 s rms (N·m) of the commanded torques in 3–20 Hz, trolley and carriage
     /// ([`oscillation_3_to_20_hz`]): a lightly damped loop's oscillation on a move.
     pub torque_oscillation: [f64; 2],
+    /// Peak-to-peak swing (N·m) of the commanded torques over the last [`HOLD_WINDOW`],
+    /// trolley and carriage ([`final_swing`]): a hold that hunts.
+    pub final_torque_swing: [f64; 2],
+}
+
+/// max − min of the samples in the last `window` seconds of a run sampled at `step`.
+pub fn final_swing(x: &[f64], step: f64, window: f64) -> f64 {
+    let from = x.len().saturating_sub((window / step).round() as usize);
+    let late = &x[from..];
+    late.iter().copied().fold(f64::NEG_INFINITY, f64::max) - late.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// One biquad section (direct form I) of a high-pass with corner f0 and quality q at the
@@ -277,6 +291,7 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
             .collect(),
         torque_noise: ["tau_MT", "tau_MC"].map(|c| rms_above_20_hz(&trace.column(c), step)),
         torque_oscillation: ["tau_MT", "tau_MC"].map(|c| oscillation_3_to_20_hz(&trace.column(c), step)),
+        final_torque_swing: ["tau_MT", "tau_MC"].map(|c| final_swing(&trace.column(c), step, HOLD_WINDOW)),
     }
 }
 
@@ -334,6 +349,9 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
     }
     if let Some(limit) = expect.max_torque_oscillation {
         out.push(torques("torque oscillation 3-20 Hz (largest 2 s rms)", limit, e.torque_oscillation));
+    }
+    if let Some(limit) = expect.max_final_torque_swing {
+        out.push(torques("torque swing at rest (last 10 s, peak to peak)", limit, e.final_torque_swing));
     }
     for (flag, raised) in &e.flags {
         out.push(Check {

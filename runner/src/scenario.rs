@@ -71,6 +71,10 @@ pub struct Expect {
     /// the run after its first 2 s: a loop that oscillates on a move (a delay near its margin)
     /// where the 20 Hz measure sees nothing.
     pub max_torque_oscillation: Option<[f64; 2]>,
+    /// Largest peak-to-peak swing (N·m) of the trolley and the carriage torque over the last
+    /// [`crate::metrics::HOLD_WINDOW`] of the run, which ends at rest: a hold that hunts (a
+    /// count, the friction) keeps its torques moving, a still one holds them.
+    pub max_final_torque_swing: Option<[f64; 2]>,
 }
 
 /// The paper's measured figures for the table (seed §8), where it gives them.

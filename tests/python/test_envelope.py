@@ -88,3 +88,6 @@ def test_fmpy_and_the_runner_agree_on_an_envelope_scenario(tmp_path, scenarios):
     # And the oscillation in 3-20 Hz.
     assert min(e["torque_oscillation"]) > 0 and np.allclose(e["torque_oscillation"], rust["envelope"]["torque_oscillation"],
                                                             rtol=1e-6, atol=0), (e["torque_oscillation"], rust["envelope"]["torque_oscillation"])
+    # And the torques' swing at rest over the last 10 s.
+    assert np.allclose(e["final_torque_swing"], rust["envelope"]["final_torque_swing"], rtol=1e-6, atol=1e-12), (
+        e["final_torque_swing"], rust["envelope"]["final_torque_swing"])

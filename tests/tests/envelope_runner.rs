@@ -477,6 +477,13 @@ fn torque_trace(duration: f64, tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64)
     Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
 }
 
+/// The one check of `expect` on a synthetic trace at 1 ms steps: its verdict and the
+/// torque figure it checked.
+fn only_check(t: &Trace, expect: &Expect, figure: fn(&metrics::Envelope) -> [f64; 2]) -> (bool, [f64; 2]) {
+    let e = metrics::envelope(t, 1e-3, expect);
+    (metrics::check(&e, expect)[0].pass, figure(&e))
+}
+
 /// The torque-noise check: a 35 Hz torque ripple (the delayed loop's chatter) at 1 ms steps
 /// fails a limit it exceeds on either drive, a slow torque swing of the same amplitude
 /// (a move) passes.
@@ -486,10 +493,7 @@ fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
         torque_trace(10.0, &|t| amplitude * sine(f_t, t), &|t| amplitude * sine(f_c, t))
     };
     let expect = Expect { max_torque_noise: Some([0.3, 0.1]), ..Default::default() };
-    let verdict = |t: &Trace| {
-        let e = metrics::envelope(t, 1e-3, &expect);
-        (metrics::check(&e, &expect)[0].pass, e.torque_noise)
-    };
+    let verdict = |t: &Trace| only_check(t, &expect, |e| e.torque_noise);
     // 1 N·m at 35 Hz: rms 0.71 N·m above 20 Hz.
     let (pass, noise) = verdict(&trace(35.0, 0.5, 1.0));
     assert!(!pass && (noise[0] - 0.5f64.sqrt()).abs() < 0.03 && noise[1] < 0.01, "{noise:?}");
@@ -497,6 +501,24 @@ fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
     assert!(!pass && noise[1] > 0.6, "the carriage alone: {noise:?}");
     let (pass, noise) = verdict(&trace(0.5, 0.5, 1.0));
     assert!(pass && noise[0] < 0.01 && noise[1] < 0.01, "{noise:?}");
+}
+
+/// The swing check at rest: a hunt of 0.5 N·m at 0.5 Hz through the last 10 s fails it with
+/// its peak to peak, a move that ends before them and a torque held at a level pass, and the
+/// carriage is checked on its own.
+#[test]
+fn a_hunting_hold_fails_the_swing_check_and_a_still_one_passes() {
+    let trace = |tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64| torque_trace(30.0, tau_mt, tau_mc);
+    let expect = Expect { max_final_torque_swing: Some([0.2, 0.05]), ..Default::default() };
+    let verdict = |t: &Trace| only_check(t, &expect, |e| e.final_torque_swing);
+    let moving_until = |end: f64| move |t: f64| if t < end { 5.0 * sine(0.5, t) } else { 0.0 };
+    let hunt = |t: f64| 0.25 * sine(0.5, t);
+    let (pass, swing) = verdict(&trace(&|t| 3.9 + moving_until(15.0)(t) + hunt(t), &|_| 3.9));
+    assert!(!pass && (swing[0] - 0.5).abs() < 0.01 && swing[1] == 0.0, "{swing:?}");
+    let (pass, swing) = verdict(&trace(&moving_until(15.0), &|t| 3.9 + 0.1 * sine(1.2, t)));
+    assert!(!pass && swing[0] == 0.0 && (swing[1] - 0.2).abs() < 0.01, "the carriage alone: {swing:?}");
+    let (pass, swing) = verdict(&trace(&moving_until(19.0), &|_| 3.9));
+    assert!(pass && swing == [0.0, 0.0], "{swing:?}");
 }
 
 /// The oscillation check: a 6 Hz burst of 1 N·m for 3 s on a trolley torque that otherwise
@@ -507,10 +529,7 @@ fn torque_chatter_above_20_hz_fails_the_noise_check_and_a_slow_swing_passes() {
 fn a_few_hertz_on_a_move_fails_the_oscillation_check_and_chatter_or_a_slow_swing_do_not() {
     let trace = |tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64) -> f64| torque_trace(20.0, tau_mt, tau_mc);
     let expect = Expect { max_torque_oscillation: Some([0.3, 0.3]), ..Default::default() };
-    let verdict = |t: &Trace| {
-        let e = metrics::envelope(t, 1e-3, &expect);
-        (metrics::check(&e, &expect)[0].pass, e.torque_oscillation)
-    };
+    let verdict = |t: &Trace| only_check(t, &expect, |e| e.torque_oscillation);
     let burst = |t: f64| if (5.0..8.0).contains(&t) { sine(6.0, t) } else { 0.0 };
     let slow = |t: f64| 5.0 * sine(0.5, t);
     let (pass, osc) = verdict(&trace(&|t| slow(t) + burst(t), &|_| 0.0));
