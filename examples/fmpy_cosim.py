@@ -393,7 +393,8 @@ def check(e, expect, stopped=None):
     if "max_torque_oscillation" in expect:
         torques("torque oscillation 3-20 Hz (largest 2 s rms)", expect["max_torque_oscillation"], e["torque_oscillation"])
     if "max_final_torque_swing" in expect:
-        torques("torque swing at rest (last 10 s, peak to peak)", expect["max_final_torque_swing"], e["final_torque_swing"])
+        torques(f"torque swing at rest (last {HOLD_WINDOW:g} s, peak to peak)", expect["max_final_torque_swing"],
+                e["final_torque_swing"])
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out

@@ -447,7 +447,8 @@ fn start_transition(
 }
 
 /// Before a tick's control law: the feasible targets, transitions towards them, and a
-/// recovery from the measured state when the loop has lost its reference.
+/// recovery from the measured state when the loop has lost its reference. `load` is the
+/// measured load ([`measured_load`]) of `m`.
 #[allow(clippy::too_many_arguments)]
 pub fn prepare(
     cfg: &Config,
@@ -457,7 +458,7 @@ pub fn prepare(
     env: &mut EnvelopeState,
     integral: &mut [f64; 2],
     t: f64,
-    trig: &AngleTrig,
+    load: &[[f64; 2]; 2],
     log: Option<&dyn Log>,
 ) {
     env.pending_start = false;
@@ -504,7 +505,6 @@ pub fn prepare(
     if env.recovering && !refs.iter().any(|r| r.moving(t)) {
         env.recovering = false;
     }
-    let load = measured_load_with(m, cfg.model.s_L, trig);
     let error = [load[0][0] - refs[0].value(t), load[1][0] - refs[1].value(t)];
     let lost = error.iter().zip(cfg.envelope.recovery_error).any(|(e, max)| e.abs() > max);
     if env.saturated_time < cfg.envelope.recovery_time && !lost {
@@ -584,6 +584,11 @@ mod tests {
     use crate::variables::*;
     use fmu::Values;
     use std::cell::RefCell;
+
+    /// [`prepare`] at time t with no memoised targets, no integrators and the measured load of m.
+    fn prepare_at(cfg: &Config, m: &Measurement, refs: &mut [Reference; 2], env: &mut EnvelopeState, t: f64) {
+        prepare(cfg, m, &Default::default(), refs, env, &mut [0.0; 2], t, &measured_load(m, cfg.model.s_L), None);
+    }
 
     fn config(edit: impl FnOnce(&mut Values)) -> Config {
         let mut v = Values::from_start(VARIABLES);
@@ -683,7 +688,7 @@ mod tests {
         let mut env = EnvelopeState::default();
         let mut refs = [Reference::at_rest(0.0); 2];
         let m = at_rest([0.0; 4], 2000.0, [0.0, ten]);
-        prepare(&off, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, &AngleTrig::of(&m), None);
+        prepare_at(&off, &m, &mut refs, &mut env, 0.0);
         assert_eq!((refs[1].target(), env.limited), (ten, [false, false]));
     }
 
@@ -727,14 +732,14 @@ mod tests {
         let m = at_rest([0.0; 4], 930.0, [2.0, 0.0]);
         let mut refs = [Reference::at_rest(0.0); 2];
         let mut env = EnvelopeState::default();
-        prepare(&cfg, &m, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 0.0, &AngleTrig::of(&m), None);
+        prepare_at(&cfg, &m, &mut refs, &mut env, 0.0);
         assert!(env.planned_duration[0] > 3.0, "{env:?}");
         let before = refs[0].evaluate(3.0);
         assert!(before[1] > 0.1, "moving: {before:?}");
         let m = Measurement { targets: [0.5, 0.0], ..m };
         // Measured where the reference is: no recovery, a retarget.
         let here = Measurement { q: [before[0], 0.0, 0.0, 0.0], ..m };
-        prepare(&cfg, &here, &Default::default(), &mut refs, &mut env, &mut [0.0; 2], 3.0, &AngleTrig::of(&here), None);
+        prepare_at(&cfg, &here, &mut refs, &mut env, 3.0);
         let after = refs[0].evaluate(3.0);
         for k in 0..5 {
             assert!((after[k] - before[k]).abs() <= 1e-9 * (1.0 + before[k].abs()), "derivative {k}");

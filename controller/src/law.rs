@@ -616,10 +616,11 @@ impl Controller {
                 ..*m
             },
         };
-        // Every tick: one sin_cos per measured angle, for the envelope, the observers' statics
-        // and the integrator.
+        // Every tick: one sin_cos per measured angle, for the measured load (the envelope's
+        // and the integrator's) and the observers' statics.
         let trig = crate::envelope::AngleTrig::of(m);
-        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &trig, log);
+        let load = crate::envelope::measured_load_with(m, cfg.model.s_L, &trig);
+        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
         let gains = at.gains;
@@ -729,8 +730,7 @@ impl Controller {
         let integrators = cfg.coupled.integrators();
         if at.coupled.is_some() && cfg.coupled.integral_action && !out.saturated.contains(&true) {
             if integrators[0] {
-                let y_l = m.q[0] + m.op.l_R0 * trig.rope.0 + m.q[2] * trig.load.1 + cfg.model.s_L * trig.load.0;
-                integral[0] += cfg.period * (y_l - wy[0]);
+                integral[0] += cfg.period * (load[0][0] - wy[0]);
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
         }

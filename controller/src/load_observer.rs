@@ -32,11 +32,12 @@ pub struct LoadObserver {
 /// [0, m l g sin φ_R, m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)].
 pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector4<f64> {
     let (m, g) = (op.m_L, p.g);
+    let load = q[3].sin_cos();
     Vector4::new(
         0.0,
         m * op.l_R0 * g * q[1].sin(),
-        m * g * q[3].sin(),
-        crate::static_feedforward::moment_residual(m, g, p.s_L, q[2], q[3]),
+        crate::static_feedforward::holding_force(m, g, load.0),
+        crate::static_feedforward::moment_residual(m, g, p.s_L, q[2], load),
     )
 }
 

@@ -32,9 +32,9 @@ pub fn holding_force(m_l: f64, g: f64, sin_phi_l: f64) -> f64 {
 }
 
 /// The load's static moment balance about the rope end that a carriage displacement leaves,
-/// m_L g (b_C cos φ_L + s_L sin φ_L): zero at the rest relation.
-pub fn moment_residual(m_l: f64, g: f64, s_l: f64, b_c: f64, phi_l: f64) -> f64 {
-    m_l * g * (b_c * phi_l.cos() + s_l * phi_l.sin())
+/// m_L g (b_C cos φ_L + s_L sin φ_L): zero at the rest relation (from sin φ_L and cos φ_L).
+pub fn moment_residual(m_l: f64, g: f64, s_l: f64, b_c: f64, (sin_phi_l, cos_phi_l): (f64, f64)) -> f64 {
+    m_l * g * (b_c * cos_phi_l + s_l * sin_phi_l)
 }
 
 /// Replaces the linear static terms −s_L φ_L (with derivatives) and m_L g φ_L of the carriage
@@ -74,9 +74,8 @@ pub fn nonlinear_statics(
     s_l: f64,
     sin_cos_phi: (f64, f64),
 ) {
-    let b = m.q[0];
-    let (sin, cos) = sin_cos_phi;
-    let exact = nalgebra::Vector2::new(holding_force(m_l, g, sin), m_l * g * (b * cos + s_l * sin));
+    let exact =
+        nalgebra::Vector2::new(holding_force(m_l, g, sin_cos_phi.0), moment_residual(m_l, g, s_l, m.q[0], sin_cos_phi));
     m.coupling += m.model.k * m.q - exact;
 }
 
@@ -96,7 +95,7 @@ mod tests {
             apply(&mut r, Mode::Central, &P, &OP, &[phi, 0.0, 0.0, 0.0, 0.0]);
             let b = r.q[2];
             // b_C cos φ + s sin φ = 0: the load's moment about the rope end vanishes.
-            assert!(moment_residual(OP.m_L, P.g, P.s_L, b, phi).abs() < 1e-9, "{deg}°: b_C = {b}");
+            assert!(moment_residual(OP.m_L, P.g, P.s_L, b, phi.sin_cos()).abs() < 1e-9, "{deg}°: b_C = {b}");
             // The drive holds the load's weight component along the carriage.
             let f = OP.m_L * P.g * phi.sin();
             assert!((r.force_carriage - f).abs() < 1e-9 * (1.0 + f.abs()), "{deg}°: {}", r.force_carriage);

@@ -351,7 +351,8 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
         out.push(torques("torque oscillation 3-20 Hz (largest 2 s rms)", limit, e.torque_oscillation));
     }
     if let Some(limit) = expect.max_final_torque_swing {
-        out.push(torques("torque swing at rest (last 10 s, peak to peak)", limit, e.final_torque_swing));
+        let what = format!("torque swing at rest (last {HOLD_WINDOW} s, peak to peak)");
+        out.push(torques(&what, limit, e.final_torque_swing));
     }
     for (flag, raised) in &e.flags {
         out.push(Check {

@@ -372,7 +372,7 @@ fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_200
         }
         let case = s.cases.iter().find(|c| c.torque_delay_steps == Some(30)).expect("the 30 ms case").clone();
         let t = cosim::run(&f, &s, Some(&case), variant, None).unwrap();
-        let swing = late_swing(&t, ["tau_MT", "tau_MC"], 10.0);
+        let swing = final_swings(&t, s.step, ["tau_MT", "tau_MC"]);
         println!("2000 kg, 2 m, 30 ms, {variant:?}, {settings:?}: torque swing in the last 10 s {swing:?} N.m");
         swing
     };
@@ -385,15 +385,10 @@ fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_200
     }
 }
 
-/// The peak-to-peak swing of each column over the last `seconds` of a run.
-fn late_swing<const N: usize>(t: &Trace, columns: [&str; N], seconds: f64) -> [f64; N] {
-    let time = t.column("t");
-    let end = time.last().copied().unwrap();
-    columns.map(|c| {
-        let late: Vec<f64> =
-            time.iter().zip(t.column(c)).filter(|(t, _)| **t > end - seconds).map(|(_, x)| x).collect();
-        late.iter().copied().fold(f64::NEG_INFINITY, f64::max) - late.iter().copied().fold(f64::INFINITY, f64::min)
-    })
+/// The peak-to-peak swing of each column over the last [`metrics::HOLD_WINDOW`] of a run
+/// sampled at `step` (the `max_final_torque_swing` figure).
+fn final_swings<const N: usize>(t: &Trace, step: f64, columns: [&str; N]) -> [f64; N] {
+    columns.map(|c| metrics::final_swing(&t.column(c), step, metrics::HOLD_WINDOW))
 }
 
 /// A held tilt on the mismatch plant's encoders (0.1 mm / 0.01°): with the pull towards the
@@ -416,7 +411,7 @@ fn knowing_the_encoder_counts_stills_a_held_tilt() {
             }
         }
         let t = cosim::run(&f, &s, None, Variant::Mismatch, None).unwrap();
-        let [tau_t, tau_c, phi_l] = late_swing(&t, ["tau_MT", "tau_MC", "phi_L"], 10.0);
+        let [tau_t, tau_c, phi_l] = final_swings(&t, s.step, ["tau_MT", "tau_MC", "phi_L"]);
         println!(
             "held tilt, mismatch, counts known {counts_known}: last 10 s peak to peak tau {tau_t:.3} / {tau_c:.3} N.m, phi_L {:.5} deg",
             phi_l.to_degrees()
