@@ -529,7 +529,7 @@ def run_gains(scenario, dist, out, plots):
         ax.plot(masses, table[:, 4], "o-")
         ax.set_xlabel("$m_L$ (kg)")
         ax.set_ylabel("$k_{b}[1]$ (N/m)")
-        ax.set_title(f"scheduled gain on $b_C$ (seed Fig. 3), $l_{{R0}}$ = {l0} m", fontsize=11)
+        ax.set_title(f"scheduled gain on $b_C$ (the paper's Fig. 3), $l_{{R0}}$ = {l0} m", fontsize=11)
         ax.grid(True, alpha=0.3)
         fig.tight_layout()
         fig.savefig(out / f"{scenario['name']}-fmpy.png")

@@ -37,7 +37,7 @@ impl Signal {
     }
 }
 
-/// One model parameter with its nominal value (design note §5) and admissible range.
+/// One model parameter with its nominal value (docs/model-and-control.md, section 1) and admissible range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Parameter {
     pub name: &'static str,

@@ -1,4 +1,4 @@
-//! The nonlinear 4-DOF model of the y-axis and b-axis (design note §2): trolley y_T, rope
+//! The nonlinear 4-DOF model of the y-axis and b-axis (docs/model-and-control.md, section 2): trolley y_T, rope
 //! angle φ_R, carriage b_C, load angle φ_L. Lagrange's equations
 //!
 //! ```text
@@ -152,7 +152,7 @@ impl std::ops::Deref for CraneParameters {
 }
 
 impl CraneParameters {
-    /// The nominal values (design note §5): the declaration's start values.
+    /// The nominal values (docs/model-and-control.md, section 1): the declaration's start values.
     pub fn nominal() -> CraneParameters {
         CraneParameters::from_values(&fmu::Values::from_start(crate::variables::VARIABLES))
     }

@@ -24,8 +24,8 @@ fmu::variables! {
     END_STOP_T: Boolean = boolean("end_stop_T", "The trolley is on an end stop: set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
     END_STOP_C: Boolean = boolean("end_stop_C", "The carriage is on an end of its stroke: set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
 
-    // Mechanical parameters (crane_interface: design note §5 nominal values), at their published
-    // value references.
+    // Mechanical parameters (crane_interface; nominal values in docs/model-and-control.md), at
+    // their published value references.
     MECHANICS @ [18, 19, 20, 21, 22, 24, 25, 27, 28, 29]: [Real; 10] = Mechanics::declarations();
     M_L @ 23: Real = LOAD_MASS.parameter();
     L_R0 @ 26: Real = ROPE_LENGTH.parameter();

@@ -454,7 +454,7 @@ pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBu
         };
         let (Some(central), Some(decentral)) = (find("fig8"), find("fig7")) else { continue };
         let (a, b) = (read_csv(central.csv.as_ref().unwrap())?, read_csv(decentral.csv.as_ref().unwrap())?);
-        let title = format!("central (fig8) vs decentralised (fig7) feedforward, {variant} variant: 2 m move, phi_L,ref = 0 (seed Figs. 7 and 8)");
+        let title = format!("central (fig8) vs decentralised (fig7) feedforward, {variant} variant: 2 m move, phi_L,ref = 0 (the paper's Figs. 7 and 8)");
         let path = out.join(format!("feedforward-{variant}.svg"));
         let svg = plot_comparison(&title, &[("central", &a), ("decentralised", &b)], central.tau_max);
         std::fs::write(&path, svg).map_err(Error::io(format!("writing {}", path.display())))?;
@@ -463,7 +463,7 @@ pub fn compare_feedforward(out: &Path, runs: &[RunSummary]) -> Result<Vec<PathBu
     Ok(written)
 }
 
-/// The scheduled gains over the operating range (seed Fig. 3): k_b[1] and all gains over
+/// The scheduled gains over the operating range (the paper's Fig. 3): k_b[1] and all gains over
 /// m_L at the scenario's rope length, and k_y over l_R0 at its mass.
 pub fn run_gains(fmus: &Fmus, s: &Scenario, out: &Path) -> Result<PathBuf> {
     let names: Vec<String> = (1..=4).map(|i| format!("k_y[{i}]")).chain((1..=4).map(|i| format!("k_b[{i}]"))).collect();

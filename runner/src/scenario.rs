@@ -77,7 +77,7 @@ pub struct Expect {
     pub max_final_torque_swing: Option<[f64; 2]>,
 }
 
-/// The paper's measured figures for the table (seed §8), where it gives them.
+/// The paper's measured figures for the table (its section 8), where it gives them.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct PaperFigures {
@@ -94,7 +94,7 @@ pub enum Kind {
     /// A closed-loop co-simulation of plant and controller.
     #[default]
     Trajectory,
-    /// The controller's scheduled gains over the operating range (seed Fig. 3).
+    /// The controller's scheduled gains over the operating range (the paper's Fig. 3).
     Gains,
     /// A trajectory scenario repeated over a grid of operating points.
     Sweep,

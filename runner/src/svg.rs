@@ -256,7 +256,7 @@ mod tests {
 
     #[test]
     fn long_titles_wrap_within_the_figure() {
-        let title = "fig6-observer-mismatch: b-axis: phi_L 0 -> 6 deg, 10 s hold, back to 0; m_L = 800 kg; with and without observer (seed Fig. 6), and more words to wrap";
+        let title = "fig6-observer-mismatch: b-axis: phi_L 0 -> 6 deg, 10 s hold, back to 0; m_L = 800 kg; with and without observer (the paper's Fig. 6), and more words to wrap";
         let lines = wrap(title, WIDTH - 40.0, 15.0);
         assert!(lines.len() >= 2, "{lines:?}");
         assert!(lines.iter().all(|l| text_width(l, 15.0) <= WIDTH - 40.0), "{lines:?}");
