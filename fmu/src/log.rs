@@ -2,7 +2,7 @@
 
 use std::ffi::CString;
 
-use model_description::STANDARD_LOG_CATEGORIES;
+use model_description::{STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY};
 
 use crate::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
 
@@ -13,8 +13,7 @@ pub struct Logger {
     instance_name: CString,
     /// Category names, standard ones first, as C strings for the callback.
     categories: Vec<CString>,
-    logging_on: bool,
-    /// Bit i: category i is enabled (when logging is on).
+    /// Bit i: category i is enabled.
     enabled: u64,
     calls_bit: u64,
 }
@@ -38,25 +37,30 @@ impl Logger {
         let categories: Vec<CString> =
             STANDARD_LOG_CATEGORIES.iter().chain(model_categories).map(|c| c_string(c.name)).collect();
         assert!(categories.len() <= 64, "at most 64 log categories");
-        let calls =
-            categories.iter().position(|c| c.as_bytes() == b"logCalls").expect("logCalls is a standard category");
-        Logger {
-            callback,
-            environment,
-            instance_name: c_string(instance_name),
-            // loggingOn at instantiation enables every category; off, none, so that a later
-            // fmi2SetDebugLogging(on, categories) enables exactly the ones it names.
-            enabled: if logging_on { u64::MAX } else { 0 },
-            categories,
-            logging_on,
-            calls_bit: 1 << calls,
+        let calls = categories
+            .iter()
+            .position(|c| c.as_bytes() == TRACE_LOG_CATEGORY.as_bytes())
+            .expect("the trace is a standard category");
+        let calls_bit = 1 << calls;
+        let mut logger =
+            Logger { callback, environment, instance_name: c_string(instance_name), enabled: 0, categories, calls_bit };
+        // loggingOn at instantiation: what a user wants to read (warnings, errors, the
+        // model's own messages), not a line for every call of the master's loop, which
+        // only fmi2SetDebugLogging turns on.
+        if logging_on {
+            logger.enabled = logger.all() & !calls_bit;
         }
+        logger
+    }
+
+    fn all(&self) -> u64 {
+        u64::MAX >> (64 - self.categories.len())
     }
 
     /// Whether every call is logged (`logCalls`), asked on every call: a bit test, no
     /// name lookup.
     pub fn calls_enabled(&self) -> bool {
-        self.logging_on && self.enabled & self.calls_bit != 0
+        self.enabled & self.calls_bit != 0
     }
 
     fn index(&self, category: &str) -> Option<usize> {
@@ -64,11 +68,13 @@ impl Logger {
     }
 
     pub fn enabled(&self, category: &str) -> bool {
-        self.logging_on && self.index(category).is_some_and(|i| self.enabled & (1 << i) != 0)
+        self.index(category).is_some_and(|i| self.enabled & (1 << i) != 0)
     }
 
-    /// `fmi2SetDebugLogging`: with no categories, all of them; an unknown name is an error
-    /// and changes nothing.
+    /// `fmi2SetDebugLogging` (FMI 2.0): on with no categories, all of them; on with
+    /// categories, exactly those; off with no categories, none; off with categories, those
+    /// are turned off and the others stay as they were. An unknown name is an error and
+    /// changes nothing.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<(), String> {
         let mut mask = 0u64;
         for name in categories {
@@ -80,23 +86,24 @@ impl Logger {
                 }
             }
         }
-        if categories.is_empty() {
-            self.logging_on = on;
-            self.enabled = if on { u64::MAX } else { 0 };
-        } else if on {
-            self.logging_on = true;
-            self.enabled |= mask;
-        } else {
-            self.enabled &= !mask;
-        }
+        self.enabled = match (on, categories.is_empty()) {
+            (true, true) => self.all(),
+            (false, true) => 0,
+            (true, false) => mask,
+            (false, false) => self.enabled & !mask,
+        };
         Ok(())
     }
 
     /// Errors and fatal errors always reach the logger; other messages only when their
     /// category is enabled.
+    fn passes(&self, status: Status, category: &str) -> bool {
+        status >= Status::Error || self.enabled(category)
+    }
+
     pub fn log(&self, status: Status, category: &str, message: &str) {
         let Some(callback) = self.callback else { return };
-        if status < Status::Error && !self.enabled(category) {
+        if !self.passes(status, category) {
             return;
         }
         let category = self.index(category).map(|i| self.categories[i].as_c_str()).unwrap_or(c"logStatusError");
@@ -129,33 +136,70 @@ mod tests {
         Logger::new(None, std::ptr::null_mut(), "test", &model, logging_on)
     }
 
+    const NOT_TRACE: [&str; 4] = ["logStatusWarning", "logStatusError", "logStatusFatal", "logModel"];
+
     #[test]
-    fn logging_on_at_instantiation_enables_every_category() {
+    fn logging_on_at_instantiation_enables_every_category_but_the_call_trace() {
         let l = logger(true);
-        assert!(l.enabled("logStatusWarning") && l.enabled("logModel") && l.calls_enabled());
+        for c in NOT_TRACE {
+            assert!(l.enabled(c), "{c}");
+        }
+        assert!(!l.calls_enabled() && !l.enabled("logCalls"));
+        let l = logger(false);
+        assert!(NOT_TRACE.iter().all(|c| !l.enabled(c)) && !l.calls_enabled());
     }
 
     #[test]
-    fn named_categories_enable_only_those_when_logging_was_off() {
+    fn named_categories_enable_exactly_those() {
+        for logging_on in [false, true] {
+            let mut l = logger(logging_on);
+            l.set_debug_logging(true, &["logStatusWarning", "logModel"]).unwrap();
+            assert!(l.enabled("logStatusWarning") && l.enabled("logModel"), "loggingOn = {logging_on}");
+            assert!(!l.calls_enabled() && !l.enabled("logStatusError"), "loggingOn = {logging_on}");
+            // A second call replaces the first.
+            l.set_debug_logging(true, &["logCalls"]).unwrap();
+            assert!(l.calls_enabled() && !l.enabled("logStatusWarning"), "loggingOn = {logging_on}");
+        }
+    }
+
+    #[test]
+    fn no_categories_mean_all_or_none_and_off_with_names_turns_only_those_off() {
         let mut l = logger(false);
-        assert!(!l.enabled("logStatusWarning") && !l.calls_enabled());
-        l.set_debug_logging(true, &["logStatusWarning", "logModel"]).unwrap();
-        assert!(l.enabled("logStatusWarning") && l.enabled("logModel"));
-        assert!(!l.calls_enabled() && !l.enabled("logStatusError"));
-        l.set_debug_logging(false, &["logModel"]).unwrap();
-        assert!(l.enabled("logStatusWarning") && !l.enabled("logModel"));
         l.set_debug_logging(true, &[]).unwrap();
-        assert!(l.calls_enabled());
+        assert!(l.calls_enabled() && NOT_TRACE.iter().all(|c| l.enabled(c)));
+        l.set_debug_logging(false, &["logModel", "logCalls"]).unwrap();
+        assert!(!l.enabled("logModel") && !l.calls_enabled());
+        assert!(l.enabled("logStatusWarning") && l.enabled("logStatusError"));
         l.set_debug_logging(false, &[]).unwrap();
-        assert!(!l.enabled("logStatusWarning") && !l.calls_enabled());
+        assert!(NOT_TRACE.iter().all(|c| !l.enabled(c)) && !l.calls_enabled());
+        // Off at instantiation, off for named categories: still all off.
+        let mut l = logger(false);
+        l.set_debug_logging(false, &["logStatusWarning"]).unwrap();
+        assert!(NOT_TRACE.iter().all(|c| !l.enabled(c)));
     }
 
     #[test]
     fn an_unknown_category_is_refused_and_changes_nothing() {
+        let mut l = logger(true);
+        for on in [true, false] {
+            let err = l.set_debug_logging(on, &["logCalls", "logNothing"]).unwrap_err();
+            assert!(
+                err.contains("'logNothing'") && err.contains("logModel") && err.contains("logStatusWarning"),
+                "{err}"
+            );
+            assert!(!l.calls_enabled() && NOT_TRACE.iter().all(|c| l.enabled(c)));
+        }
+    }
+
+    #[test]
+    fn errors_reach_the_logger_whatever_is_enabled() {
         let mut l = logger(false);
-        l.set_debug_logging(true, &["logStatusWarning"]).unwrap();
-        let err = l.set_debug_logging(true, &["logCalls", "logNothing"]).unwrap_err();
-        assert!(err.contains("logNothing") && err.contains("logModel"), "{err}");
-        assert!(!l.calls_enabled());
+        for (status, category) in [(Status::Error, "logStatusError"), (Status::Fatal, "logStatusFatal")] {
+            assert!(l.passes(status, category));
+        }
+        assert!(!l.passes(Status::Warning, "logStatusWarning") && !l.passes(Status::Ok, "logModel"));
+        l.set_debug_logging(true, &["logModel"]).unwrap();
+        assert!(l.passes(Status::Error, "logStatusError") && l.passes(Status::Ok, "logModel"));
+        assert!(!l.passes(Status::Warning, "logStatusWarning"));
     }
 }

@@ -56,9 +56,12 @@ impl CoSimModel for Integrator {
     fn step_work(&self, _: &Values, _t: f64, h: f64) -> Result<f64, ModelError> {
         Ok(h / 1e-6)
     }
-    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64, _: &Context) -> Result<(), ModelError> {
+    fn do_step(&mut self, v: &mut Values, _t: f64, h: f64, ctx: &Context) -> Result<(), ModelError> {
         if v.boolean(PANIC) {
             panic!("test trigger");
+        }
+        if v.real(U).abs() == 10.0 {
+            ctx.warn("u is at its limit");
         }
         self.x += v.real(K) * v.real(GAIN) * v.real(U) * h;
         self.steps += 1;
@@ -509,6 +512,41 @@ fn debug_logging_knows_its_categories() {
         fmi2FreeInstance(c);
     }
     assert!(messages_of("logging").iter().any(|m| m.contains("unknown log category 'logNothing'")));
+}
+
+/// loggingOn = true shows the warnings and errors, not a line per call; naming categories
+/// afterwards enables exactly those.
+#[test]
+fn logging_on_shows_warnings_and_errors_and_not_every_call() {
+    let name = CString::new("logging-on").unwrap();
+    let c = unsafe { fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, guid().as_ptr(), null(), callbacks(), 0, 1) };
+    assert!(!c.is_null());
+    start(c);
+    let warnings = || messages_of("logging-on").iter().filter(|m| m.contains("u is at its limit")).count();
+    let trace = || messages_of("logging-on").iter().filter(|m| m.contains(" in state ")).count();
+    unsafe {
+        assert_eq!(set(c, U, 10.0), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 0), fmi2OK);
+        assert_eq!(warnings(), 1);
+        // Only the warnings: the next one is shown, the trace still not.
+        let cats = [c"logStatusWarning".as_ptr()];
+        assert_eq!(fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.1, 0.1, 0), fmi2OK);
+        assert_eq!(warnings(), 2);
+        assert_eq!(trace(), 0, "{:?}", messages_of("logging-on"));
+        // Everything off: warnings are not shown, errors still are.
+        assert_eq!(fmi2SetDebugLogging(c, 0, 0, null()), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.2, 0.1, 0), fmi2OK);
+        assert_eq!(warnings(), 2);
+        assert_eq!(set(c, U, 11.0), fmi2Error);
+        assert!(messages_of("logging-on").iter().any(|m| m.contains("fmi2SetReal")), "{:?}", messages_of("logging-on"));
+        // All on: the trace too.
+        fmi2Reset(c);
+        assert_eq!(fmi2SetDebugLogging(c, 1, 0, null()), fmi2OK);
+        start(c);
+        assert!(trace() > 0, "{:?}", messages_of("logging-on"));
+        fmi2FreeInstance(c);
+    }
 }
 
 #[test]

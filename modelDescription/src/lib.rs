@@ -17,4 +17,6 @@ pub use variable::{
     Causality, DefaultExperiment, EnumerationItem, EnumerationType, Initial, Kind, LogCategory, ModelInfo, Variability,
     Variable,
 };
-pub use xml::{check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES};
+pub use xml::{
+    check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
+};

@@ -6,6 +6,10 @@ use serde::Serialize;
 use crate::units;
 use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelInfo, Variability, Variable};
 
+/// The per-call trace: the one category that `loggingOn = true` at fmi2Instantiate leaves
+/// off (only fmi2SetDebugLogging turns it on); every other category is on with it.
+pub const TRACE_LOG_CATEGORY: &str = "logCalls";
+
 /// Log categories every FMU of this project has; models add their own after these.
 pub const STANDARD_LOG_CATEGORIES: &[crate::LogCategory] = &[
     crate::LogCategory { name: "logStatusWarning", description: "Warnings: a value clamped, a limit reached" },
@@ -292,7 +296,17 @@ struct CategoryXml {
     #[serde(rename = "@name")]
     name: &'static str,
     #[serde(rename = "@description")]
-    description: &'static str,
+    description: String,
+}
+
+/// A category's description and whether `loggingOn = true` enables it, so that a user of
+/// the modelDescription alone knows what an importer's "logging on" shows.
+fn category_description(c: &crate::LogCategory) -> String {
+    if c.name == TRACE_LOG_CATEGORY {
+        format!("{} (off with loggingOn = true; fmi2SetDebugLogging turns it on)", c.description)
+    } else {
+        format!("{} (on with loggingOn = true)", c.description)
+    }
 }
 
 #[derive(Serialize)]
@@ -570,7 +584,7 @@ pub fn model_description_xml(info: &ModelInfo, variables: &[Variable]) -> Result
             categories: STANDARD_LOG_CATEGORIES
                 .iter()
                 .chain(info.log_categories)
-                .map(|c| CategoryXml { name: c.name, description: c.description })
+                .map(|c| CategoryXml { name: c.name, description: category_description(c) })
                 .collect(),
         },
         default_experiment: DefaultExperimentXml {
@@ -623,6 +637,20 @@ mod tests {
         assert!(xml.contains("<Enumeration declaredType=\"Mode\" start=\"1\"/>"), "{xml}");
         let (t, l) = (xml.find("<TypeDefinitions>").unwrap(), xml.find("<LogCategories>").unwrap());
         assert!(t < l, "TypeDefinitions precede LogCategories, as the schema orders them");
+    }
+
+    #[test]
+    fn each_log_category_says_whether_logging_on_enables_it() {
+        const OWN: ModelInfo =
+            ModelInfo { log_categories: &[crate::LogCategory { name: "logOwn", description: "own" }], ..INFO };
+        let xml = model_description_xml(&OWN, &[]).unwrap();
+        assert!(xml.contains("name=\"logOwn\" description=\"own (on with loggingOn = true)\""), "{xml}");
+        for c in STANDARD_LOG_CATEGORIES {
+            let on = if c.name == TRACE_LOG_CATEGORY { "off" } else { "on" };
+            let expected = format!("name=\"{}\" description=\"{} ({on} with loggingOn = true", c.name, c.description);
+            assert!(xml.contains(&expected), "{expected} in {xml}");
+        }
+        assert!(STANDARD_LOG_CATEGORIES.iter().any(|c| c.name == TRACE_LOG_CATEGORY));
     }
 
     #[test]
