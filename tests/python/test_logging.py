@@ -8,24 +8,45 @@ The warning used: a tilt target of 25 degrees (phi_L_target = 0.436 rad) is beyo
 drives can hold at the nominal 930 kg, so the controller clamps the reference and says so in
 logStatusWarning; its value (inside the declared range of +-0.5 rad) is accepted."""
 import ctypes
+import zipfile
 
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free, printLogMessage)
 from fmpy.logging import addLoggerProxy
+from lxml import etree
 
 from conftest import dist_fmu
 
 TILT = 0.436  # rad, 25 degrees
 H = 1e-3
 WARNING, ERROR = 1, 3
+# fmpy's native proxy (the one that formats the variadic message) calls one Python logger
+# for the whole process, the last one registered: every callback registered stays alive
+# here, and fmpy's printer is registered again when the module is done.
+_REGISTERED = []
+
+
+def register(callbacks):
+    addLoggerProxy(ctypes.byref(callbacks))
+    _REGISTERED.append(callbacks)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def fmpys_printer_afterwards():
+    yield
+    printer = fmi2CallbackFunctions()
+    printer.logger = fmi2CallbackLoggerTYPE(printLogMessage)
+    printer.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    printer.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    register(printer)
 
 
 class Recorder:
     """fmi2CallbackFunctions whose logger records (status, category, message); fmpy's
-    native proxy formats the variadic message, as its default logger does."""
+    native proxy formats the variadic message, as for its default logger."""
 
     def __init__(self):
         self.messages = []
@@ -38,7 +59,7 @@ class Recorder:
         self.callbacks.logger = self._log
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.callbacks))
+        register(self.callbacks)
 
     def of(self, category):
         return [m for m in self.messages if m[1] == category]
@@ -74,10 +95,7 @@ def tilt_run(fmu, vr, steps=20):
 
 
 def test_the_model_description_says_what_logging_on_enables(controller):
-    _, md, _ = controller
     # fmpy reads the categories' names; their descriptions come from the XML itself.
-    from lxml import etree
-    import zipfile
     with zipfile.ZipFile(controller[0]) as z:
         doc = etree.fromstring(z.read("modelDescription.xml"))
     categories = {c.get("name"): c.get("description") for c in doc.findall("LogCategories/Category")}
