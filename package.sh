@@ -9,10 +9,12 @@
 #                         system structures; needs nothing but the Rust toolchain
 #
 # Linux binaries (FMUs, dist/lib) are linked against glibc 2.17 with cargo-zigbuild (target
-# x86_64-unknown-linux-gnu.2.17) when cargo-zigbuild and zig are found (scripts/setup.sh
-# installs both; CRANE_GLIBC_2_17=1 makes them mandatory, as test.sh does); otherwise they
-# are built for the host's glibc. Binaries for other platforms go into the same FMUs when
-# they exist: CRANE_EXTRA_BINARIES="win64=path/CranePlant.dll darwin64=..." (see README).
+# x86_64-unknown-linux-gnu.2.17) whenever cargo-zigbuild and zig are installed, wherever
+# cargo and cargo-zigbuild look for them (scripts/linux-target.sh; scripts/setup.sh installs
+# both; CRANE_GLIBC_2_17=1 makes them mandatory, as test.sh does); otherwise they are built
+# for the host's glibc. The first line printed says which. Binaries for other platforms go
+# into the same FMUs when they exist: CRANE_EXTRA_BINARIES="win64=path/CranePlant.dll
+# darwin64=..." (see README).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 # shellcheck source=scripts/versions.sh
@@ -25,25 +27,20 @@ case "${1:-}" in
   *) echo "usage: ./package.sh [--fmus]" >&2; exit 2 ;;
 esac
 
-# cargo-zigbuild finds zig as `python3 -m ziglang` (the venv's) or as `zig` on PATH.
-zig_ok() {
-  command -v cargo-zigbuild >/dev/null 2>&1 || return 1
-  command -v zig >/dev/null 2>&1 && return 0
-  [ -x .venv/bin/python ] && .venv/bin/python -c "import ziglang" 2>/dev/null
-}
+# shellcheck source=scripts/linux-target.sh
+source scripts/linux-target.sh
 triple=x86_64-unknown-linux-gnu
-if [ "$(uname -s)-$(uname -m)" = "Linux-x86_64" ] && zig_ok; then
+if target_line="$(linux_target)"; then
   build=(env "PATH=$PWD/.venv/bin:$PATH" cargo zigbuild --target "$triple.2.17")
   out() { echo "$1/$triple/release"; }
-  echo "package.sh: Linux binaries for glibc 2.17 (cargo-zigbuild)"
 elif [ "${CRANE_GLIBC_2_17:-0}" = 1 ]; then
-  echo "package.sh: CRANE_GLIBC_2_17=1 but cargo-zigbuild or zig is missing: run scripts/setup.sh" >&2
+  echo "package.sh: CRANE_GLIBC_2_17=1 but the binaries would be for $target_line; run scripts/setup.sh" >&2
   exit 1
 else
   build=(cargo build)
   out() { echo "$1/release"; }
-  echo "package.sh: binaries for this host's glibc (cargo-zigbuild or zig not found; see README, older Linux)"
 fi
+echo "package.sh: Linux binaries for $target_line"
 
 # The host tools (packaging binaries, the runner) natively; the model libraries for the target.
 cargo build --release --locked -p plant -p controller -p runner --features plant/packaging,controller/packaging --bins
@@ -62,6 +59,8 @@ target/release/package-plant --binary "linux64=$lib_dir/libcrane_plant.so" "${ex
 target/release/package-controller --binary "linux64=$lib_dir/libcrane_controller.so" "${extra_controller[@]}" dist/CraneController.fmu
 target/release/cosim --osp dist/OspSystemStructure.xml
 target/release/cosim --ssp dist/Crane.ssp
+# What the binaries in dist/ were built for (tests/python/test_platforms.py compares).
+echo "$target_line" >target/package-linux-target
 if [ "$fmus_only" = 1 ]; then
   echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/Crane.ssp"
   exit 0

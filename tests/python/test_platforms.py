@@ -21,13 +21,16 @@ def glibc_versions(path):
     return {tuple(int(p) for p in v.split(".")) for v in re.findall(r"GLIBC_(\d+(?:\.\d+)+)", out)}
 
 
-def shared_objects(tmp_path):
+def fmu_binaries(tmp_path):
     found = []
     for model in MODELS:
         with zipfile.ZipFile(dist_fmu(model)) as z:
             found.append(z.extract(f"binaries/linux64/{model}.so", tmp_path / model))
-    found.append(ROOT / "dist" / "lib" / "libcrane_controller.so")
     return found
+
+
+def shared_objects(tmp_path):
+    return fmu_binaries(tmp_path) + [ROOT / "dist" / "lib" / "libcrane_controller.so"]
 
 
 def test_the_version_check_can_fail():
@@ -94,3 +97,97 @@ def test_missing_binary_is_a_clear_error(tmp_path):
     r = subprocess.run([str(ROOT / "target" / "release" / "package-plant"), "--binary", f"win64={tmp_path / 'none.dll'}",
                         str(tmp_path / "x.fmu")], capture_output=True, text=True)
     assert r.returncode == 1 and "cannot read the win64 library" in r.stderr, r.stderr
+
+
+def printed_target(line):
+    """The glibc version at the start of scripts/linux-target.sh's line ("glibc 2.17 (...)")."""
+    m = re.match(r"glibc (\d+(?:\.\d+)+)[ ,]", line)
+    assert m, line
+    return tuple(int(p) for p in m.group(1).split("."))
+
+
+def test_the_fmus_binaries_are_for_the_glibc_package_sh_printed(tmp_path):
+    """package.sh prints the glibc it targets and records the line in target/ with the FMUs
+    (both modes build them): each FMU's binary needs at most that version."""
+    recorded = ROOT / "target" / "package-linux-target"
+    assert recorded.exists(), "run ./package.sh first"
+    target = printed_target(recorded.read_text())
+    for so in fmu_binaries(tmp_path):
+        newest = max(glibc_versions(so))
+        assert newest <= target, f"{so} needs GLIBC_{'.'.join(map(str, newest))}, package.sh printed {target}"
+
+
+def stub(path, script):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("#!/bin/sh\n" + script)
+    path.chmod(0o755)
+
+
+@pytest.fixture
+def bare_root(tmp_path):
+    """scripts/linux-target.sh in a tree of its own (no .venv), cargo itself (the toolchain's,
+    not rustup's proxy beside the installed cargo-zigbuild) on an otherwise system-only PATH,
+    and an empty CARGO_HOME."""
+    root = tmp_path / "root"
+    (root / "scripts").mkdir(parents=True)
+    (root / "scripts" / "linux-target.sh").write_text((ROOT / "scripts" / "linux-target.sh").read_text())
+    cargo = subprocess.run(["rustup", "which", "cargo"], check=True, capture_output=True, text=True).stdout.strip()
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "cargo").symlink_to(cargo)
+    home = tmp_path / "cargo-home"
+    (home / "bin").mkdir(parents=True)
+    env = {"PATH": f"{bin_dir}:/usr/bin:/bin", "CARGO_HOME": str(home), "HOME": os.environ.get("HOME", "/root")}
+
+    def target(**extra):
+        r = subprocess.run(["bash", str(root / "scripts" / "linux-target.sh")], env={**env, **extra},
+                           capture_output=True, text=True)
+        assert r.returncode == 0 and r.stderr == "", r.stderr
+        return r.stdout.strip()
+
+    return root, bin_dir, home, target
+
+
+def host_glibc():
+    return os.confstr("CS_GNU_LIBC_VERSION").split()[1]
+
+
+def test_without_cargo_zigbuild_the_binaries_are_for_the_hosts_glibc(bare_root):
+    root, _, _, target = bare_root
+    stub(root / ".venv" / "bin" / "python3", 'echo 0.13.0\n')
+    line = target()
+    assert line.startswith(f"glibc {host_glibc()}, this host's (cargo-zigbuild not found"), line
+    assert printed_target(line) > OLDEST
+
+
+def test_cargo_zigbuild_in_cargo_home_off_path_is_found(bare_root):
+    """cargo finds cargo-zigbuild in $CARGO_HOME/bin when PATH does not have it."""
+    root, _, home, target = bare_root
+    stub(home / "bin" / "cargo-zigbuild", "exit 0\n")
+    line = target()
+    assert line.startswith(f"glibc {host_glibc()}, this host's (cargo-zigbuild found, zig not"), line
+    stub(root / ".venv" / "bin" / "python3", '[ "$*" = "-m ziglang version" ] && echo 0.13.0\n')
+    assert target() == "glibc 2.17 (cargo-zigbuild, zig 0.13.0 from python3 -m ziglang)"
+
+
+@pytest.mark.parametrize("where", ["python3 on PATH", "zig on PATH", "CARGO_ZIGBUILD_ZIG_PATH", "CARGO_ZIGBUILD_PYTHON_PATH"])
+def test_zig_outside_the_venv_is_found(bare_root, tmp_path, where):
+    """Wherever cargo-zigbuild looks for zig: `python3 -m ziglang`, `zig`, or the paths its
+    two variables name."""
+    _, bin_dir, home, target = bare_root
+    stub(home / "bin" / "cargo-zigbuild", "exit 0\n")
+    python = '[ "$*" = "-m ziglang version" ] && echo 0.13.0\n'
+    zig = '[ "$*" = "version" ] && echo 0.13.0\n'
+    extra = {}
+    if where == "python3 on PATH":
+        stub(bin_dir / "python3", python)
+    elif where == "zig on PATH":
+        stub(bin_dir / "zig", zig)
+    elif where == "CARGO_ZIGBUILD_ZIG_PATH":
+        stub(tmp_path / "elsewhere" / "my-zig", zig)
+        extra["CARGO_ZIGBUILD_ZIG_PATH"] = str(tmp_path / "elsewhere" / "my-zig")
+    else:
+        stub(tmp_path / "elsewhere" / "py", python)
+        extra["CARGO_ZIGBUILD_PYTHON_PATH"] = str(tmp_path / "elsewhere" / "py")
+    line = target(**extra)
+    assert line.startswith("glibc 2.17 (cargo-zigbuild, zig 0.13.0 from "), line
