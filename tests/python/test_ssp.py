@@ -13,6 +13,7 @@ below the encoder resolution (1e-4 m, 1.7e-4 rad) and far below the paper's 0.01
 import csv
 import pathlib
 import subprocess
+import sys
 import tomllib
 import zipfile
 
@@ -20,10 +21,12 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.ssp import simulation as ssp_sim
-from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, get_connections, read_ssd, read_ssv
 from lxml import etree
 
 from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "examples"))
+import fmpy_ssp  # noqa: E402
 
 SSP = ROOT / "dist" / "Crane.ssp"
 # The SSP 1.0 schemas as fmpy ships them.
@@ -158,58 +161,37 @@ def test_the_parameter_sets_are_fig8_and_its_mismatch_variant():
 def test_fmpy_simulate_ssp_as_is_starts_every_input_at_zero_and_the_controller_refuses_m_L_0(capfd):
     """fmpy 0.3.32's simulate_ssp sets every connector to 0.0 and feeds it to the inputs
     before the first step, without reading the outputs after initialisation; the controller
-    rejects the measured load mass 0 (declared range 1..1e5 kg). See the README."""
+    rejects the measured load mass 0 (declared range 1..1e5 kg); nothing in an SSP 1.0
+    archive changes that (fmpy reads no start value of a connector). examples/fmpy_ssp.py
+    is the loop that runs it."""
     with pytest.raises(Exception, match="fmi2SetReal"):
         ssp_sim.simulate_ssp(ssp_path(), stop_time=0.01, step_size=H)
     out, err = capfd.readouterr()
     assert "m_L = 0 refused" in out + err
 
 
-def fmpy_run(tmp_path, variant):
-    """fmpy's SSP reader, FMU import and component step (fmpy.ssp.simulation), in a Jacobi
-    loop that initialises the connections from the outputs after initialisation."""
-    ssd = read_ssd(ssp_path())  # validates SystemStructure.ssd against the schema
-    ssp_sim.add_path(ssd.system)
-    components = find_components(ssd.system)
-    connections = get_connections(ssd.system)
-    unzipdir = fmpy.extract(ssp_path(), unzipdir=str(tmp_path / f"ssp-{variant}"))
-    by_name = {c.name: c for c in components}
-    for c in components:
-        # fmpy reads the component's bindings but applies only a parameter set passed in,
-        # with names prefixed by the component; the variant is Mismatch.ssd's binding.
-        values = c.parameterBindings[0].parameterValues[0]
-        if variant == "mismatch" and c.name == "plant":
-            values = read_ssv(ssp_path(), resource="resources/CranePlant-mismatch.ssv")
-        prefixed = ParameterSet(name=values.name)
-        for p in values.parameters:
-            q = Parameter(name=f"{c.name}.{p.name}")
-            q.type, q.value = p.type, p.value
-            prefixed.parameters.append(q)
-        ssp_sim.instantiate_fmu(c, unzipdir, 0.0, None, prefixed)
-    for c in components:
-        for k in c.connectors:
-            if k.kind == "output":
-                k.value = ssp_sim.get_value(c, k.name)
-    for start, end in connections:
-        end.value = start.value
-    plant, ctrl = by_name["plant"], by_name["controller"]
-    vr = lambda c, name: c.variables[name].valueReference
-    y, phi, target = vr(plant, "y_L"), vr(plant, "phi_L_exact"), vr(ctrl, "y_L_target")
-    samples = {}
-    n = round(T_END / H)
-    for k in range(n):
-        t = k * H
-        if abs(t - T_TARGET) < 1e-9:
-            ctrl.fmu.setReal([target], [2.0])
-        for c in components:
-            ssp_sim.do_step(c, t, H)
-        for start, end in connections:
-            end.value = start.value
-        samples[round((k + 1) * H, 6)] = tuple(plant.fmu.getReal([y, phi]))
-    for c in components:
-        c.fmu.terminate()
-        c.fmu.freeInstance()
-    return samples
+def fmpy_run(tmp_path, variant, stop_time=T_END):
+    """The SSP through examples/fmpy_ssp.py: fmpy's SSP reader, FMU import and component
+    step, in a Jacobi loop that initialises the connections from the outputs after
+    initialisation; the variant is Mismatch.ssd's binding."""
+    bindings = {"plant": "resources/CranePlant-mismatch.ssv"} if variant == "mismatch" else None
+    return fmpy_ssp.simulate(ssp_path(), stop_time, H, targets=[(T_TARGET, 2.0)], bindings=bindings,
+                             unzipdir=str(tmp_path / f"ssp-{variant}"))
+
+
+def test_the_example_runs_the_ssp_and_the_load_reaches_its_target(tmp_path):
+    """What the README shows: ten seconds of the archive's nominal system, the 2 m move
+    starting at 1 s. At 10 s the load is where the runner's Jacobi master has it (the
+    tolerance above), and there it has arrived: within 1 mm of the target (measured with the
+    runner: 2.0000004 m; a tenth of the paper's steady error of 0.01 m)."""
+    t_check = 10.0
+    samples = fmpy_run(tmp_path, "nominal", stop_time=t_check)
+    y, phi = samples[t_check]
+    y_runner, phi_runner = runner_jacobi(tmp_path)["nominal"][t_check]
+    print(f"t = {t_check} s: y_L = {y:.9f} m (runner {y_runner:.9f} m), phi_L = {phi:.2e} rad")
+    assert abs(y - y_runner) < TOL and abs(phi - phi_runner) < TOL
+    assert abs(y_runner - 2.0) < 1e-3
+    assert samples[T_TARGET][0] < 1e-3, "the load waits for the target at 1 s"
 
 
 @pytest.mark.parametrize("variant", ["nominal", "mismatch"])
