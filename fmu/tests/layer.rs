@@ -411,13 +411,13 @@ fn steps_must_continue_the_last_one_and_stay_before_the_stop_time() {
     let c = initialised("steps");
     unsafe {
         assert_eq!(fmi2DoStep(c, 0.0, 0.0, 1), fmi2Error, "h = 0");
-        fmi2Reset(c);
+        assert_eq!(fmi2Reset(c), fmi2OK);
         start(c);
         assert_eq!(fmi2DoStep(c, 0.0, -0.1, 1), fmi2Error, "h < 0");
-        fmi2Reset(c);
+        assert_eq!(fmi2Reset(c), fmi2OK);
         start(c);
         assert_eq!(fmi2DoStep(c, 0.5, 0.1, 1), fmi2Error, "gap");
-        fmi2Reset(c);
+        assert_eq!(fmi2Reset(c), fmi2OK);
         start(c);
         assert_eq!(fmi2DoStep(c, 0.0, 0.9, 1), fmi2OK);
         assert_eq!(fmi2DoStep(c, 0.9, 0.2, 1), fmi2Error, "past stopTime");
@@ -435,8 +435,8 @@ fn a_panic_becomes_fatal_and_the_host_survives() {
     unsafe {
         let t = fmi2True;
         assert_eq!(fmi2SetBoolean(c, &PANIC.vr(), 1, &t), fmi2OK);
-        fmi2EnterInitializationMode(c);
-        fmi2ExitInitializationMode(c);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2OK);
         assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), fmi2Fatal);
         assert_eq!(fmi2Reset(c), fmi2Fatal, "nothing but free after fatal");
         fmi2FreeInstance(c);
@@ -450,15 +450,17 @@ fn a_panic_becomes_fatal_and_the_host_survives() {
 fn fmu_state_round_trips_and_corrupt_bytes_are_refused() {
     let c = initialised("state");
     unsafe {
-        set(c, U, 1.0);
-        fmi2DoStep(c, 0.0, 0.1, 0);
+        assert_eq!(set(c, U, 1.0), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 0), fmi2OK);
         let mut s: fmi2FMUstate = null_mut();
         assert_eq!(fmi2GetFMUstate(c, &mut s), fmi2OK);
-        fmi2DoStep(c, 0.1, 0.1, 0);
-        let after_two = get(c, X).1;
+        assert_eq!(fmi2DoStep(c, 0.1, 0.1, 0), fmi2OK);
+        let (status, after_two) = get(c, X);
+        assert_eq!(status, fmi2OK);
         assert_eq!(fmi2SetFMUstate(c, s), fmi2OK);
-        fmi2DoStep(c, 0.1, 0.1, 0);
-        assert_eq!(get(c, X).1.to_bits(), after_two.to_bits());
+        assert_eq!(fmi2DoStep(c, 0.1, 0.1, 0), fmi2OK);
+        let (status, again) = get(c, X);
+        assert_eq!((status, again.to_bits()), (fmi2OK, after_two.to_bits()));
 
         let mut size = 0usize;
         assert_eq!(fmi2SerializedFMUstateSize(c, s, &mut size), fmi2OK);
@@ -473,8 +475,9 @@ fn fmu_state_round_trips_and_corrupt_bytes_are_refused() {
             messages_of("state-fresh")
         );
         assert_eq!(fmi2SetFMUstate(fresh, s2), fmi2OK);
-        fmi2DoStep(fresh, 0.1, 0.1, 0);
-        assert_eq!(get(fresh, X).1.to_bits(), after_two.to_bits());
+        assert_eq!(fmi2DoStep(fresh, 0.1, 0.1, 0), fmi2OK);
+        let (status, continued) = get(fresh, X);
+        assert_eq!((status, continued.to_bits()), (fmi2OK, after_two.to_bits()));
 
         bytes[size / 2] ^= 0x10;
         let mut s3: fmi2FMUstate = null_mut();
@@ -503,7 +506,7 @@ fn debug_logging_knows_its_categories() {
     let bad = CString::new("logNothing").unwrap();
     unsafe {
         assert_eq!(fmi2SetDebugLogging(c, 1, 1, [good.as_ptr()].as_ptr()), fmi2OK);
-        fmi2EnterInitializationMode(c);
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2OK);
         assert!(messages_of("logging").iter().any(|m| m.contains("fmi2EnterInitializationMode")));
         assert_eq!(fmi2SetDebugLogging(c, 1, 1, [bad.as_ptr()].as_ptr()), fmi2Error);
         fmi2FreeInstance(c);
@@ -527,8 +530,8 @@ fn resealed_forgeries_are_refused_with_a_message() {
     let c = initialised("forged");
     let guid = fmu::guid::<Integrator>();
     unsafe {
-        set(c, U, 1.0);
-        fmi2DoStep(c, 0.0, 0.1, 0);
+        assert_eq!(set(c, U, 1.0), fmi2OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 0), fmi2OK);
         let mut s: fmi2FMUstate = null_mut();
         assert_eq!(fmi2GetFMUstate(c, &mut s), fmi2OK);
         let mut size = 0usize;

@@ -152,10 +152,27 @@ impl Lib {
     /// Instantiated and initialised, ready to step from t = 0.
     pub fn ready(&self, instance: &str) -> fmi2Component {
         let c = self.instantiate(instance);
-        assert_eq!(self.setup(c), OK);
-        assert_eq!(self.enter(c), OK);
-        assert_eq!(self.exit(c), OK);
+        self.start(c);
         c
+    }
+
+    /// fmi2Reset, then [`Lib::start`]: every status checked, so that what a test asserts next
+    /// comes from the call under test and not from a failed re-initialisation.
+    pub fn restart(&self, c: fmi2Component) {
+        assert_eq!(unsafe { self.api.fmi2Reset(c) }, OK, "fmi2Reset of {}", self.name);
+        self.start(c);
+    }
+
+    /// fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode, each OK.
+    pub fn start(&self, c: fmi2Component) {
+        assert_eq!(self.setup(c), OK, "fmi2SetupExperiment of {}", self.name);
+        assert_eq!(self.enter(c), OK, "fmi2EnterInitializationMode of {}", self.name);
+        assert_eq!(self.exit(c), OK, "fmi2ExitInitializationMode of {}", self.name);
+    }
+
+    /// fmi2Reset, checked.
+    pub fn reset(&self, c: fmi2Component) {
+        assert_eq!(unsafe { self.api.fmi2Reset(c) }, OK, "fmi2Reset of {}", self.name);
     }
 
     pub fn step(&self, c: fmi2Component, t: f64, h: f64) -> u32 {

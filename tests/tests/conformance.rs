@@ -98,6 +98,45 @@ const FUNCTIONS: [F; 30] = [
     F::GetStringStatus,
 ];
 
+/// The functions of FMI 2.0 for Co-Simulation, from the standard (FMI 2.0.4 §2.1.2–§2.1.8, the
+/// common ones, and §4.2.1–§4.2.3, the Co-Simulation ones), by their C names.
+const STANDARD_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
 /// FMI 2.0 CS: may `f` be called in `s`? (stepInProgress, stepFailed and stepCanceled are
 /// unreachable here: fmi2DoStep is synchronous and never returns fmi2Discard.)
 fn allowed(f: F, s: State) -> bool {
@@ -196,29 +235,33 @@ fn call(lib: &Lib, c: fmi2Component, f: F) -> u32 {
             | F::SerializedFMUstateSize
             | F::SerializeFMUstate
             | F::DeSerializeFMUstate => {
+                // The six are allowed in the same states, so the calls that set up the one
+                // under test must answer as it does: the sequence answers with its worst
+                // status (OK < Warning < Discard < Error < Fatal), and a set-up call that
+                // failed where the standard allows it shows as a wrong answer.
                 let mut s: fmi2FMUstate = null_mut();
                 let got = a.fmi2GetFMUstate(c, &mut s);
                 let status = match f {
                     F::GetFMUstate => got,
-                    F::SetFMUstate => a.fmi2SetFMUstate(c, s),
+                    F::SetFMUstate => got.max(a.fmi2SetFMUstate(c, s)),
                     F::FreeFMUstate => {
                         let mut none: fmi2FMUstate = null_mut();
-                        a.fmi2FreeFMUstate(c, &mut none)
+                        got.max(a.fmi2FreeFMUstate(c, &mut none))
                     }
-                    F::SerializedFMUstateSize => a.fmi2SerializedFMUstateSize(c, s, &mut size),
+                    F::SerializedFMUstateSize => got.max(a.fmi2SerializedFMUstateSize(c, s, &mut size)),
                     F::SerializeFMUstate => {
-                        a.fmi2SerializedFMUstateSize(c, s, &mut size);
+                        let sized = a.fmi2SerializedFMUstateSize(c, s, &mut size);
                         let mut buf = vec![0i8; size];
-                        a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), size)
+                        got.max(sized).max(a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), size))
                     }
                     _ => {
-                        a.fmi2SerializedFMUstateSize(c, s, &mut size);
+                        let sized = a.fmi2SerializedFMUstateSize(c, s, &mut size);
                         let mut buf = vec![0i8; size];
-                        a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), size);
+                        let serialized = a.fmi2SerializeFMUstate(c, s, buf.as_mut_ptr(), size);
                         let mut d: fmi2FMUstate = null_mut();
                         let st = a.fmi2DeSerializeFMUstate(c, buf.as_ptr(), size, &mut d);
-                        a.fmi2FreeFMUstate(c, &mut d);
-                        st
+                        let freed = if d.is_null() { st } else { a.fmi2FreeFMUstate(c, &mut d) };
+                        got.max(sized).max(serialized).max(st).max(freed)
                     }
                 };
                 if !s.is_null() {
@@ -282,7 +325,14 @@ fn instance_in(lib: &Lib, s: State, name: &str) -> fmi2Component {
 
 #[test]
 fn every_function_in_every_state_answers_as_the_standard_prescribes() {
-    let mut checked = 0;
+    // FUNCTIONS is every function the standard defines, but the four that need no instance in
+    // a state (version, platform) or make and end it (instantiate, free; tested apart).
+    let covered: std::collections::BTreeSet<String> = FUNCTIONS
+        .iter()
+        .map(|f| format!("fmi2{f:?}"))
+        .chain(["fmi2GetVersion", "fmi2GetTypesPlatform", "fmi2Instantiate", "fmi2FreeInstance"].map(String::from))
+        .collect();
+    assert_eq!(covered, STANDARD_FUNCTIONS.iter().map(|f| f.to_string()).collect());
     for model in MODELS {
         let packaged = Lib::packaged(model);
         let hooked = Lib::with_test_hooks(model);
@@ -293,11 +343,9 @@ fn every_function_in_every_state_answers_as_the_standard_prescribes() {
                 let got = call(lib, c, f);
                 assert_eq!(got, expected(f, s), "{model}: {f:?} in {s:?}");
                 lib.free(c);
-                checked += 1;
             }
         }
     }
-    assert_eq!(checked, 2 * 6 * 30);
     // Version and platform need no instance and answer in every state.
     for model in MODELS {
         let lib = Lib::packaged(model);
@@ -346,15 +394,9 @@ fn capabilities_declared_false_are_refused_with_arguments() {
         let mut out = 0.0;
         unsafe {
             assert_eq!(lib.api.fmi2SetRealInputDerivatives(c, &vr, 1, &order, &1.0), ERROR);
-            lib.api.fmi2Reset(c);
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.restart(c);
             assert_eq!(lib.api.fmi2GetRealOutputDerivatives(c, &vr, 1, &order, &mut out), ERROR);
-            lib.api.fmi2Reset(c);
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.restart(c);
             assert_eq!(lib.api.fmi2GetDirectionalDerivative(c, &vr, 1, &vr, 1, &1.0, &mut out), ERROR);
         }
         lib.free(c);
@@ -394,48 +436,35 @@ fn null_and_unknown_arguments_are_errors_and_reset_recovers() {
             let c = lib.ready("args");
             let mut x = 0.0;
             assert_eq!(a.fmi2GetReal(c, null(), 1, &mut x), ERROR, "NULL vr");
-            a.fmi2Reset(c);
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.restart(c);
             assert_eq!(a.fmi2GetReal(c, &9999, 1, &mut x), ERROR, "unknown vr");
-            a.fmi2Reset(c);
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.restart(c);
             let vr_bool = lib.vr(bool_output_of(&lib));
             assert_eq!(a.fmi2GetReal(c, &vr_bool, 1, &mut x), ERROR, "a Boolean read as Real");
-            a.fmi2Reset(c);
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.restart(c);
             let input = input_of(&lib);
             assert_eq!(lib.set_real(c, &[input], &[f64::NAN]), ERROR, "NaN input");
             assert_eq!(lib.set_real(c, &[input], &[f64::INFINITY]), ERROR, "Inf input");
             assert_eq!(lib.step(c, 0.0, 1e-3), ERROR, "after fmi2Error no step");
             assert_eq!(a.fmi2Reset(c), OK, "reset makes it usable again");
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.start(c);
             assert_eq!(lib.step(c, 0.0, 1e-3), OK);
             assert_eq!(lib.step(c, 0.5, 1e-3), ERROR, "a gap in time");
-            a.fmi2Reset(c);
+            lib.reset(c);
             // Parameters out of their declared range, refused at the point of entry.
             let (mass, rope) = ("m_T", if model == "CranePlant" { "l_R0" } else { "l_R0_min" });
             assert_eq!(lib.set_real(c, &[mass], &[-5.0]), ERROR, "negative mass");
-            a.fmi2Reset(c);
+            lib.reset(c);
             assert_eq!(lib.set_real(c, &[rope], &[0.0]), ERROR, "zero rope length");
-            a.fmi2Reset(c);
+            lib.reset(c);
             // A fixed parameter after initialisation.
-            lib.setup(c);
-            lib.enter(c);
-            lib.exit(c);
+            lib.start(c);
             assert_eq!(lib.set_real(c, &[mass], &[1000.0]), ERROR, "fixed parameter in stepComplete");
             // Stepping past a declared stop time.
-            a.fmi2Reset(c);
+            lib.reset(c);
             assert_eq!(a.fmi2SetupExperiment(c, 0, 0.0, 0.0, 1, 0.01), OK);
-            lib.enter(c);
-            lib.exit(c);
+            assert_eq!(lib.enter(c), OK);
+            assert_eq!(lib.exit(c), OK);
             assert_eq!(lib.step(c, 0.0, 0.01), OK);
             assert_eq!(lib.step(c, 0.01, 0.001), ERROR, "past stopTime");
             lib.free(c);
@@ -449,7 +478,8 @@ fn reset_restores_every_start_value() {
         let lib = Lib::packaged(model);
         let c = lib.ready("reset");
         let input = input_of(&lib);
-        let (_, before) = lib.get_real(c, &[input, "m_T", "s_L"]);
+        let (status, before) = lib.get_real(c, &[input, "m_T", "s_L"]);
+        assert_eq!(status, OK);
         assert_eq!(lib.set_real(c, &[input], &[0.25]), OK);
         for k in 0..50 {
             assert_eq!(lib.step(c, k as f64 * 1e-3, 1e-3), OK);
@@ -457,9 +487,10 @@ fn reset_restores_every_start_value() {
         unsafe { assert_eq!(lib.api.fmi2Reset(c), OK) };
         assert_eq!(lib.set_real(c, &["m_T"], &[2000.0]), OK);
         unsafe { assert_eq!(lib.api.fmi2Reset(c), OK) };
-        lib.setup(c);
-        lib.enter(c);
-        let (_, after) = lib.get_real(c, &[input, "m_T", "s_L"]);
+        assert_eq!(lib.setup(c), OK);
+        assert_eq!(lib.enter(c), OK);
+        let (status, after) = lib.get_real(c, &[input, "m_T", "s_L"]);
+        assert_eq!(status, OK);
         assert_eq!(before, after);
         lib.free(c);
     }
@@ -523,7 +554,7 @@ fn fmu_state_rollback_and_deserialisation_continue_bit_identically_and_bad_bytes
             // Truncated, corrupted, empty, foreign: refused, never a crash.
             let mut bad: fmi2FMUstate = null_mut();
             for n in [0, 1, 8, size / 2, size - 1] {
-                a.fmi2Reset(fresh);
+                lib.reset(fresh);
                 assert_eq!(
                     a.fmi2DeSerializeFMUstate(fresh, bytes.as_ptr(), n, &mut bad),
                     ERROR,
@@ -532,7 +563,7 @@ fn fmu_state_rollback_and_deserialisation_continue_bit_identically_and_bad_bytes
                 assert!(bad.is_null());
             }
             for i in (0..size).step_by((size / 64).max(1)) {
-                a.fmi2Reset(fresh);
+                lib.reset(fresh);
                 let mut corrupt = bytes.clone();
                 corrupt[i] ^= 0x41;
                 assert_eq!(
@@ -544,18 +575,18 @@ fn fmu_state_rollback_and_deserialisation_continue_bit_identically_and_bad_bytes
             let other = Lib::packaged(if model == "CranePlant" { "CraneController" } else { "CranePlant" });
             let oc = other.ready("other");
             let mut os: fmi2FMUstate = null_mut();
-            other.api.fmi2GetFMUstate(oc, &mut os);
+            assert_eq!(other.api.fmi2GetFMUstate(oc, &mut os), OK);
             let mut osize = 0;
-            other.api.fmi2SerializedFMUstateSize(oc, os, &mut osize);
+            assert_eq!(other.api.fmi2SerializedFMUstateSize(oc, os, &mut osize), OK);
             let mut obytes = vec![0i8; osize];
-            other.api.fmi2SerializeFMUstate(oc, os, obytes.as_mut_ptr(), osize);
-            a.fmi2Reset(fresh);
+            assert_eq!(other.api.fmi2SerializeFMUstate(oc, os, obytes.as_mut_ptr(), osize), OK);
+            lib.reset(fresh);
             assert_eq!(
                 a.fmi2DeSerializeFMUstate(fresh, obytes.as_ptr(), osize, &mut bad),
                 ERROR,
                 "another model's state"
             );
-            other.api.fmi2FreeFMUstate(oc, &mut os);
+            assert_eq!(other.api.fmi2FreeFMUstate(oc, &mut os), OK);
             other.free(oc);
 
             assert_eq!(a.fmi2FreeFMUstate(c, &mut s), OK);
@@ -574,12 +605,11 @@ fn thirty_two_instances_on_eight_threads_equal_serial_runs() {
         let serial: Vec<Vec<f64>> = (0..32)
             .map(|i| {
                 let c = lib.ready(&format!("serial-{i}"));
-                lib.set_real(c, &["m_T"], &[0.0]); // refused after init: no effect, exercises the error path
-                unsafe { lib.api.fmi2Reset(c) };
+                // Refused after initialisation (a fixed parameter): the error path, then a reset.
+                assert_eq!(lib.set_real(c, &["m_T"], &[0.0]), ERROR);
+                lib.reset(c);
                 assert_eq!(lib.set_real(c, &["m_T"], &[1000.0 + 50.0 * i as f64]), OK);
-                lib.setup(c);
-                lib.enter(c);
-                lib.exit(c);
+                lib.start(c);
                 let r = run(&lib, c, 0.0, 400, &outs);
                 lib.free(c);
                 r
@@ -596,9 +626,7 @@ fn thirty_two_instances_on_eight_threads_equal_serial_runs() {
                                 let i = 4 * t + j;
                                 let c = lib.instantiate(&format!("parallel-{i}"));
                                 assert_eq!(lib.set_real(c, &["m_T"], &[1000.0 + 50.0 * i as f64]), OK);
-                                lib.setup(c);
-                                lib.enter(c);
-                                lib.exit(c);
+                                lib.start(c);
                                 let r = run(lib, c, 0.0, 400, outs);
                                 lib.free(c);
                                 (i, r)
@@ -639,8 +667,8 @@ fn ten_thousand_lifecycles_keep_memory_flat() {
             assert_eq!(lib.step(c, 0.0, 1e-3), OK);
             let mut s: fmi2FMUstate = null_mut();
             unsafe {
-                lib.api.fmi2GetFMUstate(c, &mut s);
-                lib.api.fmi2FreeFMUstate(c, &mut s);
+                assert_eq!(lib.api.fmi2GetFMUstate(c, &mut s), OK);
+                assert_eq!(lib.api.fmi2FreeFMUstate(c, &mut s), OK);
             }
             lib.free(c);
             i
