@@ -76,8 +76,8 @@ fn outcome(trace: &Trace) -> Outcome {
     }
 }
 
-fn run(f: &Fmus, s: &Scenario) -> Option<Outcome> {
-    let o = cosim::run(f, s, None, Variant::Nominal, None).ok().map(|t| outcome(&t));
+fn run(f: &Fmus, s: &Scenario) -> Result<Outcome, String> {
+    let o = cosim::run(f, s, None, Variant::Nominal, None).map(|t| outcome(&t)).map_err(|e| e.to_string());
     println!("{:?}: {o:?}", s.controller);
     o
 }
@@ -85,9 +85,38 @@ fn run(f: &Fmus, s: &Scenario) -> Option<Outcome> {
 /// The old behaviour: no envelope, references starting at the targets.
 const OFF: [(&str, Value); 2] = [("envelope", Value::Bool(false)), ("bumpless_start", Value::Bool(false))];
 
-/// Lost: the run stopped, or a drive reached an end stop.
-fn lost(o: &Option<Outcome>) -> bool {
-    o.as_ref().is_none_or(|o| o.contact)
+/// How the load was lost.
+#[derive(Debug, PartialEq, Eq)]
+enum Lost {
+    /// The run went on to its end and a drive reached an end stop.
+    AtEndStop,
+    /// The run stopped because the load angle left the controller's input range: the load
+    /// turned over on the stroke.
+    TurnedOver,
+}
+
+/// The load angle the runner hands the controller is refused there (fmi2SetReal): the error
+/// names the input and the range it left.
+const TURNED_OVER: [&str; 3] = ["controller fmi2SetReal", "phi_L", "outside"];
+
+/// The largest tilt the envelope lets the carriage hold (°): m_L g sin φ_L = holding_share
+/// k_GC τ_MC,max, with the defaults holding_share = 0.8, k_GC = 628, τ_MC,max = 5 N·m, g = 9.81.
+fn clamp_deg(m_l: f64) -> f64 {
+    (0.8 * 628.0 * 5.0 / (m_l * 9.81)).asin().to_degrees()
+}
+
+/// The held tilt reaches the clamp and stays at it: measured within 0.001° of `clamp_deg` at
+/// 930 and 2000 kg; 0.01° leaves room for the settling and is a tenth of what a holding_share
+/// of 0.81 instead of 0.8 moves the clamp (0.09° at 2000 kg, 0.21° at 930 kg).
+const AT_THE_CLAMP_DEG: f64 = 0.01;
+
+/// How the load was lost, if it was; any other failure of the run fails the test.
+fn lost(o: &Result<Outcome, String>) -> Option<Lost> {
+    match o {
+        Ok(o) => o.contact.then_some(Lost::AtEndStop),
+        Err(e) if TURNED_OVER.iter().all(|part| e.contains(part)) => Some(Lost::TurnedOver),
+        Err(e) => panic!("the run failed, but not by losing the load: {e}"),
+    }
 }
 
 #[test]
@@ -97,10 +126,11 @@ fn a_tilt_the_carriage_cannot_hold_is_clamped_and_the_load_comes_back_to_0() {
     let s = |c: &[(&str, Value)]| scenario(2000.0, 61.0, &[], c, &[(1.0, None, Some(10.0)), (31.0, None, Some(0.0))]);
     let on = run(&f, &s(&[])).expect("the load is kept");
     assert!(!on.contact, "{on:?}");
-    // Held at the clamp (80 % of the carriage force: 7.36°), back at 0 within 0.05°.
-    assert!((on.phi_l_max_deg - 7.36).abs() < 0.1, "{on:?}");
+    // Held at the clamp (7.356°), back at 0 within 0.05°.
+    assert!((on.phi_l_max_deg - clamp_deg(2000.0)).abs() < AT_THE_CLAMP_DEG, "{on:?}");
     assert!(on.phi_l_late_deg <= 0.05, "{on:?}");
-    assert!(lost(&run(&f, &s(&OFF))), "without the envelope the load latches on the stroke");
+    // Without the envelope the carriage asks for more than it has: the load turns over.
+    assert_eq!(lost(&run(&f, &s(&OFF))), Some(Lost::TurnedOver));
 }
 
 #[test]
@@ -108,9 +138,11 @@ fn a_25_degree_tilt_of_930_kg_is_clamped_without_end_stop_contact() {
     let f = fmus();
     let s = |c: &[(&str, Value)]| scenario(930.0, 61.0, &[], c, &[(1.0, None, Some(25.0)), (31.0, None, Some(0.0))]);
     let on = run(&f, &s(&[])).expect("the load is kept");
-    assert!(!on.contact && on.phi_l_max_deg < 16.5 && on.phi_l_late_deg <= 0.05, "{on:?}");
-    assert!(on.saturated == [0.0, 0.0], "{on:?}");
-    assert!(lost(&run(&f, &s(&OFF))));
+    // Held at the clamp (15.98°) rather than at 25°.
+    assert!(!on.contact && (on.phi_l_max_deg - clamp_deg(930.0)).abs() < AT_THE_CLAMP_DEG, "{on:?}");
+    assert!(on.phi_l_late_deg <= 0.05 && on.saturated == [0.0, 0.0], "{on:?}");
+    // Without: the carriage reaches its stroke's end and the load stays latched there.
+    assert_eq!(lost(&run(&f, &s(&OFF))), Some(Lost::AtEndStop));
 }
 
 #[test]
@@ -124,7 +156,7 @@ fn a_move_retargeted_mid_way_is_planned_within_the_drives_and_ends_within_a_mill
     let on = run(&f, &s(&[])).expect("the load is kept");
     assert!(!on.contact && (on.y_l - 0.5).abs() <= 1e-3, "{on:?}");
     assert!(on.saturated == [0.0, 0.0], "{on:?}");
-    assert!(lost(&run(&f, &s(&OFF))));
+    assert_eq!(lost(&run(&f, &s(&OFF))), Some(Lost::TurnedOver));
 }
 
 #[test]
@@ -137,7 +169,7 @@ fn a_5_m_move_in_10_ms_is_lengthened_and_ends_within_a_millimetre() {
     };
     let on = run(&f, &s(&[])).expect("the load is kept");
     assert!(!on.contact && (on.y_l - 5.0).abs() <= 1e-3 && on.saturated == [0.0, 0.0], "{on:?}");
-    assert!(lost(&run(&f, &s(&OFF))));
+    assert_eq!(lost(&run(&f, &s(&OFF))), Some(Lost::TurnedOver));
 }
 
 #[test]
@@ -146,10 +178,9 @@ fn a_start_with_the_trolley_at_3_m_plans_a_transition_to_0_without_saturation() 
     let s = |c: &[(&str, Value)]| scenario(930.0, 30.0, &[("y_T_0", 3.0)], c, &[]);
     let on = run(&f, &s(&[])).expect("the load is kept");
     assert!(!on.contact && on.y_l.abs() <= 1e-3 && on.saturated == [0.0, 0.0], "{on:?}");
-    // The references at the targets: the trolley rides its torque limit towards 0 (with the
-    // coupled design's stiffer feedback the load is lost on the stroke).
-    let off = run(&f, &s(&OFF));
-    assert!(off.as_ref().is_none_or(|o| o.saturated[0] > 0.5), "{off:?}");
+    // The references at the targets: the trolley rides its torque limit towards 0 and, with
+    // the coupled design's stiff feedback, the load turns over on the stroke.
+    assert_eq!(lost(&run(&f, &s(&OFF))), Some(Lost::TurnedOver));
 }
 
 #[test]

@@ -309,6 +309,8 @@ fn a_panic_is_reported_through_the_logger_only() {
     });
     if let Some(run) = run {
         assert!(run.success, "child failed:\n{}\n{}", run.stdout, run.stderr);
+        // A child filtered to a misspelt name runs nothing and succeeds, with an empty stderr.
+        assert!(run.stdout.contains("1 passed"), "the child did not run the test: {}", run.stdout);
         for word in ["panicked", "test hook", "backtrace"] {
             assert!(!run.stderr.contains(word), "the host's stderr shows '{word}':\n{}", run.stderr);
         }
