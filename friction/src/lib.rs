@@ -133,7 +133,17 @@ mod tests {
         let f = TROLLEY;
         assert_eq!(f.force(0.0), 0.0);
         assert!(f.force(-0.1) < 0.0 && f.force(0.1) > 0.0);
-        assert!((f.force(0.005) - 350.0).abs() < 30.0, "near breakaway: {}", f.force(0.005));
+        // Near breakaway the law by hand, with the library's exp and tanh: (250 + 100 e^{-1/16})
+        // tanh 5 = 343.91 N; the crate's tanh is within two ulps, so 1e-12 relative holds.
+        let by_hand = (250.0 + 100.0 * (-0.0625f64).exp()) * 5.0f64.tanh();
+        assert!((f.force(0.005) - by_hand).abs() <= 1e-12 * by_hand, "near breakaway: {}", f.force(0.005));
+        // Breakaway at F_s: the level force / tanh(v/v_eps) at v -> 0 is F_s less the Stribeck
+        // term's first order, (F_s - F_c)(v/v_s)^2 (0.25 N at 1 mm/s, 0.1 mN at 20 um/s).
+        for v in [1e-3, 2e-5] {
+            let level = f.force(v) / (v / f.regularisation_velocity).tanh();
+            let first_order = (f.static_ - f.coulomb) * (v / f.stribeck_velocity).powi(2);
+            assert!(level <= 350.0 && 350.0 - level <= first_order * (1.0 + 1e-6), "{v}: {level}");
+        }
         assert!((f.force(1.0) - 250.0).abs() < 1e-6);
         assert_eq!(f.force(0.3), -f.force(-0.3));
     }
