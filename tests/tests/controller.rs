@@ -5,8 +5,7 @@ use crane_controller::design::OperatingPoint;
 use crane_controller::feedforward::{self, Mode};
 use crane_controller::trajectory::Transition;
 use crane_controller::{variables as cv, CraneController, Measurement};
-use fmi::fmi2::instance::Common;
-use fmu::{CoSimModel, Values};
+use fmu::Values;
 use fmu_tests::paper::{paper_state_space, Mat8, NOMINAL};
 use fmu_tests::{import, new_sim};
 use nalgebra::{SMatrix, SVector};
@@ -249,15 +248,34 @@ fn ticks_fall_on_the_sampling_grid_whatever_the_communication_step() {
 
 #[test]
 fn the_fmu_refuses_a_tuning_the_certificate_rejects() {
-    let fmu = import("CraneController");
-    let mut s = new_sim(&fmu, "bad-tuning");
-    s.set_integer("design", 0);
-    s.set("bryson_phi_L", 0.5f64.to_radians());
-    s.set("bryson_omega_L", 0.05);
-    s.instance.setup_experiment(None, 0.0, None).unwrap();
-    s.instance.enter_initialization_mode().unwrap();
-    assert!(s.instance.exit_initialization_mode().is_err());
-    let _ = CraneController::INFO;
+    use fmu_tests::host::Host;
+    use fmu_tests::raw::{Lib, ERROR, OK};
+    let lib = Lib::packaged("CraneController");
+    let host = Host::new();
+    let c = lib.instantiate_with(
+        Some(c"bad-tuning"),
+        fmi_sys::fmi2::fmi2Type_fmi2CoSimulation,
+        Some(&lib.guid),
+        Some(host.callbacks()),
+    );
+    assert!(!c.is_null());
+    unsafe {
+        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &0), OK);
+    }
+    assert_eq!(lib.set_real(c, &["bryson_phi_L", "bryson_omega_L"], &[0.5f64.to_radians(), 0.05]), OK);
+    assert_eq!(lib.setup(c), OK);
+    assert_eq!(lib.enter(c), OK);
+    assert_eq!(lib.exit(c), ERROR);
+    // The refusal is the certificate's, with the operating point, the pole and what to change.
+    let parts = [
+        "fmi2ExitInitializationMode",
+        "stability certificate failed",
+        "closed loop at m_L = ",
+        "has the pole",
+        "bryson_",
+    ];
+    assert!(host.said(ERROR, &parts), "{:?}", host.messages());
+    lib.free(c);
 }
 
 #[test]

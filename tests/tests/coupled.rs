@@ -246,47 +246,63 @@ fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
     }
 }
 
-#[test]
-fn an_fmu_state_carries_the_integrators() {
-    // Coupled with integral action, a load held off its reference: after a snapshot, the
-    // continuation from the restored state repeats the torques exactly (the integrals are
-    // part of the state), and differs from a fresh start (they matter).
-    let lib = Lib::packaged("CraneController");
-    let host = Host::new();
-    let c = controller_in_initialization(&lib, &host);
+/// A coupled controller with integral action, initialised, the load held off its reference.
+fn integrating_controller(lib: &Lib, host: &Host) -> b::fmi2Component {
+    let c = controller_in_initialization(lib, host);
     unsafe {
         assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
         assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
     }
     assert_eq!(lib.exit(c), OK);
-    assert_eq!(lib.set_real(c, &["y_T", "phi_L"], &[2e-4, 1e-4]), OK);
-    let run = |from: usize, n: usize| -> Vec<f64> {
+    c
+}
+
+#[test]
+fn an_fmu_state_carries_the_integrators() {
+    // Two instances on the same times and inputs but for 100 ms in which the second holds the
+    // load ten times farther off (the excursion moves its integrals and observers away). From
+    // 200 ms on their torques differ by that excursion alone; the first's state at 200 ms,
+    // serialized and restored into the second, makes it repeat the first's torques exactly.
+    let lib = Lib::packaged("CraneController");
+    let (host_a, host_b) = (Host::new(), Host::new());
+    let (a, b_) = (integrating_controller(&lib, &host_a), integrating_controller(&lib, &host_b));
+    let run = |c: b::fmi2Component, from: usize, n: usize, scale: f64| -> Vec<f64> {
         (from..from + n)
             .flat_map(|k| {
+                assert_eq!(lib.set_real(c, &["y_T", "phi_L"], &[2e-4 * scale, 1e-4 * scale]), OK);
                 assert_eq!(lib.step(c, k as f64 * 1e-3, 1e-3), OK);
-                lib.get_real(c, &["tau_MT", "tau_MC"]).1
+                let (status, torques) = lib.get_real(c, &["tau_MT", "tau_MC"]);
+                assert_eq!(status, OK);
+                torques
             })
             .collect()
     };
-    run(0, 200);
-    let mut s: b::fmi2FMUstate = std::ptr::null_mut();
-    unsafe { assert_eq!(lib.api.fmi2GetFMUstate(c, &mut s), OK) };
-    let first = run(200, 100);
-    unsafe { assert_eq!(lib.api.fmi2SetFMUstate(c, s), OK) };
-    let again = run(200, 100);
-    assert_eq!(first, again);
-    // The integrals grew over the 200 ms: the torque has moved since the first tick.
-    unsafe { assert_eq!(lib.api.fmi2Reset(c), OK) };
+    run(a, 0, 200, 1.0);
+    let bytes = unsafe {
+        let mut s: b::fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(lib.api.fmi2GetFMUstate(a, &mut s), OK);
+        let mut size = 0;
+        assert_eq!(lib.api.fmi2SerializedFMUstateSize(a, s, &mut size), OK);
+        let mut bytes = vec![0i8; size];
+        assert_eq!(lib.api.fmi2SerializeFMUstate(a, s, bytes.as_mut_ptr(), size), OK);
+        assert_eq!(lib.api.fmi2FreeFMUstate(a, &mut s), OK);
+        bytes
+    };
+    let first = run(a, 200, 100, 1.0);
+    run(b_, 0, 100, 1.0);
+    run(b_, 100, 100, 10.0);
+    let after_excursion = run(b_, 200, 100, 1.0);
+    let largest = first.iter().zip(&after_excursion).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    println!("largest torque difference after the excursion: {largest:.3e} N.m");
+    // Measured 2.75 N.m; anything above rounding (1e-15 N.m) is a trace, 1e-3 N.m is plainly one.
+    assert!(largest > 1e-3, "the excursion must leave a trace: {largest} N.m");
     unsafe {
-        assert_eq!(lib.api.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
-        assert_eq!(lib.api.fmi2EnterInitializationMode(c), OK);
-        assert_eq!(lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &1), OK);
-        assert_eq!(lib.api.fmi2SetBoolean(c, &lib.vr("integral_action"), 1, &1), OK);
+        let mut s: b::fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(lib.api.fmi2DeSerializeFMUstate(b_, bytes.as_ptr(), bytes.len(), &mut s), OK);
+        assert_eq!(lib.api.fmi2SetFMUstate(b_, s), OK);
+        assert_eq!(lib.api.fmi2FreeFMUstate(b_, &mut s), OK);
     }
-    assert_eq!(lib.exit(c), OK);
-    assert_eq!(lib.set_real(c, &["y_T", "phi_L"], &[2e-4, 1e-4]), OK);
-    let fresh = run(0, 100);
-    assert_ne!(first, fresh);
-    unsafe { lib.api.fmi2FreeFMUstate(c, &mut s) };
-    lib.free(c);
+    assert_eq!(run(b_, 200, 100, 1.0), first);
+    lib.free(a);
+    lib.free(b_);
 }

@@ -1,4 +1,4 @@
-//! Encoders only (issue 11 item 4): the plant's `velocity_output` through FMI, and the
+//! Encoders only: the plant's `velocity_output` through FMI, and the
 //! controller's `velocity_source = estimated` in closed loop on fig8 with the mismatch
 //! variant (0.1 mm / 0.01 deg encoders), against the same loop fed the differenced or
 //! noisy velocities directly.
@@ -152,12 +152,14 @@ fn run(fmus: &Fmus, s: &Scenario) -> Result<Measured, String> {
     Ok(m)
 }
 
-/// Issue 11's goal for encoders only: torque noise above 20 Hz at most 0.3 N·m (trolley)
-/// and 0.1 N·m (carriage); errors within twice issue 10's fig8 mismatch goals.
+/// The published goal for encoders only (README, "Encoders only"): torque noise above 20 Hz
+/// at most 0.3 N·m (trolley) and 0.1 N·m (carriage), errors within twice the fig8 mismatch
+/// goals of the README's goals table. A pin of published behaviour, not a band around a
+/// measurement.
 fn meets_the_goals(m: &Measured) -> bool {
-    // Issue 10: y_L max and steady 0.5 mm, φ_L max 0.03°, φ_L steady 0.005°. The φ_L steady
-    // error is held by a hair (0.0098° measured; 0.0105° with the rope's moment drift at the
-    // load's 1 N·m).
+    // Twice y_L max and steady 0.5 mm, φ_L max 0.03°, φ_L steady 0.005°. The README says the
+    // φ_L steady error meets its goal by a hair (0.0098° measured; 0.0105° with the rope's
+    // moment drift at the load's 1 N·m): the test holds the goal, whatever the margin.
     m.noise[0] <= 0.3
         && m.noise[1] <= 0.1
         && m.y_max_mm <= 1.0
@@ -183,11 +185,12 @@ fn the_estimator_meets_the_encoder_goals_where_the_differenced_or_noisy_velociti
     assert!(meets_the_goals(&estimated));
 
     // The same loop reading the differenced counts as velocities: the counts' steps of
-    // 0.1 m/s reach the torques and the load is lost (or at best the torques chatter).
-    match run(&fmus, &with(&base, "differenced-measured", 1, 0)) {
-        Ok(m) => assert!(!meets_the_goals(&m) && m.noise[0] > 1.0, "differenced velocities used directly"),
-        Err(e) => println!("differenced velocities used directly: the run fails ({e})"),
-    }
+    // 0.1 m/s reach the torques, which chatter, and the envelope's re-planning keeps the run
+    // going with the load held far off. Measured: trolley torque noise 14.1 N·m (goal 0.3),
+    // φ_L in the last 10 s 5.74° (goal 0.01°); the bands are 10 × and 100 × the goals, so a
+    // run that fails for another reason, or that merely misses a goal, fails the test.
+    let differenced = run(&fmus, &with(&base, "differenced-measured", 1, 0)).unwrap();
+    assert!(differenced.noise[0] > 3.0 && differenced.phi_late_deg > 1.0, "differenced velocities used directly");
 
     // Noisy velocities: used directly, the torques chatter; the estimator never reads them,
     // so its run is bit for bit the one with differenced (or exact) velocities.

@@ -296,7 +296,11 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters(
     println!(
         "delay margins (periods): stiff table sliding {stiff_sliding}, creeping {stiff_creeping}; sliding table {soft}"
     );
-    assert!(stiff_sliding < 10 && stiff_creeping >= 30 && soft >= 25, "{stiff_sliding} {stiff_creeping} {soft}");
+    // Against the delays of the runs below (20 and 30 periods of 1 ms): the stiff table with
+    // the drives sliding cannot carry 20 (README: 5 ms), with them creeping it carries 30
+    // (README: >= 60 ms), and the sliding table carries 20 with the drives sliding (README:
+    // 27 ms at this point); the runs below show what each margin means in the loop.
+    assert!(stiff_sliding < 20 && stiff_creeping >= 30 && soft > 20, "{stiff_sliding} {stiff_creeping} {soft}");
 
     let f = fmus();
     let dir = root().join("scenarios");

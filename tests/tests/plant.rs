@@ -66,14 +66,14 @@ fn linearisation_at_rest_equals_the_papers_model() {
 }
 
 /// Kinetic plus potential energy from the measured state, by the geometry of the design
-/// note §1 differentiated by hand.
+/// note §1 differentiated by hand. The trolley position x[0] enters neither: no force
+/// depends on where the trolley stands.
 fn energy(p: &P, x: &Vec8) -> f64 {
-    let (yt, pr, bc, pl) = (x[0], x[1], x[2], x[3]);
+    let (pr, bc, pl) = (x[1], x[2], x[3]);
     let (vt, wr, vc, wl) = (x[4], x[5], x[6], x[7]);
     let y_dot = vt + p.l * pr.cos() * wr + vc * pl.cos() - bc * pl.sin() * wl + p.s_l * pl.cos() * wl;
     let z_dot = p.l * pr.sin() * wr + vc * pl.sin() + bc * pl.cos() * wl + p.s_l * pl.sin() * wl;
     let z = -p.l * pr.cos() + bc * pl.sin() - p.s_l * pl.cos();
-    let _ = yt;
     0.5 * (p.m_t + p.j_mt * p.k_gt * p.k_gt) * vt * vt
         + 0.5 * p.j_mc * p.k_gc * p.k_gc * vc * vc
         + 0.5 * p.m_l * (y_dot * y_dot + z_dot * z_dot)
@@ -292,19 +292,27 @@ fn fmu_state_get_set_and_serialisation_continue_bit_identically() {
 fn end_stops_hold_the_drives_inside_their_travel() {
     let fmu = import("CranePlant");
     let mut sim = new_sim(&fmu, "stops");
-    // The open-loop unstable b-axis drives the carriage into a stop within a second: the
+    // The open-loop unstable b-axis drives the carriage into a stop within 1.4 s: the
     // load's weight pushes it with about m_L g phi_L = 900 N, more than its static friction.
     sim.initialise(&[("phi_L_0", 0.1)], &[]);
-    let mut reached = false;
+    // Steps that end with the carriage on the stop, and of those with it at rest there.
+    let (mut on_stop, mut held) = (0, 0);
     for _ in 0..5000 {
         sim.step(1e-3);
-        let b = sim.get("b_C");
+        let (b, v) = (sim.get("b_C"), sim.get("v_C"));
         assert!((-0.3..=0.3).contains(&b), "b_C = {b} beyond the stroke");
-        reached |= sim.get_bool("end_stop_C");
+        if b.abs() == 0.3 {
+            // On the stop the carriage never moves outwards.
+            assert!(v * b <= 0.0, "at {} s on the stop at b_C = {b} with v_C = {v}", sim.time);
+            assert!(sim.get_bool("end_stop_C"), "on the stop without end_stop_C at {} s", sim.time);
+            on_stop += 1;
+            held += usize::from(v == 0.0);
+        }
     }
-    assert!(reached, "the carriage must reach its stop in this run");
-    let v = sim.get("v_C");
-    assert!(v == 0.0 || !sim.get_bool("end_stop_C"), "at the stop the carriage does not move ({v})");
+    println!("on the stop {on_stop} of 5000 steps, at rest there in {held}");
+    // The load keeps pushing, so once there the carriage stays, at rest (the stop is rigid and
+    // inelastic); it arrives within half the run (measured 1.375 s).
+    assert!(on_stop >= 2500 && held == on_stop, "{on_stop} steps on the stop, {held} at rest");
 
     let mut trolley = new_sim(&fmu, "trolley-stop");
     trolley.initialise(&[("y_T_max", 0.5)], &[]);
