@@ -125,12 +125,21 @@ fn the_coupled_design_meets_the_sweep_goal_at_the_corners_of_the_table() {
             ("load_moment_observer", Value::Bool(false)),
         ]);
         let paper = at(&PAPER_SCHEME);
-        println!("m_L = {m} kg, l_R0 = {l} m: phi_L max {:.4} deg (paper {:.4})", coupled.phi_deg, paper.phi_deg);
+        println!(
+            "m_L = {m} kg, l_R0 = {l} m: phi_L max {:.4} deg (paper {:.4}), y_L max {:.4} mm",
+            coupled.phi_deg,
+            paper.phi_deg,
+            coupled.y * 1e3
+        );
+        // The published goal.
         assert!(coupled.phi_deg < 0.05, "m_L = {m}, l_R0 = {l}: {} deg", coupled.phi_deg);
         // y_L has no integrator by default (it hunts against the trolley's static friction):
-        // 1.15 mm at 400 kg, 2 m, measured.
-        assert!(coupled.y < 1.5e-3, "m_L = {m}, l_R0 = {l}: {} mm", coupled.y * 1e3);
-        assert!(paper.phi_deg > 0.1, "m_L = {m}, l_R0 = {l}: paper {} deg", paper.phi_deg);
+        // within twice the README's sweep figure, y_L max <= 0.68 mm (measured 0.68 mm at
+        // 400 kg, 2 m, the worst corner).
+        assert!(coupled.y < 2.0 * 0.68e-3, "m_L = {m}, l_R0 = {l}: {} mm", coupled.y * 1e3);
+        // The paper's scheme fails the default's φ_L band of the sweep (twice the README's
+        // 0.0389°, as tests/python/test_cosim.py holds it): measured 0.19–0.37°.
+        assert!(paper.phi_deg > 2.0 * 0.0389, "m_L = {m}, l_R0 = {l}: paper {} deg", paper.phi_deg);
     }
 }
 
