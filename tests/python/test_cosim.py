@@ -48,9 +48,9 @@ def sweep_bands():
     steady in m, phi_L max and steady in degrees): read from the README, so that the test and
     the published figures cannot drift apart."""
     text = (ROOT / "README.md").read_text()
-    row = re.search(r"^\| sweep \(20 points, 120 s holds\) \|(.*)$", text, re.M)
+    row = re.search(r"^\| `sweep:fig8 mismatch`[^|]*\|(.*)\|\s*$", text, re.M)
     assert row, "the README's results table has no sweep row"
-    y_max, y_steady, phi_max, phi_steady = (float(x) for x in re.findall(r"≤ ([0-9.]+)", row.group(1))[:4])
+    y_max, y_steady, phi_max, phi_steady = (float(x) for x in row.group(1).split("|"))
     return {
         "y_L_max_error": 2 * y_max * 1e-3,
         "y_L_steady_error": 2 * y_steady * 1e-3,
@@ -115,8 +115,8 @@ def test_the_papers_scheme_fails_the_sweeps_bands(tmp_path):
             assert s["metrics"][metric] > bands[metric], (metric, bands[metric], s)
 
 
-# md5 of the paper-shaped runs' CSVs (`cosim paper-fig6 paper-fig7 paper-fig8`), which the
-# README says are those of the paper's scheme before the defaults went beyond it, bit for bit.
+# md5 of the paper-shaped runs' CSVs (`cosim paper-fig6 paper-fig7 paper-fig8`), which
+# docs/validation.md says reproduce the paper's scheme bit for bit.
 # The CSV holds the trace only (no timings), so equal behaviour gives equal bytes. These sums
 # change only with a deliberate change of the paper's scheme's behaviour or of the CSV format;
 # then regenerate them with
@@ -138,8 +138,8 @@ def test_the_paper_shaped_csvs_are_bit_identical_to_the_baseline(tmp_path):
     cosim("paper-fig6", "paper-fig7", "paper-fig8", "--out", str(tmp_path))
     got = {p.name: hashlib.md5(p.read_bytes()).hexdigest() for p in tmp_path.glob("*.csv")}
     assert got == PAPER_CSV_MD5
-    # The sum the README quotes is this one.
-    quoted = re.search(r"`paper-fig8-mismatch\.csv` md5\s+([0-9a-f]{8})", (ROOT / "README.md").read_text())
+    # The sum docs/validation.md quotes is this one.
+    quoted = re.search(r"`paper-fig8-mismatch\.csv` md5\s+([0-9a-f]{8})", (ROOT / "docs" / "validation.md").read_text())
     assert quoted and PAPER_CSV_MD5["paper-fig8-mismatch.csv"].startswith(quoted.group(1))
 
 
