@@ -2,10 +2,10 @@
 //! for the default configuration and variants of each loop structure:
 //! `cargo run --release -p controller --example certificate_report`. For comparing the
 //! certificate's results across changes of its numerics.
-use crane_controller::certificate::{self, Outcome};
-use crane_controller::design::OperatingPoint;
-use crane_controller::law::Config;
-use crane_controller::variables::*;
+use crane_controller::design::certificate::{self, Outcome};
+use crane_controller::model::OperatingPoint;
+use crane_controller::tick::law::Config;
+use crane_controller::interfaces::variables::*;
 use fmu::Values;
 
 fn main() {

@@ -4,10 +4,11 @@
 //!
 //!     cargo run --release -p controller --example coupled_hunting
 
-use crane_controller::coupled::{self, CoupledTuning};
-use crane_controller::design::{ModelParameters, OperatingPoint};
-use crane_controller::variables::VARIABLES;
-use crane_controller::{rest_loop, CraneController};
+use crane_controller::design::coupled::{self, CoupledTuning};
+use crane_controller::model::{ModelParameters, OperatingPoint};
+use crane_controller::interfaces::variables::VARIABLES;
+use crane_controller::design::rest_loop;
+use crane_controller::CraneController;
 use fmu::Values;
 use nalgebra::DMatrix;
 
@@ -23,9 +24,9 @@ fn rightmost(a: &DMatrix<f64>) -> nalgebra::Complex<f64> {
 
 fn main() {
     let mut v = Values::from_start(VARIABLES);
-    v.set_enumeration(crane_controller::variables::DESIGN, 1);
-    v.set_boolean(crane_controller::variables::INTEGRAL_ACTION, true);
-    v.set_boolean(crane_controller::variables::LOAD_MOMENT_OBSERVER, false);
+    v.set_enumeration(crane_controller::interfaces::variables::DESIGN, 1);
+    v.set_boolean(crane_controller::interfaces::variables::INTEGRAL_ACTION, true);
+    v.set_boolean(crane_controller::interfaces::variables::LOAD_MOMENT_OBSERVER, false);
     let c = CraneController::configured(&v, None).expect("coupled design");
     let cfg = c.config().unwrap().clone();
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };

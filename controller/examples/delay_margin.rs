@@ -15,8 +15,8 @@
 //! (where `sliding_hold_time` keeps it for a moment after a drive stops: the loop's worst
 //! pole is printed, it is not stable at rest) and the sliding table alone.
 
-use crane_controller::certificate::{self, FullFeedback, LoopStructure};
-use crane_controller::design::OperatingPoint;
+use crane_controller::design::certificate::{self, FullFeedback, LoopStructure};
+use crane_controller::model::OperatingPoint;
 use crane_controller::Config;
 
 #[path = "support/variants.rs"]

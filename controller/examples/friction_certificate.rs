@@ -4,10 +4,10 @@
 //!
 //!     cargo run --release -p controller --example friction_certificate
 
-use crane_controller::certificate::{self, FullFeedback};
-use crane_controller::coupled::CoupledSchedule;
-use crane_controller::design::OperatingPoint;
-use crane_controller::variables::*;
+use crane_controller::design::certificate::{self, FullFeedback};
+use crane_controller::design::coupled::CoupledSchedule;
+use crane_controller::model::OperatingPoint;
+use crane_controller::interfaces::variables::*;
 use crane_controller::CraneController;
 use fmu::{RealRef, Values};
 

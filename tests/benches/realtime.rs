@@ -12,7 +12,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crane_controller::{variables as cv, CraneController, Measurement};
+use crane_controller::interfaces::variables as cv;
+use crane_controller::{CraneController, Measurement};
 use fmu::Values;
 use fmu_tests::raw::{Lib, OK};
 
@@ -45,7 +46,7 @@ fn main() {
     let mut m = Measurement {
         q: [0.0; 4],
         qd: [0.0; 4],
-        op: crane_controller::design::OperatingPoint { l_R0: 4.85, m_L: 930.0 },
+        op: crane_controller::model::OperatingPoint { l_R0: 4.85, m_L: 930.0 },
         targets: [0.0, 0.0],
     };
     c.start(&m, 0.0);

@@ -6,7 +6,7 @@ use std::ffi::CString;
 use std::ptr::null;
 
 use crane_controller::fmi2_exports::*;
-use crane_controller::variables as v;
+use crane_controller::interfaces::variables as v;
 use fmu::types::*;
 use fmu_tests::counting_alloc::{allocations_in, in_process_callbacks, CountingAllocator};
 
@@ -62,7 +62,7 @@ fn measurement(name: &str) -> usize {
 
 #[test]
 fn a_native_c_api_step_allocates_nothing() {
-    use crane_controller::capi::*;
+    use crane_controller::interfaces::capi::*;
     unsafe {
         let mut config = CraneControllerConfig::default();
         assert_eq!(crane_controller_config_default(&mut config), CRANE_CONTROLLER_OK);

@@ -1,10 +1,11 @@
 //! The controller's parts against the paper's linear model, and the packaged
 //! CraneController through FMI.
 
-use crane_controller::design::OperatingPoint;
-use crane_controller::feedforward::{self, Mode};
-use crane_controller::trajectory::Transition;
-use crane_controller::{variables as cv, CraneController, Measurement};
+use crane_controller::model::OperatingPoint;
+use crane_controller::tick::feedforward::flat::{self as feedforward, Mode};
+use crane_controller::tick::trajectory::Transition;
+use crane_controller::interfaces::variables as cv;
+use crane_controller::{CraneController, Measurement};
 use fmi::fmi2::instance::Common;
 use fmu::{CoSimModel, Values};
 use fmu_tests::paper::{paper_state_space, Mat8, NOMINAL};
@@ -114,7 +115,7 @@ fn the_central_feedforward_is_exact_on_the_linear_model() {
 
 /// Advances the b-axis design model over one period with the force held: RK4 with ten
 /// substeps, exact enough for the observer tests.
-fn hold_force(model: &crane_controller::design::AxisModel, x: &mut SVector<f64, 4>, force: f64, period: f64) {
+fn hold_force(model: &crane_controller::model::AxisModel, x: &mut SVector<f64, 4>, force: f64, period: f64) {
     let dt = period / 10.0;
     let f = |x: &SVector<f64, 4>| model.a * x + model.b * force;
     for _ in 0..10 {

@@ -217,7 +217,7 @@ fn the_fmu_refuses_an_unknown_design_and_a_stiff_integral_weight_naming_the_para
 
 #[test]
 fn the_c_api_reports_the_same_refusals_as_an_error_code_and_message() {
-    use crane_controller::capi::*;
+    use crane_controller::interfaces::capi::*;
     let mut config = CraneControllerConfig::default();
     let last =
         || unsafe { CStr::from_ptr(crane_controller_last_error(std::ptr::null())) }.to_string_lossy().into_owned();

@@ -243,7 +243,7 @@ fn measurement(name: &str) -> usize {
 
 #[test]
 fn the_c_api_starts_from_the_measured_load_when_targets_are_set_before_the_first_step() {
-    use crane_controller::capi::*;
+    use crane_controller::interfaces::capi::*;
     for bumpless in [true, false] {
         unsafe {
             let mut config = CraneControllerConfig::default();

@@ -241,10 +241,10 @@ fn every_envelope_scenario_loads_with_expectations_and_stays_out_of_the_default_
 /// for the stiff table alone (sliding_gains = false), whose margin is short.
 #[test]
 fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_to_chatter() {
-    use crane_controller::certificate::{self, TableFeedback};
-    use crane_controller::design::OperatingPoint;
-    let mut values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
-    values.set_boolean(crane_controller::variables::SLIDING_GAINS, false);
+    use crane_controller::design::certificate::{self, TableFeedback};
+    use crane_controller::model::OperatingPoint;
+    let mut values = fmu::Values::from_start(crane_controller::interfaces::variables::VARIABLES);
+    values.set_boolean(crane_controller::interfaces::variables::SLIDING_GAINS, false);
     let controller = crane_controller::CraneController::configured(&values, None).unwrap();
     let cfg = controller.config().unwrap();
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
@@ -280,9 +280,9 @@ fn the_delay_margin_of_the_sampled_loop_predicts_where_the_co_simulation_starts_
 /// rows meet the 30 ms delay at every reversal in the move.
 #[test]
 fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters() {
-    use crane_controller::certificate::{self, TableFeedback};
-    use crane_controller::design::OperatingPoint;
-    let values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
+    use crane_controller::design::certificate::{self, TableFeedback};
+    use crane_controller::model::OperatingPoint;
+    let values = fmu::Values::from_start(crane_controller::interfaces::variables::VARIABLES);
     let controller = crane_controller::CraneController::configured(&values, None).unwrap();
     let cfg = controller.config().unwrap();
     let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
@@ -331,14 +331,14 @@ fn sliding_gains_keep_a_30_ms_torque_delay_quiet_where_the_stiff_table_chatters(
 /// oscillation during the move at this delay: README, the delay margin.)
 #[test]
 fn the_sliding_table_softened_at_heavy_loads_brings_a_30_ms_delay_to_rest_at_2000_kg() {
-    use crane_controller::certificate::{self, TableFeedback};
-    use crane_controller::design::OperatingPoint;
+    use crane_controller::design::certificate::{self, TableFeedback};
+    use crane_controller::model::OperatingPoint;
     let heavy = OperatingPoint { l_R0: 2.0, m_L: 2000.0 };
     let light = OperatingPoint { l_R0: 2.0, m_L: 930.0 };
     let margins = |exponent: Option<f64>| {
-        let mut values = fmu::Values::from_start(crane_controller::variables::VARIABLES);
+        let mut values = fmu::Values::from_start(crane_controller::interfaces::variables::VARIABLES);
         if let Some(e) = exponent {
-            values.set_real(crane_controller::variables::BRYSON_S_HEAVY_EXPONENT, e);
+            values.set_real(crane_controller::interfaces::variables::BRYSON_S_HEAVY_EXPONENT, e);
         }
         let controller = crane_controller::CraneController::configured(&values, None).unwrap();
         let cfg = controller.config().unwrap();

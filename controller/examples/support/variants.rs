@@ -2,8 +2,8 @@
 //! each a `,`-separated list of `name=value` of Real, Enumeration or Boolean parameters (by
 //! their FMU names); the default configuration comes first.
 
-use crane_controller::law::Config;
-use crane_controller::variables::VARIABLES;
+use crane_controller::tick::law::Config;
+use crane_controller::interfaces::variables::VARIABLES;
 use crane_controller::CraneController;
 use fmu::{BooleanRef, EnumerationRef, RealRef, Values};
 

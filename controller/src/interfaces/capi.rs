@@ -12,9 +12,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmu::{BooleanRef, EnumerationRef, IntegerRef, RealRef, Values};
 
-use crate::law::{Config, Controller, Measurement};
-use crate::sampler::Sampler;
-use crate::variables::{self as vars, VARIABLES};
+use crate::tick::law::{Config, Controller, Measurement};
+use crate::tick::sampler::Sampler;
+use crate::interfaces::variables::{self as vars, VARIABLES};
 
 /// Return codes.
 pub const CRANE_CONTROLLER_OK: i32 = 0;
@@ -348,7 +348,7 @@ pub struct CraneControllerHandle {
 /// The law's warnings into the handle's fixed buffer (no allocation of its own).
 struct Warnings<'a>(&'a std::cell::RefCell<Message>, &'a std::cell::Cell<u64>);
 
-impl crate::law::Log for Warnings<'_> {
+impl crate::tick::law::Log for Warnings<'_> {
     fn design(&self, _message: &str) {}
 
     fn warn(&self, message: &str) {
@@ -487,7 +487,7 @@ pub unsafe extern "C" fn crane_controller_step(
         }
         let (q, qd) = crane_interface::split(i.measured);
         let m =
-            Measurement { q, qd, op: crate::design::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L }, targets: h.targets };
+            Measurement { q, qd, op: crate::model::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L }, targets: h.targets };
         if !h.started {
             h.controller.start(&m, 0.0);
             h.sampler.restart(0.0);
@@ -497,7 +497,7 @@ pub unsafe extern "C" fn crane_controller_step(
         let log = Warnings(&h.warning, &h.warnings);
         let out = h.controller.tick(&m, h.sampler.take(), Some(&log));
         let env = h.controller.state().envelope;
-        let g = out.gains.unwrap_or(crate::schedule::Gains {
+        let g = out.gains.unwrap_or(crate::design::schedule::Gains {
             k_y: Default::default(),
             k_b: Default::default(),
             clamped: false,
@@ -619,7 +619,7 @@ mod tests {
 
     #[test]
     fn the_header_declares_the_measurements_from_the_interface() {
-        let config = include_str!("../cbindgen.toml");
+        let config = include_str!("../../cbindgen.toml");
         let text = c_measurements();
         assert!(
             config.contains(&format!("after_includes = \'\'\'\n{text}\'\'\'")),

@@ -17,8 +17,8 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
-use crate::schedule::Gains;
+use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::design::schedule::Gains;
 
 pub type Mat10 = SMatrix<f64, 10, 10>;
 
@@ -123,7 +123,7 @@ pub fn closed_loop(p: &PlantSide, c: &ControllerSide) -> Option<Mat10> {
 }
 
 /// The same loop with the b-axis observer replaced by the full-model observer of
-/// [`crate::load_observer`] (`load_moment_observer`): z = [q, q̇, ρ_T, ρ_F (4)], the carriage
+/// [`crate::estimation::load_observer`] (`load_moment_observer`): z = [q, q̇, ρ_T, ρ_F (4)], the carriage
 /// compensated with d̂_C and its reference moved by −d̂_L / (m_L g) (linearised at rest).
 pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Option<DMatrix<f64>> {
     const N: usize = 13;
@@ -246,15 +246,15 @@ pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Opti
 pub fn coupled_closed_loop(
     p: &ModelParameters,
     op: &OperatingPoint,
-    t: &crate::coupled::CoupledTuning,
+    t: &crate::design::coupled::CoupledTuning,
     sigma: [f64; 2],
 ) -> Option<DMatrix<f64>> {
-    let g = crate::coupled::lqr(p, op, t).ok()?;
+    let g = crate::design::coupled::lqr(p, op, t).ok()?;
     let (mm, _, _) = p.linear(op);
     let (a8, b8) = p.full_state_space(op)?;
     let minv = mm.try_inverse()?;
     let s = minv * SMatrix::<f64, 4, 4>::from_diagonal(&Vector4::new(sigma[0], 0.0, sigma[1], 0.0));
-    let c = crate::coupled::output_matrix(p, op);
+    let c = crate::design::coupled::output_matrix(p, op);
     let mut a = DMatrix::<f64>::zeros(10, 10);
     a.view_mut((0, 0), (8, 8)).copy_from(&(a8 - b8 * g.k));
     for i in 0..4 {
@@ -338,7 +338,7 @@ pub fn describing_function(f: impl Fn(f64) -> f64, amplitude: f64) -> f64 {
 }
 
 /// The slope of a friction law at v (central difference, exact enough for the analysis).
-pub fn slope(f: &crate::Friction, v: f64) -> f64 {
+pub fn slope(f: &crane_friction::Friction, v: f64) -> f64 {
     let h = 1e-7;
     (f.force(v + h) - f.force(v - h)) / (2.0 * h)
 }
@@ -351,8 +351,8 @@ pub fn slope(f: &crate::Friction, v: f64) -> f64 {
 pub fn quasi_linear(
     plant: &PlantSide,
     ctrl: &ControllerSide,
-    plant_friction: &crate::Friction,
-    model_friction: Option<&crate::Friction>,
+    plant_friction: &crane_friction::Friction,
+    model_friction: Option<&crane_friction::Friction>,
     amplitude: f64,
 ) -> Option<Mat10> {
     let mut p = *plant;
@@ -365,7 +365,7 @@ pub fn quasi_linear(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variables::VARIABLES;
+    use crate::interfaces::variables::VARIABLES;
     use crate::{CraneController, Friction};
 
     #[test]
@@ -377,8 +377,8 @@ mod tests {
             "the default runs the phi_L integrator alone"
         );
         let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
-        let both = crate::coupled::CoupledTuning { integral_y_l: true, ..cfg.coupled };
-        let worst = |t: &crate::coupled::CoupledTuning, s: f64| {
+        let both = crate::design::coupled::CoupledTuning { integral_y_l: true, ..cfg.coupled };
+        let worst = |t: &crate::design::coupled::CoupledTuning, s: f64| {
             rightmost_dyn(&coupled_closed_loop(&cfg.model, &op, t, [s, 0.0]).unwrap()).re
         };
         // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε, of a plant

@@ -16,10 +16,10 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::design::OperatingPoint;
-use crate::feedforward::ReferenceState;
-use crate::law::{Config, Log, Measurement};
-use crate::trajectory::{Derivatives, Reference};
+use crate::model::OperatingPoint;
+use crate::tick::feedforward::flat::ReferenceState;
+use crate::tick::law::{Config, Log, Measurement};
+use crate::tick::trajectory::{Derivatives, Reference};
 use crate::MAX_TRANSITION_TIME;
 
 /// The envelope's parameters.
@@ -286,7 +286,7 @@ pub struct Plan {
 fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
     let at = |time: f64| {
         let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
-        usage(cfg, &m.op, &crate::law::reference_state(cfg, m, &wy, &wphi), wphi[0])
+        usage(cfg, &m.op, &crate::tick::law::reference_state(cfg, m, &wy, &wphi), wphi[0])
     };
     let start = at(t);
     let mut worst = 0.0f64;
@@ -580,8 +580,8 @@ pub fn restart_needed(cfg: &Config, env: &EnvelopeState, m: &Measurement) -> boo
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::Controller;
-    use crate::variables::*;
+    use crate::tick::law::Controller;
+    use crate::interfaces::variables::*;
     use fmu::Values;
     use std::cell::RefCell;
 
@@ -619,7 +619,7 @@ mod tests {
     /// The reference state of measured derivatives, against the measurement.
     fn reference_error(cfg: &Config, m: &Measurement) -> f64 {
         let [wy, wphi] = measured_derivatives(cfg, m);
-        let r = crate::law::reference_state(cfg, m, &wy, &wphi);
+        let r = crate::tick::law::reference_state(cfg, m, &wy, &wphi);
         (0..4).map(|i| (r.q[i] - m.q[i]).abs().max((r.qd[i] - m.qd[i]).abs())).fold(0.0, f64::max)
     }
 

@@ -1,5 +1,5 @@
 //! The control law (seed §4–7): configuration, measurements, one tick. Plain Rust without
-//! FMI types, used by the FMU ([`crate::fmi`]) and the C API ([`crate::capi`]); whatever it
+//! FMI types, used by the FMU ([`crate::interfaces::fmi`]) and the C API ([`crate::interfaces::capi`]); whatever it
 //! reports goes through [`Log`].
 //!
 //! u = u_LF + u_NF + u_FB + u_DC (32) per axis, force saturated at its limit, torque u/k_G.
@@ -8,16 +8,17 @@ use std::sync::Arc;
 
 use nalgebra::{SVector, Vector2, Vector4};
 
-use crate::design::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
-use crate::encoder_filter::EncoderFilter;
-use crate::feedforward::{self, Mode, ReferenceState};
-use crate::load_observer::{LoadModel, LoadObserver};
-use crate::observer::{self, AxisMeasurement, Observer};
-use crate::schedule::{GainSchedule, Gains, Grid, ScheduleError};
-use crate::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
-use crate::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator, VelocitySource};
-use crate::{certificate, coupled};
-use crate::{Friction, MAX_TRANSITION_TIME};
+use crate::model::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
+use crate::estimation::encoder_filter::EncoderFilter;
+use crate::tick::feedforward::flat::{self as feedforward, Mode, ReferenceState};
+use crate::estimation::load_observer::{LoadModel, LoadObserver};
+use crate::estimation::observer::{self, AxisMeasurement, Observer};
+use crate::design::schedule::{GainSchedule, Gains, Grid, ScheduleError};
+use crate::tick::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
+use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator, VelocitySource};
+use crate::design::{certificate, coupled};
+use crane_friction::Friction;
+use crate::MAX_TRANSITION_TIME;
 
 /// Where the law reports: the FMU sends it to the FMI logger, the C API nowhere.
 pub trait Log {
@@ -36,8 +37,8 @@ pub struct Config {
     pub mode: Mode,
     pub friction_feedforward: bool,
     pub observer: bool,
-    /// Beyond the paper: [`crate::rest_loop`], [`crate::static_feedforward`],
-    /// [`crate::load_observer`].
+    /// Beyond the paper: [`crate::design::rest_loop`], [`crate::tick::feedforward::statics`],
+    /// [`crate::estimation::load_observer`].
     pub friction_aware_observer: bool,
     pub exact_static_feedforward: bool,
     pub load_moment_observer: bool,
@@ -57,20 +58,20 @@ pub struct Config {
     pub coupled: coupled::CoupledTuning,
     /// The load-data errors the whole-loop certificate covers ([`certificate`]).
     pub robust: certificate::Robustness,
-    /// τ of the positions between encoder counts ([`crate::encoder_filter`]); 0: the counts.
+    /// τ of the positions between encoder counts ([`crate::estimation::encoder_filter`]); 0: the counts.
     pub encoder_filter_time: f64,
     /// The encoders' counts [position, angle] (0: exact): the filter keeps its positions within
-    /// half a count of the reading ([`crate::encoder_filter`]).
+    /// half a count of the reading ([`crate::estimation::encoder_filter`]).
     pub encoder_resolution: [f64; 2],
     /// The certificate's rest loop covers drive friction up to this multiple of the model's
     /// ([`certificate::certify_friction`]); 0: not checked.
     pub certificate_friction: f64,
-    /// Velocities measured or estimated from the encoders ([`crate::velocity_estimator`]).
+    /// Velocities measured or estimated from the encoders ([`crate::estimation::velocity_estimator`]).
     pub velocity_source: VelocitySource,
     pub estimator: estimator::EstimatorTuning,
-    /// The operating envelope ([`crate::envelope`]).
-    pub envelope: crate::envelope::Limits,
-    /// The references start at the measured load pose ([`crate::envelope::start_pose`]).
+    /// The operating envelope ([`crate::tick::envelope`]).
+    pub envelope: crate::tick::envelope::Limits,
+    /// The references start at the measured load pose ([`crate::tick::envelope::start_pose`]).
     pub bumpless_start: bool,
     /// Starts and recoveries carry the measured swing (`catch_swing`).
     pub catch_swing: bool,
@@ -147,7 +148,7 @@ impl Measurement {
 pub(crate) fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
     let mut r = feedforward::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
     if cfg.exact_static_feedforward {
-        crate::static_feedforward::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
+        crate::tick::feedforward::statics::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
     }
     r
 }
@@ -410,7 +411,7 @@ impl Design {
 struct AtOperatingPoint {
     op: OperatingPoint,
     /// The last requested targets and their feasible values at this operating point
-    /// ([`crate::envelope::feasible_targets`], a pure function of both): the targets change
+    /// ([`crate::tick::envelope::feasible_targets`], a pure function of both): the targets change
     /// rarely, so its trigonometry runs when they do.
     feasible: std::cell::Cell<Option<([u64; 2], [f64; 2])>>,
     gains: Gains,
@@ -466,7 +467,7 @@ pub struct State {
     /// The estimate of velocity_source = estimated.
     pub velocity_estimator: VelocityEstimator,
     /// Targets, planned durations and recovery of the operating envelope.
-    pub envelope: crate::envelope::EnvelopeState,
+    pub envelope: crate::tick::envelope::EnvelopeState,
     /// sliding_gains: each drive's sliding share of the last tick (it decays, so a drive that
     /// passes through zero speed in a move keeps the sliding table).
     pub sliding_share: [f64; 2],
@@ -552,9 +553,9 @@ impl Controller {
             VelocitySource::Estimated => Measurement { qd: [0.0; 4], ..*m },
         };
         let s = &mut self.state;
-        let pose = crate::envelope::start_pose(&cfg, m);
-        s.references = crate::envelope::start_references(&cfg, m, t0);
-        s.envelope = crate::envelope::EnvelopeState {
+        let pose = crate::tick::envelope::start_pose(&cfg, m);
+        s.references = crate::tick::envelope::start_references(&cfg, m, t0);
+        s.envelope = crate::tick::envelope::EnvelopeState {
             requested: m.targets,
             pending_start: true,
             start_pose: pose,
@@ -582,7 +583,7 @@ impl Controller {
 
     /// One controller period at time t. No allocation. Without gains nothing changes.
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
-        if crate::envelope::restart_needed(&self.config, &self.state.envelope, m) {
+        if crate::tick::envelope::restart_needed(&self.config, &self.state.envelope, m) {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
@@ -618,9 +619,9 @@ impl Controller {
         };
         // Every tick: one sin_cos per measured angle, for the measured load (the envelope's
         // and the integrator's) and the observers' statics.
-        let trig = crate::envelope::AngleTrig::of(m);
-        let load = crate::envelope::measured_load_with(m, cfg.model.s_L, &trig);
-        crate::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
+        let trig = crate::tick::envelope::AngleTrig::of(m);
+        let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
+        crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
         let mut r = reference_state(cfg, m, &wy, &wphi);
         let gains = at.gains;
@@ -647,7 +648,7 @@ impl Controller {
         if cfg.exact_static_feedforward {
             // The observers' statics are the nonlinear ones too (else a held tilt shows them
             // the linearisation error as a disturbance): G(q) in place of K q.
-            crate::static_feedforward::nonlinear_statics(
+            crate::tick::feedforward::statics::nonlinear_statics(
                 &mut observed[1],
                 m.op.m_L,
                 cfg.model.g,
@@ -734,7 +735,7 @@ impl Controller {
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
         }
-        crate::envelope::finish(cfg, envelope, out.saturated);
+        crate::tick::envelope::finish(cfg, envelope, out.saturated);
         *last = out;
         out
     }

@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::care::{self, CareError, Mat4};
+use crate::design::care::{self, CareError, Mat4};
 
 pub type Mat8 = SMatrix<f64, 8, 8>;
 

@@ -11,12 +11,12 @@ use fmu::{
     Values, Variable,
 };
 
-use crate::design::OperatingPoint;
-use crate::law::{Config, Controller, Design, Log, Measurement, State, TickOutput};
-use crate::sampler::Sampler;
-use crate::schedule::{GainSchedule, Gains};
-use crate::trajectory::{self, Parts, Reference};
-use crate::variables::*;
+use crate::model::OperatingPoint;
+use crate::tick::law::{Config, Controller, Design, Log, Measurement, State, TickOutput};
+use crate::tick::sampler::Sampler;
+use crate::design::schedule::{GainSchedule, Gains};
+use crate::tick::trajectory::{self, Parts, Reference};
+use crate::interfaces::variables::*;
 use crate::MAX_TRANSITION_TIME;
 
 /// The FMU's reports: the design in its own category, warnings as `logStatusWarning`.
@@ -126,11 +126,11 @@ impl CoSimModel for CraneController {
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 30.0, step_size: 1e-3 },
         log_categories: &[LogCategory { name: "logDesign", description: "The gain schedule design and its stability certificate" }],
         documentation: concat!(
-            include_str!("doc_intro.html"),
-            include_str!("../../docs/crane.svg"),
+            include_str!("../doc_intro.html"),
+            include_str!("../../../docs/crane.svg"),
             "<figcaption>Coordinates, angles and signs (all drawn positive).</figcaption>\n</figure>\n",
-            include_str!("../../docs/wiring.html"),
-            include_str!("doc_body.html")
+            include_str!("../../../docs/wiring.html"),
+            include_str!("../doc_body.html")
         ),
     };
     const VARIABLES: &'static [Variable] = VARIABLES;
@@ -356,7 +356,7 @@ impl Saved {
             envelope,
             sliding_share,
         } = law;
-        let crate::envelope::EnvelopeState {
+        let crate::tick::envelope::EnvelopeState {
             requested,
             warned: [warned_y, warned_phi],
             limited: [limited_y, limited_phi],
@@ -479,7 +479,7 @@ impl Field<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::law::{forget_recent_designs, DESIGNS};
+    use crate::tick::law::{forget_recent_designs, DESIGNS};
 
     fn designs() -> usize {
         DESIGNS.with(|n| n.get())

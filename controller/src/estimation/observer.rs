@@ -9,7 +9,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use crate::design::ReducedModel;
+use crate::model::ReducedModel;
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Observer {

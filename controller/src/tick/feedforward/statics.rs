@@ -4,14 +4,14 @@
 //!   b_C cos φ_L + s_L sin φ_L = 0, i.e. b_C = −s_L tan φ_L,
 //!
 //! and the carriage drive holds F_MC = m_L g sin φ_L. The flat inverse of the linear model
-//! ([`crate::feedforward`]) uses the first terms of these, −s_L φ_L and m_L g φ_L; its
+//! ([`crate::tick::feedforward::flat`]) uses the first terms of these, −s_L φ_L and m_L g φ_L; its
 //! dynamic part (the φ̈_L and ÿ_L terms) stays as it is. [`apply`] replaces the static terms
 //! of a reference state by the exact ones, with their time derivatives for the reference
 //! velocity ḃ_C (friction feedforward, feedback) and acceleration b̈_C (drive force).
 
-use crate::design::{ModelParameters, OperatingPoint};
-use crate::feedforward::{Mode, ReferenceState};
-use crate::trajectory::Derivatives;
+use crate::model::{ModelParameters, OperatingPoint};
+use crate::tick::feedforward::flat::{Mode, ReferenceState};
+use crate::tick::trajectory::Derivatives;
 
 /// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
 pub fn rest_carriage(s_l: f64, phi: &Derivatives) -> [f64; 3] {
@@ -68,7 +68,7 @@ pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &Opera
 /// forces gain K q − G(q).
 /// `sin_cos_phi`: sin and cos of the measured φ_L, m.q[1] (computed once per tick by the caller).
 pub fn nonlinear_statics(
-    m: &mut crate::observer::AxisMeasurement,
+    m: &mut crate::estimation::observer::AxisMeasurement,
     m_l: f64,
     g: f64,
     s_l: f64,
@@ -82,7 +82,7 @@ pub fn nonlinear_statics(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feedforward;
+    use crate::tick::feedforward::flat as feedforward;
 
     const P: ModelParameters = ModelParameters(crane_interface::Mechanics::NOMINAL);
     const OP: OperatingPoint = OperatingPoint { l_R0: 4.85, m_L: 930.0 };

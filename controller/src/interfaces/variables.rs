@@ -223,7 +223,7 @@ fmu::variables! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::feedforward::Mode;
+    use crate::tick::feedforward::flat::Mode;
 
     #[test]
     fn feedforward_items_are_the_modes() {

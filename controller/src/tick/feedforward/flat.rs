@@ -2,8 +2,8 @@
 //! §3): from the references y_L, φ_L and their derivatives 0…4, the reference state of all
 //! four coordinates and the drive forces that hold the linear model exactly on it.
 
-use crate::design::{ModelParameters, OperatingPoint};
-use crate::trajectory::Derivatives;
+use crate::model::{ModelParameters, OperatingPoint};
+use crate::tick::trajectory::Derivatives;
 
 /// Which feedforward (the FMU's `feedforward` parameter).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -13,8 +13,8 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix};
 
-use crate::design::{ModelParameters, OperatingPoint};
-use crate::schedule::Grid;
+use crate::model::{ModelParameters, OperatingPoint};
+use crate::design::schedule::Grid;
 
 /// Which feedback design runs (the FMU's `design` Enumeration).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -442,7 +442,7 @@ impl CoupledSchedule {
                 ops.push(OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) });
             }
         }
-        let solved = crate::parallel::map(&ops, |op| lqr(p, op, &t(op)));
+        let solved = crate::design::parallel::map(&ops, |op| lqr(p, op, &t(op)));
         let mut table = Vec::with_capacity(ops.len());
         for (op, gains) in ops.into_iter().zip(solved) {
             table.push(gains.map_err(|failure| ScheduleFailure { op, failure })?);
@@ -495,14 +495,14 @@ impl CoupledSchedule {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::care::{self, Mat4};
-    use crate::design::rightmost_pole;
+    use crate::design::care::{self, Mat4};
+    use crate::model::rightmost_pole;
     use fmu::Values;
 
     fn config(scheme: Scheme, integral: bool) -> crate::Config {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::DESIGN, scheme as i32);
-        v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::DESIGN, scheme as i32);
+        v.set_boolean(crate::interfaces::variables::INTEGRAL_ACTION, integral);
         crate::Config::from_values(&v).unwrap()
     }
 
@@ -680,7 +680,7 @@ mod tests {
 #[cfg(test)]
 mod controller_tests {
     use super::*;
-    use crate::variables::*;
+    use crate::interfaces::variables::*;
     use crate::{CraneController, Measurement};
     use fmu::Values;
 
@@ -749,7 +749,7 @@ mod controller_tests {
         v.set_real(CERTIFICATE_FRICTION, 0.0);
         // The references at the targets, off the measured load.
         v.set_boolean(BUMPLESS_START, false);
-        let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
+        let mut c = crate::tick::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         // A load held 0.1 mm and 0.1 mrad off its reference, no saturation: both integrate.
         let mut m = at_rest([0.0, 0.0]);
         m.q[0] = 1e-4;
@@ -764,7 +764,7 @@ mod controller_tests {
         assert!((z[0] - 0.1 * e_y).abs() < 1e-12 && (z[1] - 0.1 * 1e-4).abs() < 1e-12, "{z:?}");
         // With a torque limit the same error saturates: the integrators stay where they were.
         v.set_real(TAU_MC_MAX, 1e-3);
-        let mut c = crate::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
+        let mut c = crate::tick::law::Controller::designed(crate::Config::from_values(&v).unwrap(), None).unwrap();
         c.start(&m, 0.0);
         for k in 0..100 {
             let out = c.tick(&m, k as f64 * 1e-3, None);
@@ -779,7 +779,7 @@ mod controller_tests {
         // The measured positions as they are (no encoder filter between counts); the stiff
         // table alone (the carriage's 2 mm/s would blend in the sliding one).
         v.set_real(ENCODER_FILTER_TIME, 0.0);
-        v.set_boolean(crate::variables::SLIDING_GAINS, false);
+        v.set_boolean(crate::interfaces::variables::SLIDING_GAINS, false);
         v.set_boolean(BUMPLESS_START, false);
         let mut c = CraneController::configured(&v, None).unwrap();
         let mut m = at_rest([0.0, 0.0]);
@@ -825,12 +825,12 @@ mod failure_tests {
 
     #[test]
     fn a_singular_model_names_the_operating_point_and_no_made_up_pole() {
-        let mut v = fmu::Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::DESIGN, 1);
+        let mut v = fmu::Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::DESIGN, 1);
         // No load inertia and no carriage drive inertia: the b-rows of M are dependent (J_Lx = 0
         // is outside its declared range, so only a caller of the law can get here).
-        v.set_real(crate::variables::MECHANICS[5], 0.0);
-        v.set_real(crate::variables::MECHANICS[3], 0.0);
+        v.set_real(crate::interfaces::variables::MECHANICS[5], 0.0);
+        v.set_real(crate::interfaces::variables::MECHANICS[3], 0.0);
         let err = crate::CraneController::configured(&v, None).unwrap_err().0;
         assert!(err.contains("design = coupled") && err.contains("m_L = 400 kg") && err.contains("singular"), "{err}");
         assert!(!err.contains("NaN"), "{err}");

@@ -5,14 +5,14 @@
 use crane_interface::{DriveFriction, Mechanics};
 use fmu::{FromValues, IntegerRef, ModelError, Values};
 
-use crate::certificate::Robustness;
-use crate::coupled::{CoupledTuning, Scheme};
-use crate::design::{AxisTuning, Bryson, ModelParameters};
-use crate::feedforward::Mode;
-use crate::law::Config;
-use crate::schedule::{self, Grid};
-use crate::variables::*;
-use crate::velocity_estimator::{EstimatorTuning, VelocitySource};
+use crate::design::certificate::Robustness;
+use crate::design::coupled::{CoupledTuning, Scheme};
+use crate::model::{AxisTuning, Bryson, ModelParameters};
+use crate::tick::feedforward::flat::Mode;
+use crate::tick::law::Config;
+use crate::design::schedule::{self, Grid};
+use crate::interfaces::variables::*;
+use crate::estimation::velocity_estimator::{EstimatorTuning, VelocitySource};
 
 impl Config {
     pub fn from_values(v: &Values) -> Result<Config, ModelError> {
@@ -53,7 +53,7 @@ impl Config {
         })?;
         let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
         let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
-        let envelope = crate::envelope::Limits {
+        let envelope = crate::tick::envelope::Limits {
             enabled: v.boolean(ENVELOPE),
             travel: [v.real(ENVELOPE_Y_T_MIN), v.real(ENVELOPE_Y_T_MAX)],
             stroke: [v.real(ENVELOPE_B_C_MIN), v.real(ENVELOPE_B_C_MAX)],
@@ -76,7 +76,7 @@ impl Config {
                 // (fig8-encoders: y_L steady 1.16 mm instead of 0.21 mm), so the stiff table
                 // alone runs there (logged with the design).
                 (true, _) if v.enumeration(VELOCITY_SOURCE) == VelocitySource::Estimated as i32 => None,
-                (true, Scheme::Coupled) => Some(crate::coupled::Sliding {
+                (true, Scheme::Coupled) => Some(crate::design::coupled::Sliding {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
                     hold_time: v.real(SLIDING_HOLD_TIME),
@@ -160,7 +160,7 @@ impl Config {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trajectory::Reference;
+    use crate::tick::trajectory::Reference;
     use crate::MAX_TRANSITION_TIME;
 
     #[test]

@@ -4,8 +4,8 @@
 
 use nalgebra::Vector4;
 
-use crate::coupled::CoupledSchedule;
-use crate::design::{lqr, rightmost_pole, AxisTuning, ModelParameters, OperatingPoint};
+use crate::design::coupled::CoupledSchedule;
+use crate::model::{lqr, rightmost_pole, AxisTuning, ModelParameters, OperatingPoint};
 
 /// Equidistant grid points min, …, max.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,7 +48,7 @@ pub struct GainSchedule {
     k_b: Vec<Vector4<f64>>,
     /// k_y per (rope, mass) point, rope-major.
     k_y: Vec<Vector4<f64>>,
-    /// The coupled design's gains when `design = coupled` ([`crate::coupled`]); the
+    /// The coupled design's gains when `design = coupled` ([`crate::design::coupled`]); the
     /// per-axis tables above then only report the clamping.
     pub coupled: Option<CoupledSchedule>,
 }

@@ -21,7 +21,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use crate::design::{ModelParameters, OperatingPoint};
+use crate::model::{ModelParameters, OperatingPoint};
 
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct LoadObserver {
@@ -36,8 +36,8 @@ pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector
     Vector4::new(
         0.0,
         m * op.l_R0 * g * q[1].sin(),
-        crate::static_feedforward::holding_force(m, g, load.0),
-        crate::static_feedforward::moment_residual(m, g, p.s_L, q[2], load),
+        crate::tick::feedforward::statics::holding_force(m, g, load.0),
+        crate::tick::feedforward::statics::moment_residual(m, g, p.s_L, q[2], load),
     )
 }
 
@@ -119,7 +119,7 @@ mod tests {
         // d₄ = m g (s_true − s) sin φ.
         let d4 = OP.m_L * P.g * (s_true - P.s_L) * phi.sin();
         assert!((d[3] - d4).abs() < 1e-6 * d4.abs(), "moment {} vs {d4}", d[3]);
-        let b_ref = crate::static_feedforward::rest_carriage(P.s_L, &[phi, 0.0, 0.0, 0.0, 0.0])[0]
+        let b_ref = crate::tick::feedforward::statics::rest_carriage(P.s_L, &[phi, 0.0, 0.0, 0.0, 0.0])[0]
             + LoadObserver::carriage_shift(d[3], &lm, phi);
         assert!((b_ref - b_rest).abs() < 1e-9, "{b_ref} vs {b_rest}");
     }

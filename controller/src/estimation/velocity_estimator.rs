@@ -44,8 +44,8 @@
 
 use nalgebra::{Complex, SMatrix, SVector};
 
-use crate::design::{ModelParameters, OperatingPoint};
-use crate::law::Config;
+use crate::model::{ModelParameters, OperatingPoint};
+use crate::tick::law::Config;
 
 /// States: q (4), q̇ (4), d (4).
 pub const N: usize = 12;
@@ -209,7 +209,7 @@ pub fn check(c: &Config, log: Option<&dyn Fn(&str)>) -> Result<(), String> {
         return Ok(());
     }
     let (mut slow, mut fast) = (f64::INFINITY, 0.0f64);
-    let half = |g: &crate::schedule::Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
+    let half = |g: &crate::design::schedule::Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
     for i in 0..c.rope.points {
         for j in 0..c.mass.points {
             for op in [
@@ -275,7 +275,7 @@ impl VelocityEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::coupled::CoupledTuning;
+    use crate::design::coupled::CoupledTuning;
 
     fn model() -> ModelParameters {
         ModelParameters(crane_interface::Mechanics::NOMINAL)
@@ -301,8 +301,8 @@ mod tests {
         // Drive the exact discretised model with a force and a constant disturbance the
         // estimator does not know; measure through 0.1 mm / 0.01 deg encoders.
         let (phi, gamma) = discretise(&p, &op, t_s).unwrap();
-        let cfg = Config::from_values(&fmu::Values::from_start(crate::variables::VARIABLES)).unwrap();
-        let lqr = crate::coupled::lqr(&p, &op, &CoupledTuning { integral_action: false, ..cfg.coupled }).unwrap();
+        let cfg = Config::from_values(&fmu::Values::from_start(crate::interfaces::variables::VARIABLES)).unwrap();
+        let lqr = crate::design::coupled::lqr(&p, &op, &CoupledTuning { integral_action: false, ..cfg.coupled }).unwrap();
         let mut x = SVector::<f64, N>::zeros();
         x[8] = 150.0;
         let mut est = VelocityEstimator::default();
@@ -337,8 +337,8 @@ mod tests {
 
     #[test]
     fn the_default_tuning_has_a_stable_filter_on_the_whole_gain_table() {
-        let mut v = fmu::Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let mut v = fmu::Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
         let cfg = Config::from_values(&v).unwrap();
         assert_eq!(cfg.estimator.force_noise, tuning().force_noise);
         let messages = std::cell::RefCell::new(Vec::new());

@@ -14,15 +14,15 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme, Sliding};
-use crate::design::{ModelParameters, OperatingPoint, ReducedModel};
-use crate::eigen::{self, Square};
-use crate::load_observer::{LoadModel, LoadObserver};
-use crate::observer::{self, AxisMeasurement, Observer};
-use crate::parallel;
-use crate::schedule::{GainSchedule, Grid};
-use crate::velocity_estimator::EstimatorModel;
-use crate::Config;
+use crate::design::coupled::{lqr, output_matrix, CoupledSchedule, CoupledTuning, Scheme, Sliding};
+use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::design::eigen::{self, Square};
+use crate::estimation::load_observer::{LoadModel, LoadObserver};
+use crate::estimation::observer::{self, AxisMeasurement, Observer};
+use crate::design::parallel;
+use crate::design::schedule::{GainSchedule, Grid};
+use crate::estimation::velocity_estimator::EstimatorModel;
+use crate::tick::law::Config;
 
 /// What runs besides the feedback gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +47,7 @@ pub struct LoopStructure {
     pub delay: usize,
     /// `velocity_source = estimated`: the law sees the Kalman filter's estimate, designed
     /// with these weights at the controller's operating point ([`estimated_closed_loop`]).
-    pub estimator: Option<crate::velocity_estimator::EstimatorTuning>,
+    pub estimator: Option<crate::estimation::velocity_estimator::EstimatorTuning>,
 }
 
 /// The feedback at one operating point as the controller applies it on the full state:
@@ -293,7 +293,7 @@ fn estimated_loop(
     estimator: &EstimatorModel,
     gains: [f64; 4],
 ) -> Option<DMatrix<f64>> {
-    const NZ: usize = crate::velocity_estimator::N;
+    const NZ: usize = crate::estimation::velocity_estimator::N;
     let (phi, (g, _)) = loop_parts(p, probed, plant, fb, &LoopStructure { delay: 0, ..*s })?;
     let mut rubbing = *p;
     rubbing.0.d_T += s.plant_slope[0];
@@ -722,7 +722,7 @@ pub fn structure(c: &Config) -> LoopStructure {
         plant_slope: [0.0; 2],
         model_slope: [0.0; 2],
         delay: 0,
-        estimator: (c.velocity_source == crate::velocity_estimator::VelocitySource::Estimated).then_some(c.estimator),
+        estimator: (c.velocity_source == crate::estimation::velocity_estimator::VelocitySource::Estimated).then_some(c.estimator),
     }
 }
 
@@ -1225,7 +1225,7 @@ pub type Variant = (&'static str, fn(&mut fmu::Values));
 /// designs, the paper's observer, the integrators, the load-moment observer, observers
 /// off): what a change of the certificates' numerics is checked against.
 pub fn structure_variants() -> [Variant; 8] {
-    use crate::variables::*;
+    use crate::interfaces::variables::*;
     [
         ("defaults", |_| {}),
         ("paper", |v| v.set_enumeration(DESIGN, 0)),
@@ -1248,13 +1248,13 @@ pub fn structure_variants() -> [Variant; 8] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::rightmost_pole;
+    use crate::model::rightmost_pole;
     use fmu::Values;
 
     fn config(scheme: Scheme, integral: bool) -> Config {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::DESIGN, scheme as i32);
-        v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::DESIGN, scheme as i32);
+        v.set_boolean(crate::interfaces::variables::INTEGRAL_ACTION, integral);
         Config::from_values(&v).unwrap()
     }
 
@@ -1269,7 +1269,7 @@ mod tests {
     /// the same verdict.
     #[test]
     fn the_fixed_size_loops_and_poles_agree_with_the_reference_computation() {
-        use crate::variables::*;
+        use crate::interfaces::variables::*;
         let variants = structure_variants();
         let (mut worst_matrix, mut worst_pole_error, mut stalled) = (0.0f64, 0.0f64, 0);
         let mut unbalanced_error = 0.0f64;
@@ -1350,7 +1350,7 @@ mod tests {
 
     #[test]
     fn the_rest_loop_check_refuses_the_soft_weights_that_hunt_and_the_papers_observer() {
-        use crate::variables::*;
+        use crate::interfaces::variables::*;
         let configured = |v: &fmu::Values| crate::CraneController::configured(v, None).map(|_| ()).map_err(|e| e.0);
         let mut v = fmu::Values::from_start(VARIABLES);
         assert_eq!(configured(&v), Ok(()), "the defaults");
@@ -1439,9 +1439,9 @@ mod tests {
         for (scheme, integral) in [(Scheme::Paper, false), (Scheme::Coupled, false), (Scheme::Coupled, true)] {
             let c = config(scheme, integral);
             let v = {
-                let mut v = Values::from_start(crate::variables::VARIABLES);
-                v.set_enumeration(crate::variables::DESIGN, scheme as i32);
-                v.set_boolean(crate::variables::INTEGRAL_ACTION, integral);
+                let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+                v.set_enumeration(crate::interfaces::variables::DESIGN, scheme as i32);
+                v.set_boolean(crate::interfaces::variables::INTEGRAL_ACTION, integral);
                 v
             };
             let ctl = crate::CraneController::configured(&v, None).unwrap();
@@ -1486,8 +1486,8 @@ mod tests {
     /// estimate for the measurement, or a period's slip in the filter's timing, breaks it.
     #[test]
     fn the_loop_with_the_estimator_has_the_separated_poles_on_the_exact_model() {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
         let c = Config::from_values(&v).unwrap();
         let schedule = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
         let g = schedule.gains(&OP);
@@ -1532,10 +1532,10 @@ mod tests {
     /// it does not.
     #[test]
     fn a_slow_rope_moment_drift_lets_the_loop_tolerate_the_trolley_encoders_error() {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
         let mut worst_with_trolley_reading_low = |rope_drift: f64| {
-            v.set_real(crate::variables::ESTIMATOR_ROPE_MOMENT_DRIFT, rope_drift);
+            v.set_real(crate::interfaces::variables::ESTIMATOR_ROPE_MOMENT_DRIFT, rope_drift);
             let c = Config::from_values(&v).unwrap();
             let schedule = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
             let g = schedule.gains(&OP);
@@ -1549,7 +1549,7 @@ mod tests {
             (exact, low)
         };
         let default =
-            Values::from_start(crate::variables::VARIABLES).real(crate::variables::ESTIMATOR_ROPE_MOMENT_DRIFT);
+            Values::from_start(crate::interfaces::variables::VARIABLES).real(crate::interfaces::variables::ESTIMATOR_ROPE_MOMENT_DRIFT);
         let (exact, low) = worst_with_trolley_reading_low(default);
         assert!(exact.re < 0.0 && low.re < 0.0, "rope drift {default}: exact {exact}, reading low {low}");
         let (exact, low) = worst_with_trolley_reading_low(1.0);
@@ -1562,16 +1562,16 @@ mod tests {
     /// estimator; 1.2 × passes.
     #[test]
     fn the_rest_loop_check_covers_the_estimator_and_refuses_what_it_cannot_hold() {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
         let Err(err) = crate::CraneController::configured(&v, None) else { panic!("accepted at 1.5 x") };
         let err = err.0;
         assert!(err.contains("the loop at rest hunts") && err.contains("velocity_source = estimated"), "{err}");
-        v.set_real(crate::variables::CERTIFICATE_FRICTION, 1.2);
+        v.set_real(crate::interfaces::variables::CERTIFICATE_FRICTION, 1.2);
         assert!(crate::CraneController::configured(&v, None).is_ok());
         // With measured velocities the same weights hold 1.5 ×.
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 0);
-        v.set_real(crate::variables::CERTIFICATE_FRICTION, 1.5);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 0);
+        v.set_real(crate::interfaces::variables::CERTIFICATE_FRICTION, 1.5);
         assert!(crate::CraneController::configured(&v, None).is_ok());
     }
 
@@ -1580,8 +1580,8 @@ mod tests {
     /// does the loop on estimated velocities (the stiff table alone runs there).
     #[test]
     fn the_sliding_table_is_certified_in_each_regime_and_needs_the_coupled_design() {
-        let mut v = Values::from_start(crate::variables::VARIABLES);
-        v.set_boolean(crate::variables::SLIDING_GAINS, true);
+        let mut v = Values::from_start(crate::interfaces::variables::VARIABLES);
+        v.set_boolean(crate::interfaces::variables::SLIDING_GAINS, true);
         let log = std::cell::RefCell::new(Vec::<String>::new());
         let c = Config::from_values(&v).unwrap();
         let schedule = design_coupled(&c, Some(&|m: &str| log.borrow_mut().push(m.to_string()))).unwrap();
@@ -1594,10 +1594,10 @@ mod tests {
         // Softer where it slides: smaller velocity gains on both drives.
         let (stiff, soft) = (schedule.gains(&OP), schedule.sliding_gains(&OP).unwrap());
         assert!(soft.k[(0, 4)].abs() < stiff.k[(0, 4)].abs() && soft.k[(1, 6)].abs() < stiff.k[(1, 6)].abs());
-        v.set_enumeration(crate::variables::DESIGN, 0);
+        v.set_enumeration(crate::interfaces::variables::DESIGN, 0);
         assert!(Config::from_values(&v).unwrap().sliding.is_none(), "the paper's design has one table");
-        v.set_enumeration(crate::variables::DESIGN, 1);
-        v.set_enumeration(crate::variables::VELOCITY_SOURCE, 1);
+        v.set_enumeration(crate::interfaces::variables::DESIGN, 1);
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
         assert!(Config::from_values(&v).unwrap().sliding.is_none(), "the estimate's speed does not switch tables");
     }
 }

@@ -1,0 +1,11 @@
+//! The tick: one controller period, from the measurements to the torques, allocation-free.
+//! [`law`] runs it (the running state and its order of work); its parts are the
+//! references ([`trajectory`]) kept within the operating envelope ([`envelope`]), the
+//! feedforward ([`feedforward`]), the estimates of [`crate::estimation`] and the feedback
+//! from the design's gain tables; [`sampler`] is the grid of ticks the interfaces run it on.
+
+pub mod envelope;
+pub mod feedforward;
+pub mod law;
+pub mod sampler;
+pub mod trajectory;
