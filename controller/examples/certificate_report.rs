@@ -2,14 +2,14 @@
 //! for the default configuration and variants of each loop structure:
 //! `cargo run --release -p controller --example certificate_report`. For comparing the
 //! certificate's results across changes of its numerics.
+use crane_controller::config::Config;
 use crane_controller::design::certificate::{self, Outcome};
-use crane_controller::model::OperatingPoint;
-use crane_controller::tick::law::Config;
 use crane_controller::interfaces::variables::*;
+use crane_controller::model::OperatingPoint;
 use fmu::Values;
 
 fn main() {
-    let variants = certificate::structure_variants();
+    let variants = crane_controller::interfaces::variants::structure_variants();
     for (name, set) in variants {
         let mut v = Values::from_start(VARIABLES);
         set(&mut v);

@@ -4,10 +4,11 @@
 //!
 //!     cargo run --release -p controller --example coupled_hunting
 
-use crane_controller::design::coupled::{self, CoupledTuning};
-use crane_controller::model::{ModelParameters, OperatingPoint};
-use crane_controller::interfaces::variables::VARIABLES;
+use crane_controller::config::CoupledTuning;
+use crane_controller::design::coupled;
 use crane_controller::design::rest_loop;
+use crane_controller::interfaces::variables::VARIABLES;
+use crane_controller::model::{ModelParameters, OperatingPoint};
 use crane_controller::CraneController;
 use fmu::Values;
 use nalgebra::DMatrix;

@@ -6,8 +6,8 @@
 //!     VARIANTS="estimator_rope_moment_drift=1" cargo run --release -p controller --example estimator_rest_loop
 
 use crane_controller::design::certificate::{self, LoopStructure};
-use crane_controller::model::OperatingPoint;
 use crane_controller::interfaces::variables::{CERTIFICATE_FRICTION, VELOCITY_SOURCE};
+use crane_controller::model::OperatingPoint;
 use fmu::Values;
 
 #[path = "support/variants.rs"]

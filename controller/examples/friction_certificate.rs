@@ -6,8 +6,8 @@
 
 use crane_controller::design::certificate::{self, FullFeedback};
 use crane_controller::design::coupled::CoupledSchedule;
-use crane_controller::model::OperatingPoint;
 use crane_controller::interfaces::variables::*;
+use crane_controller::model::OperatingPoint;
 use crane_controller::CraneController;
 use fmu::{RealRef, Values};
 

@@ -4,9 +4,9 @@
 //!
 //!     cargo run --release -p controller --example hunting
 
-use crane_controller::model::OperatingPoint;
 use crane_controller::design::rest_loop::{self, ControllerSide, PlantSide};
 use crane_controller::interfaces::variables::VARIABLES;
+use crane_controller::model::OperatingPoint;
 use crane_controller::{CraneController, Friction};
 use fmu::Values;
 

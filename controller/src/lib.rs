@@ -22,18 +22,23 @@
 //! - [`tick`]: one controller period, from the measurements to the torques;
 //! - [`interfaces`]: the FMU, the native C API, the parameters and the variable declaration.
 
-// Declared in this order because cbindgen walks the modules in declaration order: the C
-// header's constants keep their published order.
+// Not in alphabetical order (blank lines keep rustfmt from sorting them): cbindgen walks the
+// modules in declaration order, and so the C header keeps its published order of constants.
 pub mod interfaces;
+
 pub mod design;
+
 pub mod tick;
 
+pub mod config;
+
 pub mod estimation;
+
 pub mod model;
 
+pub use config::{Config, Log, Measurement};
 /// The friction law the plant simulates, for the friction feedforward.
 pub use crane_friction::Friction;
-pub use tick::law::{Config, Log, Measurement};
 pub use interfaces::fmi::CraneController;
 pub use tick::law::TickOutput;
 

@@ -1,11 +1,11 @@
-//! The linear models the controller is designed on (seed §2–4): the full model (1)–(7)
-//! for the stability certificate, the reduced design models of the y-axis (8)–(11) and
-//! the b-axis (13)–(15), and the time-weighted LQR (16)–(18) on them.
+//! The crane model the controller computes with (the paper's §2–4): its parameters and
+//! operating point, the full linear model (1)–(7), the reduced design models of the y-axis
+//! (8)–(11) and the b-axis (13)–(15), and the static relations of the nonlinear model
+//! (docs/model-and-control.md). Depends on nothing else of the crate.
 
-use nalgebra::{Complex, Matrix2, SMatrix, Vector2, Vector4};
+use nalgebra::{Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::design::care::{self, CareError, Mat4};
-
+pub type Mat4 = SMatrix<f64, 4, 4>;
 pub type Mat8 = SMatrix<f64, 8, 8>;
 
 /// The controller's model parameters: the crane's mechanics of `crane_interface` (its own
@@ -21,27 +21,12 @@ impl std::ops::Deref for ModelParameters {
     }
 }
 
-/// The operating point p = [l_R0, m_L] (seed §2).
+/// The operating point p = [l_R0, m_L] (the paper's §2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(non_snake_case)]
 pub struct OperatingPoint {
     pub l_R0: f64,
     pub m_L: f64,
-}
-
-/// Bryson scaling: the largest acceptable value of each state and of the force; the
-/// weights are their inverse squares ("to avoid hidden weightings", seed §4).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Bryson {
-    pub state: [f64; 4],
-    pub force: f64,
-}
-
-/// Design of one axis: Bryson maxima and prescribed stability α.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AxisTuning {
-    pub bryson: Bryson,
-    pub alpha: f64,
 }
 
 /// ẋ = A x + b u of a 4-state axis model.
@@ -137,7 +122,7 @@ impl ModelParameters {
         self.b_reduced(m_l).state_space(Vector2::new(1.0, 0.0))
     }
 
-    /// The paper's per-axis gains acting on the full state (seed (23)): x_y = [y_T, y_T +
+    /// The paper's per-axis gains acting on the full state ((23)): x_y = [y_T, y_T +
     /// (l_R0+s_L) φ_R, ẏ_T, ẏ_T + (l_R0+s_L) φ̇_R], x_b = [b_C, φ_L, ḃ_C, φ̇_L].
     pub fn decentral_gain(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> SMatrix<f64, 2, 8> {
         let lever = op.l_R0 + self.s_L;
@@ -154,7 +139,7 @@ impl ModelParameters {
     }
 
     /// The full 8-state closed loop with both decentralised feedbacks acting through the
-    /// states they are designed on (u = −K_FB x, seed (23)).
+    /// states they are designed on (u = −K_FB x, (23)).
     pub fn full_closed_loop(&self, op: &OperatingPoint, k_y: &Vector4<f64>, k_b: &Vector4<f64>) -> Option<Mat8> {
         let (a, b) = self.full_state_space(op)?;
         let k = self.decentral_gain(op, k_y, k_b);
@@ -175,40 +160,16 @@ impl ReducedModel {
     }
 }
 
-/// Time-weighted LQR (16)–(18): the CARE for A + αI, k = r⁻¹ bᵀ P. All closed-loop poles of
-/// the design model then lie left of −α.
-pub fn lqr(model: &AxisModel, tuning: &AxisTuning) -> Result<Vector4<f64>, CareError> {
-    let w = &tuning.bryson;
-    let q = Mat4::from_diagonal(&Vector4::from_iterator(w.state.iter().map(|x| 1.0 / (x * x))));
-    let r = 1.0 / (w.force * w.force);
-    let a_alpha = model.a + Mat4::identity() * tuning.alpha;
-    let g = model.b * model.b.transpose() / r;
-    let p = care::solve(&a_alpha, &g, &q)?;
-    Ok(p * model.b / r)
+/// The carriage force holding the load at rest at φ_L: m_L g sin φ_L (from sin φ_L, which
+/// the callers have at hand).
+pub fn holding_force(m_l: f64, g: f64, sin_phi_l: f64) -> f64 {
+    m_l * g * sin_phi_l
 }
 
-fn rightmost(poles: impl Iterator<Item = Complex<f64>>) -> Complex<f64> {
-    poles.fold(Complex::new(f64::NEG_INFINITY, 0.0), |m, l| if l.re > m.re { l } else { m })
-}
-
-/// Iterations the Schur decomposition may take before giving up (an 8×8 matrix typically
-/// needs a few dozen); unbounded, some matrices of extreme parameters never converge.
-const SCHUR_ITERATIONS: usize = 10_000;
-
-/// NaN where the eigenvalues did not converge.
-const NOT_CONVERGED: Complex<f64> = Complex::new(f64::NAN, f64::NAN);
-
-/// The pole with the largest real part of an 8-state system (NaN if the eigenvalue
-/// iteration does not converge).
-pub fn rightmost_pole(a: &Mat8) -> Complex<f64> {
-    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS)
-        .map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
-}
-
-/// The same for a 4-state design model.
-pub fn rightmost_pole4(a: &Mat4) -> Complex<f64> {
-    nalgebra::linalg::Schur::try_new(*a, f64::EPSILON, SCHUR_ITERATIONS)
-        .map_or(NOT_CONVERGED, |s| rightmost(s.complex_eigenvalues().iter().copied()))
+/// The load's static moment balance about the rope end that a carriage displacement leaves,
+/// m_L g (b_C cos φ_L + s_L sin φ_L): zero at the rest relation (from sin φ_L and cos φ_L).
+pub fn moment_residual(m_l: f64, g: f64, s_l: f64, b_c: f64, (sin_phi_l, cos_phi_l): (f64, f64)) -> f64 {
+    m_l * g * (b_c * cos_phi_l + s_l * sin_phi_l)
 }
 
 #[cfg(test)]
@@ -216,40 +177,6 @@ mod tests {
     use super::*;
 
     const NOMINAL: ModelParameters = ModelParameters(crane_interface::Mechanics::NOMINAL);
-
-    fn tuning(state: [f64; 4], force: f64, alpha: f64) -> AxisTuning {
-        AxisTuning { bryson: Bryson { state, force }, alpha }
-    }
-
-    #[test]
-    fn the_b_axis_is_open_loop_unstable_as_the_design_note_says() {
-        let pole = rightmost_pole4(&NOMINAL.b_axis(930.0).unwrap().a);
-        assert!(pole.re > 3.0 && pole.re < 6.0, "{pole}");
-    }
-
-    #[test]
-    fn lqr_places_every_design_model_pole_left_of_minus_alpha_with_a_small_residual() {
-        let y = tuning([0.751, 1.205, 1.104, 0.415], 3000.0, 0.5);
-        let b = tuning([0.0618, 0.7118, 0.0401, 9.2184], 4309.0, 0.5);
-        for m in [400.0, 930.0, 2000.0] {
-            for l in [2.0, 4.85, 8.0] {
-                let op = OperatingPoint { l_R0: l, m_L: m };
-                for (model, t) in [(NOMINAL.y_axis(&op).unwrap(), y), (NOMINAL.b_axis(m).unwrap(), b)] {
-                    let k = lqr(&model, &t).unwrap();
-                    let closed = model.a - model.b * k.transpose();
-                    let pole = rightmost_pole4(&closed);
-                    assert!(pole.re < -t.alpha, "{op:?}: {pole}");
-                    // The residual of the CARE actually solved.
-                    let q = Mat4::from_diagonal(&Vector4::from_iterator(t.bryson.state.iter().map(|x| 1.0 / (x * x))));
-                    let r = 1.0 / (t.bryson.force * t.bryson.force);
-                    let g = model.b * model.b.transpose() / r;
-                    let aa = model.a + Mat4::identity() * t.alpha;
-                    let p = care::solve(&aa, &g, &q).unwrap();
-                    assert!(care::residual(&aa, &g, &q, &p) < 1e-12);
-                }
-            }
-        }
-    }
 
     #[test]
     fn the_written_out_y_model_is_the_projection_of_the_full_model() {

@@ -1,10 +1,11 @@
 //! The controller's parts against the paper's linear model, and the packaged
 //! CraneController through FMI.
 
-use crane_controller::model::OperatingPoint;
-use crane_controller::tick::feedforward::flat::{self as feedforward, Mode};
-use crane_controller::tick::trajectory::Transition;
+use crane_controller::config::Mode;
 use crane_controller::interfaces::variables as cv;
+use crane_controller::model::OperatingPoint;
+use crane_controller::tick::feedforward::flat as feedforward;
+use crane_controller::tick::trajectory::Transition;
 use crane_controller::{CraneController, Measurement};
 use fmi::fmi2::instance::Common;
 use fmu::{CoSimModel, Values};

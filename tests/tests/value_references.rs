@@ -4,8 +4,10 @@
 use fmu::{Causality, Variable};
 use fmu_tests::raw::Lib;
 
-const MODELS: [(&str, &[Variable]); 2] =
-    [("CranePlant", crane_plant::variables::VARIABLES), ("CraneController", crane_controller::interfaces::variables::VARIABLES)];
+const MODELS: [(&str, &[Variable]); 2] = [
+    ("CranePlant", crane_plant::variables::VARIABLES),
+    ("CraneController", crane_controller::interfaces::variables::VARIABLES),
+];
 
 /// (name, value reference) as published, from tests/value_references/<model>.txt.
 fn pinned(model: &str) -> Vec<(String, u32)> {

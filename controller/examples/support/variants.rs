@@ -2,7 +2,7 @@
 //! each a `,`-separated list of `name=value` of Real, Enumeration or Boolean parameters (by
 //! their FMU names); the default configuration comes first.
 
-use crane_controller::tick::law::Config;
+use crane_controller::config::Config;
 use crane_controller::interfaces::variables::VARIABLES;
 use crane_controller::CraneController;
 use fmu::{BooleanRef, EnumerationRef, RealRef, Values};

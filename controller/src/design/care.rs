@@ -5,7 +5,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-pub type Mat4 = SMatrix<f64, 4, 4>;
+use crate::model::Mat4;
+
 type Mat8 = SMatrix<f64, 8, 8>;
 
 #[derive(Clone, Debug, PartialEq)]

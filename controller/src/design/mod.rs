@@ -3,17 +3,18 @@
 //! paper's per-axis tables ([`lqr`] on the reduced models, [`schedule`]) and their
 //! certificates, or the coupled design ([`coupled`]) and its certificate; the whole-loop
 //! certificates ([`certificate`]) probe the estimators of [`crate::estimation`] as they run.
-//! The numerics: the Riccati equations ([`care`], [`coupled::care`]), the eigenvalues of the
+//! The numerics: the Riccati equations ([`care`], [`coupled::care`](mod@coupled::care)), the eigenvalues of the
 //! sampled loops ([`eigen`]) and the split of independent work over two threads
 //! ([`parallel`]). [`rest_loop`] is the analysis of the loop at rest with the drives'
-//! friction (hunting), used by the certificates' friction check and the examples.
+//! friction (hunting) that the certificates' friction check guards against, for the
+//! examples and the tests.
 
 pub mod care;
 pub mod certificate;
 pub mod coupled;
 pub mod eigen;
-
+pub mod lqr;
 pub mod parallel;
-
+pub mod pipeline;
 pub mod rest_loop;
 pub mod schedule;

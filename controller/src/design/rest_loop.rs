@@ -17,8 +17,8 @@
 
 use nalgebra::{Complex, DMatrix, Matrix2, SMatrix, Vector2, Vector4};
 
-use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::design::schedule::Gains;
+use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
 
 pub type Mat10 = SMatrix<f64, 10, 10>;
 
@@ -246,7 +246,7 @@ pub fn closed_loop_with_load_observer(p: &PlantSide, c: &ControllerSide) -> Opti
 pub fn coupled_closed_loop(
     p: &ModelParameters,
     op: &OperatingPoint,
-    t: &crate::design::coupled::CoupledTuning,
+    t: &crate::config::CoupledTuning,
     sigma: [f64; 2],
 ) -> Option<DMatrix<f64>> {
     let g = crate::design::coupled::lqr(p, op, t).ok()?;
@@ -377,8 +377,8 @@ mod tests {
             "the default runs the phi_L integrator alone"
         );
         let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
-        let both = crate::design::coupled::CoupledTuning { integral_y_l: true, ..cfg.coupled };
-        let worst = |t: &crate::design::coupled::CoupledTuning, s: f64| {
+        let both = crate::config::CoupledTuning { integral_y_l: true, ..cfg.coupled };
+        let worst = |t: &crate::config::CoupledTuning, s: f64| {
             rightmost_dyn(&coupled_closed_loop(&cfg.model, &op, t, [s, 0.0]).unwrap()).re
         };
         // The trolley creeping in the friction's tanh region: σ₀ = F_s / v_ε, of a plant

@@ -1,44 +1,13 @@
-//! Gain scheduling (seed §4, Fig. 3): LQR gains computed at initialisation on a grid of
+//! Gain scheduling (the paper's §4, Fig. 3): LQR gains computed at initialisation on a grid of
 //! operating points — the b-axis over m_L, the y-axis over (l_R0, m_L) — and interpolated
 //! linearly / bilinearly at run time. Outside the grid the point is clamped to its edge.
 
 use nalgebra::Vector4;
 
+use crate::config::{AxisTuning, Grid, MAX_GRID_POINTS};
 use crate::design::coupled::CoupledSchedule;
-use crate::model::{lqr, rightmost_pole, AxisTuning, ModelParameters, OperatingPoint};
-
-/// Equidistant grid points min, …, max.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Grid {
-    pub min: f64,
-    pub max: f64,
-    pub points: usize,
-}
-
-impl Grid {
-    pub fn value(&self, i: usize) -> f64 {
-        if self.points == 1 {
-            self.min
-        } else {
-            self.min + (self.max - self.min) * i as f64 / (self.points - 1) as f64
-        }
-    }
-
-    /// Cell index and fraction in it, and whether x had to be clamped into the grid.
-    pub fn locate(&self, x: f64) -> (usize, f64, bool) {
-        if self.points == 1 {
-            return (0, 0.0, x != self.min);
-        }
-        let clamped = !(self.min..=self.max).contains(&x);
-        let u = ((x.clamp(self.min, self.max) - self.min) / (self.max - self.min)) * (self.points - 1) as f64;
-        let i = (u.floor() as usize).min(self.points - 2);
-        (i, u - i as f64, clamped)
-    }
-}
-
-/// The most points per grid axis (the declared max of `m_L_points`, `l_R0_points`): the
-/// tables then hold at most 200 × 200 gains (1.3 MB), checked before anything is allocated.
-pub const MAX_GRID_POINTS: usize = 200;
+use crate::design::lqr::{lqr, rightmost_pole};
+use crate::model::{ModelParameters, OperatingPoint};
 
 #[derive(Clone, Debug)]
 pub struct GainSchedule {

@@ -10,7 +10,7 @@
 //!
 //! This observer estimates a disturbance on every row of the full model (1)–(5),
 //! M q̈ + D q̇ + G(q) = F_u u − d, q = [y_T, φ_R, b_C, φ_L] (G the gravity terms of the
-//! nonlinear model, design note §2), each with an integrator model, from the measured
+//! nonlinear model, docs/model-and-control.md), each with an integrator model, from the measured
 //! state: d̂ = ρ − α0 M q̇, ρ̇ = −α0 ρ + α0² M q̇ + α0 (F_u u − D q̇ − G(q)), so that the error
 //! obeys ė = −α0 e on the model. It must be the full model: on the b-axis design model the
 //! rope's own swing (ÿ_S other than its reference) is a "disturbance" of the load row, and
@@ -28,7 +28,7 @@ pub struct LoadObserver {
     pub rho: [f64; 4],
 }
 
-/// The gravity terms G(q) of the nonlinear model (design note §2, h at rest):
+/// The gravity terms G(q) of the nonlinear model (docs/model-and-control.md, h at rest):
 /// [0, m l g sin φ_R, m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)].
 pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector4<f64> {
     let (m, g) = (op.m_L, p.g);
@@ -36,8 +36,8 @@ pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector
     Vector4::new(
         0.0,
         m * op.l_R0 * g * q[1].sin(),
-        crate::tick::feedforward::statics::holding_force(m, g, load.0),
-        crate::tick::feedforward::statics::moment_residual(m, g, p.s_L, q[2], load),
+        crate::model::holding_force(m, g, load.0),
+        crate::model::moment_residual(m, g, p.s_L, q[2], load),
     )
 }
 

@@ -1,4 +1,4 @@
-//! Reduced-order disturbance observers (seed §6, (26)–(31)) for both axes: the friction
+//! Reduced-order disturbance observers (the paper's §6, (26)–(31)) for both axes: the friction
 //! force not covered by the friction feedforward, modelled as constant (integrator
 //! disturbance model), estimated with a single error pole at −α0 from the measured state.
 //!

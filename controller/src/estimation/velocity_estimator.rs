@@ -3,7 +3,7 @@
 //! A real crane's drives give encoder counts, not velocities; differencing 0.1 mm counts
 //! over 1 ms reads 0.1 m/s per count step, and through the velocity gains that chatters the
 //! torques to their limits. The estimator is a steady-state Kalman filter on the
-//! controller's own linear model (design.rs `full_state_space`, ẋ = A x + B F), augmented by
+//! controller's own linear model ([`crate::model::ModelParameters::full_state_space`], ẋ = A x + B F), augmented by
 //! a constant force disturbance d per drive (what friction and load data leave of the
 //! applied force), discretised exactly at T_s (zero-order hold of the applied force):
 //!
@@ -29,7 +29,7 @@
 //! estimation error e = z − ẑ obeys e⁺ = (I − L C) Φ e whatever the law does (the applied
 //! force is a known input): the loop's poles are those of the law with exact states and
 //! those of the estimator (separation). That holds only for the exact model: the
-//! certificates (certificate.rs `estimated_closed_loop`) check the loop with the filter in it,
+//! certificates ([`crate::design::certificate::estimated_closed_loop`]) check the loop with the filter in it,
 //! for the plants with load-data errors and at rest with the drives' creep slopes, where the
 //! friction the law takes as known at the estimated velocity and the filter's lag matter:
 //! with the default weights the rest loop holds to about 1.2 × the model's friction (against
@@ -44,42 +44,12 @@
 
 use nalgebra::{Complex, SMatrix, SVector};
 
+use crate::config::{Config, EstimatorTuning, Grid, VelocitySource};
 use crate::model::{ModelParameters, OperatingPoint};
-use crate::tick::law::Config;
 
 /// States: q (4), q̇ (4), d (4).
 pub const N: usize = 12;
 type MatN = SMatrix<f64, N, N>;
-
-/// Where the law takes its velocities from (the FMU's `velocity_source`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VelocitySource {
-    Measured = 0,
-    Estimated = 1,
-}
-
-impl VelocitySource {
-    pub fn from_integer(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(VelocitySource::Measured),
-            1 => Some(VelocitySource::Estimated),
-            _ => None,
-        }
-    }
-}
-
-/// The filter's weights.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EstimatorTuning {
-    /// Standard deviation of the position and angle measurement errors [m, rad].
-    pub measurement_noise: [f64; 2],
-    /// Standard deviation of the unknown force at each drive per period [N].
-    pub force_noise: f64,
-    /// Random walk of the drive-force disturbances: standard deviation after 1 s [N].
-    pub disturbance_drift: f64,
-    /// Random walk of the moments on the rope and on the load: standard deviation after 1 s [N·m].
-    pub moment_drift: [f64; 2],
-}
 
 /// The discretised model and the Kalman gain at one operating point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -209,7 +179,7 @@ pub fn check(c: &Config, log: Option<&dyn Fn(&str)>) -> Result<(), String> {
         return Ok(());
     }
     let (mut slow, mut fast) = (f64::INFINITY, 0.0f64);
-    let half = |g: &crate::design::schedule::Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
+    let half = |g: &Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
     for i in 0..c.rope.points {
         for j in 0..c.mass.points {
             for op in [
@@ -275,7 +245,7 @@ impl VelocityEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::coupled::CoupledTuning;
+    use crate::config::CoupledTuning;
 
     fn model() -> ModelParameters {
         ModelParameters(crane_interface::Mechanics::NOMINAL)
@@ -302,7 +272,8 @@ mod tests {
         // estimator does not know; measure through 0.1 mm / 0.01 deg encoders.
         let (phi, gamma) = discretise(&p, &op, t_s).unwrap();
         let cfg = Config::from_values(&fmu::Values::from_start(crate::interfaces::variables::VARIABLES)).unwrap();
-        let lqr = crate::design::coupled::lqr(&p, &op, &CoupledTuning { integral_action: false, ..cfg.coupled }).unwrap();
+        let lqr =
+            crate::design::coupled::lqr(&p, &op, &CoupledTuning { integral_action: false, ..cfg.coupled }).unwrap();
         let mut x = SVector::<f64, N>::zeros();
         x[8] = 150.0;
         let mut est = VelocityEstimator::default();

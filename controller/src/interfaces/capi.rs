@@ -12,9 +12,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use fmu::{BooleanRef, EnumerationRef, IntegerRef, RealRef, Values};
 
-use crate::tick::law::{Config, Controller, Measurement};
-use crate::tick::sampler::Sampler;
+use crate::config::{Config, Measurement};
 use crate::interfaces::variables::{self as vars, VARIABLES};
+use crate::tick::law::Controller;
+use crate::tick::sampler::Sampler;
 
 /// Return codes.
 pub const CRANE_CONTROLLER_OK: i32 = 0;
@@ -348,7 +349,7 @@ pub struct CraneControllerHandle {
 /// The law's warnings into the handle's fixed buffer (no allocation of its own).
 struct Warnings<'a>(&'a std::cell::RefCell<Message>, &'a std::cell::Cell<u64>);
 
-impl crate::tick::law::Log for Warnings<'_> {
+impl crate::config::Log for Warnings<'_> {
     fn design(&self, _message: &str) {}
 
     fn warn(&self, message: &str) {

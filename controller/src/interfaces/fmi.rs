@@ -11,12 +11,14 @@ use fmu::{
     Values, Variable,
 };
 
-use crate::model::OperatingPoint;
-use crate::tick::law::{Config, Controller, Design, Log, Measurement, State, TickOutput};
-use crate::tick::sampler::Sampler;
+use crate::config::{self, Config, Log, Measurement};
+use crate::design::pipeline::Design;
 use crate::design::schedule::{GainSchedule, Gains};
-use crate::tick::trajectory::{self, Parts, Reference};
 use crate::interfaces::variables::*;
+use crate::model::OperatingPoint;
+use crate::tick::law::{Controller, State, TickOutput};
+use crate::tick::sampler::Sampler;
+use crate::tick::trajectory::{Parts, Reference};
 use crate::MAX_TRANSITION_TIME;
 
 /// The FMU's reports: the design in its own category, warnings as `logStatusWarning`.
@@ -462,10 +464,10 @@ impl Field<'_> {
     fn check(self) -> Result<(), StateError> {
         match self {
             Field::Numbers(name, xs) => {
-                if let Some(x) = xs.iter().find(|&&x| !trajectory::reachable(x)) {
+                if let Some(x) = xs.iter().find(|&&x| !config::reachable(x)) {
                     return Err(invalid(format!(
                         "{name} = {x} is not finite or beyond {:e}",
-                        trajectory::LARGEST_REACHABLE
+                        config::LARGEST_REACHABLE
                     )));
                 }
             }
@@ -479,7 +481,7 @@ impl Field<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tick::law::{forget_recent_designs, DESIGNS};
+    use crate::design::pipeline::{forget_recent_designs, DESIGNS};
 
     fn designs() -> usize {
         DESIGNS.with(|n| n.get())

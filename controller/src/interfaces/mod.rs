@@ -9,4 +9,4 @@ pub mod capi;
 pub mod fmi;
 pub mod params;
 pub mod variables;
-
+pub mod variants;

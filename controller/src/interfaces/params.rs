@@ -5,14 +5,12 @@
 use crane_interface::{DriveFriction, Mechanics};
 use fmu::{FromValues, IntegerRef, ModelError, Values};
 
-use crate::design::certificate::Robustness;
-use crate::design::coupled::{CoupledTuning, Scheme};
-use crate::model::{AxisTuning, Bryson, ModelParameters};
-use crate::tick::feedforward::flat::Mode;
-use crate::tick::law::Config;
-use crate::design::schedule::{self, Grid};
+use crate::config::{
+    AxisTuning, Bryson, Config, CoupledTuning, EstimatorTuning, Grid, Limits, Mode, Robustness, Scheme, Sliding,
+    VelocitySource, MAX_GRID_POINTS,
+};
 use crate::interfaces::variables::*;
-use crate::estimation::velocity_estimator::{EstimatorTuning, VelocitySource};
+use crate::model::ModelParameters;
 
 impl Config {
     pub fn from_values(v: &Values) -> Result<Config, ModelError> {
@@ -35,16 +33,9 @@ impl Config {
         }
         // Checked before any table is allocated, whoever built the values.
         let grid_points = |vr: IntegerRef| {
-            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=schedule::MAX_GRID_POINTS).contains(n)).ok_or_else(
-                || {
-                    ModelError::new(format!(
-                        "{} = {} is outside [2, {}]",
-                        name(vr.vr()),
-                        v.integer(vr),
-                        schedule::MAX_GRID_POINTS
-                    ))
-                },
-            )
+            usize::try_from(v.integer(vr)).ok().filter(|n| (2..=MAX_GRID_POINTS).contains(n)).ok_or_else(|| {
+                ModelError::new(format!("{} = {} is outside [2, {}]", name(vr.vr()), v.integer(vr), MAX_GRID_POINTS))
+            })
         };
         let mode = Mode::from_integer(v.enumeration(FEEDFORWARD))
             .ok_or_else(|| ModelError::new(format!("feedforward = {} is not 0, 1 or 2", v.enumeration(FEEDFORWARD))))?;
@@ -53,7 +44,7 @@ impl Config {
         })?;
         let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
         let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
-        let envelope = crate::tick::envelope::Limits {
+        let envelope = Limits {
             enabled: v.boolean(ENVELOPE),
             travel: [v.real(ENVELOPE_Y_T_MIN), v.real(ENVELOPE_Y_T_MAX)],
             stroke: [v.real(ENVELOPE_B_C_MIN), v.real(ENVELOPE_B_C_MAX)],
@@ -76,7 +67,7 @@ impl Config {
                 // (fig8-encoders: y_L steady 1.16 mm instead of 0.21 mm), so the stiff table
                 // alone runs there (logged with the design).
                 (true, _) if v.enumeration(VELOCITY_SOURCE) == VelocitySource::Estimated as i32 => None,
-                (true, Scheme::Coupled) => Some(crate::design::coupled::Sliding {
+                (true, Scheme::Coupled) => Some(Sliding {
                     force: [v.real(BRYSON_S_F_MT), v.real(BRYSON_S_F_MC)],
                     velocity: v.real(SLIDING_VELOCITY),
                     hold_time: v.real(SLIDING_HOLD_TIME),

@@ -201,7 +201,7 @@ fmu::variables! {
     RECOVERING: Boolean = boolean("recovering", "The references were re-planned from the measured state (long saturation or large error) and that transition is under way").output().initially_from_parameters();
     CATCH_SWING: Boolean = boolean("catch_swing", "A start or recovery with the load swinging: the references carry the measured swing of the load's pendulum mode, so that it is caught by a planned transition rather than by the feedback at the torque limits (false: they start from the measured position and rates alone)").parameter(true);
     // Friction-regime gains (coupled design): the stiff table where a drive creeps, a softer
-    // one where it slides, blended by the drive's speed (law.rs, certificate.rs).
+    // one where it slides, blended by the drive's speed (tick::law, design::certificate).
     SLIDING_GAINS: Boolean = boolean("sliding_gains", "Coupled design: a second, softer gain table (bryson_s_F_MT, bryson_s_F_MC) for a drive that slides, blended in by its speed (sliding_velocity); the stiff table, which the rest-loop friction check needs, stays where the drive creeps. Sliding, the friction no longer damps the loop and the softer gains tolerate a longer torque delay (the sampled loop's delay margin: 26-31 ms over the gain table, against 5 ms without). Used with velocity_source = measured only (with estimated velocities the stiff table alone)").parameter(true);
     BRYSON_S_F_MT: Real = real("bryson_s_F_MT", "N", "sliding_gains: largest acceptable trolley feedback force of the sliding table (the stiff table's is bryson_c_F_MT)").parameter(600.0).range(1.0, 1e6);
     BRYSON_S_F_MC: Real = real("bryson_s_F_MC", "N", "sliding_gains: largest acceptable carriage feedback force of the sliding table (the stiff table's is bryson_c_F_MC)").parameter(250.0).range(1.0, 1e6);
@@ -223,7 +223,7 @@ fmu::variables! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tick::feedforward::flat::Mode;
+    use crate::config::Mode;
 
     #[test]
     fn feedforward_items_are_the_modes() {

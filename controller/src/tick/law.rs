@@ -1,6 +1,8 @@
-//! The control law (seed §4–7): configuration, measurements, one tick. Plain Rust without
-//! FMI types, used by the FMU ([`crate::interfaces::fmi`]) and the C API ([`crate::interfaces::capi`]); whatever it
-//! reports goes through [`Log`].
+//! The running control law (the paper's §4–7): its state between ticks and one tick, in
+//! order — the references within the envelope, the feedforward, the estimates, the
+//! feedback, saturation and the observers' and integrators' updates. Plain Rust without FMI
+//! types, used by the FMU ([`crate::interfaces::fmi`]) and the C API (`capi`); whatever it
+//! reports goes through [`Log`]. The gains come from the design ([`Controller::designed`]).
 //!
 //! u = u_LF + u_NF + u_FB + u_DC (32) per axis, force saturated at its limit, torque u/k_G.
 
@@ -8,105 +10,18 @@ use std::sync::Arc;
 
 use nalgebra::{SVector, Vector2, Vector4};
 
-use crate::model::{AxisTuning, ModelParameters, OperatingPoint, ReducedModel};
+use crate::config::{Config, Log, Measurement, VelocitySource};
+use crate::design::coupled::CoupledGains;
+use crate::design::pipeline::Design;
+use crate::design::schedule::{GainSchedule, Gains, ScheduleError};
 use crate::estimation::encoder_filter::EncoderFilter;
-use crate::tick::feedforward::flat::{self as feedforward, Mode, ReferenceState};
 use crate::estimation::load_observer::{LoadModel, LoadObserver};
 use crate::estimation::observer::{self, AxisMeasurement, Observer};
-use crate::design::schedule::{GainSchedule, Gains, Grid, ScheduleError};
-use crate::tick::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
-use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator, VelocitySource};
-use crate::design::{certificate, coupled};
-use crane_friction::Friction;
-use crate::MAX_TRANSITION_TIME;
-
-/// Where the law reports: the FMU sends it to the FMI logger, the C API nowhere.
-pub trait Log {
-    /// The outcome of a gain design and its stability certificate.
-    fn design(&self, message: &str);
-    /// Something the user should know; the computation goes on.
-    fn warn(&self, message: &str);
-}
-
-/// Everything fixed after initialisation.
-#[derive(Clone, Debug)]
-pub struct Config {
-    pub model: ModelParameters,
-    pub trolley_friction: Friction,
-    pub carriage_friction: Friction,
-    pub mode: Mode,
-    pub friction_feedforward: bool,
-    pub observer: bool,
-    /// Beyond the paper: [`crate::design::rest_loop`], [`crate::tick::feedforward::statics`],
-    /// [`crate::estimation::load_observer`].
-    pub friction_aware_observer: bool,
-    pub exact_static_feedforward: bool,
-    pub load_moment_observer: bool,
-    pub alpha_0: f64,
-    pub y: AxisTuning,
-    pub b: AxisTuning,
-    pub rope: Grid,
-    pub mass: Grid,
-    pub certificate_margin: f64,
-    pub force_limit: [f64; 2],
-    pub period: f64,
-    pub transition_time: [f64; 2],
-    pub speed_limit: [f64; 2],
-    pub acceleration_limit: [f64; 2],
-    /// `design`: the paper's per-axis LQR or the coupled one ([`coupled`]).
-    pub scheme: coupled::Scheme,
-    pub coupled: coupled::CoupledTuning,
-    /// The load-data errors the whole-loop certificate covers ([`certificate`]).
-    pub robust: certificate::Robustness,
-    /// τ of the positions between encoder counts ([`crate::estimation::encoder_filter`]); 0: the counts.
-    pub encoder_filter_time: f64,
-    /// The encoders' counts [position, angle] (0: exact): the filter keeps its positions within
-    /// half a count of the reading ([`crate::estimation::encoder_filter`]).
-    pub encoder_resolution: [f64; 2],
-    /// The certificate's rest loop covers drive friction up to this multiple of the model's
-    /// ([`certificate::certify_friction`]); 0: not checked.
-    pub certificate_friction: f64,
-    /// Velocities measured or estimated from the encoders ([`crate::estimation::velocity_estimator`]).
-    pub velocity_source: VelocitySource,
-    pub estimator: estimator::EstimatorTuning,
-    /// The operating envelope ([`crate::tick::envelope`]).
-    pub envelope: crate::tick::envelope::Limits,
-    /// The references start at the measured load pose ([`crate::tick::envelope::start_pose`]).
-    pub bumpless_start: bool,
-    /// Starts and recoveries carry the measured swing (`catch_swing`).
-    pub catch_swing: bool,
-    /// Friction-regime gains (`sliding_gains`; coupled design only).
-    pub sliding: Option<coupled::Sliding>,
-}
-
-impl Config {
-    /// The creep slopes F_s / v_ε of the model's trolley and carriage friction.
-    pub fn creep_slopes(&self) -> [f64; 2] {
-        [self.trolley_friction.creep_slope(), self.carriage_friction.creep_slope()]
-    }
-
-    /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).
-    pub fn duration(&self, axis: usize, distance: f64) -> f64 {
-        let mut t = self.transition_time[axis];
-        if self.speed_limit[axis] > 0.0 {
-            t = t.max(PEAK_SPEED_FACTOR * distance.abs() / self.speed_limit[axis]);
-        }
-        if self.acceleration_limit[axis] > 0.0 {
-            t = t.max((PEAK_ACCELERATION_FACTOR * distance.abs() / self.acceleration_limit[axis]).sqrt());
-        }
-        // A tiny speed or acceleration limit would make the duration overflow.
-        t.min(MAX_TRANSITION_TIME)
-    }
-}
-
-/// The measured state and scheduling inputs of one tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
-    pub q: [f64; 4],
-    pub qd: [f64; 4],
-    pub op: OperatingPoint,
-    pub targets: [f64; 2],
-}
+use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator};
+use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
+use crate::tick::feedforward::flat::ReferenceState;
+use crate::tick::feedforward::reference_state;
+use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
 fn design_models(p: &ModelParameters, op: &OperatingPoint) -> [ReducedModel; 2] {
@@ -143,16 +58,6 @@ impl Measurement {
     }
 }
 
-/// The reference state of the feedforward: the flat inverse, with the exact static
-/// relations when configured.
-pub(crate) fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
-    let mut r = feedforward::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
-    if cfg.exact_static_feedforward {
-        crate::tick::feedforward::statics::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
-    }
-    r
-}
-
 /// The model of the load-moment observer at an operating point.
 fn load_model(cfg: &Config, op: &OperatingPoint) -> LoadModel {
     LoadModel::new(&cfg.model, op, cfg.alpha_0)
@@ -170,241 +75,6 @@ pub struct TickOutput {
     pub gains: Option<Gains>,
 }
 
-/// A certified gain schedule and the exact parameter values it was computed from.
-#[derive(Debug)]
-pub struct Design {
-    key: DesignKey,
-    schedule: Arc<GainSchedule>,
-    /// The logDesign messages of the design, replayed when another instance reuses it.
-    messages: Vec<String>,
-}
-
-/// The designs alive in this process (held by an instance or a snapshot), so that a master
-/// creating instance after instance with the same parameters pays for the design and its
-/// certificate once (a design is a pure function of its key, so a reused one is
-/// bit-identical). Weak: a design lives as long as something uses it, and the list is
-/// emptied (its buffer freed) when the last one goes, so nothing outlives the instances.
-static RECENT_DESIGNS: std::sync::Mutex<Vec<std::sync::Weak<Design>>> = std::sync::Mutex::new(Vec::new());
-const RECENT_DESIGNS_KEPT: usize = 4;
-
-impl Drop for Design {
-    fn drop(&mut self) {
-        if let Ok(mut r) = RECENT_DESIGNS.lock() {
-            r.retain(|d| d.strong_count() > 0);
-            if r.is_empty() {
-                *r = Vec::new();
-            }
-        }
-    }
-}
-
-/// Empties the process's recent designs, so that the next design is computed from scratch.
-#[cfg(test)]
-pub(crate) fn forget_recent_designs() {
-    RECENT_DESIGNS.lock().unwrap().clear();
-}
-
-/// Every parameter the gain design and its certificate depend on, as bits: equal keys give
-/// bit-identical designs.
-type DesignKey = Vec<u64>;
-
-fn design_key(c: &Config) -> DesignKey {
-    let p = &c.model;
-    let (y, b) = (&c.y, &c.b);
-    [
-        p.m_T,
-        p.J_MT,
-        p.k_GT,
-        p.J_MC,
-        p.k_GC,
-        p.J_Lx,
-        p.s_L,
-        p.d_T,
-        p.d_C,
-        p.g,
-        y.bryson.state[0],
-        y.bryson.state[1],
-        y.bryson.state[2],
-        y.bryson.state[3],
-        y.bryson.force,
-        y.alpha,
-        b.bryson.state[0],
-        b.bryson.state[1],
-        b.bryson.state[2],
-        b.bryson.state[3],
-        b.bryson.force,
-        b.alpha,
-        c.rope.min,
-        c.rope.max,
-        c.rope.points as f64,
-        c.mass.min,
-        c.mass.max,
-        c.mass.points as f64,
-        c.certificate_margin,
-    ]
-    .into_iter()
-    .chain(coupled_key(c))
-    .chain(friction_key(c))
-    .chain(estimator::key(c))
-    .map(f64::to_bits)
-    .collect()
-}
-
-/// What the certificate's rest-loop friction check adds to the key.
-fn friction_key(c: &Config) -> [f64; 6] {
-    let (t, k) = (&c.trolley_friction, &c.carriage_friction);
-    [
-        c.certificate_friction,
-        f64::from(u8::from(c.friction_aware_observer)),
-        t.static_,
-        t.regularisation_velocity,
-        k.static_,
-        k.regularisation_velocity,
-    ]
-}
-
-/// What the coupled design and the whole-loop certificate add to the key.
-fn coupled_key(c: &Config) -> [f64; 28] {
-    let t = &c.coupled;
-    let sliding =
-        c.sliding.map_or([0.0; 6], |s| [s.force[0], s.force[1], s.velocity, s.y_l, s.heavy_mass, s.heavy_exponent]);
-    [
-        sliding[0],
-        sliding[1],
-        sliding[2],
-        sliding[3],
-        sliding[4],
-        sliding[5],
-        c.scheme as i32 as f64,
-        f64::from(u8::from(t.integral_action)),
-        f64::from(u8::from(t.integral_y_l)),
-        t.alpha,
-        t.position[0],
-        t.position[1],
-        t.position[2],
-        t.position[3],
-        t.velocity[0],
-        t.velocity[1],
-        t.velocity[2],
-        t.velocity[3],
-        t.integral[0],
-        t.integral[1],
-        t.force[0],
-        t.force[1],
-        c.robust.mass,
-        c.robust.rope,
-        c.alpha_0,
-        c.period,
-        f64::from(u8::from(c.observer)),
-        f64::from(u8::from(c.load_moment_observer)),
-    ]
-}
-
-#[cfg(test)]
-thread_local! {
-    /// Gain designs computed on this thread (unit tests: a design is computed once per
-    /// parameter set). Through the FMU the same count is the number of logDesign messages.
-    pub(crate) static DESIGNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
-}
-
-/// Passes the design's messages on and keeps a copy for the instances that reuse it.
-struct Recorder<'a> {
-    inner: Option<&'a dyn Log>,
-    messages: &'a std::cell::RefCell<Vec<String>>,
-}
-
-impl Log for Recorder<'_> {
-    fn design(&self, message: &str) {
-        self.messages.borrow_mut().push(message.to_string());
-        if let Some(log) = self.inner {
-            log.design(message);
-        }
-    }
-
-    fn warn(&self, message: &str) {
-        if let Some(log) = self.inner {
-            log.warn(message);
-        }
-    }
-}
-
-impl Design {
-    /// The gain schedule designed and certified for `config` (the heavy work), or
-    /// `previous` when it was computed from the same parameters.
-    pub fn reusing(
-        config: &Config,
-        previous: Option<&Arc<Design>>,
-        log: Option<&dyn Log>,
-    ) -> Result<Arc<Design>, ScheduleError> {
-        let key = design_key(config);
-        if let Some(d) = previous.filter(|d| d.key == key) {
-            return Ok(d.clone());
-        }
-        // Upgraded outside the lock: a design dropped here takes the lock in its Drop.
-        let alive: Vec<std::sync::Weak<Design>> = RECENT_DESIGNS.lock().map(|r| r.clone()).unwrap_or_default();
-        let recent = alive.iter().filter_map(std::sync::Weak::upgrade).find(|d| d.key == key);
-        if let Some(d) = recent {
-            if let Some(log) = log {
-                d.messages.iter().for_each(|m| log.design(m));
-            }
-            return Ok(d);
-        }
-        let messages = std::cell::RefCell::new(Vec::new());
-        let recorder = Recorder { inner: log, messages: &messages };
-        let schedule = Arc::new(Self::schedule_for(config, Some(&recorder))?);
-        let design = Arc::new(Design { key, schedule, messages: messages.into_inner() });
-        if let Ok(mut r) = RECENT_DESIGNS.lock() {
-            r.retain(|d| d.strong_count() > 0);
-            if r.len() == RECENT_DESIGNS_KEPT {
-                r.remove(0);
-            }
-            r.push(Arc::downgrade(&design));
-        }
-        Ok(design)
-    }
-
-    fn schedule_for(config: &Config, log: Option<&dyn Log>) -> Result<GainSchedule, ScheduleError> {
-        #[cfg(test)]
-        DESIGNS.with(|n| n.set(n.get() + 1));
-        let design_log = |m: &str| {
-            if let Some(log) = log {
-                log.design(m)
-            }
-        };
-        estimator::check(config, Some(&design_log)).map_err(ScheduleError::Refused)?;
-        // The coupled design first: its refusals name its own parameters.
-        let coupled = match config.scheme {
-            coupled::Scheme::Coupled => {
-                Some(certificate::design_coupled(config, Some(&design_log)).map_err(ScheduleError::Refused)?)
-            }
-            coupled::Scheme::Paper => None,
-        };
-        let mut schedule = GainSchedule::design(&config.model, config.rope, config.mass, &config.y, &config.b)?;
-        if coupled.is_some() {
-            schedule.coupled = coupled;
-            return Ok(schedule);
-        }
-        let worst = schedule.certify(&config.model, config.certificate_margin)?;
-        certificate::certify_paper(config, &schedule, Some(&design_log)).map_err(ScheduleError::Refused)?;
-        if let Some(log) = log {
-            log.design(&format!(
-                "gain schedule certified on {}x{} points and cell centres: rightmost full closed-loop pole {:.3}{:+.3}i rad/s",
-                config.rope.points, config.mass.points, worst.re, worst.im
-            ));
-        }
-        Ok(schedule)
-    }
-
-    /// Whether this design was computed from `config`'s parameters.
-    pub fn fits(&self, config: &Config) -> bool {
-        self.key == design_key(config)
-    }
-
-    pub fn schedule(&self) -> &Arc<GainSchedule> {
-        &self.schedule
-    }
-}
-
 /// What a tick derives from the operating point alone: scheduled gains, design models and
 /// observer gains.
 #[derive(Clone, Debug)]
@@ -418,9 +88,9 @@ struct AtOperatingPoint {
     models: [ReducedModel; 2],
     observer_gains: [Option<observer::Gains>; 2],
     /// The coupled gains (design = coupled); the paper's k_y, k_b are then reported as 0.
-    coupled: Option<coupled::CoupledGains>,
+    coupled: Option<CoupledGains>,
     /// The sliding table's gains (`sliding_gains`).
-    sliding: Option<coupled::CoupledGains>,
+    sliding: Option<CoupledGains>,
     /// The velocity estimator's model and gain (velocity_source = estimated).
     estimator: Option<EstimatorModel>,
 }
@@ -517,7 +187,7 @@ impl Controller {
     /// The law for `config` with a gain schedule designed and certified for it.
     pub fn designed(config: Config, log: Option<&dyn Log>) -> Result<Controller, ScheduleError> {
         let design = Design::reusing(&config, None, log)?;
-        Ok(Controller::new(config, Some(design.schedule.clone())))
+        Ok(Controller::new(config, Some(design.schedule().clone())))
     }
 
     pub fn config(&self) -> &Config {
@@ -677,7 +347,7 @@ impl Controller {
                     (Some(soft), Some(s)) => {
                         let moving = references.iter().any(|r| r.moving(t));
                         *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, *sliding_decay, moving);
-                        coupled::Sliding::blend(stiff, soft, *sliding_share)
+                        crate::config::Sliding::blend(stiff, soft, *sliding_share)
                     }
                     _ => *stiff,
                 };

@@ -1,20 +1,12 @@
-//! Reference trajectories (seed §8, design note §6): a change of target starts a degree-9
+//! Reference trajectories (the paper's §8, docs/model-and-control.md): a change of target starts a degree-9
 //! polynomial transition from the current reference value and its derivatives 1…4 to the
 //! target at rest, so the reference has four continuous derivatives — what the flat
 //! feedforward needs.
 
 use nalgebra::{SMatrix, SVector};
 
-/// A bound on every quantity of a real run (references and their derivatives, forces,
-/// estimates): legitimate values stay many orders of magnitude below (a 2·10⁴ m move in
-/// 0.01 s peaks near 10¹⁷ m/s⁴), and anything derived from values below it by the
-/// controller's few products stays far from overflow. A restored state beyond it is refused.
-pub const LARGEST_REACHABLE: f64 = 1e100;
-
-/// |x| ≤ [`LARGEST_REACHABLE`] (false for NaN).
-pub fn reachable(x: f64) -> bool {
-    x.abs() <= LARGEST_REACHABLE
-}
+use crate::config::{reachable, Config};
+use crate::MAX_TRANSITION_TIME;
 
 /// w and its time derivatives 0…4.
 pub type Derivatives = [f64; 5];
@@ -238,6 +230,21 @@ impl Reference {
     }
 }
 
+impl Config {
+    /// Transition duration for a move of `distance` on axis 0 (y_L) or 1 (φ_L).
+    pub fn duration(&self, axis: usize, distance: f64) -> f64 {
+        let mut t = self.transition_time[axis];
+        if self.speed_limit[axis] > 0.0 {
+            t = t.max(PEAK_SPEED_FACTOR * distance.abs() / self.speed_limit[axis]);
+        }
+        if self.acceleration_limit[axis] > 0.0 {
+            t = t.max((PEAK_ACCELERATION_FACTOR * distance.abs() / self.acceleration_limit[axis]).sqrt());
+        }
+        // A tiny speed or acceleration limit would make the duration overflow.
+        t.min(MAX_TRANSITION_TIME)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -292,7 +299,7 @@ mod tests {
         }
         assert!((v - PEAK_SPEED_FACTOR).abs() < 1e-9);
         assert!((a - PEAK_ACCELERATION_FACTOR).abs() < 1e-6, "{a}");
-        // The design note: 2 m in 8 s peaks at 0.62 m/s and 0.29 m/s².
+        // 2 m in 8 s peaks at 0.62 m/s and 0.29 m/s².
         assert!((2.0 / 8.0 * v - 0.615).abs() < 1e-3 && (2.0 / 64.0 * a - 0.293).abs() < 1e-3);
     }
 

@@ -1,31 +1,10 @@
-//! The linear feedforward from the flat inverse of the linear model (seed §5, design note
-//! §3): from the references y_L, φ_L and their derivatives 0…4, the reference state of all
+//! The linear feedforward from the flat inverse of the linear model (the paper's §5,
+//! docs/model-and-control.md): from the references y_L, φ_L and their derivatives 0…4, the reference state of all
 //! four coordinates and the drive forces that hold the linear model exactly on it.
 
+use crate::config::Mode;
 use crate::model::{ModelParameters, OperatingPoint};
 use crate::tick::trajectory::Derivatives;
-
-/// Which feedforward (the FMU's `feedforward` parameter).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mode {
-    /// No model feedforward: the feedback alone tracks the static reference state.
-    None = 0,
-    /// Each axis from its own reference only (seed Fig. 7).
-    Decentralised = 1,
-    /// Both references in both axes, compensating the coupling (seed Fig. 8).
-    Central = 2,
-}
-
-impl Mode {
-    pub fn from_integer(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(Mode::None),
-            1 => Some(Mode::Decentralised),
-            2 => Some(Mode::Central),
-            _ => None,
-        }
-    }
-}
 
 /// Reference of q = [y_T, φ_R, b_C, φ_L], its velocity, the linear feedforward forces and
 /// the suspension point's reference acceleration ÿ_S (an input of the b-axis observer).

@@ -1,4 +1,4 @@
-//! The static part of the feedforward from the nonlinear model (design note §7): a held
+//! The static part of the feedforward from the nonlinear model (docs/model-and-control.md): a held
 //! tilt φ_L rests where the load's centre of gravity hangs under the rope end,
 //!
 //!   b_C cos φ_L + s_L sin φ_L = 0, i.e. b_C = −s_L tan φ_L,
@@ -9,8 +9,9 @@
 //! of a reference state by the exact ones, with their time derivatives for the reference
 //! velocity ḃ_C (friction feedforward, feedback) and acceleration b̈_C (drive force).
 
-use crate::model::{ModelParameters, OperatingPoint};
-use crate::tick::feedforward::flat::{Mode, ReferenceState};
+use crate::config::Mode;
+use crate::model::{holding_force, moment_residual, ModelParameters, OperatingPoint};
+use crate::tick::feedforward::flat::ReferenceState;
 use crate::tick::trajectory::Derivatives;
 
 /// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
@@ -23,18 +24,6 @@ fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
     let (t, sec2) = (phi[0].tan(), 1.0 / cos.powi(2));
     // d/dt tan φ = sec²φ φ̇;  d²/dt² tan φ = sec²φ (φ̈ + 2 tan φ φ̇²)
     [-s_l * t, -s_l * sec2 * phi[1], -s_l * sec2 * (phi[2] + 2.0 * t * phi[1] * phi[1])]
-}
-
-/// The carriage force holding the load at rest at φ_L: m_L g sin φ_L (from sin φ_L, which
-/// the callers have at hand).
-pub fn holding_force(m_l: f64, g: f64, sin_phi_l: f64) -> f64 {
-    m_l * g * sin_phi_l
-}
-
-/// The load's static moment balance about the rope end that a carriage displacement leaves,
-/// m_L g (b_C cos φ_L + s_L sin φ_L): zero at the rest relation (from sin φ_L and cos φ_L).
-pub fn moment_residual(m_l: f64, g: f64, s_l: f64, b_c: f64, (sin_phi_l, cos_phi_l): (f64, f64)) -> f64 {
-    m_l * g * (b_c * cos_phi_l + s_l * sin_phi_l)
 }
 
 /// Replaces the linear static terms −s_L φ_L (with derivatives) and m_L g φ_L of the carriage

@@ -1,0 +1,321 @@
+//! The certificates of the two designs as the initialisation runs them (the paper's tables,
+//! the coupled table and its sliding table), the rest loop with the drives' friction, and
+//! the messages they log or refuse with.
+
+use nalgebra::Matrix2;
+
+use crate::config::{Config, CoupledTuning, Sliding};
+use crate::design::certificate::certify::*;
+use crate::design::certificate::loops::*;
+use crate::design::certificate::poles::*;
+use crate::design::certificate::probe::*;
+use crate::design::certificate::sampled::*;
+use crate::design::coupled::{lqr, CoupledSchedule};
+use crate::design::parallel;
+use crate::design::schedule::GainSchedule;
+use crate::model::OperatingPoint;
+
+pub(super) fn robustness_text(c: &Config) -> String {
+    format!(
+        "the whole sampled loop (T_s = {} s, observers {}, {}) at every grid point and cell centre, for plants with m_L within ±{} % and l_R0 within ±{} % of the controller's values",
+        c.period,
+        if c.observer { "compensating" } else { "not compensating" },
+        match structure(c).integral { [true, _] => "error integrators (y_L, phi_L)", [false, true] => "the phi_L error integrator", [false, false] => "no integrators" },
+        100.0 * c.robust.mass,
+        100.0 * c.robust.rope
+    )
+}
+
+/// The loop at rest with the drives' friction: the friction law F(v) linearised at creep as
+/// a viscous slope σ = F_s / v_ε on the plant's drive (the describing function of the law
+/// at small velocity amplitudes; larger amplitudes give smaller slopes, checked by the
+/// regular certificate at σ = 0), and, with `friction_aware_observer`, the model's slope
+/// inside the observers, which take the model's friction at the measured velocity as known.
+/// Measured mechanism ([`crate::design::rest_loop`], examples/friction_certificate.rs): where this loop has
+/// a pole right of the axis the load hunts at rest with that pole's frequency (the coupled
+/// design with the trolley velocity weighted softly: +0.048 ± 1.80i rad/s for a plant
+/// friction 1.5 × the model's, a 3.5 s limit cycle of 0.7 mm in simulation). Checked at the
+/// grid points and cell centres on the plant the controller measures, for each drive and for
+/// both at once at 1 × and `certificate_friction` × the model's friction. Returns the worst
+/// finding with its slopes, None when not checked.
+pub fn certify_friction(
+    c: &Config,
+    feedback: &(dyn Fn(&OperatingPoint) -> FullFeedback + Sync),
+) -> Result<Option<(Finding, [f64; 2])>, String> {
+    let factor = c.certificate_friction;
+    if factor == 0.0 {
+        return Ok(None);
+    }
+    let creep = c.creep_slopes();
+    let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
+    let base = structure(c);
+    let slopes =
+        [1.0, factor].map(|k| [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]]);
+    let slopes = [slopes[0][0], slopes[0][1], slopes[0][2], slopes[1][0], slopes[1][1], slopes[1][2]];
+    let points = points(&c.rope, &c.mass);
+    let poles = parallel::map(&points, |(op, _)| {
+        let fb = feedback(op);
+        // The slopes do not enter the observers' probing.
+        let probed = probe(&c.model, op, &LoopStructure { model_slope, ..base });
+        let mut seen = Vec::with_capacity(6);
+        slopes.map(|slope| {
+            let s = LoopStructure { plant_slope: slope, model_slope, ..base };
+            checked_pole(&c.model, probed.as_ref(), op, &fb, &s, &mut seen)
+        })
+    });
+    let mut worst: Option<(Finding, [f64; 2])> = None;
+    for ((op, interpolated), poles) in points.into_iter().zip(poles) {
+        for (index, (slope, pole)) in slopes.into_iter().zip(poles).enumerate() {
+            let k = if index < 3 { 1.0 } else { factor };
+            let finding = Finding { controller: op, plant: op, interpolated, pole };
+            if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                return Err(format!(
+                        "the loop at rest hunts: with the drives' friction at creep as viscous slopes sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m ({} x the model's static friction over v_friction_reg on the drive(s) checked), {} is not left of -certificate_margin = -{} rad/s; \
+                         remedies: {}",
+                        slope[0],
+                        slope[1],
+                        k,
+                        finding.describe(),
+                        c.certificate_margin,
+                        if base.estimator.is_some() {
+                            "velocity_source = estimated narrows this margin (the law sees the Kalman filter's velocities, which lag the drives'): velocity_source = measured, or a certificate_friction as low as the loop holds to accept hunting at rest above it"
+                        } else {
+                            "a firmer trolley velocity weight (smaller bryson_c_v_T), friction_aware_observer = true, or certificate_friction = 0 to accept hunting at rest (the paper's observer hunts)"
+                        }
+                    ));
+            }
+            if worst.is_none_or(|(w, _)| pole.re > w.pole.re) {
+                worst = Some((finding, slope));
+            }
+        }
+    }
+    Ok(worst)
+}
+
+pub(super) fn log_friction(c: &Config, log: DesignLog, name: &str, worst: &Option<(Finding, [f64; 2])>) {
+    if let (Some(log), Some((f, slope))) = (log, worst) {
+        log(&format!(
+            "design = {name}: rest loop with friction slopes up to {} x the model's at every grid point and cell centre: worst at {} (sigma_T = {:.3e}, sigma_C = {:.3e} N.s/m)",
+            c.certificate_friction,
+            f.describe(),
+            slope[0],
+            slope[1]
+        ));
+    }
+}
+
+/// Where the certificate reports its outcome (the FMU: the logDesign category).
+pub type DesignLog<'a> = Option<&'a dyn Fn(&str)>;
+
+pub(super) fn log_certified(c: &Config, log: DesignLog, name: &str, outcome: &Outcome) {
+    if let (Some(log), Outcome::Certified { worst, checked }) = (log, outcome) {
+        log(&format!(
+            "design = {name}: whole-loop certificate on {checked} loops, {}: worst at {}",
+            robustness_text(c),
+            worst.describe()
+        ));
+    }
+}
+
+/// The whole-loop certificate of the paper's design (its continuous full-model check runs
+/// as before, in [`GainSchedule::certify`]).
+pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Result<(), String> {
+    let p = &c.model;
+    let feedback = |op: &OperatingPoint| {
+        let g = schedule.gains(op);
+        paper_feedback(p, op, &g.k_y, &g.k_b)
+    };
+    let outcome = certify(p, &c.rope, &c.mass, &feedback, &structure(c), &c.robust, c.certificate_margin);
+    match outcome {
+        Outcome::Failed(f) => Err(format!(
+            "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; \
+             lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
+            f.describe(),
+            c.certificate_margin,
+            robustness_text(c),
+            c.robust.mass,
+            c.robust.rope
+        )),
+        ok => {
+            log_certified(c, log, "paper", &ok);
+            let worst = certify_friction(c, &feedback).map_err(|e| format!("stability certificate failed (design = paper): {e}"))?;
+            log_friction(c, log, "paper", &worst);
+            Ok(())
+        }
+    }
+}
+
+/// The coupled design over the table and its whole-loop certificate.
+pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, String> {
+    let p = &c.model;
+    let t = &c.coupled;
+    let integral_weights = match t.integrators() {
+        [true, _] => format!("bryson_int_y_L = {} m.s, bryson_int_phi_L = {} rad.s", t.integral[0], t.integral[1]),
+        [false, true] => format!("bryson_int_phi_L = {} rad.s", t.integral[1]),
+        [false, false] => String::new(),
+    };
+    let weights = match t.integrators() {
+        [true, _] => "bryson_c_*, alpha_c, bryson_int_y_L, bryson_int_phi_L",
+        [false, true] => "bryson_c_*, alpha_c, bryson_int_phi_L",
+        [false, false] => "bryson_c_*, alpha_c",
+    };
+    let schedule = CoupledSchedule::design(p, c.rope, c.mass, t).map_err(|e| {
+        let pole = e.failure.pole;
+        let pole = if pole.re.is_nan() {
+            String::new()
+        } else {
+            format!("; the Hamiltonian's eigenvalue nearest the imaginary axis (the pole) is {:.4}{:+.4}i rad/s", pole.re, pole.im)
+        };
+        format!(
+            "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}{pole}",
+            e.op.m_L, e.op.l_R0, e.failure.why
+        )
+    })?;
+    let s = structure(c);
+    let feedback = |op: &OperatingPoint| {
+        let g = schedule.gains(op);
+        FullFeedback { k: g.k, k_i: g.k_i }
+    };
+    let outcome = certify(p, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin);
+    match outcome {
+        Outcome::Failed(f) => {
+            // Which weights to blame: without the integrators, does this loop hold?
+            let blame_integral = t.integral_action && {
+                let plain = CoupledTuning { integral_action: false, ..*t };
+                lqr(p, &f.controller, &plain).is_ok_and(|g| {
+                    let fb = FullFeedback { k: g.k, k_i: Matrix2::zeros() };
+                    let s = LoopStructure { integral: [false; 2], ..s };
+                    closed_loop(p, &f.controller, &f.plant, &fb, &s)
+                        .is_some_and(|phi| worst_pole(&phi, s.period).re < -c.certificate_margin)
+                })
+            };
+            let advice = if blame_integral {
+                format!(
+                    "the integral weights {integral_weights} are too stiff (the loop without integrators holds here): raise them"
+                )
+            } else {
+                "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
+            };
+            Err(format!(
+                "stability certificate failed (design = coupled{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
+                match t.integrators() {
+                    [true, _] => ", integral_action",
+                    [false, true] => ", integral_action on phi_L (integral_y_L = false)",
+                    [false, false] => "",
+                },
+                f.describe(),
+                c.certificate_margin,
+                robustness_text(c),
+            ))
+        }
+        ok => {
+            log_certified(c, log, "coupled", &ok);
+            let worst = certify_friction(c, &feedback)
+                .map_err(|e| format!("stability certificate failed (design = coupled): {e}"))?;
+            log_friction(c, log, "coupled", &worst);
+            match &c.sliding {
+                Some(sliding) => certify_sliding(c, schedule, sliding, log),
+                None => Ok(schedule),
+            }
+        }
+    }
+}
+
+/// `sliding_gains`: the sliding table, and the loops of every regime the blend joins —
+/// each drive's row from the stiff table (creeping) or the sliding one (sliding). With both
+/// rows sliding, and with one of each, the whole-loop certificate (σ = 0, the 3 × 3 plants);
+/// with one drive creeping and the other sliding, the rest-loop check for the creeping one
+/// (its creep slope at 1 × and `certificate_friction` × the model's, in plant and observers;
+/// the sliding drive's friction has no slope). The blends in between are not checked.
+pub(super) fn certify_sliding(
+    c: &Config,
+    schedule: CoupledSchedule,
+    sliding: &Sliding,
+    log: DesignLog,
+) -> Result<CoupledSchedule, String> {
+    let schedule = schedule.with_sliding(&c.model, &c.coupled, sliding).map_err(|e| {
+        format!(
+            "sliding_gains: the sliding table's LQR (bryson_s_F_MT = {}, bryson_s_F_MC = {} N) cannot be solved at m_L = {} kg, l_R0 = {} m: {}",
+            sliding.force[0], sliding.force[1], e.op.m_L, e.op.l_R0, e.failure.why
+        )
+    })?;
+    let rows = |op: &OperatingPoint, shares: [f64; 2]| {
+        let stiff = schedule.gains(op);
+        let soft = schedule.sliding_gains(op).expect("designed above");
+        let g = Sliding::blend(&stiff, &soft, shares);
+        FullFeedback { k: g.k, k_i: g.k_i }
+    };
+    let s = structure(c);
+    let regimes: [(&str, [f64; 2]); 3] = [
+        ("both drives sliding", [1.0, 1.0]),
+        ("the trolley sliding", [1.0, 0.0]),
+        ("the carriage sliding", [0.0, 1.0]),
+    ];
+    let mut worst: Option<(Finding, &str)> = None;
+    for (name, shares) in regimes {
+        let feedback = |op: &OperatingPoint| rows(op, shares);
+        match certify(&c.model, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin) {
+            Outcome::Failed(f) => {
+                return Err(format!(
+                    "stability certificate failed (sliding_gains, {name}): {} is not left of -certificate_margin = -{} rad/s, checking {}; soften less (raise bryson_s_F_MT, bryson_s_F_MC towards bryson_c_F_MT, bryson_c_F_MC)",
+                    f.describe(),
+                    c.certificate_margin,
+                    robustness_text(c)
+                ))
+            }
+            Outcome::Certified { worst: w, .. } => {
+                if worst.is_none_or(|(f, _)| w.pole.re > f.pole.re) {
+                    worst = Some((w, name));
+                }
+            }
+        }
+    }
+    let factor = c.certificate_friction;
+    if factor > 0.0 {
+        let creep = c.creep_slopes();
+        let aware = c.friction_aware_observer;
+        let points = points(&c.rope, &c.mass);
+        // (shares, creeping drive): the other drive slides.
+        let cases = [([0.0, 1.0], 0usize), ([1.0, 0.0], 1usize)];
+        let poles = parallel::map(&points, |(op, _)| {
+            cases.map(|(shares, creeping)| {
+                let fb = rows(op, shares);
+                [1.0, factor].map(|k| {
+                    let mut plant_slope = [0.0; 2];
+                    plant_slope[creeping] = k * creep[creeping];
+                    let mut model_slope = [0.0; 2];
+                    if aware {
+                        model_slope[creeping] = creep[creeping];
+                    }
+                    let ls = LoopStructure { plant_slope, model_slope, ..s };
+                    let probed = probe(&c.model, op, &ls);
+                    checked_pole(&c.model, probed.as_ref(), op, &fb, &ls, &mut Vec::new())
+                })
+            })
+        });
+        for ((op, interpolated), poles) in points.into_iter().zip(poles) {
+            for ((_, creeping), poles) in cases.into_iter().zip(poles) {
+                for (k, pole) in [1.0, factor].into_iter().zip(poles) {
+                    if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                        let finding = Finding { controller: op, plant: op, interpolated, pole };
+                        return Err(format!(
+                            "stability certificate failed (sliding_gains): the loop at rest hunts with the {} creeping ({} x the model's creep slope) and the {} sliding: {} is not left of -certificate_margin = -{} rad/s; soften less (raise bryson_s_F_MT, bryson_s_F_MC) or lower certificate_friction",
+                            ["trolley", "carriage"][creeping],
+                            k,
+                            ["carriage", "trolley"][creeping],
+                            finding.describe(),
+                            c.certificate_margin
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if let (Some(log), Some((w, name))) = (log, worst) {
+        log(&format!(
+            "sliding_gains: the sliding table certified in every regime of the blend: worst with {name} at {}",
+            w.describe()
+        ));
+    }
+    Ok(schedule)
+}

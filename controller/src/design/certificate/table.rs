@@ -1,0 +1,55 @@
+//! The feedback a configuration runs over its gain table, as the certificates see it, for
+//! analyses and reports built on the certificate's loops.
+
+use crate::config::{Config, Scheme};
+use crate::design::certificate::loops::*;
+use crate::design::coupled::CoupledSchedule;
+use crate::design::schedule::GainSchedule;
+use crate::model::{ModelParameters, OperatingPoint};
+
+/// The feedback a configuration runs over its gain table, as the certificates see it (the
+/// paper's per-axis gains on the full state, or the coupled design's): for analyses and
+/// reports built on the certificate's loops.
+pub struct TableFeedback {
+    model: ModelParameters,
+    paper: GainSchedule,
+    coupled: Option<CoupledSchedule>,
+}
+
+impl TableFeedback {
+    /// The configuration's gain tables (the coupled one only with `design = coupled`).
+    pub fn of(c: &Config) -> Option<TableFeedback> {
+        let paper = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).ok()?;
+        let coupled = match c.scheme {
+            Scheme::Coupled => {
+                let stiff = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?;
+                Some(match &c.sliding {
+                    Some(sliding) => stiff.with_sliding(&c.model, &c.coupled, sliding).ok()?,
+                    None => stiff,
+                })
+            }
+            Scheme::Paper => None,
+        };
+        Some(TableFeedback { model: c.model, paper, coupled })
+    }
+
+    /// With `sliding_gains`: the feedback with both drives sliding (None without).
+    pub fn sliding_at(&self, op: &OperatingPoint) -> Option<FullFeedback> {
+        let g = self.coupled.as_ref()?.sliding_gains(op)?;
+        Some(FullFeedback { k: g.k, k_i: g.k_i })
+    }
+
+    /// The feedback at an operating point, interpolated as at run time.
+    pub fn at(&self, op: &OperatingPoint) -> FullFeedback {
+        match &self.coupled {
+            Some(s) => {
+                let g = s.gains(op);
+                FullFeedback { k: g.k, k_i: g.k_i }
+            }
+            None => {
+                let g = self.paper.gains(op);
+                paper_feedback(&self.model, op, &g.k_y, &g.k_b)
+            }
+        }
+    }
+}

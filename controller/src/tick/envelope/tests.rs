@@ -1,0 +1,274 @@
+use crate::config::{Config, Log, Measurement};
+use crate::model::OperatingPoint;
+use crate::tick::envelope::{measured::*, plan::*, run::*};
+use crate::tick::trajectory::Reference;
+
+use crate::interfaces::variables::*;
+use crate::tick::law::Controller;
+use fmu::Values;
+use std::cell::RefCell;
+
+/// [`prepare`] at time t with no memoised targets, no integrators and the measured load of m.
+fn prepare_at(cfg: &Config, m: &Measurement, refs: &mut [Reference; 2], env: &mut EnvelopeState, t: f64) {
+    prepare(cfg, m, &Default::default(), refs, env, &mut [0.0; 2], t, &measured_load(m, cfg.model.s_L), None);
+}
+
+fn config(edit: impl FnOnce(&mut Values)) -> Config {
+    let mut v = Values::from_start(VARIABLES);
+    edit(&mut v);
+    Config::from_values(&v).unwrap()
+}
+
+fn at_rest(q: [f64; 4], m_l: f64, targets: [f64; 2]) -> Measurement {
+    Measurement { q, qd: [0.0; 4], op: OperatingPoint { l_R0: 4.85, m_L: m_l }, targets }
+}
+
+#[derive(Default)]
+struct Collect(RefCell<Vec<String>>);
+
+impl Log for Collect {
+    fn design(&self, _: &str) {}
+    fn warn(&self, m: &str) {
+        self.0.borrow_mut().push(m.to_string());
+    }
+}
+
+impl Collect {
+    fn count(&self, part: &str) -> usize {
+        self.0.borrow().iter().filter(|m| m.contains(part)).count()
+    }
+}
+
+/// The reference state of measured derivatives, against the measurement.
+fn reference_error(cfg: &Config, m: &Measurement) -> f64 {
+    let [wy, wphi] = measured_derivatives(cfg, m);
+    let r = crate::tick::feedforward::reference_state(cfg, m, &wy, &wphi);
+    (0..4).map(|i| (r.q[i] - m.q[i]).abs().max((r.qd[i] - m.qd[i]).abs())).fold(0.0, f64::max)
+}
+
+#[test]
+fn a_load_swinging_in_its_pendulum_mode_starts_a_reference_equal_to_the_measured_state() {
+    let cfg = config(|_| {});
+    // The held-drive pendulum's slow mode at 930 kg, 4.85 m: phi_L = 1.0886282 phi_R
+    // (scipy.linalg.eigh of K_p, M_p), at the turning point and mid-swing.
+    let (phi_r, ratio, omega) = (0.0523599, 1.0886282, 1.3351430);
+    let turning = at_rest([0.0, phi_r, 0.0, ratio * phi_r], 930.0, [0.0; 2]);
+    let moving = Measurement { q: [0.0; 4], qd: [0.0, omega * phi_r, 0.0, omega * ratio * phi_r], ..turning };
+    for m in [turning, moving] {
+        let e = reference_error(&cfg, &m);
+        // The linear model's flat relations against the nonlinear geometry: a few
+        // tenths of a millimetre (the bumpless start alone leaves the swing's 0.25 m).
+        assert!(e < 5e-4, "{e} at {m:?}");
+        let rates_only = config(|v| v.set_boolean(CATCH_SWING, false));
+        assert!(reference_error(&rates_only, &m) > 0.05, "without catch_swing");
+    }
+    let [wy, wphi] = measured_derivatives(&cfg, &turning);
+    assert!((wy[2] + cfg.model.g * phi_r).abs() < 1e-9 && wphi[2] < 0.0, "{wy:?} {wphi:?}");
+}
+
+#[test]
+fn a_load_tilted_against_its_rope_or_held_tilted_starts_from_its_rates_alone() {
+    let cfg = config(|_| {});
+    // The rope at 3 deg, the load level: the fast mode as large as the slow one.
+    let tilted = at_rest([0.0, 0.0523599, 0.0, 0.0], 930.0, [0.0; 2]);
+    // A tilt held by the carriage at its static position b_C = -s_L tan(phi_L).
+    let held = at_rest([0.0, 0.0, -cfg.model.s_L * 0.1f64.tan(), 0.1], 930.0, [0.0; 2]);
+    for m in [tilted, held] {
+        let [wy, wphi] = measured_derivatives(&cfg, &m);
+        assert!(wy[2..].iter().chain(&wphi[2..]).all(|d| d.abs() < 1e-12), "{wy:?} {wphi:?}");
+    }
+    // Between the two: the swing's share fades continuously.
+    let mixed = at_rest([0.0, 0.0523599, 0.0, 1.0886282 * 0.0523599 * 0.75], 930.0, [0.0; 2]);
+    let s = slow_swing(&cfg, &mixed).map_or(0.0, |s| s.share);
+    assert!(s > 0.0 && s < 1.0, "{s}");
+}
+
+#[test]
+fn targets_beyond_the_holding_force_the_stroke_or_the_travel_are_clamped() {
+    let cfg = config(|_| {});
+    let g = cfg.model.g;
+    let heavy = OperatingPoint { l_R0: 4.85, m_L: 2000.0 };
+    let hold = (0.8 * cfg.force_limit[1] / (2000.0 * g)).asin();
+    assert!((hold.to_degrees() - 7.36).abs() < 0.01, "{}", hold.to_degrees());
+    let ten = 10f64.to_radians();
+    assert_eq!(feasible_targets(&cfg, &heavy, [1.0, ten]), [1.0, hold]);
+    assert_eq!(feasible_targets(&cfg, &heavy, [1.0, -ten]), [1.0, -hold]);
+    // Within: the same bits.
+    assert_eq!(feasible_targets(&cfg, &heavy, [1.0, 0.1]), [1.0, 0.1]);
+    // 930 kg, 25°: the holding force first (16.0°).
+    let nominal = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+    let phi = feasible_targets(&cfg, &nominal, [0.0, 25f64.to_radians()])[1];
+    assert!((phi.to_degrees() - 16.0).abs() < 0.05, "{}", phi.to_degrees());
+    // A light load: the stroke (b_C = -s_L tan phi_L within 0.3 - 0.05 m).
+    let light = OperatingPoint { l_R0: 4.85, m_L: 400.0 };
+    let phi = feasible_targets(&cfg, &light, [0.0, 0.45])[1];
+    assert!((cfg.model.s_L * phi.tan() - 0.25).abs() < 1e-12, "{phi}");
+    // The travel less its margin.
+    assert_eq!(feasible_targets(&cfg, &nominal, [12.0, 0.0]), [9.8, 0.0]);
+    assert_eq!(feasible_targets(&cfg, &nominal, [-12.0, 0.0]), [-9.8, 0.0]);
+    // Off: as given.
+    let off = config(|v| v.set_boolean(ENVELOPE, false));
+    let mut env = EnvelopeState::default();
+    let mut refs = [Reference::at_rest(0.0); 2];
+    let m = at_rest([0.0; 4], 2000.0, [0.0, ten]);
+    prepare_at(&off, &m, &mut refs, &mut env, 0.0);
+    assert_eq!((refs[1].target(), env.limited), (ten, [false, false]));
+}
+
+#[test]
+fn a_stroke_margin_that_leaves_no_rest_position_is_refused_by_name() {
+    let mut v = Values::from_start(VARIABLES);
+    v.set_real(STROKE_MARGIN, 0.3);
+    let err = Config::from_values(&v).unwrap_err().0;
+    assert!(err.contains("stroke_margin"), "{err}");
+    v.set_real(STROKE_MARGIN, 0.05);
+    v.set_real(TRAVEL_MARGIN, 10.0);
+    let err = Config::from_values(&v).unwrap_err().0;
+    assert!(err.contains("travel_margin"), "{err}");
+}
+
+#[test]
+fn a_too_fast_move_gets_the_shortest_duration_within_the_drives() {
+    let cfg = config(|_| {});
+    let m = at_rest([0.0; 4], 930.0, [5.0, 0.0]);
+    let refs = [Reference::at_rest(0.0); 2];
+    let p = plan(&cfg, &m, &refs, 0, 1.0, &[0.0; 5], 5.0, 0.01).unwrap();
+    assert!(p.lengthened && !p.infeasible && p.duration > 1.0, "{p:?}");
+    let within = |d: f64| {
+        let r = Reference::planned(1.0, &[0.0; 5], 5.0, d).unwrap();
+        worst(&cfg, &m, &[r, refs[1]], 1.0, d)
+    };
+    assert!(within(p.duration) <= 1.0);
+    // The shortest: 1 % shorter already asks too much of a drive.
+    assert!(within(0.99 * p.duration) > 1.0, "{}", within(0.99 * p.duration));
+    // A slow enough request is kept as it is.
+    let slow = plan(&cfg, &m, &refs, 0, 1.0, &[0.0; 5], 5.0, 2.0 * p.duration).unwrap();
+    assert!(!slow.lengthened && slow.duration == 2.0 * p.duration);
+    // Off: the request, however fast.
+    let off = config(|v| v.set_boolean(ENVELOPE, false));
+    assert_eq!(plan(&off, &m, &refs, 0, 1.0, &[0.0; 5], 5.0, 0.01).unwrap().duration, 0.01);
+}
+
+#[test]
+fn a_retarget_mid_move_is_planned_from_the_current_reference_and_its_derivatives() {
+    let cfg = config(|v| v.set_real(TRANSITION_TIME_Y, 3.0));
+    let m = at_rest([0.0; 4], 930.0, [2.0, 0.0]);
+    let mut refs = [Reference::at_rest(0.0); 2];
+    let mut env = EnvelopeState::default();
+    prepare_at(&cfg, &m, &mut refs, &mut env, 0.0);
+    assert!(env.planned_duration[0] > 3.0, "{env:?}");
+    let before = refs[0].evaluate(3.0);
+    assert!(before[1] > 0.1, "moving: {before:?}");
+    let m = Measurement { targets: [0.5, 0.0], ..m };
+    // Measured where the reference is: no recovery, a retarget.
+    let here = Measurement { q: [before[0], 0.0, 0.0, 0.0], ..m };
+    prepare_at(&cfg, &here, &mut refs, &mut env, 3.0);
+    let after = refs[0].evaluate(3.0);
+    for k in 0..5 {
+        assert!((after[k] - before[k]).abs() <= 1e-9 * (1.0 + before[k].abs()), "derivative {k}");
+    }
+    assert_eq!(refs[0].target(), 0.5);
+    let d = env.planned_duration[0];
+    assert!(worst(&cfg, &m, &refs, 3.0, d) <= 1.0 && d >= 3.0);
+    assert!(!env.recovering);
+}
+
+#[test]
+fn the_law_clamps_and_warns_once_and_recovers_from_a_lost_reference() {
+    // The measured positions as they come (no encoder filter smoothing the jump below).
+    let cfg = config(|v| v.set_real(ENCODER_FILTER_TIME, 0.0));
+    let mut c = Controller::designed(cfg, None).unwrap();
+    let log = Collect::default();
+    let ten = 10f64.to_radians();
+    let m = at_rest([0.0; 4], 2000.0, [0.0, ten]);
+    c.start(&m, 0.0);
+    for k in 0..20 {
+        c.tick(&m, k as f64 * 1e-3, Some(&log));
+    }
+    assert_eq!(log.count("phi_L_target"), 1, "{:?}", log.0);
+    let s = c.state();
+    assert_eq!(s.envelope.limited, [false, true]);
+    assert!(s.references[1].target() < ten && !s.envelope.recovering);
+    // A measured mass that wanders a little moves the clamp by less than the deadband:
+    // no new transition at every tick.
+    let reference = s.references[1];
+    let wandering = Measurement { op: OperatingPoint { m_L: 2000.5, ..m.op }, ..m };
+    c.tick(&wandering, 0.02, Some(&log));
+    assert_eq!(c.state().references[1], reference);
+    // The load found 1 m from its reference: re-planned from where it is.
+    let off = Measurement { q: [1.0, 0.0, 0.0, 0.0], ..m };
+    c.tick(&off, 0.021, Some(&log));
+    let s = c.state();
+    assert!(s.envelope.recovering && log.count("re-planned") == 1, "{:?}", log.0);
+    assert_eq!(s.references[0].evaluate(0.021)[0], 1.0);
+    assert_eq!(s.integral, [0.0; 2]);
+    // Off: no recovery.
+    let mut c = Controller::designed(
+        config(|v| {
+            v.set_boolean(ENVELOPE, false);
+            v.set_real(ENCODER_FILTER_TIME, 0.0);
+        }),
+        None,
+    )
+    .unwrap();
+    c.start(&m, 0.0);
+    c.tick(&off, 0.0, Some(&log));
+    assert!(!c.state().envelope.recovering);
+}
+
+#[test]
+fn a_long_saturation_makes_the_law_replan_from_the_measured_state() {
+    // A tiny trolley torque limit: any error saturates it.
+    // The references at the target, the load 1 cm beside it.
+    let cfg = config(|v| {
+        v.set_real(TAU_MT_MAX, 1e-3);
+        // Nothing that could take the feedback's place (the observers' estimates).
+        v.set_boolean(OBSERVER, false);
+        v.set_real(ENCODER_FILTER_TIME, 0.0);
+        v.set_boolean(BUMPLESS_START, false);
+    });
+    let mut c = Controller::designed(cfg, None).unwrap();
+    let log = Collect::default();
+    let m = at_rest([0.0; 4], 930.0, [0.0, 0.0]);
+    let pushed = Measurement { q: [0.01, 0.0, 0.0, 0.0], ..m };
+    c.start(&pushed, 0.0);
+    let mut replanned_at = None;
+    for k in 0..1000 {
+        let out = c.tick(&pushed, k as f64 * 1e-3, Some(&log));
+        if replanned_at.is_none() && c.state().envelope.recovering {
+            replanned_at = Some(k);
+            // From the measured state: nothing left to saturate.
+            assert!(!out.saturated[0], "{out:?}");
+        }
+        assert!(out.saturated[0] || replanned_at.is_some(), "{k}: {out:?}");
+    }
+    // After recovery_saturation_time (0.5 s) of saturation.
+    assert_eq!(replanned_at, Some(500), "{:?}", log.0);
+    assert!(log.count("saturated for") == 1, "{:?}", log.0);
+}
+
+#[test]
+fn the_references_start_at_the_measured_load_and_plan_the_way_to_the_target() {
+    let m = at_rest([3.0, 0.0, 0.0, 0.0], 930.0, [0.0, 0.0]);
+    let mut c = Controller::designed(config(|_| {}), None).unwrap();
+    c.start(&m, 0.0);
+    assert_eq!(c.last().y_l_ref, 3.0);
+    let out = c.tick(&m, 0.0, None);
+    assert_eq!(out.y_l_ref, 3.0);
+    assert!(!out.saturated.contains(&true), "{out:?}");
+    assert_eq!(c.state().references[0].target(), 0.0);
+    assert!(c.state().envelope.planned_duration[0] >= 8.0);
+    // A master that set the measurement only after the start: the first tick restarts.
+    let mut c = Controller::designed(config(|_| {}), None).unwrap();
+    c.start(&at_rest([0.0; 4], 930.0, [0.0, 0.0]), 0.0);
+    assert_eq!(c.tick(&m, 0.0, None).y_l_ref, 3.0);
+    // Off (and no recovery either): at rest at the target, the trolley at its limit.
+    let old = config(|v| {
+        v.set_boolean(BUMPLESS_START, false);
+        v.set_boolean(ENVELOPE, false);
+    });
+    let mut c = Controller::designed(old, None).unwrap();
+    c.start(&m, 0.0);
+    let out = c.tick(&m, 0.0, None);
+    assert!(out.y_l_ref == 0.0 && out.saturated[0], "{out:?}");
+}
