@@ -36,6 +36,8 @@ pub const UNITS: &[UnitDefinition] = &[
     unit("N.m", 1, 2, -2, 0),
     unit("N.s/m", 1, 0, -1, 0),
     unit("N.s/rad", 1, 1, -1, -1),
+    unit("N/(m.s)", 1, 0, -3, 0),
+    unit("N/(rad.s)", 1, 1, -3, -1),
     unit("N/m", 1, 0, -2, 0),
     unit("N/rad", 1, 1, -2, -1),
     unit("kg", 1, 0, 0, 0),

@@ -313,3 +313,50 @@ fn the_observer_does_not_wind_up_when_the_torque_saturates() {
     println!("F_FC_hat = {:.3} N with the drive saturated (true friction {friction} N)", out.estimate[1]);
     assert!((out.estimate[1] - friction).abs() < 0.02 * friction, "wound up to {}", out.estimate[1]);
 }
+
+/// The gain outputs report the gains of the design that runs, read through FMI after one
+/// step at the default operating point. The default coupled design: `k_c` is the coupled
+/// table's K at the measured load data, `k_ci` its integral gains (the φ_L integrator only,
+/// so the y_L column is 0), and the paper's `k_y`, `k_b` read 0. With `design = paper`:
+/// `k_y`, `k_b` are the paper's tables and `k_c` reads 0.
+#[test]
+fn the_gain_outputs_report_the_gains_of_the_design_that_runs() {
+    let fmu = import("CraneController");
+    let coupled_names: Vec<String> = (1..=2).flat_map(|i| (1..=8).map(move |j| format!("k_c[{i},{j}]"))).collect();
+    let integral_names: Vec<String> = (1..=2).flat_map(|i| (1..=2).map(move |j| format!("k_ci[{i},{j}]"))).collect();
+    let paper_names: Vec<String> =
+        (1..=4).map(|i| format!("k_y[{i}]")).chain((1..=4).map(|i| format!("k_b[{i}]"))).collect();
+
+    let mut s = new_sim(&fmu, "coupled gains");
+    s.initialise(&[], &[]);
+    s.step(1e-3);
+    let table = nominal_controller().schedule().unwrap().coupled.as_ref().expect("coupled by default").gains(&OP);
+    for (n, name) in coupled_names.iter().enumerate() {
+        assert_eq!(s.get(name), table.k[(n / 8, n % 8)], "{name}");
+    }
+    for (n, name) in integral_names.iter().enumerate() {
+        assert_eq!(s.get(name), table.k_i[(n / 2, n % 2)], "{name}");
+    }
+    assert!(table.k.iter().all(|k| k.is_finite()) && table.k[(0, 0)] != 0.0 && table.k[(1, 3)] != 0.0);
+    assert!(table.k_i[(1, 1)] != 0.0 && table.k_i[(0, 0)] == 0.0 && table.k_i[(1, 0)] == 0.0);
+    assert!(paper_names.iter().all(|n| s.get(n) == 0.0));
+
+    let mut s = new_sim(&fmu, "paper gains");
+    s.set_integer("design", 0);
+    s.initialise(
+        &[("encoder_filter_time", 0.0), ("certificate_friction", 0.0)],
+        &[
+            ("integral_action", false),
+            ("friction_aware_observer", false),
+            ("exact_static_feedforward", false),
+            ("load_moment_observer", false),
+        ],
+    );
+    s.step(1e-3);
+    let paper = CraneController::configured(&paper_values(), None).unwrap().schedule().unwrap().gains(&OP);
+    let expected: Vec<f64> = paper.k_y.iter().chain(paper.k_b.iter()).copied().collect();
+    let reported: Vec<f64> = paper_names.iter().map(|n| s.get(n)).collect();
+    assert_eq!(reported, expected);
+    assert!(expected.iter().all(|&k| k != 0.0));
+    assert!(coupled_names.iter().chain(&integral_names).all(|n| s.get(n) == 0.0));
+}

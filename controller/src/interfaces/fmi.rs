@@ -48,6 +48,12 @@ impl Measurement {
 const GAIN_OUTPUTS: [u32; 9] =
     [K_Y1.vr(), K_Y2.vr(), K_Y3.vr(), K_Y4.vr(), K_B1.vr(), K_B2.vr(), K_B3.vr(), K_B4.vr(), SCHEDULE_CLAMPED.vr()];
 
+/// Whether `vr` is a scheduled-gain output, the paper's or the coupled design's.
+fn is_gain_output(vr: u32) -> bool {
+    let coupled = K_C[0].vr()..=K_CI[K_CI.len() - 1].vr();
+    GAIN_OUTPUTS.contains(&vr) || coupled.contains(&vr)
+}
+
 /// The controller FMU.
 #[derive(Clone, Debug)]
 pub struct CraneController {
@@ -155,7 +161,7 @@ impl CoSimModel for CraneController {
     fn initial_outputs(&mut self, values: &mut Values, wanted: &[u32], ctx: &Context) -> Result<bool, ModelError> {
         let config = Config::from_values(values)?;
         let designed = self.design.as_ref().is_some_and(|d| d.fits(&config));
-        if designed || wanted.iter().any(|vr| GAIN_OUTPUTS.contains(vr)) {
+        if designed || wanted.iter().any(|&vr| is_gain_output(vr)) {
             self.initialize(values, ctx)?;
             return Ok(true);
         }
@@ -201,6 +207,15 @@ impl CoSimModel for CraneController {
                 v.set_real(vr, g.k_b[i]);
             }
             v.set_boolean(SCHEDULE_CLAMPED, g.clamped);
+        }
+        let op = OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) };
+        if let Some(c) = self.running.as_ref().and_then(|r| r.law.coupled_gains(&op)) {
+            for (i, vr) in K_C.into_iter().enumerate() {
+                v.set_real(vr, c.k[(i / 8, i % 8)]);
+            }
+            for (i, vr) in K_CI.into_iter().enumerate() {
+                v.set_real(vr, c.k_i[(i / 2, i % 2)]);
+            }
         }
         v.set_real(F_FT_HAT, o.estimate[0]);
         v.set_real(F_FC_HAT, o.estimate[1]);

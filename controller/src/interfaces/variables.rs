@@ -20,12 +20,12 @@ pub const FEEDFORWARD_TYPE: EnumerationType = EnumerationType {
         EnumerationItem {
             name: "decentralised",
             value: 1,
-            description: "Each axis from its own reference only (seed Fig. 7)",
+            description: "Each axis from its own reference only (the paper's Fig. 7)",
         },
         EnumerationItem {
             name: "central",
             value: 2,
-            description: "Both references in both axes, compensating the coupling (seed Fig. 8)",
+            description: "Both references in both axes, compensating the coupling (the paper's Fig. 8)",
         },
     ],
 };
@@ -53,7 +53,8 @@ pub const DESIGN_TYPE: EnumerationType = EnumerationType {
         EnumerationItem {
             name: "paper",
             value: 0,
-            description: "Decentralised time-weighted LQR per axis on the reduced design models (seed §4)",
+            description:
+                "Decentralised time-weighted LQR per axis on the reduced design models (the paper's section 4)",
         },
         EnumerationItem {
             name: "coupled",
@@ -83,11 +84,11 @@ fmu::variables! {
     PHI_L_REF: Real = real("phi_L_ref", "rad", "Reference load angle").output();
     Y_T_REF: Real = real("y_T_ref", "m", "Reference trolley position from the flat inverse").output();
     B_C_REF: Real = real("b_C_ref", "m", "Reference carriage displacement from the flat inverse").output();
-    K_Y1: Real = real("k_y[1]", "N/m", "Scheduled y-axis gain on y_T (design = paper: u_FB = -k_y'(x_y - x_y,ref), x_y = [y_T, y_L, v_T, v_L]; 0 with design = coupled)").output();
+    K_Y1: Real = real("k_y[1]", "N/m", "design = paper: scheduled y-axis gain on y_T (u_FB = -k_y'(x_y - x_y,ref), x_y = [y_T, y_L, v_T, v_L]); 0 with design = coupled, whose gains are k_c and k_ci").output();
     K_Y2: Real = real("k_y[2]", "N/m", "Scheduled y-axis gain on y_L = y_T + (l_R0 + s_L) phi_R").output();
     K_Y3: Real = real("k_y[3]", "N.s/m", "Scheduled y-axis gain on dy_T/dt").output();
     K_Y4: Real = real("k_y[4]", "N.s/m", "Scheduled y-axis gain on dy_L/dt").output();
-    K_B1: Real = real("k_b[1]", "N/m", "Scheduled b-axis gain on b_C (design = paper; x_b = [b_C, phi_L, v_C, omega_L]; 0 with design = coupled)").output();
+    K_B1: Real = real("k_b[1]", "N/m", "design = paper: scheduled b-axis gain on b_C (x_b = [b_C, phi_L, v_C, omega_L]); 0 with design = coupled, whose gains are k_c and k_ci").output();
     K_B2: Real = real("k_b[2]", "N/rad", "Scheduled b-axis gain on phi_L").output();
     K_B3: Real = real("k_b[3]", "N.s/m", "Scheduled b-axis gain on db_C/dt").output();
     K_B4: Real = real("k_b[4]", "N.s/rad", "Scheduled b-axis gain on dphi_L/dt").output();
@@ -218,6 +219,32 @@ fmu::variables! {
     // within half a count of the reading and are pulled only by what lies beyond it.
     ENCODER_RESOLUTION_POSITION: Real = crane_interface::ENCODER_RESOLUTION_POSITION.parameter();
     ENCODER_RESOLUTION_ANGLE: Real = crane_interface::ENCODER_RESOLUTION_ANGLE.parameter();
+    // Appended (value references stay): the coupled design's gains, which k_y and k_b (the
+    // paper's per-axis gains) cannot show.
+    K_C: [Real; 16] = [
+        real("k_c[1,1]", "N/m", "design = coupled (the default): gain of the trolley force F_T on the error of y_T, the coupled table's at the current operating point (u_FB = -k_c (x - x_ref) - k_ci z, x = [y_T, phi_R, b_C, phi_L, v_T, omega_R, v_C, omega_L]; with sliding_gains the tick blends each row towards the sliding table by the drive's speed); 0 with design = paper (see k_y, k_b)").output(),
+        real("k_c[1,2]", "N/rad", "design = coupled: gain of the trolley force F_T on the error of phi_R").output(),
+        real("k_c[1,3]", "N/m", "design = coupled: gain of the trolley force F_T on the error of b_C").output(),
+        real("k_c[1,4]", "N/rad", "design = coupled: gain of the trolley force F_T on the error of phi_L").output(),
+        real("k_c[1,5]", "N.s/m", "design = coupled: gain of the trolley force F_T on the error of v_T").output(),
+        real("k_c[1,6]", "N.s/rad", "design = coupled: gain of the trolley force F_T on the error of omega_R").output(),
+        real("k_c[1,7]", "N.s/m", "design = coupled: gain of the trolley force F_T on the error of v_C").output(),
+        real("k_c[1,8]", "N.s/rad", "design = coupled: gain of the trolley force F_T on the error of omega_L").output(),
+        real("k_c[2,1]", "N/m", "design = coupled: gain of the carriage force F_C on the error of y_T").output(),
+        real("k_c[2,2]", "N/rad", "design = coupled: gain of the carriage force F_C on the error of phi_R").output(),
+        real("k_c[2,3]", "N/m", "design = coupled: gain of the carriage force F_C on the error of b_C").output(),
+        real("k_c[2,4]", "N/rad", "design = coupled: gain of the carriage force F_C on the error of phi_L").output(),
+        real("k_c[2,5]", "N.s/m", "design = coupled: gain of the carriage force F_C on the error of v_T").output(),
+        real("k_c[2,6]", "N.s/rad", "design = coupled: gain of the carriage force F_C on the error of omega_R").output(),
+        real("k_c[2,7]", "N.s/m", "design = coupled: gain of the carriage force F_C on the error of v_C").output(),
+        real("k_c[2,8]", "N.s/rad", "design = coupled: gain of the carriage force F_C on the error of omega_L").output(),
+    ];
+    K_CI: [Real; 4] = [
+        real("k_ci[1,1]", "N/(m.s)", "design = coupled: gain of the trolley force F_T on the integral of the y_L error (z = [int (y_L - y_L,ref) dt, int (phi_L - phi_L,ref) dt]; 0 where that integrator is off, and with design = paper)").output(),
+        real("k_ci[1,2]", "N/(rad.s)", "design = coupled: gain of the trolley force F_T on the integral of the phi_L error (integral_action)").output(),
+        real("k_ci[2,1]", "N/(m.s)", "design = coupled: gain of the carriage force F_C on the integral of the y_L error (integral_y_L)").output(),
+        real("k_ci[2,2]", "N/(rad.s)", "design = coupled: gain of the carriage force F_C on the integral of the phi_L error (integral_action)").output(),
+    ];
 }
 
 #[cfg(test)]

@@ -213,6 +213,16 @@ impl Controller {
         &self.state.last
     }
 
+    /// The coupled design's gains at `op`, the table's (before `sliding_gains` blends in the
+    /// sliding table): the last tick's when it ran at `op`, else interpolated. None with the
+    /// paper's design or without a design.
+    pub fn coupled_gains(&self, op: &OperatingPoint) -> Option<CoupledGains> {
+        match &self.scheduled {
+            Some(at) if at.op == *op => at.coupled,
+            _ => self.schedule.as_ref()?.coupled.as_ref().map(|c| c.gains(op)),
+        }
+    }
+
     /// Puts the references at rest at the measured load pose (bumpless start; else at the
     /// targets) and zeroes the estimates; the first tick plans the transitions to the targets.
     pub fn start(&mut self, m: &Measurement, t0: f64) {

@@ -117,6 +117,30 @@ pub(super) fn log_certified(c: &Config, log: DesignLog, name: &str, outcome: &Ou
     }
 }
 
+/// Whether the loop fails on the controller's own model (no load-data error) at the
+/// finding's operating point. Then the load data are not to blame: the design is too fast
+/// for the sampling period.
+fn fails_nominally(c: &Config, f: &Finding, fb: &FullFeedback, s: &LoopStructure) -> bool {
+    if f.plant == f.controller {
+        return true;
+    }
+    let probed = probe(&c.model, &f.controller, s);
+    let pole = checked_pole(&c.model, probed.as_ref(), &f.controller, fb, s, &mut Vec::new());
+    pole.re.is_nan() || pole.re >= -c.certificate_margin
+}
+
+/// The advice for a nominal failure: it names the period and the weights that set the
+/// loop's speed.
+fn period_advice(c: &Config, weights: &str) -> String {
+    format!(
+        "the nominal loop (the plant equal to the controller's model) fails here, so the load data are not the cause: \
+         the feedback is too fast for T_s = {} s (poles near pi/T_s = {:.1} rad/s are the sampling's): run the controller \
+         at a shorter period, or soften the feedback ({weights})",
+        c.period,
+        std::f64::consts::PI / c.period
+    )
+}
+
 /// The whole-loop certificate of the paper's design (its continuous full-model check runs
 /// as before, in [`GainSchedule::certify`]).
 pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Result<(), String> {
@@ -127,18 +151,26 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Res
     };
     let outcome = certify(p, &c.rope, &c.mass, &feedback, &structure(c), &c.robust, c.certificate_margin);
     match outcome {
-        Outcome::Failed(f) => Err(format!(
-            "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; \
-             lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
-            f.describe(),
-            c.certificate_margin,
-            robustness_text(c),
-            c.robust.mass,
-            c.robust.rope
-        )),
+        Outcome::Failed(f) => {
+            let advice = if fails_nominally(c, &f, &feedback(&f.controller), &structure(c)) {
+                period_advice(c, "larger bryson_* maxima, a smaller alpha_0")
+            } else {
+                format!(
+                    "lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
+                    c.robust.mass, c.robust.rope
+                )
+            };
+            Err(format!(
+                "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
+                f.describe(),
+                c.certificate_margin,
+                robustness_text(c),
+            ))
+        }
         ok => {
             log_certified(c, log, "paper", &ok);
-            let worst = certify_friction(c, &feedback).map_err(|e| format!("stability certificate failed (design = paper): {e}"))?;
+            let worst = certify_friction(c, &feedback)
+                .map_err(|e| format!("stability certificate failed (design = paper): {e}"))?;
             log_friction(c, log, "paper", &worst);
             Ok(())
         }
@@ -193,6 +225,8 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
                 format!(
                     "the integral weights {integral_weights} are too stiff (the loop without integrators holds here): raise them"
                 )
+            } else if fails_nominally(c, &f, &feedback(&f.controller), &s) {
+                period_advice(c, "larger bryson_c_* maxima of y_L, phi_L and phi_R, a smaller alpha_c")
             } else {
                 "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
             };

@@ -360,3 +360,32 @@ fn the_sliding_table_is_certified_in_each_regime_and_needs_the_coupled_design() 
     v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
     assert!(Config::from_values(&v).unwrap().sliding.is_none(), "the estimate's speed does not switch tables");
 }
+
+/// A refusal names its cause. At T_s = 10 ms the default design is too fast for its period:
+/// the nominal loop (the plant equal to the controller's model) has poles near π/T_s, and
+/// the message says so with T_s instead of blaming the load data. At T_s = 1 ms with a
+/// load-data error the loop cannot take (no integrator, which would be blamed first), the
+/// load data are blamed.
+#[test]
+fn a_refusal_names_the_period_when_the_nominal_loop_fails() {
+    use crate::interfaces::variables::*;
+    use crate::tick::law::Controller;
+    let refusal = |setup: &dyn Fn(&mut Values)| {
+        let mut v = Values::from_start(VARIABLES);
+        setup(&mut v);
+        match Controller::designed(Config::from_values(&v).unwrap(), None) {
+            Ok(_) => panic!("the design was certified"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let period = refusal(&|v| v.set_real(T_S, 0.01));
+    println!("{period}");
+    assert!(period.contains("the nominal loop") && period.contains("T_s = 0.01 s"), "{period}");
+    assert!(!period.contains("load-data errors"), "{period}");
+    let load_data = refusal(&|v| {
+        v.set_real(ROBUST_L_R0, 0.5);
+        v.set_boolean(INTEGRAL_ACTION, false);
+    });
+    println!("{load_data}");
+    assert!(load_data.contains("load-data errors") && !load_data.contains("the nominal loop"), "{load_data}");
+}
