@@ -56,9 +56,33 @@ mod tests {
     }
 
     #[test]
-    fn the_b_axis_is_open_loop_unstable_as_the_design_note_says() {
-        let pole = rightmost_pole4(&NOMINAL.b_axis(930.0).unwrap().a);
-        assert!(pole.re > 3.0 && pole.re < 6.0, "{pole}");
+    fn the_b_axis_is_open_loop_unstable_as_its_characteristic_polynomial_says() {
+        // Written out from M, D, K of (13)–(14) (docs/model-and-control.md): with
+        // M = [[m + J_MC k_GC², m s], [m s, m s² + J_Lx]], D = diag(d_C, 0),
+        // K = [[0, m g], [m g, m s g]], det(M λ² + D λ + K) =
+        // (M11 λ² + d_C λ)(M22 λ² + m s g) − (M12 λ² + m g)². It is −(m g)² < 0 at λ = 0 and
+        // grows as (M11 M22 − M12²) λ⁴ > 0: a positive real root, found by bisection.
+        let p = NOMINAL;
+        for m in [400.0, 930.0, 2000.0] {
+            let (s, g) = (p.s_L, p.g);
+            let (m11, m12, m22) = (m + p.J_MC * p.k_GC * p.k_GC, m * s, m * s * s + p.J_Lx);
+            let det = |x: f64| (m11 * x * x + p.d_C * x) * (m22 * x * x + m * s * g) - (m12 * x * x + m * g).powi(2);
+            let (mut lo, mut hi) = (0.0, 1.0);
+            while det(hi) <= 0.0 {
+                hi *= 2.0;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if det(mid) > 0.0 {
+                    hi = mid
+                } else {
+                    lo = mid
+                }
+            }
+            let pole = rightmost_pole4(&p.b_axis(m).unwrap().a);
+            println!("m_L = {m} kg: rightmost pole {pole}, root of det {lo}");
+            assert!((pole.re - lo).abs() < 1e-9 * lo && pole.im.abs() < 1e-9, "{m}: {pole} vs {lo}");
+        }
     }
 
     #[test]
