@@ -126,10 +126,10 @@ mod tests {
 
     #[test]
     fn the_estimation_error_decays_at_alpha_0_while_the_crane_swings() {
-        // The linear model driven by known forces and constant disturbances: the estimate's
-        // error shrinks by e^{-α0 t}, whatever the rope does.
+        // The observer's own model (M, D of (2)–(3), the gravity terms G(q)) driven by known
+        // forces and constant disturbances: the estimate's error shrinks by e^{-α0 t},
+        // whatever the rope does.
         let lm = LoadModel::new(&P, &OP, 5.0);
-        let (_, _, k) = P.linear(&OP);
         let d = Vector4::new(-60.0, 15.0, 120.0, -35.0);
         let h = 1e-4;
         let (mut q, mut qd) = (Vector4::<f64>::zeros(), Vector4::<f64>::zeros());
@@ -143,15 +143,16 @@ mod tests {
             let u = [800.0 * (2.0 * t).sin(), 300.0 * (3.0 * t).sin() - 5000.0 * q[2] - 20000.0 * q[3] - 800.0 * qd[2]];
             let (qa, qda): ([f64; 4], [f64; 4]) = (q.into(), qd.into());
             o.update(&qa, &qda, &lm, u, decay);
-            // The linear plant: G(q) ≈ K q for the small angles of this run.
-            let _ = k;
             let acc = minv * (Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * qd - gravity(&P, &OP, &qa) - d);
             q += qd * h;
             qd += acc * h;
             t += h;
         }
         let e = (d - o.estimate(&qd.into(), &lm)).norm();
-        // e^{-5} = 0.0067; the Euler integration of the test adds a little.
-        assert!(e < 0.02 * e0, "error {e} from {e0}");
+        println!("error ratio {:.3e} (e^-5 = {:.3e})", e / e0, (-5f64).exp());
+        // e^{-α0 t} = e^{-5} = 0.0067 after 1 s; measured 0.83 × that (the test's Euler
+        // plant is not the observer's exact hold): within a factor of 2 either way.
+        let ratio = e / e0 / (-5f64).exp();
+        assert!((0.5..2.0).contains(&ratio), "error {e} from {e0}: {ratio} × e^-5");
     }
 }
