@@ -316,6 +316,34 @@ mod tests {
         check(&cfg, Some(&|m: &str| messages.borrow_mut().push(m.to_string()))).unwrap();
         println!("{}", messages.borrow()[0]);
         assert!(messages.borrow()[0].contains("error decay rates"));
+        // Not on check()'s word: at every table point and cell centre, the error map of the
+        // filter's update (module text), e⁺ = (I − L C) Φ e with C = [I 0 0], formed here,
+        // has a spectral radius below 1: by its eigenvalues, and proven by Gelfand's bound
+        // ρ ≤ ‖E^n‖^(1/n) with n = 2^40 by repeated squaring (‖E^n‖ < 1 suffices).
+        let mut c_out = SMatrix::<f64, 4, N>::zeros();
+        c_out.fixed_view_mut::<4, 4>(0, 0).copy_from(&SMatrix::<f64, 4, 4>::identity());
+        let mut worst = 0.0f64;
+        let mid = |g: &Grid, i: usize| 0.5 * (g.value(i) + g.value((i + 1).min(g.points - 1)));
+        for i in 0..cfg.rope.points {
+            for j in 0..cfg.mass.points {
+                for op in [
+                    OperatingPoint { l_R0: cfg.rope.value(i), m_L: cfg.mass.value(j) },
+                    OperatingPoint { l_R0: mid(&cfg.rope, i), m_L: mid(&cfg.mass, j) },
+                ] {
+                    let f = EstimatorModel::new(&cfg.model, &op, cfg.period, &cfg.estimator).unwrap();
+                    let e = (MatN::identity() - f.gain * c_out) * f.phi;
+                    let radius = e.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+                    assert!(radius < 1.0, "{op:?}: |λ| = {radius}");
+                    let mut power = e;
+                    for _ in 0..40 {
+                        power = power * power;
+                    }
+                    assert!(power.norm() < 1.0, "{op:?}: ‖E^(2^40)‖ = {}", power.norm());
+                    worst = worst.max(radius);
+                }
+            }
+        }
+        println!("largest |λ| of (I − L C) Φ over the table: {worst}");
         // Measured velocities: no filter.
         let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
         assert!(at(&cfg, &op).is_some());
