@@ -616,14 +616,56 @@ mod tests {
                 None
             }
         };
-        let mut checked = 0;
+        // Every number of the state that a restore must bound, written here and not read
+        // from the layout: a field that stops being checked drops out of the list.
+        let must_check = [
+            "observer state rho_T",
+            "observer state rho_C",
+            "torque tau_MT",
+            "torque tau_MC",
+            "estimate F_FT_hat",
+            "estimate F_FC_hat",
+            "y_L_ref",
+            "phi_L_ref",
+            "reference q",
+            "reference qd",
+            "reference force_trolley",
+            "reference force_carriage",
+            "reference suspension_acceleration",
+            "scheduled gain",
+            "scheduled gain",
+            "load observer state rho",
+            "integrals of the y_L and phi_L errors",
+            "encoder filter positions",
+            "encoder filter velocities",
+            "velocity estimator state",
+            "velocity estimator input",
+            "envelope requested targets",
+            "planned durations",
+            "saturation time",
+            "start pose",
+            "sliding shares",
+        ];
+        let mut checked = Vec::new();
         for f in 0..Saved::empty().fields().len() {
             let Some((name, bytes)) = at(f) else { continue };
             let err = d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap_err();
             assert!(err.to_string().contains(&format!("{name} = inf")), "{err}");
-            checked += 1;
+            checked.push(name);
         }
-        assert_eq!(checked, 26);
+        assert_eq!(checked, must_check);
+        // The numbers checked with others after reading (the references' parts, the grid's
+        // start): refused too, so that a new unchecked number cannot hide among them.
+        for f in 0..Saved::empty().fields().len() {
+            let mut s = Saved::of(c.running.as_ref().unwrap());
+            let mut fields = s.fields();
+            let Field::Plain(xs) = &mut fields[f] else { continue };
+            xs[0] = f64::INFINITY;
+            let mut w = StateWriter::default();
+            fields.iter().for_each(|field| field.write(&mut w));
+            let err = d.load_state(&v, 0.05, &mut StateReader::new(&w.into_bytes())).unwrap_err();
+            assert!(matches!(err, StateError::Invalid(_)), "field {f}: {err}");
+        }
         // A sliding share outside [0, 1] would extrapolate the blend: refused.
         let mut s = Saved::of(c.running.as_ref().unwrap());
         s.law.sliding_share = [0.5, 1.5];
