@@ -434,9 +434,13 @@ mod tests {
             let paper = rightmost(&closed_loop(&p, &c).unwrap());
             c.observer = false;
             let off = rightmost(&closed_loop(&p, &c).unwrap());
-            // Measured with the FMUs: a limit cycle of period 3.7 s growing from rest.
-            assert!(paper.re > 0.02 && (1.3..1.7).contains(&paper.im.abs()), "{mismatch}: {paper}");
-            assert!(off.re < -0.01, "{mismatch}: {off}");
+            println!("mismatch {mismatch}: paper {paper}, off {off}");
+            // docs/validation.md: +0.046 ± 1.46i with the observer, −0.027 ± 1.36i without
+            // (nominal; mismatched +0.033 ± 1.42i, −0.019 ± 1.35i). Bands: a factor of 2 on
+            // the nominal real parts, ±10 % on the frequency of the limit cycle it starts.
+            assert!(paper.re > 0.023 && paper.re < 0.092, "{mismatch}: {paper}");
+            assert!((1.31..1.61).contains(&paper.im.abs()), "{mismatch}: {paper}");
+            assert!(off.re < -0.0135, "{mismatch}: {off}");
             // Without friction the paper's loop is stable: the friction's slope is the cause.
             c.observer = true;
             p.slope = [0.0; 2];
@@ -463,9 +467,11 @@ mod tests {
                 assert!(ours.re < 0.0, "{mismatch}, V = {v}: {ours}");
             }
             // The paper's loop is unstable for small oscillations and stable for large ones:
-            // the oscillation grows to the amplitude in between (measured: v_T up to 6.2 mm/s
-            // nominal).
-            assert!((2e-3..2e-2).contains(&unstable_up_to), "{mismatch}: {unstable_up_to}");
+            // the oscillation grows to the amplitude in between (measured with the FMUs: v_T up
+            // to 6.2 mm/s nominal). docs/validation.md: unstable up to about 4.5 mm/s
+            // (7.1 mm/s mismatched); the band is a factor of 2 around the nominal figure.
+            println!("mismatch {mismatch}: unstable up to {unstable_up_to}");
+            assert!((2.25e-3..=9e-3).contains(&unstable_up_to), "{mismatch}: {unstable_up_to}");
         }
     }
 
