@@ -159,9 +159,12 @@ mod tests {
         let e = s.step_work(1e300, 1e-3).unwrap_err();
         assert_eq!(e.period, 1e-3);
         assert!(e.to_string().contains("T_s = 0.001 s cannot be resolved"), "{e}");
-        // 4.5e9 s is the last time where a tick of 1 ms is resolved to 1 µs.
-        assert!(s.step_work(4e9, 1e-3).is_ok());
-        assert!(s.step_work(5e9, 1e-3).is_err());
+        // The refusal rule: a time t resolves only to t·ε, which must stay within
+        // FINEST_PERIOD_FRACTION·T_s, so the last time is t* = FINEST_PERIOD_FRACTION·T_s / ε
+        // (4.5e9 s for 1 ms to 1 µs).
+        let last = FINEST_PERIOD_FRACTION * 1e-3 / f64::EPSILON;
+        assert!(s.step_work(0.99 * last, 1e-3).is_ok());
+        assert!(s.step_work(1.01 * last, 1e-3).is_err());
     }
 
     #[test]
