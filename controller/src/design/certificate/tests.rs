@@ -227,7 +227,10 @@ fn both_default_designs_hold_for_the_default_load_data_errors() {
             }
         };
         let Outcome::Certified { worst, checked } = outcome else { panic!("{scheme:?} {integral}: {outcome:?}") };
-        assert_eq!(checked, (7 * 9 + 6 * 8) * 9);
+        // Every table point and cell centre of the default grids, each against the 3 × 3
+        // plants of the measured m_L and l_R0 off by −, 0, + their tolerance: none skipped.
+        let (r, m) = (c.rope.points, c.mass.points);
+        assert_eq!(checked, (r * m + (r - 1) * (m - 1)) * 9);
         eprintln!("{scheme:?} integral {integral}: {}", worst.describe());
         assert!(worst.pole.re < -0.3, "{}", worst.describe());
     }
