@@ -384,14 +384,28 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
             let candidates = [start + step, start - step, (start + max.min(1e6)) / 2.0, (start + min.max(-1e6)) / 2.0];
             // Every candidate value is tried (a flag may move only far from the start).
             let mut moved: Option<Vec<bool>> = None;
-            for x in candidates.into_iter().filter(|x| x.is_finite() && *x >= min && *x <= max && *x != start) {
+            // The controller's gain outputs move with the schedule of the design that runs:
+            // k_y, k_b with the paper's (design = 0), k_c, k_ci with the coupled one (the
+            // default), each reading 0 under the other, and k_ci's y_L column only with the
+            // y_L integrator on. Both designs are probed: the paper's (Some(0)) and the
+            // coupled one with integral_y_L (None; for the plant, its defaults).
+            let designs: &[Option<i32>] = if model == "CraneController" { &[Some(0), None] } else { &[None] };
+            let trials = candidates.into_iter().filter(|x| x.is_finite() && *x >= min && *x <= max && *x != start);
+            for (x, design) in trials.flat_map(|x| designs.iter().map(move |d| (x, *d))) {
                 let c = lib.instantiate("probe");
                 assert_eq!(lib.setup(c), OK);
                 assert_eq!(lib.enter(c), OK);
-                // The controller's per-axis gain outputs move with the schedule in the
-                // paper's design; the coupled one (the default) reports them as 0.
-                if model == "CraneController" {
-                    assert_eq!(unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &0) }, OK);
+                match design {
+                    Some(design) => {
+                        assert_eq!(unsafe { lib.api.fmi2SetInteger(c, &lib.vr("design"), 1, &design) }, OK)
+                    }
+                    None if model == "CraneController" => {
+                        // integral_y_L hunts at rest with the default's friction check:
+                        // certificate_friction = 0 accepts that (the probe reads gains, not the hold).
+                        assert_eq!(unsafe { lib.api.fmi2SetBoolean(c, &lib.vr("integral_y_L"), 1, &1) }, OK);
+                        assert_eq!(unsafe { lib.api.fmi2SetReal(c, &lib.vr("certificate_friction"), 1, &0.0) }, OK);
+                    }
+                    None => {}
                 }
                 let base = read(c).expect("the start values are consistent");
                 let ok = unsafe { lib.api.fmi2SetReal(c, &var.value_reference, 1, &x) } == OK;
