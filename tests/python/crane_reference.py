@@ -1,5 +1,5 @@
 """An independent reference for the crane plant: the equations of motion derived here with
-sympy from the kinetic and potential energy of the design note's geometry (section 1), not
+sympy from the kinetic and potential energy of the crane's geometry (docs/model-and-control.md, section 1), not
 from the Rust code's hand-written M(q) and h(q, q'), and the paper's linear matrices (2)-(5).
 """
 import functools

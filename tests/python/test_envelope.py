@@ -1,4 +1,4 @@
-"""Envelope scenarios (issue 11): the fmpy example and the Rust runner agree on the torque delay,
+"""Envelope scenarios: the fmpy example and the Rust runner agree on the torque delay,
 the initial state, the envelope columns and the [expect] verdicts; --strict turns a FAIL into
 exit status 1."""
 import json

@@ -77,7 +77,7 @@ pub mod paper {
 
     pub type Mat8 = SMatrix<f64, 8, 8>;
 
-    /// Nominal parameters (design note §5), written here again rather than taken from the
+    /// Nominal parameters (docs/model-and-control.md, section 1), written here again rather than taken from the
     /// plant's code.
     pub struct P {
         pub m_t: f64,

@@ -1,4 +1,4 @@
-//! The control goals of issue 10 that this branch addresses, through the packaged FMUs and
+//! The default's control goals, through the packaged FMUs and
 //! the runner's master: the default scenarios settle over their holds, no hunting at rest
 //! (and the paper's scheme does hunt, by the mechanism measured in rest_loop), the held 15°
 //! tilt, and a disturbance rejection worth having in fig6.

@@ -1,4 +1,4 @@
-//! The coupled design (`design = coupled`, issue 10 item 3) and its refusals (item 7),
+//! The coupled design (`design = coupled`) and its refusals,
 //! through the packaged FMUs and the native C API.
 
 use std::collections::BTreeMap;
@@ -92,7 +92,7 @@ fn the_coupled_design_with_integral_action_meets_the_fig8_goals_on_the_mismatch_
         paper.y * 1e3,
         paper.phi_deg
     );
-    // The goals of issue 10: 0.5 mm, 0.03 deg, half the torque limits (20 / 5 N.m).
+    // The default's goals (docs/validation.md): 0.5 mm, 0.03 deg, half the torque limits (20 / 5 N.m).
     assert!(coupled.y < 0.5e-3, "y_L max {} mm", coupled.y * 1e3);
     assert!(coupled.phi_deg < 0.03, "phi_L max {} deg", coupled.phi_deg);
     assert!(coupled.torque[0] < 10.0 && coupled.torque[1] < 2.5, "{:?}", coupled.torque);

@@ -1,4 +1,4 @@
-//! The controller's operating envelope (issue 11 items 1–3 and 5): targets the drives can
+//! The controller's operating envelope: targets the drives can
 //! reach and hold, transitions planned within the drives, recovery and the bumpless start,
 //! through the packaged FMUs with the runner's master, the FMU's exported functions and the
 //! native C API. Each case is also run with the feature off, where the old defect shows.

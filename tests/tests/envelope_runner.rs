@@ -1,4 +1,4 @@
-//! Issue 11 items 6 and 7: the plant's end stops through the packaged FMU (one warning per
+//! The plant's end stops through the packaged FMU (one warning per
 //! contact, stable flags while both drives rest on their stops), and the runner's envelope
 //! support (torque delay, envelope columns and metrics, `[expect]` verdicts).
 

@@ -1,5 +1,5 @@
 //! Hardening of what the models compute, through the exported C functions of the packaged
-//! FMUs (issue 12, findings 4, 5 and 7):
+//! FMUs:
 //! - every parameter at its declared min and max, one at a time and in seeded random
 //!   corners: initialisation refuses with fmi2Error and a message, or steps give finite
 //!   outputs;
