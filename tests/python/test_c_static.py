@@ -130,6 +130,17 @@ def test_the_native_c_api_runs_the_same_closed_loop_and_reports_errors(tmp_path)
     assert worst < 1e-9
 
 
+
+def test_the_native_header_defines_only_names_of_its_api():
+    # A host includes crane_controller.h beside its own headers: a macro named MAX or N
+    # (the controller's internal constants) would redefine or break the host's. Every macro
+    # is the API's: CRANE_-prefixed, or one of the two limits the API documents.
+    header = (ROOT / "dist" / "include" / "crane_controller.h").read_text()
+    macros = re.findall(r"^#define\s+(\w+)", header, re.M)
+    assert "CRANE_CONTROLLER_OK" in macros and "CRANE_MEASUREMENTS" in macros
+    foreign = [m for m in macros if not m.startswith("CRANE_") and m not in ("MAX_TRANSITION_TIME", "MAX_GRID_POINTS")]
+    assert not foreign, foreign
+
 # --- Signature conformance -----------------------------------------------------------------
 
 def cbindgen(config, crate, out, expand=False):
