@@ -22,7 +22,7 @@ impl std::ops::Deref for ModelParameters {
 }
 
 /// The operating point p = [l_R0, m_L] (the paper's §2).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[allow(non_snake_case)]
 pub struct OperatingPoint {
     pub l_R0: f64,

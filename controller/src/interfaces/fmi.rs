@@ -208,8 +208,7 @@ impl CoSimModel for CraneController {
             }
             v.set_boolean(SCHEDULE_CLAMPED, g.clamped);
         }
-        let op = OperatingPoint { l_R0: v.real(L_R0), m_L: v.real(M_L) };
-        if let Some(c) = self.running.as_ref().and_then(|r| r.law.coupled_gains(&op)) {
+        if let Some(c) = self.running.as_ref().and_then(|r| r.law.coupled_gains()) {
             for (i, vr) in K_C.into_iter().enumerate() {
                 v.set_real(vr, c.k[(i / 8, i % 8)]);
             }
@@ -357,7 +356,7 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 51] {
+    fn fields(&mut self) -> [Field<'_>; 53] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
@@ -392,6 +391,7 @@ impl Saved {
             y_l_ref,
             phi_l_ref,
             gains: _,
+            op,
         } = last;
         [
             // The references to y_L and φ_L (checked by `Reference::from_parts`).
@@ -454,6 +454,10 @@ impl Saved {
             Numbers("start pose", start_pose),
             // Then the sliding shares of sliding_gains.
             Numbers("sliding shares", sliding_share),
+            // Then the operating point of the last tick's gains (the coupled gain outputs
+            // follow from it).
+            Numbers("operating point l_R0", one(&mut op.l_R0)),
+            Numbers("operating point m_L", one(&mut op.m_L)),
         ]
     }
 }
@@ -573,7 +577,8 @@ mod tests {
         // design's integral action, then the encoder filter's four positions and velocities,
         // then the velocity estimator's twelve states and two inputs, then the envelope's
         // requested targets, four flags, planned durations, recovery flag, saturation timer,
-        // pending start and start pose, and last the two sliding shares.
+        // pending start and start pose, the two sliding shares, and last the operating point
+        // of the last tick's gains.
         assert_eq!(
             bytes.len(),
             2 * 113
@@ -598,6 +603,7 @@ mod tests {
                 + 1
                 + 8
                 + 1
+                + 2 * 8
                 + 2 * 8
                 + 2 * 8
         );
@@ -660,6 +666,8 @@ mod tests {
             "saturation time",
             "start pose",
             "sliding shares",
+            "operating point l_R0",
+            "operating point m_L",
         ];
         let mut checked = Vec::new();
         for f in 0..Saved::empty().fields().len() {

@@ -73,6 +73,8 @@ pub struct TickOutput {
     pub y_l_ref: f64,
     pub phi_l_ref: f64,
     pub gains: Option<Gains>,
+    /// The measured operating point the gains were scheduled at.
+    pub op: OperatingPoint,
 }
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
@@ -213,10 +215,12 @@ impl Controller {
         &self.state.last
     }
 
-    /// The coupled design's gains at `op`, the table's (before `sliding_gains` blends in the
-    /// sliding table): the last tick's when it ran at `op`, else interpolated. None with the
+    /// The coupled design's gains at the last tick's (or the start's) operating point, the
+    /// table's (before `sliding_gains` blends in the sliding table): a function of the running
+    /// state, like the other outputs, so that a restored state implies them. None with the
     /// paper's design or without a design.
-    pub fn coupled_gains(&self, op: &OperatingPoint) -> Option<CoupledGains> {
+    pub fn coupled_gains(&self) -> Option<CoupledGains> {
+        let op = &self.state.last.op;
         match &self.scheduled {
             Some(at) if at.op == *op => at.coupled,
             _ => self.schedule.as_ref()?.coupled.as_ref().map(|c| c.gains(op)),
@@ -257,6 +261,7 @@ impl Controller {
             y_l_ref: wy[0],
             phi_l_ref: wphi[0],
             gains: self.schedule.as_ref().map(|schedule| reported_gains(schedule, &m.op)),
+            op: m.op,
             ..TickOutput::default()
         };
     }
@@ -385,6 +390,7 @@ impl Controller {
             phi_l_ref: wphi[0],
             gains: Some(gains),
             estimate,
+            op: at.op,
             ..Default::default()
         };
         let mut applied_lin = [0.0; 2];
