@@ -123,20 +123,12 @@ def test_logging_off_shows_nothing_but_errors(controller):
     assert r.messages == []
 
 
-def test_logging_off_then_only_the_warnings(controller):
+@pytest.mark.parametrize("logging_on", [False, True])
+def test_named_categories_log_only_those(controller, logging_on):
+    """Naming categories enables exactly those, whatever loggingOn was: after loggingOn =
+    true the design's messages stop and the trace stays off."""
     r = Recorder()
-    fmu, vr = instance(controller, "warnings", False, r)
-    fmu.setDebugLogging(True, ["logStatusWarning"])
-    tilt_run(fmu, vr)
-    assert len(r.tilt_warnings()) == 1, r.messages
-    assert {m[1] for m in r.messages} == {"logStatusWarning"}, r.messages
-
-
-def test_logging_on_then_only_the_warnings(controller):
-    """Naming categories after loggingOn = true enables exactly those: the design's messages
-    stop, the trace stays off."""
-    r = Recorder()
-    fmu, vr = instance(controller, "on-warnings", True, r)
+    fmu, vr = instance(controller, f"warnings-{logging_on}", logging_on, r)
     fmu.setDebugLogging(True, ["logStatusWarning"])
     tilt_run(fmu, vr)
     assert len(r.tilt_warnings()) == 1, r.messages
