@@ -392,7 +392,11 @@ pub fn run_into(
     master: Master,
     trace: &mut Trace,
 ) -> Result<()> {
-    *trace = Trace::default();
+    // Cleared, not replaced: a Monte Carlo worker reuses its buffers from run to run.
+    trace.rows.clear();
+    trace.extra_names.clear();
+    trace.extra.clear();
+    trace.missing.clear();
     let empty = BTreeMap::new();
     let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
     let mut plant = Sim::new(&fmus.plant, "plant")?;

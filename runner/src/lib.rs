@@ -7,6 +7,8 @@ pub mod cosim;
 pub mod error;
 pub mod fmi2;
 pub mod metrics;
+pub mod montecarlo;
+pub mod montecarlo_report;
 pub mod scenario;
 pub mod sim;
 pub mod ssp;

@@ -7,10 +7,27 @@
 //! cosim --osp FILE      writes the libcosim (OSP) system structure of the coupling
 //! cosim --ssp FILE      writes the SSP 1.0 archive of the coupled system (fig8 parameters)
 //! cosim --help          usage on stdout, exit status 0 (a usage error: stderr, 2)
+//! cosim montecarlo SCENARIO [--runs N] [--seed S] [--threads T] [--run K] [--out DIR]
 //! ```
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
+
+/// println! that stops quietly when stdout is closed (`cosim --list | head`): a command-line
+/// tool's reader may go away; another write error is reported.
+macro_rules! say {
+    ($($t:tt)*) => {
+        if let Err(e) = writeln!(std::io::stdout(), $($t)*) {
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                eprintln!("cosim: writing to stdout: {e}");
+                std::process::exit(1);
+            }
+            std::process::exit(0);
+        }
+    };
+}
+
+mod montecarlo_cli;
 
 use runner::scenario::{self, Scenario};
 use runner::RunSummary;
@@ -33,6 +50,8 @@ usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master
        cosim --osp FILE
        cosim --ssp FILE
        cosim --help
+       cosim montecarlo SCENARIO [--runs N] [--seed S] [--threads T] [--run K] [--out DIR]
+                        [--dist DIR] [--scenarios DIR]
 
 Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with ./package.sh).
   SCENARIO          a scenario of --scenarios (default: fig8; see --list); `envelope` runs
@@ -47,7 +66,16 @@ Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with .
   --list            lists the scenarios
   --osp FILE        writes the libcosim (OSP) system structure of the coupling
   --ssp FILE        writes the SSP 1.0 archive of the coupled system (fig8 parameters)
-  -h, --help        prints this help";
+  -h, --help        prints this help
+
+cosim montecarlo runs the scenario's closed loop over plants drawn from its [montecarlo]
+table (metrics only, on every core) and writes montecarlo-SCENARIO.json (percentiles, the
+worst run of each metric and the command that reruns it), -runs.csv and a histogram SVG per
+headline metric into --out.
+  --runs N          number of runs (default: the table's `runs`)
+  --seed S          the study's seed (default 1); run K's draws follow from (S, K) alone
+  --threads T       worker threads (default: the cores); the results do not depend on it
+  --run K           reruns run K alone, with its CSV and plot";
 
 /// A usage error: the usage on stderr, exit status 2.
 fn usage() -> ! {
@@ -56,6 +84,9 @@ fn usage() -> ! {
 }
 
 fn parse() -> Args {
+    if std::env::args().nth(1).as_deref() == Some("montecarlo") {
+        montecarlo_cli::main(std::env::args().skip(2).collect());
+    }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut a = Args {
         scenarios: Vec::new(),
@@ -86,7 +117,7 @@ fn parse() -> Args {
                 }
             }
             "-h" | "--help" => {
-                println!("{USAGE}");
+                say!("{USAGE}");
                 std::process::exit(0);
             }
             s if s.starts_with('-') => {
@@ -107,13 +138,31 @@ fn fmt_opt(x: Option<f64>, scale: f64, digits: usize) -> String {
 }
 
 fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
-    println!(
+    say!(
         "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7}",
-        "run", "yL max", "yL ss", "phiL max", "phiL ss", "tauT pk", "tauC pk", "sway", "settl y", "settl p"
+        "run",
+        "yL max",
+        "yL ss",
+        "phiL max",
+        "phiL ss",
+        "tauT pk",
+        "tauC pk",
+        "sway",
+        "settl y",
+        "settl p"
     );
-    println!(
+    say!(
         "{:<34} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>8} {:>7} {:>7}",
-        "", "(mm)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(deg)", "", ""
+        "",
+        "(mm)",
+        "(mm)",
+        "(deg)",
+        "(deg)",
+        "(N.m)",
+        "(N.m)",
+        "(deg)",
+        "",
+        ""
     );
     // "-": the run has no hold of 60 s, hence no steady state.
     let opt = |x: Option<f64>, scale: f64, digits: usize| fmt_opt(x, scale, digits);
@@ -123,7 +172,7 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
         if let (Some(ml), Some(l)) = (r.m_L, r.l_R0) {
             label = format!("{label} m={ml:.0} l={l:.1}");
         }
-        println!(
+        say!(
             "{:<34} {:>9.3} {:>9} {:>9.4} {:>9} {:>8.2} {:>8.2} {:>8} {:>7} {:>7}",
             label,
             m.y_L_max_error * 1e3,
@@ -140,7 +189,7 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
     for s in scenarios {
         let p = &s.paper;
         if p.y_L_max_error_m.is_some() || p.phi_L_max_error_deg.is_some() || p.phi_L_steady_error_deg.is_some() {
-            println!(
+            say!(
                 "{:<34} {:>9} {:>9} {:>9} {:>9}   {}",
                 format!("{} paper (real crane)", s.name),
                 fmt_opt(p.y_L_max_error_m, 1e3, 0),
@@ -153,7 +202,7 @@ fn print_table(runs: &[RunSummary], scenarios: &[Scenario]) {
     }
     let find = |name: &str| runs.iter().find(|r| r.scenario == name && r.variant == "mismatch");
     if let (Some(f7), Some(f8)) = (find("fig7"), find("fig8")) {
-        println!(
+        say!(
             "phi_L max error fig7 / fig8 (mismatch): {:.1} (paper: about 4)",
             f7.metrics.phi_L_max_error_deg / f8.metrics.phi_L_max_error_deg
         );
@@ -191,8 +240,8 @@ fn main() {
     if args.list {
         for (name, path) in &available {
             match scenario::load(path) {
-                Ok(s) => println!("{name:<20} {}", s.description),
-                Err(e) => println!("{name:<20} INVALID: {e}"),
+                Ok(s) => say!("{name:<20} {}", s.description),
+                Err(e) => say!("{name:<20} INVALID: {e}"),
             }
         }
         return;
@@ -280,8 +329,8 @@ fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
     if checked.is_empty() && errored.is_empty() {
         return false;
     }
-    println!();
-    println!(
+    say!();
+    say!(
         "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}  verdict",
         "envelope run",
         "stop",
@@ -296,15 +345,26 @@ fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
         "osc T",
         "osc C"
     );
-    println!(
+    say!(
         "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}",
-        "", "(s)", "", "(s)", "(s)", "(mm)", "(deg)", "(deg)", "(N.m)", "(N.m)", "(N.m)", "(N.m)"
+        "",
+        "(s)",
+        "",
+        "(s)",
+        "(s)",
+        "(mm)",
+        "(deg)",
+        "(deg)",
+        "(N.m)",
+        "(N.m)",
+        "(N.m)",
+        "(N.m)"
     );
     let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.3}"));
     for r in &checked {
         let e = r.envelope.as_ref().expect("filtered");
         let label = format!("{}{}{} {}", r.scenario, if r.case.is_empty() { "" } else { "/" }, r.case, r.variant);
-        println!(
+        say!(
             "{:<40} {:>8} {:>8} {:>8} {:>8} {:>9.3} {:>9.4} {:>8.4} {:>8.3} {:>8.3} {:>8.3} {:>8.3}  {}",
             label,
             opt(e.end_stop_time),
@@ -323,17 +383,17 @@ fn print_envelope(runs: &[RunSummary], errored: &[(String, String)]) -> bool {
     }
     for r in &checked {
         for c in r.checks.iter().filter(|c| !c.pass) {
-            println!("  FAIL {} {} {}: {} (measured {})", r.scenario, r.case, r.variant, c.what, c.measured);
+            say!("  FAIL {} {} {}: {} (measured {})", r.scenario, r.case, r.variant, c.what, c.measured);
         }
     }
     let mut missing: Vec<&String> = checked.iter().flat_map(|r| &r.missing_columns).collect();
     missing.sort();
     missing.dedup();
     for m in missing {
-        println!("  note: column left out: {m}");
+        say!("  note: column left out: {m}");
     }
     for (s, e) in errored {
-        println!("  FAIL {s}: the run stopped: {e}");
+        say!("  FAIL {s}: the run stopped: {e}");
     }
     !errored.is_empty() || checked.iter().any(|r| !r.passed())
 }

@@ -140,6 +140,9 @@ pub struct Scenario {
     /// initialised (unboxed, its `None` lives in a niche of `Expect` and the optimised code
     /// read `Expect`'s other, unset bytes before the branch: valgrind's memcheck flagged it).
     pub expect: Option<Box<Expect>>,
+    /// The distributions of a Monte Carlo study (`cosim montecarlo`); see
+    /// [`crate::montecarlo::MonteCarlo`]. Ordinary runs ignore it.
+    pub montecarlo: Option<crate::montecarlo::MonteCarlo>,
 }
 
 impl Scenario {
@@ -163,6 +166,7 @@ impl Scenario {
             sweep_l_R0: Vec::new(),
             torque_delay_steps: 0,
             expect: None,
+            montecarlo: None,
         }
     }
 }
