@@ -55,12 +55,13 @@ class Trace:
 
 
 class Unit:
-    """One FMU instance addressed by variable names."""
+    """One FMU instance addressed by variable names. `unpacked` (folder, model description)
+    reuses an FMU extracted once (a Monte Carlo worker's thousands of instances)."""
 
-    def __init__(self, path, name):
-        self.md = read_model_description(path)
+    def __init__(self, path, name, unpacked=None):
+        self.own_dir = unpacked is None
+        self.dir, self.md = (extract(path), read_model_description(path)) if unpacked is None else unpacked
         self.vars = {v.name: v for v in self.md.modelVariables}
-        self.dir = extract(path)
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
         self.fmu.instantiate()
@@ -95,7 +96,8 @@ class Unit:
         except Exception:  # an instance in the error state cannot terminate; it is freed anyway
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.dir, ignore_errors=True)
+        if self.own_dir:
+            shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def load_scenario(name, scenario_dir):
@@ -129,12 +131,14 @@ def run(scenario, case, variant, dist, mismatch, op=None):
     return run_trace(scenario, case, variant, dist, mismatch, op).rows
 
 
-def run_trace(scenario, case, variant, dist, mismatch, op=None):
+def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
     """One closed loop as a Trace. A scenario with [expect] also records the envelope columns,
     and a run of it that fails (the load lost beyond the controller's range) keeps its rows so
-    far; torque_delay_steps (scenario or case) delays the torques by that many steps."""
-    plant = Unit(str(dist / "CranePlant.fmu"), "plant")
-    ctrl = Unit(str(dist / "CraneController.fmu"), "controller")
+    far; torque_delay_steps (scenario or case) delays the torques by that many steps.
+    `unpacked` maps "plant" and "controller" to FMUs extracted once (see Unit)."""
+    unpacked = unpacked or {}
+    plant = Unit(str(dist / "CranePlant.fmu"), "plant", unpacked.get("plant"))
+    ctrl = Unit(str(dist / "CraneController.fmu"), "controller", unpacked.get("controller"))
     try:
         for name, value in plant_values(plant, scenario, case, variant, op, mismatch).items():
             plant.set(name, value)
