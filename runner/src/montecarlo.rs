@@ -361,6 +361,17 @@ pub fn single_run_scenario(s: &Scenario, params: &RunParams) -> Scenario {
     Scenario { variants: vec![Variant::Nominal], cases: vec![case], ..s.clone() }
 }
 
+/// The CPU time this process has used (user and system, s), from /proc/self/stat on Linux
+/// (None elsewhere): on a shared machine a study's CPU time per run says more than its wall time.
+pub fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name (in parentheses, which may hold spaces): utime and
+    // stime are the 12th and 13th, in clock ticks of 1/100 s (USER_HZ on Linux).
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|x| x.parse::<f64>().ok());
+    Some((ticks(11)? + ticks(12)?) / 100.0)
+}
+
 /// One run's parameters and its metrics, or why it stopped.
 #[derive(Clone, Debug)]
 pub struct RunResult {

@@ -54,6 +54,7 @@ pub fn main(args: Vec<String>) -> ! {
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     eprintln!("cosim montecarlo: {runs} runs of {} (seed {seed}) on {threads} threads", s.name);
     let start = Instant::now();
+    let cpu_start = runner::montecarlo::process_cpu_seconds();
     let tty = std::io::stderr().is_terminal();
     // Redrawn at most every 0.2 s: a short run would otherwise spend its time on the terminal.
     let last = Mutex::new(None::<Instant>);
@@ -75,12 +76,15 @@ pub fn main(args: Vec<String>) -> ! {
     };
     let results = study.run(runs, threads, &progress);
     let elapsed = start.elapsed().as_secs_f64();
+    let cpu = cpu_start.zip(runner::montecarlo::process_cpu_seconds()).map(|(a, b)| b - a);
     let summary = montecarlo_report::summarise(&study, &results);
     let written = montecarlo_report::write(&out, &summary, &results).unwrap_or_else(|e| fail(e, 1));
     say!("{}", montecarlo_report::table(&summary));
+    let per_run = |seconds: f64| seconds * 1e3 / runs.max(1) as f64;
+    let cpu = cpu.map_or(String::new(), |c| format!(", {:.0} ms CPU per run", per_run(c)));
     eprintln!(
-        "cosim montecarlo: {runs} runs in {elapsed:.1} s on {threads} threads ({:.1} ms per run and thread); wrote {} files in {}",
-        elapsed * 1e3 * threads.min(runs.max(1)) as f64 / runs.max(1) as f64,
+        "cosim montecarlo: {runs} runs in {elapsed:.1} s on {threads} threads ({:.0} ms per run and thread{cpu}); wrote {} files in {}",
+        per_run(elapsed) * threads.min(runs.max(1)) as f64,
         written.len(),
         out.display()
     );
