@@ -47,14 +47,23 @@ fn max_abs(xs: impl Iterator<Item = f64>) -> f64 {
     xs.fold(0.0, |m, x| m.max(x.abs()))
 }
 
+/// Column `name` of rows `[a, b)`, read in place: a Monte Carlo study computes the metrics of
+/// thousands of runs, and a copied column is fresh pages every time.
+fn cells<'a>(trace: &'a Trace, name: &str, a: usize, b: usize) -> impl Iterator<Item = f64> + 'a {
+    let i = crate::cosim::COLUMNS.iter().position(|c| *c == name).expect("known column");
+    trace.rows[a..b].iter().map(move |r| r[i])
+}
+
 /// Index ranges [start, end) of the holds (constant references) of at least `min` seconds.
 pub fn holds(trace: &Trace, step: f64, min: f64) -> Vec<(usize, usize)> {
-    let (y, phi) = (trace.column("y_L_ref"), trace.column("phi_L_ref"));
+    let rows = &trace.rows;
+    let [y, phi] =
+        ["y_L_ref", "phi_L_ref"].map(|c| crate::cosim::COLUMNS.iter().position(|n| *n == c).expect("known column"));
     let min_len = (min / step).round() as usize;
     let mut out = Vec::new();
     let mut start = 0;
-    for i in 1..=y.len() {
-        let end_of_hold = i == y.len() || y[i] != y[i - 1] || phi[i] != phi[i - 1];
+    for i in 1..=rows.len() {
+        let end_of_hold = i == rows.len() || rows[i][y] != rows[i - 1][y] || rows[i][phi] != rows[i - 1][phi];
         if end_of_hold {
             if i - start >= min_len {
                 out.push((start, i));
@@ -71,14 +80,14 @@ pub fn steady_windows(trace: &Trace, step: f64) -> Vec<(usize, usize)> {
     holds(trace, step, STEADY_HOLD).into_iter().map(|(_, end)| (end - n, end)).collect()
 }
 
-/// The settling ratio of one signal over the long holds: the largest envelope ratio.
-fn settling(x: &[f64], long_holds: &[(usize, usize)], step: f64) -> Option<f64> {
+/// The settling ratio of one column over the long holds: the largest envelope ratio.
+fn settling(trace: &Trace, name: &str, long_holds: &[(usize, usize)], step: f64) -> Option<f64> {
     let n = (SETTLING_WINDOW / step).round() as usize;
     long_holds
         .iter()
         .map(|&(_, end)| {
-            let last = max_abs(x[end - n..end].iter().copied());
-            let before = max_abs(x[end - 2 * n..end - n].iter().copied());
+            let last = max_abs(cells(trace, name, end - n, end));
+            let before = max_abs(cells(trace, name, end - 2 * n, end - n));
             if last == 0.0 {
                 0.0
             } else {
@@ -89,21 +98,23 @@ fn settling(x: &[f64], long_holds: &[(usize, usize)], step: f64) -> Option<f64> 
 }
 
 pub fn compute(trace: &Trace, step: f64) -> Metrics {
-    let (ey, ephi, phi_r) = (trace.column("e_y"), trace.column("e_phi"), trace.column("phi_R"));
     let long_holds = holds(trace, step, STEADY_HOLD);
     let windows = steady_windows(trace, step);
-    let in_windows =
-        |x: &[f64]| (!windows.is_empty()).then(|| max_abs(windows.iter().flat_map(|&(a, b)| x[a..b].iter().copied())));
+    let len = trace.rows.len();
+    let all = |name| max_abs(cells(trace, name, 0, len));
+    let in_windows = |name: &'static str| {
+        (!windows.is_empty()).then(|| max_abs(windows.iter().flat_map(|&(a, b)| cells(trace, name, a, b))))
+    };
     Metrics {
-        y_L_max_error: max_abs(ey.iter().copied()),
-        y_L_steady_error: in_windows(&ey),
-        phi_L_max_error_deg: max_abs(ephi.iter().copied()).to_degrees(),
-        phi_L_steady_error_deg: in_windows(&ephi).map(f64::to_degrees),
-        y_L_settling: settling(&ey, &long_holds, step),
-        phi_L_settling: settling(&ephi, &long_holds, step),
-        tau_MT_peak: max_abs(trace.column("tau_MT").into_iter()),
-        tau_MC_peak: max_abs(trace.column("tau_MC").into_iter()),
-        residual_sway_deg: in_windows(&phi_r).map(f64::to_degrees),
+        y_L_max_error: all("e_y"),
+        y_L_steady_error: in_windows("e_y"),
+        phi_L_max_error_deg: all("e_phi").to_degrees(),
+        phi_L_steady_error_deg: in_windows("e_phi").map(f64::to_degrees),
+        y_L_settling: settling(trace, "e_y", &long_holds, step),
+        phi_L_settling: settling(trace, "e_phi", &long_holds, step),
+        tau_MT_peak: all("tau_MT"),
+        tau_MC_peak: all("tau_MC"),
+        residual_sway_deg: in_windows("phi_R").map(f64::to_degrees),
         holds: long_holds.len(),
     }
 }
