@@ -38,6 +38,10 @@ pub fn main(args: Vec<String>) -> ! {
             "--scenarios" => {
                 scenario_dir = it.next().map(PathBuf::from).unwrap_or_else(|| fail("--scenarios needs a folder", 2))
             }
+            "-h" | "--help" => {
+                say!("{}", crate::USAGE);
+                std::process::exit(0);
+            }
             s if s.starts_with('-') => fail(format!("unknown option {s} (see cosim --help)"), 2),
             s if name.is_none() => name = Some(s.to_string()),
             s => fail(format!("one scenario per study, got {s} too"), 2),
@@ -51,6 +55,9 @@ pub fn main(args: Vec<String>) -> ! {
         rerun(&study, &fmus, k, &out);
     }
     let runs = runs.unwrap_or(study.spec.runs);
+    if runs == 0 {
+        fail("a study needs at least one run", 2);
+    }
     let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     eprintln!("cosim montecarlo: {runs} runs of {} (seed {seed}) on {threads} threads", s.name);
     let start = Instant::now();
