@@ -41,10 +41,12 @@ impl Drop for Design {
     }
 }
 
-/// Empties the process's recent designs, so that the next design is computed from scratch.
-#[cfg(test)]
-pub(crate) fn forget_recent_designs() {
-    RECENT_DESIGNS.lock().unwrap().clear();
+/// Empties the process's recent designs, so that the next design is computed from scratch
+/// (the tests and the set-up benchmark).
+pub fn forget_recent_designs() {
+    if let Ok(mut r) = RECENT_DESIGNS.lock() {
+        r.clear();
+    }
 }
 
 /// Every parameter the gain design and its certificate depend on, as bits: equal keys give

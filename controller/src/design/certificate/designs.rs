@@ -261,7 +261,7 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
 /// with one drive creeping and the other sliding, the rest-loop check for the creeping one
 /// (its creep slope at 1 × and `certificate_friction` × the model's, in plant and observers;
 /// the sliding drive's friction has no slope). The blends in between are not checked.
-pub(super) fn certify_sliding(
+pub fn certify_sliding(
     c: &Config,
     schedule: CoupledSchedule,
     sliding: &Sliding,

@@ -29,7 +29,7 @@ mod reference;
 mod tests;
 
 pub use certify::{certify, points, Finding, Outcome};
-pub use designs::{certify_friction, certify_paper, design_coupled, DesignLog};
+pub use designs::{certify_friction, certify_paper, certify_sliding, design_coupled, DesignLog};
 pub use loops::{paper_feedback, structure, FullFeedback, LoopStructure};
 pub use poles::{delay_margin, worst_pole};
 pub use sampled::{closed_loop, estimated_closed_loop};

@@ -1,0 +1,122 @@
+//! The controller's set-up (what `fmi2ExitInitializationMode` computes) by phase, with the
+//! default parameters: `cargo bench -p controller --bench setup`; on one core:
+//! `taskset -c 0 cargo bench -p controller --bench setup`. Medians over repeated runs, each
+//! from scratch (the process's recent designs forgotten), and the second instance with the
+//! same parameters (the design kept from the first).
+
+use std::time::Instant;
+
+use crane_controller::config::Config;
+use crane_controller::design::certificate::{self, FullFeedback};
+use crane_controller::design::coupled::CoupledSchedule;
+use crane_controller::design::pipeline::{forget_recent_designs, Design};
+use crane_controller::design::schedule::GainSchedule;
+use crane_controller::interfaces::variables::VARIABLES;
+use crane_controller::model::OperatingPoint;
+use fmu::Values;
+
+fn median_ms(mut f: impl FnMut(), runs: usize) -> f64 {
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    t[runs / 2]
+}
+
+fn main() {
+    let runs = std::env::var("SETUP_RUNS").ok().and_then(|r| r.parse().ok()).unwrap_or(11);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let c = Config::from_values(&Values::from_start(VARIABLES)).expect("the defaults");
+    let p = &c.model;
+    let sliding = c.sliding.expect("the defaults slide");
+    let s = certificate::structure(&c);
+    let stiff = CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).expect("the stiff table");
+    let both = stiff.clone().with_sliding(p, &c.coupled, &sliding).expect("the sliding table");
+    let stiff_feedback = |op: &OperatingPoint| {
+        let g = stiff.gains(op);
+        FullFeedback { k: g.k, k_i: g.k_i }
+    };
+    let certify = |feedback: &(dyn Fn(&OperatingPoint) -> FullFeedback + Sync)| {
+        let outcome = certificate::certify(p, &c.rope, &c.mass, feedback, &s, &c.robust, c.certificate_margin);
+        assert!(matches!(outcome, certificate::Outcome::Certified { .. }));
+    };
+    println!("controller set-up, defaults, {cores} core(s), median of {runs} (ms):");
+    let phases: [(&str, Box<dyn Fn()>); 7] = [
+        (
+            "per-axis tables (reduced models)",
+            Box::new(|| {
+                GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
+            }),
+        ),
+        (
+            "stiff coupled table",
+            Box::new(|| {
+                CoupledSchedule::design(p, c.rope, c.mass, &c.coupled).unwrap();
+            }),
+        ),
+        ("its whole-loop certificate", Box::new(|| certify(&stiff_feedback))),
+        (
+            "its rest-loop check",
+            Box::new(|| {
+                certificate::certify_friction(&c, &stiff_feedback).unwrap();
+            }),
+        ),
+        (
+            "sliding table",
+            Box::new(|| {
+                stiff.clone().with_sliding(p, &c.coupled, &sliding).unwrap();
+            }),
+        ),
+        (
+            "three sliding regimes' certificates",
+            Box::new(|| {
+                for shares in [[1.0, 1.0], [1.0, 0.0], [0.0, 1.0]] {
+                    certify(&|op: &OperatingPoint| {
+                        let g = crane_controller::config::Sliding::blend(
+                            &both.gains(op),
+                            &both.sliding_gains(op).unwrap(),
+                            shares,
+                        );
+                        FullFeedback { k: g.k, k_i: g.k_i }
+                    });
+                }
+            }),
+        ),
+        (
+            "sliding table, regimes and rest loops",
+            Box::new(|| {
+                certificate::certify_sliding(&c, stiff.clone(), &sliding, None).unwrap();
+            }),
+        ),
+    ];
+    for (name, f) in &phases {
+        println!("  {name:<40} {:8.3}", median_ms(f, runs));
+    }
+    let first = median_ms(
+        || {
+            forget_recent_designs();
+            Design::reusing(&c, None, None).unwrap();
+        },
+        runs,
+    );
+    println!("  {:<40} {first:8.3}", "whole set-up, first instance");
+    // The second instance with the same parameters, created after the first was freed (as
+    // a master that instantiates, runs and frees instance after instance).
+    let mut second: Vec<f64> = (0..runs)
+        .map(|_| {
+            forget_recent_designs();
+            drop(Design::reusing(&c, None, None).unwrap());
+            let start = Instant::now();
+            let again = Design::reusing(&c, None, None).unwrap();
+            let t = start.elapsed().as_secs_f64() * 1e3;
+            drop(again);
+            t
+        })
+        .collect();
+    second.sort_by(f64::total_cmp);
+    println!("  {:<40} {:8.3}", "second instance, the first freed", second[runs / 2]);
+}
