@@ -18,6 +18,7 @@ pub mod packaging;
 pub mod snapshot;
 mod tag;
 pub mod types;
+pub mod unload;
 mod values;
 pub mod variables;
 

@@ -2,10 +2,10 @@
 //! [`Design::reusing`] checks the velocity estimator, then designs and certifies either the
 //! coupled table ([`crate::design::certificate::design_coupled`]) or the paper's per-axis
 //! tables ([`GainSchedule::design`], their continuous check and whole-loop certificate).
-//! The designs alive in the process are kept by their parameters, so that instances with
-//! the same parameters share one.
+//! The designs alive in the process, and the last few computed, are kept by their
+//! parameters, so that instances with the same parameters share one.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, Weak};
 
 use crate::config::{Config, Log, Scheme};
 use crate::design::certificate;
@@ -21,14 +21,22 @@ pub struct Design {
     messages: Vec<String>,
 }
 
-/// The designs alive in this process (held by an instance or a snapshot), so that a master
-/// creating instance after instance with the same parameters pays for the design and its
-/// certificate once (a design is a pure function of its key, so a reused one is
+/// The designs alive in this process (held by an instance, a snapshot or [`KEPT`]), so that
+/// a master creating instance after instance with the same parameters pays for the design
+/// and its certificates once (a design is a pure function of its key, so a reused one is
 /// bit-identical). Weak: a design lives as long as something uses it, and the list is
-/// emptied (its buffer freed) when the last one goes, so nothing outlives the instances.
-static RECENT_DESIGNS: std::sync::Mutex<Vec<std::sync::Weak<Design>>> = std::sync::Mutex::new(Vec::new());
+/// emptied (its buffer freed) when the last one goes.
+static RECENT_DESIGNS: Mutex<Vec<Weak<Design>>> = Mutex::new(Vec::new());
 
 const RECENT_DESIGNS_KEPT: usize = 4;
+
+/// The designs computed or reused last, held beyond their instances' lives: a master that
+/// frees an instance before it creates the next one with the same parameters (fmpy's
+/// simulate, a sweep's repeated points) reuses the design and its certificates instead of
+/// computing them again. Emptied when the library is unloaded or the process ends
+/// ([`fmu::unload`]), so that no block outlives the library; on a platform without that
+/// hook nothing is kept here and only the instances' own designs are shared.
+static KEPT: Mutex<Vec<Arc<Design>>> = Mutex::new(Vec::new());
 
 impl Drop for Design {
     fn drop(&mut self) {
@@ -41,11 +49,35 @@ impl Drop for Design {
     }
 }
 
-/// Empties the process's recent designs, so that the next design is computed from scratch
-/// (the tests and the set-up benchmark).
+/// Holds `design` as the most recent of [`KEPT`].
+fn keep(design: &Arc<Design>) {
+    if !fmu::unload::at_unload(forget_recent_designs) {
+        return;
+    }
+    // Dropped after the lock is released.
+    let mut gone = Vec::new();
+    if let Ok(mut kept) = KEPT.lock() {
+        if let Some(i) = kept.iter().position(|d| Arc::ptr_eq(d, design)) {
+            gone.push(kept.remove(i));
+        } else if kept.len() == RECENT_DESIGNS_KEPT {
+            gone.push(kept.remove(0));
+        }
+        kept.push(design.clone());
+    }
+    drop(gone);
+}
+
+/// Empties the process's recent designs (their buffers freed), so that the next design is
+/// computed from scratch: when the library is unloaded, and for the tests and the set-up
+/// benchmark.
 pub fn forget_recent_designs() {
+    #[cfg(test)]
+    let _serial = tests::FORGETTING.lock();
+    let kept = KEPT.lock().map(|mut k| std::mem::take(&mut *k)).unwrap_or_default();
+    // Each design's drop takes the weak list's lock.
+    drop(kept);
     if let Ok(mut r) = RECENT_DESIGNS.lock() {
-        r.clear();
+        *r = Vec::new();
     }
 }
 
@@ -186,12 +218,16 @@ impl Design {
             return Ok(d.clone());
         }
         // Upgraded outside the lock: a design dropped here takes the lock in its Drop.
-        let alive: Vec<std::sync::Weak<Design>> = RECENT_DESIGNS.lock().map(|r| r.clone()).unwrap_or_default();
-        let recent = alive.iter().filter_map(std::sync::Weak::upgrade).find(|d| d.key == key);
+        let kept = KEPT.lock().ok().and_then(|k| k.iter().find(|d| d.key == key).cloned());
+        let recent = kept.or_else(|| {
+            let alive: Vec<Weak<Design>> = RECENT_DESIGNS.lock().map(|r| r.clone()).unwrap_or_default();
+            alive.iter().filter_map(Weak::upgrade).find(|d| d.key == key)
+        });
         if let Some(d) = recent {
             if let Some(log) = log {
                 d.messages.iter().for_each(|m| log.design(m));
             }
+            keep(&d);
             return Ok(d);
         }
         let messages = std::cell::RefCell::new(Vec::new());
@@ -205,6 +241,7 @@ impl Design {
             }
             r.push(Arc::downgrade(&design));
         }
+        keep(&design);
         Ok(design)
     }
 
@@ -247,5 +284,46 @@ impl Design {
 
     pub fn schedule(&self) -> &Arc<GainSchedule> {
         &self.schedule
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interfaces::variables::*;
+
+    /// Held by a test that a forgetting of the recent designs (by another test) would upset.
+    pub(super) static FORGETTING: Mutex<()> = Mutex::new(());
+
+    fn designs() -> usize {
+        DESIGNS.with(|n| n.get())
+    }
+
+    #[test]
+    fn a_design_outlives_its_instances_until_it_is_forgotten() {
+        let mut v = fmu::Values::from_start(VARIABLES);
+        // A weight no other test uses, so that no design of it is in the process's cache.
+        v.set_real(BRYSON_F_MT, 2998.75);
+        let c = Config::from_values(&v).unwrap();
+        let op = crate::model::OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        let (first_gains, second_gains) = {
+            let _serial = FORGETTING.lock();
+            let before = designs();
+            let first = Design::reusing(&c, None, None).unwrap();
+            let gains = first.schedule().coupled.as_ref().unwrap().gains(&op);
+            drop(first);
+            // The instance that held it is gone; the next one with the same parameters
+            // reuses it where the library can free it at unload.
+            let second = Design::reusing(&c, None, None).unwrap();
+            let reused = usize::from(!fmu::unload::SUPPORTED);
+            assert_eq!(designs(), before + 1 + reused);
+            (gains, second.schedule().coupled.as_ref().unwrap().gains(&op))
+        };
+        assert_eq!(first_gains, second_gains);
+        forget_recent_designs();
+        let before = designs();
+        let fresh = Design::reusing(&c, None, None).unwrap();
+        assert_eq!(designs(), before + 1);
+        assert_eq!(fresh.schedule().coupled.as_ref().unwrap().gains(&op), first_gains);
     }
 }
