@@ -93,8 +93,11 @@ fn main() {
             }),
         ),
     ];
-    for (name, f) in &phases {
-        println!("  {name:<40} {:8.3}", median_ms(f, runs));
+    // SETUP_PHASES=0: the whole set-up only (for counting its instructions).
+    if std::env::var("SETUP_PHASES").as_deref() != Ok("0") {
+        for (name, f) in &phases {
+            println!("  {name:<40} {:8.3}", median_ms(f, runs));
+        }
     }
     let first = median_ms(
         || {

@@ -7,6 +7,7 @@ use crate::config::{Grid, Robustness};
 use crate::design::certificate::loops::*;
 use crate::design::certificate::poles::*;
 use crate::design::certificate::probe::*;
+use crate::design::certificate::sampled::*;
 use crate::design::parallel;
 use crate::model::{ModelParameters, OperatingPoint};
 
@@ -65,17 +66,36 @@ pub fn points(rope: &Grid, mass: &Grid) -> Vec<(OperatingPoint, bool)> {
     v
 }
 
+/// The feedback at each operating point, as a certificate checks it.
+pub type Feedback<'a> = &'a (dyn Fn(&OperatingPoint) -> FullFeedback + Sync);
+
 /// Checks every point of `rope` × `mass` (grid points and cell centres) with the feedback
 /// `feedback(op)` interpolated as at run time, against the 3 × 3 plants of `robust`.
 pub fn certify(
     p: &ModelParameters,
     rope: &Grid,
     mass: &Grid,
-    feedback: &(dyn Fn(&OperatingPoint) -> FullFeedback + Sync),
+    feedback: Feedback,
     s: &LoopStructure,
     robust: &Robustness,
     margin: f64,
 ) -> Outcome {
+    let [outcome] = certify_each(p, rope, mass, [feedback], s, robust, margin);
+    outcome
+}
+
+/// [`certify`] for several feedbacks on the same loop structure, each with its own outcome
+/// (that of [`certify`] alone): the points' observers are probed and the 3 × 3 plants
+/// discretised once for all of them.
+pub fn certify_each<const N: usize>(
+    p: &ModelParameters,
+    rope: &Grid,
+    mass: &Grid,
+    feedbacks: [Feedback; N],
+    s: &LoopStructure,
+    robust: &Robustness,
+    margin: f64,
+) -> [Outcome; N] {
     let plants = |op: &OperatingPoint| {
         let mut v = [*op; 9];
         let mut k = 0;
@@ -90,33 +110,49 @@ pub fn certify(
     };
     let points = points(rope, mass);
     let poles = parallel::map(&points, |(op, _)| {
-        let fb = feedback(op);
         let probed = probe(p, op, s);
-        let mut seen = Vec::with_capacity(9);
-        plants(op).map(|plant| checked_pole(p, probed.as_ref(), &plant, &fb, s, &mut seen))
+        let plants = plants(op);
+        // A plant that repeats an earlier one (a zero load-data error) is not discretised
+        // again: its loops take the poles already found.
+        let sampled: [Option<Option<SampledPlant>>; 9] = std::array::from_fn(|k| {
+            let repeated = plants[..k]
+                .iter()
+                .any(|q| q.l_R0.to_bits() == plants[k].l_R0.to_bits() && q.m_L.to_bits() == plants[k].m_L.to_bits());
+            (!repeated && probed.as_ref().is_some_and(|d| d.estimator.is_none()))
+                .then(|| sampled_plant(p, &plants[k], s))
+        });
+        feedbacks.map(|feedback| {
+            let fb = feedback(op);
+            let mut seen = Vec::with_capacity(9);
+            std::array::from_fn::<_, 9, _>(|k| {
+                checked_pole_on(p, probed.as_ref(), &plants[k], sampled[k].as_ref(), &fb, s, &mut seen)
+            })
+        })
     });
-    let mut worst: Option<Finding> = None;
-    let mut checked = 0;
-    for ((op, interpolated), poles) in points.into_iter().zip(poles) {
-        for (plant, pole) in plants(&op).into_iter().zip(poles) {
-            let finding = Finding { controller: op, plant, interpolated, pole };
-            checked += 1;
-            // NaN (not converged, singular model) fails as well.
-            if pole.re.is_nan() || pole.re >= -margin {
-                return Outcome::Failed(finding);
-            }
-            if worst.is_none_or(|w| pole.re > w.pole.re) {
-                worst = Some(finding);
+    std::array::from_fn(|f| {
+        let mut worst: Option<Finding> = None;
+        let mut checked = 0;
+        for ((op, interpolated), poles) in points.iter().zip(&poles) {
+            for (plant, pole) in plants(op).into_iter().zip(poles[f]) {
+                let finding = Finding { controller: *op, plant, interpolated: *interpolated, pole };
+                checked += 1;
+                // NaN (not converged, singular model) fails as well.
+                if pole.re.is_nan() || pole.re >= -margin {
+                    return Outcome::Failed(finding);
+                }
+                if worst.is_none_or(|w| pole.re > w.pole.re) {
+                    worst = Some(finding);
+                }
             }
         }
-    }
-    match worst {
-        Some(worst) => Outcome::Certified { worst, checked },
-        None => Outcome::Failed(Finding {
-            controller: OperatingPoint { l_R0: rope.min, m_L: mass.min },
-            plant: OperatingPoint { l_R0: rope.min, m_L: mass.min },
-            interpolated: false,
-            pole: Complex::new(f64::NAN, f64::NAN),
-        }),
-    }
+        match worst {
+            Some(worst) => Outcome::Certified { worst, checked },
+            None => Outcome::Failed(Finding {
+                controller: OperatingPoint { l_R0: rope.min, m_L: mass.min },
+                plant: OperatingPoint { l_R0: rope.min, m_L: mass.min },
+                interpolated: false,
+                pole: Complex::new(f64::NAN, f64::NAN),
+            }),
+        }
+    })
 }

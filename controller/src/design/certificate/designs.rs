@@ -208,7 +208,20 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
         let g = schedule.gains(op);
         FullFeedback { k: g.k, k_i: g.k_i }
     };
-    let outcome = certify(p, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin);
+    // With `sliding_gains` the sliding table first, so that the stiff table's certificate and
+    // the three regimes' share their points' probed observers and sampled plants; the
+    // outcomes are judged in the order of the checks (a refusal of the sliding table after
+    // the stiff table's checks).
+    let with_sliding = c.sliding.as_ref().map(|sliding| sliding_table(c, schedule.clone(), sliding));
+    let (outcome, regimes) = match &with_sliding {
+        Some(Ok(both)) => {
+            let [f0, f1, f2] = REGIMES.map(|(_, shares)| move |op: &OperatingPoint| regime(both, op, shares));
+            let feedbacks: [Feedback; 4] = [&feedback, &f0, &f1, &f2];
+            let [stiff, o0, o1, o2] = certify_each(p, &c.rope, &c.mass, feedbacks, &s, &c.robust, c.certificate_margin);
+            (stiff, Some([o0, o1, o2]))
+        }
+        _ => (certify(p, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin), None),
+    };
     match outcome {
         Outcome::Failed(f) => {
             // Which weights to blame: without the integrators, does this loop hold?
@@ -247,9 +260,10 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
             let worst = certify_friction(c, &feedback)
                 .map_err(|e| format!("stability certificate failed (design = coupled): {e}"))?;
             log_friction(c, log, "coupled", &worst);
-            match &c.sliding {
-                Some(sliding) => certify_sliding(c, schedule, sliding, log),
-                None => Ok(schedule),
+            match (with_sliding, regimes) {
+                (Some(Ok(both)), Some(outcomes)) => check_sliding(c, both, outcomes, log),
+                (Some(Err(refused)), _) => Err(refused),
+                _ => Ok(schedule),
             }
         }
     }
@@ -267,28 +281,51 @@ pub fn certify_sliding(
     sliding: &Sliding,
     log: DesignLog,
 ) -> Result<CoupledSchedule, String> {
-    let schedule = schedule.with_sliding(&c.model, &c.coupled, sliding).map_err(|e| {
+    let schedule = sliding_table(c, schedule, sliding)?;
+    let table = &schedule;
+    let [both, trolley, carriage] = REGIMES.map(|(_, shares)| move |op: &OperatingPoint| regime(table, op, shares));
+    let s = structure(c);
+    let outcomes =
+        certify_each(&c.model, &c.rope, &c.mass, [&both, &trolley, &carriage], &s, &c.robust, c.certificate_margin);
+    check_sliding(c, schedule, outcomes, log)
+}
+
+/// The regimes of the blend the whole-loop certificate checks: the sliding table's share of
+/// each drive's row.
+pub(super) const REGIMES: [(&str, [f64; 2]); 3] =
+    [("both drives sliding", [1.0, 1.0]), ("the trolley sliding", [1.0, 0.0]), ("the carriage sliding", [0.0, 1.0])];
+
+/// The feedback of one regime of the blend at `op`.
+pub(super) fn regime(schedule: &CoupledSchedule, op: &OperatingPoint, shares: [f64; 2]) -> FullFeedback {
+    let stiff = schedule.gains(op);
+    let soft = schedule.sliding_gains(op).expect("designed with the sliding table");
+    let g = Sliding::blend(&stiff, &soft, shares);
+    FullFeedback { k: g.k, k_i: g.k_i }
+}
+
+/// The sliding table beside the stiff one, or the refusal that names its weights.
+fn sliding_table(c: &Config, schedule: CoupledSchedule, sliding: &Sliding) -> Result<CoupledSchedule, String> {
+    schedule.with_sliding(&c.model, &c.coupled, sliding).map_err(|e| {
         format!(
             "sliding_gains: the sliding table's LQR (bryson_s_F_MT = {}, bryson_s_F_MC = {} N) cannot be solved at m_L = {} kg, l_R0 = {} m: {}",
             sliding.force[0], sliding.force[1], e.op.m_L, e.op.l_R0, e.failure.why
         )
-    })?;
-    let rows = |op: &OperatingPoint, shares: [f64; 2]| {
-        let stiff = schedule.gains(op);
-        let soft = schedule.sliding_gains(op).expect("designed above");
-        let g = Sliding::blend(&stiff, &soft, shares);
-        FullFeedback { k: g.k, k_i: g.k_i }
-    };
+    })
+}
+
+/// The regimes' whole-loop outcomes (in the order of [`REGIMES`]) judged, then the rest
+/// loops with one drive creeping.
+fn check_sliding(
+    c: &Config,
+    schedule: CoupledSchedule,
+    outcomes: [Outcome; 3],
+    log: DesignLog,
+) -> Result<CoupledSchedule, String> {
+    let rows = |op: &OperatingPoint, shares: [f64; 2]| regime(&schedule, op, shares);
     let s = structure(c);
-    let regimes: [(&str, [f64; 2]); 3] = [
-        ("both drives sliding", [1.0, 1.0]),
-        ("the trolley sliding", [1.0, 0.0]),
-        ("the carriage sliding", [0.0, 1.0]),
-    ];
     let mut worst: Option<(Finding, &str)> = None;
-    for (name, shares) in regimes {
-        let feedback = |op: &OperatingPoint| rows(op, shares);
-        match certify(&c.model, &c.rope, &c.mass, &feedback, &s, &c.robust, c.certificate_margin) {
+    for ((name, _), outcome) in REGIMES.into_iter().zip(outcomes) {
+        match outcome {
             Outcome::Failed(f) => {
                 return Err(format!(
                     "stability certificate failed (sliding_gains, {name}): {} is not left of -certificate_margin = -{} rad/s, checking {}; soften less (raise bryson_s_F_MT, bryson_s_F_MC towards bryson_c_F_MT, bryson_c_F_MC)",

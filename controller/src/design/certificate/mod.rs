@@ -28,7 +28,7 @@ mod reference;
 #[cfg(test)]
 mod tests;
 
-pub use certify::{certify, points, Finding, Outcome};
+pub use certify::{certify, certify_each, points, Feedback, Finding, Outcome};
 pub use designs::{certify_friction, certify_paper, certify_sliding, design_coupled, DesignLog};
 pub use loops::{paper_feedback, structure, FullFeedback, LoopStructure};
 pub use poles::{delay_margin, worst_pole};

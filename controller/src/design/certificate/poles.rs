@@ -60,6 +60,20 @@ pub(super) fn checked_pole(
     s: &LoopStructure,
     seen: &mut Vec<([u64; 4], Complex<f64>)>,
 ) -> Complex<f64> {
+    checked_pole_on(p, probed, plant, None, fb, s, seen)
+}
+
+/// [`checked_pole`] with the plant's sampled model computed beforehand (`sampled`: None
+/// where the plant model is singular), shared by the loops of every feedback on that plant.
+pub(super) fn checked_pole_on(
+    p: &ModelParameters,
+    probed: Option<&Probed>,
+    plant: &OperatingPoint,
+    sampled: Option<&Option<SampledPlant>>,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+    seen: &mut Vec<([u64; 4], Complex<f64>)>,
+) -> Complex<f64> {
     let key = [plant.l_R0, plant.m_L, s.plant_slope[0], s.plant_slope[1]].map(f64::to_bits);
     if let Some((_, pole)) = seen.iter().find(|(k, _)| *k == key) {
         return *pole;
@@ -69,7 +83,11 @@ pub(super) fn checked_pole(
         Some(probed @ Probed { estimator: Some(e), .. }) => {
             estimated_loop(p, probed, plant, fb, s, e, [1.0; 4]).map_or(nan, |phi| worst_pole(&phi, s.period))
         }
-        Some(probed) => loop_matrix(p, probed, plant, fb, s).map_or(nan, |phi| pole(&phi, s.period)),
+        Some(probed) => match sampled {
+            Some(sampled) => sampled.as_ref().and_then(|sp| loop_parts_of(probed, sp, fb, s)).map(|(phi, _)| phi),
+            None => loop_matrix(p, probed, plant, fb, s),
+        }
+        .map_or(nan, |phi| pole(&phi, s.period)),
         None => nan,
     };
     seen.push((key, pole));

@@ -142,12 +142,9 @@ pub(super) fn estimated_loop(
     gains: [f64; 4],
 ) -> Option<DMatrix<f64>> {
     const NZ: usize = crate::estimation::velocity_estimator::N;
-    let (phi, (g, _)) = loop_parts(p, probed, plant, fb, &LoopStructure { delay: 0, ..*s })?;
-    let mut rubbing = *p;
-    rubbing.0.d_T += s.plant_slope[0];
-    rubbing.0.d_C += s.plant_slope[1];
-    let (a, b) = rubbing.full_state_space(plant)?;
-    let (ad, _) = discretise(&a, &b, s.period);
+    let sampled = sampled_plant(p, plant, s)?;
+    let (phi, (g, _)) = loop_parts_of(probed, &sampled, fb, &LoopStructure { delay: 0, ..*s })?;
+    let ad = sampled.0;
     let n0 = phi.n;
     let rest = n0 - 8;
     // Φ = [[A_d + M_xx, M_xr], [M_rx, M_rr]]: the columns of x in M are what the controller
@@ -214,7 +211,6 @@ pub(super) type LoopInput = ([[f64; eigen::MAX]; 2], SMatrix<f64, 8, 2>);
 
 /// [`loop_matrix`] with the feedback row G and the plant's Γ, from which a delayed loop
 /// is built.
-#[allow(clippy::needless_range_loop)]
 pub(super) fn loop_parts(
     p: &ModelParameters,
     probed: &Probed,
@@ -222,11 +218,29 @@ pub(super) fn loop_parts(
     fb: &FullFeedback,
     s: &LoopStructure,
 ) -> Option<(Square, LoopInput)> {
+    loop_parts_of(probed, &sampled_plant(p, plant, s)?, fb, s)
+}
+
+/// The plant's sampled model (Φ_p, Γ_p) at `plant` with the friction slopes of `s`: what the
+/// loops of one plant share whatever the feedback.
+pub(super) type SampledPlant = (SMatrix<f64, 8, 8>, SMatrix<f64, 8, 2>);
+
+pub(super) fn sampled_plant(p: &ModelParameters, plant: &OperatingPoint, s: &LoopStructure) -> Option<SampledPlant> {
     let mut rubbing = *p;
     rubbing.0.d_T += s.plant_slope[0];
     rubbing.0.d_C += s.plant_slope[1];
     let (a, b) = rubbing.full_state_space(plant)?;
-    let (ad, bd) = discretise(&a, &b, s.period);
+    Some(discretise(&a, &b, s.period))
+}
+
+/// [`loop_parts`] on the plant's sampled model.
+#[allow(clippy::needless_range_loop)]
+pub(super) fn loop_parts_of(
+    probed: &Probed,
+    (ad, bd): &SampledPlant,
+    fb: &FullFeedback,
+    s: &LoopStructure,
+) -> Option<(Square, LoopInput)> {
     // X = [x (8), ρ_T, ρ_C, ρ_L (4, load-moment observer), z (2, integral action)].
     let lo = 10;
     let zi = if s.load_moment_observer { 14 } else { 10 };
@@ -325,5 +339,5 @@ pub(super) fn loop_parts(
         }
         x[zi + r][zi + r] = 1.0;
     }
-    Some((phi, (g, bd)))
+    Some((phi, (g, *bd)))
 }

@@ -392,3 +392,74 @@ fn a_refusal_names_the_period_when_the_nominal_loop_fails() {
     println!("{load_data}");
     assert!(load_data.contains("load-data errors") && !load_data.contains("the nominal loop"), "{load_data}");
 }
+
+/// The certificate of one feedback on its own, each loop built from scratch (its plant
+/// discretised for it): what [`certify_each`] must give for each of its feedbacks.
+fn certified_alone(c: &Config, fb: Feedback, s: &LoopStructure) -> Outcome {
+    let (mut worst, mut checked): (Option<Finding>, usize) = (None, 0);
+    for (op, interpolated) in points(&c.rope, &c.mass) {
+        let probed = probe(&c.model, &op, s);
+        let mut seen = Vec::new();
+        for fm in [0.0, -1.0, 1.0] {
+            for fl in [0.0, -1.0, 1.0] {
+                let plant = OperatingPoint {
+                    l_R0: op.l_R0 * (1.0 + fl * c.robust.rope),
+                    m_L: op.m_L * (1.0 + fm * c.robust.mass),
+                };
+                let pole = checked_pole(&c.model, probed.as_ref(), &plant, &fb(&op), s, &mut seen);
+                let finding = Finding { controller: op, plant, interpolated, pole };
+                checked += 1;
+                if pole.re.is_nan() || pole.re >= -c.certificate_margin {
+                    return Outcome::Failed(finding);
+                }
+                if worst.is_none_or(|w| pole.re > w.pole.re) {
+                    worst = Some(finding);
+                }
+            }
+        }
+    }
+    Outcome::Certified { worst: worst.unwrap(), checked }
+}
+
+/// The stiff table's certificate and the three sliding regimes' share their points' probed
+/// observers and sampled plants: each outcome (worst finding or first failure, bit for bit)
+/// is that of its certificate on its own, for the defaults, the variants with a sliding
+/// table, without load-data errors (plants that repeat) and with a margin that fails.
+#[test]
+fn the_certificates_sharing_their_plants_have_the_outcomes_of_each_alone() {
+    use crate::interfaces::variables::*;
+    let variants: [(&str, fn(&mut Values)); 6] = [
+        ("defaults", |_| {}),
+        ("coupled without integrators", |v| v.set_boolean(INTEGRAL_ACTION, false)),
+        ("observers off", |v| v.set_boolean(OBSERVER, false)),
+        ("coupled, load-moment observer", |v| v.set_boolean(LOAD_MOMENT_OBSERVER, true)),
+        ("no load-data errors", |v| {
+            v.set_real(ROBUST_M_L, 0.0);
+            v.set_real(ROBUST_L_R0, 0.0);
+        }),
+        ("margin 1.2", |v| v.set_real(CERTIFICATE_MARGIN, 1.2)),
+    ];
+    let mut failed = 0;
+    for (name, set) in variants {
+        let mut v = Values::from_start(VARIABLES);
+        set(&mut v);
+        let c = Config::from_values(&v).unwrap();
+        let stiff = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).unwrap();
+        let both = stiff.clone().with_sliding(&c.model, &c.coupled, c.sliding.as_ref().unwrap()).unwrap();
+        let s = structure(&c);
+        let stiff_fb = |op: &OperatingPoint| {
+            let g = stiff.gains(op);
+            FullFeedback { k: g.k, k_i: g.k_i }
+        };
+        let table = &both;
+        let [f0, f1, f2] = REGIMES.map(|(_, shares)| move |op: &OperatingPoint| regime(table, op, shares));
+        let feedbacks: [Feedback; 4] = [&stiff_fb, &f0, &f1, &f2];
+        let shared = certify_each(&c.model, &c.rope, &c.mass, feedbacks, &s, &c.robust, c.certificate_margin);
+        for (outcome, fb) in shared.iter().zip(feedbacks) {
+            assert_eq!(*outcome, certified_alone(&c, fb, &s), "{name}");
+            failed += usize::from(matches!(outcome, Outcome::Failed(_)));
+        }
+    }
+    // The margin that fails fails some of them (so that the first failure is compared too).
+    assert!(failed > 0);
+}
