@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use crane_controller::config::Config;
+use crane_controller::config::{Config, Sliding};
 use crane_controller::design::certificate::{self, FullFeedback};
 use crane_controller::design::coupled::CoupledSchedule;
 use crane_controller::design::pipeline::{forget_recent_designs, Design};
@@ -14,6 +14,9 @@ use crane_controller::design::schedule::GainSchedule;
 use crane_controller::interfaces::variables::VARIABLES;
 use crane_controller::model::OperatingPoint;
 use fmu::Values;
+
+/// One phase of the set-up, run as often as it is timed.
+type Phase<'a> = Box<dyn Fn() + 'a>;
 
 fn median_ms(mut f: impl FnMut(), runs: usize) -> f64 {
     let mut t: Vec<f64> = (0..runs)
@@ -45,7 +48,7 @@ fn main() {
         assert!(matches!(outcome, certificate::Outcome::Certified { .. }));
     };
     println!("controller set-up, defaults, {cores} core(s), median of {runs} (ms):");
-    let phases: [(&str, Box<dyn Fn()>); 7] = [
+    let phases: [(&str, Phase); 8] = [
         (
             "per-axis tables (reduced models)",
             Box::new(|| {
@@ -76,14 +79,27 @@ fn main() {
             Box::new(|| {
                 for shares in [[1.0, 1.0], [1.0, 0.0], [0.0, 1.0]] {
                     certify(&|op: &OperatingPoint| {
-                        let g = crane_controller::config::Sliding::blend(
-                            &both.gains(op),
-                            &both.sliding_gains(op).unwrap(),
-                            shares,
-                        );
+                        let g = Sliding::blend(&both.gains(op), &both.sliding_gains(op).unwrap(), shares);
                         FullFeedback { k: g.k, k_i: g.k_i }
                     });
                 }
+            }),
+        ),
+        (
+            "stiff and three regimes' certificates",
+            Box::new(|| {
+                let table = &both;
+                let regime = |shares: [f64; 2]| {
+                    move |op: &OperatingPoint| {
+                        let g = Sliding::blend(&table.gains(op), &table.sliding_gains(op).unwrap(), shares);
+                        FullFeedback { k: g.k, k_i: g.k_i }
+                    }
+                };
+                let (f0, f1, f2) = (regime([1.0, 1.0]), regime([1.0, 0.0]), regime([0.0, 1.0]));
+                let feedbacks: [certificate::Feedback; 4] = [&stiff_feedback, &f0, &f1, &f2];
+                let outcomes =
+                    certificate::certify_each(p, &c.rope, &c.mass, feedbacks, &s, &c.robust, c.certificate_margin);
+                assert!(outcomes.iter().all(|o| matches!(o, certificate::Outcome::Certified { .. })));
             }),
         ),
         (

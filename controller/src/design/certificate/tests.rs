@@ -428,7 +428,7 @@ fn certified_alone(c: &Config, fb: Feedback, s: &LoopStructure) -> Outcome {
 #[test]
 fn the_certificates_sharing_their_plants_have_the_outcomes_of_each_alone() {
     use crate::interfaces::variables::*;
-    let variants: [(&str, fn(&mut Values)); 6] = [
+    let variants: [crate::interfaces::variants::Variant; 6] = [
         ("defaults", |_| {}),
         ("coupled without integrators", |v| v.set_boolean(INTEGRAL_ACTION, false)),
         ("observers off", |v| v.set_boolean(OBSERVER, false)),
