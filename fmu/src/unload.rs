@@ -29,6 +29,10 @@ pub fn at_unload(f: fn()) -> bool {
 }
 
 /// Runs (and forgets) the registered functions; a panic in one stays here.
+#[cfg_attr(
+    not(any(target_os = "linux", target_os = "android", target_os = "freebsd", target_vendor = "apple")),
+    allow(dead_code)
+)]
 extern "C" fn run_hooks() {
     for slot in &HOOKS {
         let f = slot.swap(std::ptr::null_mut(), Ordering::AcqRel);
