@@ -216,6 +216,26 @@ impl CranePlant {
         }
     }
 
+    /// The outputs, with the encoder counts of the current state already known (a step has
+    /// them from its velocity sensor's update: one quantisation per step, not two).
+    fn write_outputs_with(&self, v: &mut Values, counts: [f64; 4]) {
+        let (q, qd) = (&self.x.state().q, &self.x.state().qd);
+        let s = &self.sensors;
+        let measured = crane_interface::join(counts, s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
+        for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
+            v.set_real(r, x);
+        }
+        v.set_real(Y_L, self.crane.load_position(&self.x));
+        v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
+        v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
+        v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
+        let (f_ft, f_fc) = self.x.terms().friction;
+        v.set_real(F_FT, f_ft);
+        v.set_real(F_FC, f_fc);
+        v.set_boolean(END_STOP_T, self.contacts.trolley);
+        v.set_boolean(END_STOP_C, self.contacts.carriage);
+    }
+
     /// Current true state (for tests and tools linking the plant as a library).
     pub fn state(&self) -> &CraneState {
         self.x.state()
@@ -319,26 +339,12 @@ impl CoSimModel for CranePlant {
         let qd = x.state().qd;
         self.sensors.velocity.after_step(&before, &after, &[qd[0], qd[1], qd[2], qd[3]], h);
         self.contacts = contacts;
-        self.write_outputs(values);
+        self.write_outputs_with(values, after);
         Ok(())
     }
 
     fn write_outputs(&self, v: &mut Values) {
-        let (q, qd) = (&self.x.state().q, &self.x.state().qd);
-        let s = &self.sensors;
-        let measured = crane_interface::join(self.counts(), s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
-        for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
-            v.set_real(r, x);
-        }
-        v.set_real(Y_L, self.crane.load_position(&self.x));
-        v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
-        v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
-        v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
-        let (f_ft, f_fc) = self.x.terms().friction;
-        v.set_real(F_FT, f_ft);
-        v.set_real(F_FC, f_fc);
-        v.set_boolean(END_STOP_T, self.contacts.trolley);
-        v.set_boolean(END_STOP_C, self.contacts.carriage);
+        self.write_outputs_with(v, self.counts());
     }
 
     fn save_state(&self, w: &mut StateWriter) {

@@ -31,11 +31,21 @@ pub struct LoadObserver {
 /// The gravity terms G(q) of the nonlinear model (docs/model-and-control.md, h at rest):
 /// [0, m l g sin φ_R, m g sin φ_L, m g (b_C cos φ_L + s_L sin φ_L)].
 pub fn gravity(p: &ModelParameters, op: &OperatingPoint, q: &[f64; 4]) -> Vector4<f64> {
+    gravity_with(p, op, q, q[1].sin(), q[3].sin_cos())
+}
+
+/// [`gravity`] with sin φ_R and (sin φ_L, cos φ_L) of `q` already known (the tick has them).
+pub fn gravity_with(
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    q: &[f64; 4],
+    sin_rope: f64,
+    load: (f64, f64),
+) -> Vector4<f64> {
     let (m, g) = (op.m_L, p.g);
-    let load = q[3].sin_cos();
     Vector4::new(
         0.0,
-        m * op.l_R0 * g * q[1].sin(),
+        m * op.l_R0 * g * sin_rope,
         crate::model::holding_force(m, g, load.0),
         crate::model::moment_residual(m, g, p.s_L, q[2], load),
     )
@@ -73,16 +83,26 @@ impl LoadObserver {
     /// The carriage reference that lets the load rest at φ_L despite the moment d̂₄:
     /// the shift −d̂₄ / (m_L g cos φ_L) of b_C.
     pub fn carriage_shift(moment: f64, lm: &LoadModel, phi_ref: f64) -> f64 {
-        -moment / (lm.op.m_L * lm.p.g * phi_ref.cos())
+        Self::carriage_shift_with_cos(moment, lm, phi_ref.cos())
+    }
+
+    /// [`LoadObserver::carriage_shift`] with cos φ_L,ref already known.
+    pub fn carriage_shift_with_cos(moment: f64, lm: &LoadModel, cos_phi_ref: f64) -> f64 {
+        -moment / (lm.op.m_L * lm.p.g * cos_phi_ref)
     }
 
     /// Advances ρ over one period with the drive forces `u` = [trolley, carriage] (applied,
     /// less the friction the controller accounts for itself), exact for inputs held over
     /// the period; `decay` = e^{−α0 T_s}.
     pub fn update(&mut self, q: &[f64; 4], qd: &[f64; 4], lm: &LoadModel, u: [f64; 2], decay: f64) {
+        self.update_with(qd, lm, u, decay, gravity(&lm.p, &lm.op, q));
+    }
+
+    /// [`LoadObserver::update`] with the gravity terms G(q) already known ([`gravity_with`]).
+    pub fn update_with(&mut self, qd: &[f64; 4], lm: &LoadModel, u: [f64; 2], decay: f64, gravity: Vector4<f64>) {
         let a0 = lm.alpha_0;
         let v = Vector4::from(*qd);
-        let known = Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * v - gravity(&lm.p, &lm.op, q);
+        let known = Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * v - gravity;
         let r = a0 * a0 * (lm.m * v) + a0 * known;
         let k = (1.0 - decay) / a0;
         for i in 0..4 {

@@ -19,8 +19,8 @@ use crate::estimation::load_observer::{LoadModel, LoadObserver};
 use crate::estimation::observer::{self, AxisMeasurement, Observer};
 use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator};
 use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
-use crate::tick::feedforward::flat::ReferenceState;
-use crate::tick::feedforward::reference_state;
+use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
+use crate::tick::feedforward::{reference_state, reference_state_with};
 use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
@@ -95,6 +95,14 @@ struct AtOperatingPoint {
     sliding: Option<CoupledGains>,
     /// The velocity estimator's model and gain (velocity_source = estimated).
     estimator: Option<EstimatorModel>,
+    /// The load-moment observer's model.
+    load_model: LoadModel,
+    /// The flat inverse's coefficients.
+    flat: Coefficients,
+    /// The last blend of the stiff and sliding rows with the shares (as bits) it was made
+    /// with: a drive's share stays at exactly 1 while it slides and decays slowly to 0 at
+    /// rest, so the same blend recurs over many ticks.
+    blended: std::cell::Cell<Option<([u64; 2], CoupledGains)>>,
 }
 
 /// The paper's gains as reported: zero when the coupled design runs.
@@ -118,6 +126,9 @@ impl AtOperatingPoint {
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
             estimator: estimator::at(cfg, &op),
             feasible: std::cell::Cell::new(None),
+            load_model: load_model(cfg, &op),
+            flat: Coefficients::of(&cfg.model, &op),
+            blended: std::cell::Cell::new(None),
         }
     }
 }
@@ -308,7 +319,10 @@ impl Controller {
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
         crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
         let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
-        let mut r = reference_state(cfg, m, &wy, &wphi);
+        // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
+        let shifts = cfg.load_moment_observer && cfg.observer;
+        let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
+        let mut r = reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig);
         let gains = at.gains;
         if gains.clamped && !*warned_clamp {
             *warned_clamp = true;
@@ -343,14 +357,14 @@ impl Controller {
         }
         let observer_gains = &at.observer_gains;
         let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
-        let lm = load_model(cfg, &m.op);
+        let lm = &at.load_model;
         if cfg.load_moment_observer {
             // The b-axis estimate is the full-model observer's: force on the carriage d̂_C,
             // and the load's moment d̂_L moves the carriage reference.
-            let d = load_observer.estimate(&m.qd, &lm);
+            let d = load_observer.estimate(&m.qd, lm);
             estimate[1] = d[2];
-            if cfg.observer {
-                r.q[2] += LoadObserver::carriage_shift(d[3], &lm, wphi[0]);
+            if let (true, Some((_, cos))) = (shifts, phi_ref_trig) {
+                r.q[2] += LoadObserver::carriage_shift_with_cos(d[3], lm, cos);
             }
         }
         // The coupled design: u_FB = −K (x − x_ref) − K_i z on the full state.
@@ -362,7 +376,15 @@ impl Controller {
                     (Some(soft), Some(s)) => {
                         let moving = references.iter().any(|r| r.moving(t));
                         *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, *sliding_decay, moving);
-                        crate::config::Sliding::blend(stiff, soft, *sliding_share)
+                        let key = sliding_share.map(f64::to_bits);
+                        match at.blended.get() {
+                            Some((k, c)) if k == key => c,
+                            _ => {
+                                let c = crate::config::Sliding::blend(stiff, soft, *sliding_share);
+                                at.blended.set(Some((key, c)));
+                                c
+                            }
+                        }
                     }
                     _ => *stiff,
                 };
@@ -409,7 +431,9 @@ impl Controller {
             velocity_estimator.input[i] = applied_lin[i];
         }
         if cfg.load_moment_observer {
-            load_observer.update(&m.q, &m.qd, &lm, applied_lin, *decay);
+            // G(q) from the tick's sin and cos of the measured angles.
+            let g = crate::estimation::load_observer::gravity_with(&lm.p, &lm.op, &m.q, trig.rope.0, trig.load);
+            load_observer.update_with(&m.qd, lm, applied_lin, *decay, g);
         }
         // Integral action with anti-windup: the integrators hold while a torque saturates.
         // The load position from the nonlinear geometry, so that a held tilt ends with y_L

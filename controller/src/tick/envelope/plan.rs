@@ -93,9 +93,10 @@ pub struct Plan {
 /// [t, t + horizon], relative to what the start already uses (a plan cannot do better than
 /// where it starts).
 pub(super) fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
+    let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
     let at = |time: f64| {
         let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
-        usage(cfg, &m.op, &crate::tick::feedforward::reference_state(cfg, m, &wy, &wphi), wphi[0])
+        usage(cfg, &m.op, &crate::tick::feedforward::reference_state_with(cfg, &c, &wy, &wphi, None), wphi[0])
     };
     let start = at(t);
     let mut worst = 0.0f64;

@@ -14,9 +14,22 @@ use crate::tick::trajectory::Derivatives;
 /// The reference state of the feedforward: the flat inverse, with the exact static
 /// relations when configured.
 pub(crate) fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, wphi: &Derivatives) -> ReferenceState {
-    let mut r = flat::reference(cfg.mode, &cfg.model, &m.op, wy, wphi);
+    reference_state_with(cfg, &flat::Coefficients::of(&cfg.model, &m.op), wy, wphi, None)
+}
+
+/// [`reference_state`] with the operating point's coefficients known, and (sin φ_L, cos φ_L)
+/// of the reference if the caller has them.
+pub(crate) fn reference_state_with(
+    cfg: &Config,
+    c: &flat::Coefficients,
+    wy: &Derivatives,
+    wphi: &Derivatives,
+    sin_cos_phi: Option<(f64, f64)>,
+) -> ReferenceState {
+    let mut r = flat::reference_with(cfg.mode, c, wy, wphi);
     if cfg.exact_static_feedforward {
-        crate::tick::feedforward::statics::apply(&mut r, cfg.mode, &cfg.model, &m.op, wphi);
+        let trig = sin_cos_phi.unwrap_or_else(|| wphi[0].sin_cos());
+        statics::apply_with(&mut r, cfg.mode, c, wphi, trig);
     }
     r
 }

@@ -11,7 +11,7 @@
 
 use crate::config::Mode;
 use crate::model::{holding_force, moment_residual, ModelParameters, OperatingPoint};
-use crate::tick::feedforward::flat::ReferenceState;
+use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
 use crate::tick::trajectory::Derivatives;
 
 /// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
@@ -30,25 +30,28 @@ fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
 /// reference by the exact rest relations; the dynamic terms of the flat inverse are kept.
 /// With `Mode::None` only the static reference state is changed (it has no forces).
 pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &OperatingPoint, phi: &Derivatives) {
-    let s = p.s_L;
+    apply_with(r, mode, &Coefficients::of(p, op), phi, phi[0].sin_cos());
+}
+
+/// [`apply`] with the operating point's coefficients and (sin φ_L, cos φ_L) of the
+/// reference already known (the tick shares them with the load observer's carriage shift).
+pub fn apply_with(r: &mut ReferenceState, mode: Mode, c: &Coefficients, phi: &Derivatives, (sin, cos): (f64, f64)) {
+    let s = c.s;
     // What feedforward::carriage used: φ_L, φ̇_L, φ̈_L in its static term (only φ_L for
     // Mode::None, whose reference is static).
     let used: Derivatives = match mode {
         Mode::None => [phi[0], phi[1], 0.0, 0.0, 0.0],
         _ => *phi,
     };
-    // One sin_cos for the rest relation's cos φ_L and the holding force's sin φ_L.
-    let (sin, cos) = phi[0].sin_cos();
     let exact = rest_carriage_with_cos(s, &used, cos);
     let linear = [-s * used[0], -s * used[1], -s * used[2]];
     r.q[2] += exact[0] - linear[0];
     r.qd[2] += exact[1] - linear[1];
     if mode != Mode::None {
         // Row 3 of (1): J_MC k_GC² b̈_C + d_C ḃ_C + m_L g φ_L → the same with the exact terms.
-        let j = p.J_MC * p.k_GC * p.k_GC;
         r.force_carriage +=
-            j * (exact[2] - linear[2]) + p.d_C * (exact[1] - linear[1]) + holding_force(op.m_L, p.g, sin)
-                - op.m_L * p.g * phi[0];
+            c.carriage_inertia * (exact[2] - linear[2]) + c.d_c * (exact[1] - linear[1]) + holding_force(c.m, c.g, sin)
+                - c.weight * phi[0];
     }
 }
 
