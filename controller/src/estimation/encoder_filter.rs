@@ -58,11 +58,23 @@ impl EncoderFilter {
         time_constant: f64,
         resolution: [f64; 2],
     ) -> [f64; 4] {
+        self.update_with_gain(q, qd, period, time_constant, period / time_constant, resolution)
+    }
+
+    /// [`EncoderFilter::update`] with its gain `k` = period / time_constant already known.
+    pub fn update_with_gain(
+        &mut self,
+        q: &[f64; 4],
+        qd: &[f64; 4],
+        period: f64,
+        time_constant: f64,
+        k: f64,
+        resolution: [f64; 2],
+    ) -> [f64; 4] {
         if time_constant <= period {
             self.reset(q, qd);
             return *q;
         }
-        let k = period / time_constant;
         for i in 0..4 {
             let predicted = self.position[i] + 0.5 * period * (self.velocity[i] + qd[i]);
             let half = 0.5 * resolution[i % 2];

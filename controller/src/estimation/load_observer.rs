@@ -95,16 +95,25 @@ impl LoadObserver {
     /// less the friction the controller accounts for itself), exact for inputs held over
     /// the period; `decay` = e^{−α0 T_s}.
     pub fn update(&mut self, q: &[f64; 4], qd: &[f64; 4], lm: &LoadModel, u: [f64; 2], decay: f64) {
-        self.update_with(qd, lm, u, decay, gravity(&lm.p, &lm.op, q));
+        self.update_with(qd, lm, u, decay, (1.0 - decay) / lm.alpha_0, gravity(&lm.p, &lm.op, q));
     }
 
-    /// [`LoadObserver::update`] with the gravity terms G(q) already known ([`gravity_with`]).
-    pub fn update_with(&mut self, qd: &[f64; 4], lm: &LoadModel, u: [f64; 2], decay: f64, gravity: Vector4<f64>) {
+    /// [`LoadObserver::update`] with the hold factor (1 − decay)/α0 and the gravity terms G(q)
+    /// already known ([`gravity_with`]): the law keeps the one and has the sines of the other.
+    pub fn update_with(
+        &mut self,
+        qd: &[f64; 4],
+        lm: &LoadModel,
+        u: [f64; 2],
+        decay: f64,
+        hold: f64,
+        gravity: Vector4<f64>,
+    ) {
         let a0 = lm.alpha_0;
         let v = Vector4::from(*qd);
         let known = Vector4::new(u[0], 0.0, u[1], 0.0) - lm.d * v - gravity;
         let r = a0 * a0 * (lm.m * v) + a0 * known;
-        let k = (1.0 - decay) / a0;
+        let k = hold;
         for i in 0..4 {
             self.rho[i] = decay * self.rho[i] + k * r[i];
         }

@@ -64,11 +64,22 @@ impl Observer {
     /// (after saturation, without the friction feedforward): exact for inputs held over
     /// the period. `decay` = e^{−α0 T_s}.
     pub fn update(&mut self, m: &AxisMeasurement, g: &Gains, u_lin: f64, alpha0: f64, decay: f64) {
+        self.update_held(m, g, u_lin, alpha0, decay, hold_factor(alpha0, decay));
+    }
+
+    /// [`Observer::update`] with its [`hold_factor`] already known (the law keeps it: a
+    /// division less per tick and axis).
+    pub fn update_held(&mut self, m: &AxisMeasurement, g: &Gains, u_lin: f64, alpha0: f64, decay: f64, hold: f64) {
         let a = -alpha0;
         let known = Vector2::new(u_lin, 0.0) + m.coupling - m.model.d * m.qd - m.model.k * m.q;
         let phi = (g.minv * known)[0];
         let r = a * g.h3 * m.qd[0] - g.h3 * phi;
         // ρ(T) = e^{aT} ρ + (e^{aT} − 1)/a · r
-        self.rho = decay * self.rho + (decay - 1.0) / a * r;
+        self.rho = decay * self.rho + hold * r;
     }
+}
+
+/// (e^{aT} − 1)/a, a = −α0, of the observer's exact hold over a period (`decay` = e^{aT}).
+pub fn hold_factor(alpha0: f64, decay: f64) -> f64 {
+    (decay - 1.0) / -alpha0
 }

@@ -166,6 +166,11 @@ pub struct Controller {
     decay: f64,
     /// The sliding shares' decay per period (sliding_gains).
     sliding_decay: f64,
+    /// The observers' hold factors over a period, (e^{−α0 T_s} − 1)/(−α0) and
+    /// (1 − e^{−α0 T_s})/α0 as each writes it, and the encoder filter's T_s/T_f: constants of
+    /// the configuration, not divided anew every tick.
+    holds: [f64; 2],
+    encoder_gain: f64,
     state: State,
     /// The gains of the last operating point: the schedule is a pure function of it and the
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
@@ -178,6 +183,11 @@ impl Controller {
     pub fn new(config: Config, schedule: Option<Arc<GainSchedule>>) -> Controller {
         Controller {
             decay: (-config.alpha_0 * config.period).exp(),
+            holds: {
+                let decay = (-config.alpha_0 * config.period).exp();
+                [observer::hold_factor(config.alpha_0, decay), (1.0 - decay) / config.alpha_0]
+            },
+            encoder_gain: config.period / config.encoder_filter_time,
             sliding_decay: config.sliding.map_or(0.0, |s| s.decay(config.period)),
             config: Arc::new(config),
             schedule,
@@ -283,7 +293,7 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, sliding_decay, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled } = self;
         let State {
             references,
             observers,
@@ -309,7 +319,14 @@ impl Controller {
                 Measurement { q, qd, ..*m }
             }
             None => Measurement {
-                q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time, cfg.encoder_resolution),
+                q: encoders.update_with_gain(
+                    &m.q,
+                    &m.qd,
+                    cfg.period,
+                    cfg.encoder_filter_time,
+                    *encoder_gain,
+                    cfg.encoder_resolution,
+                ),
                 ..*m
             },
         };
@@ -425,7 +442,7 @@ impl Controller {
             // The observer sees the force actually applied (anti-windup), less the
             // friction feedforward (it estimates what that leaves).
             if let Some(g) = &observer_gains[i] {
-                observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
+                observers[i].update_held(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay, holds[0]);
             }
             applied_lin[i] = applied - known_friction[i];
             velocity_estimator.input[i] = applied_lin[i];
@@ -433,7 +450,7 @@ impl Controller {
         if cfg.load_moment_observer {
             // G(q) from the tick's sin and cos of the measured angles.
             let g = crate::estimation::load_observer::gravity_with(&lm.p, &lm.op, &m.q, trig.rope.0, trig.load);
-            load_observer.update_with(&m.qd, lm, applied_lin, *decay, g);
+            load_observer.update_with(&m.qd, lm, applied_lin, *decay, holds[1], g);
         }
         // Integral action with anti-windup: the integrators hold while a torque saturates.
         // The load position from the nonlinear geometry, so that a held tilt ends with y_L
