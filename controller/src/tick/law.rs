@@ -467,3 +467,62 @@ impl Controller {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interfaces::variables::VARIABLES;
+
+    /// What the law keeps instead of deriving anew at every tick (the operating point's
+    /// models and coefficients, the sliding blend by the shares' bits) changes no bit of a
+    /// tick's outputs: against a law that drops it before every tick (`restore`), over a move
+    /// with a swinging, drifting measurement, the shares reaching their bounds and an
+    /// operating point that changes twice.
+    #[test]
+    fn what_the_tick_keeps_changes_no_bit() {
+        let cfg = Config::from_values(&fmu::Values::from_start(VARIABLES)).unwrap();
+        let mut kept = Controller::designed(cfg, None).unwrap();
+        let mut m = Measurement {
+            q: [0.0; 4],
+            qd: [0.0; 4],
+            op: OperatingPoint { l_R0: 4.85, m_L: 930.0 },
+            targets: [0.0, 0.0],
+        };
+        kept.start(&m, 0.0);
+        let mut fresh = kept.clone();
+        m.targets = [1.5, 0.04];
+        for k in 0..4000 {
+            let t = k as f64 * 1e-3;
+            // The measurement follows the last reference with a small swing on it: the
+            // torques stay off their limits and the drives slow through zero speed.
+            let (s, c) = (7.0 * t).sin_cos();
+            let r = kept.last().reference;
+            let swing = [0.002 * s, 0.004 * c, -0.003 * s, 0.005 * c];
+            m.q = std::array::from_fn(|i| r.q[i] + swing[i]);
+            m.qd = std::array::from_fn(|i| r.qd[i] + 7.0 * swing[(i + 1) % 4]);
+            if k == 2000 {
+                m.op.m_L = 1200.0;
+            } else if k == 3000 {
+                m.op.l_R0 = 3.5;
+            }
+            let a = kept.tick(&m, t, None);
+            let state = *fresh.state();
+            fresh.restore(state);
+            let b = fresh.tick(&m, t, None);
+            // Debug prints each number's shortest round trip: equal text, equal bits.
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "tick {k}");
+        }
+        assert_eq!(format!("{:?}", kept.state()), format!("{:?}", fresh.state()));
+    }
+
+    /// The tick shares sin and cos of an angle between uses that call sin_cos, sin or cos:
+    /// the same bits either way.
+    #[test]
+    fn sin_cos_is_sin_and_cos_to_the_bit() {
+        for k in -20_000..=20_000 {
+            let x = k as f64 * 1.37e-4 + 1e-9 * (k as f64).powi(2);
+            let (s, c) = x.sin_cos();
+            assert_eq!((s.to_bits(), c.to_bits()), (x.sin().to_bits(), x.cos().to_bits()), "{x}");
+        }
+    }
+}
