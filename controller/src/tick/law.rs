@@ -334,8 +334,9 @@ impl Controller {
         // and the integrator's) and the observers' statics.
         let trig = crate::tick::envelope::AngleTrig::of(m);
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
-        crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
-        let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
+        let evaluated =
+            crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
+        let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);
         // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
         let shifts = cfg.load_moment_observer && cfg.observer;
         let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());

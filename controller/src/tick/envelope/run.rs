@@ -115,7 +115,8 @@ fn start_transition(
 
 /// Before a tick's control law: the feasible targets, transitions towards them, and a
 /// recovery from the measured state when the loop has lost its reference. `load` is the
-/// measured load ([`measured_load`]) of `m`.
+/// measured load ([`measured_load`]) of `m`. Returns the references evaluated at t when it
+/// evaluated them for the recovery check and did not re-plan them after (the law's, then).
 #[allow(clippy::too_many_arguments)]
 pub fn prepare(
     cfg: &Config,
@@ -127,7 +128,7 @@ pub fn prepare(
     t: f64,
     load: &[[f64; 2]; 2],
     log: Option<&dyn Log>,
-) {
+) -> Option<[Derivatives; 2]> {
     env.pending_start = false;
     let targets = if cfg.envelope.enabled {
         let key = m.targets.map(f64::to_bits);
@@ -167,15 +168,17 @@ pub fn prepare(
         }
     }
     if !cfg.envelope.enabled {
-        return;
+        return None;
     }
     if env.recovering && !refs.iter().any(|r| r.moving(t)) {
         env.recovering = false;
     }
-    let error = [load[0][0] - refs[0].value(t), load[1][0] - refs[1].value(t)];
+    // The whole evaluation (its value is the same number as `value`'s): the law needs it.
+    let w = [refs[0].evaluate(t), refs[1].evaluate(t)];
+    let error = [load[0][0] - w[0][0], load[1][0] - w[1][0]];
     let lost = error.iter().zip(cfg.envelope.recovery_error).any(|(e, max)| e.abs() > max);
     if env.saturated_time < cfg.envelope.recovery_time && !lost {
-        return;
+        return Some(w);
     }
     // The load from where it is, as it moves, to rest at the targets; the integrators
     // start again (what they held belonged to the lost reference).
@@ -197,6 +200,7 @@ pub fn prepare(
     for axis in 0..2 {
         start_transition(cfg, m, refs, env, axis, t, &from[axis], targets[axis], None);
     }
+    None
 }
 
 /// After a tick: how long a drive has been saturated.
