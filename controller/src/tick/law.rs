@@ -19,8 +19,8 @@ use crate::estimation::load_observer::{LoadModel, LoadObserver};
 use crate::estimation::observer::{self, AxisMeasurement, Observer};
 use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator};
 use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
-use crate::tick::feedforward::flat::ReferenceState;
-use crate::tick::feedforward::reference_state;
+use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
+use crate::tick::feedforward::{reference_state, reference_state_with};
 use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
@@ -95,6 +95,14 @@ struct AtOperatingPoint {
     sliding: Option<CoupledGains>,
     /// The velocity estimator's model and gain (velocity_source = estimated).
     estimator: Option<EstimatorModel>,
+    /// The load-moment observer's model.
+    load_model: LoadModel,
+    /// The flat inverse's coefficients.
+    flat: Coefficients,
+    /// The last blend of the stiff and sliding rows with the shares (as bits) it was made
+    /// with: a drive's share stays at exactly 1 while it slides and decays slowly to 0 at
+    /// rest, so the same blend recurs over many ticks.
+    blended: std::cell::Cell<Option<([u64; 2], CoupledGains)>>,
 }
 
 /// The paper's gains as reported: zero when the coupled design runs.
@@ -118,6 +126,9 @@ impl AtOperatingPoint {
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
             estimator: estimator::at(cfg, &op),
             feasible: std::cell::Cell::new(None),
+            load_model: load_model(cfg, &op),
+            flat: Coefficients::of(&cfg.model, &op),
+            blended: std::cell::Cell::new(None),
         }
     }
 }
@@ -155,6 +166,11 @@ pub struct Controller {
     decay: f64,
     /// The sliding shares' decay per period (sliding_gains).
     sliding_decay: f64,
+    /// The observers' hold factors over a period, (e^{−α0 T_s} − 1)/(−α0) and
+    /// (1 − e^{−α0 T_s})/α0 as each writes it, and the encoder filter's T_s/T_f: constants of
+    /// the configuration, not divided anew every tick.
+    holds: [f64; 2],
+    encoder_gain: f64,
     state: State,
     /// The gains of the last operating point: the schedule is a pure function of it and the
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
@@ -167,6 +183,11 @@ impl Controller {
     pub fn new(config: Config, schedule: Option<Arc<GainSchedule>>) -> Controller {
         Controller {
             decay: (-config.alpha_0 * config.period).exp(),
+            holds: {
+                let decay = (-config.alpha_0 * config.period).exp();
+                [observer::hold_factor(config.alpha_0, decay), (1.0 - decay) / config.alpha_0]
+            },
+            encoder_gain: config.period / config.encoder_filter_time,
             sliding_decay: config.sliding.map_or(0.0, |s| s.decay(config.period)),
             config: Arc::new(config),
             schedule,
@@ -272,7 +293,7 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, sliding_decay, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled } = self;
         let State {
             references,
             observers,
@@ -298,7 +319,14 @@ impl Controller {
                 Measurement { q, qd, ..*m }
             }
             None => Measurement {
-                q: encoders.update(&m.q, &m.qd, cfg.period, cfg.encoder_filter_time, cfg.encoder_resolution),
+                q: encoders.update_with_gain(
+                    &m.q,
+                    &m.qd,
+                    cfg.period,
+                    cfg.encoder_filter_time,
+                    *encoder_gain,
+                    cfg.encoder_resolution,
+                ),
                 ..*m
             },
         };
@@ -306,9 +334,13 @@ impl Controller {
         // and the integrator's) and the observers' statics.
         let trig = crate::tick::envelope::AngleTrig::of(m);
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
-        crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
-        let (wy, wphi) = (references[0].evaluate(t), references[1].evaluate(t));
-        let mut r = reference_state(cfg, m, &wy, &wphi);
+        let evaluated =
+            crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
+        let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);
+        // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
+        let shifts = cfg.load_moment_observer && cfg.observer;
+        let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
+        let mut r = reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig);
         let gains = at.gains;
         if gains.clamped && !*warned_clamp {
             *warned_clamp = true;
@@ -343,14 +375,14 @@ impl Controller {
         }
         let observer_gains = &at.observer_gains;
         let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
-        let lm = load_model(cfg, &m.op);
+        let lm = &at.load_model;
         if cfg.load_moment_observer {
             // The b-axis estimate is the full-model observer's: force on the carriage d̂_C,
             // and the load's moment d̂_L moves the carriage reference.
-            let d = load_observer.estimate(&m.qd, &lm);
+            let d = load_observer.estimate(&m.qd, lm);
             estimate[1] = d[2];
-            if cfg.observer {
-                r.q[2] += LoadObserver::carriage_shift(d[3], &lm, wphi[0]);
+            if let (true, Some((_, cos))) = (shifts, phi_ref_trig) {
+                r.q[2] += LoadObserver::carriage_shift_with_cos(d[3], lm, cos);
             }
         }
         // The coupled design: u_FB = −K (x − x_ref) − K_i z on the full state.
@@ -362,7 +394,15 @@ impl Controller {
                     (Some(soft), Some(s)) => {
                         let moving = references.iter().any(|r| r.moving(t));
                         *sliding_share = s.shares([m.qd[0], m.qd[2]], *sliding_share, *sliding_decay, moving);
-                        crate::config::Sliding::blend(stiff, soft, *sliding_share)
+                        let key = sliding_share.map(f64::to_bits);
+                        match at.blended.get() {
+                            Some((k, c)) if k == key => c,
+                            _ => {
+                                let c = crate::config::Sliding::blend(stiff, soft, *sliding_share);
+                                at.blended.set(Some((key, c)));
+                                c
+                            }
+                        }
                     }
                     _ => *stiff,
                 };
@@ -403,13 +443,15 @@ impl Controller {
             // The observer sees the force actually applied (anti-windup), less the
             // friction feedforward (it estimates what that leaves).
             if let Some(g) = &observer_gains[i] {
-                observers[i].update(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay);
+                observers[i].update_held(&observed[i], g, applied - known_friction[i], cfg.alpha_0, *decay, holds[0]);
             }
             applied_lin[i] = applied - known_friction[i];
             velocity_estimator.input[i] = applied_lin[i];
         }
         if cfg.load_moment_observer {
-            load_observer.update(&m.q, &m.qd, &lm, applied_lin, *decay);
+            // G(q) from the tick's sin and cos of the measured angles.
+            let g = crate::estimation::load_observer::gravity_with(&lm.p, &lm.op, &m.q, trig.rope.0, trig.load);
+            load_observer.update_with(&m.qd, lm, applied_lin, *decay, holds[1], g);
         }
         // Integral action with anti-windup: the integrators hold while a torque saturates.
         // The load position from the nonlinear geometry, so that a held tilt ends with y_L
@@ -424,5 +466,64 @@ impl Controller {
         crate::tick::envelope::finish(cfg, envelope, out.saturated);
         *last = out;
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interfaces::variables::VARIABLES;
+
+    /// What the law keeps instead of deriving anew at every tick (the operating point's
+    /// models and coefficients, the sliding blend by the shares' bits) changes no bit of a
+    /// tick's outputs: against a law that drops it before every tick (`restore`), over a move
+    /// with a swinging, drifting measurement, the shares reaching their bounds and an
+    /// operating point that changes twice.
+    #[test]
+    fn what_the_tick_keeps_changes_no_bit() {
+        let cfg = Config::from_values(&fmu::Values::from_start(VARIABLES)).unwrap();
+        let mut kept = Controller::designed(cfg, None).unwrap();
+        let mut m = Measurement {
+            q: [0.0; 4],
+            qd: [0.0; 4],
+            op: OperatingPoint { l_R0: 4.85, m_L: 930.0 },
+            targets: [0.0, 0.0],
+        };
+        kept.start(&m, 0.0);
+        let mut fresh = kept.clone();
+        m.targets = [1.5, 0.04];
+        for k in 0..4000 {
+            let t = k as f64 * 1e-3;
+            // The measurement follows the last reference with a small swing on it: the
+            // torques stay off their limits and the drives slow through zero speed.
+            let (s, c) = (7.0 * t).sin_cos();
+            let r = kept.last().reference;
+            let swing = [0.002 * s, 0.004 * c, -0.003 * s, 0.005 * c];
+            m.q = std::array::from_fn(|i| r.q[i] + swing[i]);
+            m.qd = std::array::from_fn(|i| r.qd[i] + 7.0 * swing[(i + 1) % 4]);
+            if k == 2000 {
+                m.op.m_L = 1200.0;
+            } else if k == 3000 {
+                m.op.l_R0 = 3.5;
+            }
+            let a = kept.tick(&m, t, None);
+            let state = *fresh.state();
+            fresh.restore(state);
+            let b = fresh.tick(&m, t, None);
+            // Debug prints each number's shortest round trip: equal text, equal bits.
+            assert_eq!(format!("{a:?}"), format!("{b:?}"), "tick {k}");
+        }
+        assert_eq!(format!("{:?}", kept.state()), format!("{:?}", fresh.state()));
+    }
+
+    /// The tick shares sin and cos of an angle between uses that call sin_cos, sin or cos:
+    /// the same bits either way.
+    #[test]
+    fn sin_cos_is_sin_and_cos_to_the_bit() {
+        for k in -20_000..=20_000 {
+            let x = k as f64 * 1.37e-4 + 1e-9 * (k as f64).powi(2);
+            let (s, c) = x.sin_cos();
+            assert_eq!((s.to_bits(), c.to_bits()), (x.sin().to_bits(), x.cos().to_bits()), "{x}");
+        }
     }
 }
