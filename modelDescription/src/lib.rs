@@ -9,6 +9,7 @@ mod html;
 pub mod units;
 mod variable;
 mod xml;
+mod xml3;
 
 pub use c_header::value_reference_header;
 pub use guid::guid;
@@ -20,3 +21,4 @@ pub use variable::{
 pub use xml::{
     check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
 };
+pub use xml3::{build_description_xml, model_description_xml_fmi3, Fmi3Interfaces, PeriodicClock};

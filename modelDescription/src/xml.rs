@@ -21,7 +21,7 @@ pub const STANDARD_LOG_CATEGORIES: &[crate::LogCategory] = &[
     crate::LogCategory { name: "logCalls", description: "Every FMI function call and the instance state it finds" },
 ];
 
-const GENERATION_TOOL: &str = concat!("crane-fmu ", env!("CARGO_PKG_VERSION"));
+pub(crate) const GENERATION_TOOL: &str = concat!("crane-fmu ", env!("CARGO_PKG_VERSION"));
 
 #[derive(Debug)]
 pub enum DescriptionError {
@@ -136,7 +136,7 @@ pub fn check(variables: &[Variable]) -> Result<(), DescriptionError> {
 }
 
 /// The enumeration types the variables use, in order of first use, each once.
-fn enumeration_types(variables: &[Variable]) -> Result<Vec<&'static EnumerationType>, DescriptionError> {
+pub(crate) fn enumeration_types(variables: &[Variable]) -> Result<Vec<&'static EnumerationType>, DescriptionError> {
     let mut types: Vec<&'static EnumerationType> = Vec::new();
     for e in variables.iter().filter_map(|v| v.enumeration) {
         match types.iter().find(|t| t.name == e.name) {
@@ -418,7 +418,7 @@ pub fn format_real(x: f64) -> String {
     format!("{x}")
 }
 
-fn causality_name(c: Causality) -> &'static str {
+pub(crate) fn causality_name(c: Causality) -> &'static str {
     match c {
         Causality::Parameter => "parameter",
         Causality::CalculatedParameter => "calculatedParameter",
@@ -428,7 +428,7 @@ fn causality_name(c: Causality) -> &'static str {
     }
 }
 
-fn variability_name(v: Variability) -> &'static str {
+pub(crate) fn variability_name(v: Variability) -> &'static str {
     match v {
         Variability::Constant => "constant",
         Variability::Fixed => "fixed",
@@ -438,7 +438,7 @@ fn variability_name(v: Variability) -> &'static str {
     }
 }
 
-fn initial_name(i: Initial) -> &'static str {
+pub(crate) fn initial_name(i: Initial) -> &'static str {
     match i {
         Initial::Exact => "exact",
         Initial::Approx => "approx",

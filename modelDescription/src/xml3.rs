@@ -1,0 +1,595 @@
+//! The FMI 3.0 `modelDescription.xml` (fmi3ModelDescription.xsd) and
+//! `sources/buildDescription.xml` of the same declaration that gives the FMI 2.0 one.
+//!
+//! What carries over unchanged: the variable names, their value references (FMI 3.0
+//! reserves none, so the FMI 2.0 numbers are kept and a user's scripts work with both
+//! archives), units, ranges, start values, causality, variability, initial, the log
+//! categories. What FMI 3.0 types differently: Real becomes `Float64`, Integer `Int32`, an
+//! enumeration is an `Enumeration` variable of an `EnumerationType`, and the model
+//! structure names value references instead of 1-based indices.
+
+use serde::Serialize;
+
+use crate::units;
+use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelInfo, Variable};
+use crate::xml::{
+    causality_name, check, enumeration_types, format_real, initial_name, variability_name, DescriptionError,
+    GENERATION_TOOL, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
+};
+
+/// A periodic input clock whose ticks the importer (the scheduler) activates, one model
+/// partition per tick: FMI 3.0 Scheduled Execution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeriodicClock {
+    pub name: &'static str,
+    pub description: &'static str,
+    /// The value reference of the clock: the first one after the model's variables.
+    pub value_reference: u32,
+    /// The period in seconds.
+    pub interval: f64,
+}
+
+/// Which FMI 3.0 interfaces the archive declares besides Co-Simulation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Fmi3Interfaces {
+    pub scheduled_execution: Option<PeriodicClock>,
+}
+
+#[derive(Serialize)]
+#[serde(rename = "fmiModelDescription")]
+struct Fmi3ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "@modelName")]
+    model_name: &'static str,
+    #[serde(rename = "@instantiationToken")]
+    instantiation_token: String,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@author")]
+    author: &'static str,
+    #[serde(rename = "@version")]
+    version: &'static str,
+    #[serde(rename = "@license")]
+    license: &'static str,
+    #[serde(rename = "@generationTool")]
+    generation_tool: &'static str,
+    #[serde(rename = "@variableNamingConvention")]
+    variable_naming_convention: &'static str,
+    #[serde(rename = "CoSimulation")]
+    co_simulation: CoSimulation3,
+    #[serde(rename = "ScheduledExecution", skip_serializing_if = "Option::is_none")]
+    scheduled_execution: Option<ScheduledExecution3>,
+    #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
+    unit_definitions: Option<UnitDefinitions3>,
+    #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none")]
+    type_definitions: Option<TypeDefinitions3>,
+    #[serde(rename = "LogCategories")]
+    log_categories: LogCategories3,
+    #[serde(rename = "DefaultExperiment")]
+    default_experiment: DefaultExperiment3,
+    #[serde(rename = "ModelVariables")]
+    model_variables: ModelVariables3,
+    #[serde(rename = "ModelStructure")]
+    model_structure: ModelStructure3,
+}
+
+#[derive(Serialize)]
+struct CoSimulation3 {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    provides_directional_derivatives: bool,
+    #[serde(rename = "@providesAdjointDerivatives")]
+    provides_adjoint_derivatives: bool,
+    #[serde(rename = "@providesPerElementDependencies")]
+    provides_per_element_dependencies: bool,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize")]
+    can_handle_variable_communication_step_size: bool,
+    #[serde(rename = "@maxOutputDerivativeOrder")]
+    max_output_derivative_order: u32,
+    #[serde(rename = "@providesIntermediateUpdate")]
+    provides_intermediate_update: bool,
+    #[serde(rename = "@mightReturnEarlyFromDoStep")]
+    might_return_early_from_do_step: bool,
+    #[serde(rename = "@canReturnEarlyAfterIntermediateUpdate")]
+    can_return_early_after_intermediate_update: bool,
+    #[serde(rename = "@hasEventMode")]
+    has_event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    provides_evaluate_discrete_states: bool,
+}
+
+#[derive(Serialize)]
+struct ScheduledExecution3 {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    can_serialize_fmu_state: bool,
+}
+
+#[derive(Serialize)]
+struct UnitDefinitions3 {
+    #[serde(rename = "Unit")]
+    units: Vec<Unit3>,
+}
+
+#[derive(Serialize)]
+struct Unit3 {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "BaseUnit")]
+    base_unit: BaseUnit3,
+    #[serde(rename = "DisplayUnit", skip_serializing_if = "Vec::is_empty")]
+    display_units: Vec<DisplayUnit3>,
+}
+
+#[derive(Serialize)]
+struct BaseUnit3 {
+    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
+    kg: i8,
+    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
+    m: i8,
+    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
+    s: i8,
+    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
+    rad: i8,
+}
+
+fn is_zero(x: &i8) -> bool {
+    *x == 0
+}
+
+#[derive(Serialize)]
+struct DisplayUnit3 {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@factor")]
+    factor: String,
+}
+
+#[derive(Serialize)]
+struct TypeDefinitions3 {
+    #[serde(rename = "EnumerationType")]
+    types: Vec<EnumerationType3>,
+}
+
+#[derive(Serialize)]
+struct EnumerationType3 {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "Item")]
+    items: Vec<Item3>,
+}
+
+#[derive(Serialize)]
+struct Item3 {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@value")]
+    value: i32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+}
+
+#[derive(Serialize)]
+struct LogCategories3 {
+    #[serde(rename = "Category")]
+    categories: Vec<Category3>,
+}
+
+#[derive(Serialize)]
+struct Category3 {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@description")]
+    description: String,
+}
+
+#[derive(Serialize)]
+struct DefaultExperiment3 {
+    #[serde(rename = "@startTime")]
+    start_time: String,
+    #[serde(rename = "@stopTime")]
+    stop_time: String,
+    #[serde(rename = "@stepSize")]
+    step_size: String,
+}
+
+#[derive(Serialize)]
+struct ModelVariables3 {
+    #[serde(rename = "$value")]
+    variables: Vec<Variable3>,
+}
+
+/// One variable element; the element name is its type, the attributes are those of
+/// [`Attributes`] that apply to it.
+#[derive(Serialize)]
+enum Variable3 {
+    Float64(Attributes),
+    Int32(Attributes),
+    Boolean(Attributes),
+    Enumeration(Attributes),
+    Clock(Attributes),
+}
+
+#[derive(Serialize, Default)]
+struct Attributes {
+    #[serde(rename = "@name")]
+    name: &'static str,
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@causality")]
+    causality: &'static str,
+    #[serde(rename = "@variability")]
+    variability: &'static str,
+    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
+    initial: Option<&'static str>,
+    #[serde(rename = "@declaredType", skip_serializing_if = "Option::is_none")]
+    declared_type: Option<&'static str>,
+    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
+    unit: Option<&'static str>,
+    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
+    display_unit: Option<&'static str>,
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<String>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<String>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
+    #[serde(rename = "@intervalVariability", skip_serializing_if = "Option::is_none")]
+    interval_variability: Option<&'static str>,
+    #[serde(rename = "@intervalDecimal", skip_serializing_if = "Option::is_none")]
+    interval_decimal: Option<String>,
+}
+
+#[derive(Serialize)]
+struct ModelStructure3 {
+    #[serde(rename = "Output")]
+    outputs: Vec<Unknown3>,
+    #[serde(rename = "InitialUnknown")]
+    initial_unknowns: Vec<Unknown3>,
+}
+
+#[derive(Serialize)]
+struct Unknown3 {
+    #[serde(rename = "@valueReference")]
+    value_reference: u32,
+    #[serde(rename = "@dependencies")]
+    dependencies: String,
+}
+
+/// As in FMI 2.0, naming the FMI 3.0 function that turns the trace on.
+fn category_description(c: &crate::LogCategory) -> String {
+    if c.name == TRACE_LOG_CATEGORY {
+        format!("{} (off with loggingOn = true; fmi3SetDebugLogging turns it on)", c.description)
+    } else {
+        format!("{} (on with loggingOn = true)", c.description)
+    }
+}
+
+fn common(v: &Variable) -> Attributes {
+    Attributes {
+        name: v.name,
+        value_reference: v.value_reference,
+        description: v.description,
+        causality: causality_name(v.causality),
+        variability: variability_name(v.variability),
+        initial: v.initial.map(initial_name),
+        ..Attributes::default()
+    }
+}
+
+fn variable(v: &Variable) -> Variable3 {
+    let int = |x: f64| (x as i64).to_string();
+    match v.kind {
+        Kind::Real => Variable3::Float64(Attributes {
+            unit: v.unit,
+            display_unit: v.display_unit,
+            min: v.min.map(format_real),
+            max: v.max.map(format_real),
+            start: v.start.map(format_real),
+            ..common(v)
+        }),
+        Kind::Integer => match v.enumeration {
+            Some(e) => {
+                Variable3::Enumeration(Attributes { declared_type: Some(e.name), start: v.start.map(int), ..common(v) })
+            }
+            None => Variable3::Int32(Attributes {
+                min: v.min.map(int),
+                max: v.max.map(int),
+                start: v.start.map(int),
+                ..common(v)
+            }),
+        },
+        Kind::Boolean => Variable3::Boolean(Attributes { start: v.start.map(|x| (x != 0.0).to_string()), ..common(v) }),
+    }
+}
+
+fn enumeration_type(e: &'static EnumerationType) -> EnumerationType3 {
+    EnumerationType3 {
+        name: e.name,
+        description: e.description,
+        items: e.items.iter().map(|i| Item3 { name: i.name, value: i.value, description: i.description }).collect(),
+    }
+}
+
+/// The value references of `variables` that pass `keep`, as FMI 3.0 `dependencies` lists them.
+fn reference_list(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> String {
+    let refs: Vec<String> = variables.iter().filter(|v| keep(v)).map(|v| v.value_reference.to_string()).collect();
+    refs.join(" ")
+}
+
+fn model_structure(variables: &[Variable]) -> ModelStructure3 {
+    // As in FMI 2.0: outputs change only inside a step, so none depends directly on an input.
+    let outputs = variables
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
+        .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: String::new() })
+        .collect();
+    let is_parameter = |v: &Variable| v.causality != Causality::Input && v.initial == Some(Initial::Exact);
+    let parameters_and_inputs = reference_list(variables, |v| v.causality == Causality::Input || is_parameter(v));
+    let parameters = reference_list(variables, is_parameter);
+    let initial_unknowns = variables
+        .iter()
+        .filter(|v| {
+            (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .map(|v| Unknown3 {
+            value_reference: v.value_reference,
+            dependencies: if v.initial_from_inputs { parameters_and_inputs.clone() } else { parameters.clone() },
+        })
+        .collect();
+    ModelStructure3 { outputs, initial_unknowns }
+}
+
+fn serialize(doc: &impl Serialize) -> Result<String, DescriptionError> {
+    let mut body = String::new();
+    let mut ser = quick_xml::se::Serializer::new(&mut body);
+    ser.indent(' ', 2);
+    doc.serialize(ser).map_err(|e| DescriptionError::Xml(e.to_string()))?;
+    Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+}
+
+/// The complete FMI 3.0 `modelDescription.xml` text for a model. The instantiation token is
+/// the same fingerprint of the declaration as the FMI 2.0 GUID.
+pub fn model_description_xml_fmi3(
+    info: &ModelInfo,
+    variables: &[Variable],
+    interfaces: Fmi3Interfaces,
+) -> Result<String, DescriptionError> {
+    check(variables)?;
+    if let Some(clock) = interfaces.scheduled_execution {
+        if clock.value_reference as usize != variables.len() {
+            return Err(DescriptionError::ValueReference {
+                variable: clock.name,
+                expected: variables.len() as u32,
+                found: clock.value_reference,
+            });
+        }
+        if !(clock.interval > 0.0 && clock.interval.is_finite()) {
+            return Err(DescriptionError::Xml(format!(
+                "clock {}: interval {} is not positive",
+                clock.name, clock.interval
+            )));
+        }
+        if variables.iter().any(|v| v.name == clock.name) {
+            return Err(DescriptionError::DuplicateName(clock.name));
+        }
+    }
+    let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
+    used_units.sort_unstable();
+    used_units.dedup();
+    let units: Vec<Unit3> = used_units
+        .iter()
+        .map(|name| {
+            let def = units::lookup(name).expect("checked above");
+            Unit3 {
+                name: def.name,
+                base_unit: BaseUnit3 { kg: def.kg, m: def.m, s: def.s, rad: def.rad },
+                display_units: def
+                    .display_units
+                    .iter()
+                    .map(|d| DisplayUnit3 { name: d.name, factor: format_real(d.factor) })
+                    .collect(),
+            }
+        })
+        .collect();
+    let types = enumeration_types(variables)?;
+    let mut model_variables: Vec<Variable3> = variables.iter().map(variable).collect();
+    if let Some(clock) = interfaces.scheduled_execution {
+        model_variables.push(Variable3::Clock(Attributes {
+            name: clock.name,
+            value_reference: clock.value_reference,
+            description: clock.description,
+            causality: "input",
+            variability: "discrete",
+            interval_variability: Some("constant"),
+            interval_decimal: Some(format_real(clock.interval)),
+            ..Attributes::default()
+        }));
+    }
+    let doc = Fmi3ModelDescription {
+        fmi_version: "3.0",
+        model_name: info.model_name,
+        instantiation_token: crate::guid(info, variables),
+        description: info.description,
+        author: info.author,
+        version: info.version,
+        license: info.license,
+        generation_tool: GENERATION_TOOL,
+        variable_naming_convention: "structured",
+        co_simulation: CoSimulation3 {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivatives: false,
+            provides_adjoint_derivatives: false,
+            provides_per_element_dependencies: false,
+            can_handle_variable_communication_step_size: true,
+            max_output_derivative_order: 0,
+            provides_intermediate_update: false,
+            might_return_early_from_do_step: false,
+            can_return_early_after_intermediate_update: false,
+            has_event_mode: false,
+            provides_evaluate_discrete_states: false,
+        },
+        scheduled_execution: interfaces.scheduled_execution.map(|_| ScheduledExecution3 {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+        }),
+        unit_definitions: (!units.is_empty()).then_some(UnitDefinitions3 { units }),
+        type_definitions: (!types.is_empty())
+            .then(|| TypeDefinitions3 { types: types.into_iter().map(enumeration_type).collect() }),
+        log_categories: LogCategories3 {
+            categories: STANDARD_LOG_CATEGORIES
+                .iter()
+                .chain(info.log_categories)
+                .map(|c| Category3 { name: c.name, description: category_description(c) })
+                .collect(),
+        },
+        default_experiment: DefaultExperiment3 {
+            start_time: format_real(info.default_experiment.start_time),
+            stop_time: format_real(info.default_experiment.stop_time),
+            step_size: format_real(info.default_experiment.step_size),
+        },
+        model_variables: ModelVariables3 { variables: model_variables },
+        model_structure: model_structure(variables),
+    };
+    serialize(&doc)
+}
+
+#[derive(Serialize)]
+#[serde(rename = "fmiBuildDescription")]
+struct BuildDescription {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: &'static str,
+    #[serde(rename = "BuildConfiguration")]
+    configuration: BuildConfiguration,
+}
+
+#[derive(Serialize)]
+struct BuildConfiguration {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@description")]
+    description: String,
+}
+
+/// `sources/buildDescription.xml`: the archive carries compiled binaries only (the model is
+/// Rust, built with cargo from its repository), so the one build configuration names the
+/// model identifier and says how the binaries were made, with no C source file set.
+pub fn build_description_xml(info: &ModelInfo) -> Result<String, DescriptionError> {
+    serialize(&BuildDescription {
+        fmi_version: "3.0",
+        configuration: BuildConfiguration {
+            model_identifier: info.model_identifier,
+            description: format!(
+                "{} is written in Rust; its binaries are built with cargo (release, the FMI 3.0 exports of the fmu crate). \
+                 The archive ships no C sources to rebuild from.",
+                info.model_identifier
+            ),
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::variable::{DefaultExperiment, EnumerationItem as I, EnumerationType as E};
+
+    const INFO: ModelInfo = ModelInfo {
+        model_name: "T",
+        model_identifier: "T",
+        description: "",
+        version: "1",
+        author: "",
+        license: "",
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
+        log_categories: &[],
+        documentation: "",
+    };
+    const MODE: E = E {
+        name: "Mode",
+        description: "how",
+        items: &[I { name: "off", value: 0, description: "none" }, I { name: "on", value: 1, description: "all" }],
+    };
+
+    fn vars() -> [Variable; 5] {
+        [
+            Variable::real("u", "m", "in").input(0.5).with_value_reference(0),
+            Variable::real("k", "1", "gain").parameter(2.0).with_value_reference(1),
+            Variable::integer("n", "count").parameter(3.0).range(1.0, 9.0).with_value_reference(2),
+            Variable::enumeration("mode", &MODE, "m").parameter(1.0).with_value_reference(3),
+            Variable::boolean("on", "flag").output().initially_from_parameters().with_value_reference(4),
+        ]
+    }
+
+    #[test]
+    fn the_types_follow_the_declared_kinds_with_the_fmi2_value_references() {
+        let xml = model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces::default()).unwrap();
+        assert!(
+            xml.contains("fmiVersion=\"3.0\"")
+                && xml.contains(&format!("instantiationToken=\"{}\"", crate::guid(&INFO, &vars()))),
+            "{xml}"
+        );
+        assert!(xml.contains("<Float64 name=\"u\" valueReference=\"0\""), "{xml}");
+        assert!(xml.contains("<Int32 name=\"n\" valueReference=\"2\""), "{xml}");
+        assert!(
+            xml.contains("<Enumeration name=\"mode\" valueReference=\"3\"") && xml.contains("declaredType=\"Mode\""),
+            "{xml}"
+        );
+        assert!(xml.contains("<Boolean name=\"on\" valueReference=\"4\""), "{xml}");
+        assert_eq!(xml.matches("<EnumerationType name=\"Mode\"").count(), 1, "{xml}");
+        // The output depends on the parameters only: value references 1, 2, 3, not the input 0.
+        assert!(xml.contains("<InitialUnknown valueReference=\"4\" dependencies=\"1 2 3\"/>"), "{xml}");
+        assert!(xml.contains("<Output valueReference=\"4\" dependencies=\"\"/>"), "{xml}");
+        assert!(!xml.contains("ScheduledExecution") && !xml.contains("fmi2"), "{xml}");
+    }
+
+    #[test]
+    fn a_clock_takes_the_next_value_reference_and_declares_scheduled_execution() {
+        let clock = PeriodicClock { name: "tick", description: "", value_reference: 5, interval: 0.002 };
+        let xml =
+            model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces { scheduled_execution: Some(clock) }).unwrap();
+        assert!(xml.contains("<ScheduledExecution modelIdentifier=\"T\""), "{xml}");
+        assert!(
+            xml.contains("<Clock name=\"tick\" valueReference=\"5\"") && xml.contains("intervalDecimal=\"0.002\""),
+            "{xml}"
+        );
+        for bad in [
+            PeriodicClock { value_reference: 4, ..clock },
+            PeriodicClock { interval: 0.0, ..clock },
+            PeriodicClock { name: "u", ..clock },
+        ] {
+            assert!(
+                model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces { scheduled_execution: Some(bad) }).is_err(),
+                "{bad:?}"
+            );
+        }
+    }
+}
