@@ -57,12 +57,18 @@ for b in ${CRANE_EXTRA_BINARIES:-}; do
 done
 target/release/package-plant --binary "linux64=$lib_dir/libcrane_plant.so" "${extra_plant[@]}" dist/CranePlant.fmu
 target/release/package-controller --binary "linux64=$lib_dir/libcrane_controller.so" "${extra_controller[@]}" dist/CraneController.fmu
+# FMI 3.0 archives (dist/fmi3/): the same models built with the fmi3* exports, a library of
+# its own so that the FMI 2.0 one stays as it is.
+"${build[@]}" --release --locked -p plant -p controller --lib --features plant/fmi3,controller/fmi3 --target-dir target/fmi3
+fmi3_dir="$(out target/fmi3)"
+target/release/package-plant --fmi3 --binary "linux64=$fmi3_dir/libcrane_plant.so" dist/fmi3/CranePlant.fmu
+target/release/package-controller --fmi3 --binary "linux64=$fmi3_dir/libcrane_controller.so" dist/fmi3/CraneController.fmu
 target/release/cosim --osp dist/OspSystemStructure.xml
 target/release/cosim --ssp dist/Crane.ssp
 # What the binaries in dist/ were built for (tests/python/test_platforms.py compares).
 echo "$target_line" >target/package-linux-target
 if [ "$fmus_only" = 1 ]; then
-  echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/Crane.ssp"
+  echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp"
   exit 0
 fi
 
@@ -78,4 +84,4 @@ cp "$(out target/capi-release)/libcrane_controller.a" "$(out target/capi-release
 # workspace so that these features never reach the FMU builds above.
 "${build[@]}" --release --locked --manifest-path bundle/Cargo.toml --target-dir target/bundle
 cp "$(out target/bundle)/libcrane_bundle.a" dist/lib/
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/"
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/"

@@ -50,7 +50,9 @@ pub const MAX_TRANSITION_TIME: f64 = 1e9;
 
 // The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
 // (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
-#[cfg(not(feature = "fmi-prefix"))]
+#[cfg(not(any(feature = "fmi-prefix", feature = "fmi3")))]
 fmu::export_fmu!(CraneController);
+#[cfg(feature = "fmi3")]
+fmu::export_fmi3!(CraneController);
 #[cfg(feature = "fmi-prefix")]
 fmu::export_fmu!(CraneController, prefix = "CraneController_");

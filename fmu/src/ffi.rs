@@ -41,11 +41,11 @@ thread_local! {
 }
 
 /// Marks the thread as inside an FMI call for as long as it lives.
-struct InsideCall;
+pub(crate) struct InsideCall;
 
 impl InsideCall {
     #[inline]
-    fn enter() -> Self {
+    pub(crate) fn enter() -> Self {
         CALL_DEPTH.with(|d| d.set(d.get() + 1));
         InsideCall
     }
@@ -64,7 +64,7 @@ impl Drop for InsideCall {
 ///
 /// The previous hook is kept in a static and the new one captures nothing, so that the
 /// hook costs no heap memory: a host that unloads the library (`dlclose`) loses nothing.
-fn install_panic_hook() {
+pub(crate) fn install_panic_hook() {
     type Hook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
     static PREVIOUS: OnceLock<Hook> = OnceLock::new();
     static ONCE: Once = Once::new();
@@ -82,7 +82,7 @@ fn install_panic_hook() {
 }
 
 /// The report of a caught panic: the hook's text (with the place) if it saw it.
-fn panic_report(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_report(payload: &(dyn std::any::Any + Send)) -> String {
     LAST_PANIC.with(|p| p.borrow_mut().take()).unwrap_or_else(|| format!("panicked: {}", panic_message(payload)))
 }
 
@@ -91,16 +91,16 @@ fn panic_report(payload: &(dyn std::any::Any + Send)) -> String {
 pub(crate) struct Shell<M> {
     /// First field, [`Shell::TAG`] while the instance lives and 0 once it is freed: read as a
     /// plain `u64` before anything else, so that a component of another model is refused.
-    tag: AtomicU64,
+    pub(crate) tag: AtomicU64,
     /// 0 while no call into this instance runs, else the running call's function
     /// (`Function as usize + 1`, for the refusal message): one compare-and-swap per call.
-    running: AtomicUsize,
+    pub(crate) running: AtomicUsize,
     /// A nested or concurrent call was refused while the running call held the instance:
     /// the instance enters the error state when that call returns.
-    refused: AtomicBool,
+    pub(crate) refused: AtomicBool,
     /// A copy of the instance's logger, for messages while the instance itself is in use.
-    reporter: Logger,
-    instance: UnsafeCell<Instance<M>>,
+    pub(crate) reporter: Logger,
+    pub(crate) instance: UnsafeCell<Instance<M>>,
 }
 
 impl<M: CoSimModel> Shell<M> {
@@ -215,14 +215,14 @@ unsafe fn with_instance<M: CoSimModel>(
 /// built into this library.
 static LIVE_STATES: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
 
-fn live_states() -> std::sync::MutexGuard<'static, BTreeMap<usize, usize>> {
+pub(crate) fn live_states() -> std::sync::MutexGuard<'static, BTreeMap<usize, usize>> {
     // A panic while the lock was held cannot leave the map inconsistent (single inserts
     // and removes), so a poisoned lock is still usable.
     LIVE_STATES.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 /// Hands out a new FMU state owned by component `owner`.
-fn register_state<M: CoSimModel>(owner: fmi2Component, snapshot: Snapshot<M>) -> fmi2FMUstate {
+pub(crate) fn register_state<M: CoSimModel>(owner: fmi2Component, snapshot: Snapshot<M>) -> fmi2FMUstate {
     let state = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
     live_states().insert(state as usize, owner as usize);
     state
@@ -232,7 +232,7 @@ fn register_state<M: CoSimModel>(owner: fmi2Component, snapshot: Snapshot<M>) ->
 ///
 /// # Safety
 /// `p` is null or points to `n` readable elements.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() || !p.is_aligned() {
@@ -244,7 +244,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 
 /// # Safety
 /// `p` is null or points to `n` writable elements.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() || !p.is_aligned() {
@@ -256,7 +256,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
 
 /// # Safety
 /// `s` is null or a NUL-terminated string.
-unsafe fn string<'a>(s: *const c_char) -> Option<&'a str> {
+pub(crate) unsafe fn string<'a>(s: *const c_char) -> Option<&'a str> {
     if s.is_null() {
         None
     } else {
@@ -604,7 +604,7 @@ pub unsafe fn set_string<M: CoSimModel>(
 ///
 /// # Safety
 /// No other call uses the state at the same time (FMI: states are used by one thread).
-unsafe fn snapshot_ref<'a, M: CoSimModel>(s: fmi2FMUstate) -> Option<&'a mut Snapshot<M>> {
+pub(crate) unsafe fn snapshot_ref<'a, M: CoSimModel>(s: fmi2FMUstate) -> Option<&'a mut Snapshot<M>> {
     if s.is_null() || !live_states().contains_key(&(s as usize)) {
         return None;
     }

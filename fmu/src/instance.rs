@@ -241,6 +241,11 @@ pub struct Instance<M> {
     pub(crate) core: Core<M>,
     /// Armed by the test-only hook: the next step panics inside the model call.
     pub(crate) panic_in_next_step: bool,
+    /// The FMI 3.0 interface this instance was made for, or `None` for FMI 2.0: the names
+    /// in messages and the state table follow it.
+    pub(crate) fmi3: Option<crate::fmi3::machine::Interface>,
+    /// The FMI 3.0 function running, whose name the messages of the shared code carry.
+    pub(crate) fmi3_call: Option<crate::fmi3::machine::Fn3>,
 }
 
 fn kind_name(k: Kind) -> &'static str {
@@ -338,35 +343,61 @@ impl<M: CoSimModel> Instance<M> {
             access: M::VARIABLES.iter().map(Access::of).collect(),
             core: Core::new(),
             panic_in_next_step: false,
+            fmi3: None,
+            fmi3_call: None,
         }
     }
 
     /// Logs an error naming the function, enters the error state (FMI 2.0: every
     /// `fmi2Error` does) and returns `fmi2Error`.
     pub(crate) fn fail(&mut self, f: Function, message: impl std::fmt::Display) -> Status {
-        self.logger.log(Status::Error, "logStatusError", &format!("{}: {}", f.name(), message));
+        let name = self.name_of(f);
+        self.logger.log(Status::Error, "logStatusError", &format!("{name}: {message}"));
         if self.core.state != MachineState::Fatal {
             self.core.state = MachineState::Error;
         }
         Status::Error
     }
 
+    /// The function's name in the instance's FMI version.
+    pub(crate) fn name_of(&self, f: Function) -> &'static str {
+        match (self.fmi3, self.fmi3_call) {
+            (None, _) => f.name(),
+            (Some(_), Some(g)) => g.name(),
+            (Some(_), None) => crate::fmi3::machine::Fn3::from_shared(f).name(),
+        }
+    }
+
+    fn state_name(&self, state: MachineState) -> &'static str {
+        match self.fmi3 {
+            None => state.name(),
+            Some(i) => crate::fmi3::machine::state_name(i, state),
+        }
+    }
+
     /// Refuses a call the state machine does not allow in the current state.
     pub(crate) fn enter(&mut self, f: Function) -> Result<(), Status> {
         let state = self.core.state;
         if state == MachineState::Fatal && f != Function::FreeInstance {
+            let (name, free) = (self.name_of(f), self.name_of(Function::FreeInstance));
             self.logger.log(
                 Status::Fatal,
                 "logStatusFatal",
-                &format!("{}: the instance had a fatal error; only fmi2FreeInstance is possible", f.name()),
+                &format!("{name}: the instance had a fatal error; only {free} is possible"),
             );
             return Err(Status::Fatal);
         }
-        if !f.allows(state) {
-            return Err(self.fail(f, format_args!("not allowed in state {}", state.name())));
+        let allowed = match self.fmi3 {
+            None => f.allows(state),
+            Some(i) => crate::fmi3::machine::Fn3::from_shared(f).allows(i, state),
+        };
+        if !allowed {
+            let state_name = self.state_name(state);
+            return Err(self.fail(f, format_args!("not allowed in state {state_name}")));
         }
         if self.logger.calls_enabled() {
-            self.logger.log(Status::Ok, "logCalls", &format!("{} in state {}", f.name(), state.name()));
+            let (name, state_name) = (self.name_of(f), self.state_name(state));
+            self.logger.log(Status::Ok, "logCalls", &format!("{name} in state {state_name}"));
         }
         Ok(())
     }
@@ -419,9 +450,8 @@ impl<M: CoSimModel> Instance<M> {
             // Refused: the declaration says why.
             let var = self.variable(f, vr, T::KIND)?;
             if let Err(why) = settable(var, self.core.state) {
-                return Err(
-                    self.fail(f, format_args!("cannot set {} in state {}: {why}", var.name, self.core.state.name()))
-                );
+                let state_name = self.state_name(self.core.state);
+                return Err(self.fail(f, format_args!("cannot set {} in state {state_name}: {why}", var.name)));
             }
             let v = x.as_f64();
             if !v.is_finite() {
@@ -518,9 +548,10 @@ impl<M: CoSimModel> Instance<M> {
             return Err(self.fail(
                 f,
                 format_args!(
-                    "a step of {h} s from t = {t} needs {work:.3e} internal steps, more than the {:.0e} one fmi2DoStep may \
-                     take (a bound on the duration of one call): use shorter communication steps",
-                    crate::MAX_STEP_WORK
+                    "a step of {h} s from t = {t} needs {work:.3e} internal steps, more than the {:.0e} one {} may take \
+                     (a bound on the duration of one call): use shorter communication steps",
+                    crate::MAX_STEP_WORK,
+                    self.name_of(f)
                 ),
             ));
         }

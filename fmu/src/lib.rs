@@ -9,6 +9,7 @@
 
 mod export;
 pub mod ffi;
+pub mod fmi3;
 mod instance;
 pub mod log;
 pub mod machine;

@@ -6,9 +6,23 @@ use model_description::{STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY};
 
 use crate::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
 
+/// The importer's callback: FMI 2.0's printf-style one, or FMI 3.0's `fmi3LogMessageCallback`
+/// (no instance name, no format), which an FMI 3.0 importer may leave NULL.
+#[derive(Clone, Copy)]
+enum Callback {
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(crate::fmi3::types::fmi3LogMessageCallback),
+}
+
+impl Callback {
+    fn is_none(&self) -> bool {
+        matches!(self, Callback::Fmi2(None) | Callback::Fmi3(None))
+    }
+}
+
 #[derive(Clone)]
 pub struct Logger {
-    callback: fmi2CallbackLogger,
+    callback: Callback,
     environment: fmi2ComponentEnvironment,
     instance_name: CString,
     /// Category names, standard ones first, as C strings for the callback.
@@ -42,6 +56,7 @@ impl Logger {
             .position(|c| c.as_bytes() == TRACE_LOG_CATEGORY.as_bytes())
             .expect("the trace is a standard category");
         let calls_bit = 1 << calls;
+        let callback = Callback::Fmi2(callback);
         let mut logger =
             Logger { callback, environment, instance_name: c_string(instance_name), enabled: 0, categories, calls_bit };
         // loggingOn at instantiation: what a user wants to read (warnings, errors, the
@@ -102,24 +117,42 @@ impl Logger {
     }
 
     pub fn log(&self, status: Status, category: &str, message: &str) {
-        let Some(callback) = self.callback else { return };
-        if !self.passes(status, category) {
+        if self.callback.is_none() || !self.passes(status, category) {
             return;
         }
         let category = self.index(category).map(|i| self.categories[i].as_c_str()).unwrap_or(c"logStatusError");
         let message = c_string(message);
         // SAFETY: the callback was supplied by the importer for exactly this use; every
         // pointer passed is a valid NUL-terminated string that outlives the call.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance_name.as_ptr(),
-                status.raw(),
-                category.as_ptr(),
-                c"%s".as_ptr(),
-                message.as_ptr(),
-            );
+        match self.callback {
+            Callback::Fmi2(Some(callback)) => unsafe {
+                callback(
+                    self.environment,
+                    self.instance_name.as_ptr(),
+                    status.raw(),
+                    category.as_ptr(),
+                    c"%s".as_ptr(),
+                    message.as_ptr(),
+                );
+            },
+            Callback::Fmi3(Some(callback)) => unsafe {
+                callback(self.environment, status.raw(), category.as_ptr(), message.as_ptr())
+            },
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
         }
+    }
+
+    /// A logger that calls an FMI 3.0 `logMessage` callback.
+    pub(crate) fn new_fmi3(
+        callback: crate::fmi3::types::fmi3LogMessageCallback,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        model_categories: &[model_description::LogCategory],
+        logging_on: bool,
+    ) -> Self {
+        let mut logger = Logger::new(None, environment, instance_name, model_categories, logging_on);
+        logger.callback = Callback::Fmi3(callback);
+        logger
     }
 
     pub fn instance_name(&self) -> &str {

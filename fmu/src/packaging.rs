@@ -119,3 +119,52 @@ pub fn write_fmu_binaries<M: CoSimModel>(
     std::fs::write(include.join(format!("{id}.h")), model_description::value_reference_header(&M::INFO, M::VARIABLES))?;
     Ok(())
 }
+
+/// The FMI 3.0 name of an FMI 2.0 platform folder (FMI 3.0 names platforms
+/// `<architecture>-<operating system>`).
+pub fn fmi3_platform(platform: &str) -> Result<&'static str, String> {
+    Ok(match platform {
+        "linux64" => "x86_64-linux",
+        "linux32" => "x86-linux",
+        "win64" => "x86_64-windows",
+        "win32" => "x86-windows",
+        "darwin64" => "x86_64-darwin",
+        "aarch64-linux" => "aarch64-linux",
+        other => return Err(format!("no FMI 3.0 name for platform {other:?}")),
+    })
+}
+
+/// Writes the FMI 3.0 archive: the FMI 3.0 modelDescription.xml and buildDescription.xml of
+/// the same declaration, the FMI 3.0 build of the library (it exports the `fmi3*` names),
+/// named by the FMI 3.0 platform names, and the documentation. `binaries` name their
+/// platforms as for [`write_fmu_binaries`].
+pub fn write_fmu3_binaries<M: CoSimModel>(
+    binaries: &[(String, std::path::PathBuf)],
+    interfaces: model_description::Fmi3Interfaces,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let xml = model_description::model_description_xml_fmi3(&M::INFO, M::VARIABLES, interfaces)?;
+    let build = model_description::build_description_xml(&M::INFO)?;
+    let html = model_description::documentation_html(&M::INFO, M::VARIABLES);
+    let id = M::INFO.model_identifier;
+    if binaries.is_empty() {
+        return Err("no binary to package".into());
+    }
+    let mut files = Vec::new();
+    for (platform, suffix) in PLATFORMS {
+        if let Some((_, path)) = binaries.iter().find(|(p, _)| p == platform) {
+            let bytes = std::fs::read(path)
+                .map_err(|e| format!("cannot read the {platform} library {}: {e}", path.display()))?;
+            files.push((format!("binaries/{}/{id}.{suffix}", fmi3_platform(platform)?), bytes));
+        }
+    }
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    entries.extend(files.iter().map(|(n, b)| (n.clone(), b.as_slice())));
+    entries.push(("documentation/index.html".into(), html.as_bytes()));
+    entries.push(("sources/buildDescription.xml".into(), build.as_bytes()));
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    write_archive(out, &entries)?;
+    Ok(())
+}

@@ -380,8 +380,10 @@ impl CoSimModel for CranePlant {
 
 // The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
 // (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
-#[cfg(not(feature = "fmi-prefix"))]
+#[cfg(not(any(feature = "fmi-prefix", feature = "fmi3")))]
 fmu::export_fmu!(CranePlant);
+#[cfg(feature = "fmi3")]
+fmu::export_fmi3!(CranePlant);
 #[cfg(feature = "fmi-prefix")]
 fmu::export_fmu!(CranePlant, prefix = "CranePlant_");
 

@@ -1,7 +1,12 @@
 //! `package-plant [--binary PLATFORM=LIBRARY ...] <out.fmu>` (or `package-plant <library> <out.fmu>`
-//! for linux64 alone): writes the CranePlant FMU with one binary per platform folder.
+//! for linux64 alone; `--fmi3` first for the FMI 3.0 archive): writes the CranePlant FMU with one binary per platform folder.
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    // `--fmi3` first: the FMI 3.0 archive, from the FMI 3.0 build of the library.
+    let fmi3 = args.first().is_some_and(|a| a == "--fmi3");
+    if fmi3 {
+        args.remove(0);
+    }
     let (binaries, out) = match fmu::packaging::parse_args(&args) {
         Ok(parsed) => parsed,
         Err(e) => {
@@ -11,7 +16,12 @@ fn main() {
             std::process::exit(2);
         }
     };
-    if let Err(e) = fmu::packaging::write_fmu_binaries::<crane_plant::CranePlant>(&binaries, &out) {
+    let written = if fmi3 {
+        fmu::packaging::write_fmu3_binaries::<crane_plant::CranePlant>(&binaries, Default::default(), &out)
+    } else {
+        fmu::packaging::write_fmu_binaries::<crane_plant::CranePlant>(&binaries, &out)
+    };
+    if let Err(e) = written {
         eprintln!("package-plant: {e}");
         std::process::exit(1);
     }

@@ -1,0 +1,477 @@
+//! The FMI 3.0 instance state machine for the interfaces these FMUs have (Co-Simulation
+//! without Event Mode, Scheduled Execution), as a table over every function of the API.
+//!
+//! The states are the shared [`MachineState`]s under their FMI 3.0 names: `StepComplete` is
+//! Step Mode (Co-Simulation) or Clock Activation Mode (Scheduled Execution). Event Mode,
+//! Configuration Mode, Reconfiguration Mode and Intermediate Update Mode are never entered
+//! (no events, no structural parameters, no intermediate update), so every function that
+//! needs them is refused in every state.
+
+use crate::machine::{Function, MachineState};
+
+/// The interface an FMI 3.0 instance was made for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ScheduledExecution,
+}
+
+impl Interface {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ScheduledExecution => "Scheduled Execution",
+        }
+    }
+}
+
+/// Every FMI 3.0 function that takes an instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fn3 {
+    SetDebugLogging,
+    FreeInstance,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    EnterEventMode,
+    Terminate,
+    Reset,
+    GetFloat32,
+    GetFloat64,
+    GetInt8,
+    GetUInt8,
+    GetInt16,
+    GetUInt16,
+    GetInt32,
+    GetUInt32,
+    GetInt64,
+    GetUInt64,
+    GetBoolean,
+    GetString,
+    GetBinary,
+    GetClock,
+    SetFloat32,
+    SetFloat64,
+    SetInt8,
+    SetUInt8,
+    SetInt16,
+    SetUInt16,
+    SetInt32,
+    SetUInt32,
+    SetInt64,
+    SetUInt64,
+    SetBoolean,
+    SetString,
+    SetBinary,
+    SetClock,
+    GetNumberOfVariableDependencies,
+    GetVariableDependencies,
+    GetFMUState,
+    SetFMUState,
+    FreeFMUState,
+    SerializedFMUStateSize,
+    SerializeFMUState,
+    DeserializeFMUState,
+    GetDirectionalDerivative,
+    GetAdjointDerivative,
+    EnterConfigurationMode,
+    ExitConfigurationMode,
+    GetIntervalDecimal,
+    GetIntervalFraction,
+    GetShiftDecimal,
+    GetShiftFraction,
+    SetIntervalDecimal,
+    SetIntervalFraction,
+    SetShiftDecimal,
+    SetShiftFraction,
+    EvaluateDiscreteStates,
+    UpdateDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
+    SetTime,
+    SetContinuousStates,
+    GetContinuousStateDerivatives,
+    GetEventIndicators,
+    GetContinuousStates,
+    GetNominalsOfContinuousStates,
+    GetNumberOfEventIndicators,
+    GetNumberOfContinuousStates,
+    EnterStepMode,
+    GetOutputDerivatives,
+    DoStep,
+    ActivateModelPartition,
+}
+
+use MachineState as S;
+
+const INSTANTIATED: u16 = S::Instantiated as u16;
+const INIT: u16 = S::InitializationMode as u16;
+const STEP: u16 = S::StepComplete as u16;
+const TERMINATED: u16 = S::Terminated as u16;
+const ERROR: u16 = S::Error as u16;
+const FATAL: u16 = S::Fatal as u16;
+const ALIVE: u16 = INSTANTIATED | INIT | STEP | TERMINATED | ERROR;
+/// Getters: after initialisation has begun, and in the error state for diagnosis.
+const READABLE: u16 = INIT | STEP | TERMINATED | ERROR;
+const SETTABLE: u16 = INSTANTIATED | INIT | STEP;
+
+impl Fn3 {
+    pub const ALL: [Fn3; 71] = {
+        use Fn3::*;
+        [
+            SetDebugLogging,
+            FreeInstance,
+            EnterInitializationMode,
+            ExitInitializationMode,
+            EnterEventMode,
+            Terminate,
+            Reset,
+            GetFloat32,
+            GetFloat64,
+            GetInt8,
+            GetUInt8,
+            GetInt16,
+            GetUInt16,
+            GetInt32,
+            GetUInt32,
+            GetInt64,
+            GetUInt64,
+            GetBoolean,
+            GetString,
+            GetBinary,
+            GetClock,
+            SetFloat32,
+            SetFloat64,
+            SetInt8,
+            SetUInt8,
+            SetInt16,
+            SetUInt16,
+            SetInt32,
+            SetUInt32,
+            SetInt64,
+            SetUInt64,
+            SetBoolean,
+            SetString,
+            SetBinary,
+            SetClock,
+            GetNumberOfVariableDependencies,
+            GetVariableDependencies,
+            GetFMUState,
+            SetFMUState,
+            FreeFMUState,
+            SerializedFMUStateSize,
+            SerializeFMUState,
+            DeserializeFMUState,
+            GetDirectionalDerivative,
+            GetAdjointDerivative,
+            EnterConfigurationMode,
+            ExitConfigurationMode,
+            GetIntervalDecimal,
+            GetIntervalFraction,
+            GetShiftDecimal,
+            GetShiftFraction,
+            SetIntervalDecimal,
+            SetIntervalFraction,
+            SetShiftDecimal,
+            SetShiftFraction,
+            EvaluateDiscreteStates,
+            UpdateDiscreteStates,
+            EnterContinuousTimeMode,
+            CompletedIntegratorStep,
+            SetTime,
+            SetContinuousStates,
+            GetContinuousStateDerivatives,
+            GetEventIndicators,
+            GetContinuousStates,
+            GetNominalsOfContinuousStates,
+            GetNumberOfEventIndicators,
+            GetNumberOfContinuousStates,
+            EnterStepMode,
+            GetOutputDerivatives,
+            DoStep,
+            ActivateModelPartition,
+        ]
+    };
+
+    /// The FMI 3.0 function that performs a shared operation of the instance layer.
+    pub fn from_shared(f: Function) -> Fn3 {
+        use Function as F;
+        match f {
+            F::SetDebugLogging => Fn3::SetDebugLogging,
+            F::FreeInstance => Fn3::FreeInstance,
+            F::SetupExperiment | F::EnterInitializationMode => Fn3::EnterInitializationMode,
+            F::ExitInitializationMode => Fn3::ExitInitializationMode,
+            F::Terminate => Fn3::Terminate,
+            F::Reset => Fn3::Reset,
+            F::GetReal => Fn3::GetFloat64,
+            F::GetInteger => Fn3::GetInt32,
+            F::GetBoolean => Fn3::GetBoolean,
+            F::GetString => Fn3::GetString,
+            F::SetReal => Fn3::SetFloat64,
+            F::SetInteger => Fn3::SetInt32,
+            F::SetBoolean => Fn3::SetBoolean,
+            F::SetString => Fn3::SetString,
+            F::GetFMUstate => Fn3::GetFMUState,
+            F::SetFMUstate => Fn3::SetFMUState,
+            F::FreeFMUstate => Fn3::FreeFMUState,
+            F::SerializedFMUstateSize => Fn3::SerializedFMUStateSize,
+            F::SerializeFMUstate => Fn3::SerializeFMUState,
+            F::DeSerializeFMUstate => Fn3::DeserializeFMUState,
+            F::GetDirectionalDerivative => Fn3::GetDirectionalDerivative,
+            F::GetRealOutputDerivatives => Fn3::GetOutputDerivatives,
+            F::DoStep => Fn3::DoStep,
+            // FMI 2.0 only: no FMI 3.0 function performs them.
+            F::SetRealInputDerivatives
+            | F::CancelStep
+            | F::GetStatus
+            | F::GetRealStatus
+            | F::GetIntegerStatus
+            | F::GetBooleanStatus
+            | F::GetStringStatus => Fn3::EnterEventMode,
+        }
+    }
+
+    /// The states this function may be called in, for an instance of `interface`; 0 for a
+    /// function that no state of these FMUs allows (it is refused with the reason).
+    pub const fn allowed_states(self, interface: Interface) -> u16 {
+        use Fn3::*;
+        let cs = matches!(interface, Interface::CoSimulation);
+        match self {
+            SetDebugLogging => ALIVE,
+            FreeInstance => ALIVE | FATAL,
+            EnterInitializationMode => INSTANTIATED,
+            ExitInitializationMode => INIT,
+            Terminate => STEP,
+            Reset => ALIVE,
+            GetFloat64 | GetInt32 | GetBoolean => READABLE,
+            SetFloat64 | SetInt32 | SetBoolean => SETTABLE,
+            // Types this model has no variable of: a call naming no variable is correct.
+            GetFloat32 | GetInt8 | GetUInt8 | GetInt16 | GetUInt16 | GetUInt32 | GetInt64 | GetUInt64 | GetString
+            | GetBinary => READABLE,
+            SetFloat32 | SetInt8 | SetUInt8 | SetInt16 | SetUInt16 | SetUInt32 | SetInt64 | SetUInt64 | SetString
+            | SetBinary => SETTABLE,
+            GetFMUState | SetFMUState | FreeFMUState | SerializedFMUStateSize | SerializeFMUState
+            | DeserializeFMUState => ALIVE,
+            DoStep => {
+                if cs {
+                    STEP
+                } else {
+                    0
+                }
+            }
+            ActivateModelPartition => {
+                if cs {
+                    0
+                } else {
+                    STEP
+                }
+            }
+            // Clocks exist only under Scheduled Execution, whose importer reads and sets them
+            // through fmi3ActivateModelPartition alone; intervals of a constant clock are
+            // fixed by the modelDescription.
+            GetClock | SetClock | GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction
+            | SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => {
+                if cs {
+                    0
+                } else {
+                    READABLE
+                }
+            }
+            EnterEventMode
+            | EnterStepMode
+            | GetNumberOfVariableDependencies
+            | GetVariableDependencies
+            | GetDirectionalDerivative
+            | GetAdjointDerivative
+            | EnterConfigurationMode
+            | ExitConfigurationMode
+            | EvaluateDiscreteStates
+            | UpdateDiscreteStates
+            | GetOutputDerivatives => 0,
+            EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetContinuousStateDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates
+            | GetNumberOfEventIndicators
+            | GetNumberOfContinuousStates => 0,
+        }
+    }
+
+    pub fn allows(self, interface: Interface, state: MachineState) -> bool {
+        self.allowed_states(interface) & state as u16 != 0
+    }
+
+    /// Why a function no state allows is refused.
+    pub fn unsupported_reason(self, interface: Interface) -> &'static str {
+        use Fn3::*;
+        match self {
+            EnterEventMode | EnterStepMode | UpdateDiscreteStates | EvaluateDiscreteStates => {
+                "this FMU has no events: hasEventMode and providesEvaluateDiscreteStates are false"
+            }
+            GetNumberOfVariableDependencies | GetVariableDependencies => "providesPerElementDependencies is false",
+            GetDirectionalDerivative => "providesDirectionalDerivatives is false",
+            GetAdjointDerivative => "providesAdjointDerivatives is false",
+            EnterConfigurationMode | ExitConfigurationMode => "this FMU has no structural parameters",
+            GetOutputDerivatives => "maxOutputDerivativeOrder is 0",
+            DoStep => "fmi3DoStep is a Co-Simulation function; this instance is for Scheduled Execution",
+            ActivateModelPartition => {
+                "fmi3ActivateModelPartition is a Scheduled Execution function; this instance is for Co-Simulation"
+            }
+            GetClock | SetClock | GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction
+            | SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => {
+                if interface == Interface::CoSimulation {
+                    "a Co-Simulation instance of this FMU has no clocks"
+                } else {
+                    "the clock is constant: its interval is the modelDescription's, and it ticks through \
+                     fmi3ActivateModelPartition"
+                }
+            }
+            EnterContinuousTimeMode
+            | CompletedIntegratorStep
+            | SetTime
+            | SetContinuousStates
+            | GetContinuousStateDerivatives
+            | GetEventIndicators
+            | GetContinuousStates
+            | GetNominalsOfContinuousStates
+            | GetNumberOfEventIndicators
+            | GetNumberOfContinuousStates => "a Model Exchange function; this FMU's FMI 3.0 archive has no Model Exchange",
+            _ => "not available",
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        use Fn3::*;
+        match self {
+            SetDebugLogging => "fmi3SetDebugLogging",
+            FreeInstance => "fmi3FreeInstance",
+            EnterInitializationMode => "fmi3EnterInitializationMode",
+            ExitInitializationMode => "fmi3ExitInitializationMode",
+            EnterEventMode => "fmi3EnterEventMode",
+            Terminate => "fmi3Terminate",
+            Reset => "fmi3Reset",
+            GetFloat32 => "fmi3GetFloat32",
+            GetFloat64 => "fmi3GetFloat64",
+            GetInt8 => "fmi3GetInt8",
+            GetUInt8 => "fmi3GetUInt8",
+            GetInt16 => "fmi3GetInt16",
+            GetUInt16 => "fmi3GetUInt16",
+            GetInt32 => "fmi3GetInt32",
+            GetUInt32 => "fmi3GetUInt32",
+            GetInt64 => "fmi3GetInt64",
+            GetUInt64 => "fmi3GetUInt64",
+            GetBoolean => "fmi3GetBoolean",
+            GetString => "fmi3GetString",
+            GetBinary => "fmi3GetBinary",
+            GetClock => "fmi3GetClock",
+            SetFloat32 => "fmi3SetFloat32",
+            SetFloat64 => "fmi3SetFloat64",
+            SetInt8 => "fmi3SetInt8",
+            SetUInt8 => "fmi3SetUInt8",
+            SetInt16 => "fmi3SetInt16",
+            SetUInt16 => "fmi3SetUInt16",
+            SetInt32 => "fmi3SetInt32",
+            SetUInt32 => "fmi3SetUInt32",
+            SetInt64 => "fmi3SetInt64",
+            SetUInt64 => "fmi3SetUInt64",
+            SetBoolean => "fmi3SetBoolean",
+            SetString => "fmi3SetString",
+            SetBinary => "fmi3SetBinary",
+            SetClock => "fmi3SetClock",
+            GetNumberOfVariableDependencies => "fmi3GetNumberOfVariableDependencies",
+            GetVariableDependencies => "fmi3GetVariableDependencies",
+            GetFMUState => "fmi3GetFMUState",
+            SetFMUState => "fmi3SetFMUState",
+            FreeFMUState => "fmi3FreeFMUState",
+            SerializedFMUStateSize => "fmi3SerializedFMUStateSize",
+            SerializeFMUState => "fmi3SerializeFMUState",
+            DeserializeFMUState => "fmi3DeserializeFMUState",
+            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
+            GetAdjointDerivative => "fmi3GetAdjointDerivative",
+            EnterConfigurationMode => "fmi3EnterConfigurationMode",
+            ExitConfigurationMode => "fmi3ExitConfigurationMode",
+            GetIntervalDecimal => "fmi3GetIntervalDecimal",
+            GetIntervalFraction => "fmi3GetIntervalFraction",
+            GetShiftDecimal => "fmi3GetShiftDecimal",
+            GetShiftFraction => "fmi3GetShiftFraction",
+            SetIntervalDecimal => "fmi3SetIntervalDecimal",
+            SetIntervalFraction => "fmi3SetIntervalFraction",
+            SetShiftDecimal => "fmi3SetShiftDecimal",
+            SetShiftFraction => "fmi3SetShiftFraction",
+            EvaluateDiscreteStates => "fmi3EvaluateDiscreteStates",
+            UpdateDiscreteStates => "fmi3UpdateDiscreteStates",
+            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
+            SetTime => "fmi3SetTime",
+            SetContinuousStates => "fmi3SetContinuousStates",
+            GetContinuousStateDerivatives => "fmi3GetContinuousStateDerivatives",
+            GetEventIndicators => "fmi3GetEventIndicators",
+            GetContinuousStates => "fmi3GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
+            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
+            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
+            EnterStepMode => "fmi3EnterStepMode",
+            GetOutputDerivatives => "fmi3GetOutputDerivatives",
+            DoStep => "fmi3DoStep",
+            ActivateModelPartition => "fmi3ActivateModelPartition",
+        }
+    }
+}
+
+/// The FMI 3.0 name of a state.
+pub fn state_name(interface: Interface, state: MachineState) -> &'static str {
+    match state {
+        S::Instantiated => "Instantiated",
+        S::InitializationMode => "Initialization Mode",
+        S::StepComplete if interface == Interface::CoSimulation => "Step Mode",
+        S::StepComplete => "Clock Activation Mode",
+        S::Terminated => "Terminated",
+        S::Error => "error (after fmi3Error)",
+        S::Fatal => "fatal (after fmi3Fatal)",
+        S::StepInProgress | S::StepFailed | S::StepCanceled => "(no FMI 3.0 state)",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shared_operation_keeps_its_fmi2_states_where_fmi3_has_them() {
+        // Under the mapping, an FMI 3.0 function allows no state that its FMI 2.0 operation
+        // refuses (the shared instance code checks the FMI 2.0 preconditions it relies on).
+        for f in Function::ALL {
+            let g = Fn3::from_shared(f);
+            for s in MachineState::ALL {
+                if g.allows(Interface::CoSimulation, s) && g != Fn3::EnterInitializationMode {
+                    assert!(f.allows(s), "{} allows {s:?}, {} does not", g.name(), f.name());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn only_free_instance_after_fatal_and_the_step_function_follows_the_interface() {
+        for i in [Interface::CoSimulation, Interface::ScheduledExecution] {
+            for f in Fn3::ALL {
+                assert_eq!(f.allows(i, MachineState::Fatal), f == Fn3::FreeInstance, "{}", f.name());
+            }
+        }
+        assert!(Fn3::DoStep.allows(Interface::CoSimulation, MachineState::StepComplete));
+        assert!(!Fn3::DoStep.allows(Interface::ScheduledExecution, MachineState::StepComplete));
+        assert!(Fn3::ActivateModelPartition.allows(Interface::ScheduledExecution, MachineState::StepComplete));
+        assert!(!Fn3::ActivateModelPartition.allows(Interface::CoSimulation, MachineState::StepComplete));
+    }
+
+    #[test]
+    fn names_are_distinct_fmi3_names() {
+        let mut names: Vec<&str> = Fn3::ALL.iter().map(|f| f.name()).collect();
+        assert!(names.iter().all(|n| n.starts_with("fmi3")));
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), Fn3::ALL.len());
+    }
+}

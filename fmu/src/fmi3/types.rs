@@ -1,0 +1,60 @@
+//! The FMI 3.0 C types, written for this crate from the standard's platform and function
+//! type headers. `fmi3Boolean` is a C `bool`; it crosses the boundary as a byte, because
+//! a Rust `bool` holding anything but 0 or 1 would be undefined behaviour and an importer
+//! may pass any byte.
+#![allow(non_camel_case_types, non_upper_case_globals, non_snake_case)]
+
+use std::os::raw::{c_char, c_void};
+
+pub type fmi3Instance = *mut c_void;
+pub type fmi3InstanceEnvironment = *mut c_void;
+pub type fmi3FMUState = *mut c_void;
+pub type fmi3ValueReference = u32;
+pub type fmi3Float32 = f32;
+pub type fmi3Float64 = f64;
+pub type fmi3Int8 = i8;
+pub type fmi3UInt8 = u8;
+pub type fmi3Int16 = i16;
+pub type fmi3UInt16 = u16;
+pub type fmi3Int32 = i32;
+pub type fmi3UInt32 = u32;
+pub type fmi3Int64 = i64;
+pub type fmi3UInt64 = u64;
+pub type fmi3Boolean = u8;
+pub type fmi3Char = c_char;
+pub type fmi3String = *const fmi3Char;
+pub type fmi3Byte = u8;
+pub type fmi3Binary = *const fmi3Byte;
+pub type fmi3Clock = u8;
+
+pub const fmi3True: fmi3Boolean = 1;
+pub const fmi3False: fmi3Boolean = 0;
+
+/// `fmi3Status`: the same numbers as `fmi2Status` (OK … Fatal), a C enum.
+pub type fmi3Status = std::os::raw::c_uint;
+pub const fmi3OK: fmi3Status = 0;
+pub const fmi3Warning: fmi3Status = 1;
+pub const fmi3Discard: fmi3Status = 2;
+pub const fmi3Error: fmi3Status = 3;
+pub const fmi3Fatal: fmi3Status = 4;
+
+pub type fmi3DependencyKind = std::os::raw::c_uint;
+pub type fmi3IntervalQualifier = std::os::raw::c_uint;
+
+pub type fmi3LogMessageCallback =
+    Option<unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String)>;
+pub type fmi3ClockUpdateCallback = Option<unsafe extern "C" fn(fmi3InstanceEnvironment)>;
+pub type fmi3IntermediateUpdateCallback = Option<
+    unsafe extern "C" fn(
+        fmi3InstanceEnvironment,
+        fmi3Float64,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        fmi3Boolean,
+        *mut fmi3Boolean,
+        *mut fmi3Float64,
+    ),
+>;
+pub type fmi3LockPreemptionCallback = Option<unsafe extern "C" fn()>;
+pub type fmi3UnlockPreemptionCallback = Option<unsafe extern "C" fn()>;

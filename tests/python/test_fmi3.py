@@ -1,0 +1,131 @@
+"""The FMI 3.0 archives (dist/fmi3/): valid for fmpy's FMI 3.0 schema and rules, the same
+variables and value references as the FMI 2.0 units, and the same numbers: each alone under
+fmpy's simulate_fmu, and the closed loop of both run by fmpy's FMU3Slave against the same loop
+of the FMI 2.0 units (FMU2Slave)."""
+import shutil
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT, dist_fmu, measurements
+
+MODELS = ["CranePlant", "CraneController"]
+
+
+def fmi3_fmu(name):
+    path = ROOT / "dist" / "fmi3" / f"{name}.fmu"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing: run ./package.sh (the test command does) first")
+    return str(path)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
+    assert validate_fmu(fmi3_fmu(name)) == []
+    md3, md2 = read_model_description(fmi3_fmu(name)), read_model_description(dist_fmu(name))
+    assert md3.fmiVersion == "3.0" and md3.coSimulation is not None and md3.modelExchange is None
+    kinds = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}
+    v2 = [(v.name, v.valueReference, kinds[v.type], v.causality, v.variability, v.start, v.unit) for v in md2.modelVariables]
+    v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables]
+    assert v3 == v2
+    assert md3.instantiationToken == md2.guid
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_simulate_fmu_gives_the_fmi2_results(name):
+    # The controller alone holds its inputs at their start values; the plant alone its torques.
+    kwargs = dict(stop_time=2.0, output_interval=1e-3, step_size=1e-3)
+    r2 = simulate_fmu(dist_fmu(name), **kwargs)
+    r3 = simulate_fmu(fmi3_fmu(name), **kwargs)
+    assert r3.dtype.names == r2.dtype.names and len(r3) == len(r2) > 1000
+    for column in r2.dtype.names:
+        assert np.array_equal(r3[column], r2[column]), column
+    assert any(np.ptp(r2[c]) > 0 for c in r2.dtype.names[1:]), "something moves"
+
+
+class Unit:
+    """One instance of an FMI 2.0 or 3.0 archive addressed by variable names."""
+
+    def __init__(self, path, name, version):
+        self.md = read_model_description(path)
+        self.vars = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.dir = extract(path)
+        self.version = version
+        ident = self.md.coSimulation.modelIdentifier
+        if version == 3:
+            self.fmu = FMU3Slave(guid=self.md.instantiationToken, unzipDirectory=self.dir, modelIdentifier=ident,
+                                 instanceName=name)
+        else:
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier=ident,
+                                 instanceName=name)
+        self.fmu.instantiate()
+
+    def get(self, names):
+        vrs = [self.vars[n] for n in names]
+        return list(self.fmu.getFloat64(vrs) if self.version == 3 else self.fmu.getReal(vrs))
+
+    def set(self, names, values):
+        vrs = [self.vars[n] for n in names]
+        if self.version == 3:
+            self.fmu.setFloat64(vrs, list(values))
+        else:
+            self.fmu.setReal(vrs, list(values))
+
+    def start(self):
+        if self.version == 3:
+            self.fmu.enterInitializationMode(startTime=0.0)
+        else:
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def step(self, t, h):
+        if self.version == 3:
+            event, terminate, early, reached = self.fmu.doStep(t, h)
+            assert not (event or terminate or early) and reached == t + h
+        else:
+            self.fmu.doStep(t, h)
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def closed_loop(version, duration=8.0, h=1e-3):
+    """fig8's move (y_L 0 -> 2 m at t = 1 s), Gauss-Seidel as the runner: measurements to the
+    controller, controller step, torques to the plant, plant step."""
+    path = fmi3_fmu if version == 3 else dist_fmu
+    plant, ctrl = Unit(path("CranePlant"), "plant", version), Unit(path("CraneController"), "controller", version)
+    try:
+        plant.set(["m_L", "l_R0"], [930.0, 4.85])
+        plant.start()
+        meas = measurements()
+        ctrl.set(meas, plant.get(meas))
+        ctrl.set(["m_L", "l_R0"], plant.get(["m_L_meas", "l_R0_meas"]))
+        ctrl.start()
+        rows = []
+        for k in range(int(round(duration / h))):
+            t = k * h
+            if k == 1000:
+                ctrl.set(["y_L_target"], [2.0])
+            ctrl.set(meas, plant.get(meas))
+            ctrl.step(t, h)
+            tau = ctrl.get(["tau_MT", "tau_MC"])
+            plant.set(["tau_MT", "tau_MC"], tau)
+            rows.append(tau + plant.get(["y_L", "phi_L_exact"]))
+            plant.step(t, h)
+        return np.array(rows)
+    finally:
+        plant.free()
+        ctrl.free()
+
+
+def test_the_fmi3_closed_loop_is_the_fmi2_closed_loop_bit_for_bit():
+    r2, r3 = closed_loop(2), closed_loop(3)
+    assert r3.shape == r2.shape and np.array_equal(r3, r2)
+    assert r2[-1, 2] > 1.0, "the load moved towards its target"
