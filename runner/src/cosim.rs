@@ -5,9 +5,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::fmi2::Fmu;
 use crate::scenario::{Mismatch, Scenario, Value, Variant};
-use crate::sim::{import_fmu, Sim, VarType};
+use crate::sim::{import_fmu, Fmu, Sim, VarType};
 
 pub use crate::system::{connections, osp_system_structure, MEASUREMENTS};
 use crate::system::{Connection, Simulator, Transfer};

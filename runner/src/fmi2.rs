@@ -207,7 +207,7 @@ pub struct Fmu {
     api: Arc<Api>,
 }
 
-fn unpack(path: &Path) -> Result<PathBuf> {
+pub(crate) fn unpack(path: &Path) -> Result<PathBuf> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static COUNT: AtomicUsize = AtomicUsize::new(0);
     let file = std::fs::File::open(path).map_err(Error::io(format!("cannot open {}", path.display())))?;
@@ -228,7 +228,7 @@ fn unpack(path: &Path) -> Result<PathBuf> {
 }
 
 /// Resolves one function; a missing one is a clear error.
-unsafe fn symbol<T: Copy>(lib: &libloading::Library, so: &Path, name: &str) -> Result<T> {
+pub(crate) unsafe fn symbol<T: Copy>(lib: &libloading::Library, so: &Path, name: &str) -> Result<T> {
     // SAFETY (caller): T is the function pointer type the FMI 2.0 standard gives `name`.
     unsafe { lib.get::<T>(name.as_bytes()) }
         .map(|s| *s)
@@ -351,7 +351,7 @@ impl Fmu {
 }
 
 /// `file:` URI of an absolute path, percent-encoding all but unreserved characters.
-fn file_uri(path: &Path) -> String {
+pub(crate) fn file_uri(path: &Path) -> String {
     let s = path.to_string_lossy().replace('\\', "/");
     let mut uri = String::from(if s.starts_with('/') { "file://" } else { "file:///" });
     for b in s.bytes() {

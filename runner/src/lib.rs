@@ -6,6 +6,7 @@
 pub mod cosim;
 pub mod error;
 pub mod fmi2;
+pub mod fmi3;
 pub mod metrics;
 pub mod scenario;
 pub mod sim;

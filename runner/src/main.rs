@@ -25,10 +25,12 @@ struct Args {
     ssp: Option<PathBuf>,
     master: runner::cosim::Master,
     strict: bool,
+    /// The FMI version of the pair: 2 (dist/), or 3 (the FMI 3.0 archives in dist/fmi3/).
+    fmi: u8,
 }
 
 const USAGE: &str = "\
-usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--strict]
+usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--fmi 2|3] [--strict]
        cosim --list
        cosim --osp FILE
        cosim --ssp FILE
@@ -42,6 +44,8 @@ Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with .
   --scenarios DIR   scenario files (default: the workspace's scenarios/)
   --master M        gauss-seidel (default: controller, then plant in each step) or jacobi
                     (both from the other's previous outputs, as libcosim)
+  --fmi 2|3         the FMI version of the pair: 2 (default) or 3, the FMI 3.0 archives in
+                    DIST/fmi3/ (same models, same numbers)
   --strict          exit status 1 if an [expect] check fails or an envelope run errs
                     (without it, the PASS/FAIL table and summary.json report them)
   --list            lists the scenarios
@@ -67,6 +71,7 @@ fn parse() -> Args {
         ssp: None,
         master: Default::default(),
         strict: false,
+        fmi: 2,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -78,6 +83,13 @@ fn parse() -> Args {
             "--strict" => a.strict = true,
             "--osp" => a.osp = Some(it.next().map(PathBuf::from).unwrap_or_else(|| usage())),
             "--ssp" => a.ssp = Some(it.next().map(PathBuf::from).unwrap_or_else(|| usage())),
+            "--fmi" => {
+                a.fmi = match it.next().as_deref() {
+                    Some("2") => 2,
+                    Some("3") => 3,
+                    _ => usage(),
+                }
+            }
             "--master" => {
                 a.master = match it.next().as_deref() {
                     Some("gauss-seidel") => runner::cosim::Master::GaussSeidel,
@@ -95,6 +107,9 @@ fn parse() -> Args {
             }
             s => a.scenarios.push(s.to_string()),
         }
+    }
+    if a.fmi == 3 {
+        a.dist = a.dist.join("fmi3");
     }
     if a.scenarios.is_empty() {
         a.scenarios.push("fig8".into());

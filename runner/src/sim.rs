@@ -1,16 +1,101 @@
-//! One FMU instance addressed by variable names, through the runner's own importer
-//! ([`crate::fmi2`]); value references come from the modelDescription.xml the FMU ships.
+//! One FMU instance addressed by variable names, through the runner's own importers
+//! ([`crate::fmi2`], [`crate::fmi3`]); value references come from the modelDescription.xml
+//! the FMU ships.
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
 pub use crate::fmi2::VarType;
-use crate::fmi2::{Fmu, Instance};
+use crate::fmi2::ModelDescription;
 
-/// Imports an FMU, with a message that says what to do when it is missing.
+/// An imported FMU of either FMI version, with the description the loop reads.
+pub struct Fmu {
+    pub description: ModelDescription,
+    imported: Imported,
+}
+
+enum Imported {
+    Fmi2(crate::fmi2::Fmu),
+    Fmi3(crate::fmi3::Fmu),
+}
+
+impl Fmu {
+    /// The FMI version of the archive (2 or 3).
+    pub fn fmi_version(&self) -> u8 {
+        match self.imported {
+            Imported::Fmi2(_) => 2,
+            Imported::Fmi3(_) => 3,
+        }
+    }
+
+    pub fn instantiate(&self, instance_name: &str, logging_on: bool) -> Result<Instance> {
+        Ok(match &self.imported {
+            Imported::Fmi2(f) => Instance::Fmi2(f.instantiate(instance_name, logging_on)?),
+            Imported::Fmi3(f) => Instance::Fmi3(f.instantiate(instance_name, logging_on)?),
+        })
+    }
+}
+
+/// Imports an FMU, FMI 2.0 or FMI 3.0 as its modelDescription.xml declares, with a message
+/// that says what to do when it is missing.
 pub fn import_fmu(path: &Path) -> Result<Fmu> {
-    Fmu::load(path)
+    match crate::fmi2::Fmu::load(path) {
+        Ok(f) => Ok(Fmu { description: f.description.clone(), imported: Imported::Fmi2(f) }),
+        Err(e2) => match crate::fmi3::Fmu::load(path) {
+            Ok(f) => Ok(Fmu { description: f.description.clone(), imported: Imported::Fmi3(f) }),
+            // Not an FMI 3.0 archive either: the FMI 2.0 importer's reason.
+            Err(_) => Err(e2),
+        },
+    }
+}
+
+/// An instance of either version; the loop calls the same methods on both.
+pub enum Instance {
+    Fmi2(crate::fmi2::Instance),
+    Fmi3(crate::fmi3::Instance),
+}
+
+macro_rules! forward {
+    ($($(#[$a:meta])* fn $name:ident(&mut self $(, $arg:ident: $ty:ty)*) -> $ret:ty;)*) => {
+        $(
+            $(#[$a])*
+            pub fn $name(&mut self $(, $arg: $ty)*) -> $ret {
+                match self {
+                    Instance::Fmi2(i) => i.$name($($arg),*),
+                    Instance::Fmi3(i) => i.$name($($arg),*),
+                }
+            }
+        )*
+    };
+}
+
+impl Instance {
+    pub fn name(&self) -> &str {
+        match self {
+            Instance::Fmi2(i) => i.name(),
+            Instance::Fmi3(i) => i.name(),
+        }
+    }
+
+    forward! {
+        fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result<()>;
+        fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<()>;
+        fn enter_initialization_mode(&mut self) -> Result<()>;
+        fn exit_initialization_mode(&mut self) -> Result<()>;
+        fn terminate(&mut self) -> Result<()>;
+        fn reset(&mut self) -> Result<()>;
+        #[inline(always)]
+        fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<()>;
+        #[inline(always)]
+        fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<()>;
+        fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<()>;
+        fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<()>;
+        fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<()>;
+        fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<()>;
+        #[inline(always)]
+        fn do_step(&mut self, t: f64, h: f64, no_set_prior_state: bool) -> Result<()>;
+    }
 }
 
 pub struct Sim {

@@ -11,7 +11,8 @@ use std::path::Path;
 
 use crate::cosim::{plant_values, Fmus};
 use crate::error::{Error, Result};
-use crate::fmi2::{Fmu, VarType};
+use crate::fmi2::VarType;
+use crate::sim::Fmu;
 use crate::scenario::{Scenario, Value, Variant};
 use crate::system::{connections, Simulator};
 use crate::xml::Document;
