@@ -17,13 +17,17 @@ use crate::xml::{
     GENERATION_TOOL, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
 };
 
+/// The name of the independent variable.
+pub const TIME: &str = "time";
+
 /// A periodic input clock whose ticks the importer (the scheduler) activates, one model
 /// partition per tick: FMI 3.0 Scheduled Execution.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodicClock {
     pub name: &'static str,
     pub description: &'static str,
-    /// The value reference of the clock: the first one after the model's variables.
+    /// The value reference of the clock: the second one after the model's variables (the
+    /// first is the independent variable `time`).
     pub value_reference: u32,
     /// The period in seconds.
     pub interval: f64,
@@ -379,10 +383,10 @@ pub fn model_description_xml_fmi3(
 ) -> Result<String, DescriptionError> {
     check(variables)?;
     if let Some(clock) = interfaces.scheduled_execution {
-        if clock.value_reference as usize != variables.len() {
+        if clock.value_reference as usize != variables.len() + 1 {
             return Err(DescriptionError::ValueReference {
                 variable: clock.name,
-                expected: variables.len() as u32,
+                expected: variables.len() as u32 + 1,
                 found: clock.value_reference,
             });
         }
@@ -414,8 +418,21 @@ pub fn model_description_xml_fmi3(
             }
         })
         .collect();
+    if variables.iter().any(|v| v.name == TIME) {
+        return Err(DescriptionError::DuplicateName(TIME));
+    }
     let types = enumeration_types(variables)?;
-    let mut model_variables: Vec<Variable3> = variables.iter().map(variable).collect();
+    // FMI 3.0 asks for exactly one independent variable; it takes the first value reference
+    // after the declared variables, so that theirs stay the FMI 2.0 numbers.
+    let mut model_variables = vec![Variable3::Float64(Attributes {
+        name: TIME,
+        value_reference: variables.len() as u32,
+        description: "Simulation time",
+        causality: "independent",
+        variability: "continuous",
+        ..Attributes::default()
+    })];
+    model_variables.extend(variables.iter().map(variable));
     if let Some(clock) = interfaces.scheduled_execution {
         model_variables.push(Variable3::Clock(Attributes {
             name: clock.name,
@@ -573,16 +590,22 @@ mod tests {
 
     #[test]
     fn a_clock_takes_the_next_value_reference_and_declares_scheduled_execution() {
-        let clock = PeriodicClock { name: "tick", description: "", value_reference: 5, interval: 0.002 };
+        let clock = PeriodicClock { name: "tick", description: "", value_reference: 6, interval: 0.002 };
         let xml =
             model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces { scheduled_execution: Some(clock) }).unwrap();
         assert!(xml.contains("<ScheduledExecution modelIdentifier=\"T\""), "{xml}");
         assert!(
-            xml.contains("<Clock name=\"tick\" valueReference=\"5\"") && xml.contains("intervalDecimal=\"0.002\""),
+            xml.contains(
+                "<Float64 name=\"time\" valueReference=\"5\" description=\"Simulation time\" causality=\"independent\""
+            ),
+            "{xml}"
+        );
+        assert!(
+            xml.contains("<Clock name=\"tick\" valueReference=\"6\"") && xml.contains("intervalDecimal=\"0.002\""),
             "{xml}"
         );
         for bad in [
-            PeriodicClock { value_reference: 4, ..clock },
+            PeriodicClock { value_reference: 5, ..clock },
             PeriodicClock { interval: 0.0, ..clock },
             PeriodicClock { name: "u", ..clock },
         ] {

@@ -170,14 +170,21 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
         };
         let start = match (kind, &a.start) {
             (VarType::Real, Some(s)) => Some(
-                s.trim().parse::<f64>().map_err(|e| Error::import_because(format!("variable {}: start {s:?}", a.name), e))?,
+                s.trim()
+                    .parse::<f64>()
+                    .map_err(|e| Error::import_because(format!("variable {}: start {s:?}", a.name), e))?,
             ),
             _ => None,
         };
         variables.push(ModelVariable { name: a.name, value_reference: a.value_reference, kind, start });
     }
     Ok((
-        ModelDescription { model_name: md.model_name, guid: md.token, model_identifier: cs.model_identifier, variables },
+        ModelDescription {
+            model_name: md.model_name,
+            guid: md.token,
+            model_identifier: cs.model_identifier,
+            variables,
+        },
         enumerations,
     ))
 }

@@ -6,8 +6,8 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-pub use crate::fmi2::VarType;
 use crate::fmi2::ModelDescription;
+pub use crate::fmi2::VarType;
 
 /// An imported FMU of either FMI version, with the description the loop reads.
 pub struct Fmu {

@@ -12,8 +12,8 @@ use std::path::Path;
 use crate::cosim::{plant_values, Fmus};
 use crate::error::{Error, Result};
 use crate::fmi2::VarType;
-use crate::sim::Fmu;
 use crate::scenario::{Scenario, Value, Variant};
+use crate::sim::Fmu;
 use crate::system::{connections, Simulator};
 use crate::xml::Document;
 

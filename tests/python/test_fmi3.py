@@ -30,21 +30,26 @@ def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
     assert md3.fmiVersion == "3.0" and md3.coSimulation is not None and md3.modelExchange is None
     kinds = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}
     v2 = [(v.name, v.valueReference, kinds[v.type], v.causality, v.variability, v.start, v.unit) for v in md2.modelVariables]
-    v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables]
+    v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables
+          if v.causality != "independent"]
     assert v3 == v2
+    # FMI 3.0's one independent variable takes the first free value reference.
+    (time,) = [v for v in md3.modelVariables if v.causality == "independent"]
+    assert (time.name, time.valueReference) == ("time", len(v2))
     assert md3.instantiationToken == md2.guid
 
 
 @pytest.mark.parametrize("name", MODELS)
 def test_simulate_fmu_gives_the_fmi2_results(name):
-    # The controller alone holds its inputs at their start values; the plant alone its torques.
-    kwargs = dict(stop_time=2.0, output_interval=1e-3, step_size=1e-3)
+    # Each alone, its inputs held: a trolley torque for the plant, a new target for the controller.
+    inputs = {"CranePlant": {"tau_MT": 100.0}, "CraneController": {"y_L_target": 1.0}}[name]
+    kwargs = dict(stop_time=2.0, output_interval=1e-3, step_size=1e-3, start_values=inputs)
     r2 = simulate_fmu(dist_fmu(name), **kwargs)
     r3 = simulate_fmu(fmi3_fmu(name), **kwargs)
     assert r3.dtype.names == r2.dtype.names and len(r3) == len(r2) > 1000
     for column in r2.dtype.names:
         assert np.array_equal(r3[column], r2[column]), column
-    assert any(np.ptp(r2[c]) > 0 for c in r2.dtype.names[1:]), "something moves"
+    assert any(np.any(r2[c] != r2[c][0]) for c in r2.dtype.names[1:]), "something moves"
 
 
 class Unit:

@@ -109,12 +109,18 @@ def in_state(fmu, state):
     if state in ("InitializationMode", "StepMode", "Terminated"):
         assert lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0) == OK
     if state in ("StepMode", "Terminated"):
-        assert lib.fmi3ExitInitializationMode(c) == OK
+        assert lib.fmi3ExitInitializationMode(P(c)) == OK
     if state == "Terminated":
-        assert lib.fmi3Terminate(c) == OK
+        assert lib.fmi3Terminate(P(c)) == OK
     if state == "Error":
-        assert lib.fmi3ExitInitializationMode(c) == ERROR  # not allowed in Instantiated
+        assert lib.fmi3ExitInitializationMode(P(c)) == ERROR  # not allowed in Instantiated
     return c
+
+
+def state_round_trip(lib, c):
+    state, size = P(), C.c_size_t()
+    return max(lib.fmi3GetFMUState(P(c), C.byref(state)), lib.fmi3SerializedFMUStateSize(P(c), state, C.byref(size)),
+               lib.fmi3FreeFMUState(P(c), C.byref(state)))
 
 
 def calls(fmu):
@@ -136,7 +142,6 @@ def calls(fmu):
     none = (C.c_uint32 * 1)()
     out = [C.c_bool() for _ in range(6)] + [C.c_double(), C.c_double()]
     size = C.c_size_t()
-    state = P()
     cs = {
         "SetDebugLogging": lambda c: lib.fmi3SetDebugLogging(P(c), False, C.c_size_t(0), None),
         "EnterInitializationMode": lambda c: lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0),
@@ -148,11 +153,9 @@ def calls(fmu):
         "GetBoolean": lambda c: lib.fmi3GetBoolean(P(c), vr_b, C.c_size_t(1), C.byref(out[0]), C.c_size_t(1)),
         "GetInt64": lambda c: lib.fmi3GetInt64(P(c), vr_e, C.c_size_t(1), (C.c_int64 * 1)(), C.c_size_t(1)),
         "SetInt64": lambda c: lib.fmi3SetInt64(P(c), vr_e, C.c_size_t(1), val_e, C.c_size_t(1)),
-        "GetFMUState": lambda c: lib.fmi3GetFMUState(P(c), C.byref(state)),
-        # Get, size and free of a state of this instance, the worst status of the three.
-        "SerializedFMUStateSize": lambda c: max(lib.fmi3GetFMUState(P(c), C.byref(state)),
-                                                lib.fmi3SerializedFMUStateSize(P(c), state, C.byref(size)),
-                                                lib.fmi3FreeFMUState(P(c), C.byref(state))),
+        "GetFMUState": lambda c: lib.fmi3GetFMUState(P(c), C.byref(P())),
+        # Get, size and free of a new state of this instance, the worst status of the three.
+        "SerializedFMUStateSize": lambda c: state_round_trip(lib, c),
         "DoStep": lambda c: fmu.step(c, 0.0, 1e-3)[0],
         "EnterEventMode": lambda c: lib.fmi3EnterEventMode(P(c)),
         "EnterStepMode": lambda c: lib.fmi3EnterStepMode(P(c)),

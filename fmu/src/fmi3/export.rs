@@ -16,7 +16,6 @@ macro_rules! export_fmi3 {
             use $crate::fmi3::ffi;
             use $crate::fmi3::machine::Fn3;
             use $crate::fmi3::types::*;
-            use $crate::Function;
 
             $crate::__fmi2_forwarders! { [no_mangle]
                 safe {
@@ -55,21 +54,19 @@ macro_rules! export_fmi3 {
                     fmi3Reset(c: fmi3Instance) -> fmi3Status = ffi::reset::<$model>(c);
                     fmi3GetFloat64(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, v: *mut fmi3Float64,
                         nv: usize) -> fmi3Status
-                        = ffi::get_values::<$model, f64>(c, Fn3::GetFloat64, Function::GetReal, vr, nvr, v, nv, None);
+                        = ffi::get_float64::<$model>(c, vr, nvr, v, nv);
                     fmi3GetInt32(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, v: *mut fmi3Int32,
                         nv: usize) -> fmi3Status
-                        = ffi::get_values::<$model, i32>(c, Fn3::GetInt32, Function::GetInteger, vr, nvr, v, nv,
-                            Some(false));
+                        = ffi::get_int32::<$model>(c, vr, nvr, v, nv);
                     fmi3GetBoolean(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, v: *mut fmi3Boolean,
                         nv: usize) -> fmi3Status
                         = ffi::get_boolean::<$model>(c, vr, nvr, v, nv);
                     fmi3SetFloat64(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize,
                         v: *const fmi3Float64, nv: usize) -> fmi3Status
-                        = ffi::set_values::<$model, f64>(c, Fn3::SetFloat64, Function::SetReal, vr, nvr, v, nv, None);
+                        = ffi::set_float64::<$model>(c, vr, nvr, v, nv);
                     fmi3SetInt32(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, v: *const fmi3Int32,
                         nv: usize) -> fmi3Status
-                        = ffi::set_values::<$model, i32>(c, Fn3::SetInt32, Function::SetInteger, vr, nvr, v, nv,
-                            Some(false));
+                        = ffi::set_int32::<$model>(c, vr, nvr, v, nv);
                     fmi3SetBoolean(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize,
                         v: *const fmi3Boolean, nv: usize) -> fmi3Status
                         = ffi::set_boolean::<$model>(c, vr, nvr, v, nv);

@@ -105,13 +105,10 @@ pub(crate) unsafe fn with_instance3<M: CoSimModel>(
     body: impl FnOnce(&mut Instance<M>) -> Outcome,
 ) -> fmi3Status {
     let Some(shell) = (unsafe { shell3::<M>(c, f) }) else { return fmi3Error };
-    if let Err(running) = shell.running.compare_exchange(0, f as usize + RUNNING_BASE, Ordering::Acquire, Ordering::Relaxed)
+    if let Err(running) =
+        shell.running.compare_exchange(0, f as usize + RUNNING_BASE, Ordering::Acquire, Ordering::Relaxed)
     {
-        let running = if running >= RUNNING_BASE {
-            running_name(running)
-        } else {
-            "an FMI 2.0 function"
-        };
+        let running = if running >= RUNNING_BASE { running_name(running) } else { "an FMI 2.0 function" };
         shell.reporter.log(
             Status::Error,
             "logStatusError",
@@ -407,7 +404,11 @@ fn enumerations_match<M: CoSimModel>(
         if let Some(var) = M::VARIABLES.get(vr as usize) {
             if var.kind == Kind::Integer && var.enumeration.is_some() != want {
                 inst.enter(Function::GetInteger)?;
-                let (is, use_) = if want { ("an Int32", "fmi3GetInt32/fmi3SetInt32") } else { ("an Enumeration", "fmi3GetInt64/fmi3SetInt64") };
+                let (is, use_) = if want {
+                    ("an Int32", "fmi3GetInt32/fmi3SetInt32")
+                } else {
+                    ("an Enumeration", "fmi3GetInt64/fmi3SetInt64")
+                };
                 return Err(fail3(inst, f, format_args!("value reference {vr} ({}) is {is}: use {use_}", var.name)));
             }
         }
@@ -747,7 +748,9 @@ pub unsafe fn get_boolean<M: CoSimModel>(
     n_values: usize,
 ) -> fmi3Status {
     // Fmi3Bool is a transparent wrapper of the byte.
-    unsafe { get_values::<M, Fmi3Bool>(c, Fn3::GetBoolean, Function::GetBoolean, vr, nvr, value.cast(), n_values, None) }
+    unsafe {
+        get_values::<M, Fmi3Bool>(c, Fn3::GetBoolean, Function::GetBoolean, vr, nvr, value.cast(), n_values, None)
+    }
 }
 
 /// # Safety
@@ -759,7 +762,9 @@ pub unsafe fn set_boolean<M: CoSimModel>(
     value: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    unsafe { set_values::<M, Fmi3Bool>(c, Fn3::SetBoolean, Function::SetBoolean, vr, nvr, value.cast(), n_values, None) }
+    unsafe {
+        set_values::<M, Fmi3Bool>(c, Fn3::SetBoolean, Function::SetBoolean, vr, nvr, value.cast(), n_values, None)
+    }
 }
 
 /// # Safety
@@ -806,7 +811,9 @@ pub unsafe fn get_int64<M: CoSimModel>(
     value: *mut fmi3Int64,
     n_values: usize,
 ) -> fmi3Status {
-    unsafe { get_values::<M, Enum64>(c, Fn3::GetInt64, Function::GetInteger, vr, nvr, value.cast(), n_values, Some(true)) }
+    unsafe {
+        get_values::<M, Enum64>(c, Fn3::GetInt64, Function::GetInteger, vr, nvr, value.cast(), n_values, Some(true))
+    }
 }
 
 /// # Safety
@@ -818,5 +825,55 @@ pub unsafe fn set_int64<M: CoSimModel>(
     value: *const fmi3Int64,
     n_values: usize,
 ) -> fmi3Status {
-    unsafe { set_values::<M, Enum64>(c, Fn3::SetInt64, Function::SetInteger, vr, nvr, value.cast(), n_values, Some(true)) }
+    unsafe {
+        set_values::<M, Enum64>(c, Fn3::SetInt64, Function::SetInteger, vr, nvr, value.cast(), n_values, Some(true))
+    }
+}
+
+/// # Safety
+/// FMI 3.0 contract.
+pub unsafe fn get_float64<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *mut fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe { get_values::<M, f64>(c, Fn3::GetFloat64, Function::GetReal, vr, nvr, value, n_values, None) }
+}
+
+/// # Safety
+/// FMI 3.0 contract.
+pub unsafe fn set_float64<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *const fmi3Float64,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe { set_values::<M, f64>(c, Fn3::SetFloat64, Function::SetReal, vr, nvr, value, n_values, None) }
+}
+
+/// # Safety
+/// FMI 3.0 contract: `fmi3GetInt32`, for the Int32 variables (not the enumerations).
+pub unsafe fn get_int32<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *mut fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe { get_values::<M, i32>(c, Fn3::GetInt32, Function::GetInteger, vr, nvr, value, n_values, Some(false)) }
+}
+
+/// # Safety
+/// FMI 3.0 contract: `fmi3SetInt32`, for the Int32 variables (not the enumerations).
+pub unsafe fn set_int32<M: CoSimModel>(
+    c: fmi3Instance,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    value: *const fmi3Int32,
+    n_values: usize,
+) -> fmi3Status {
+    unsafe { set_values::<M, i32>(c, Fn3::SetInt32, Function::SetInteger, vr, nvr, value, n_values, Some(false)) }
 }

@@ -249,7 +249,11 @@ impl Fn3 {
             | GetBinary => READABLE,
             SetFloat32 | SetInt8 | SetUInt8 | SetInt16 | SetUInt16 | SetUInt32 | SetInt64 | SetUInt64 | SetString
             | SetBinary => SETTABLE,
-            GetFMUState | SetFMUState | FreeFMUState | SerializedFMUStateSize | SerializeFMUState
+            GetFMUState
+            | SetFMUState
+            | FreeFMUState
+            | SerializedFMUStateSize
+            | SerializeFMUState
             | DeserializeFMUState => ALIVE,
             DoStep => {
                 if cs {
@@ -338,7 +342,9 @@ impl Fn3 {
             | GetContinuousStates
             | GetNominalsOfContinuousStates
             | GetNumberOfEventIndicators
-            | GetNumberOfContinuousStates => "a Model Exchange function; this FMU's FMI 3.0 archive has no Model Exchange",
+            | GetNumberOfContinuousStates => {
+                "a Model Exchange function; this FMU's FMI 3.0 archive has no Model Exchange"
+            }
             _ => "not available",
         }
     }
