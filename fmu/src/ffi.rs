@@ -16,7 +16,7 @@ use std::collections::BTreeMap;
 use std::ffi::CStr;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, Once, OnceLock};
 
 use crate::instance::{Fmi2Bool, Instance, Outcome, SetValue, Snapshot};
@@ -95,9 +95,6 @@ pub(crate) struct Shell<M> {
     /// 0 while no call into this instance runs, else the running call's function
     /// (`Function as usize + 1`, for the refusal message): one compare-and-swap per call.
     pub(crate) running: AtomicUsize,
-    /// A nested or concurrent call was refused while the running call held the instance:
-    /// the instance enters the error state when that call returns.
-    pub(crate) refused: AtomicBool,
     /// A copy of the instance's logger, for messages while the instance itself is in use.
     pub(crate) reporter: Logger,
     pub(crate) instance: UnsafeCell<Instance<M>>,
@@ -128,26 +125,17 @@ impl<M: CoSimModel> Shell<M> {
             "logStatusError",
             &format!(
                 "{}: refused: {running} of this instance is still running (a call from inside one of its callbacks, or \
-                 from another thread); the instance enters the error state when {running} returns",
+                 from another thread); {running} completes as if this call had not been made",
                 f.name()
             ),
         );
-        self.refused.store(true, Ordering::Relaxed);
     }
 
-    /// Ends the call `claim` began: a refusal during it puts the instance into the error
-    /// state, as every `fmi2Error` does, and the running call reports it too.
+    /// Ends the call `claim` began. A call refused while it ran got its own fmi2Error and
+    /// left the instance untouched, so the running call's status stands: a logger that
+    /// reads a value does not end the simulation.
     #[inline]
-    fn release(&self, inst: &mut Instance<M>, f: Function, status: fmi2Status) -> fmi2Status {
-        let status = if self.refused.load(Ordering::Relaxed) && inst.core.state != MachineState::Fatal {
-            inst.fail(f, "a call into this instance was made while it ran, and refused (see the previous message)")
-                .raw()
-                .max(status)
-        } else {
-            status
-        };
-        // Cleared after the message above, whose callback may have tried again.
-        self.refused.store(false, Ordering::Relaxed);
+    fn release(&self, status: fmi2Status) -> fmi2Status {
         self.running.store(0, Ordering::Release);
         status
     }
@@ -208,7 +196,7 @@ unsafe fn with_instance<M: CoSimModel>(
             fmi2Fatal
         }
     };
-    shell.release(inst, f, status)
+    shell.release(status)
 }
 
 /// The process's live FMU states (address → the component that owns it), of every model
@@ -328,7 +316,6 @@ pub unsafe fn instantiate<M: CoSimModel>(
         let shell = Shell {
             tag: AtomicU64::new(Shell::<M>::TAG),
             running: AtomicUsize::new(0),
-            refused: AtomicBool::new(false),
             reporter: logger.clone(),
             instance: UnsafeCell::new(Instance::<M>::new(logger)),
         };

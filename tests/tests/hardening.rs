@@ -206,7 +206,8 @@ fn a_state_freed_with_its_instance_is_refused_afterwards() {
     });
 }
 
-// Finding 6: a call into an instance from inside its own callback is refused.
+// Finding 6: a call into an instance from inside its own callback is refused, and the call
+// it interrupted completes as if it had not been made.
 #[test]
 fn calls_from_inside_an_instances_own_logger_are_refused() {
     let valgrind = ["valgrind", "--quiet", "--error-exitcode=99", "--leak-check=no"];
@@ -223,19 +224,18 @@ fn calls_from_inside_an_instances_own_logger_are_refused() {
             let lib_ptr: *const Lib = &lib;
             host.on_message("outside the gain table", move || unsafe { (*lib_ptr).api.fmi2Reset(c) });
             assert_eq!(lib.set_real(c, &["m_L"], &[5000.0]), OK);
-            assert_eq!(lib.step(c, 0.0, 1e-3), ERROR, "the outer call reports the refused nested call");
+            assert_eq!(lib.step(c, 0.0, 1e-3), OK, "the interrupted step completes");
             assert_eq!(host.nested_status(), Some(ERROR), "fmi2Reset from inside the logger");
             assert!(
-                host.said(ERROR, &["fmi2Reset", "refused", "fmi2DoStep", "still running"]),
+                host.said(ERROR, &["fmi2Reset", "refused", "fmi2DoStep", "still running", "completes"]),
                 "{:?}",
                 host.messages()
             );
-            // The instance is in the error state, not reset: reading works, stepping does not.
+            // Not reset and not in the error state: the instance steps on from where it was.
             let (s, tau) = lib.get_real(c, &["tau_MT"]);
             assert_eq!(s, OK);
             assert!(tau[0].is_finite());
-            assert_eq!(lib.step(c, 1e-3, 1e-3), ERROR, "error state");
-            assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "a real reset recovers");
+            assert_eq!(lib.step(c, 1e-3, 1e-3), OK, "the instance goes on");
             lib.free(c);
 
             // fmi2FreeInstance and fmi2GetReal during an error message (a step with a gap).
@@ -259,7 +259,7 @@ fn calls_from_inside_an_instances_own_logger_are_refused() {
                         }
                     });
                     assert_eq!(lib.step(c, 5.0, 1e-3), ERROR, "{model}: a gap");
-                    assert!(host.nested_status().is_some(), "{model}: the nested call ran");
+                    assert_eq!(host.nested_status(), Some(ERROR), "{model}: the nested call was refused");
                     assert!(host.said(ERROR, &["refused", "still running"]), "{model} {nested}: {:?}", host.messages());
                     // Still alive: reset and use it, then free it for real.
                     assert_eq!(unsafe { lib.api.fmi2Reset(c) }, OK, "{model} {nested}");

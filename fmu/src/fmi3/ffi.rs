@@ -9,7 +9,7 @@
 
 use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use super::machine::{Fn3, Interface};
 use super::types::*;
@@ -141,7 +141,6 @@ pub(crate) unsafe fn with_instance3<M: CoSimModel>(
             fmi3Fatal
         }
     };
-    shell.refused.store(false, Ordering::Relaxed);
     shell.running.store(0, Ordering::Release);
     status
 }
@@ -208,7 +207,6 @@ unsafe fn instantiate3<M: CoSimModel>(
         let shell = Shell {
             tag: AtomicU64::new(Shell::<M>::TAG),
             running: AtomicUsize::new(0),
-            refused: AtomicBool::new(false),
             reporter: logger,
             instance: UnsafeCell::new(instance),
         };
