@@ -134,3 +134,19 @@ def test_the_fmi3_closed_loop_is_the_fmi2_closed_loop_bit_for_bit():
     r2, r3 = closed_loop(2), closed_loop(3)
     assert r3.shape == r2.shape and np.array_equal(r3, r2)
     assert r2[-1, 2] > 1.0, "the load moved towards its target"
+
+
+def test_the_runner_gives_the_same_csvs_with_the_fmi3_pair(tmp_path):
+    """`cosim --fmi 3` (the runner's FMI 3.0 importer on dist/fmi3/) against the FMI 2.0 pair:
+    fig8 (a move and a hold) and the mismatch envelope case with a torque delay, byte for byte."""
+    import subprocess
+
+    cosim = str(ROOT / "target" / "release" / "cosim")
+    scenarios = ["fig8", "envelope-torque-delay"]
+    for version in ("2", "3"):
+        subprocess.run([cosim, *scenarios, "--fmi", version, "--out", str(tmp_path / version)], check=True,
+                       capture_output=True, timeout=600)
+    csvs = sorted(p.name for p in (tmp_path / "2").glob("*.csv"))
+    assert len(csvs) >= 4 and csvs == sorted(p.name for p in (tmp_path / "3").glob("*.csv"))
+    for name in csvs:
+        assert (tmp_path / "3" / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
