@@ -246,6 +246,11 @@ def test_instantiation_refuses_what_this_fmu_does_not_declare(fmu):
     assert not lib.fmi3InstantiateModelExchange(b"me", fmu.md.instantiationToken.encode(), None, False, True, None,
                                                 fmu.logger)
     assert fmu.said(ERROR, "Model Exchange")
+    lib.fmi3InstantiateScheduledExecution.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, P,
+                                                      LOGGER, P, P, P]
+    assert not lib.fmi3InstantiateScheduledExecution(b"se", fmu.md.instantiationToken.encode(), None, False, True,
+                                                     None, fmu.logger, None, None, None)
+    assert fmu.said(ERROR, "Scheduled Execution")
 
 
 def test_null_arguments_and_hostile_values_are_refused_without_a_crash(fmu):

@@ -273,13 +273,7 @@ impl Fn3 {
             // through fmi3ActivateModelPartition alone; intervals of a constant clock are
             // fixed by the modelDescription.
             GetClock | SetClock | GetIntervalDecimal | GetIntervalFraction | GetShiftDecimal | GetShiftFraction
-            | SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => {
-                if cs {
-                    0
-                } else {
-                    READABLE
-                }
-            }
+            | SetIntervalDecimal | SetIntervalFraction | SetShiftDecimal | SetShiftFraction => 0,
             EnterEventMode
             | EnterStepMode
             | GetNumberOfVariableDependencies
