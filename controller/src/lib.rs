@@ -53,6 +53,6 @@ pub const MAX_TRANSITION_TIME: f64 = 1e9;
 #[cfg(not(any(feature = "fmi-prefix", feature = "fmi3")))]
 fmu::export_fmu!(CraneController);
 #[cfg(feature = "fmi3")]
-fmu::export_fmi3!(CraneController);
+fmu::export_fmi3!(CraneController, scheduled);
 #[cfg(feature = "fmi-prefix")]
 fmu::export_fmu!(CraneController, prefix = "CraneController_");

@@ -389,7 +389,9 @@ impl<M: CoSimModel> Instance<M> {
         }
         let allowed = match self.fmi3 {
             None => f.allows(state),
-            Some(i) => crate::fmi3::machine::Fn3::from_shared(f).allows(i, state),
+            // The table of the FMI 3.0 function called, which may perform another shared
+            // operation (fmi3ActivateModelPartition steps).
+            Some(i) => self.fmi3_call.unwrap_or(crate::fmi3::machine::Fn3::from_shared(f)).allows(i, state),
         };
         if !allowed {
             let state_name = self.state_name(state);

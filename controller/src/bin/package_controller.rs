@@ -19,7 +19,11 @@ fn main() {
         }
     };
     let written = if fmi3 {
-        fmu::packaging::write_fmu3_binaries::<crane_controller::CraneController>(&binaries, Default::default(), &out)
+        fmu::packaging::write_fmu3_binaries::<crane_controller::CraneController>(
+            &binaries,
+            fmu::fmi3::scheduled::interfaces::<crane_controller::CraneController>(),
+            &out,
+        )
     } else {
         fmu::packaging::write_fmu_binaries::<crane_controller::CraneController>(&binaries, &out)
     };

@@ -9,6 +9,14 @@
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
+        $crate::export_fmi3!($model, scheduled_execution = refuse_instantiation);
+    };
+    // `export_fmi3!(Model, scheduled)`: the model also runs under Scheduled Execution
+    // (`fmu::fmi3::scheduled::ScheduledModel`).
+    ($model:ty, scheduled) => {
+        $crate::export_fmi3!($model, scheduled_execution = scheduled);
+    };
+    ($model:ty, scheduled_execution = $se:ident) => {
         /// The FMI 3.0 C API of this model.
         pub mod fmi3_exports {
             #[allow(unused_imports)]
@@ -40,8 +48,8 @@ macro_rules! export_fmi3 {
                         visible: fmi3Boolean, logging_on: fmi3Boolean, env: fmi3InstanceEnvironment,
                         log: fmi3LogMessageCallback, clock_update: fmi3ClockUpdateCallback,
                         lock: fmi3LockPreemptionCallback, unlock: fmi3UnlockPreemptionCallback) -> fmi3Instance
-                        = ffi::instantiate_scheduled_execution::<$model>(name, token, res, visible, logging_on, env,
-                            log, clock_update, lock, unlock);
+                        = $crate::__fmi3_scheduled!($se, instantiate, $model, name, token, res, visible, logging_on,
+                            env, log, clock_update, lock, unlock);
                     fmi3FreeInstance(c: fmi3Instance) = ffi::free_instance::<$model>(c);
                     fmi3EnterInitializationMode(c: fmi3Instance, tol_defined: fmi3Boolean, tol: fmi3Float64,
                         start: fmi3Float64, stop_defined: fmi3Boolean, stop: fmi3Float64) -> fmi3Status
@@ -230,9 +238,27 @@ macro_rules! export_fmi3 {
                         = ffi::do_step::<$model>(c, t, h, no_prior, event_handling_needed, terminate, early_return,
                             last_successful_time);
                     fmi3ActivateModelPartition(c: fmi3Instance, clock: fmi3ValueReference, t: fmi3Float64)
-                        -> fmi3Status = ffi::activate_model_partition::<$model>(c, clock, t);
+                        -> fmi3Status = $crate::__fmi3_scheduled!($se, activate, $model, c, clock, t);
                 }
             }
         }
+    };
+}
+
+/// The Scheduled Execution entries of [`export_fmi3!`]: the model's, or refusals.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_scheduled {
+    (scheduled, instantiate, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::scheduled::instantiate::<$model>($($arg),*)
+    };
+    (scheduled, activate, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::scheduled::activate_model_partition::<$model>($($arg),*)
+    };
+    (refuse_instantiation, instantiate, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::ffi::instantiate_scheduled_execution::<$model>($($arg),*)
+    };
+    (refuse_instantiation, activate, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::ffi::activate_model_partition::<$model>($($arg),*)
     };
 }
