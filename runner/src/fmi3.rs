@@ -2,7 +2,8 @@
 //! the same unpacking and loading, the FMI 3.0 modelDescription (typed variables:
 //! Float64, Int32, Enumeration through fmi3Get/SetInt64, Boolean as a byte) and the
 //! `fmi3*` C signatures, written here from the standard. The loop calls the same methods
-//! as on an FMI 2.0 instance ([`crate::sim::Instance`]).
+//! as on an FMI 2.0 instance ([`crate::sim::Instance`]); as the scheduler of an FMU with
+//! Scheduled Execution ([`act_as_scheduler`]) a step activates its clock's tick.
 
 // The FMI status constants keep their C names, also in patterns.
 #![allow(non_upper_case_globals, non_camel_case_types)]
@@ -39,6 +40,19 @@ type Instantiate = unsafe extern "C" fn(
     Option<Logger>,
     *const c_void,
 ) -> fmi3Instance;
+type InstantiateScheduled = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    fmi3Boolean,
+    fmi3Boolean,
+    *mut c_void,
+    Option<Logger>,
+    *const c_void,
+    *const c_void,
+    *const c_void,
+) -> fmi3Instance;
+type Activate = unsafe extern "C" fn(fmi3Instance, VR, f64) -> fmi3Status;
 type FreeInstance = unsafe extern "C" fn(fmi3Instance);
 type SetDebugLogging = unsafe extern "C" fn(fmi3Instance, fmi3Boolean, usize, *const fmi3String) -> fmi3Status;
 type EnterInit = unsafe extern "C" fn(fmi3Instance, fmi3Boolean, f64, f64, fmi3Boolean, f64) -> fmi3Status;
@@ -74,6 +88,8 @@ const PLATFORM: (&str, &str) = if cfg!(all(target_os = "linux", target_arch = "x
 
 struct Api {
     instantiate: Instantiate,
+    instantiate_scheduled: InstantiateScheduled,
+    activate: Activate,
     free_instance: FreeInstance,
     set_debug_logging: SetDebugLogging,
     enter_initialization_mode: EnterInit,
@@ -103,7 +119,7 @@ impl Drop for Api {
 /// The FMI 3.0 modelDescription.xml as the runner reads it: the variables under the FMI 2.0
 /// importer's kinds (Float64 is Real, Int32 and Enumeration are Integer), the
 /// instantiationToken where FMI 2.0 has the GUID, and which Integers are enumerations.
-pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> {
+pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>, Option<Clock>)> {
     #[derive(Deserialize)]
     struct Md {
         #[serde(rename = "@fmiVersion")]
@@ -114,6 +130,8 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
         token: String,
         #[serde(rename = "CoSimulation")]
         co_simulation: Option<Cs>,
+        #[serde(rename = "ScheduledExecution")]
+        scheduled_execution: Option<Cs>,
         #[serde(rename = "ModelVariables", default)]
         model_variables: Mv,
     }
@@ -133,8 +151,16 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
         Int32(Attrs),
         Enumeration(Attrs),
         Boolean(Attrs),
+        Clock(ClockAttrs),
         #[serde(other)]
         Other,
+    }
+    #[derive(Deserialize)]
+    struct ClockAttrs {
+        #[serde(rename = "@valueReference")]
+        value_reference: u32,
+        #[serde(rename = "@intervalDecimal")]
+        interval: Option<f64>,
     }
     #[derive(Deserialize)]
     struct Attrs {
@@ -157,6 +183,7 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
         .ok_or_else(|| Error::import("modelDescription.xml has no <CoSimulation> element: not a Co-Simulation FMU"))?;
     let mut variables = Vec::new();
     let mut enumerations = HashSet::new();
+    let mut clock = None;
     for v in md.model_variables.list {
         let (kind, a) = match v {
             V::Float64(a) => (VarType::Real, a),
@@ -166,6 +193,12 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
                 (VarType::Integer, a)
             }
             V::Boolean(a) => (VarType::Boolean, a),
+            V::Clock(c) => {
+                if let (Some(interval), true) = (c.interval, md.scheduled_execution.is_some()) {
+                    clock = Some(Clock { value_reference: c.value_reference, interval });
+                }
+                continue;
+            }
             V::Other => continue,
         };
         let start = match (kind, &a.start) {
@@ -186,13 +219,31 @@ pub fn parse_description(xml: &str) -> Result<(ModelDescription, HashSet<u32>)> 
             variables,
         },
         enumerations,
+        clock,
     ))
+}
+
+/// The periodic input clock of an FMU with Scheduled Execution.
+#[derive(Clone, Copy, Debug)]
+pub struct Clock {
+    pub value_reference: u32,
+    pub interval: f64,
+}
+
+static SCHEDULER: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether the runner acts as the scheduler of FMUs that have Scheduled Execution (set once
+/// by the command line, `--fmi 3se`): their instances are made for Scheduled Execution and
+/// each step of the loop activates the clock's tick instead of calling fmi3DoStep.
+pub fn act_as_scheduler(on: bool) {
+    SCHEDULER.store(on, std::sync::atomic::Ordering::Relaxed);
 }
 
 /// An imported FMI 3.0 FMU: its description and its loaded binary.
 pub struct Fmu {
     pub description: ModelDescription,
     enumerations: Arc<HashSet<u32>>,
+    clock: Option<Clock>,
     path: PathBuf,
     api: Arc<Api>,
 }
@@ -214,7 +265,7 @@ impl Fmu {
     fn load_unpacked(path: &Path, dir: &Path) -> Result<Fmu> {
         let xml = std::fs::read_to_string(dir.join("modelDescription.xml"))
             .map_err(Error::io("no readable modelDescription.xml"))?;
-        let (description, enumerations) = parse_description(&xml)?;
+        let (description, enumerations, clock) = parse_description(&xml)?;
         let (platform, suffix) = PLATFORM;
         let so = dir.join("binaries").join(platform).join(format!("{}.{suffix}", description.model_identifier));
         if !so.exists() {
@@ -233,6 +284,8 @@ impl Fmu {
             }
             Api {
                 instantiate: symbol(&lib, &so, "fmi3InstantiateCoSimulation")?,
+                instantiate_scheduled: symbol(&lib, &so, "fmi3InstantiateScheduledExecution")?,
+                activate: symbol(&lib, &so, "fmi3ActivateModelPartition")?,
                 free_instance: symbol(&lib, &so, "fmi3FreeInstance")?,
                 set_debug_logging: symbol(&lib, &so, "fmi3SetDebugLogging")?,
                 enter_initialization_mode: symbol(&lib, &so, "fmi3EnterInitializationMode")?,
@@ -252,7 +305,13 @@ impl Fmu {
                 dir: dir.to_path_buf(),
             }
         };
-        Ok(Fmu { description, enumerations: Arc::new(enumerations), path: path.to_path_buf(), api: Arc::new(api) })
+        Ok(Fmu {
+            description,
+            enumerations: Arc::new(enumerations),
+            clock,
+            path: path.to_path_buf(),
+            api: Arc::new(api),
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -267,26 +326,47 @@ impl Fmu {
             .map_err(|_| Error::Call("instantiationToken with a NUL byte".into()))?;
         let resources = CString::new(file_uri(&self.api.dir.join("resources")))
             .map_err(|_| Error::Call("path with a NUL byte".into()))?;
+        let scheduled = self.clock.filter(|_| SCHEDULER.load(std::sync::atomic::Ordering::Relaxed));
+        let env_ptr = &*env as *const Environment as *mut c_void;
         // SAFETY: every pointer is valid for the call; env outlives the instance.
         let instance = unsafe {
-            (self.api.instantiate)(
-                name.as_ptr(),
-                token.as_ptr(),
-                resources.as_ptr(),
-                0,
-                logging_on as fmi3Boolean,
-                0,
-                0,
-                std::ptr::null(),
-                0,
-                &*env as *const Environment as *mut c_void,
-                Some(logger),
-                std::ptr::null(),
-            )
+            if scheduled.is_some() {
+                (self.api.instantiate_scheduled)(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    resources.as_ptr(),
+                    0,
+                    logging_on as fmi3Boolean,
+                    env_ptr,
+                    Some(logger),
+                    std::ptr::null(),
+                    std::ptr::null(),
+                    std::ptr::null(),
+                )
+            } else {
+                (self.api.instantiate)(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    resources.as_ptr(),
+                    0,
+                    logging_on as fmi3Boolean,
+                    0,
+                    0,
+                    std::ptr::null(),
+                    0,
+                    env_ptr,
+                    Some(logger),
+                    std::ptr::null(),
+                )
+            }
         };
         if instance.is_null() {
             return Err(Error::Fmi {
-                function: "fmi3InstantiateCoSimulation",
+                function: if scheduled.is_some() {
+                    "fmi3InstantiateScheduledExecution"
+                } else {
+                    "fmi3InstantiateCoSimulation"
+                },
                 instance: format!("{instance_name} ({})", self.path.display()),
                 status: "NULL".into(),
                 log: env.take_last(),
@@ -296,6 +376,7 @@ impl Fmu {
             instance,
             api: self.api.clone(),
             enumerations: self.enumerations.clone(),
+            scheduled,
             env,
             name: instance_name.to_string(),
             start: 0.0,
@@ -351,6 +432,8 @@ pub struct Instance {
     instance: fmi3Instance,
     api: Arc<Api>,
     enumerations: Arc<HashSet<u32>>,
+    /// A Scheduled Execution instance's clock: each step activates its tick.
+    scheduled: Option<Clock>,
     env: Box<Environment>,
     name: String,
     start: f64,
@@ -515,6 +598,9 @@ impl Instance {
     /// error here (the runner's FMUs declare none of these).
     #[inline(always)]
     pub fn do_step(&mut self, t: f64, h: f64, no_set_prior_state: bool) -> Result<()> {
+        if let Some(clock) = self.scheduled {
+            return self.activate(clock, t, h);
+        }
         let (mut event, mut terminate, mut early, mut reached) = (0u8, 0u8, 0u8, f64::NAN);
         // SAFETY: a live instance; the four out-arguments are valid.
         let s = unsafe {
@@ -538,6 +624,21 @@ impl Instance {
             )));
         }
         Ok(())
+    }
+}
+
+impl Instance {
+    /// The scheduler's step: the clock ticks once per step, so the step must be its interval.
+    fn activate(&mut self, clock: Clock, t: f64, h: f64) -> Result<()> {
+        if h != clock.interval {
+            return Err(Error::Call(format!(
+                "{}: a step of {h} s, but the clock ticks every {} s: as the scheduler the runner steps at the interval",
+                self.name, clock.interval
+            )));
+        }
+        // SAFETY: a live instance.
+        let s = unsafe { (self.api.activate)(self.instance, clock.value_reference, t) };
+        self.check("fmi3ActivateModelPartition", s)
     }
 }
 

@@ -30,7 +30,7 @@ struct Args {
 }
 
 const USAGE: &str = "\
-usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--fmi 2|3] [--strict]
+usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--fmi 2|3|3se] [--strict]
        cosim --list
        cosim --osp FILE
        cosim --ssp FILE
@@ -44,8 +44,9 @@ Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with .
   --scenarios DIR   scenario files (default: the workspace's scenarios/)
   --master M        gauss-seidel (default: controller, then plant in each step) or jacobi
                     (both from the other's previous outputs, as libcosim)
-  --fmi 2|3         the FMI version of the pair: 2 (default) or 3, the FMI 3.0 archives in
-                    DIST/fmi3/ (same models, same numbers)
+  --fmi 2|3|3se     the FMI version of the pair: 2 (default) or 3, the FMI 3.0 archives in
+                    DIST/fmi3/ (same models, same numbers); 3se runs the controller under
+                    Scheduled Execution with the runner as its scheduler (one tick per step)
   --strict          exit status 1 if an [expect] check fails or an envelope run errs
                     (without it, the PASS/FAIL table and summary.json report them)
   --list            lists the scenarios
@@ -87,6 +88,10 @@ fn parse() -> Args {
                 a.fmi = match it.next().as_deref() {
                     Some("2") => 2,
                     Some("3") => 3,
+                    Some("3se") => {
+                        runner::fmi3::act_as_scheduler(true);
+                        3
+                    }
                     _ => usage(),
                 }
             }

@@ -31,11 +31,15 @@ def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
     kinds = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}
     v2 = [(v.name, v.valueReference, kinds[v.type], v.causality, v.variability, v.start, v.unit) for v in md2.modelVariables]
     v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables
-          if v.causality != "independent"]
+          if v.causality != "independent" and v.type != "Clock"]
     assert v3 == v2
     # FMI 3.0's one independent variable takes the first free value reference.
     (time,) = [v for v in md3.modelVariables if v.causality == "independent"]
     assert (time.name, time.valueReference) == ("time", len(v2))
+    # The controller's Scheduled Execution clock takes the next one.
+    clocks = [(v.name, v.valueReference, v.causality) for v in md3.modelVariables if v.type == "Clock"]
+    assert clocks == ([("tick", len(v2) + 1, "input")] if name == "CraneController" else [])
+    assert (md3.scheduledExecution is not None) == (name == "CraneController")
     assert md3.instantiationToken == md2.guid
 
 
@@ -137,16 +141,19 @@ def test_the_fmi3_closed_loop_is_the_fmi2_closed_loop_bit_for_bit():
 
 
 def test_the_runner_gives_the_same_csvs_with_the_fmi3_pair(tmp_path):
-    """`cosim --fmi 3` (the runner's FMI 3.0 importer on dist/fmi3/) against the FMI 2.0 pair:
-    fig8 (a move and a hold) and the mismatch envelope case with a torque delay, byte for byte."""
+    """`cosim --fmi 3` (the runner's FMI 3.0 importer on dist/fmi3/) and `--fmi 3se` (the
+    controller under Scheduled Execution, the runner its scheduler) against the FMI 2.0 pair:
+    fig8 (a move and a hold) and the envelope case with a torque delay, byte for byte."""
     import subprocess
 
     cosim = str(ROOT / "target" / "release" / "cosim")
     scenarios = ["fig8", "envelope-torque-delay"]
-    for version in ("2", "3"):
+    for version in ("2", "3", "3se"):
         subprocess.run([cosim, *scenarios, "--fmi", version, "--out", str(tmp_path / version)], check=True,
                        capture_output=True, timeout=600)
     csvs = sorted(p.name for p in (tmp_path / "2").glob("*.csv"))
-    assert len(csvs) >= 4 and csvs == sorted(p.name for p in (tmp_path / "3").glob("*.csv"))
-    for name in csvs:
-        assert (tmp_path / "3" / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
+    assert len(csvs) >= 4
+    for version in ("3", "3se"):
+        assert csvs == sorted(p.name for p in (tmp_path / version).glob("*.csv")), version
+        for name in csvs:
+            assert (tmp_path / version / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), (version, name)

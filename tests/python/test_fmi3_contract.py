@@ -248,9 +248,14 @@ def test_instantiation_refuses_what_this_fmu_does_not_declare(fmu):
     assert fmu.said(ERROR, "Model Exchange")
     lib.fmi3InstantiateScheduledExecution.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, P,
                                                       LOGGER, P, P, P]
-    assert not lib.fmi3InstantiateScheduledExecution(b"se", fmu.md.instantiationToken.encode(), None, False, True,
-                                                     None, fmu.logger, None, None, None)
-    assert fmu.said(ERROR, "Scheduled Execution")
+    if fmu.md.scheduledExecution is None:
+        assert not lib.fmi3InstantiateScheduledExecution(b"se", fmu.md.instantiationToken.encode(), None, False, True,
+                                                         None, fmu.logger, None, None, None)
+        assert fmu.said(ERROR, "Scheduled Execution")
+    else:
+        assert not lib.fmi3InstantiateScheduledExecution(b"se", b"{not-this-token}", None, False, True, None,
+                                                         fmu.logger, None, None, None)
+        assert fmu.said(ERROR, "fmi3InstantiateScheduledExecution", "instantiationToken")
 
 
 def test_null_arguments_and_hostile_values_are_refused_without_a_crash(fmu):
@@ -320,3 +325,75 @@ def test_a_call_from_inside_the_logger_is_refused_and_the_interrupted_call_compl
     assert (status, reached) == (OK, 1e-3), "the interrupted step completes"
     assert fmu.step(c, 1e-3, 1e-3)[0] == OK, "and the instance goes on"
     lib.fmi3FreeInstance(c)
+
+
+def test_scheduled_execution_ticks_the_controller_as_co_simulation_steps_one_period_long():
+    """The controller's Scheduled Execution: one activation of the periodic clock per tick, each
+    the Co-Simulation step of one period from that tick, bit for bit; what the clock cannot be
+    asked is refused."""
+    fmu = Fmu("CraneController")
+    try:
+        lib, md = fmu.lib, fmu.md
+        assert md.scheduledExecution is not None
+        (clock,) = [v for v in md.modelVariables if v.type == "Clock"]
+        period = float(fmu.vars["T_s"].start)
+        lib.fmi3InstantiateScheduledExecution.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, P,
+                                                          LOGGER, P, P, P]
+        lib.fmi3ActivateModelPartition.argtypes = [P, C.c_uint32, C.c_double]
+
+        def scheduled():
+            return lib.fmi3InstantiateScheduledExecution(b"se", md.instantiationToken.encode(), None, False, True,
+                                                         None, fmu.logger, None, None, None)
+
+        se, cs = scheduled(), fmu.instantiate(b"cs")
+        assert se and cs
+        target = (C.c_uint32 * 1)(fmu.vr("y_L_target"))
+        outs = (C.c_uint32 * 2)(fmu.vr("tau_MT"), fmu.vr("tau_MC"))
+        for c in (se, cs):
+            assert lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0) == OK
+            assert lib.fmi3ExitInitializationMode(P(c)) == OK
+        moved = False
+        for k in range(300):
+            t = k * period
+            if k == 10:
+                for c in (se, cs):
+                    assert lib.fmi3SetFloat64(P(c), target, C.c_size_t(1), (C.c_double * 1)(1.0), C.c_size_t(1)) == OK
+            assert lib.fmi3ActivateModelPartition(se, clock.valueReference, t) == OK, (k, fmu.messages[-1:])
+            assert fmu.step(cs, t, period)[0] == OK
+            a, b = (C.c_double * 2)(), (C.c_double * 2)()
+            assert lib.fmi3GetFloat64(P(se), outs, C.c_size_t(2), a, C.c_size_t(2)) == OK
+            assert lib.fmi3GetFloat64(P(cs), outs, C.c_size_t(2), b, C.c_size_t(2)) == OK
+            assert list(a) == list(b), k
+            moved |= a[0] != 0.0
+        assert moved, "the new target moved the torques"
+        # The wrong interface's step function, another clock, a tick that is not the next one.
+        fmu.messages.clear()
+        assert fmu.step(se, 300 * period, period)[0] == ERROR and fmu.said(ERROR, "fmi3DoStep", "Scheduled Execution")
+        assert lib.fmi3ActivateModelPartition(cs, clock.valueReference, 300 * period) == ERROR
+        assert fmu.said(ERROR, "fmi3ActivateModelPartition", "Co-Simulation")
+        for c in (se, cs):
+            lib.fmi3FreeInstance(c)
+        for clock_vr, time, what in [(clock.valueReference + 1, 0.0, "clockReference"),
+                                     (clock.valueReference, 5 * period, "next tick"),
+                                     (clock.valueReference, math.nan, "next tick")]:
+            se = scheduled()
+            assert lib.fmi3EnterInitializationMode(se, False, 0.0, 0.0, False, 0.0) == OK
+            assert lib.fmi3ExitInitializationMode(P(se)) == OK
+            fmu.messages.clear()
+            assert lib.fmi3ActivateModelPartition(se, clock_vr, time) == ERROR and fmu.said(ERROR, what), what
+            lib.fmi3FreeInstance(se)
+        # A sampling period other than the clock's interval cannot run under the clock.
+        se = scheduled()
+        ts = (C.c_uint32 * 1)(fmu.vr("T_s"))
+        assert lib.fmi3SetFloat64(P(se), ts, C.c_size_t(1), (C.c_double * 1)(2 * period), C.c_size_t(1)) == OK
+        assert lib.fmi3EnterInitializationMode(se, False, 0.0, 0.0, False, 0.0) == OK
+        assert lib.fmi3ExitInitializationMode(P(se)) == OK
+        assert lib.fmi3ActivateModelPartition(se, clock.valueReference, 0.0) == ERROR
+        assert fmu.said(ERROR, "interval")
+        lib.fmi3FreeInstance(se)
+        # Before initialisation there is nothing to activate.
+        se = scheduled()
+        assert lib.fmi3ActivateModelPartition(se, clock.valueReference, 0.0) == ERROR
+        lib.fmi3FreeInstance(se)
+    finally:
+        fmu.free()
