@@ -390,8 +390,14 @@ impl<M: CoSimModel> Instance<M> {
         let allowed = match self.fmi3 {
             None => f.allows(state),
             // The table of the FMI 3.0 function called, which may perform another shared
-            // operation (fmi3ActivateModelPartition steps).
-            Some(i) => self.fmi3_call.unwrap_or(crate::fmi3::machine::Fn3::from_shared(f)).allows(i, state),
+            // operation (fmi3ActivateModelPartition steps); one no state allows says why.
+            Some(i) => {
+                let g = self.fmi3_call.unwrap_or(crate::fmi3::machine::Fn3::from_shared(f));
+                if g.allowed_states(i) == 0 {
+                    return Err(self.fail(f, g.unsupported_reason(i)));
+                }
+                g.allows(i, state)
+            }
         };
         if !allowed {
             let state_name = self.state_name(state);

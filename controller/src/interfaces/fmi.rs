@@ -497,6 +497,25 @@ impl Field<'_> {
     }
 }
 
+/// FMI 3.0 Scheduled Execution: the clock ticks every `T_s` at its default, and each
+/// activation is the tick the Co-Simulation step of one period runs.
+impl fmu::fmi3::scheduled::ScheduledModel for CraneController {
+    const CLOCK: fmu::model_description::PeriodicClock = fmu::model_description::PeriodicClock {
+        name: "tick",
+        description: "The sampling clock: one controller period (one tick of the law) per activation, every T_s",
+        // After the variables and the independent variable time.
+        value_reference: VARIABLES.len() as u32 + 1,
+        interval: match VARIABLES[T_S.vr() as usize].start {
+            Some(t) => t,
+            None => panic!("T_s has a start value"),
+        },
+    };
+
+    fn period(values: &Values) -> f64 {
+        values.real(T_S)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -703,24 +722,5 @@ mod tests {
         }
         // A genuine state still restores after the refusals.
         d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap();
-    }
-}
-
-/// FMI 3.0 Scheduled Execution: the clock ticks every `T_s` at its default, and each
-/// activation is the tick the Co-Simulation step of one period runs.
-impl fmu::fmi3::scheduled::ScheduledModel for CraneController {
-    const CLOCK: fmu::model_description::PeriodicClock = fmu::model_description::PeriodicClock {
-        name: "tick",
-        description: "The sampling clock: one controller period (one tick of the law) per activation, every T_s",
-        // After the variables and the independent variable time.
-        value_reference: VARIABLES.len() as u32 + 1,
-        interval: match VARIABLES[T_S.vr() as usize].start {
-            Some(t) => t,
-            None => panic!("T_s has a start value"),
-        },
-    };
-
-    fn period(values: &Values) -> f64 {
-        values.real(T_S)
     }
 }
