@@ -82,7 +82,7 @@ impl Angles {
 /// of every RK4 stage): no square roots and one division per column, which keeps the serial
 /// dependency chain short. The end-stop projection reuses the factor of the stage.
 #[derive(Clone, Copy, Debug)]
-struct Ldl4 {
+pub(crate) struct Ldl4 {
     /// l[i][j] (i > j) of the unit lower factor.
     l: [[f64; 4]; 4],
     /// 1 / d[j].
@@ -91,7 +91,7 @@ struct Ldl4 {
 
 impl Ldl4 {
     /// None if M is not positive definite.
-    fn of(m: &Mat4) -> Option<Self> {
+    pub(crate) fn of(m: &Mat4) -> Option<Self> {
         let mut l = [[0.0f64; 4]; 4];
         // w[i][j] = l[i][j] d[j], saving a product in every update.
         let mut w = [[0.0f64; 4]; 4];
@@ -354,7 +354,7 @@ impl Crane {
     /// Adds the end-stop reaction that makes `v` zero in the active coordinates:
     /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0. For accelerations λ is a force, for velocities at an
     /// impact an impulse. Returns the result and λ per stop (0 where inactive).
-    fn project(m: &Ldl4, v: &Vec4, active: [bool; 2]) -> Option<(Vec4, [f64; 2])> {
+    pub(crate) fn project(m: &Ldl4, v: &Vec4, active: [bool; 2]) -> Option<(Vec4, [f64; 2])> {
         let minv_e = STOP_COORDS.map(|j| m.solve(&Vec4::ith(j, 1.0)));
         let (a, b) = (STOP_COORDS[0], STOP_COORDS[1]);
         let lambda = match active {

@@ -1,6 +1,7 @@
 //! CranePlant: the bridge crane's y-axis and b-axis as an FMI 2.0 Co-Simulation model.
 //! The physics is in [`dynamics`]; this file maps FMI variables to it.
 
+pub mod continuous;
 pub mod dynamics;
 pub mod variables;
 pub mod velocity_output;
