@@ -11,13 +11,71 @@
 ///
 /// The model crate chooses between the two itself (e.g. with a feature of its own and
 /// `#[cfg]` on the two invocations).
+///
+/// `export_fmu!(Model, model_exchange)` (and `..., model_exchange, prefix = "Model_"`) also
+/// exports the Model Exchange functions, for a `ContinuousModel` whose `MODEL_EXCHANGE` is
+/// set; `fmi2Instantiate` then accepts both `fmuType`s.
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
-        $crate::__fmi2_exports!($model, no_mangle);
+        $crate::__fmi2_exports!($model, instantiate, no_mangle);
     };
     ($model:ty, prefix = $prefix:literal) => {
-        $crate::__fmi2_exports!($model, prefix = $prefix);
+        $crate::__fmi2_exports!($model, instantiate, prefix = $prefix);
+    };
+    ($model:ty, model_exchange) => {
+        $crate::__fmi2_exports!($model, instantiate_model_exchange, no_mangle);
+        $crate::__fmi2_me_exports!($model, no_mangle);
+    };
+    ($model:ty, model_exchange, prefix = $prefix:literal) => {
+        $crate::__fmi2_exports!($model, instantiate_model_exchange, prefix = $prefix);
+        $crate::__fmi2_me_exports!($model, prefix = $prefix);
+    };
+}
+
+/// The module `fmi2_me_exports` of [`export_fmu!`]`(Model, model_exchange)`: the ten Model
+/// Exchange functions.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_me_exports {
+    ($model:ty, $($naming:tt)+) => {
+        /// The FMI 2.0 Model Exchange C API of this model (beside `fmi2_exports`).
+        pub mod fmi2_me_exports {
+            #[allow(unused_imports)]
+            use super::*;
+            use $crate::ffi;
+            use $crate::types::*;
+
+            const _: () = assert!(
+                <$model as $crate::CoSimModel>::MODEL_EXCHANGE.is_some(),
+                "export_fmu!(Model, model_exchange) needs CoSimModel::MODEL_EXCHANGE"
+            );
+
+            $crate::__fmi2_forwarders! { [$($naming)+]
+                safe {}
+                unsafe {
+                    fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status = ffi::set_time::<$model>(c, time);
+                    fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status
+                        = ffi::set_continuous_states::<$model>(c, x, nx);
+                    fmi2GetDerivatives(c: fmi2Component, dx: *mut fmi2Real, nx: usize) -> fmi2Status
+                        = ffi::get_derivatives::<$model>(c, dx, nx);
+                    fmi2GetEventIndicators(c: fmi2Component, z: *mut fmi2Real, ni: usize) -> fmi2Status
+                        = ffi::get_event_indicators::<$model>(c, z, ni);
+                    fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status
+                        = ffi::get_continuous_states::<$model>(c, x, nx);
+                    fmi2GetNominalsOfContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status
+                        = ffi::get_nominals_of_continuous_states::<$model>(c, x, nx);
+                    fmi2EnterEventMode(c: fmi2Component) -> fmi2Status = ffi::enter_event_mode::<$model>(c);
+                    fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status
+                        = ffi::new_discrete_states::<$model>(c, info);
+                    fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status
+                        = ffi::enter_continuous_time_mode::<$model>(c);
+                    fmi2CompletedIntegratorStep(c: fmi2Component, no_prior: fmi2Boolean, enter: *mut fmi2Boolean,
+                        terminate: *mut fmi2Boolean) -> fmi2Status
+                        = ffi::completed_integrator_step::<$model>(c, no_prior, enter, terminate);
+                }
+            }
+        }
     };
 }
 
@@ -26,7 +84,7 @@ macro_rules! export_fmu {
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __fmi2_exports {
-    ($model:ty, $($naming:tt)+) => {
+    ($model:ty, $instantiate:ident, $($naming:tt)+) => {
         /// The FMI 2.0 Co-Simulation C API of this model.
         pub mod fmi2_exports {
             #[allow(unused_imports)]
@@ -46,7 +104,7 @@ macro_rules! __fmi2_exports {
                     fmi2Instantiate(name: fmi2String, kind: fmi2Type, guid: fmi2String, resources: fmi2String,
                         functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging_on: fmi2Boolean)
                         -> fmi2Component
-                        = ffi::instantiate::<$model>(name, kind, guid, resources, functions, visible, logging_on);
+                        = ffi::$instantiate::<$model>(name, kind, guid, resources, functions, visible, logging_on);
                     fmi2FreeInstance(c: fmi2Component) = ffi::free_instance::<$model>(c);
                     fmi2SetupExperiment(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real,
                         stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status

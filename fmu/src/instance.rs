@@ -4,8 +4,8 @@
 use model_description::{Causality, Initial, Kind, Variability, Variable};
 
 use crate::log::Logger;
-use crate::machine::{Function, MachineState};
-use crate::model::{CoSimModel, Context};
+use crate::machine::{Function, Interface, MachineState};
+use crate::model::{CoSimModel, Context, ModelError};
 use crate::snapshot::{self, StateError, StateReader, StateWriter};
 use crate::types::Status;
 use crate::values::Values;
@@ -20,6 +20,9 @@ pub(crate) struct Core<M> {
     pub stop_time: Option<f64>,
     /// Values were set since the model last computed its initial outputs.
     pub initial_dirty: bool,
+    /// The state derivatives in `values` (and, in Model Exchange, the outputs) may lag the
+    /// state or the inputs: refreshed before the next Get ([`Continuous`]).
+    pub continuous_stale: bool,
 }
 
 impl<M: CoSimModel> Core<M> {
@@ -32,6 +35,7 @@ impl<M: CoSimModel> Core<M> {
             time: 0.0,
             stop_time: None,
             initial_dirty: true,
+            continuous_stale: true,
         }
     }
 
@@ -39,7 +43,13 @@ impl<M: CoSimModel> Core<M> {
     /// in the error state, from which only fmi2Reset, fmi2SetFMUstate and the getters lead
     /// on) the values determine everything the instance will do.
     fn model_in_use(state: MachineState) -> bool {
-        matches!(state, MachineState::StepComplete | MachineState::Terminated)
+        matches!(
+            state,
+            MachineState::StepComplete
+                | MachineState::Terminated
+                | MachineState::EventMode
+                | MachineState::ContinuousTimeMode
+        )
     }
 
     fn write(&self, w: &mut StateWriter) {
@@ -80,6 +90,8 @@ impl<M: CoSimModel> Core<M> {
                         | MachineState::StepComplete
                         | MachineState::Terminated
                         | MachineState::Error
+                        | MachineState::EventMode
+                        | MachineState::ContinuousTimeMode
                 )
             })
             .ok_or_else(|| {
@@ -165,6 +177,7 @@ impl<M: CoSimModel> Core<M> {
             // In initialization mode the outputs are recomputed from the values on the next
             // Get: what the bytes say they were is not trusted.
             initial_dirty: initial_dirty || state == MachineState::InitializationMode,
+            continuous_stale: true,
         })
     }
 }
@@ -233,8 +246,30 @@ impl Access {
     }
 }
 
+/// What the layer calls of a model with a continuous-time view ([`crate::ContinuousModel`]),
+/// as plain functions so that the instance code stays generic over [`CoSimModel`].
+pub(crate) struct Continuous<M> {
+    /// Writes the state derivatives (and, for Model Exchange, the outputs) into `values`.
+    pub refresh: fn(&mut Core<M>, Interface) -> Result<(), ModelError>,
+    pub initialize: fn(&mut M, &mut Values, &Context) -> Result<(), ModelError>,
+    /// The smallest value reference `refresh` writes: a Co-Simulation Get below it needs no
+    /// refresh.
+    pub first_refreshed: u32,
+}
+
+impl<M> Clone for Continuous<M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<M> Copy for Continuous<M> {}
+
 pub struct Instance<M> {
     pub(crate) logger: Logger,
+    pub(crate) interface: Interface,
+    /// Set for a model with a continuous-time view, whichever interface it was instantiated for.
+    pub(crate) continuous: Option<Continuous<M>>,
     pub(crate) guid: String,
     /// Per value reference, from `M::VARIABLES`.
     pub(crate) access: Box<[Access]>,
@@ -265,11 +300,18 @@ fn settable(var: &Variable, state: MachineState) -> Result<(), &'static str> {
                 Err("only inputs and variables with initial=\"exact\" may be set in initialization mode")
             }
         }
-        MachineState::StepComplete => {
+        MachineState::StepComplete | MachineState::EventMode => {
             if var.causality == Causality::Input || var.variability == Variability::Tunable {
                 Ok(())
             } else {
                 Err("a fixed parameter can only be set before fmi2ExitInitializationMode")
+            }
+        }
+        MachineState::ContinuousTimeMode => {
+            if var.causality == Causality::Input && var.variability == Variability::Continuous {
+                Ok(())
+            } else {
+                Err("in continuous-time mode only continuous-time inputs may be set; the others in event mode")
             }
         }
         _ => Err("not in this state"),
@@ -331,9 +373,11 @@ impl SetValue for Fmi2Bool {
 pub(crate) type Outcome = Result<Status, Status>;
 
 impl<M: CoSimModel> Instance<M> {
-    pub(crate) fn new(logger: Logger) -> Self {
+    pub(crate) fn new(logger: Logger, interface: Interface, continuous: Option<Continuous<M>>) -> Self {
         Instance {
             logger,
+            interface,
+            continuous,
             guid: crate::guid::<M>(),
             access: M::VARIABLES.iter().map(Access::of).collect(),
             core: Core::new(),
@@ -361,6 +405,16 @@ impl<M: CoSimModel> Instance<M> {
                 &format!("{}: the instance had a fatal error; only fmi2FreeInstance is possible", f.name()),
             );
             return Err(Status::Fatal);
+        }
+        if let Some(wanted) = f.interface().filter(|&i| i != self.interface) {
+            return Err(self.fail(
+                f,
+                format_args!(
+                    "a {} function, and this instance was instantiated for {}",
+                    wanted.name(),
+                    self.interface.name()
+                ),
+            ));
         }
         if !f.allows(state) {
             return Err(self.fail(f, format_args!("not allowed in state {}", state.name())));
@@ -396,9 +450,30 @@ impl<M: CoSimModel> Instance<M> {
         Ok(())
     }
 
+    /// Brings the derivatives (and Model Exchange outputs) in `values` up to date, where a
+    /// Get needs them.
+    pub(crate) fn refresh_continuous(&mut self, f: Function, vrs: &[u32]) -> Result<(), Status> {
+        let Some(c) = self.continuous else { return Ok(()) };
+        if !self.core.continuous_stale
+            || (self.interface == Interface::CoSimulation && vrs.iter().all(|&vr| vr < c.first_refreshed))
+        {
+            return Ok(());
+        }
+        match (c.refresh)(&mut self.core, self.interface) {
+            Ok(()) => {
+                self.core.continuous_stale = false;
+                Ok(())
+            }
+            Err(e) => Err(self.fail(f, e)),
+        }
+    }
+
     pub(crate) fn get<T: SetValue>(&mut self, f: Function, vrs: &[u32], out: &mut [T]) -> Outcome {
         self.enter(f)?;
         self.refresh_initial_outputs(f, vrs)?;
+        if self.core.state != MachineState::Instantiated {
+            self.refresh_continuous(f, vrs)?;
+        }
         for (slot, &vr) in out.iter_mut().zip(vrs) {
             if !self.access.get(vr as usize).is_some_and(|a| a.kind == T::KIND) {
                 self.variable(f, vr, T::KIND)?;
@@ -444,6 +519,7 @@ impl<M: CoSimModel> Instance<M> {
         }
         if !vrs.is_empty() {
             self.core.initial_dirty = true;
+            self.core.continuous_stale = true;
         }
         Ok(Status::Ok)
     }
@@ -479,7 +555,17 @@ impl<M: CoSimModel> Instance<M> {
             return Err(self.fail(f, e));
         }
         self.core.initial_dirty = false;
-        self.core.state = MachineState::StepComplete;
+        self.core.continuous_stale = true;
+        self.core.state = match (self.interface, self.continuous) {
+            (Interface::CoSimulation, _) => MachineState::StepComplete,
+            (Interface::ModelExchange, Some(c)) => {
+                if let Err(e) = (c.initialize)(&mut self.core.model, &mut self.core.values, &ctx) {
+                    return Err(self.fail(f, e));
+                }
+                MachineState::EventMode
+            }
+            (Interface::ModelExchange, None) => return Err(self.fail(f, "this model has no Model Exchange view")),
+        };
         Ok(Status::Ok)
     }
 
@@ -532,6 +618,7 @@ impl<M: CoSimModel> Instance<M> {
             return Err(self.fail(f, format_args!("at t = {t}: {e}")));
         }
         self.core.time = t + h;
+        self.core.continuous_stale = true;
         Ok(Status::Ok)
     }
 
@@ -551,8 +638,29 @@ impl<M: CoSimModel> Instance<M> {
         Snapshot::new(self.core.clone())
     }
 
+    /// An FMU state of a Co-Simulation instance cannot become a Model Exchange one or the
+    /// other way round: their states after initialisation differ.
+    pub(crate) fn fits(&self, snapshot: &Snapshot<M>) -> Result<(), String> {
+        let s = snapshot.core.state;
+        let own = match s {
+            MachineState::StepComplete => Some(Interface::CoSimulation),
+            MachineState::EventMode | MachineState::ContinuousTimeMode => Some(Interface::ModelExchange),
+            _ => None,
+        };
+        match own {
+            Some(i) if i != self.interface => Err(format!(
+                "the FMU state is of a {} instance (state {}), this instance is {}",
+                i.name(),
+                s.name(),
+                self.interface.name()
+            )),
+            _ => Ok(()),
+        }
+    }
+
     pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) {
         self.core.clone_from(&snapshot.core);
+        self.core.continuous_stale = true;
     }
 
     pub(crate) fn serialize(&self, snapshot: &Snapshot<M>) -> Vec<u8> {

@@ -7,8 +7,11 @@
 //! feature, the `.fmu` archive ([`packaging`]).
 #![deny(unsafe_op_in_unsafe_fn)]
 
+mod exchange;
 mod export;
-pub mod ffi;
+pub mod fmi2;
+/// The FMI 2.0 boundary under its former name.
+pub use fmi2 as ffi;
 mod instance;
 pub mod log;
 pub mod machine;
@@ -21,11 +24,11 @@ pub mod types;
 mod values;
 pub mod variables;
 
-pub use machine::{Function, MachineState};
-pub use model::{CoSimModel, Context, ModelError};
+pub use machine::{Function, Interface, MachineState};
+pub use model::{CoSimModel, Context, ContinuousModel, ModelError};
 pub use model_description::{
-    self, Causality, DefaultExperiment, EnumerationItem, EnumerationType, Kind, LogCategory, ModelInfo, Variability,
-    Variable,
+    self, Causality, DefaultExperiment, EnumerationItem, EnumerationType, Kind, LogCategory, ModelExchange, ModelInfo,
+    Variability, Variable,
 };
 pub use snapshot::{StateError, StateReader, StateWriter};
 pub use values::{RawValue, Values};
@@ -43,5 +46,11 @@ pub fn guid<M: CoSimModel>() -> String {
 
 /// The model's `modelDescription.xml`.
 pub fn model_description_xml<M: CoSimModel>() -> Result<String, model_description::DescriptionError> {
-    model_description::model_description_xml(&M::INFO, M::VARIABLES)
+    model_description::model_description_xml_with(&M::INFO, M::VARIABLES, M::MODEL_EXCHANGE)
+}
+
+/// The value references of a model's state derivatives, in the order of its continuous
+/// states (the table's order of the variables with `derivative_of`).
+pub fn derivative_references(variables: &[Variable]) -> impl Iterator<Item = u32> + '_ {
+    variables.iter().filter(|v| v.derivative_of.is_some()).map(|v| v.value_reference)
 }

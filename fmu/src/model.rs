@@ -1,7 +1,7 @@
 //! What a model provides to the FMI layer: its declaration and its equations. Everything
 //! here is safe Rust; the `unsafe` boundary lives in `ffi`.
 
-use model_description::{ModelInfo, Variable};
+use model_description::{ModelExchange, ModelInfo, Variable};
 
 use crate::log::Logger;
 use crate::snapshot::{StateError, StateReader, StateWriter};
@@ -63,6 +63,10 @@ pub trait CoSimModel: Clone + Send + 'static {
     /// The variable table, ordered by value reference: a variable's value reference is its
     /// position (`variables!` builds it so).
     const VARIABLES: &'static [Variable];
+    /// The Model Exchange interface, for a model that also implements [`ContinuousModel`]
+    /// and is exported with `export_fmu!(Model, model_exchange)`; Co-Simulation only if
+    /// `None`.
+    const MODEL_EXCHANGE: Option<ModelExchange> = None;
 
     /// The model for these values: the start values at instantiation and `fmi2Reset`, the
     /// restored ones before `load_state`. Values may not be validated yet; `initialize`
@@ -115,4 +119,38 @@ pub trait CoSimModel: Clone + Send + 'static {
     /// need it (finite, consistent with the parameters and the time), so that a forged state
     /// is refused with a message instead of giving NaN outputs later.
     fn load_state(&mut self, values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError>;
+}
+
+/// The continuous-time view of a model, for FMI 2.0 Model Exchange beside its
+/// Co-Simulation interface: the same model struct, the same variables. Its continuous
+/// states are the variables its derivatives name (`derivative_of` in the declaration), in
+/// the order of the derivatives in the table.
+///
+/// Contract with the FMI layer, besides that of [`CoSimModel`]:
+/// - Slices have the length the declaration implies (states, or
+///   `MODEL_EXCHANGE.number_of_event_indicators`); state values are finite.
+/// - `derivatives` and `event_indicators` read the inputs from `values` and allocate
+///   nothing; between events they are smooth in the states (the event indicators carry
+///   every discontinuity).
+/// - `write_outputs` gives the outputs at the state last set.
+pub trait ContinuousModel: CoSimModel {
+    /// Checks, after `initialize`, what Model Exchange cannot do with these values
+    /// (e.g. an output defined by communication steps), and prepares the event mode.
+    fn initialize_continuous(&mut self, values: &mut Values, ctx: &Context) -> Result<(), ModelError>;
+
+    fn continuous_states(&self, x: &mut [f64]);
+
+    fn set_continuous_states(&mut self, x: &[f64]);
+
+    fn nominals(&self, nominals: &mut [f64]);
+
+    fn derivatives(&self, values: &Values, dx: &mut [f64]) -> Result<(), ModelError>;
+
+    fn event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError>;
+
+    /// One pass of the event iteration at the current time and state (`ctx.time`): updates
+    /// the discrete state and, where an event demands it, the continuous one. Returns whether
+    /// the continuous states changed. A second call without anything set in between changes
+    /// nothing (the iteration settles in one pass).
+    fn event_update(&mut self, values: &mut Values, ctx: &Context) -> Result<bool, ModelError>;
 }

@@ -218,6 +218,11 @@ pub mod decl {
         pub const fn display_unit(self, unit: &'static str) -> Self {
             Real(self.0.display_unit(unit))
         }
+
+        /// The time derivative of the continuous state `state` (Model Exchange).
+        pub const fn derivative_of(self, state: crate::RealRef) -> Self {
+            Real(self.0.derivative_of(state.vr()))
+        }
     }
 
     impl Integer {

@@ -34,6 +34,10 @@ fn canonical_text(info: &ModelInfo, variables: &[Variable]) -> String {
             v.description,
             v.initial_from_inputs,
         );
+        // Only where set, so that a model without continuous states keeps its GUID.
+        if let Some(state) = v.derivative_of {
+            let _ = write!(s, "der\u{1f}{state}\u{1e}");
+        }
         if let Some(e) = v.enumeration {
             let _ = write!(s, "{}\u{1f}{}", e.name, e.description);
             for i in e.items {

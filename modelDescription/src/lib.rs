@@ -14,9 +14,10 @@ pub use c_header::value_reference_header;
 pub use guid::guid;
 pub use html::documentation_html;
 pub use variable::{
-    Causality, DefaultExperiment, EnumerationItem, EnumerationType, Initial, Kind, LogCategory, ModelInfo, Variability,
-    Variable,
+    Causality, DefaultExperiment, EnumerationItem, EnumerationType, Initial, Kind, LogCategory, ModelExchange,
+    ModelInfo, Variability, Variable,
 };
 pub use xml::{
-    check, format_real, model_description_xml, DescriptionError, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
+    check, format_real, model_description_xml, model_description_xml_with, DescriptionError, STANDARD_LOG_CATEGORIES,
+    TRACE_LOG_CATEGORY,
 };

@@ -92,6 +92,9 @@ pub struct Variable {
     /// says so with [`Variable::initially_from_parameters`], which tells a master that no
     /// algebraic loop runs through it at initialisation.
     pub initial_from_inputs: bool,
+    /// For the derivative of a continuous state (Model Exchange): the state's value
+    /// reference (FMI 2.0 `derivative`, written as the state's index).
+    pub derivative_of: Option<u32>,
 }
 
 impl Variable {
@@ -114,6 +117,7 @@ impl Variable {
             enumeration: None,
             value_reference: 0,
             initial_from_inputs: true,
+            derivative_of: None,
         }
     }
 
@@ -216,6 +220,12 @@ impl Variable {
         self.min(min).max(max)
     }
 
+    /// The time derivative of the continuous state at value reference `state`.
+    pub const fn derivative_of(mut self, state: u32) -> Self {
+        self.derivative_of = Some(state);
+        self
+    }
+
     pub const fn display_unit(mut self, unit: &'static str) -> Self {
         self.display_unit = Some(unit);
         self
@@ -255,6 +265,13 @@ pub struct ModelInfo {
     /// HTML fragment for `documentation/index.html`, placed before the generated variable
     /// tables: what the model computes, how to wire and drive it. Not part of the GUID.
     pub documentation: &'static str,
+}
+
+/// The Model Exchange interface of a model that offers one beside Co-Simulation: its
+/// continuous states are the variables its derivatives name ([`Variable::derivative_of`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelExchange {
+    pub number_of_event_indicators: u32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

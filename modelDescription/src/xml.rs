@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::units;
-use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelInfo, Variability, Variable};
+use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelExchange, ModelInfo, Variability, Variable};
 
 /// The per-call trace: the one category that `loggingOn = true` at fmi2Instantiate leaves
 /// off (only fmi2SetDebugLogging turns it on); every other category is on with it.
@@ -50,6 +50,8 @@ pub enum DescriptionError {
     },
     /// Two different enumeration types with the same name.
     DuplicateType(&'static str),
+    /// A derivative, or the state it names, is not a continuous Real.
+    Derivative(&'static str),
     Xml(String),
 }
 
@@ -74,6 +76,9 @@ impl std::fmt::Display for DescriptionError {
                  and the variable that range"
             ),
             Self::DuplicateType(n) => write!(f, "two different enumeration types are named '{n}'"),
+            Self::Derivative(n) => {
+                write!(f, "variable {n}: a derivative and its state must both be continuous Real variables")
+            }
             Self::Xml(e) => write!(f, "XML serialisation failed: {e}"),
         }
     }
@@ -106,6 +111,12 @@ pub fn check(variables: &[Variable]) -> Result<(), DescriptionError> {
         }
         if matches!(v.causality, Causality::Input | Causality::Parameter) && v.start.is_none() {
             return Err(DescriptionError::MissingStart(v.name));
+        }
+        if let Some(state) = v.derivative_of {
+            let real_continuous = |x: &Variable| x.kind == Kind::Real && x.variability == Variability::Continuous;
+            if !real_continuous(v) || !variables.get(state as usize).is_some_and(real_continuous) {
+                return Err(DescriptionError::Derivative(v.name));
+            }
         }
         if let Some(s) = v.start {
             if !v.admits(s) {
@@ -171,6 +182,8 @@ struct FmiModelDescription {
     variable_naming_convention: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
     number_of_event_indicators: u32,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<ModelExchangeXml>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
@@ -185,6 +198,26 @@ struct FmiModelDescription {
     model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     model_structure: ModelStructure,
+}
+
+#[derive(Serialize)]
+struct ModelExchangeXml {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@completedIntegratorStepNotNeeded")]
+    completed_integrator_step_not_needed: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions")]
+    can_not_use_memory_management_functions: bool,
+    #[serde(rename = "@canGetAndSetFMUstate")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUstate")]
+    can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivative")]
+    provides_directional_derivative: bool,
 }
 
 #[derive(Serialize)]
@@ -363,6 +396,9 @@ struct RealXml {
     max: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
+    /// 1-based index of the state this is the derivative of.
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<usize>,
 }
 
 #[derive(Serialize)]
@@ -394,6 +430,8 @@ struct BooleanXml {
 struct ModelStructure {
     #[serde(rename = "Outputs", skip_serializing_if = "Option::is_none")]
     outputs: Option<Unknowns>,
+    #[serde(rename = "Derivatives", skip_serializing_if = "Option::is_none")]
+    derivatives: Option<Unknowns>,
     #[serde(rename = "InitialUnknowns", skip_serializing_if = "Option::is_none")]
     initial_unknowns: Option<Unknowns>,
 }
@@ -454,6 +492,8 @@ fn scalar_variable(v: &Variable) -> ScalarVariable {
             min: v.min.map(format_real),
             max: v.max.map(format_real),
             start: v.start.map(format_real),
+            // The table is ordered by value reference: index = value reference + 1.
+            derivative: v.derivative_of.map(|state| state as usize + 1),
         }),
         Kind::Integer if v.enumeration.is_some() => TypeXml::Enumeration(EnumerationXml {
             declared_type: v.enumeration.map_or("", |e| e.name),
@@ -499,13 +539,23 @@ fn index_list(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> Strin
 }
 
 fn model_structure(variables: &[Variable]) -> ModelStructure {
+    let is_state = |i: usize| variables.iter().any(|d| d.derivative_of == Some(i as u32));
+    let states = index_list(variables, |v| is_state(v.value_reference as usize));
     // Co-simulation outputs change only inside fmi2DoStep: none depends directly on an
-    // input, hence the empty dependency lists.
+    // input, hence the empty dependency lists. With continuous states (Model Exchange) they
+    // are functions of the states, still without direct feedthrough.
     let outputs: Vec<Unknown> = variables
         .iter()
         .enumerate()
         .filter(|(_, v)| v.causality == Causality::Output)
-        .map(|(i, _)| Unknown { index: i + 1, dependencies: Some(String::new()) })
+        .map(|(i, _)| Unknown { index: i + 1, dependencies: Some(states.clone()) })
+        .collect();
+    // A derivative depends on the states and the inputs: no list (all of them).
+    let derivatives: Vec<Unknown> = variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.derivative_of.is_some())
+        .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
         .collect();
     // In initialization mode the knowns are the inputs and the variables with
     // initial="exact" (FMI 2.0 §2.2.8). Every such parameter is listed (a superset: an output
@@ -516,9 +566,10 @@ fn model_structure(variables: &[Variable]) -> ModelStructure {
     let initial_unknowns: Vec<Unknown> = variables
         .iter()
         .enumerate()
-        .filter(|(_, v)| {
+        .filter(|(i, v)| {
             (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
                 || v.causality == Causality::CalculatedParameter
+                || ((is_state(*i) || v.derivative_of.is_some()) && v.initial != Some(Initial::Exact))
         })
         .map(|(i, v)| Unknown {
             index: i + 1,
@@ -527,12 +578,23 @@ fn model_structure(variables: &[Variable]) -> ModelStructure {
         .collect();
     ModelStructure {
         outputs: (!outputs.is_empty()).then_some(Unknowns { unknowns: outputs }),
+        derivatives: (!derivatives.is_empty()).then_some(Unknowns { unknowns: derivatives }),
         initial_unknowns: (!initial_unknowns.is_empty()).then_some(Unknowns { unknowns: initial_unknowns }),
     }
 }
 
-/// The complete `modelDescription.xml` text for a model.
+/// The complete `modelDescription.xml` text for a Co-Simulation model.
 pub fn model_description_xml(info: &ModelInfo, variables: &[Variable]) -> Result<String, DescriptionError> {
+    model_description_xml_with(info, variables, None)
+}
+
+/// The complete `modelDescription.xml` text, with a `<ModelExchange>` element beside the
+/// Co-Simulation one if the model offers it.
+pub fn model_description_xml_with(
+    info: &ModelInfo,
+    variables: &[Variable],
+    model_exchange: Option<ModelExchange>,
+) -> Result<String, DescriptionError> {
     check(variables)?;
     let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
     used_units.sort_unstable();
@@ -562,7 +624,17 @@ pub fn model_description_xml(info: &ModelInfo, variables: &[Variable]) -> Result
         license: info.license,
         generation_tool: GENERATION_TOOL,
         variable_naming_convention: "structured",
-        number_of_event_indicators: 0,
+        number_of_event_indicators: model_exchange.map_or(0, |m| m.number_of_event_indicators),
+        model_exchange: model_exchange.map(|_| ModelExchangeXml {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            completed_integrator_step_not_needed: true,
+            can_be_instantiated_only_once_per_process: false,
+            can_not_use_memory_management_functions: true,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivative: false,
+        }),
         co_simulation: CoSimulation {
             model_identifier: info.model_identifier,
             needs_execution_tool: false,

@@ -69,7 +69,7 @@ impl ContinuousView {
     }
 
     /// x with every held drive on its stop and at rest there: what the equations see.
-    fn pinned(&self, x: &CraneState, mode: &Mode) -> CraneState {
+    pub fn pinned(&self, x: &CraneState, mode: &Mode) -> CraneState {
         let mut p = *x;
         for (k, &j) in STOP_COORDS.iter().enumerate() {
             if let Some(dir) = mode.held[k] {
@@ -236,9 +236,8 @@ mod tests {
         assert!(contacts.carriage);
         let mode = Mode { held: [None, Some(1.0)], flagged: [false, true] };
         let d = view.derivatives(&x, &mode, &u).unwrap();
-        for i in 0..STATES {
-            let want = flat(&x, &a)[i];
-            assert!((d[i] - want).abs() <= 1e-12 * (1.0 + want.abs()), "{i}: {} vs {want}", d[i]);
+        for (i, (got, want)) in d.iter().zip(flat(&x, &a)).enumerate() {
+            assert!((got - want).abs() <= 1e-12 * (1.0 + want.abs()), "{i}: {got} vs {want}");
         }
         assert_eq!((d[B_C], d[4 + B_C]), (0.0, 0.0));
         // The pressing force is positive, and changes sign when the drive pulls away.

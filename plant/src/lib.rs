@@ -1,8 +1,10 @@
-//! CranePlant: the bridge crane's y-axis and b-axis as an FMI 2.0 Co-Simulation model.
-//! The physics is in [`dynamics`]; this file maps FMI variables to it.
+//! CranePlant: the bridge crane's y-axis and b-axis as an FMI 2.0 model, Co-Simulation and
+//! Model Exchange. The physics is in [`dynamics`], its continuous-time view in
+//! [`continuous`]; this file maps FMI variables to it (Model Exchange: `model_exchange`).
 
 pub mod continuous;
 pub mod dynamics;
+mod model_exchange;
 pub mod variables;
 pub mod velocity_output;
 
@@ -29,6 +31,9 @@ pub struct CranePlant {
     /// The parameter values (as bits) that last passed the integration check: restoring an
     /// FMU state re-runs initialisation, which then skips the check when they are unchanged.
     checked: Option<Arc<[u64]>>,
+    /// Model Exchange: the crane with and without stops, and which drives the stops hold.
+    view: continuous::ContinuousView,
+    mode: continuous::Mode,
 }
 
 /// Every parameter as bits: what the integration check depends on.
@@ -243,6 +248,8 @@ impl CoSimModel for CranePlant {
         ),
     };
     const VARIABLES: &'static [Variable] = VARIABLES;
+    const MODEL_EXCHANGE: Option<fmu::ModelExchange> =
+        Some(fmu::ModelExchange { number_of_event_indicators: continuous::EVENT_INDICATORS as u32 });
 
     fn new(values: &Values) -> Self {
         let crane = Self::crane_from(values);
@@ -266,6 +273,8 @@ impl CoSimModel for CranePlant {
             },
             max_substep: values.real(MAX_SUBSTEP),
             checked: None,
+            view: continuous::ContinuousView::new(crane),
+            mode: continuous::Mode::default(),
         }
     }
 
@@ -340,6 +349,9 @@ impl CoSimModel for CranePlant {
         v.set_real(F_FC, f_fc);
         v.set_boolean(END_STOP_T, self.contacts.trolley);
         v.set_boolean(END_STOP_C, self.contacts.carriage);
+        for (r, x) in STATE.into_iter().zip(q.iter().chain(qd.iter())) {
+            v.set_real(r, *x);
+        }
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -348,6 +360,7 @@ impl CoSimModel for CranePlant {
         w.bool(self.contacts.trolley);
         w.bool(self.contacts.carriage);
         self.sensors.velocity.save(w);
+        model_exchange::save_mode(&self.mode, w);
     }
 
     fn load_state(&mut self, _values: &Values, _time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -356,6 +369,7 @@ impl CoSimModel for CranePlant {
         r.f64s(x.qd.as_mut_slice())?;
         let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
         self.sensors.velocity.load(r)?;
+        let mode = model_exchange::load_mode(r)?;
         // Named as the outputs that measure them, in the order of q and q̇.
         let names = MEASUREMENTS.map(|r| VARIABLES[r.vr() as usize].name);
         if let Some((name, v)) = names.iter().zip(x.q.iter().chain(x.qd.iter())).find(|(_, v)| !v.is_finite()) {
@@ -373,8 +387,10 @@ impl CoSimModel for CranePlant {
                 )));
             }
         }
+        model_exchange::check_mode(&self.crane, &x, &mode)?;
         self.x = self.crane.evaluated(x);
         self.contacts = contacts;
+        self.mode = mode;
         Ok(())
     }
 }
@@ -382,9 +398,9 @@ impl CoSimModel for CranePlant {
 // The packaged FMU exports the standard names; the feature `fmi-prefix` the prefixed ones
 // (FMI2_FUNCTION_PREFIX, for static linking beside the other model: bundle/).
 #[cfg(not(feature = "fmi-prefix"))]
-fmu::export_fmu!(CranePlant);
+fmu::export_fmu!(CranePlant, model_exchange);
 #[cfg(feature = "fmi-prefix")]
-fmu::export_fmu!(CranePlant, prefix = "CranePlant_");
+fmu::export_fmu!(CranePlant, model_exchange, prefix = "CranePlant_");
 
 #[cfg(test)]
 mod tests {

@@ -64,6 +64,30 @@ fmu::variables! {
     VELOCITY_NOISE_V_C: Real = real("velocity_noise_v_C", "m/s", "velocity_output = noisy: standard deviation of the noise on v_C").parameter(1e-3).range(0.0, 10.0);
     VELOCITY_NOISE_OMEGA_L: Real = real("velocity_noise_omega_L", "rad/s", "velocity_output = noisy: standard deviation of the noise on omega_L").parameter(1e-3).range(0.0, 10.0);
     VELOCITY_NOISE_SEED: Integer = integer("velocity_noise_seed", "velocity_output = noisy: seed of the noise generator (fmi2Reset and FMU states reproduce the sequence)").parameter(1).range(0, 2147483647);
+
+    // The true state q, dq/dt (not quantised): the continuous states of Model Exchange
+    // (crate::continuous), and after each step in Co-Simulation.
+    STATE: [Real; 8] = [
+        real("state.y_T", "m", "Trolley position y_T, true (continuous state; the output y_T is its encoder reading)").initially_from_parameters(),
+        real("state.phi_R", "rad", "Rope angle phi_R, true (continuous state)").initially_from_parameters(),
+        real("state.b_C", "m", "Carriage displacement b_C, true (continuous state)").initially_from_parameters(),
+        real("state.phi_L", "rad", "Absolute load angle phi_L, true (continuous state)").initially_from_parameters(),
+        real("state.v_T", "m/s", "Trolley velocity dy_T/dt, true (continuous state)").initially_from_parameters(),
+        real("state.omega_R", "rad/s", "Rope angular velocity dphi_R/dt, true (continuous state)").initially_from_parameters(),
+        real("state.v_C", "m/s", "Carriage velocity db_C/dt, true (continuous state)").initially_from_parameters(),
+        real("state.omega_L", "rad/s", "Load angular velocity dphi_L/dt, true (continuous state)").initially_from_parameters(),
+    ];
+    // Their time derivatives, from the same equations the Co-Simulation step integrates.
+    DERIVATIVE: [Real; 8] = [
+        real("der(state.y_T)", "m/s", "Time derivative of state.y_T").derivative_of(STATE[0]),
+        real("der(state.phi_R)", "rad/s", "Time derivative of state.phi_R").derivative_of(STATE[1]),
+        real("der(state.b_C)", "m/s", "Time derivative of state.b_C").derivative_of(STATE[2]),
+        real("der(state.phi_L)", "rad/s", "Time derivative of state.phi_L").derivative_of(STATE[3]),
+        real("der(state.v_T)", "m/s2", "Trolley acceleration, time derivative of state.v_T").derivative_of(STATE[4]),
+        real("der(state.omega_R)", "rad/s2", "Rope angular acceleration, time derivative of state.omega_R").derivative_of(STATE[5]),
+        real("der(state.v_C)", "m/s2", "Carriage acceleration, time derivative of state.v_C").derivative_of(STATE[6]),
+        real("der(state.omega_L)", "rad/s2", "Load angular acceleration, time derivative of state.omega_L").derivative_of(STATE[7]),
+    ];
 }
 
 fmu::record! {
