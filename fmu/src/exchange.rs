@@ -69,11 +69,7 @@ impl<M: ContinuousModel> Instance<M> {
         if !t.is_finite() {
             return Err(self.fail(f, format_args!("time {t} is not finite")));
         }
-        if let Some(stop) = self.core.stop_time {
-            if t > stop + 1e-9 * (1.0 + stop.abs()) {
-                return Err(self.fail(f, format_args!("time {t} lies after the stopTime {stop}")));
-            }
-        }
+        // No check against the stopTime: an integrator may step past it and interpolate back.
         self.core.time = t;
         Ok(Status::Ok)
     }

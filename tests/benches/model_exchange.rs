@@ -1,0 +1,110 @@
+//! The Model Exchange plant's right-hand side, printed: `cargo bench -p fmu-tests --bench
+//! model_exchange` (after `./package.sh` for the FMI figures). Medians over batches; the
+//! machine is shared, so compare ratios from one run rather than absolute numbers.
+//!
+//! - the derivative of the continuous view (library call: what one fmi2GetDerivatives
+//!   computes), off the stops and with a drive held on its stop;
+//! - the event indicators;
+//! - fmi2SetContinuousStates + fmi2GetDerivatives through the packaged binary's C functions,
+//!   as an integrator calls them for one right-hand side.
+
+use std::ffi::CString;
+use std::hint::black_box;
+use std::ptr::null;
+use std::time::Instant;
+
+use crane_plant::continuous::{ContinuousView, Mode};
+use crane_plant::dynamics::{CraneState, DriveForces, Vec4};
+use fmu::Values;
+use fmu_tests::raw::{Lib, OK};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Median time per call over `batches` batches of `per_batch` calls, in nanoseconds.
+fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut(usize)) -> f64 {
+    let mut k = 0;
+    let samples = (0..batches)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..per_batch {
+                f(k);
+                k += 1;
+            }
+            start.elapsed().as_nanos() as f64 / per_batch as f64
+        })
+        .collect();
+    median(samples)
+}
+
+fn main() {
+    let values = Values::from_start(crane_plant::variables::VARIABLES);
+    let view = ContinuousView::new(crane_plant::CranePlant::crane_from(&values));
+    let u = DriveForces { trolley: 800.0, carriage: -40.0 };
+    // States that differ from call to call, as an integrator's do.
+    let states: Vec<CraneState> = (0..64)
+        .map(|i| {
+            let s = i as f64 / 64.0;
+            CraneState {
+                q: Vec4::new(0.5 + s, 0.1 - 0.2 * s, 0.05 * s, 0.2 * s - 0.1),
+                qd: Vec4::new(0.3 * s, -0.02, 0.004 + 0.01 * s, 0.1 - s * 0.2),
+            }
+        })
+        .collect();
+    let free = Mode::default();
+    let ns = time_per_call(200, 20_000, |k| {
+        black_box(view.derivatives(black_box(&states[k % 64]), &free, black_box(&u)));
+    });
+    println!("continuous view, derivatives (8 states), off the stops: {ns:.0} ns per call (goal <= 150 ns)");
+    let held = Mode { held: [None, Some(1.0)], flagged: [false, true] };
+    let ns = time_per_call(200, 20_000, |k| {
+        black_box(view.derivatives(black_box(&states[k % 64]), &held, black_box(&u)));
+    });
+    println!("continuous view, derivatives, carriage held on its stop: {ns:.0} ns per call");
+    let ns = time_per_call(200, 20_000, |k| {
+        black_box(view.event_indicators(black_box(&states[k % 64]), &free, black_box(&u)));
+    });
+    println!("continuous view, event indicators (6): {ns:.0} ns per call");
+
+    // Through the packaged FMU: one right-hand side as CVode asks for it.
+    let lib = Lib::packaged("CranePlant");
+    let name = CString::new("bench").unwrap();
+    let c = unsafe {
+        lib.api.fmi2Instantiate(
+            name.as_ptr(),
+            fmi_sys::fmi2::fmi2Type_fmi2ModelExchange,
+            lib.guid.as_ptr(),
+            null(),
+            lib.callbacks(),
+            0,
+            0,
+        )
+    };
+    assert!(!c.is_null());
+    let xs: Vec<[f64; 8]> =
+        states.iter().map(|s| [s.q[0], s.q[1], s.q[2], s.q[3], s.qd[0], s.qd[1], s.qd[2], s.qd[3]]).collect();
+    let mut dx = [0.0; 8];
+    unsafe {
+        assert_eq!(lib.api.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(lib.api.fmi2EnterInitializationMode(c), OK);
+        assert_eq!(lib.api.fmi2ExitInitializationMode(c), OK);
+        let mut info = fmi_sys::fmi2::fmi2EventInfo::default();
+        assert_eq!(lib.api.fmi2NewDiscreteStates(c, &mut info), OK);
+        assert_eq!(lib.api.fmi2EnterContinuousTimeMode(c), OK);
+    }
+    let ns = time_per_call(200, 20_000, |k| unsafe {
+        let x = &xs[k % 64];
+        lib.api.fmi2SetContinuousStates(c, x.as_ptr(), 8);
+        lib.api.fmi2GetDerivatives(c, dx.as_mut_ptr(), 8);
+        black_box(&dx);
+    });
+    println!("fmi2SetContinuousStates + fmi2GetDerivatives (packaged binary): {ns:.0} ns per right-hand side");
+    let ns = time_per_call(200, 20_000, |_| unsafe {
+        lib.api.fmi2GetDerivatives(c, dx.as_mut_ptr(), 8);
+        black_box(&dx);
+    });
+    println!("fmi2GetDerivatives alone (packaged binary): {ns:.0} ns per call");
+    lib.free(c);
+}

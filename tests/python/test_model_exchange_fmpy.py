@@ -1,0 +1,86 @@
+"""CranePlant as FMI 2.0 Model Exchange in fmpy with CVode: the description, the replay of a
+closed-loop run's torques against the Co-Simulation plant, and an end-stop event."""
+import subprocess
+import sys
+
+import numpy as np
+import fmpy
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT, dist_fmu
+
+sys.path.insert(0, str(ROOT / "examples"))
+import fmpy_me  # noqa: E402
+
+STATES = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"]
+
+
+def test_the_plant_describes_model_exchange_beside_co_simulation_and_validates(plant_fmu):
+    assert validate_fmu(plant_fmu) == []
+    md = fmpy.read_model_description(plant_fmu, validate=True)
+    me = md.modelExchange
+    assert me is not None and me.modelIdentifier == md.coSimulation.modelIdentifier == "CranePlant"
+    assert me.canGetAndSetFMUstate and me.canSerializeFMUstate and not me.needsCompletedIntegratorStep
+    assert md.numberOfEventIndicators == 6
+    assert [d.variable.name for d in md.derivatives] == [f"der(state.{s})" for s in STATES]
+    assert [d.variable.derivative.name for d in md.derivatives] == [f"state.{s}" for s in STATES]
+    assert [v.name for v in md.modelVariables if v.name.startswith("state.")] == [f"state.{s}" for s in STATES]
+    initial = {u.variable.name for u in md.initialUnknowns}
+    assert all(f"state.{s}" in initial and f"der(state.{s})" in initial for s in STATES)
+    controller = fmpy.read_model_description(dist_fmu("CraneController"), validate=True)
+    assert controller.modelExchange is None and controller.numberOfEventIndicators == 0
+
+
+def fig8_torques(tmp_path):
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True,
+                   capture_output=True)
+    return fmpy_me.read_torques(tmp_path / "fig8-nominal.csv")
+
+
+def test_model_exchange_with_cvode_follows_the_co_simulation_plant_on_the_fig8_torques(tmp_path):
+    """The controller's torques of fig8 (nominal), 60 s: the load position and angle of the ME
+    plant in CVode against the CS plant stepping at 1 ms with the same torques."""
+    t, tau_mt, tau_mc = fig8_torques(tmp_path)
+    assert np.ptp(tau_mt[t <= 60.0]) > 1.0, "the torques of a move"
+    stop = 60.0
+    start = {"m_L": 930.0, "l_R0": 4.85}
+    me = fmpy_me.simulate_me(fmpy_me.torque_signal(t, tau_mt, tau_mc, stop), stop, start, rtol=1e-10)
+    cs = fmpy_me.replay_cs(t, tau_mt, tau_mc, stop, start)
+    assert abs(me["time"][-1] - stop) < 1e-9 and cs.shape[0] == 60001
+    assert np.ptp(cs[:, 1]) > 1.0, "the load moved"
+    dy, dphi = fmpy_me.compare(me, cs)
+    print(f"ME (CVode, rtol 1e-10) vs CS over 60 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
+    assert dy < 1e-6 and dphi < 1e-6
+
+
+def carriage_run(fmu, b_max, **kw):
+    start = {"b_C_0": 0.2, "v_C_0": 0.3, "phi_L_0": 0.02, "friction_enabled": False, "b_C_max": b_max}
+    return fmpy.simulate_fmu(fmu, start_values=start, output=["state.b_C", "state.v_C", "end_stop_C"], **kw)
+
+
+def test_an_end_stop_is_an_event_located_within_a_microsecond(plant_fmu):
+    """The carriage runs into its upper stop at 0.3 m. Reference: the same motion without the
+    stop (b_C_max = 10 m) in the Co-Simulation plant at 10 µs substeps, where b_C crosses
+    0.3 m (linear interpolation between steps of 10 µs: far below a microsecond)."""
+    free = carriage_run(plant_fmu, 10.0, fmi_type="CoSimulation", stop_time=0.6, step_size=1e-5,
+                        output_interval=1e-5)
+    k = int(np.argmax(free["state.b_C"] >= 0.3))
+    assert k > 0 and free["end_stop_C"].sum() == 0
+    b0, b1 = free["state.b_C"][k - 1], free["state.b_C"][k]
+    t_ref = free["time"][k - 1] + (0.3 - b0) / (b1 - b0) * (free["time"][k] - free["time"][k - 1])
+    me = carriage_run(plant_fmu, 0.3, fmi_type="ModelExchange", solver="CVode", stop_time=0.6,
+                      relative_tolerance=1e-10, output_interval=1e-3, record_events=True)
+    hit = int(np.argmax(me["end_stop_C"]))
+    assert me["end_stop_C"][hit] and hit > 0
+    t_event = me["time"][hit]
+    print(f"end-stop event at {t_event:.9f} s, reference crossing {t_ref:.9f} s: {abs(t_event - t_ref):.1e} s apart")
+    assert abs(t_event - t_ref) < 1e-6
+    # On the stop and at rest there after the impact, up to the end of the run.
+    assert np.all(me["state.b_C"][hit:] == 0.3) and np.all(me["state.v_C"][hit:] == 0.0)
+    assert np.all(me["state.b_C"][:hit] < 0.3 + 1e-9)
+
+
+def test_the_example_replays_a_run_in_model_exchange(tmp_path):
+    result = fmpy_me.main(["--stop", "5", "--out", str(tmp_path), "--no-plots"])
+    assert result["y_L"] < 1e-6 and result["phi_L"] < 1e-6
+    assert (tmp_path / "fig8-nominal.csv").exists()
