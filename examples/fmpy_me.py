@@ -50,7 +50,7 @@ def torque_signal(t, tau_mt, tau_mc, stop):
     return np.array(rows, dtype=[("time", np.float64), ("tau_MT", np.float64), ("tau_MC", np.float64)])
 
 
-def simulate_me(signal, stop, start_values=None, rtol=1e-10, output_interval=1e-3, fmu=PLANT):
+def simulate_me(signal, stop, start_values=None, rtol=1e-12, output_interval=1e-3, fmu=PLANT):
     """The Model Exchange plant in fmpy with CVode (relative tolerance rtol; the absolute
     tolerances are rtol times the states' nominal values)."""
     return fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", stop_time=stop,
@@ -99,7 +99,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("csv", nargs="?", help="runner CSV with tau_MT, tau_MC (default: a fresh fig8 run)")
     ap.add_argument("--stop", type=float, default=60.0)
-    ap.add_argument("--rtol", type=float, default=1e-10)
+    ap.add_argument("--rtol", type=float, default=1e-12)
     ap.add_argument("--m-L", dest="m_L", type=float, default=930.0)
     ap.add_argument("--l-R0", dest="l_R0", type=float, default=4.85)
     ap.add_argument("--out", default="out-me")

@@ -79,10 +79,10 @@ fmu::variables! {
     ];
     // Their time derivatives, from the same equations the Co-Simulation step integrates.
     DERIVATIVE: [Real; 8] = [
-        real("der(state.y_T)", "m/s", "Time derivative of state.y_T").derivative_of(STATE[0]),
-        real("der(state.phi_R)", "rad/s", "Time derivative of state.phi_R").derivative_of(STATE[1]),
-        real("der(state.b_C)", "m/s", "Time derivative of state.b_C").derivative_of(STATE[2]),
-        real("der(state.phi_L)", "rad/s", "Time derivative of state.phi_L").derivative_of(STATE[3]),
+        real("der(state.y_T)", "m/s", "Time derivative of state.y_T").initially_from_parameters().derivative_of(STATE[0]),
+        real("der(state.phi_R)", "rad/s", "Time derivative of state.phi_R").initially_from_parameters().derivative_of(STATE[1]),
+        real("der(state.b_C)", "m/s", "Time derivative of state.b_C").initially_from_parameters().derivative_of(STATE[2]),
+        real("der(state.phi_L)", "rad/s", "Time derivative of state.phi_L").initially_from_parameters().derivative_of(STATE[3]),
         real("der(state.v_T)", "m/s2", "Trolley acceleration, time derivative of state.v_T").derivative_of(STATE[4]),
         real("der(state.omega_R)", "rad/s2", "Rope angular acceleration, time derivative of state.omega_R").derivative_of(STATE[5]),
         real("der(state.v_C)", "m/s2", "Carriage acceleration, time derivative of state.v_C").derivative_of(STATE[6]),

@@ -44,12 +44,12 @@ def test_model_exchange_with_cvode_follows_the_co_simulation_plant_on_the_fig8_t
     assert np.ptp(tau_mt[t <= 60.0]) > 1.0, "the torques of a move"
     stop = 60.0
     start = {"m_L": 930.0, "l_R0": 4.85}
-    me = fmpy_me.simulate_me(fmpy_me.torque_signal(t, tau_mt, tau_mc, stop), stop, start, rtol=1e-10)
+    me = fmpy_me.simulate_me(fmpy_me.torque_signal(t, tau_mt, tau_mc, stop), stop, start, rtol=1e-12)
     cs = fmpy_me.replay_cs(t, tau_mt, tau_mc, stop, start)
     assert abs(me["time"][-1] - stop) < 1e-9 and cs.shape[0] == 60001
     assert np.ptp(cs[:, 1]) > 1.0, "the load moved"
     dy, dphi = fmpy_me.compare(me, cs)
-    print(f"ME (CVode, rtol 1e-10) vs CS over 60 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
+    print(f"ME (CVode, rtol 1e-12) vs CS over 60 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
     assert dy < 1e-6 and dphi < 1e-6
 
 

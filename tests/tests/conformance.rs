@@ -417,7 +417,14 @@ fn bad_instantiation_gives_null() {
         assert!(lib.instantiate_with(Some(&name), cs, Some(&wrong), cb).is_null(), "wrong GUID");
         assert!(lib.instantiate_with(Some(&blank), cs, Some(&lib.guid), cb).is_null(), "blank name");
         assert!(lib.instantiate_with(None, cs, Some(&lib.guid), cb).is_null(), "NULL name");
-        assert!(lib.instantiate_with(Some(&name), me, Some(&lib.guid), cb).is_null(), "Model Exchange");
+        // The plant has Model Exchange beside Co-Simulation, the controller not; neither
+        // knows another fmuType.
+        let me_instance = lib.instantiate_with(Some(&name), me, Some(&lib.guid), cb);
+        assert_eq!(me_instance.is_null(), model == "CraneController", "{model}: Model Exchange");
+        if !me_instance.is_null() {
+            lib.free(me_instance);
+        }
+        assert!(lib.instantiate_with(Some(&name), 7, Some(&lib.guid), cb).is_null(), "fmuType 7");
         assert!(lib.instantiate_with(Some(&name), cs, None, cb).is_null(), "NULL GUID");
         assert!(lib.instantiate_with(Some(&name), cs, Some(&lib.guid), None).is_null(), "NULL callbacks");
         assert!(lib.instantiate_with(Some(&name), cs, Some(&lib.guid), Some(&no_logger)).is_null(), "NULL logger");

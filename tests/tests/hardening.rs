@@ -438,7 +438,12 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
                 assert!(observed[k].iter().any(|&d| is_input(d)), "{model}: {name} lists inputs but moves with none");
             }
         }
-        let through_inputs = declared.iter().filter(|(_, deps)| deps.iter().any(|&d| is_input(d))).count();
+        // A loop at initialisation runs through outputs only (a state derivative depends on
+        // the inputs, as it must, and is no output).
+        let through_inputs = declared
+            .iter()
+            .filter(|(u, deps)| vars[*u].causality == Causality::Output && deps.iter().any(|&d| is_input(d)))
+            .count();
         println!(
             "{model}: {} initial unknowns, {through_inputs} depend on inputs; {probed} knowns probed",
             declared.len()
@@ -476,7 +481,12 @@ fn outputs_do_not_change_when_an_input_is_set_between_steps() {
             .unknowns
             .iter()
             .map(|u| {
-                assert!(u.dependencies.is_empty());
+                // No input among the dependencies; with Model Exchange, the continuous states.
+                for &d in &u.dependencies {
+                    let dep = md.get_model_variables().nth(d as usize - 1).unwrap();
+                    assert!(dep.causality != fmi::fmi2::schema::Causality::Input, "{model}: {} is an input", dep.name);
+                    assert!(dep.name.starts_with("state."), "{model}: an output depends on {}", dep.name);
+                }
                 md.get_model_variables().nth(u.index as usize - 1).unwrap().value_reference
             })
             .filter(|vr| {
