@@ -26,6 +26,17 @@ SAME(step_finished_at, offsetof(Rust_fmi2CallbackFunctions, stepFinished) == off
 SAME(environment_at,
      offsetof(Rust_fmi2CallbackFunctions, componentEnvironment) == offsetof(fmi2CallbackFunctions, componentEnvironment));
 
+/* fmi2EventInfo is passed by pointer to fmi2NewDiscreteStates: the same layout too. */
+SAME(event_info_size, sizeof(Rust_fmi2EventInfo) == sizeof(fmi2EventInfo));
+SAME(needed_at, offsetof(Rust_fmi2EventInfo, newDiscreteStatesNeeded) == offsetof(fmi2EventInfo, newDiscreteStatesNeeded));
+SAME(terminate_at, offsetof(Rust_fmi2EventInfo, terminateSimulation) == offsetof(fmi2EventInfo, terminateSimulation));
+SAME(nominals_at,
+     offsetof(Rust_fmi2EventInfo, nominalsOfContinuousStatesChanged) == offsetof(fmi2EventInfo, nominalsOfContinuousStatesChanged));
+SAME(values_at,
+     offsetof(Rust_fmi2EventInfo, valuesOfContinuousStatesChanged) == offsetof(fmi2EventInfo, valuesOfContinuousStatesChanged));
+SAME(time_defined_at, offsetof(Rust_fmi2EventInfo, nextEventTimeDefined) == offsetof(fmi2EventInfo, nextEventTimeDefined));
+SAME(time_at, offsetof(Rust_fmi2EventInfo, nextEventTime) == offsetof(fmi2EventInfo, nextEventTime));
+
 /* The field types: assigning a pointer of another function type fails under -Werror. */
 static void callback_fields_have_the_official_types(fmi2CallbackFunctions *official, const Rust_fmi2CallbackFunctions *ours) {
     official->logger = ours->logger;
@@ -49,7 +60,20 @@ static const AnyFunction exported[] = {
     (AnyFunction)fmi2GetRealOutputDerivatives, (AnyFunction)fmi2DoStep, (AnyFunction)fmi2CancelStep, (AnyFunction)fmi2GetStatus,
     (AnyFunction)fmi2GetRealStatus, (AnyFunction)fmi2GetIntegerStatus, (AnyFunction)fmi2GetBooleanStatus,
     (AnyFunction)fmi2GetStringStatus,
+#ifdef CRANE_MODEL_EXCHANGE
+    (AnyFunction)fmi2EnterEventMode, (AnyFunction)fmi2NewDiscreteStates, (AnyFunction)fmi2EnterContinuousTimeMode,
+    (AnyFunction)fmi2CompletedIntegratorStep, (AnyFunction)fmi2SetTime, (AnyFunction)fmi2SetContinuousStates,
+    (AnyFunction)fmi2GetDerivatives, (AnyFunction)fmi2GetEventIndicators, (AnyFunction)fmi2GetContinuousStates,
+    (AnyFunction)fmi2GetNominalsOfContinuousStates,
+#endif
 };
+
+/* The Co-Simulation and common functions; a model with Model Exchange has ten more. */
+#ifdef CRANE_MODEL_EXCHANGE
+#define EXPECTED_FUNCTIONS 44
+#else
+#define EXPECTED_FUNCTIONS 34
+#endif
 
 int main(void) {
     fmi2CallbackFunctions official;
@@ -59,7 +83,7 @@ int main(void) {
     for (size_t i = 0; i < sizeof exported / sizeof exported[0]; i++) present += exported[i] != NULL;
     /* Called through the official declarations: the values the standard fixes. */
     printf("%zu functions, version %s, platform %s\n", present, fmi2GetVersion(), fmi2GetTypesPlatform());
-    return present == 34 && strcmp(fmi2GetVersion(), fmi2Version) == 0 &&
+    return present == EXPECTED_FUNCTIONS && strcmp(fmi2GetVersion(), fmi2Version) == 0 &&
                    strcmp(fmi2GetTypesPlatform(), fmi2TypesPlatform) == 0
                ? 0
                : 1;

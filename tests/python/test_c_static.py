@@ -90,8 +90,9 @@ def test_the_bundle_holds_both_models_and_the_native_api():
     plant = {f for f in functions if f.startswith("CranePlant_fmi2")}
     controller = {f for f in functions if f.startswith("CraneController_fmi2")}
     native = {f for f in functions if f.startswith("crane_controller_")}
-    assert len(plant) == len(controller) == 34, (sorted(plant), sorted(controller))
-    assert {f.removeprefix("CranePlant_") for f in plant} == {f.removeprefix("CraneController_") for f in controller}
+    # The plant has the 10 Model Exchange functions besides the controller's 34.
+    assert len(plant) == 44 and len(controller) == 34, (sorted(plant), sorted(controller))
+    assert {f.removeprefix("CraneController_") for f in controller} < {f.removeprefix("CranePlant_") for f in plant}
     assert "crane_controller_step" in native and "crane_controller_last_error" in native, native
     assert not any(f.startswith("fmi2") for f in functions), "no unprefixed FMI names that would clash"
 
@@ -100,7 +101,8 @@ def test_the_bundle_holds_both_models_and_the_native_api():
 def test_prefixed_libraries_export_only_prefixed_fmi2_functions(lib, prefix):
     out = subprocess.run(["nm", "-D", "--defined-only", str(PREFIXED / lib)], check=True, capture_output=True, text=True).stdout
     symbols = [line.split()[-1] for line in out.splitlines() if line.strip()]
-    assert len(symbols) == 34 and all(s.startswith(prefix) for s in symbols), symbols
+    expected = 44 if lib == "libcrane_plant.so" else 34
+    assert len(symbols) == expected and all(s.startswith(prefix) for s in symbols), symbols
 
 
 def test_the_c_closed_loop_gives_the_rust_runners_numbers(program, tmp_path):
@@ -173,6 +175,8 @@ def declarations(request, tmp_path_factory, fmu_types):
 
 def compile_conformance(model, folder, exe):
     flags = [*STRICT, f"-I{fmi_headers()}", f"-I{folder}", f"-DFMI2_FUNCTION_PREFIX={model}_"]
+    if model == "CranePlant":
+        flags.append("-DCRANE_MODEL_EXCHANGE")
     return subprocess.run(["gcc", *flags, str(C / "conformance.c"), *map(str, bundle()), "-o", str(exe)],
                           capture_output=True, text=True)
 
@@ -182,12 +186,17 @@ def test_the_generated_declarations_name_every_fmi2_function_once(declarations):
     text = (folder / "rust_fmi2_functions.h").read_text()
     declared = re.findall(rf"\b{model}_(fmi2\w+)\(", text)
     # The official names of the common and the Co-Simulation functions (the header's #define
-    # block, sections in that order: common, Model Exchange, Co-Simulation).
+    # block, sections in that order: common, Model Exchange, Co-Simulation); the plant also has
+    # the Model Exchange ones.
     names = (Path(fmi_headers()) / "fmi2Functions.h").read_text().split("Common Functions")[1]
     common, rest = names.split("Functions for FMI2 for Model Exchange", 1)
-    cosim = rest.split("Functions for FMI2 for Co-Simulation", 1)[1]
-    official = re.findall(r"#define fmi2(\w+)\s+fmi2FullName\(fmi2\1\)", common + cosim)
+    model_exchange, cosim = rest.split("Functions for FMI2 for Co-Simulation", 1)
+    pattern = r"#define fmi2(\w+)\s+fmi2FullName\(fmi2\1\)"
+    official = re.findall(pattern, common + cosim)
     assert len(official) == 34
+    if model == "CranePlant":
+        official += re.findall(pattern, model_exchange)
+        assert len(official) == 44
     assert sorted(declared) == sorted("fmi2" + name for name in official)
 
 
@@ -197,7 +206,8 @@ def test_the_exported_signatures_compile_against_the_official_header(declaration
     build = compile_conformance(model, folder, exe)
     assert build.returncode == 0, build.stderr
     run = subprocess.run([str(exe)], capture_output=True, text=True)
-    assert run.returncode == 0 and run.stdout.strip() == "34 functions, version 2.0, platform default", run
+    functions = 44 if model == "CranePlant" else 34
+    assert run.returncode == 0 and run.stdout.strip() == f"{functions} functions, version 2.0, platform default", run
 
 
 @pytest.mark.parametrize("drift,message", [

@@ -54,10 +54,13 @@ def test_the_binary_exports_only_the_fmi2_functions(model):
         so = z.extract(f"binaries/linux64/{model}.so", tmp)
         out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
     symbols = sorted(line.split()[-1] for line in out.splitlines() if line.strip())
-    assert len(symbols) == 34, symbols
+    # 34 of Co-Simulation and the common ones; the plant's Model Exchange adds 10.
+    assert len(symbols) == (44 if model == "CranePlant" else 34), symbols
     assert all(s.startswith("fmi2") for s in symbols), [s for s in symbols if not s.startswith("fmi2")]
     for required in ["fmi2Instantiate", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStringStatus", "fmi2DeSerializeFMUstate"]:
         assert required in symbols
+    model_exchange = {"fmi2SetTime", "fmi2GetDerivatives", "fmi2NewDiscreteStates", "fmi2CompletedIntegratorStep"}
+    assert model_exchange <= set(symbols) if model == "CranePlant" else not model_exchange & set(symbols)
 
 
 @pytest.mark.parametrize("model", MODELS)
