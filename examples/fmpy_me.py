@@ -11,6 +11,11 @@ co-simulation (held over each communication step): fmpy gets them as a piecewise
 input with a step at every change, so CVode restarts there. The plant parameters are the
 scenario's (the CSV's first line does not carry them: m_L and l_R0 are given with --m-L,
 --l-R0; fig8's are the defaults).
+
+The replay is open loop, and without the controller a disturbance of the swing grows about
+e-fold every 0.2 s: the Co-Simulation plant at 1 ms and at 0.1 ms substeps part by 1e-6 rad
+after 3.4 s of fig8. Hence the default --stop of 3 s; a longer replay compares two
+trajectories that no integrator keeps together.
 """
 import argparse
 import csv
@@ -98,7 +103,7 @@ def compare(me, cs):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("csv", nargs="?", help="runner CSV with tau_MT, tau_MC (default: a fresh fig8 run)")
-    ap.add_argument("--stop", type=float, default=60.0)
+    ap.add_argument("--stop", type=float, default=3.0)
     ap.add_argument("--rtol", type=float, default=1e-12)
     ap.add_argument("--m-L", dest="m_L", type=float, default=930.0)
     ap.add_argument("--l-R0", dest="l_R0", type=float, default=4.85)

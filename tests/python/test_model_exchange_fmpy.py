@@ -38,18 +38,26 @@ def fig8_torques(tmp_path):
 
 
 def test_model_exchange_with_cvode_follows_the_co_simulation_plant_on_the_fig8_torques(tmp_path):
-    """The controller's torques of fig8 (nominal), 60 s: the load position and angle of the ME
-    plant in CVode against the CS plant stepping at 1 ms with the same torques."""
+    """The controller's torques of fig8 (nominal) replayed open loop: the load position and
+    angle of the ME plant in CVode against the CS plant stepping at 1 ms with the same
+    torques, over the first 3 s (the start of the move). The open-loop replay is
+    ill-conditioned beyond: the CS plant at 1 ms and at 0.1 ms substeps themselves part by
+    1e-6 rad after 3.4 s and by 0.5 rad after 10 s (a disturbance grows about e-fold every
+    0.2 s without the controller), so no integrator can follow another there; the 3 s
+    window is checked to be well conditioned the same way."""
     t, tau_mt, tau_mc = fig8_torques(tmp_path)
-    assert np.ptp(tau_mt[t <= 60.0]) > 1.0, "the torques of a move"
-    stop = 60.0
+    stop = 3.0
+    assert np.ptp(tau_mt[t <= stop]) > 1.0, "the torques of a move"
     start = {"m_L": 930.0, "l_R0": 4.85}
     me = fmpy_me.simulate_me(fmpy_me.torque_signal(t, tau_mt, tau_mc, stop), stop, start, rtol=1e-12)
     cs = fmpy_me.replay_cs(t, tau_mt, tau_mc, stop, start)
-    assert abs(me["time"][-1] - stop) < 1e-9 and cs.shape[0] == 60001
-    assert np.ptp(cs[:, 1]) > 1.0, "the load moved"
+    fine = fmpy_me.replay_cs(t, tau_mt, tau_mc, stop, dict(start, max_substep=1e-4))
+    assert abs(me["time"][-1] - stop) < 1e-9 and cs.shape[0] == 3001
+    assert np.ptp(cs[:, 1]) > 0.05, "the load moved"
+    conditioned = max(np.max(np.abs(cs[:, 1] - fine[:, 1])), np.max(np.abs(cs[:, 2] - fine[:, 2])))
+    assert conditioned < 1e-7, f"the window is well conditioned: CS at 1 ms vs 0.1 ms {conditioned:.1e}"
     dy, dphi = fmpy_me.compare(me, cs)
-    print(f"ME (CVode, rtol 1e-12) vs CS over 60 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
+    print(f"ME (CVode, rtol 1e-12) vs CS over {stop:g} s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
     assert dy < 1e-6 and dphi < 1e-6
 
 
@@ -81,6 +89,6 @@ def test_an_end_stop_is_an_event_located_within_a_microsecond(plant_fmu):
 
 
 def test_the_example_replays_a_run_in_model_exchange(tmp_path):
-    result = fmpy_me.main(["--stop", "5", "--out", str(tmp_path), "--no-plots"])
+    result = fmpy_me.main(["--stop", "2", "--out", str(tmp_path), "--no-plots"])
     assert result["y_L"] < 1e-6 and result["phi_L"] < 1e-6
     assert (tmp_path / "fig8-nominal.csv").exists()
