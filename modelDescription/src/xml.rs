@@ -697,6 +697,33 @@ mod tests {
     };
 
     #[test]
+    fn model_exchange_adds_its_element_the_derivatives_and_the_event_indicators() {
+        let vars = [
+            Variable::real("u", "m", "").input(0.0).with_value_reference(0),
+            Variable::real("x", "m", "").with_value_reference(1),
+            Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
+            Variable::real("y", "m", "").output().with_value_reference(3),
+        ];
+        let cs = model_description_xml(&INFO, &vars).unwrap();
+        assert!(!cs.contains("<ModelExchange") && cs.contains("numberOfEventIndicators=\"0\""));
+        let me =
+            model_description_xml_with(&INFO, &vars, Some(ModelExchange { number_of_event_indicators: 2 })).unwrap();
+        assert!(me.contains("<ModelExchange modelIdentifier=\"T\"") && me.contains("numberOfEventIndicators=\"2\""));
+        assert!(me.find("<ModelExchange").unwrap() < me.find("<CoSimulation").unwrap(), "the schema's order");
+        assert!(me.contains("derivative=\"2\""), "the state's 1-based index");
+        let derivatives = &me[me.find("<Derivatives>").unwrap()..me.find("</Derivatives>").unwrap()];
+        assert!(derivatives.contains("index=\"3\"") && !derivatives.contains("dependencies"));
+        // The output depends on the state, not on the input; state and derivative are initial unknowns.
+        assert!(me.contains("<Unknown index=\"4\" dependencies=\"2\"/>"), "{me}");
+        let initial = &me[me.find("<InitialUnknowns>").unwrap()..];
+        assert!(initial.contains("index=\"2\"") && initial.contains("index=\"3\""));
+        // A derivative of a Boolean, or a Boolean derivative, is refused.
+        let mut bad = vars;
+        bad[1] = Variable::boolean("x", "").with_value_reference(1);
+        assert!(matches!(model_description_xml(&INFO, &bad), Err(DescriptionError::Derivative("der(x)"))));
+    }
+
+    #[test]
     fn an_enumeration_is_declared_once_in_type_definitions_and_used_by_name() {
         let vars = [
             Variable::enumeration("m", &MODE, "d").parameter(1.0).with_value_reference(0),
