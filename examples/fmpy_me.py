@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Runs dist/CranePlant.fmu as Model Exchange in fmpy with CVode, driven by the torques the
 controller commanded in a co-simulation run, and compares the load with the Co-Simulation
-plant replaying the same torques.
+plant replaying the same torques; `closed_loop` closes the loop with the controller FMU
+instead (the plant integrated by scipy between the controller's ticks).
 
     python examples/fmpy_me.py [CSV] [--stop T] [--rtol R] [--out DIR] [--no-plots]
 
@@ -19,6 +20,7 @@ trajectories that no integrator keeps together.
 """
 import argparse
 import csv
+import ctypes
 import pathlib
 import subprocess
 import sys
@@ -91,6 +93,81 @@ def replay_cs(t, tau_mt, tau_mc, stop, start_values=None, step=1e-3, fmu=PLANT):
     slave.terminate()
     slave.freeInstance()
     return out
+
+
+def closed_loop(stop, rtol=1e-12, scenario="fig8", fmu=PLANT):
+    """The controller FMU (Co-Simulation, 1 ms ticks) closing the loop around the Model
+    Exchange plant, which scipy's DOP853 integrates between the ticks through
+    fmi2SetContinuousStates and fmi2GetDerivatives (the torques held over each tick). Rows
+    as the runner's CSV: t, y_L, phi_L_exact at each tick before the step."""
+    from fmpy.fmi2 import FMU2Model
+    from scipy.integrate import solve_ivp
+    sys.path.insert(0, str(ROOT / "examples"))
+    import fmpy_cosim
+    s = fmpy_cosim.load_scenario(scenario, ROOT / "scenarios")
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    plant = FMU2Model(guid=md.guid, unzipDirectory=extract(str(fmu)), modelIdentifier=md.modelExchange.modelIdentifier,
+                      instanceName="plant")
+    plant.instantiate()
+    plant.setupExperiment(startTime=0.0)
+    for name, value in s.get("plant", {}).items():
+        plant.setReal([vr[name]], [float(value)])
+    plant.enterInitializationMode()
+    plant.exitInitializationMode()
+    info = plant.newDiscreteStates()
+    assert not info[0], "the event iteration settles in one pass"
+    plant.enterContinuousTimeMode()
+    ctrl = fmpy_cosim.Unit(str(ROOT / "dist" / "CraneController.fmu"), "controller")
+    for name, value in s.get("controller", {}).items():
+        ctrl.set(name, value)
+    measurements = [v.name for v in md.modelVariables
+                    if v.causality == "output" and ctrl.vars.get(v.name) is not None and ctrl.vars[v.name].causality == "input"]
+    meas_vr = [vr[n] for n in measurements]
+    ctrl_meas_vr = [ctrl.vr(n) for n in measurements]
+    ctrl.fmu.setReal(ctrl_meas_vr, plant.getReal(meas_vr))
+    ctrl.fmu.setReal([ctrl.vr("m_L"), ctrl.vr("l_R0")], plant.getReal([vr["m_L_meas"], vr["l_R0_meas"]]))
+    ctrl.start()
+    nx = len(md.derivatives)
+    x = np.zeros(nx)
+    dx = np.zeros(nx)
+    px, pdx = x.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), dx.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    plant.getContinuousStates(px, nx)
+    nominal = np.zeros(nx)
+    plant.getNominalsOfContinuousStates(nominal.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), nx)
+
+    def rhs(t, y):
+        plant.setTime(t)
+        x[:] = y
+        plant.setContinuousStates(px, nx)
+        plant.getDerivatives(pdx, nx)
+        return dx.copy()
+
+    h = s["step"]
+    n = int(round(stop / h))
+    targets = sorted(s.get("targets", []), key=lambda g: g["t"])
+    nxt = 0
+    rows = np.zeros((n, 3))
+    state = x.copy()
+    for k in range(n):
+        t = k * h
+        while nxt < len(targets) and targets[nxt]["t"] <= t + 1e-9:
+            if "y_L" in targets[nxt]:
+                ctrl.fmu.setReal([ctrl.vr("y_L_target")], [targets[nxt]["y_L"]])
+            nxt += 1
+        x[:] = state
+        plant.setTime(t)
+        plant.setContinuousStates(px, nx)
+        ctrl.fmu.setReal(ctrl_meas_vr, plant.getReal(meas_vr))
+        ctrl.fmu.doStep(t, h)
+        plant.setReal([vr["tau_MT"], vr["tau_MC"]], ctrl.fmu.getReal([ctrl.vr("tau_MT"), ctrl.vr("tau_MC")]))
+        rows[k] = [t, *plant.getReal([vr["y_L"], vr["phi_L_exact"]])]
+        sol = solve_ivp(rhs, (t, t + h), state, method="DOP853", rtol=rtol, atol=rtol * nominal)
+        state = sol.y[:, -1]
+    ctrl.free()
+    plant.terminate()
+    plant.freeInstance()
+    return rows
 
 
 def compare(me, cs):

@@ -1,5 +1,6 @@
 """CranePlant as FMI 2.0 Model Exchange in fmpy with CVode: the description, the replay of a
 closed-loop run's torques against the Co-Simulation plant, and an end-stop event."""
+import csv
 import subprocess
 import sys
 
@@ -58,6 +59,25 @@ def test_model_exchange_with_cvode_follows_the_co_simulation_plant_on_the_fig8_t
     assert conditioned < 1e-7, f"the window is well conditioned: CS at 1 ms vs 0.1 ms {conditioned:.1e}"
     dy, dphi = fmpy_me.compare(me, cs)
     print(f"ME (CVode, rtol 1e-12) vs CS over {stop:g} s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
+    assert dy < 1e-6 and dphi < 1e-6
+
+
+def test_the_model_exchange_plant_in_the_closed_loop_gives_the_co_simulation_run_over_60_s(tmp_path):
+    """fig8 (nominal) closed by the controller FMU around the ME plant, integrated by DOP853
+    at rtol 1e-12 between the 1 ms ticks, against the runner's run with the CS plant: with
+    the controller in the loop the comparison is well conditioned over the whole minute."""
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "fig8", "--out", str(tmp_path)], check=True,
+                   capture_output=True)
+    with open(tmp_path / "fig8-nominal.csv") as f:
+        rows = list(csv.reader(f))
+    names = [h.split(" [")[0] for h in rows[0]]
+    cs = np.array(rows[1:60001], dtype=float)
+    me = fmpy_me.closed_loop(60.0)
+    assert np.max(np.abs(me[:, 0] - cs[:, 0])) < 1e-12
+    assert np.ptp(cs[:, names.index("y_L")]) > 1.9, "the 2 m move"
+    dy = np.max(np.abs(me[:, 1] - cs[:, names.index("y_L")]))
+    dphi = np.max(np.abs(me[:, 2] - cs[:, names.index("phi_L")]))
+    print(f"closed loop, ME (DOP853, rtol 1e-12) vs CS over 60 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
     assert dy < 1e-6 and dphi < 1e-6
 
 
