@@ -82,7 +82,7 @@ pub(crate) unsafe fn instantiate3<M: CoSimModel>(
         if let Err(msg) = extra_check() {
             return refuse(msg);
         }
-        let mut instance = Instance::<M>::new(logger.clone());
+        let mut instance = Instance::<M>::new(logger.clone(), crate::machine::Interface::CoSimulation, None);
         instance.fmi3 = Some(interface);
         let shell = Shell {
             tag: AtomicU64::new(Shell::<M>::TAG),

@@ -219,6 +219,18 @@ impl Fn3 {
             F::GetDirectionalDerivative => Fn3::GetDirectionalDerivative,
             F::GetRealOutputDerivatives => Fn3::GetOutputDerivatives,
             F::DoStep => Fn3::DoStep,
+            // Model Exchange: the FMI 3.0 counterparts by name (the FMI 3.0 archives offer
+            // Co-Simulation and Scheduled Execution only, so no instance reaches them).
+            F::SetTime => Fn3::SetTime,
+            F::SetContinuousStates => Fn3::SetContinuousStates,
+            F::GetDerivatives => Fn3::GetContinuousStateDerivatives,
+            F::GetEventIndicators => Fn3::GetEventIndicators,
+            F::GetContinuousStates => Fn3::GetContinuousStates,
+            F::GetNominalsOfContinuousStates => Fn3::GetNominalsOfContinuousStates,
+            F::EnterEventMode => Fn3::EnterEventMode,
+            F::NewDiscreteStates => Fn3::UpdateDiscreteStates,
+            F::EnterContinuousTimeMode => Fn3::EnterContinuousTimeMode,
+            F::CompletedIntegratorStep => Fn3::CompletedIntegratorStep,
             // FMI 2.0 only: no FMI 3.0 function performs them.
             F::SetRealInputDerivatives
             | F::CancelStep
@@ -431,6 +443,8 @@ pub fn state_name(interface: Interface, state: MachineState) -> &'static str {
         S::Terminated => "Terminated",
         S::Error => "error (after fmi3Error)",
         S::Fatal => "fatal (after fmi3Fatal)",
+        S::EventMode => "Event Mode",
+        S::ContinuousTimeMode => "Continuous-Time Mode",
         S::StepInProgress | S::StepFailed | S::StepCanceled => "(no FMI 3.0 state)",
     }
 }
