@@ -57,7 +57,7 @@ fn main() {
         m.qd = [0.1, 0.001, -0.01, 0.002];
         std::hint::black_box(c.tick(&m, (k % 8000) as f64 * 1e-3, None));
     });
-    println!("controller tick (library, all parts on):          {tick:8.1} ns  (goal <= 200 ns)");
+    println!("controller tick (library, all parts on):          {tick:8.1} ns  (goal <= 120 ns)");
 
     // Through the C functions of the packaged binaries.
     let ctrl = Lib::packaged("CraneController");
@@ -99,7 +99,7 @@ fn main() {
         plant.get_real_into(pi, &plant_out, &mut meas);
     });
     assert!(meas[2].abs() < 0.25, "the carriage stayed off its end stops: b_C = {}", meas[2]);
-    println!("plant 1 ms fmi2DoStep + Set/Get (C ABI), moving:  {plant_step:8.1} ns  (goal <= 1000 ns)");
+    println!("plant 1 ms fmi2DoStep + Set/Get (C ABI), moving:  {plant_step:8.1} ns  (goal <= 200 ns)");
     // The carriage pressed against its end stop: every stage adds the stop's reaction.
     let plant_at_stop = time_per_call(21, 5_000, |_| {
         assert_eq!(plant.set_real_from(pi, &plant_in, &[0.0, 10.0]), OK);
@@ -113,7 +113,7 @@ fn main() {
         meas[2],
         meas[6]
     );
-    println!("plant 1 ms fmi2DoStep + Set/Get, at an end stop:  {plant_at_stop:8.1} ns");
+    println!("plant 1 ms fmi2DoStep + Set/Get, at an end stop:  {plant_at_stop:8.1} ns  (goal <= 250 ns)");
     plant.free(pi);
 
     // The 60 s fig8 closed loop through FMI (the runner's master, the fmi crate).
@@ -134,7 +134,7 @@ fn main() {
     };
     let rust = run_time(&s);
     println!(
-        "fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 1000x)",
+        "fig8 closed loop, 60 s at 1 kHz, Rust runner:     {:8.3} s  = {:.0}x faster than real time (goal >= 3000x)",
         rust,
         60.0 / rust
     );
