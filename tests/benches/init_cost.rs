@@ -12,11 +12,7 @@ use std::ptr::null_mut;
 use std::time::Instant;
 
 use fmu_tests::raw::{fmi2Component, fmi2FMUstate, Lib, OK};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+use fmu_tests::timing::median;
 
 fn in_init_mode(lib: &Lib) -> fmi2Component {
     let c = lib.instantiate("bench");

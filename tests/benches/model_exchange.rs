@@ -11,33 +11,12 @@
 use std::ffi::CString;
 use std::hint::black_box;
 use std::ptr::null;
-use std::time::Instant;
 
 use crane_plant::continuous::{ContinuousView, Mode};
 use crane_plant::dynamics::{CraneState, DriveForces, Vec4};
 use fmu::Values;
 use fmu_tests::raw::{Lib, OK};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Median time per call over `batches` batches of `per_batch` calls, in nanoseconds.
-fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut(usize)) -> f64 {
-    let mut k = 0;
-    let samples = (0..batches)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..per_batch {
-                f(k);
-                k += 1;
-            }
-            start.elapsed().as_nanos() as f64 / per_batch as f64
-        })
-        .collect();
-    median(samples)
-}
+use fmu_tests::timing::time_per_call;
 
 fn main() {
     let values = Values::from_start(crane_plant::variables::VARIABLES);

@@ -14,6 +14,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use fmu_tests::timing::median;
 use runner::cosim::Fmus;
 use runner::montecarlo::Study;
 use runner::sim::Sim;
@@ -23,11 +24,6 @@ const CHILD: &str = "CRANE_BENCH_SETUP_CHILD";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 /// One controller instance to the end of initialisation: the seconds its

@@ -16,27 +16,7 @@ use crane_controller::interfaces::variables as cv;
 use crane_controller::{CraneController, Measurement};
 use fmu::Values;
 use fmu_tests::raw::{Lib, OK};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Median time per call over `batches` batches of `per_batch` calls, in nanoseconds.
-fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut(usize)) -> f64 {
-    let mut k = 0;
-    let samples = (0..batches)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..per_batch {
-                f(k);
-                k += 1;
-            }
-            start.elapsed().as_nanos() as f64 / per_batch as f64
-        })
-        .collect();
-    median(samples)
-}
+use fmu_tests::timing::{median, time_per_call};
 
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");

@@ -7,6 +7,7 @@ pub mod host;
 pub mod isolate;
 pub mod raw;
 pub mod sim;
+pub mod timing;
 
 use std::path::PathBuf;
 
