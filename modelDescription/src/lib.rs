@@ -4,6 +4,8 @@
 //! interface fingerprint used as GUID.
 
 mod c_header;
+#[cfg(test)]
+mod fixtures;
 mod guid;
 mod html;
 pub mod units;

@@ -677,24 +677,9 @@ pub fn model_description_xml_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variable::{DefaultExperiment, EnumerationItem as I, EnumerationType as E};
+    use crate::variable::{EnumerationItem as I, EnumerationType as E};
 
-    const INFO: ModelInfo = ModelInfo {
-        model_name: "T",
-        model_identifier: "T",
-        description: "",
-        version: "1",
-        author: "",
-        license: "",
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
-        log_categories: &[],
-        documentation: "",
-    };
-    const MODE: E = E {
-        name: "Mode",
-        description: "how",
-        items: &[I { name: "off", value: 0, description: "none" }, I { name: "on", value: 1, description: "all" }],
-    };
+    use crate::fixtures::{INFO, MODE};
 
     #[test]
     fn model_exchange_adds_its_element_the_derivatives_and_the_event_indicators() {
