@@ -8,13 +8,14 @@
 one folder per FMU and interface: FMI 2.0 Co-Simulation of both models, FMI 2.0 Model
 Exchange of the plant, FMI 3.0 Co-Simulation of both (dist/fmi3/).
 
-The inputs and references come from the FMUs themselves, over the first 3 s of fig8 (the
+The inputs and references come from the FMUs themselves, over the first 2.5 s of fig8 (the
 start of the 2 m move): the runner's closed loop gives the torques the controller commanded;
 the Co-Simulation plant driven by them at 1 ms gives the plant's reference and the
 measurements the controller saw, which drive the controller for its reference. The
 references are computed from the values as written to the _in.csv files (read back), so an
 importer that applies the file as the cross-check rules say gets the same inputs. The Model
-Exchange reference is the Co-Simulation plant's: the two agree within 1e-6 over these 3 s.
+Exchange reference is the Co-Simulation plant's: CVode at a relative tolerance of 1e-12 follows
+it within 1e-7 m and 1e-7 rad over these 2.5 s.
 
     python scripts/cross_check.py [--dist DIR] [--out DIR] [--import]
 
@@ -37,12 +38,15 @@ from fmpy.util import read_csv, read_ref_opt_file, validate_result
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TOOL = "crane-fmu"
 PLATFORM = "linux64"
-STOP = 3.0
+# The open-loop replay is well conditioned only for a short while: without the controller a
+# disturbance of the swing grows about e-fold every 0.2 s. The load angle hardly moves in
+# fig8 (about 1 microradian by 2.5 s), and the cross-check's band is a tenth of a signal's
+# range: the Model Exchange plant meets it from a relative tolerance of 1e-12 (at 1e-10
+# CVode's error in phi_L is 30 times the signal), the Co-Simulation plant's 1 ms RK4 steps
+# part from the exact solution by 1e-7 rad at 2.5 s and by 4e-7 rad at 3 s.
+STOP = 2.5
 STEP = 1e-3
-# Well conditioned window of the open-loop replay: without the controller a disturbance of
-# the swing grows about e-fold every 0.2 s, so a longer replay would compare trajectories
-# no two integrators keep together.
-REL_TOL = {"cs": 1e-6, "me": 1e-10}
+REL_TOL = {"cs": 1e-6, "me": 1e-12}
 PLANT_REF = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "v_C", "y_L", "phi_L_exact"]
 MEASUREMENTS = {"y_T": "y_T", "phi_R": "phi_R", "b_C": "b_C", "phi_L": "phi_L", "v_T": "v_T",
                 "omega_R": "omega_R", "v_C": "v_C", "omega_L": "omega_L", "m_L": "m_L_meas",
@@ -201,11 +205,14 @@ def import_results(repo):
     """fmpy's cross-check importer on repo/fmus, results in repo/results. fmpy's importer
     takes FMI 1.0 and 2.0 folders only; the FMI 3.0 folders get the same steps here: the
     simulation, fmpy's comparison with _ref.csv and its rule (passed below 10 % outliers),
-    the same result folder and files. Returns {result folder: passed}."""
-    from fmpy.cross_check.cross_check import cross_check
+    the same result folder and files (without the plot). Returns {result folder: passed}."""
+    from fmpy.cross_check import cross_check as importer
+    # The importer draws result.png with plotly, which the project's environment does not
+    # carry; the plot is an illustration beside the files the rules ask for.
+    importer.plot_result = lambda *args, **kwargs: None
     results = repo / "results"
     version = fmpy.__version__
-    cross_check(fmus_dir=str(repo / "fmus"), report=str(repo / "report.html"), result_dir=str(results),
+    importer.cross_check(fmus_dir=str(repo / "fmus"), report=str(repo / "report.html"), result_dir=str(results),
                 simulate=importer_simulate, tool_name="FMPy", tool_version=version,
                 skip=lambda options: False, readme=importer_readme)
     for d in sorted((repo / "fmus" / "3.0").glob(f"*/*/*/*/*")):
