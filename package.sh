@@ -4,7 +4,8 @@
 # them with the binary. Deterministic: two runs give the same bytes.
 #
 #   ./package.sh          everything: FMUs, dist/OspSystemStructure.xml, dist/Crane.ssp,
-#                         the C header and the C libraries (dist/include, dist/lib)
+#                         the C header and the C libraries (dist/include, dist/lib), the
+#                         FMI cross-check tree (dist/cross-check, needs the .venv)
 #   ./package.sh --fmus   only what the main job (run.sh) needs: the FMUs, the runner and the
 #                         system structures; needs nothing but the Rust toolchain
 #
@@ -84,4 +85,7 @@ cp "$(out target/capi-release)/libcrane_controller.a" "$(out target/capi-release
 # workspace so that these features never reach the FMU builds above.
 "${build[@]}" --release --locked --manifest-path bundle/Cargo.toml --target-dir target/bundle
 cp "$(out target/bundle)/libcrane_bundle.a" dist/lib/
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/"
+# Every FMU and interface in the FMI cross-check repository's layout, with inputs and
+# references computed by the FMUs themselves (fmpy from the venv scripts/setup.sh makes).
+.venv/bin/python scripts/cross_check.py
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/ dist/cross-check/"
