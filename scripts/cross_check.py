@@ -42,8 +42,9 @@ PLATFORM = "linux64"
 # disturbance of the swing grows about e-fold every 0.2 s. The load angle hardly moves in
 # fig8 (about 1 microradian by 2.5 s), and the cross-check's band is a tenth of a signal's
 # range: the Model Exchange plant meets it from a relative tolerance of 1e-12 (at 1e-10
-# CVode's error in phi_L is 14 times the signal's range, at 1e-11 1.2 times), the Co-Simulation plant's 1 ms RK4 steps
-# part from the exact solution by 1e-7 rad at 2.5 s and by 4e-7 rad at 3 s.
+# CVode's error in phi_L is 14 times the signal's range, at 1e-11 1.2 times); the
+# Co-Simulation plant's 1 ms RK4 steps part from the exact solution by 1e-7 rad at 2.5 s
+# and by 4e-7 rad at 3 s.
 STOP = 2.5
 STEP = 1e-3
 REL_TOL = {"cs": 1e-6, "me": 1e-12}
