@@ -5,7 +5,7 @@
 #
 #   ./package.sh          everything: FMUs, dist/OspSystemStructure.xml, dist/Crane.ssp,
 #                         the C header and the C libraries (dist/include, dist/lib), the
-#                         FMI cross-check tree (dist/cross-check, needs the .venv)
+#                         FMI cross-check tree (dist/cross-check, when .venv has fmpy)
 #   ./package.sh --fmus   only what the main job (run.sh) needs: the FMUs, the runner and the
 #                         system structures; needs nothing but the Rust toolchain
 #
@@ -87,5 +87,11 @@ cp "$(out target/capi-release)/libcrane_controller.a" "$(out target/capi-release
 cp "$(out target/bundle)/libcrane_bundle.a" dist/lib/
 # Every FMU and interface in the FMI cross-check repository's layout, with inputs and
 # references computed by the FMUs themselves (fmpy from the venv scripts/setup.sh makes).
-.venv/bin/python scripts/cross_check.py
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/ dist/cross-check/"
+cross_check=""
+if [[ -x .venv/bin/python ]]; then
+  .venv/bin/python scripts/cross_check.py
+  cross_check=" dist/cross-check/"
+else
+  echo "package.sh: dist/cross-check/ not written: it needs fmpy in .venv (scripts/setup.sh makes it)" >&2
+fi
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/${cross_check}"
