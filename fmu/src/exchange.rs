@@ -36,7 +36,7 @@ pub(crate) fn number_of_states<M: ContinuousModel>() -> usize {
     crate::derivative_references(M::VARIABLES).count()
 }
 
-fn number_of_event_indicators<M: ContinuousModel>() -> usize {
+pub(crate) fn number_of_event_indicators<M: ContinuousModel>() -> usize {
     M::MODEL_EXCHANGE.map_or(0, |m| m.number_of_event_indicators as usize)
 }
 
@@ -50,7 +50,8 @@ impl<M: ContinuousModel> Instance<M> {
         }
     }
 
-    /// In initialization mode the model computes its initial state on demand, as for a Get.
+    /// In initialization mode the model computes its initial state on demand, as for a Get
+    /// (FMI 3.0 allows the model's vectors there; FMI 2.0 only the states and indicators).
     fn initial(&mut self, f: Function) -> Result<(), Status> {
         self.enter(f)?;
         if self.core.state == MachineState::InitializationMode && self.core.initial_dirty {
@@ -88,7 +89,7 @@ impl<M: ContinuousModel> Instance<M> {
 
     pub(crate) fn get_derivatives(&mut self, dx: &mut [f64]) -> Outcome {
         let f = Function::GetDerivatives;
-        self.enter(f)?;
+        self.initial(f)?;
         self.length(f, "nx", dx.len(), number_of_states::<M>())?;
         match self.core.model.derivatives(&self.core.values, dx) {
             Ok(()) => Ok(Status::Ok),
@@ -122,7 +123,7 @@ impl<M: ContinuousModel> Instance<M> {
 
     pub(crate) fn get_nominals(&mut self, nominals: &mut [f64]) -> Outcome {
         let f = Function::GetNominalsOfContinuousStates;
-        self.enter(f)?;
+        self.initial(f)?;
         self.length(f, "nx", nominals.len(), number_of_states::<M>())?;
         self.core.model.nominals(nominals);
         Ok(Status::Ok)

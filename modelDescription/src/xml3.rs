@@ -11,7 +11,7 @@
 use serde::Serialize;
 
 use crate::units;
-use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelInfo, Variable};
+use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelExchange, ModelInfo, Variable};
 use crate::xml::{
     causality_name, check, enumeration_types, format_real, initial_name, variability_name, DescriptionError,
     GENERATION_TOOL, STANDARD_LOG_CATEGORIES, TRACE_LOG_CATEGORY,
@@ -36,7 +36,13 @@ pub struct PeriodicClock {
 /// Which FMI 3.0 interfaces the archive declares besides Co-Simulation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Fmi3Interfaces {
+    pub model_exchange: Option<ModelExchange>,
     pub scheduled_execution: Option<PeriodicClock>,
+}
+
+/// The name of the `k`-th event indicator's variable (1-based, as FMI 3.0 counts them).
+pub fn event_indicator_name(k: u32) -> String {
+    format!("eventIndicator[{k}]")
 }
 
 #[derive(Serialize)]
@@ -60,6 +66,8 @@ struct Fmi3ModelDescription {
     generation_tool: &'static str,
     #[serde(rename = "@variableNamingConvention")]
     variable_naming_convention: &'static str,
+    #[serde(rename = "ModelExchange", skip_serializing_if = "Option::is_none")]
+    model_exchange: Option<ModelExchange3>,
     #[serde(rename = "CoSimulation")]
     co_simulation: CoSimulation3,
     #[serde(rename = "ScheduledExecution", skip_serializing_if = "Option::is_none")]
@@ -108,6 +116,30 @@ struct CoSimulation3 {
     can_return_early_after_intermediate_update: bool,
     #[serde(rename = "@hasEventMode")]
     has_event_mode: bool,
+    #[serde(rename = "@providesEvaluateDiscreteStates")]
+    provides_evaluate_discrete_states: bool,
+}
+
+#[derive(Serialize)]
+struct ModelExchange3 {
+    #[serde(rename = "@modelIdentifier")]
+    model_identifier: &'static str,
+    #[serde(rename = "@needsExecutionTool")]
+    needs_execution_tool: bool,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess")]
+    can_be_instantiated_only_once_per_process: bool,
+    #[serde(rename = "@canGetAndSetFMUState")]
+    can_get_and_set_fmu_state: bool,
+    #[serde(rename = "@canSerializeFMUState")]
+    can_serialize_fmu_state: bool,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    provides_directional_derivatives: bool,
+    #[serde(rename = "@providesAdjointDerivatives")]
+    provides_adjoint_derivatives: bool,
+    #[serde(rename = "@providesPerElementDependencies")]
+    provides_per_element_dependencies: bool,
+    #[serde(rename = "@needsCompletedIntegratorStep")]
+    needs_completed_integrator_step: bool,
     #[serde(rename = "@providesEvaluateDiscreteStates")]
     provides_evaluate_discrete_states: bool,
 }
@@ -236,7 +268,7 @@ enum Variable3 {
 #[derive(Serialize, Default)]
 struct Attributes {
     #[serde(rename = "@name")]
-    name: &'static str,
+    name: std::borrow::Cow<'static, str>,
     #[serde(rename = "@valueReference")]
     value_reference: u32,
     #[serde(rename = "@description")]
@@ -259,6 +291,9 @@ struct Attributes {
     max: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     start: Option<String>,
+    /// The value reference of the state this is the derivative of.
+    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
+    derivative: Option<u32>,
     #[serde(rename = "@intervalVariability", skip_serializing_if = "Option::is_none")]
     interval_variability: Option<&'static str>,
     #[serde(rename = "@intervalDecimal", skip_serializing_if = "Option::is_none")]
@@ -269,16 +304,21 @@ struct Attributes {
 struct ModelStructure3 {
     #[serde(rename = "Output")]
     outputs: Vec<Unknown3>,
+    #[serde(rename = "ContinuousStateDerivative")]
+    derivatives: Vec<Unknown3>,
     #[serde(rename = "InitialUnknown")]
     initial_unknowns: Vec<Unknown3>,
+    #[serde(rename = "EventIndicator")]
+    event_indicators: Vec<Unknown3>,
 }
 
 #[derive(Serialize)]
 struct Unknown3 {
     #[serde(rename = "@valueReference")]
     value_reference: u32,
-    #[serde(rename = "@dependencies")]
-    dependencies: String,
+    /// Absent: it may depend on every known.
+    #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
+    dependencies: Option<String>,
 }
 
 /// As in FMI 2.0, naming the FMI 3.0 function that turns the trace on.
@@ -292,7 +332,7 @@ fn category_description(c: &crate::LogCategory) -> String {
 
 fn common(v: &Variable) -> Attributes {
     Attributes {
-        name: v.name,
+        name: v.name.into(),
         value_reference: v.value_reference,
         description: v.description,
         causality: causality_name(v.causality),
@@ -311,6 +351,7 @@ fn variable(v: &Variable) -> Variable3 {
             min: v.min.map(format_real),
             max: v.max.map(format_real),
             start: v.start.map(format_real),
+            derivative: v.derivative_of,
             ..common(v)
         }),
         Kind::Integer => match v.enumeration {
@@ -342,12 +383,22 @@ fn reference_list(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> S
     refs.join(" ")
 }
 
-fn model_structure(variables: &[Variable]) -> ModelStructure3 {
-    // As in FMI 2.0: outputs change only inside a step, so none depends directly on an input.
+/// `indicators`: the value references of the event indicators' variables.
+fn model_structure(variables: &[Variable], indicators: &[u32]) -> ModelStructure3 {
+    let is_state = |v: &Variable| variables.iter().any(|d| d.derivative_of == Some(v.value_reference));
+    // As in FMI 2.0: outputs change only inside a step, so none depends directly on an input;
+    // with continuous states (Model Exchange) they are functions of the states.
+    let states = reference_list(variables, is_state);
     let outputs = variables
         .iter()
         .filter(|v| v.causality == Causality::Output)
-        .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: String::new() })
+        .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: Some(states.clone()) })
+        .collect();
+    // A derivative depends on the states and the inputs: no list (all of them).
+    let derivatives = variables
+        .iter()
+        .filter(|v| v.derivative_of.is_some())
+        .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: None })
         .collect();
     let is_parameter = |v: &Variable| v.causality != Causality::Input && v.initial == Some(Initial::Exact);
     let parameters_and_inputs = reference_list(variables, |v| v.causality == Causality::Input || is_parameter(v));
@@ -357,13 +408,15 @@ fn model_structure(variables: &[Variable]) -> ModelStructure3 {
         .filter(|v| {
             (v.causality == Causality::Output && v.initial != Some(Initial::Exact))
                 || v.causality == Causality::CalculatedParameter
+                || ((is_state(v) || v.derivative_of.is_some()) && v.initial != Some(Initial::Exact))
         })
         .map(|v| Unknown3 {
             value_reference: v.value_reference,
-            dependencies: if v.initial_from_inputs { parameters_and_inputs.clone() } else { parameters.clone() },
+            dependencies: Some(if v.initial_from_inputs { parameters_and_inputs.clone() } else { parameters.clone() }),
         })
         .collect();
-    ModelStructure3 { outputs, initial_unknowns }
+    let event_indicators = indicators.iter().map(|&vr| Unknown3 { value_reference: vr, dependencies: None }).collect();
+    ModelStructure3 { outputs, derivatives, initial_unknowns, event_indicators }
 }
 
 fn serialize(doc: &impl Serialize) -> Result<String, DescriptionError> {
@@ -425,7 +478,7 @@ pub fn model_description_xml_fmi3(
     // FMI 3.0 asks for exactly one independent variable; it takes the first value reference
     // after the declared variables, so that theirs stay the FMI 2.0 numbers.
     let mut model_variables = vec![Variable3::Float64(Attributes {
-        name: TIME,
+        name: TIME.into(),
         value_reference: variables.len() as u32,
         description: "Simulation time",
         causality: "independent",
@@ -433,9 +486,30 @@ pub fn model_description_xml_fmi3(
         ..Attributes::default()
     })];
     model_variables.extend(variables.iter().map(variable));
+    // The event indicators are variables in FMI 3.0: after the independent variable, where a
+    // clock would be (an archive has one or the other).
+    let n_indicators = interfaces.model_exchange.map_or(0, |m| m.number_of_event_indicators);
+    if n_indicators > 0 && interfaces.scheduled_execution.is_some() {
+        return Err(DescriptionError::Xml("event indicators and a clock would share value references".into()));
+    }
+    let indicators: Vec<u32> = (0..n_indicators).map(|k| variables.len() as u32 + 1 + k).collect();
+    for (k, &vr) in indicators.iter().enumerate() {
+        let name = event_indicator_name(k as u32 + 1);
+        if variables.iter().any(|v| v.name == name) {
+            return Err(DescriptionError::Xml(format!("variable name '{name}' is reserved for an event indicator")));
+        }
+        model_variables.push(Variable3::Float64(Attributes {
+            name: name.into(),
+            value_reference: vr,
+            description: "An event indicator of fmi3GetEventIndicators: a sign change is a state event",
+            causality: "local",
+            variability: "continuous",
+            ..Attributes::default()
+        }));
+    }
     if let Some(clock) = interfaces.scheduled_execution {
         model_variables.push(Variable3::Clock(Attributes {
-            name: clock.name,
+            name: clock.name.into(),
             value_reference: clock.value_reference,
             description: clock.description,
             causality: "input",
@@ -455,6 +529,18 @@ pub fn model_description_xml_fmi3(
         license: info.license,
         generation_tool: GENERATION_TOOL,
         variable_naming_convention: "structured",
+        model_exchange: interfaces.model_exchange.map(|_| ModelExchange3 {
+            model_identifier: info.model_identifier,
+            needs_execution_tool: false,
+            can_be_instantiated_only_once_per_process: false,
+            can_get_and_set_fmu_state: true,
+            can_serialize_fmu_state: true,
+            provides_directional_derivatives: false,
+            provides_adjoint_derivatives: false,
+            provides_per_element_dependencies: false,
+            needs_completed_integrator_step: false,
+            provides_evaluate_discrete_states: false,
+        }),
         co_simulation: CoSimulation3 {
             model_identifier: info.model_identifier,
             needs_execution_tool: false,
@@ -495,7 +581,7 @@ pub fn model_description_xml_fmi3(
             step_size: format_real(info.default_experiment.step_size),
         },
         model_variables: ModelVariables3 { variables: model_variables },
-        model_structure: model_structure(variables),
+        model_structure: model_structure(variables, &indicators),
     };
     serialize(&doc)
 }
@@ -591,8 +677,12 @@ mod tests {
     #[test]
     fn a_clock_takes_the_next_value_reference_and_declares_scheduled_execution() {
         let clock = PeriodicClock { name: "tick", description: "", value_reference: 6, interval: 0.002 };
-        let xml =
-            model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces { scheduled_execution: Some(clock) }).unwrap();
+        let xml = model_description_xml_fmi3(
+            &INFO,
+            &vars(),
+            Fmi3Interfaces { scheduled_execution: Some(clock), ..Fmi3Interfaces::default() },
+        )
+        .unwrap();
         assert!(xml.contains("<ScheduledExecution modelIdentifier=\"T\""), "{xml}");
         assert!(
             xml.contains(
@@ -610,7 +700,12 @@ mod tests {
             PeriodicClock { name: "u", ..clock },
         ] {
             assert!(
-                model_description_xml_fmi3(&INFO, &vars(), Fmi3Interfaces { scheduled_execution: Some(bad) }).is_err(),
+                model_description_xml_fmi3(
+                    &INFO,
+                    &vars(),
+                    Fmi3Interfaces { scheduled_execution: Some(bad), ..Fmi3Interfaces::default() }
+                )
+                .is_err(),
                 "{bad:?}"
             );
         }

@@ -406,7 +406,7 @@ impl CoSimModel for CranePlant {
 #[cfg(not(any(feature = "fmi-prefix", feature = "fmi3")))]
 fmu::export_fmu!(CranePlant, model_exchange);
 #[cfg(feature = "fmi3")]
-fmu::export_fmi3!(CranePlant);
+fmu::export_fmi3!(CranePlant, model_exchange);
 #[cfg(feature = "fmi-prefix")]
 fmu::export_fmu!(CranePlant, model_exchange, prefix = "CranePlant_");
 

@@ -1,5 +1,6 @@
 //! `export_fmi3!(Model)` writes all 75 functions of the FMI 3.0 C API for one model type, in
-//! a module `fmi3_exports`: the ones these FMUs implement forward to `fmi3::ffi`, every
+//! a module `fmi3_exports`: the ones these FMUs implement forward to `fmi3::ffi` (and
+//! `fmi3::scheduled`, `fmi3::model_exchange` for the models that have them), every
 //! other one returns `fmi3Error` with the reason, so that an importer that resolves every
 //! symbol of the standard's headers loads the library.
 
@@ -9,14 +10,19 @@
 #[macro_export]
 macro_rules! export_fmi3 {
     ($model:ty) => {
-        $crate::export_fmi3!($model, scheduled_execution = refuse_instantiation);
+        $crate::export_fmi3!($model, scheduled_execution = refuse_instantiation, model_exchange = refuse);
     };
     // `export_fmi3!(Model, scheduled)`: the model also runs under Scheduled Execution
     // (`fmu::fmi3::scheduled::ScheduledModel`).
     ($model:ty, scheduled) => {
-        $crate::export_fmi3!($model, scheduled_execution = scheduled);
+        $crate::export_fmi3!($model, scheduled_execution = scheduled, model_exchange = refuse);
     };
-    ($model:ty, scheduled_execution = $se:ident) => {
+    // `export_fmi3!(Model, model_exchange)`: the model also runs as Model Exchange
+    // (`fmu::ContinuousModel`).
+    ($model:ty, model_exchange) => {
+        $crate::export_fmi3!($model, scheduled_execution = refuse_instantiation, model_exchange = model_exchange);
+    };
+    ($model:ty, scheduled_execution = $se:ident, model_exchange = $me:ident) => {
         /// The FMI 3.0 C API of this model.
         pub mod fmi3_exports {
             #[allow(unused_imports)]
@@ -35,8 +41,8 @@ macro_rules! export_fmi3 {
                     fmi3InstantiateModelExchange(_name: fmi3String, _token: fmi3String, _res: fmi3String,
                         _visible: fmi3Boolean, _logging_on: fmi3Boolean, env: fmi3InstanceEnvironment,
                         log: fmi3LogMessageCallback) -> fmi3Instance
-                        = ffi::refuse_instantiation::<$model>("fmi3InstantiateModelExchange", env, log,
-                            "this FMI 3.0 archive has no Model Exchange interface");
+                        = $crate::__fmi3_model_exchange!($me, instantiate, InstantiateModelExchange, $model,
+                            _name, _token, _res, _visible, _logging_on, env, log);
                     fmi3InstantiateCoSimulation(name: fmi3String, token: fmi3String, res: fmi3String,
                         visible: fmi3Boolean, logging_on: fmi3Boolean, event_mode_used: fmi3Boolean,
                         early_return_allowed: fmi3Boolean, required: *const fmi3ValueReference, n_required: usize,
@@ -57,7 +63,7 @@ macro_rules! export_fmi3 {
                     fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status
                         = ffi::exit_initialization_mode::<$model>(c);
                     fmi3EnterEventMode(c: fmi3Instance) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::EnterEventMode);
+                        = $crate::__fmi3_model_exchange!($me, enter_event_mode, EnterEventMode, $model, c);
                     fmi3Terminate(c: fmi3Instance) -> fmi3Status = ffi::terminate::<$model>(c);
                     fmi3Reset(c: fmi3Instance) -> fmi3Status = ffi::reset::<$model>(c);
                     fmi3GetFloat64(c: fmi3Instance, vr: *const fmi3ValueReference, nvr: usize, v: *mut fmi3Float64,
@@ -205,28 +211,28 @@ macro_rules! export_fmi3 {
                         _terminate: *mut fmi3Boolean, _nominals_changed: *mut fmi3Boolean,
                         _values_changed: *mut fmi3Boolean, _next_defined: *mut fmi3Boolean,
                         _next_time: *mut fmi3Float64) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::UpdateDiscreteStates);
+                        = $crate::__fmi3_model_exchange!($me, update_discrete_states, UpdateDiscreteStates, $model, c, _need_update, _terminate, _nominals_changed, _values_changed, _next_defined, _next_time);
                     fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::EnterContinuousTimeMode);
+                        = $crate::__fmi3_model_exchange!($me, enter_continuous_time_mode, EnterContinuousTimeMode, $model, c);
                     fmi3CompletedIntegratorStep(c: fmi3Instance, _no_prior: fmi3Boolean,
                         _enter_event_mode: *mut fmi3Boolean, _terminate: *mut fmi3Boolean) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::CompletedIntegratorStep);
+                        = $crate::__fmi3_model_exchange!($me, completed_integrator_step, CompletedIntegratorStep, $model, c, _no_prior, _enter_event_mode, _terminate);
                     fmi3SetTime(c: fmi3Instance, _time: fmi3Float64) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::SetTime);
+                        = $crate::__fmi3_model_exchange!($me, set_time, SetTime, $model, c, _time);
                     fmi3SetContinuousStates(c: fmi3Instance, _x: *const fmi3Float64, _n: usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::SetContinuousStates);
+                        = $crate::__fmi3_model_exchange!($me, set_continuous_states, SetContinuousStates, $model, c, _x, _n);
                     fmi3GetContinuousStateDerivatives(c: fmi3Instance, _dx: *mut fmi3Float64, _n: usize)
-                        -> fmi3Status = ffi::unsupported::<$model>(c, Fn3::GetContinuousStateDerivatives);
+                        -> fmi3Status = $crate::__fmi3_model_exchange!($me, get_continuous_state_derivatives, GetContinuousStateDerivatives, $model, c, _dx, _n);
                     fmi3GetEventIndicators(c: fmi3Instance, _z: *mut fmi3Float64, _n: usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::GetEventIndicators);
+                        = $crate::__fmi3_model_exchange!($me, get_event_indicators, GetEventIndicators, $model, c, _z, _n);
                     fmi3GetContinuousStates(c: fmi3Instance, _x: *mut fmi3Float64, _n: usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::GetContinuousStates);
+                        = $crate::__fmi3_model_exchange!($me, get_continuous_states, GetContinuousStates, $model, c, _x, _n);
                     fmi3GetNominalsOfContinuousStates(c: fmi3Instance, _nominals: *mut fmi3Float64, _n: usize)
-                        -> fmi3Status = ffi::unsupported::<$model>(c, Fn3::GetNominalsOfContinuousStates);
+                        -> fmi3Status = $crate::__fmi3_model_exchange!($me, get_nominals_of_continuous_states, GetNominalsOfContinuousStates, $model, c, _nominals, _n);
                     fmi3GetNumberOfEventIndicators(c: fmi3Instance, _n: *mut usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::GetNumberOfEventIndicators);
+                        = $crate::__fmi3_model_exchange!($me, get_number_of_event_indicators, GetNumberOfEventIndicators, $model, c, _n);
                     fmi3GetNumberOfContinuousStates(c: fmi3Instance, _n: *mut usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::GetNumberOfContinuousStates);
+                        = $crate::__fmi3_model_exchange!($me, get_number_of_continuous_states, GetNumberOfContinuousStates, $model, c, _n);
                     fmi3EnterStepMode(c: fmi3Instance) -> fmi3Status
                         = ffi::unsupported::<$model>(c, Fn3::EnterStepMode);
                     fmi3GetOutputDerivatives(c: fmi3Instance, _vr: *const fmi3ValueReference, _nvr: usize,
@@ -260,5 +266,22 @@ macro_rules! __fmi3_scheduled {
     };
     (refuse_instantiation, activate, $model:ty, $($arg:expr),*) => {
         $crate::fmi3::ffi::activate_model_partition::<$model>($($arg),*)
+    };
+}
+
+/// The Model Exchange entries of [`export_fmi3!`]: the model's, or refusals.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_model_exchange {
+    (model_exchange, $f:ident, $g:ident, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::model_exchange::$f::<$model>($($arg),*)
+    };
+    (refuse, instantiate, $g:ident, $model:ty, $name:expr, $token:expr, $res:expr, $visible:expr, $logging_on:expr,
+        $env:expr, $log:expr) => {
+        $crate::fmi3::ffi::refuse_instantiation::<$model>("fmi3InstantiateModelExchange", $env, $log,
+            "this FMI 3.0 archive has no Model Exchange interface")
+    };
+    (refuse, $f:ident, $g:ident, $model:ty, $c:expr $(, $arg:expr)*) => {
+        $crate::fmi3::ffi::unsupported::<$model>($c, $crate::fmi3::machine::Fn3::$g)
     };
 }

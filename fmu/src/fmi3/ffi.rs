@@ -19,7 +19,7 @@ use super::call::{shell3, RUNNING_BASE};
 use super::machine::{Fn3, Interface};
 use super::types::*;
 use crate::ffi::{install_panic_hook, live_states, panic_report, slice, string, InsideCall, Shell};
-use crate::instance::{Instance, Snapshot};
+use crate::instance::{Continuous, Instance, Snapshot};
 use crate::log::Logger;
 use crate::machine::Function;
 use crate::model::CoSimModel;
@@ -40,6 +40,7 @@ pub(crate) unsafe fn instantiate3<M: CoSimModel>(
     logging_on: fmi3Boolean,
     environment: fmi3InstanceEnvironment,
     log_message: fmi3LogMessageCallback,
+    continuous: Option<Continuous<M>>,
     extra_check: impl FnOnce() -> Result<(), String>,
 ) -> fmi3Instance {
     let id = M::INFO.model_identifier;
@@ -55,6 +56,7 @@ pub(crate) unsafe fn instantiate3<M: CoSimModel>(
             logging_on != fmi3False,
         );
         let function = match interface {
+            Interface::ModelExchange => "fmi3InstantiateModelExchange",
             Interface::CoSimulation => "fmi3InstantiateCoSimulation",
             Interface::ScheduledExecution => "fmi3InstantiateScheduledExecution",
         };
@@ -82,7 +84,13 @@ pub(crate) unsafe fn instantiate3<M: CoSimModel>(
         if let Err(msg) = extra_check() {
             return refuse(msg);
         }
-        let mut instance = Instance::<M>::new(logger.clone(), crate::machine::Interface::CoSimulation, None);
+        // The shared instance code runs the Model Exchange states for an FMI 2.0 Model
+        // Exchange instance; the FMI 3.0 table decides which calls reach it.
+        let shared = match interface {
+            Interface::ModelExchange => crate::machine::Interface::ModelExchange,
+            Interface::CoSimulation | Interface::ScheduledExecution => crate::machine::Interface::CoSimulation,
+        };
+        let mut instance = Instance::<M>::new(logger.clone(), shared, continuous);
         instance.fmi3 = Some(interface);
         let shell = Shell {
             tag: AtomicU64::new(Shell::<M>::TAG),
@@ -120,18 +128,27 @@ pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
     _intermediate_update: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
     unsafe {
-        instantiate3::<M>(Interface::CoSimulation, instance_name, token, logging_on, environment, log_message, || {
-            if event_mode_used != fmi3False {
-                return Err("eventModeUsed is true, but hasEventMode is false: this FMU has no events".into());
-            }
-            if n_required_intermediate != 0 {
-                return Err(format!(
+        instantiate3::<M>(
+            Interface::CoSimulation,
+            instance_name,
+            token,
+            logging_on,
+            environment,
+            log_message,
+            None,
+            || {
+                if event_mode_used != fmi3False {
+                    return Err("eventModeUsed is true, but hasEventMode is false: this FMU has no events".into());
+                }
+                if n_required_intermediate != 0 {
+                    return Err(format!(
                     "{n_required_intermediate} required intermediate variables asked for, but providesIntermediateUpdate \
                      is false"
                 ));
-            }
-            Ok(())
-        })
+                }
+                Ok(())
+            },
+        )
     }
 }
 

@@ -5,6 +5,7 @@ mod call;
 mod export;
 pub mod ffi;
 pub mod machine;
+pub mod model_exchange;
 pub mod scheduled;
 mod state;
 pub mod types;

@@ -22,7 +22,7 @@ pub trait ScheduledModel: CoSimModel {
 
 /// The interfaces of the FMI 3.0 archive of a scheduled model.
 pub fn interfaces<M: ScheduledModel>() -> Fmi3Interfaces {
-    Fmi3Interfaces { scheduled_execution: Some(M::CLOCK) }
+    Fmi3Interfaces { scheduled_execution: Some(M::CLOCK), ..Fmi3Interfaces::default() }
 }
 
 /// # Safety
@@ -49,6 +49,7 @@ pub unsafe fn instantiate<M: ScheduledModel>(
             logging_on,
             environment,
             log_message,
+            None,
             || Ok(()),
         )
     }

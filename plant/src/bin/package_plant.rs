@@ -17,7 +17,11 @@ fn main() {
         }
     };
     let written = if fmi3 {
-        fmu::packaging::write_fmu3_binaries::<crane_plant::CranePlant>(&binaries, Default::default(), &out)
+        fmu::packaging::write_fmu3_binaries::<crane_plant::CranePlant>(
+            &binaries,
+            fmu::fmi3::model_exchange::interfaces::<crane_plant::CranePlant>(),
+            &out,
+        )
     } else {
         fmu::packaging::write_fmu_binaries::<crane_plant::CranePlant>(&binaries, &out)
     };
