@@ -1,7 +1,8 @@
 """The FMI 3.0 archives (dist/fmi3/): valid for fmpy's FMI 3.0 schema and rules, the same
 variables and value references as the FMI 2.0 units, and the same numbers: each alone under
 fmpy's simulate_fmu, and the closed loop of both run by fmpy's FMU3Slave against the same loop
-of the FMI 2.0 units (FMU2Slave)."""
+of the FMI 2.0 units (FMU2Slave); the plant's FMI 3.0 Model Exchange gives its FMI 2.0 Model
+Exchange results and follows its Co-Simulation."""
 import shutil
 
 import numpy as np
@@ -27,11 +28,12 @@ def fmi3_fmu(name):
 def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
     assert validate_fmu(fmi3_fmu(name)) == []
     md3, md2 = read_model_description(fmi3_fmu(name)), read_model_description(dist_fmu(name))
-    assert md3.fmiVersion == "3.0" and md3.coSimulation is not None and md3.modelExchange is None
+    assert md3.fmiVersion == "3.0" and md3.coSimulation is not None
+    assert (md3.modelExchange is not None) == (md2.modelExchange is not None) == (name == "CranePlant")
     kinds = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "Enumeration": "Enumeration"}
     v2 = [(v.name, v.valueReference, kinds[v.type], v.causality, v.variability, v.start, v.unit) for v in md2.modelVariables]
     v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables
-          if v.causality != "independent" and v.type != "Clock"]
+          if v.causality != "independent" and v.type != "Clock" and not v.name.startswith("eventIndicator[")]
     assert v3 == v2
     # FMI 3.0's one independent variable takes the first free value reference.
     (time,) = [v for v in md3.modelVariables if v.causality == "independent"]
@@ -41,6 +43,55 @@ def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
     assert clocks == ([("tick", len(v2) + 1, "input")] if name == "CraneController" else [])
     assert (md3.scheduledExecution is not None) == (name == "CraneController")
     assert md3.instantiationToken == md2.guid
+
+
+def test_the_plant_declares_model_exchange_with_the_fmi2_states_and_event_indicators():
+    md3, md2 = read_model_description(fmi3_fmu("CranePlant")), read_model_description(dist_fmu("CranePlant"))
+    me = md3.modelExchange
+    assert me.modelIdentifier == md3.coSimulation.modelIdentifier == md2.modelExchange.modelIdentifier
+    assert not me.providesDirectionalDerivative and me.canGetAndSetFMUstate and me.canSerializeFMUstate
+    assert not me.needsCompletedIntegratorStep and not me.providesEvaluateDiscreteStates
+    # The same states, named by value reference in FMI 3.0 as by index in FMI 2.0.
+    pairs = lambda md: [(d.variable.name, d.variable.derivative.name) for d in md.derivatives]
+    assert pairs(md3) == pairs(md2) and len(pairs(md3)) == 8
+    # One variable per event indicator, after time: as many as FMI 2.0's numberOfEventIndicators.
+    n = md2.numberOfEventIndicators
+    indicators = [v for v in md3.modelVariables if v.name.startswith("eventIndicator[")]
+    assert n == 6 and [v.valueReference for v in indicators] == list(range(len(md2.modelVariables) + 1,
+                                                                          len(md2.modelVariables) + 1 + n))
+    assert [e.variable.name for e in md3.eventIndicators] == [v.name for v in indicators]
+    assert all(v.causality == "local" and v.variability == "continuous" for v in indicators)
+
+
+def plant_me(fmu, **kw):
+    return simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", output_interval=1e-3, **kw)
+
+
+def test_model_exchange_gives_the_fmi2_model_exchange_results_through_an_end_stop():
+    """The carriage runs into its upper stop: the same CVode settings on both archives give the
+    same numbers to the bit, events included (the same instance code and model behind both)."""
+    start = {"b_C_0": 0.2, "v_C_0": 0.3, "phi_L_0": 0.02, "friction_enabled": False, "b_C_max": 0.3}
+    kw = dict(stop_time=0.6, relative_tolerance=1e-10, record_events=True, start_values=start,
+              output=["state.b_C", "state.v_C", "end_stop_C", "y_L", "phi_L"])
+    r3, r2 = plant_me(fmi3_fmu("CranePlant"), **kw), plant_me(dist_fmu("CranePlant"), **kw)
+    assert r3.dtype.names == r2.dtype.names and len(r3) == len(r2) > 600
+    for column in r2.dtype.names:
+        assert np.array_equal(r3[column], r2[column]), column
+    assert r3["end_stop_C"].any() and r3["state.b_C"][-1] == 0.3, "the event happened"
+
+
+def test_model_exchange_follows_co_simulation_over_a_short_window():
+    """A held trolley torque (no end stop reached) for 2 s: CVode at rtol 1e-12 against the
+    Co-Simulation plant's 1 ms steps (measured: 2.9e-9 m in y_L, 3.6e-10 rad in phi_L)."""
+    fmu = fmi3_fmu("CranePlant")
+    kw = dict(stop_time=2.0, start_values={"tau_MT": 5.0}, output=["y_L", "phi_L", "end_stop_T"])
+    me = plant_me(fmu, relative_tolerance=1e-12, **kw)
+    cs = simulate_fmu(fmu, fmi_type="CoSimulation", output_interval=1e-3, step_size=1e-3, **kw)
+    assert len(me) == len(cs) == 2001 and np.array_equal(me["time"], cs["time"])
+    assert not cs["end_stop_T"].any() and np.ptp(cs["y_L"]) > 0.1, "it moves, freely"
+    dy, dphi = np.max(np.abs(me["y_L"] - cs["y_L"])), np.max(np.abs(me["phi_L"] - cs["phi_L"]))
+    print(f"FMI 3.0 ME (CVode, rtol 1e-12) vs CS over 2 s: max |dy_L| = {dy:.2e} m, max |dphi_L| = {dphi:.2e} rad")
+    assert dy < 1e-7 and dphi < 1e-7
 
 
 @pytest.mark.parametrize("name", MODELS)
