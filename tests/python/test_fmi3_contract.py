@@ -1,6 +1,6 @@
 """The FMI 3.0 contract of both archives, from the standard's text, through the C functions
 themselves (ctypes): every symbol of the API is exported; every function in every state of
-Co-Simulation gives the status the state machine asks for (fmi3OK where it is allowed,
+Co-Simulation (and of Model Exchange for the plant) gives the status the state machine asks for (fmi3OK where it is allowed,
 fmi3Error where it is not or where this FMU declares the capability absent); NULL instances
 and NULL arguments are refused; hostile arguments are refused without a crash; a call from
 inside the logger into the same instance is refused while the call it interrupted completes."""
@@ -243,9 +243,10 @@ def test_instantiation_refuses_what_this_fmu_does_not_declare(fmu):
     assert not fmu.instantiate(n_required=2) and fmu.said(ERROR, "intermediate")
     lib = fmu.lib
     lib.fmi3InstantiateModelExchange.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, P, LOGGER]
-    assert not lib.fmi3InstantiateModelExchange(b"me", fmu.md.instantiationToken.encode(), None, False, True, None,
-                                                fmu.logger)
-    assert fmu.said(ERROR, "Model Exchange")
+    token = fmu.md.instantiationToken.encode() if fmu.md.modelExchange is None else b"{not-this-token}"
+    assert not lib.fmi3InstantiateModelExchange(b"me", token, None, False, True, None, fmu.logger)
+    assert fmu.said(ERROR, "fmi3InstantiateModelExchange",
+                    "Model Exchange" if fmu.md.modelExchange is None else "instantiationToken")
     lib.fmi3InstantiateScheduledExecution.argtypes = [C.c_char_p, C.c_char_p, C.c_char_p, C.c_bool, C.c_bool, P,
                                                       LOGGER, P, P, P]
     if fmu.md.scheduledExecution is None:

@@ -39,6 +39,10 @@ pub unsafe fn set_fmu_state<M: CoSimModel>(c: fmi3Instance, state: fmi3FMUState)
             inst.enter(Function::SetFMUstate)?;
             match snapshot_ref::<M>(state) {
                 Some(snap) => {
+                    // Model Exchange and Co-Simulation states after initialisation differ.
+                    if let Err(why) = inst.fits(snap) {
+                        return Err(fail3(inst, f, why));
+                    }
                     inst.restore(snap);
                     Ok(Status::Ok)
                 }
