@@ -33,6 +33,7 @@ pub fn get_version() -> *const std::os::raw::c_char {
 ///
 /// # Safety
 /// `instance_name` and `token` are null or NUL-terminated strings.
+#[allow(clippy::too_many_arguments)]
 pub(crate) unsafe fn instantiate3<M: CoSimModel>(
     interface: Interface,
     instance_name: fmi3String,
