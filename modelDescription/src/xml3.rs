@@ -710,4 +710,44 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn model_exchange_adds_its_element_the_derivatives_and_the_event_indicator_variables() {
+        let vars = [
+            Variable::real("u", "N", "").input(0.0).with_value_reference(0),
+            Variable::real("x", "m", "").output().with_value_reference(1),
+            Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
+        ];
+        let me = Fmi3Interfaces {
+            model_exchange: Some(ModelExchange { number_of_event_indicators: 2 }),
+            ..Default::default()
+        };
+        let xml = model_description_xml_fmi3(&INFO, &vars, me).unwrap();
+        assert!(xml.contains("<ModelExchange modelIdentifier=\"T\""), "{xml}");
+        assert!(xml.find("<ModelExchange").unwrap() < xml.find("<CoSimulation").unwrap(), "the schema's order");
+        assert!(xml.contains("needsCompletedIntegratorStep=\"false\""), "{xml}");
+        // FMI 3.0 names the state by value reference.
+        let der = &xml[xml.find("<Float64 name=\"der(x)\"").unwrap()..];
+        assert!(der[..der.find("/>").unwrap()].contains("derivative=\"1\""), "{xml}");
+        // time is 3; the indicators 4 and 5, listed in the model structure after the initial unknowns.
+        for (k, vr) in [(1, 4), (2, 5)] {
+            assert!(xml.contains(&format!("<Float64 name=\"eventIndicator[{k}]\" valueReference=\"{vr}\"")), "{xml}");
+            assert!(xml.contains(&format!("<EventIndicator valueReference=\"{vr}\"/>")), "{xml}");
+        }
+        assert!(xml.contains("<ContinuousStateDerivative valueReference=\"2\"/>"), "{xml}");
+        assert!(xml.contains("<Output valueReference=\"1\" dependencies=\"1\"/>"), "the output is a state: {xml}");
+        let structure = &xml[xml.find("<ModelStructure>").unwrap()..];
+        let at = |tag: &str| structure.find(tag).unwrap();
+        assert!(
+            at("<Output") < at("<ContinuousStateDerivative")
+                && at("<ContinuousStateDerivative") < at("<InitialUnknown")
+        );
+        assert!(at("<InitialUnknown") < at("<EventIndicator"), "{structure}");
+        // Without Model Exchange: no element, no indicators; indicators and a clock cannot share.
+        let cs = model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces::default()).unwrap();
+        assert!(!cs.contains("<ModelExchange") && !cs.contains("eventIndicator"), "{cs}");
+        let clock = PeriodicClock { name: "tick", description: "", value_reference: 4, interval: 0.002 };
+        assert!(model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces { scheduled_execution: Some(clock), ..me })
+            .is_err());
+    }
 }
