@@ -63,6 +63,17 @@ def test_the_plant_declares_model_exchange_with_the_fmi2_states_and_event_indica
     assert all(v.causality == "local" and v.variability == "continuous" for v in indicators)
 
 
+def test_the_co_simulation_plant_reads_its_state_derivatives_as_in_fmi2():
+    md = read_model_description(fmi3_fmu("CranePlant"))
+    ders = [d.variable.name for d in md.derivatives]
+    kw = dict(stop_time=0.1, step_size=1e-3, start_values={"tau_MT": 5.0}, output=ders)
+    r3 = simulate_fmu(fmi3_fmu("CranePlant"), fmi_type="CoSimulation", **kw)
+    r2 = simulate_fmu(dist_fmu("CranePlant"), fmi_type="CoSimulation", **kw)
+    for column in ders:
+        assert np.array_equal(r3[column], r2[column]), column
+    assert np.any(r3[ders[0]] != 0.0), "the trolley accelerates"
+
+
 def plant_me(fmu, **kw):
     return simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", output_interval=1e-3, **kw)
 

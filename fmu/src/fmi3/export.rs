@@ -48,8 +48,9 @@ macro_rules! export_fmi3 {
                         early_return_allowed: fmi3Boolean, required: *const fmi3ValueReference, n_required: usize,
                         env: fmi3InstanceEnvironment, log: fmi3LogMessageCallback,
                         update: fmi3IntermediateUpdateCallback) -> fmi3Instance
-                        = ffi::instantiate_co_simulation::<$model>(name, token, res, visible, logging_on,
-                            event_mode_used, early_return_allowed, required, n_required, env, log, update);
+                        = $crate::__fmi3_model_exchange!($me, instantiate_co_simulation, InstantiateCoSimulation,
+                            $model, name, token, res, visible, logging_on, event_mode_used, early_return_allowed,
+                            required, n_required, env, log, update);
                     fmi3InstantiateScheduledExecution(name: fmi3String, token: fmi3String, res: fmi3String,
                         visible: fmi3Boolean, logging_on: fmi3Boolean, env: fmi3InstanceEnvironment,
                         log: fmi3LogMessageCallback, clock_update: fmi3ClockUpdateCallback,
@@ -275,6 +276,10 @@ macro_rules! __fmi3_scheduled {
 macro_rules! __fmi3_model_exchange {
     (model_exchange, $f:ident, $g:ident, $model:ty, $($arg:expr),*) => {
         $crate::fmi3::model_exchange::$f::<$model>($($arg),*)
+    };
+    // Co-Simulation without a continuous-time view.
+    (refuse, instantiate_co_simulation, $g:ident, $model:ty, $($arg:expr),*) => {
+        $crate::fmi3::ffi::instantiate_co_simulation::<$model>($($arg),*)
     };
     (refuse, instantiate, $g:ident, $model:ty, $name:expr, $token:expr, $res:expr, $visible:expr, $logging_on:expr,
         $env:expr, $log:expr) => {

@@ -129,6 +129,36 @@ pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
     _intermediate_update: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
     unsafe {
+        co_simulation_with::<M>(
+            instance_name,
+            token,
+            logging_on,
+            event_mode_used,
+            n_required_intermediate,
+            environment,
+            log_message,
+            None,
+        )
+    }
+}
+
+/// A Co-Simulation instance; `continuous` for a model with a continuous-time view, whose
+/// state derivatives a Get then reads up to date (as in FMI 2.0).
+///
+/// # Safety
+/// As for [`instantiate3`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe fn co_simulation_with<M: CoSimModel>(
+    instance_name: fmi3String,
+    token: fmi3String,
+    logging_on: fmi3Boolean,
+    event_mode_used: fmi3Boolean,
+    n_required_intermediate: usize,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    continuous: Option<Continuous<M>>,
+) -> fmi3Instance {
+    unsafe {
         instantiate3::<M>(
             Interface::CoSimulation,
             instance_name,
@@ -136,16 +166,16 @@ pub unsafe fn instantiate_co_simulation<M: CoSimModel>(
             logging_on,
             environment,
             log_message,
-            None,
+            continuous,
             || {
                 if event_mode_used != fmi3False {
                     return Err("eventModeUsed is true, but hasEventMode is false: this FMU has no events".into());
                 }
                 if n_required_intermediate != 0 {
                     return Err(format!(
-                    "{n_required_intermediate} required intermediate variables asked for, but providesIntermediateUpdate \
-                     is false"
-                ));
+                        "{n_required_intermediate} required intermediate variables asked for, but \
+                         providesIntermediateUpdate is false"
+                    ));
                 }
                 Ok(())
             },

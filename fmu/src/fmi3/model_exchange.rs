@@ -4,7 +4,7 @@
 //! ([`super::machine`]). Each checks its pointers (a vector of length 0 needs none).
 
 use super::call::{enter3, fail3, with_instance3};
-use super::ffi::instantiate3;
+use super::ffi::{co_simulation_with, instantiate3};
 use super::machine::{Fn3, Interface};
 use super::types::*;
 use crate::exchange::{continuous, number_of_event_indicators, number_of_states};
@@ -41,6 +41,40 @@ pub unsafe fn instantiate<M: ContinuousModel>(
             log_message,
             Some(continuous::<M>()),
             || Ok(()),
+        )
+    }
+}
+
+/// `fmi3InstantiateCoSimulation` of a model with Model Exchange: the same Co-Simulation
+/// instance, with its state derivatives readable as in FMI 2.0.
+///
+/// # Safety
+/// FMI 3.0 `fmi3InstantiateCoSimulation` contract.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn instantiate_co_simulation<M: ContinuousModel>(
+    instance_name: fmi3String,
+    token: fmi3String,
+    _resource_path: fmi3String,
+    _visible: fmi3Boolean,
+    logging_on: fmi3Boolean,
+    event_mode_used: fmi3Boolean,
+    _early_return_allowed: fmi3Boolean,
+    _required_intermediate: *const fmi3ValueReference,
+    n_required_intermediate: usize,
+    environment: fmi3InstanceEnvironment,
+    log_message: fmi3LogMessageCallback,
+    _intermediate_update: fmi3IntermediateUpdateCallback,
+) -> fmi3Instance {
+    unsafe {
+        co_simulation_with::<M>(
+            instance_name,
+            token,
+            logging_on,
+            event_mode_used,
+            n_required_intermediate,
+            environment,
+            log_message,
+            Some(continuous::<M>()),
         )
     }
 }
