@@ -5,8 +5,8 @@
     fmus/<FMI version>/<cs|me>/linux64/crane-fmu/<version>/<model>/
         <model>.fmu  <model>_in.csv  <model>_ref.csv  <model>_ref.opt  ReadMe.txt
 
-one folder per FMU and interface: FMI 2.0 Co-Simulation of both models, FMI 2.0 Model
-Exchange of the plant, FMI 3.0 Co-Simulation of both (dist/fmi3/).
+one folder per FMU and interface: Co-Simulation of both models and Model Exchange of the
+plant, each in FMI 2.0 (dist/) and FMI 3.0 (dist/fmi3/).
 
 The inputs and references come from the FMUs themselves, over the first 2.5 s of fig8 (the
 start of the 2 m move): the runner's closed loop gives the torques the controller commanded;
@@ -140,7 +140,7 @@ def build(dist, out, cosim):
     written = {}
 
     # The plant: the runner's torques, held over each step.
-    for fmi_version, fmi_type in [("2.0", "cs"), ("2.0", "me"), ("3.0", "cs")]:
+    for fmi_version, fmi_type in [("2.0", "cs"), ("2.0", "me"), ("3.0", "cs"), ("3.0", "me")]:
         d = model_dir(out, fmi_version, fmi_type, "CranePlant")
         shutil.copyfile(archives[fmi_version] / "CranePlant.fmu", d / "CranePlant.fmu")
         write_csv(d / "CranePlant_in.csv", ["time", "tau_MT", "tau_MC"], [t, tau_mt, tau_mc], hold=True)
@@ -154,8 +154,9 @@ def build(dist, out, cosim):
                        output=PLANT_REF + [v for v in MEASUREMENTS.values() if v not in PLANT_REF])
         write_csv(d / "CranePlant_ref.csv", ["time"] + PLANT_REF, [run["time"]] + [run[n] for n in PLANT_REF])
         plant_runs[fmi_version] = run
-    me = written[("2.0", "me", "CranePlant")]
-    shutil.copyfile(written[("2.0", "cs", "CranePlant")] / "CranePlant_ref.csv", me / "CranePlant_ref.csv")
+    for fmi_version in ["2.0", "3.0"]:
+        me = written[(fmi_version, "me", "CranePlant")]
+        shutil.copyfile(written[(fmi_version, "cs", "CranePlant")] / "CranePlant_ref.csv", me / "CranePlant_ref.csv")
 
     # The controller: the measurements of the plant at each step and fig8's targets.
     for fmi_version in ["2.0", "3.0"]:

@@ -18,7 +18,7 @@ import cross_check  # noqa: E402
 
 VERSION = cross_check.tool_version()
 MODELS = [("2.0", "cs", "CranePlant"), ("2.0", "me", "CranePlant"), ("2.0", "cs", "CraneController"),
-          ("3.0", "cs", "CranePlant"), ("3.0", "cs", "CraneController")]
+          ("3.0", "cs", "CranePlant"), ("3.0", "me", "CranePlant"), ("3.0", "cs", "CraneController")]
 
 
 @pytest.fixture(scope="module")
@@ -76,8 +76,9 @@ def test_the_inputs_and_references_are_the_runners_fig8_closed_loop(tree):
         assert np.ptp(tau_mt) > 1.0
         assert np.max(np.abs(controller["tau_MT"][1:] - tau_mt[:-1])) < 1e-4
         assert np.max(np.abs(controller["tau_MC"][1:] - tau_mc[:-1])) < 1e-4
-    me = read_csv(folder(tree, "2.0", "me", "CranePlant") / "CranePlant_ref.csv")
-    assert np.array_equal(me, read_csv(folder(tree, "2.0", "cs", "CranePlant") / "CranePlant_ref.csv"))
+    for fmi_version in ["2.0", "3.0"]:
+        me = read_csv(folder(tree, fmi_version, "me", "CranePlant") / "CranePlant_ref.csv")
+        assert np.array_equal(me, read_csv(folder(tree, fmi_version, "cs", "CranePlant") / "CranePlant_ref.csv"))
 
 
 def test_fmpys_cross_check_importer_passes_every_model(tree):
@@ -92,10 +93,11 @@ def test_fmpys_cross_check_importer_passes_every_model(tree):
     assert problems == [] and result_count == len(MODELS)
 
 
-def test_the_model_exchange_plant_in_cvode_meets_the_co_simulation_reference_closely(tree):
+@pytest.mark.parametrize("fmi_version", ["2.0", "3.0"])
+def test_the_model_exchange_plant_in_cvode_meets_the_co_simulation_reference_closely(tree, fmi_version):
     """What the importer's band hides: CVode at the opt file's tolerance against the
     Co-Simulation reference, and the band refusing a load angle off by a fifth of its range."""
-    d = folder(tree, "2.0", "me", "CranePlant")
+    d = folder(tree, fmi_version, "me", "CranePlant")
     reference = read_csv(d / "CranePlant_ref.csv")
     result = cross_check.simulate(d / "CranePlant.fmu", "me", d / "CranePlant_in.csv",
                                   output=list(reference.dtype.names[1:]), rel_tol=cross_check.REL_TOL["me"])
