@@ -36,7 +36,10 @@ def test_libcosim_loads_and_runs_each_fmu(model):
     assert ex.status().current_time == 2_000_000_000
 
 
-def test_valgrind_memcheck_of_a_closed_loop_run(tmp_path):
+@pytest.mark.parametrize("fmi", ["2", "3", "3se"])
+def test_valgrind_memcheck_of_a_closed_loop_run(tmp_path, fmi):
+    """The runner's closed loop under memcheck through each boundary: FMI 2.0, the FMI 3.0
+    Co-Simulation pair, and the controller as FMI 3.0 Scheduled Execution."""
     scen = tmp_path / "scen"
     (scen / "variants").mkdir(parents=True)
     shutil.copy(ROOT / "scenarios" / "variants" / "mismatch.toml", scen / "variants")
@@ -45,7 +48,7 @@ def test_valgrind_memcheck_of_a_closed_loop_run(tmp_path):
     assert "duration = 1.5" in text
     (scen / "short.toml").write_text(text)
     r = subprocess.run(["valgrind", "--error-exitcode=9", "--leak-check=full", "--errors-for-leak-kinds=definite,indirect",
-                        str(ROOT / "target" / "release" / "cosim"), "short", "--scenarios", str(scen), "--out", str(tmp_path / "out")],
+                        str(ROOT / "target" / "release" / "cosim"), "short", "--fmi", fmi, "--scenarios", str(scen), "--out", str(tmp_path / "out")],
                        capture_output=True, text=True)
     log = r.stderr
     assert r.returncode == 0, log[-3000:]
