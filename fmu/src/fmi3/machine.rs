@@ -29,9 +29,30 @@ impl Interface {
     }
 }
 
-/// Every FMI 3.0 function that takes an instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Fn3 {
+/// Declares [`Fn3`] from one list: the enum, [`Fn3::ALL`] and each function's C name
+/// (`fmi3` and the variant's name).
+macro_rules! fmi3_functions {
+    ($($f:ident),* $(,)?) => {
+        /// Every FMI 3.0 function that takes an instance.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Fn3 {
+            $($f),*
+        }
+
+        impl Fn3 {
+            pub const ALL: [Fn3; [$(stringify!($f)),*].len()] = [$(Fn3::$f),*];
+
+            /// The function's C name.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Fn3::$f => concat!("fmi3", stringify!($f))),*
+                }
+            }
+        }
+    };
+}
+
+fmi3_functions!(
     SetDebugLogging,
     FreeInstance,
     EnterInitializationMode,
@@ -103,7 +124,7 @@ pub enum Fn3 {
     GetOutputDerivatives,
     DoStep,
     ActivateModelPartition,
-}
+);
 
 use MachineState as S;
 
@@ -126,83 +147,6 @@ const ERROR: u16 = S::Error as u16;
 const FATAL: u16 = S::Fatal as u16;
 
 impl Fn3 {
-    pub const ALL: [Fn3; 71] = {
-        use Fn3::*;
-        [
-            SetDebugLogging,
-            FreeInstance,
-            EnterInitializationMode,
-            ExitInitializationMode,
-            EnterEventMode,
-            Terminate,
-            Reset,
-            GetFloat32,
-            GetFloat64,
-            GetInt8,
-            GetUInt8,
-            GetInt16,
-            GetUInt16,
-            GetInt32,
-            GetUInt32,
-            GetInt64,
-            GetUInt64,
-            GetBoolean,
-            GetString,
-            GetBinary,
-            GetClock,
-            SetFloat32,
-            SetFloat64,
-            SetInt8,
-            SetUInt8,
-            SetInt16,
-            SetUInt16,
-            SetInt32,
-            SetUInt32,
-            SetInt64,
-            SetUInt64,
-            SetBoolean,
-            SetString,
-            SetBinary,
-            SetClock,
-            GetNumberOfVariableDependencies,
-            GetVariableDependencies,
-            GetFMUState,
-            SetFMUState,
-            FreeFMUState,
-            SerializedFMUStateSize,
-            SerializeFMUState,
-            DeserializeFMUState,
-            GetDirectionalDerivative,
-            GetAdjointDerivative,
-            EnterConfigurationMode,
-            ExitConfigurationMode,
-            GetIntervalDecimal,
-            GetIntervalFraction,
-            GetShiftDecimal,
-            GetShiftFraction,
-            SetIntervalDecimal,
-            SetIntervalFraction,
-            SetShiftDecimal,
-            SetShiftFraction,
-            EvaluateDiscreteStates,
-            UpdateDiscreteStates,
-            EnterContinuousTimeMode,
-            CompletedIntegratorStep,
-            SetTime,
-            SetContinuousStates,
-            GetContinuousStateDerivatives,
-            GetEventIndicators,
-            GetContinuousStates,
-            GetNominalsOfContinuousStates,
-            GetNumberOfEventIndicators,
-            GetNumberOfContinuousStates,
-            EnterStepMode,
-            GetOutputDerivatives,
-            DoStep,
-            ActivateModelPartition,
-        ]
-    };
-
     /// The FMI 3.0 function that performs a shared operation of the instance layer.
     pub fn from_shared(f: Function) -> Fn3 {
         use Function as F;
@@ -384,83 +328,6 @@ impl Fn3 {
                 }
             }
             _ => "not available",
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        use Fn3::*;
-        match self {
-            SetDebugLogging => "fmi3SetDebugLogging",
-            FreeInstance => "fmi3FreeInstance",
-            EnterInitializationMode => "fmi3EnterInitializationMode",
-            ExitInitializationMode => "fmi3ExitInitializationMode",
-            EnterEventMode => "fmi3EnterEventMode",
-            Terminate => "fmi3Terminate",
-            Reset => "fmi3Reset",
-            GetFloat32 => "fmi3GetFloat32",
-            GetFloat64 => "fmi3GetFloat64",
-            GetInt8 => "fmi3GetInt8",
-            GetUInt8 => "fmi3GetUInt8",
-            GetInt16 => "fmi3GetInt16",
-            GetUInt16 => "fmi3GetUInt16",
-            GetInt32 => "fmi3GetInt32",
-            GetUInt32 => "fmi3GetUInt32",
-            GetInt64 => "fmi3GetInt64",
-            GetUInt64 => "fmi3GetUInt64",
-            GetBoolean => "fmi3GetBoolean",
-            GetString => "fmi3GetString",
-            GetBinary => "fmi3GetBinary",
-            GetClock => "fmi3GetClock",
-            SetFloat32 => "fmi3SetFloat32",
-            SetFloat64 => "fmi3SetFloat64",
-            SetInt8 => "fmi3SetInt8",
-            SetUInt8 => "fmi3SetUInt8",
-            SetInt16 => "fmi3SetInt16",
-            SetUInt16 => "fmi3SetUInt16",
-            SetInt32 => "fmi3SetInt32",
-            SetUInt32 => "fmi3SetUInt32",
-            SetInt64 => "fmi3SetInt64",
-            SetUInt64 => "fmi3SetUInt64",
-            SetBoolean => "fmi3SetBoolean",
-            SetString => "fmi3SetString",
-            SetBinary => "fmi3SetBinary",
-            SetClock => "fmi3SetClock",
-            GetNumberOfVariableDependencies => "fmi3GetNumberOfVariableDependencies",
-            GetVariableDependencies => "fmi3GetVariableDependencies",
-            GetFMUState => "fmi3GetFMUState",
-            SetFMUState => "fmi3SetFMUState",
-            FreeFMUState => "fmi3FreeFMUState",
-            SerializedFMUStateSize => "fmi3SerializedFMUStateSize",
-            SerializeFMUState => "fmi3SerializeFMUState",
-            DeserializeFMUState => "fmi3DeserializeFMUState",
-            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
-            GetAdjointDerivative => "fmi3GetAdjointDerivative",
-            EnterConfigurationMode => "fmi3EnterConfigurationMode",
-            ExitConfigurationMode => "fmi3ExitConfigurationMode",
-            GetIntervalDecimal => "fmi3GetIntervalDecimal",
-            GetIntervalFraction => "fmi3GetIntervalFraction",
-            GetShiftDecimal => "fmi3GetShiftDecimal",
-            GetShiftFraction => "fmi3GetShiftFraction",
-            SetIntervalDecimal => "fmi3SetIntervalDecimal",
-            SetIntervalFraction => "fmi3SetIntervalFraction",
-            SetShiftDecimal => "fmi3SetShiftDecimal",
-            SetShiftFraction => "fmi3SetShiftFraction",
-            EvaluateDiscreteStates => "fmi3EvaluateDiscreteStates",
-            UpdateDiscreteStates => "fmi3UpdateDiscreteStates",
-            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
-            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
-            SetTime => "fmi3SetTime",
-            SetContinuousStates => "fmi3SetContinuousStates",
-            GetContinuousStateDerivatives => "fmi3GetContinuousStateDerivatives",
-            GetEventIndicators => "fmi3GetEventIndicators",
-            GetContinuousStates => "fmi3GetContinuousStates",
-            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
-            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
-            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
-            EnterStepMode => "fmi3EnterStepMode",
-            GetOutputDerivatives => "fmi3GetOutputDerivatives",
-            DoStep => "fmi3DoStep",
-            ActivateModelPartition => "fmi3ActivateModelPartition",
         }
     }
 }
