@@ -247,7 +247,7 @@ struct CoSimulation {
 }
 
 #[derive(Serialize)]
-struct UnitDefinitions {
+pub(crate) struct UnitDefinitions {
     #[serde(rename = "Unit")]
     units: Vec<UnitXml>,
 }
@@ -284,6 +284,30 @@ struct DisplayUnitXml {
     name: &'static str,
     #[serde(rename = "@factor")]
     factor: String,
+}
+
+/// The definitions of the units the variables use (FMI 2.0 and 3.0 write them alike); none
+/// when no variable has a unit. The units were checked to exist by the writers' checks.
+pub(crate) fn unit_definitions(variables: &[Variable]) -> Option<UnitDefinitions> {
+    let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
+    used_units.sort_unstable();
+    used_units.dedup();
+    let units = used_units
+        .iter()
+        .map(|name| {
+            let def = units::lookup(name).expect("checked above");
+            UnitXml {
+                name: def.name,
+                base_unit: BaseUnit { kg: def.kg, m: def.m, s: def.s, rad: def.rad },
+                display_units: def
+                    .display_units
+                    .iter()
+                    .map(|d| DisplayUnitXml { name: d.name, factor: format_real(d.factor) })
+                    .collect(),
+            }
+        })
+        .collect::<Vec<_>>();
+    (!units.is_empty()).then_some(UnitDefinitions { units })
 }
 
 #[derive(Serialize)]
@@ -596,24 +620,6 @@ pub fn model_description_xml_with(
     model_exchange: Option<ModelExchange>,
 ) -> Result<String, DescriptionError> {
     check(variables)?;
-    let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
-    used_units.sort_unstable();
-    used_units.dedup();
-    let units = used_units
-        .iter()
-        .map(|name| {
-            let def = units::lookup(name).expect("checked above");
-            UnitXml {
-                name: def.name,
-                base_unit: BaseUnit { kg: def.kg, m: def.m, s: def.s, rad: def.rad },
-                display_units: def
-                    .display_units
-                    .iter()
-                    .map(|d| DisplayUnitXml { name: d.name, factor: format_real(d.factor) })
-                    .collect(),
-            }
-        })
-        .collect::<Vec<_>>();
     let doc = FmiModelDescription {
         fmi_version: "2.0",
         model_name: info.model_name,
@@ -648,7 +654,7 @@ pub fn model_description_xml_with(
             can_serialize_fmu_state: true,
             provides_directional_derivative: false,
         },
-        unit_definitions: (!units.is_empty()).then_some(UnitDefinitions { units }),
+        unit_definitions: unit_definitions(variables),
         type_definitions: Some(enumeration_types(variables)?)
             .filter(|t| !t.is_empty())
             .map(|t| TypeDefinitions { types: t.into_iter().map(simple_type).collect() }),

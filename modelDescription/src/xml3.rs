@@ -10,7 +10,6 @@
 
 use serde::Serialize;
 
-use crate::units;
 use crate::variable::{Causality, EnumerationType, Initial, Kind, ModelExchange, ModelInfo, Variable};
 use crate::xml::{
     causality_name, check, enumeration_types, format_real, initial_name, variability_name, DescriptionError,
@@ -73,7 +72,7 @@ struct Fmi3ModelDescription {
     #[serde(rename = "ScheduledExecution", skip_serializing_if = "Option::is_none")]
     scheduled_execution: Option<ScheduledExecution3>,
     #[serde(rename = "UnitDefinitions", skip_serializing_if = "Option::is_none")]
-    unit_definitions: Option<UnitDefinitions3>,
+    unit_definitions: Option<crate::xml::UnitDefinitions>,
     #[serde(rename = "TypeDefinitions", skip_serializing_if = "Option::is_none")]
     type_definitions: Option<TypeDefinitions3>,
     #[serde(rename = "LogCategories")]
@@ -156,46 +155,6 @@ struct ScheduledExecution3 {
     can_get_and_set_fmu_state: bool,
     #[serde(rename = "@canSerializeFMUState")]
     can_serialize_fmu_state: bool,
-}
-
-#[derive(Serialize)]
-struct UnitDefinitions3 {
-    #[serde(rename = "Unit")]
-    units: Vec<Unit3>,
-}
-
-#[derive(Serialize)]
-struct Unit3 {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "BaseUnit")]
-    base_unit: BaseUnit3,
-    #[serde(rename = "DisplayUnit", skip_serializing_if = "Vec::is_empty")]
-    display_units: Vec<DisplayUnit3>,
-}
-
-#[derive(Serialize)]
-struct BaseUnit3 {
-    #[serde(rename = "@kg", skip_serializing_if = "is_zero")]
-    kg: i8,
-    #[serde(rename = "@m", skip_serializing_if = "is_zero")]
-    m: i8,
-    #[serde(rename = "@s", skip_serializing_if = "is_zero")]
-    s: i8,
-    #[serde(rename = "@rad", skip_serializing_if = "is_zero")]
-    rad: i8,
-}
-
-fn is_zero(x: &i8) -> bool {
-    *x == 0
-}
-
-#[derive(Serialize)]
-struct DisplayUnit3 {
-    #[serde(rename = "@name")]
-    name: &'static str,
-    #[serde(rename = "@factor")]
-    factor: String,
 }
 
 #[derive(Serialize)]
@@ -453,24 +412,6 @@ pub fn model_description_xml_fmi3(
             return Err(DescriptionError::DuplicateName(clock.name));
         }
     }
-    let mut used_units: Vec<&'static str> = variables.iter().filter_map(|v| v.unit).collect();
-    used_units.sort_unstable();
-    used_units.dedup();
-    let units: Vec<Unit3> = used_units
-        .iter()
-        .map(|name| {
-            let def = units::lookup(name).expect("checked above");
-            Unit3 {
-                name: def.name,
-                base_unit: BaseUnit3 { kg: def.kg, m: def.m, s: def.s, rad: def.rad },
-                display_units: def
-                    .display_units
-                    .iter()
-                    .map(|d| DisplayUnit3 { name: d.name, factor: format_real(d.factor) })
-                    .collect(),
-            }
-        })
-        .collect();
     if variables.iter().any(|v| v.name == TIME) {
         return Err(DescriptionError::DuplicateName(TIME));
     }
@@ -565,7 +506,7 @@ pub fn model_description_xml_fmi3(
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
         }),
-        unit_definitions: (!units.is_empty()).then_some(UnitDefinitions3 { units }),
+        unit_definitions: crate::xml::unit_definitions(variables),
         type_definitions: (!types.is_empty())
             .then(|| TypeDefinitions3 { types: types.into_iter().map(enumeration_type).collect() }),
         log_categories: LogCategories3 {
