@@ -263,19 +263,22 @@ pub const ENCODER_RESOLUTION_ANGLE: Parameter = Parameter {
     max: 0.1,
 };
 
+mod hoist;
+pub use hoist::{HoistDrive, HOIST, ROPE_SPEED};
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn names_are_unique_and_nominal_values_lie_in_their_ranges() {
-        let params = Mechanics::PARAMETERS.iter().chain(&DriveFriction::PARAMETERS).chain([
-            &LOAD_MASS,
-            &ROPE_LENGTH,
-            &ENCODER_RESOLUTION_POSITION,
-            &ENCODER_RESOLUTION_ANGLE,
-        ]);
-        let mut names: Vec<&str> = MEASUREMENTS.iter().map(|s| s.name).collect();
+        let params = Mechanics::PARAMETERS
+            .iter()
+            .chain(&DriveFriction::PARAMETERS)
+            .chain(&HoistDrive::PARAMETERS)
+            .chain([&LOAD_MASS, &ROPE_LENGTH, &ENCODER_RESOLUTION_POSITION, &ENCODER_RESOLUTION_ANGLE]);
+        let mut names: Vec<&str> = MEASUREMENTS.iter().chain([&ROPE_SPEED]).map(|s| s.name).collect();
+        names.push(HOIST.variable().name);
         for p in params {
             assert!(p.min <= p.nominal && p.nominal <= p.max, "{}", p.name);
             names.push(p.name);
