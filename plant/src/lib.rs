@@ -4,6 +4,7 @@
 
 pub mod continuous;
 pub mod dynamics;
+pub mod hoist;
 mod model_exchange;
 pub mod variables;
 pub mod velocity_output;
@@ -34,6 +35,8 @@ pub struct CranePlant {
     /// Model Exchange: the crane with and without stops, and which drives the stops hold.
     view: continuous::ContinuousView,
     mode: continuous::Mode,
+    /// The hoisting plant when `hoist` is on (then it, not `crane`, steps and reports).
+    hoist: Option<hoist::HoistPlant>,
 }
 
 /// Every parameter as bits: what the integration check depends on.
@@ -98,6 +101,9 @@ impl CranePlant {
 
     /// Checks what single-variable ranges cannot: relations between parameters.
     fn validate(v: &Values) -> Result<(), ModelError> {
+        if v.boolean(HOIST_ON) {
+            hoist::HoistPlant::validate(v)?;
+        }
         let name = |r: RealRef| VARIABLES[r.vr() as usize].name;
         for (lo, hi) in [(Y_T_MIN, Y_T_MAX), (B_C_MIN, B_C_MAX)] {
             if v.real(lo) >= v.real(hi) {
@@ -149,6 +155,12 @@ impl CranePlant {
             if fresh.checked.as_deref() != Some(&key[..]) {
                 Self::check_integration(&fresh.crane, fresh.x.state(), fresh.max_substep)?;
                 fresh.checked = Some(key.into());
+            }
+        }
+        if let Some(h) = fresh.hoist.as_mut() {
+            h.start(values)?;
+            if check_integration {
+                h.check_integration(fresh.max_substep, values.real(HOIST_DRIVE[6]))?;
             }
         }
         let q = fresh.x.state().q;
@@ -240,6 +252,14 @@ impl CranePlant {
         v.set_real(F_FC, f_fc);
         v.set_boolean(END_STOP_T, self.contacts.trolley);
         v.set_boolean(END_STOP_C, self.contacts.carriage);
+        // The hoist's outputs of the fixed rope.
+        v.set_real(L_R, self.crane.p.l_R0);
+        v.set_real(DL_R, 0.0);
+        v.set_real(Z_L, self.crane.p.load_height(q));
+        v.set_real(F_R, 0.0);
+        v.set_real(F_FH, 0.0);
+        v.set_boolean(ROPE_SLACK, false);
+        v.set_boolean(END_STOP_H, false);
         for (r, x) in STATE.into_iter().zip(q.iter().chain(qd.iter())) {
             v.set_real(r, *x);
         }
@@ -260,7 +280,10 @@ impl CoSimModel for CranePlant {
         author: "Crane trajectory control project",
         license: "MIT OR Apache-2.0",
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 30.0, step_size: 1e-3 },
-        log_categories: &[LogCategory { name: "logEndStops", description: "A drive reaching or leaving an end stop" }],
+        log_categories: &[
+            LogCategory { name: "logEndStops", description: "A drive reaching or leaving an end stop" },
+            LogCategory { name: "logLoad", description: "The load mass m_L changing (a pick-up or a set-down; hoist on)" },
+        ],
         documentation: concat!(
             include_str!("doc_intro.html"),
             "<figure>\n",
@@ -298,6 +321,7 @@ impl CoSimModel for CranePlant {
             checked: None,
             view: continuous::ContinuousView::new(crane),
             mode: continuous::Mode::default(),
+            hoist: hoist::HoistPlant::from_values(values),
         }
     }
 
@@ -316,10 +340,21 @@ impl CoSimModel for CranePlant {
     }
 
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, ctx: &Context) -> Result<(), ModelError> {
+        let n = self.substeps(h);
+        if let Some(hoist) = self.hoist.as_mut() {
+            return hoist.do_step(&mut self.sensors, values, t, h, n, ctx);
+        }
+        if values.real(M_L) != self.crane.p.m_L {
+            return Err(ModelError::new(format!(
+                "m_L changed to {} kg while running with hoist = false: the fixed-rope plant keeps its load (m_L = {} kg); \
+                 loads are picked up and set down with hoist = true",
+                values.real(M_L),
+                self.crane.p.m_L
+            )));
+        }
         let p = &self.crane.p;
         let u = DriveForces { trolley: p.k_GT * values.real(TAU_MT), carriage: p.k_GC * values.real(TAU_MC) };
         // The layer has bounded n (step_work) before calling.
-        let n = self.substeps(h);
         let dt = h / n;
         let mut x = self.x;
         let mut contacts = self.contacts;
@@ -357,7 +392,10 @@ impl CoSimModel for CranePlant {
     }
 
     fn write_outputs(&self, v: &mut Values) {
-        self.write_outputs_with(v, self.counts());
+        match &self.hoist {
+            Some(h) => h.write_outputs(&self.sensors, v, h.counts(&self.sensors)),
+            None => self.write_outputs_with(v, self.counts()),
+        }
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -367,6 +405,9 @@ impl CoSimModel for CranePlant {
         w.bool(self.contacts.carriage);
         self.sensors.velocity.save(w);
         model_exchange::save_mode(&self.mode, w);
+        if let Some(h) = &self.hoist {
+            h.save(w);
+        }
     }
 
     fn load_state(&mut self, _values: &Values, _time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -394,6 +435,9 @@ impl CoSimModel for CranePlant {
             }
         }
         model_exchange::check_mode(&self.crane, &x, &mode)?;
+        if let Some(h) = self.hoist.as_mut() {
+            h.load(r)?;
+        }
         self.x = self.crane.evaluated(x);
         self.contacts = contacts;
         self.mode = mode;

@@ -29,6 +29,12 @@ impl CranePlant {
 
 impl ContinuousModel for CranePlant {
     fn initialize_continuous(&mut self, values: &mut Values, _ctx: &Context) -> Result<(), ModelError> {
+        if self.hoist.is_some() {
+            return Err(ModelError::new(
+                "hoist = true runs in Co-Simulation only: Model Exchange has the fixed-rope model's 8 continuous states, \
+                 not the hoisting crane's 10 (use Co-Simulation, or hoist = false)",
+            ));
+        }
         if values.enumeration(VELOCITY_OUTPUT) != crate::velocity_output::Mode::Exact as i32 {
             return Err(ModelError::new(
                 "velocity_output = differenced or noisy is defined by communication steps, which Model Exchange does not \

@@ -3,7 +3,7 @@
 //! variable goes at the end (or takes a free number); `tests/tests/value_references.rs`
 //! pins the published ones.
 
-use crane_interface::{DriveFriction, Mechanics, LOAD_MASS, ROPE_LENGTH};
+use crane_interface::{DriveFriction, HoistDrive, Mechanics, HOIST, LOAD_MASS, ROPE_LENGTH, ROPE_SPEED};
 use fmu::decl::*;
 
 fmu::variables! {
@@ -27,7 +27,8 @@ fmu::variables! {
     // Mechanical parameters (crane_interface; nominal values in docs/model-and-control.md), at
     // their published value references.
     MECHANICS @ [18, 19, 20, 21, 22, 24, 25, 27, 28, 29]: [Real; 10] = Mechanics::declarations();
-    M_L @ 23: Real = LOAD_MASS.parameter();
+    // Tunable: with the hoist on, a change between steps is a pick-up or a set-down.
+    M_L @ 23: Real = LOAD_MASS.parameter().tunable();
     L_R0 @ 26: Real = ROPE_LENGTH.parameter();
 
     // Friction of the drives (crane_interface::DriveFriction).
@@ -88,6 +89,23 @@ fmu::variables! {
         real("der(state.v_C)", "m/s2", "Carriage acceleration, time derivative of state.v_C").derivative_of(STATE[6]),
         real("der(state.omega_L)", "rad/s2", "Load angular acceleration, time derivative of state.omega_L").derivative_of(STATE[7]),
     ];
+
+    // The hoist (crate::hoist): off, the rope length is the parameter l_R0 and nothing below
+    // changes the fixed-rope plant.
+    HOIST_ON @ 77: Boolean = HOIST.parameter(false);
+    HOIST_DRIVE @ [78, 79, 80, 81, 82, 83, 84]: [Real; 7] = HoistDrive::declarations();
+    L_R_MIN @ 85: Real = real("l_R_min", "m", "Shortest rope length (hoist on): the hook block's upper end stop, rigid and inelastic").parameter(1.0).range(0.1, 100.0);
+    L_R_MAX @ 86: Real = real("l_R_max", "m", "Longest rope length (hoist on): the rope's lower end stop, rigid and inelastic").parameter(10.0).range(0.1, 100.0);
+    T_LOAD_CELL @ 87: Real = real("T_load_cell", "s", "Time constant of the load cell (hoist on): m_L_meas follows the load mass m_L with this first-order lag (0: at once)").parameter(0.5).range(0.0, 100.0);
+    VELOCITY_NOISE_DL_R @ 88: Real = real("velocity_noise_dl_R", "m/s", "velocity_output = noisy: standard deviation of the noise on dl_R").parameter(1e-3).range(0.0, 10.0);
+    TAU_MH @ 89: Real = real("tau_MH", "N.m", "Hoist motor torque tau_MH (hoist on; positive lifts the load); drive force at the rope F_MH = k_GH*tau_MH").input(0.0);
+    L_R @ 90: Real = real("l_R", "m", "Rope length l_R, true (not quantised; hoist off: l_R0)").output().initially_from_parameters();
+    DL_R @ 91: Real = ROPE_SPEED.output().initially_from_parameters();
+    Z_L @ 92: Real = real("z_L", "m", "Height of the load's centre of gravity above the trolley's rope suspension, -l_R cos(phi_R) + b_C sin(phi_L) - s_L cos(phi_L) (exact; negative: below)").output().initially_from_parameters();
+    F_R @ 93: Real = real("F_R", "N", "Rope force (tension; hoist on, 0 with the hoist off): negative means the rope would push, i.e. it goes slack (rope_slack)").output();
+    F_FH @ 94: Real = real("F_FH", "N", "Friction force acting on the hoist drive at the rope (the plant's true friction; hoist on)").output();
+    ROPE_SLACK @ 95: Boolean = boolean("rope_slack", "The rope force F_R is negative: a real rope would go slack, the model's rigid rope keeps holding the load (a warning at each onset)").output();
+    END_STOP_H @ 96: Boolean = boolean("end_stop_H", "The rope is at its shortest or longest length (l_R_min, l_R_max): set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
 }
 
 fmu::record! {

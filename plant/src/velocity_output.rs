@@ -67,7 +67,7 @@ fn uniform(state: &mut u64) -> f64 {
 }
 
 /// A standard Gaussian by Box–Muller (the cosine branch only: one draw, two uniforms).
-fn gaussian(state: &mut u64) -> f64 {
+pub(crate) fn gaussian(state: &mut u64) -> f64 {
     let (u1, u2) = (uniform(state), uniform(state));
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }

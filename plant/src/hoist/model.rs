@@ -1,0 +1,321 @@
+//! The 5-DOF crane with a hoisting rope (docs/model-and-control.md, "The hoist"): trolley
+//! y_T, rope length l_R, rope angle φ_R, carriage b_C, load angle φ_L. The load's centre of
+//! gravity C_L lies at
+//!
+//! ```text
+//! y_L = y_T + l_R sin φ_R + b_C cos φ_L + s_L sin φ_L
+//! z_L =     − l_R cos φ_R + b_C sin φ_L − s_L cos φ_L     (up, zero at the trolley)
+//! ```
+//!
+//! so that its velocity is v_L = J(q) q̇ with the columns of J the partial derivatives of
+//! (y_L, z_L) by q. With T = ½ m_T' ẏ_T² + ½ J_MH k_GH² l̇_R² + ½ J_MC k_GC² ḃ_C² + ½ m_L |v_L|²
+//! + ½ J_Lx φ̇_L² and V = m_L g z_L, Lagrange's equations are
+//!
+//! ```text
+//! M(q) q̈ + h(q, q̇) = Q,   M = m_L JᵀJ + diag(m_T', J_MH k_GH², 0, J_MC k_GC², J_Lx),
+//! h = m_L Jᵀ (J̇ q̇ + g e_z),
+//! Q = [F_MT − d_T ẏ_T − F_FT, −k_GH τ_MH − d_H l̇_R − F_FH, 0, F_MC − d_C ḃ_C − F_FC, 0]
+//! ```
+//!
+//! (a point mass's equations are Jᵀ m a; J̇ q̇ holds the centrifugal terms and the rope's
+//! Coriolis terms 2 l̇_R φ̇_R). With l̇_R = 0 and l_R = l_R0 the rows of y_T, φ_R, b_C, φ_L
+//! are the 4-DOF model's (`crate::dynamics`), which the tests check.
+
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3, U5};
+
+use crane_interface::{HoistDrive, Mechanics};
+
+use crate::dynamics::{Friction, Travel};
+
+pub type Vec5 = SVector<f64, 5>;
+pub type Mat5 = SMatrix<f64, 5, 5>;
+
+/// Indices into q = [y_T, l_R, φ_R, b_C, φ_L].
+pub const Y_T: usize = 0;
+pub const L_R: usize = 1;
+pub const PHI_R: usize = 2;
+pub const B_C: usize = 3;
+pub const PHI_L: usize = 4;
+
+/// The coordinates with end stops: the trolley's travel, the rope's length, the carriage's
+/// stroke.
+pub const STOPS: [usize; 3] = [Y_T, L_R, B_C];
+
+/// The physical parameters of the hoisting crane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(non_snake_case)]
+pub struct HoistParameters {
+    pub mechanics: Mechanics,
+    pub drive: HoistDrive,
+    /// The suspended mass (load and hook), changed by a pick-up or a set-down.
+    pub m_L: f64,
+}
+
+/// q and q̇ of the 5-DOF model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoistState {
+    pub q: Vec5,
+    pub qd: Vec5,
+}
+
+/// The motor forces at the drives (N): F_MT = k_GT τ_MT, F_MC = k_GC τ_MC, and the hoist's
+/// F_MH = k_GH τ_MH (positive lifts: it shortens the rope).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoistForces {
+    pub trolley: f64,
+    pub hoist: f64,
+    pub carriage: f64,
+}
+
+/// The columns of J(q): ∂(y_L, z_L)/∂q_i.
+fn jacobian(p: &HoistParameters, q: &Vec5) -> [[f64; 2]; 5] {
+    let (sin_r, cos_r) = q[PHI_R].sin_cos();
+    let (sin_l, cos_l) = q[PHI_L].sin_cos();
+    let (l, b, s) = (q[L_R], q[B_C], p.mechanics.s_L);
+    [
+        [1.0, 0.0],
+        [sin_r, -cos_r],
+        [l * cos_r, l * sin_r],
+        [cos_l, sin_l],
+        [s * cos_l - b * sin_l, b * cos_l + s * sin_l],
+    ]
+}
+
+/// J̇ q̇: the acceleration of C_L at q̈ = 0.
+fn acceleration_bias(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> [f64; 2] {
+    let (sin_r, cos_r) = q[PHI_R].sin_cos();
+    let (sin_l, cos_l) = q[PHI_L].sin_cos();
+    let (l, b, s) = (q[L_R], q[B_C], p.mechanics.s_L);
+    let (ld, wr, bd, wl) = (qd[L_R], qd[PHI_R], qd[B_C], qd[PHI_L]);
+    [
+        2.0 * ld * wr * cos_r - l * wr * wr * sin_r - 2.0 * bd * wl * sin_l - (b * cos_l + s * sin_l) * wl * wl,
+        2.0 * ld * wr * sin_r + l * wr * wr * cos_r + 2.0 * bd * wl * cos_l + (s * cos_l - b * sin_l) * wl * wl,
+    ]
+}
+
+impl HoistParameters {
+    /// Trolley mass with the reflected motor inertia, m_T + J_MT k_GT².
+    fn trolley_mass(&self) -> f64 {
+        let m = &self.mechanics;
+        m.m_T + m.J_MT * m.k_GT * m.k_GT
+    }
+
+    /// The hoist drive's inertia at the rope, J_MH k_GH².
+    pub fn hoist_inertia(&self) -> f64 {
+        self.drive.J_MH * self.drive.k_GH * self.drive.k_GH
+    }
+
+    /// M(q) = m_L JᵀJ + diag(m_T', J_MH k_GH², 0, J_MC k_GC², J_Lx).
+    pub fn mass_matrix(&self, q: &Vec5) -> Mat5 {
+        let j = jacobian(self, q);
+        let m = &self.mechanics;
+        let own = [self.trolley_mass(), self.hoist_inertia(), 0.0, m.J_MC * m.k_GC * m.k_GC, m.J_Lx];
+        Mat5::from_fn(|r, c| {
+            self.m_L * (j[r][0] * j[c][0] + j[r][1] * j[c][1]) + if r == c { own[r] } else { 0.0 }
+        })
+    }
+
+    /// h(q, q̇) = m_L Jᵀ (J̇ q̇ + g e_z): centrifugal, Coriolis and gravity terms.
+    pub fn bias(&self, q: &Vec5, qd: &Vec5) -> Vec5 {
+        let j = jacobian(self, q);
+        let [ay, az] = acceleration_bias(self, q, qd);
+        let az = az + self.mechanics.g;
+        Vec5::from_fn(|r, _| self.m_L * (j[r][0] * ay + j[r][1] * az))
+    }
+
+    /// (y_L, z_L) of the load's centre of gravity.
+    pub fn load_position(&self, q: &Vec5) -> (f64, f64) {
+        let (sin_r, cos_r) = q[PHI_R].sin_cos();
+        let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        let (l, b, s) = (q[L_R], q[B_C], self.mechanics.s_L);
+        (q[Y_T] + l * sin_r + b * cos_l + s * sin_l, -l * cos_r + b * sin_l - s * cos_l)
+    }
+
+    /// Kinetic plus potential energy.
+    pub fn energy(&self, x: &HoistState) -> f64 {
+        0.5 * x.qd.dot(&(self.mass_matrix(&x.q) * x.qd)) + self.m_L * self.mechanics.g * self.load_position(&x.q).1
+    }
+
+    /// The rope force F_R (N, positive: tension) with which the rope holds the load at the
+    /// accelerations q̈: the component along the rope, towards the trolley, of
+    /// m_L (a_L + g e_z); it is the only force on the load that is not internal (the rope is
+    /// pinned at both ends). Negative: the rope would have to push, i.e. it goes slack.
+    pub fn rope_force(&self, x: &HoistState, qdd: &Vec5) -> f64 {
+        let j = jacobian(self, &x.q);
+        let [ay, az] = acceleration_bias(self, &x.q, &x.qd);
+        let (a_y, a_z) = (0..5).fold((ay, az + self.mechanics.g), |(y, z), i| (y + j[i][0] * qdd[i], z + j[i][1] * qdd[i]));
+        let (sin_r, cos_r) = x.q[PHI_R].sin_cos();
+        self.m_L * (cos_r * a_z - sin_r * a_y)
+    }
+}
+
+/// The hoisting crane: parameters, friction, end stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoistCrane {
+    pub p: HoistParameters,
+    /// Trolley, hoist, carriage.
+    pub friction: [Friction; 3],
+    pub friction_enabled: bool,
+    /// The travel of y_T, l_R, b_C (the order of [`STOPS`]).
+    pub travel: [Travel; 3],
+}
+
+/// Which end stops hold their coordinate (the order of [`STOPS`]).
+pub type Stops = [bool; 3];
+
+impl HoistCrane {
+    /// The friction forces F_FT, F_FH, F_FC at the velocities q̇.
+    pub fn friction_forces(&self, qd: &Vec5) -> [f64; 3] {
+        if self.friction_enabled {
+            std::array::from_fn(|k| self.friction[k].force(qd[STOPS[k]]))
+        } else {
+            [0.0; 3]
+        }
+    }
+
+    /// Q − h.
+    fn rhs(&self, x: &HoistState, u: &HoistForces) -> Vec5 {
+        let [f_t, f_h, f_c] = self.friction_forces(&x.qd);
+        let (m, d) = (&self.p.mechanics, &self.p.drive);
+        let applied = Vec5::new(
+            u.trolley - m.d_T * x.qd[Y_T] - f_t,
+            -u.hoist - d.d_H * x.qd[L_R] - f_h,
+            0.0,
+            u.carriage - m.d_C * x.qd[B_C] - f_c,
+            0.0,
+        );
+        applied - self.p.bias(&x.q, &x.qd)
+    }
+
+    /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0 in the active coordinates (λ a force for
+    /// accelerations, an impulse at an impact), and λ (0 where inactive).
+    fn project(m: &Cholesky<f64, U5>, v: &Vec5, active: Stops) -> Option<(Vec5, [f64; 3])> {
+        let minv_e = STOPS.map(|j| m.solve(&Vec5::ith(j, 1.0)));
+        // Inactive stops get an identity row: their λ is 0.
+        let s = Matrix3::from_fn(|r, c| {
+            if active[r] && active[c] {
+                minv_e[c][STOPS[r]]
+            } else if r == c {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let rhs = Vector3::from_fn(|r, _| if active[r] { -v[STOPS[r]] } else { 0.0 });
+        let lambda = s.lu().solve(&rhs)?;
+        let mut out = v + minv_e[0] * lambda[0] + minv_e[1] * lambda[1] + minv_e[2] * lambda[2];
+        for k in 0..3 {
+            if active[k] {
+                out[STOPS[k]] = 0.0;
+            }
+        }
+        Some((out, [lambda[0], lambda[1], lambda[2]]))
+    }
+
+    /// +1 at the upper end, −1 at the lower one, if stop `k`'s coordinate sits there and
+    /// does not move away.
+    fn at_stop(&self, k: usize, x: &HoistState) -> Option<f64> {
+        let (j, t) = (STOPS[k], self.travel[k]);
+        if x.q[j] >= t.max && x.qd[j] >= 0.0 {
+            Some(1.0)
+        } else if x.q[j] <= t.min && x.qd[j] <= 0.0 {
+            Some(-1.0)
+        } else {
+            None
+        }
+    }
+
+    /// q̈ with the reactions of the stops that hold (a stop only pushes), and which hold.
+    pub fn acceleration(&self, x: &HoistState, u: &HoistForces) -> Option<(Vec5, Stops)> {
+        let m = self.p.mass_matrix(&x.q).cholesky()?;
+        let free = m.solve(&self.rhs(x, u));
+        let dir: [Option<f64>; 3] = std::array::from_fn(|k| self.at_stop(k, x));
+        let mut active: Stops = std::array::from_fn(|k| dir[k].is_some_and(|d| free[STOPS[k]] * d > 0.0));
+        // At most three rounds: each drops a stop whose reaction would pull.
+        while active.iter().any(|&a| a) {
+            let (a, lambda) = Self::project(&m, &free, active)?;
+            let pulling: Stops = std::array::from_fn(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
+            if !pulling.iter().any(|&p| p) {
+                return Some((a, active));
+            }
+            for k in 0..3 {
+                active[k] &= !pulling[k];
+            }
+        }
+        Some((free, [false; 3]))
+    }
+
+    fn derivative(&self, x: &HoistState, u: &HoistForces) -> Option<HoistState> {
+        let (qdd, _) = self.acceleration(x, u)?;
+        Some(HoistState { q: x.qd, qd: qdd })
+    }
+
+    /// The velocities after the coordinates in `hit` struck their stops (positions already
+    /// on them): a fully inelastic impulse through M. A coordinate resting on its stop that
+    /// the impulse would throw off is held as well when its applied forces press it back
+    /// within the step (as the 4-DOF plant does: no taking turns between stops).
+    fn impact(&self, next: &HoistState, u: &HoistForces, hit: Stops, h: f64) -> Option<Vec5> {
+        let m = self.p.mass_matrix(&next.q).cholesky()?;
+        let mut held = hit;
+        for _ in 0..3 {
+            let (after, _) = Self::project(&m, &next.qd, held)?;
+            let state = HoistState { q: next.q, qd: after };
+            let free = m.solve(&self.rhs(&state, u));
+            let mut more = false;
+            for k in 0..3 {
+                let (j, t) = (STOPS[k], self.travel[k]);
+                let dir = if next.q[j] == t.max {
+                    1.0
+                } else if next.q[j] == t.min {
+                    -1.0
+                } else {
+                    continue;
+                };
+                if held[k] || after[j] * dir >= 0.0 {
+                    continue;
+                }
+                let pressed = free[j] * dir;
+                if pressed > 0.0 && -after[j] * dir <= pressed * h {
+                    held[k] = true;
+                    more = true;
+                }
+            }
+            if !more {
+                return Some(after);
+            }
+        }
+        Self::project(&m, &next.qd, held).map(|(v, _)| v)
+    }
+
+    /// One classical Runge–Kutta step of length h, then the impact of any coordinate that
+    /// crossed its stop (put back on it, its velocity removed by an inelastic impulse).
+    /// Returns the state and the stops that hold it.
+    pub fn rk4_step(&self, x: &HoistState, u: &HoistForces, h: f64) -> Option<(HoistState, Stops)> {
+        let add = |k: &HoistState, s: f64| HoistState { q: x.q + k.q * s, qd: x.qd + k.qd * s };
+        let k1 = self.derivative(x, u)?;
+        let k2 = self.derivative(&add(&k1, 0.5 * h), u)?;
+        let k3 = self.derivative(&add(&k2, 0.5 * h), u)?;
+        let k4 = self.derivative(&add(&k3, h), u)?;
+        let mut next = HoistState {
+            q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
+            qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
+        };
+        let mut hit = [false; 3];
+        for k in 0..3 {
+            let (j, t) = (STOPS[k], self.travel[k]);
+            if next.q[j] >= t.max {
+                next.q[j] = t.max;
+                hit[k] = next.qd[j] > 0.0;
+            } else if next.q[j] <= t.min {
+                next.q[j] = t.min;
+                hit[k] = next.qd[j] < 0.0;
+            }
+        }
+        if hit.iter().any(|&h| h) {
+            next.qd = self.impact(&next, u, hit, h)?;
+        }
+        let stops: Stops = std::array::from_fn(|k| self.at_stop(k, &next).is_some());
+        let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
+        finite.then_some((next, stops))
+    }
+}
