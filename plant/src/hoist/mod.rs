@@ -42,6 +42,15 @@ pub struct HoistPlant {
     rng: u64,
 }
 
+/// What a step tells the user: a stop reached (trolley, rope, carriage), the rope going
+/// slack (its force), the load changed (from, to).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepEvents {
+    pub reached: Stops,
+    pub slack_onset: Option<f64>,
+    pub load_change: Option<(f64, f64)>,
+}
+
 /// The drives' motor forces at the inputs.
 fn forces(p: &HoistParameters, v: &Values) -> HoistForces {
     HoistForces {
@@ -155,7 +164,7 @@ impl HoistPlant {
         crate::velocity_output::gaussian(&mut self.rng)
     }
 
-    /// One communication step of n substeps of dt.
+    /// One communication step from t of n substeps, and what it tells the user.
     pub(crate) fn do_step(
         &mut self,
         sensors: &mut Sensors,
@@ -165,12 +174,41 @@ impl HoistPlant {
         n: f64,
         ctx: &Context,
     ) -> Result<(), ModelError> {
+        let events = self.step(sensors, values, h, n)?;
+        if let Some((from, to)) = events.load_change {
+            if ctx.enabled("logLoad") {
+                let what = if to > from { "picked up" } else { "set down" };
+                ctx.info("logLoad", &format!("load {what} at t = {t:.6} s: m_L {from} -> {to} kg"));
+            }
+        }
+        let what = ["trolley reached its end stop", "rope reached its length limit", "carriage reached its end stop"];
+        for (k, what) in what.iter().enumerate() {
+            if events.reached[k] {
+                ctx.warn(&format!("the {what} (l_R = {:.4} m) at t = {:.6} s", self.x.q[ROPE], t + h));
+            }
+        }
+        if let Some(f) = events.slack_onset {
+            ctx.warn(&format!(
+                "the rope goes slack at t = {:.6} s (F_R = {f:.1} N < 0): the model's rigid rope keeps holding the load, \
+                 which a real rope cannot (rope_slack is raised while F_R < 0)",
+                t + h
+            ));
+        }
+        Ok(())
+    }
+
+    /// One communication step of n substeps (the outputs written), and its events.
+    pub(crate) fn step(
+        &mut self,
+        sensors: &mut Sensors,
+        values: &mut Values,
+        h: f64,
+        n: f64,
+    ) -> Result<StepEvents, ModelError> {
+        let mut events = StepEvents::default();
         let m_l = values.real(M_L);
         if m_l != self.crane.p.m_L {
-            if ctx.enabled("logLoad") {
-                let what = if m_l > self.crane.p.m_L { "picked up" } else { "set down" };
-                ctx.info("logLoad", &format!("load {what} at t = {t:.6} s: m_L {} -> {m_l} kg", self.crane.p.m_L));
-            }
+            events.load_change = Some((self.crane.p.m_L, m_l));
             self.crane.p.m_L = m_l;
         }
         let u = forces(&self.crane.p, values);
@@ -203,19 +241,10 @@ impl HoistPlant {
                 stops[k] || (contacts[k] && near)
             });
         }
-        for k in 0..3 {
-            let what = ["trolley reached its end stop", "rope reached its length limit", "carriage reached its end stop"];
-            if contacts[k] && !self.contacts[k] {
-                ctx.warn(&format!("the {} (l_R = {:.4} m) at t = {:.6} s", what[k], x.q[ROPE], t + h));
-            }
-        }
+        events.reached = std::array::from_fn(|k| contacts[k] && !self.contacts[k]);
         let slack = slack_onset.is_some() || rope_force < 0.0;
-        if let (Some(f), false) = (slack_onset, self.slack) {
-            ctx.warn(&format!(
-                "the rope goes slack at t = {:.6} s (F_R = {f:.1} N < 0): the model's rigid rope keeps holding the load, \
-                 which a real rope cannot (rope_slack is raised while F_R < 0)",
-                t + h
-            ));
+        if !self.slack {
+            events.slack_onset = slack_onset;
         }
         let before = self.counts(sensors);
         let drum_before = quantise(self.x.q[ROPE], sensors.position_resolution);
@@ -235,7 +264,7 @@ impl HoistPlant {
         self.rope_force = rope_force;
         self.slack = slack;
         self.write_outputs(sensors, values, after);
-        Ok(())
+        Ok(events)
     }
 
     /// The encoder counts of y_T, φ_R, b_C, φ_L.
