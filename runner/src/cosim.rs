@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::scenario::{Mismatch, Scenario, Value, Variant};
 use crate::sim::{import_fmu, Fmu, Sim, VarType};
 
-pub use crate::system::{connections, osp_system_structure, MEASUREMENTS};
+pub use crate::system::{connections, connections_for, osp_system_structure, MEASUREMENTS};
 use crate::system::{Connection, Simulator, Transfer};
 
 /// Where a trace column's value comes from.
@@ -90,6 +90,21 @@ pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("tau_MC_applied", Simulator::Plant, "tau_MC"),
 ];
 
+/// The columns recorded besides [`COLUMNS`] in the runs of a hoisting scenario (the plant's
+/// `hoist` on), after the envelope columns if any: the rope length, the load height, the
+/// hoist torque the plant applies, the load mass and its load-cell reading, the rope force
+/// and the hoist's flags.
+pub const HOIST_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("l_R", Simulator::Plant, "l_R"),
+    ("z_L", Simulator::Plant, "z_L"),
+    ("tau_MH", Simulator::Plant, "tau_MH"),
+    ("m_L", Simulator::Plant, "m_L"),
+    ("m_L_meas", Simulator::Plant, "m_L_meas"),
+    ("F_R", Simulator::Plant, "F_R"),
+    ("end_stop_H", Simulator::Plant, "end_stop_H"),
+    ("rope_slack", Simulator::Plant, "rope_slack"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -99,6 +114,9 @@ pub struct Trace {
     pub extra: Vec<f64>,
     /// Envelope columns left out because the FMU does not declare their variable, with why.
     pub missing: Vec<String>,
+    /// What the run did differently from its scenario's wording, and why (a hoist scenario
+    /// with a controller that has no hoist axis).
+    pub notes: Vec<String>,
 }
 
 impl Trace {
@@ -153,7 +171,11 @@ impl ExtraReads {
 
 /// Resolves the envelope columns against both instances: the extra columns' names, the
 /// reads per simulator, and the columns left out.
-fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
+fn envelope_reads(
+    plant: &Sim,
+    ctrl: &Sim,
+    columns: &[(&str, Simulator, &str)],
+) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
     let mut names = Vec::new();
     let mut missing = Vec::new();
     let mut reads = [plant, ctrl].map(|_| ExtraReads {
@@ -164,7 +186,7 @@ fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 
         bool_vrs: Vec::new(),
         bool_values: Vec::new(),
     });
-    for &(column, simulator, variable) in ENVELOPE_COLUMNS {
+    for &(column, simulator, variable) in columns {
         let (sim, r) = match simulator {
             Simulator::Plant => (plant, &mut reads[0]),
             Simulator::Controller => (ctrl, &mut reads[1]),
@@ -306,6 +328,52 @@ pub(crate) fn plant_values(
     values
 }
 
+/// The connections of a run: [`connections_for`] the scenario's hoist. A hoisting run needs a
+/// controller with the hoist axis (an output `tau_MH`; an input `dl_R`, and `l_R_target` if
+/// the scenario schedules rope lengths). Without `tau_MH` the plant's hoist torque stays at
+/// the scenario's `tau_MH` (a torque that holds the load, given in `[plant]`) and the run
+/// says so in `notes`; without that either, the run is refused with what is missing.
+fn hoist_links(
+    scenario: &Scenario,
+    case: Option<&crate::scenario::Case>,
+    plant: &Sim,
+    ctrl: &Sim,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Connection>> {
+    if !scenario.hoists(case) {
+        return Ok(connections());
+    }
+    let name = &scenario.name;
+    if plant.has("hoist").is_none() {
+        return Err(Error::scenario(format!("{name}: the plant FMU has no hoist (no parameter hoist)")));
+    }
+    if scenario.targets.iter().any(|t| t.l_R.is_some()) && ctrl.has("l_R_target").is_none() {
+        return Err(Error::scenario(format!(
+            "{name} schedules rope lengths (l_R in [[targets]]), but the controller FMU has no input l_R_target: \
+             it has no hoist axis"
+        )));
+    }
+    let fixed_torque = case.and_then(|c| c.plant.get("tau_MH")).or_else(|| scenario.plant.get("tau_MH"));
+    let mut links = connections_for(true);
+    if ctrl.has("tau_MH").is_none() {
+        let Some(torque) = fixed_torque else {
+            return Err(Error::scenario(format!(
+                "{name} hoists (hoist = true in [plant]), but the controller FMU has no output tau_MH: it has no hoist \
+                 axis. Use a controller with the hoist axis, or hold the hoist at a constant torque (tau_MH in [plant])"
+            )));
+        };
+        notes.push(format!(
+            "the controller has no output tau_MH (no hoist axis): the plant's hoist torque stays at tau_MH = {torque:?} N.m"
+        ));
+        links.retain(|c| c.input != "tau_MH");
+    }
+    if ctrl.has("dl_R").is_none() {
+        notes.push("the controller has no input dl_R: the rope speed is not passed on".into());
+        links.retain(|c| c.input != "dl_R");
+    }
+    Ok(links)
+}
+
 /// The master algorithm's order of the two FMUs in a communication step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Master {
@@ -396,6 +464,7 @@ pub fn run_into(
     trace.extra_names.clear();
     trace.extra.clear();
     trace.missing.clear();
+    trace.notes.clear();
     let empty = BTreeMap::new();
     let (case_plant, case_ctrl) = case.map_or((&empty, &empty), |c| (&c.plant, &c.controller));
     let mut plant = Sim::new(&fmus.plant, "plant")?;
@@ -407,7 +476,8 @@ pub fn run_into(
     let mut controller_values = scenario.controller.clone();
     controller_values.extend(case_ctrl.clone());
     apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
-    let links = connections();
+    let hoist = scenario.hoists(case);
+    let links = hoist_links(scenario, case, &plant, &ctrl, &mut trace.notes)?;
     // The controller initialises from the plant's initial outputs.
     for c in links.iter().filter(|c| c.from == Simulator::Plant) {
         let v = plant.try_get(c.output)?;
@@ -428,8 +498,17 @@ pub fn run_into(
             scenario.name
         )));
     }
-    let mut envelope = if scenario.expect.is_some() {
-        let (names, reads, missing) = envelope_reads(&plant, &ctrl)?;
+    let mut loads = scenario.loads.clone();
+    loads.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut next_load = 0;
+    let extra_columns: Vec<_> = [(scenario.expect.is_some(), ENVELOPE_COLUMNS), (hoist, HOIST_COLUMNS)]
+        .into_iter()
+        .filter_map(|(on, columns)| on.then_some(columns))
+        .flatten()
+        .copied()
+        .collect();
+    let mut envelope = if !extra_columns.is_empty() {
+        let (names, reads, missing) = envelope_reads(&plant, &ctrl, &extra_columns)?;
         trace.extra.reserve(n * names.len());
         (trace.extra_names, trace.missing) = (names, missing);
         Some(reads)
@@ -474,7 +553,14 @@ pub fn run_into(
                 ctrl.try_set("phi_L_target", phi.to_radians())
                     .map_err(|e| e.context(format!("controller at t = {t}")))?;
             }
+            if let Some(l) = targets[next].l_R {
+                ctrl.try_set("l_R_target", l).map_err(|e| e.context(format!("controller at t = {t}")))?;
+            }
             next += 1;
+        }
+        while next_load < loads.len() && loads[next_load].t <= t + 1e-9 {
+            plant.try_set("m_L", loads[next_load].m_L).map_err(|e| e.context(format!("plant at t = {t}")))?;
+            next_load += 1;
         }
         plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, e))?;
         let to_controller = &p.values[..ctrl_in.len()];

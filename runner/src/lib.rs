@@ -217,6 +217,18 @@ pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
         .enumerate()
         .map(|(i, (name, color, x))| (name, color, x.into_iter().map(|v| v + 1.5 * i as f64).collect()))
         .collect();
+    // A hoisting run's rope length, load height and hoist torque.
+    let hoist: Option<[Vec<f64>; 3]> = (|| Some([trace.extra_column("l_R")?, trace.extra_column("z_L")?, trace.extra_column("tau_MH")?]))();
+    let hoist_panels: Vec<Panel> = hoist
+        .as_ref()
+        .map(|[l, z, tau]| {
+            vec![
+                panel("rope length", "l_R (m)", vec![line("l_R", l, BLUE, "")]),
+                panel("load height (above the trolley's rope suspension)", "z_L (m)", vec![line("z_L", z, GREEN, "")]),
+                panel("hoist motor torque (applied)", "tau_MH (N.m)", vec![line("tau_MH", tau, PURPLE, "")]),
+            ]
+        })
+        .unwrap_or_default();
     let flag_panel = (!flags.is_empty()).then(|| {
         panel(
             "envelope flags (each 0/1, lifted by 1.5 per flag)",
@@ -264,6 +276,7 @@ pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
             ),
         ]
         .into_iter()
+        .chain(hoist_panels)
         .chain(flag_panel)
         .collect::<Vec<_>>(),
     )
@@ -373,6 +386,9 @@ pub fn run_trajectory_with(
                 }
             };
             let label = run_label(s, &case.name, v);
+            for note in &trace.notes {
+                eprintln!("note: {label}: {note}");
+            }
             let (csv, plot) = if files {
                 let csv = out.join(format!("{label}.csv"));
                 write_csv(&csv, &trace).map_err(Error::io(format!("writing {}", csv.display())))?;

@@ -26,6 +26,20 @@ pub struct Target {
     pub y_L: Option<f64>,
     /// Target load angle (deg); unchanged if absent.
     pub phi_L_deg: Option<f64>,
+    /// Target rope length (m), the controller's `l_R_target` (a hoisting controller's);
+    /// unchanged if absent.
+    pub l_R: Option<f64>,
+}
+
+/// A change of the plant's load mass during the run (its tunable `m_L`): a pick-up or a
+/// set-down, at rest. Needs the hoisting plant (`hoist = true` in `[plant]`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LoadChange {
+    /// Time of the change (s).
+    pub t: f64,
+    /// The load mass from then on (kg).
+    pub m_L: f64,
 }
 
 /// A variation of the scenario, e.g. with and without observer.
@@ -122,6 +136,9 @@ pub struct Scenario {
     pub controller: BTreeMap<String, Value>,
     #[serde(default)]
     pub targets: Vec<Target>,
+    /// Load changes of the hoisting plant; see [`LoadChange`].
+    #[serde(default)]
+    pub loads: Vec<LoadChange>,
     #[serde(default)]
     pub cases: Vec<Case>,
     #[serde(default)]
@@ -159,6 +176,7 @@ impl Scenario {
             plant: BTreeMap::new(),
             controller: BTreeMap::new(),
             targets: Vec::new(),
+            loads: Vec::new(),
             cases: Vec::new(),
             paper: PaperFigures::default(),
             base: None,
@@ -168,6 +186,14 @@ impl Scenario {
             expect: None,
             montecarlo: None,
         }
+    }
+}
+
+impl Scenario {
+    /// Whether the scenario's plant hoists (`hoist = true` in `[plant]` or in a case's).
+    pub fn hoists(&self, case: Option<&Case>) -> bool {
+        let on = |m: &BTreeMap<String, Value>| m.get("hoist").map(|v| *v == Value::Bool(true));
+        case.and_then(|c| on(&c.plant)).or_else(|| on(&self.plant)).unwrap_or(false)
     }
 }
 
@@ -213,8 +239,12 @@ pub struct Mismatch {
     pub set: BTreeMap<String, f64>,
 }
 
+/// The mismatch variant of a scenario folder: its `variants/mismatch.toml`, or its parent's
+/// (a group of scenarios in a subfolder, `scenarios/hoist/`, shares the main one).
 pub fn load_mismatch(scenario_dir: &Path) -> Result<Mismatch> {
-    let path = scenario_dir.join("variants").join("mismatch.toml");
+    let own = scenario_dir.join("variants").join("mismatch.toml");
+    let parent = scenario_dir.join("..").join("variants").join("mismatch.toml");
+    let path = if !own.exists() && parent.exists() { parent } else { own };
     let text = std::fs::read_to_string(&path).map_err(Error::io(format!("cannot read {}", path.display())))?;
     toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))
 }
@@ -224,6 +254,12 @@ pub fn load(path: &Path) -> Result<Scenario> {
     let s: Scenario = toml::from_str(&text).map_err(|e| Error::scenario_because(path.display().to_string(), e))?;
     if s.step <= 0.0 || s.duration <= 0.0 {
         return Err(Error::scenario(format!("{}: duration and step must be positive", path.display())));
+    }
+    if !s.loads.is_empty() && !s.hoists(None) {
+        return Err(Error::scenario(format!(
+            "{}: load changes ([[loads]]) need the hoisting plant: set hoist = true in [plant]",
+            path.display()
+        )));
     }
     if s.kind == Kind::Sweep && (s.base.is_none() || s.sweep_m_L.is_empty() || s.sweep_l_R0.is_empty()) {
         return Err(Error::scenario(format!("{}: a sweep needs base, sweep_m_L and sweep_l_R0", path.display())));

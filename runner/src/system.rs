@@ -72,14 +72,33 @@ pub struct Connection {
 /// measured operating point (plant → controller parameters), the motor torques
 /// (controller → plant).
 pub fn connections() -> Vec<Connection> {
+    connections_for(false)
+}
+
+/// The hoist's connections besides [`connections`]: the rope speed from the drum encoder
+/// (plant → controller) and the hoist torque (controller → plant).
+pub const HOIST_LINKS: [(&str, &str); 2] = [("dl_R", "dl_R"), ("tau_MH", "tau_MH")];
+
+/// The connections of a run with the hoist on (`hoist`) or held: hoisting, the measured
+/// operating point (rope length from the drum encoder, load mass from the load cell)
+/// changes, so it passes at every communication point, and the rope speed and the hoist
+/// torque are wired as well.
+pub fn connections_for(hoist: bool) -> Vec<Connection> {
     use Simulator::{Controller, Plant};
     let link = |from, output, to, input, transfer| Connection { from, output, to, input, transfer };
+    let operating_point = if hoist { Transfer::EveryStep } else { Transfer::AtStart };
     let mut c: Vec<Connection> =
         MEASUREMENTS.iter().map(|&m| link(Plant, m, Controller, m, Transfer::EveryStep)).collect();
-    c.push(link(Plant, "m_L_meas", Controller, "m_L", Transfer::AtStart));
-    c.push(link(Plant, "l_R0_meas", Controller, "l_R0", Transfer::AtStart));
+    if hoist {
+        c.push(link(Plant, HOIST_LINKS[0].0, Controller, HOIST_LINKS[0].1, Transfer::EveryStep));
+    }
+    c.push(link(Plant, "m_L_meas", Controller, "m_L", operating_point));
+    c.push(link(Plant, "l_R0_meas", Controller, "l_R0", operating_point));
     c.push(link(Controller, "tau_MT", Plant, "tau_MT", Transfer::EveryStep));
     c.push(link(Controller, "tau_MC", Plant, "tau_MC", Transfer::EveryStep));
+    if hoist {
+        c.push(link(Controller, HOIST_LINKS[1].0, Plant, HOIST_LINKS[1].1, Transfer::EveryStep));
+    }
     c
 }
 
@@ -127,6 +146,11 @@ mod tests {
         }
         let back: Vec<_> = c.iter().filter(|c| c.from == Simulator::Controller).map(|c| c.input).collect();
         assert_eq!(back, ["tau_MT", "tau_MC"]);
+        // Hoisting: the operating point every step, the rope speed and the hoist torque too.
+        let hoisting = connections_for(true);
+        let every = |name: &str| hoisting.iter().any(|c| c.output == name && c.transfer == Transfer::EveryStep);
+        assert!(["m_L_meas", "l_R0_meas", "dl_R", "tau_MH"].iter().all(|n| every(n)));
+        assert!(c.iter().all(|c| !["dl_R", "tau_MH"].contains(&c.output)), "not wired with the hoist held");
         let osp = osp_system_structure(1e-3);
         assert_eq!(osp.matches("<VariableConnection>").count(), c.len());
         assert!(osp.contains("<Simulator name=\"plant\" source=\"CranePlant.fmu\" stepSize=\"0.001\"/>"), "{osp}");

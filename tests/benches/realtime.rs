@@ -96,6 +96,37 @@ fn main() {
     println!("plant 1 ms fmi2DoStep + Set/Get, at an end stop:  {plant_at_stop:8.1} ns  (goal <= 250 ns)");
     plant.free(pi);
 
+    // The hoisting plant (hoist = true), moving the same way while the hoist's PD holds the
+    // rope at a reference that slowly swings between 4 m and 6 m; beside the fixed-rope step
+    // of this same run.
+    let hi = plant.instantiate("bench-hoist");
+    // SAFETY: hi is a live instance of `plant`; the arrays outlive the call.
+    assert_eq!(unsafe { plant.api.fmi2SetBoolean(hi, [plant.vr("hoist")].as_ptr(), 1, [1].as_ptr()) }, OK);
+    plant.start(hi);
+    let (hoist_in, hoist_out) = (plant.vrs(["tau_MT", "tau_MC", "tau_MH"]), plant.vrs(["l_R0_meas", "dl_R"]));
+    let (mut t, mut meas, mut rope) = (0.0, [0.0; 8], [4.85, 0.0]);
+    let hoist_step = time_per_call(41, 5_000, |_| {
+        let w = std::f64::consts::TAU;
+        let (y_ref, b_ref, l_ref) =
+            (0.5 * (w * 0.1 * t).sin(), 0.1 * (w * 0.2 * t).sin(), 5.0 + (w * 0.05 * t).sin());
+        let tau = [
+            (26_000.0 * (y_ref - meas[0]) - 12_000.0 * meas[4]) / 150.0,
+            (15_000.0 * (b_ref - meas[2]) - 7_000.0 * meas[6]) / 628.0,
+            (930.0 * 9.81 + 12_000.0 * (rope[0] - l_ref) + 8_000.0 * rope[1]) / 200.0,
+        ];
+        assert_eq!(plant.set_real_from(hi, &hoist_in, &tau), OK, "tau = {tau:?}");
+        assert_eq!(plant.step(hi, t, 1e-3), OK);
+        t += 1e-3;
+        plant.get_real_into(hi, &plant_out, &mut meas);
+        plant.get_real_into(hi, &hoist_out, &mut rope);
+    });
+    assert!((3.5..6.5).contains(&rope[0]), "the hoist followed its reference: l_R = {}", rope[0]);
+    println!(
+        "plant 1 ms fmi2DoStep + Set/Get, hoisting (5-DOF): {hoist_step:8.1} ns  ({:.1}x the fixed-rope step above)",
+        hoist_step / plant_step
+    );
+    plant.free(hi);
+
     // The 60 s fig8 closed loop through FMI (the runner's master, the fmi crate).
     let fmus = runner::cosim::Fmus::load(&root.join("dist"), &root.join("scenarios")).unwrap();
     let mut s = runner::scenario::find(&root.join("scenarios"), "fig8").unwrap();

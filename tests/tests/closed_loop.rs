@@ -17,9 +17,9 @@ fn the_controller_moves_the_load_2_m_and_tilts_it_6_degrees_and_back() {
     let scenario = Scenario {
         variants: vec![Variant::Nominal],
         targets: vec![
-            Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None },
-            Target { t: 12.0, y_L: None, phi_L_deg: Some(6.0) },
-            Target { t: 22.0, y_L: None, phi_L_deg: Some(0.0) },
+            Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None, l_R: None },
+            Target { t: 12.0, y_L: None, phi_L_deg: Some(6.0), l_R: None },
+            Target { t: 22.0, y_L: None, phi_L_deg: Some(0.0), l_R: None },
         ],
         ..Scenario::trajectory("move-and-tilt", "2 m, then 6 degrees and back", 30.0)
     };

@@ -172,7 +172,7 @@ fn held_tilt(deg: f64) -> Scenario {
     let mut s = scenario("fig8");
     s.name = format!("tilt{deg}");
     s.duration = 70.0;
-    s.targets = vec![Target { t: 1.0, y_L: None, phi_L_deg: Some(deg) }];
+    s.targets = vec![Target { t: 1.0, y_L: None, phi_L_deg: Some(deg), l_R: None }];
     s
 }
 

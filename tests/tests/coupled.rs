@@ -38,7 +38,7 @@ fn fig8(controller: &[(&str, Value)], duration: f64) -> Scenario {
             .map(|(k, v)| (k.to_string(), *v))
             .chain([("feedforward".into(), Value::Int(2))])
             .collect(),
-        targets: vec![Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None }],
+        targets: vec![Target { t: 1.0, y_L: Some(2.0), phi_L_deg: None, l_R: None }],
         ..Scenario::trajectory("fig8-coupled", "fig8 move", duration)
     }
 }

@@ -35,7 +35,7 @@ fn scenario(
             .map(|(k, v)| (k.to_string(), Value::Real(*v)))
             .collect::<BTreeMap<_, _>>(),
         controller: controller.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
-        targets: targets.iter().map(|&(t, y, phi)| Target { t, y_L: y, phi_L_deg: phi }).collect(),
+        targets: targets.iter().map(|&(t, y, phi)| Target { t, y_L: y, phi_L_deg: phi, l_R: None }).collect(),
         ..Scenario::trajectory("envelope", "operating envelope", duration)
     }
 }

@@ -90,7 +90,7 @@ fn short_move(expect: Option<Expect>) -> Scenario {
     s.name = "short-move".into();
     s.duration = 4.0;
     s.variants = vec![Variant::Nominal];
-    s.targets = vec![Target { t: 0.2, y_L: Some(0.2), phi_L_deg: None }];
+    s.targets = vec![Target { t: 0.2, y_L: Some(0.2), phi_L_deg: None, l_R: None }];
     s.controller.insert("transition_time_y".into(), Value::Real(3.0));
     s.paper = Default::default();
     s.expect = expect.map(Box::new);
