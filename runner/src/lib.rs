@@ -139,7 +139,7 @@ pub fn read_csv(path: &Path) -> Result<Trace> {
         }
         rows.push(row);
     }
-    Ok(Trace { rows, extra_names, extra, missing: Vec::new() })
+    Ok(Trace { rows, extra_names, extra, missing: Vec::new(), notes: Vec::new() })
 }
 
 /// The torque limits a run's controller saturates at (N.m): the scenario's values, else

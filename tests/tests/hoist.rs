@@ -2,6 +2,7 @@
 //! lifts the load, the FMU state round trip carries the hoist, the load changes through the
 //! tunable m_L, and what the fixed-rope plant and Model Exchange refuse.
 
+use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiStatus;
 use fmu_tests::{import, new_sim, Sim, PLANT_STATE};
 
@@ -96,7 +97,7 @@ fn the_fmu_state_carries_the_hoist_and_a_picked_up_load() {
     assert_eq!(bits(&fresh.get_many(&names)), bits(&reference));
 
     // fmi2Reset: the initial rope and load again.
-    assert!(!fresh.instance.reset().is_error());
+    fresh.instance.reset().expect("fmi2Reset");
     fresh.start().unwrap();
     assert_eq!(fresh.get("l_R"), 4.85);
     assert_eq!(fresh.get("m_L_meas"), 930.0);
