@@ -362,8 +362,13 @@ fn hoist_links(
                  axis. Use a controller with the hoist axis, or hold the hoist at a constant torque (tau_MH in [plant])"
             )));
         };
+        let torque = match torque {
+            crate::scenario::Value::Real(x) => x.to_string(),
+            crate::scenario::Value::Int(i) => i.to_string(),
+            crate::scenario::Value::Bool(b) => b.to_string(),
+        };
         notes.push(format!(
-            "the controller has no output tau_MH (no hoist axis): the plant's hoist torque stays at tau_MH = {torque:?} N.m"
+            "the controller has no output tau_MH (no hoist axis): the plant's hoist torque stays at tau_MH = {torque} N.m"
         ));
         links.retain(|c| c.input != "tau_MH");
     }

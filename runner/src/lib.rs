@@ -80,6 +80,10 @@ pub fn column_unit(name: &str) -> &'static str {
         "F_FT_hat" | "F_FC_hat" => "N",
         "tau_MT_applied" | "tau_MC_applied" => "N.m",
         "planned_duration_y" | "planned_duration_phi" => "s",
+        "l_R" | "z_L" => "m",
+        "tau_MH" => "N.m",
+        "m_L" | "m_L_meas" => "kg",
+        "F_R" => "N",
         _ => "1",
     }
 }
