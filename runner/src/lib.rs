@@ -222,7 +222,8 @@ pub fn plot_run(title: &str, trace: &Trace, tau_max: [f64; 2]) -> String {
         .map(|(i, (name, color, x))| (name, color, x.into_iter().map(|v| v + 1.5 * i as f64).collect()))
         .collect();
     // A hoisting run's rope length, load height and hoist torque.
-    let hoist: Option<[Vec<f64>; 3]> = (|| Some([trace.extra_column("l_R")?, trace.extra_column("z_L")?, trace.extra_column("tau_MH")?]))();
+    let hoist: Option<[Vec<f64>; 3]> =
+        (|| Some([trace.extra_column("l_R")?, trace.extra_column("z_L")?, trace.extra_column("tau_MH")?]))();
     let hoist_panels: Vec<Panel> = hoist
         .as_ref()
         .map(|[l, z, tau]| {

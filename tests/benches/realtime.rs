@@ -107,8 +107,7 @@ fn main() {
     let (mut t, mut meas, mut rope) = (0.0, [0.0; 8], [4.85, 0.0]);
     let hoist_step = time_per_call(41, 5_000, |_| {
         let w = std::f64::consts::TAU;
-        let (y_ref, b_ref, l_ref) =
-            (0.5 * (w * 0.1 * t).sin(), 0.1 * (w * 0.2 * t).sin(), 5.0 + (w * 0.05 * t).sin());
+        let (y_ref, b_ref, l_ref) = (0.5 * (w * 0.1 * t).sin(), 0.1 * (w * 0.2 * t).sin(), 5.0 + (w * 0.05 * t).sin());
         let tau = [
             (26_000.0 * (y_ref - meas[0]) - 12_000.0 * meas[4]) / 150.0,
             (15_000.0 * (b_ref - meas[2]) - 7_000.0 * meas[6]) / 628.0,

@@ -41,7 +41,11 @@ fn a_pd_on_the_hoist_torque_lifts_the_load_from_6_m_to_3_m_and_holds_it() {
     let z0 = sim.get("z_L");
     let (worst, trouble) = hoist_with_pd(&mut sim, 6.0, 3.0, 0.3, 20.0);
     let l = sim.get("l_R");
-    println!("lifted to l_R = {l:.5} m, largest tracking error {:.2} mm, z_L {z0:.4} -> {:.4} m", worst * 1e3, sim.get("z_L"));
+    println!(
+        "lifted to l_R = {l:.5} m, largest tracking error {:.2} mm, z_L {z0:.4} -> {:.4} m",
+        worst * 1e3,
+        sim.get("z_L")
+    );
     assert!(!trouble, "no slack rope, no stop");
     // Held by static friction (F_static_H = 150 N) against a PD of 60 N.m/m at the motor,
     // i.e. 12 kN/m at the rope: within 150/12000 m = 12.5 mm, whatever the swing left.

@@ -131,7 +131,8 @@ impl HoistPlant {
     /// empty hook; classical Runge–Kutta stays stable for h·rate below 2.78 on the real axis.
     pub fn check_integration(&self, h: f64, m_hook: f64) -> Result<(), ModelError> {
         let f = &self.crane.friction[1];
-        let slope = if self.crane.friction_enabled { f.static_.max(f.coulomb) / f.regularisation_velocity } else { 0.0 };
+        let slope =
+            if self.crane.friction_enabled { f.static_.max(f.coulomb) / f.regularisation_velocity } else { 0.0 };
         let mass = self.crane.p.hoist_inertia() + m_hook.min(self.crane.p.m_L);
         let rate = (slope + self.crane.p.drive.d_H) / mass;
         if rate * h > 2.5 {

@@ -110,9 +110,7 @@ impl HoistParameters {
         let j = jacobian(self, q);
         let m = &self.mechanics;
         let own = [self.trolley_mass(), self.hoist_inertia(), 0.0, m.J_MC * m.k_GC * m.k_GC, m.J_Lx];
-        Mat5::from_fn(|r, c| {
-            self.m_L * (j[r][0] * j[c][0] + j[r][1] * j[c][1]) + if r == c { own[r] } else { 0.0 }
-        })
+        Mat5::from_fn(|r, c| self.m_L * (j[r][0] * j[c][0] + j[r][1] * j[c][1]) + if r == c { own[r] } else { 0.0 })
     }
 
     /// h(q, q̇) = m_L Jᵀ (J̇ q̇ + g e_z): centrifugal, Coriolis and gravity terms.
@@ -143,7 +141,8 @@ impl HoistParameters {
     pub fn rope_force(&self, x: &HoistState, qdd: &Vec5) -> f64 {
         let j = jacobian(self, &x.q);
         let [ay, az] = acceleration_bias(self, &x.q, &x.qd);
-        let (a_y, a_z) = (0..5).fold((ay, az + self.mechanics.g), |(y, z), i| (y + j[i][0] * qdd[i], z + j[i][1] * qdd[i]));
+        let (a_y, a_z) =
+            (0..5).fold((ay, az + self.mechanics.g), |(y, z), i| (y + j[i][0] * qdd[i], z + j[i][1] * qdd[i]));
         let (sin_r, cos_r) = x.q[PHI_R].sin_cos();
         self.m_L * (cos_r * a_z - sin_r * a_y)
     }

@@ -60,7 +60,8 @@ fn the_bias_is_lagranges_from_the_mass_matrix_and_the_potential() {
         expected += dm(k) * qd * qd[k];
         expected[k] -= 0.5 * qd.dot(&(dm(k) * qd));
         let e = Vec5::ith(k, eps);
-        expected[k] += p.m_L * p.mechanics.g * (p.load_position(&(q + e)).1 - p.load_position(&(q - e)).1) / (2.0 * eps);
+        expected[k] +=
+            p.m_L * p.mechanics.g * (p.load_position(&(q + e)).1 - p.load_position(&(q - e)).1) / (2.0 * eps);
     }
     let h = p.bias(&q, &qd);
     for i in 0..5 {
@@ -89,7 +90,15 @@ fn energy_drift(p: &HoistPlant, x0: HoistState, u: HoistForces, dt: f64, t_end: 
 #[test]
 fn energy_is_conserved_without_friction_and_damping_while_the_rope_length_swings() {
     let p = plant(
-        &[("d_T", 0.0), ("d_C", 0.0), ("d_H", 0.0), ("b_C_min", -10.0), ("b_C_max", 10.0), ("l_R_min", 0.1), ("l_R_max", 100.0)],
+        &[
+            ("d_T", 0.0),
+            ("d_C", 0.0),
+            ("d_H", 0.0),
+            ("b_C_min", -10.0),
+            ("b_C_max", 10.0),
+            ("l_R_min", 0.1),
+            ("l_R_max", 100.0),
+        ],
         false,
     );
     let x0 = HoistState { q: Vec5::new(0.0, 4.0, 0.2, 0.02, 0.05), qd: Vec5::new(0.2, -0.1, 0.0, 0.0, 0.0) };
@@ -198,4 +207,3 @@ fn the_drum_encoder_quantises_the_rope_length_and_carries_its_error() {
     assert_eq!(values.real(L_R0_MEAS), count * 1.01);
     assert!(values.real(DL_R) > 0.0 && values.real(DL_R) == hp.x.qd[ROPE], "exact by default");
 }
-
