@@ -177,7 +177,7 @@ fn envelope_trace(columns: &[(&str, &[f64])]) -> Trace {
             r
         })
         .collect();
-    Trace { rows, extra_names: names, extra, missing: Vec::new() }
+    Trace { rows, extra_names: names, extra, missing: Vec::new(), notes: Vec::new() }
 }
 
 #[test]
@@ -473,7 +473,7 @@ fn torque_trace(duration: f64, tau_mt: &dyn Fn(f64) -> f64, tau_mc: &dyn Fn(f64)
             r
         })
         .collect();
-    Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new() }
+    Trace { rows, extra_names: Vec::new(), extra: Vec::new(), missing: Vec::new(), notes: Vec::new() }
 }
 
 /// The one check of `expect` on a synthetic trace at 1 ms steps: its verdict and the

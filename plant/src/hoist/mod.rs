@@ -339,8 +339,7 @@ impl HoistPlant {
                 return Err(StateError::Invalid(format!("hoist state: {what} = {v} is not finite")));
             }
         }
-        for k in 0..3 {
-            let (j, t) = (STOPS[k], self.crane.travel[k]);
+        for (&j, t) in STOPS.iter().zip(self.crane.travel) {
             if !(t.min..=t.max).contains(&x.q[j]) {
                 return Err(StateError::Invalid(format!(
                     "hoist state: {} = {} lies outside its travel [{}, {}]",
