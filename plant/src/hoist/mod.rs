@@ -230,8 +230,11 @@ impl HoistPlant {
                     values.real(TAU_MC)
                 ))
             })?;
-            let (qdd, _) = self.crane.acceleration(&next, &u).ok_or_else(|| ModelError::new("singular mass matrix"))?;
-            rope_force = self.crane.p.rope_force(&next, &qdd);
+            let (_, _, f_r) = self
+                .crane
+                .acceleration_and_rope_force(&next, &u)
+                .ok_or_else(|| ModelError::new("singular mass matrix"))?;
+            rope_force = f_r;
             if rope_force < 0.0 && slack_onset.is_none() {
                 slack_onset = Some(rope_force);
             }

@@ -67,30 +67,32 @@ pub struct HoistForces {
     pub carriage: f64,
 }
 
-/// The columns of J(q): ∂(y_L, z_L)/∂q_i.
-fn jacobian(p: &HoistParameters, q: &Vec5) -> [[f64; 2]; 5] {
-    let (sin_r, cos_r) = q[PHI_R].sin_cos();
-    let (sin_l, cos_l) = q[PHI_L].sin_cos();
-    let (l, b, s) = (q[L_R], q[B_C], p.mechanics.s_L);
-    [
-        [1.0, 0.0],
-        [sin_r, -cos_r],
-        [l * cos_r, l * sin_r],
-        [cos_l, sin_l],
-        [s * cos_l - b * sin_l, b * cos_l + s * sin_l],
-    ]
+/// The load's kinematics at (q, q̇), from one sin_cos of each angle: the columns of J(q),
+/// ∂(y_L, z_L)/∂q_i, and J̇ q̇, the acceleration of C_L at q̈ = 0.
+#[derive(Clone, Copy, Debug)]
+struct Kinematics {
+    j: [[f64; 2]; 5],
+    a: [f64; 2],
+    sin_r: f64,
+    cos_r: f64,
 }
 
-/// J̇ q̇: the acceleration of C_L at q̈ = 0.
-fn acceleration_bias(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> [f64; 2] {
+fn kinematics(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> Kinematics {
     let (sin_r, cos_r) = q[PHI_R].sin_cos();
     let (sin_l, cos_l) = q[PHI_L].sin_cos();
     let (l, b, s) = (q[L_R], q[B_C], p.mechanics.s_L);
     let (ld, wr, bd, wl) = (qd[L_R], qd[PHI_R], qd[B_C], qd[PHI_L]);
-    [
-        2.0 * ld * wr * cos_r - l * wr * wr * sin_r - 2.0 * bd * wl * sin_l - (b * cos_l + s * sin_l) * wl * wl,
-        2.0 * ld * wr * sin_r + l * wr * wr * cos_r + 2.0 * bd * wl * cos_l + (s * cos_l - b * sin_l) * wl * wl,
-    ]
+    // The lever from the rope end to C_L; its derivative by φ_L is (−lever_z, lever_y).
+    let (lever_y, lever_z) = (b * cos_l + s * sin_l, b * sin_l - s * cos_l);
+    Kinematics {
+        j: [[1.0, 0.0], [sin_r, -cos_r], [l * cos_r, l * sin_r], [cos_l, sin_l], [-lever_z, lever_y]],
+        a: [
+            2.0 * ld * wr * cos_r - l * wr * wr * sin_r - 2.0 * bd * wl * sin_l - lever_y * wl * wl,
+            2.0 * ld * wr * sin_r + l * wr * wr * cos_r + 2.0 * bd * wl * cos_l - lever_z * wl * wl,
+        ],
+        sin_r,
+        cos_r,
+    }
 }
 
 impl HoistParameters {
@@ -107,7 +109,11 @@ impl HoistParameters {
 
     /// M(q) = m_L JᵀJ + diag(m_T', J_MH k_GH², 0, J_MC k_GC², J_Lx).
     pub fn mass_matrix(&self, q: &Vec5) -> Mat5 {
-        let j = jacobian(self, q);
+        self.mass_matrix_with(&kinematics(self, q, &Vec5::zeros()))
+    }
+
+    fn mass_matrix_with(&self, k: &Kinematics) -> Mat5 {
+        let j = &k.j;
         let m = &self.mechanics;
         let own = [self.trolley_mass(), self.hoist_inertia(), 0.0, m.J_MC * m.k_GC * m.k_GC, m.J_Lx];
         Mat5::from_fn(|r, c| self.m_L * (j[r][0] * j[c][0] + j[r][1] * j[c][1]) + if r == c { own[r] } else { 0.0 })
@@ -115,8 +121,11 @@ impl HoistParameters {
 
     /// h(q, q̇) = m_L Jᵀ (J̇ q̇ + g e_z): centrifugal, Coriolis and gravity terms.
     pub fn bias(&self, q: &Vec5, qd: &Vec5) -> Vec5 {
-        let j = jacobian(self, q);
-        let [ay, az] = acceleration_bias(self, q, qd);
+        self.bias_with(&kinematics(self, q, qd))
+    }
+
+    fn bias_with(&self, k: &Kinematics) -> Vec5 {
+        let (j, [ay, az]) = (&k.j, k.a);
         let az = az + self.mechanics.g;
         Vec5::from_fn(|r, _| self.m_L * (j[r][0] * ay + j[r][1] * az))
     }
@@ -139,12 +148,14 @@ impl HoistParameters {
     /// m_L (a_L + g e_z); it is the only force on the load that is not internal (the rope is
     /// pinned at both ends). Negative: the rope would have to push, i.e. it goes slack.
     pub fn rope_force(&self, x: &HoistState, qdd: &Vec5) -> f64 {
-        let j = jacobian(self, &x.q);
-        let [ay, az] = acceleration_bias(self, &x.q, &x.qd);
+        self.rope_force_with(&kinematics(self, &x.q, &x.qd), qdd)
+    }
+
+    fn rope_force_with(&self, k: &Kinematics, qdd: &Vec5) -> f64 {
+        let (j, [ay, az]) = (&k.j, k.a);
         let (a_y, a_z) =
             (0..5).fold((ay, az + self.mechanics.g), |(y, z), i| (y + j[i][0] * qdd[i], z + j[i][1] * qdd[i]));
-        let (sin_r, cos_r) = x.q[PHI_R].sin_cos();
-        self.m_L * (cos_r * a_z - sin_r * a_y)
+        self.m_L * (k.cos_r * a_z - k.sin_r * a_y)
     }
 }
 
@@ -174,6 +185,10 @@ impl HoistCrane {
 
     /// Q − h.
     fn rhs(&self, x: &HoistState, u: &HoistForces) -> Vec5 {
+        self.rhs_with(x, u, &kinematics(&self.p, &x.q, &x.qd))
+    }
+
+    fn rhs_with(&self, x: &HoistState, u: &HoistForces, k: &Kinematics) -> Vec5 {
         let [f_t, f_h, f_c] = self.friction_forces(&x.qd);
         let (m, d) = (&self.p.mechanics, &self.p.drive);
         let applied = Vec5::new(
@@ -183,7 +198,7 @@ impl HoistCrane {
             u.carriage - m.d_C * x.qd[B_C] - f_c,
             0.0,
         );
-        applied - self.p.bias(&x.q, &x.qd)
+        applied - self.p.bias_with(k)
     }
 
     /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0 in the active coordinates (λ a force for
@@ -226,8 +241,19 @@ impl HoistCrane {
 
     /// q̈ with the reactions of the stops that hold (a stop only pushes), and which hold.
     pub fn acceleration(&self, x: &HoistState, u: &HoistForces) -> Option<(Vec5, Stops)> {
-        let m = self.p.mass_matrix(&x.q).cholesky()?;
-        let free = m.solve(&self.rhs(x, u));
+        self.acceleration_with(x, u, &kinematics(&self.p, &x.q, &x.qd))
+    }
+
+    /// [`HoistCrane::acceleration`] and the rope force F_R that goes with it.
+    pub fn acceleration_and_rope_force(&self, x: &HoistState, u: &HoistForces) -> Option<(Vec5, Stops, f64)> {
+        let k = kinematics(&self.p, &x.q, &x.qd);
+        let (qdd, stops) = self.acceleration_with(x, u, &k)?;
+        Some((qdd, stops, self.p.rope_force_with(&k, &qdd)))
+    }
+
+    fn acceleration_with(&self, x: &HoistState, u: &HoistForces, k: &Kinematics) -> Option<(Vec5, Stops)> {
+        let m = self.p.mass_matrix_with(k).cholesky()?;
+        let free = m.solve(&self.rhs_with(x, u, k));
         let dir: [Option<f64>; 3] = std::array::from_fn(|k| self.at_stop(k, x));
         let mut active: Stops = std::array::from_fn(|k| dir[k].is_some_and(|d| free[STOPS[k]] * d > 0.0));
         // At most three rounds: each drops a stop whose reaction would pull.
