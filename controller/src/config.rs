@@ -67,6 +67,8 @@ pub struct Config {
     pub catch_swing: bool,
     /// Friction-regime gains (`sliding_gains`; coupled design only).
     pub sliding: Option<Sliding>,
+    /// The hoist axis (`hoist`; None: the rope length is fixed, [`crate::tick::hoist`]).
+    pub hoist: Option<Hoist>,
 }
 
 impl Config {
@@ -233,6 +235,27 @@ pub struct Sliding {
     /// (heavy_mass / m_L)^heavy_exponent: see [`Sliding::force_at`].
     pub heavy_mass: f64,
     pub heavy_exponent: f64,
+}
+
+/// The hoist axis ([`crate::tick::hoist`]): its drive as the controller models it, its share
+/// of the operating envelope and its feedback.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hoist {
+    pub drive: crane_interface::HoistDrive,
+    /// The drive's friction law at the rope (regularised like the other drives').
+    pub friction: Friction,
+    /// k_GH τ_MH,max (N at the rope).
+    pub force_limit: f64,
+    /// The rope lengths the hoist may reach [l_R,min, l_R,max] (m): the gain table's too.
+    pub rope: [f64; 2],
+    /// Peak rope speed and acceleration of a hoist transition (m/s, m/s²); the speed is
+    /// at most [`crate::tick::hoist::SPEED_BOUND`], under which the scheduled loop is stable.
+    pub speed_limit: f64,
+    pub acceleration_limit: f64,
+    /// The shortest hoist transition (s).
+    pub transition_time: f64,
+    /// ω_H of the hoist feedback: a triple closed-loop pole at −ω_H (1/s).
+    pub bandwidth: f64,
 }
 
 /// Relative errors of the load data the loop must tolerate.

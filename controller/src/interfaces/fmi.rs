@@ -44,6 +44,11 @@ impl Measurement {
     }
 }
 
+/// The hoist's inputs besides the scheduling inputs (read whether or not it runs).
+fn hoist_input(v: &Values) -> crate::tick::hoist::HoistInput {
+    crate::tick::hoist::HoistInput { rope_speed: v.real(DL_R), target: v.real(L_R_TARGET) }
+}
+
 /// The scheduled-gain outputs, which need the gain design.
 const GAIN_OUTPUTS: [u32; 9] =
     [K_Y1.vr(), K_Y2.vr(), K_Y3.vr(), K_Y4.vr(), K_B1.vr(), K_B2.vr(), K_B3.vr(), K_B4.vr(), SCHEDULE_CLAMPED.vr()];
@@ -116,6 +121,13 @@ impl CraneController {
         }
     }
 
+    /// The hoist's inputs for the next start and ticks ([`Controller::set_hoist_input`]).
+    pub fn set_hoist_input(&mut self, input: crate::tick::hoist::HoistInput) {
+        if let Some(r) = &mut self.running {
+            r.law.set_hoist_input(input);
+        }
+    }
+
     /// One controller period at time t (the law's [`Controller::tick`]); nothing before
     /// initialisation. No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
@@ -149,6 +161,7 @@ impl CoSimModel for CraneController {
 
     fn initialize(&mut self, values: &mut Values, ctx: &Context) -> Result<(), ModelError> {
         let mut c = Self::configured_reusing(values, Some(ctx), self.design.as_ref())?;
+        c.set_hoist_input(hoist_input(values));
         c.start(&Measurement::from_values(values), ctx.time);
         *self = c;
         self.write_outputs(values);
@@ -166,6 +179,7 @@ impl CoSimModel for CraneController {
             return Ok(true);
         }
         let mut c = CraneController { running: Some(Running::new(config, None)), design: self.design.take() };
+        c.set_hoist_input(hoist_input(values));
         c.start(&Measurement::from_values(values), ctx.time);
         *self = c;
         self.write_outputs(values);
@@ -182,6 +196,7 @@ impl CoSimModel for CraneController {
             return Err(ModelError::new("the controller is not initialised"));
         };
         let m = Measurement::from_values(values);
+        law.set_hoist_input(hoist_input(values));
         // The inputs hold over the step.
         sampler.run(t, h, |tick_time| {
             law.tick(&m, tick_time, Some(ctx));
@@ -225,6 +240,10 @@ impl CoSimModel for CraneController {
         v.set_real(PLANNED_DURATION_Y, env.planned_duration[0]);
         v.set_real(PLANNED_DURATION_PHI, env.planned_duration[1]);
         v.set_boolean(RECOVERING, env.recovering);
+        v.set_real(TAU_MH, o.hoist.torque);
+        v.set_real(L_R_REF, o.hoist.rope_reference);
+        v.set_boolean(SATURATED_H, o.hoist.saturated);
+        v.set_boolean(OUTSIDE_TABLE, o.hoist.outside_table);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -249,6 +268,8 @@ impl CoSimModel for CraneController {
             *reference =
                 Reference::from_parts(parts).map_err(|why| StateError::Invalid(format!("reference: {why}")))?;
         }
+        saved.law.hoist.reference = Reference::from_parts(&saved.hoist_reference)
+            .map_err(|why| StateError::Invalid(format!("hoist reference: {why}")))?;
         for field in saved.fields() {
             field.check()?;
         }
@@ -290,6 +311,8 @@ fn invalid(why: String) -> StateError {
 /// The references and the last tick's gains are saved as plain numbers.
 struct Saved {
     references: [Parts; 2],
+    /// The hoist's reference (its state is in `law.hoist`).
+    hoist_reference: Parts,
     /// Without its references (in `references`) and gains (in `gains`).
     law: State,
     start_time: f64,
@@ -322,6 +345,7 @@ impl Saved {
         let law = *r.law.state();
         Saved {
             references: law.references.map(|r| r.parts()),
+            hoist_reference: law.hoist.reference.parts(),
             law,
             start_time: r.sampler.start_time(),
             next_tick: r.sampler.next_tick(),
@@ -335,6 +359,7 @@ impl Saved {
     fn empty() -> Saved {
         Saved {
             references: [Reference::at_rest(0.0).parts(); 2],
+            hoist_reference: Reference::at_rest(0.0).parts(),
             law: State {
                 references: [Reference::at_rest(0.0); 2],
                 observers: Default::default(),
@@ -346,6 +371,7 @@ impl Saved {
                 velocity_estimator: Default::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                hoist: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -356,10 +382,11 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 53] {
+    fn fields(&mut self) -> [Field<'_>; 69] {
         use std::slice::from_mut as one;
         use Field::*;
-        let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
+        let Saved { references: [ref_y, ref_phi], hoist_reference: ref_h, law, start_time, next_tick, has_gains, gains } =
+            self;
         let State {
             references: _,
             observers: [obs_t, obs_c],
@@ -371,6 +398,16 @@ impl Saved {
             velocity_estimator,
             envelope,
             sliding_share,
+            hoist:
+                crate::tick::hoist::HoistState {
+                    reference: _,
+                    requested: hoist_requested,
+                    integral: hoist_integral,
+                    planned_duration: hoist_duration,
+                    refused: hoist_refused,
+                    warned_refusal,
+                    warned_overload,
+                },
         } = law;
         let crate::tick::envelope::EnvelopeState {
             requested,
@@ -392,6 +429,13 @@ impl Saved {
             phi_l_ref,
             gains: _,
             op,
+            hoist:
+                crate::tick::hoist::HoistOutput {
+                    torque: tau_h,
+                    saturated: sat_h,
+                    rope_reference,
+                    outside_table,
+                },
         } = last;
         [
             // The references to y_L and φ_L (checked by `Reference::from_parts`).
@@ -458,6 +502,23 @@ impl Saved {
             // follow from it).
             Numbers("operating point l_R0", one(&mut op.l_R0)),
             Numbers("operating point m_L", one(&mut op.m_L)),
+            // Then the hoist axis: its reference, state and last output.
+            Plain(one(&mut ref_h.target)),
+            Plain(one(&mut ref_h.rest)),
+            Flag(&mut ref_h.active),
+            Plain(one(&mut ref_h.start)),
+            Plain(one(&mut ref_h.duration)),
+            Plain(&mut ref_h.coefficients),
+            Numbers("hoist requested target", one(hoist_requested)),
+            Numbers("hoist integral", one(hoist_integral)),
+            Numbers("hoist planned duration", one(hoist_duration)),
+            Flag(hoist_refused),
+            Flag(warned_refusal),
+            Flag(warned_overload),
+            Numbers("torque tau_MH", one(tau_h)),
+            Flag(sat_h),
+            Numbers("l_R_ref", one(rope_reference)),
+            Flag(outside_table),
         ]
     }
 }

@@ -56,7 +56,21 @@ impl Config {
             recovery_error: [v.real(RECOVERY_ERROR_Y_L), v.real(RECOVERY_ERROR_PHI_L)],
         };
         envelope.check().map_err(ModelError::new)?;
+        let hoist = crate::interfaces::hoist::config_from_values(v)?;
+        let (rope, mass) = match &hoist {
+            // Hoisting, the table covers every operating point the hoist reaches: the empty
+            // hook to the rated load, the shortest to the longest rope.
+            Some(h) => (
+                Grid { min: h.rope[0], max: h.rope[1], points: grid_points(HOIST_L_R_POINTS)? },
+                Grid { min: h.drive.m_hook, max: v.real(M_L_MAX), points: grid_points(HOIST_M_L_POINTS)? },
+            ),
+            None => (
+                Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
+                Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
+            ),
+        };
         Ok(Config {
+            hoist,
             envelope,
             bumpless_start: v.boolean(BUMPLESS_START),
             catch_swing: v.boolean(CATCH_SWING),
@@ -136,8 +150,8 @@ impl Config {
                 },
                 alpha: v.real(ALPHA_B),
             },
-            rope: Grid { min: v.real(L_R0_MIN), max: v.real(L_R0_MAX), points: grid_points(L_R0_POINTS)? },
-            mass: Grid { min: v.real(M_L_MIN), max: v.real(M_L_MAX), points: grid_points(M_L_POINTS)? },
+            rope,
+            mass,
             certificate_margin: v.real(CERTIFICATE_MARGIN),
             force_limit: [v.real(TAU_MT_MAX) * model.k_GT, v.real(TAU_MC_MAX) * model.k_GC],
             period: v.real(T_S),

@@ -245,6 +245,25 @@ fmu::variables! {
         real("k_ci[2,1]", "N/(m.s)", "design = coupled: gain of the carriage force F_C on the integral of the y_L error (integral_y_L)").output(),
         real("k_ci[2,2]", "N/(rad.s)", "design = coupled: gain of the carriage force F_C on the integral of the phi_L error (integral_action)").output(),
     ];
+    // Appended (value references stay): the hoist axis (tick::hoist). The hoisting runner
+    // wires the plant's drum encoder to l_R0 and dl_R and its load cell to m_L.
+    HOIST: Boolean = crane_interface::HOIST.parameter(false);
+    HOIST_DRIVE: [Real; 7] = crane_interface::HoistDrive::declarations();
+    TAU_MH_MAX: Real = real("tau_MH_max", "N.m", "Hoist torque limit (the output tau_MH is in ±tau_MH_max)").parameter(200.0).range(1e-6, 1e4);
+    L_R_MIN: Real = real("l_R_min", "m", "hoist: shortest rope the hoist reaches (rope targets are clamped to [l_R_min, l_R_max]; the gain table's shortest rope when hoisting)").parameter(1.0).range(0.1, 100.0);
+    L_R_MAX: Real = real("l_R_max", "m", "hoist: longest rope the hoist reaches (the gain table's longest rope when hoisting)").parameter(8.5).range(0.1, 100.0);
+    V_MAX_HOIST: Real = real("v_max_hoist", "m/s", "hoist: peak rope speed of a hoist transition; at most the speed under which the scheduled loop stays stable while the rope length varies (larger values are reduced to it)").parameter(1.0).range(1e-3, 10.0);
+    A_MAX_HOIST: Real = real("a_max_hoist", "m/s2", "hoist: peak rope acceleration of a hoist transition").parameter(0.5).range(1e-3, 10.0);
+    TRANSITION_TIME_HOIST: Real = real("transition_time_hoist", "s", "hoist: shortest duration of a rope-length transition (limits may lengthen it)").parameter(8.0).range(0.01, 1e4);
+    OMEGA_HOIST: Real = real("omega_hoist", "1/s", "hoist: bandwidth of the rope-length feedback (a triple closed-loop pole at -omega_hoist of the hoist's own model, at the measured load mass)").parameter(4.0).range(0.01, 100.0);
+    HOIST_M_L_POINTS: Integer = integer("hoist_m_L_points", "hoist: gain table points over the load mass, from the empty hook m_hook to m_L_max (in place of m_L_min, m_L_points)").parameter(14).range(2, 200);
+    HOIST_L_R_POINTS: Integer = integer("hoist_l_R_points", "hoist: gain table points over the rope length, from l_R_min to l_R_max (in place of l_R0_min, l_R0_max, l_R0_points)").parameter(16).range(2, 200);
+    DL_R: Real = crane_interface::ROPE_SPEED.input();
+    L_R_TARGET: Real = real("l_R_target", "m", "hoist: target rope length (clamped to [l_R_min, l_R_max]); a change starts a transition").input(4.85).range(0.0, 100.0);
+    TAU_MH: Real = real("tau_MH", "N.m", "Hoist motor torque (positive lifts: the rope force F_MH = k_GH tau_MH), saturated at ±tau_MH_max; 0 without the hoist").output().range(-1e4, 1e4).initially_from_parameters();
+    L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
+    SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();
+    OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table: every move is refused and the references are held until it is back inside (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
 }
 
 #[cfg(test)]

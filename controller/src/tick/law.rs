@@ -20,7 +20,8 @@ use crate::estimation::observer::{self, AxisMeasurement, Observer};
 use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, VelocityEstimator};
 use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
-use crate::tick::feedforward::{reference_state, reference_state_with};
+use crate::tick::feedforward::{reference_state, reference_state_hoisting, reference_state_with};
+use crate::tick::hoist::{HoistInput, HoistOutput, HoistState};
 use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
@@ -75,6 +76,8 @@ pub struct TickOutput {
     pub gains: Option<Gains>,
     /// The measured operating point the gains were scheduled at.
     pub op: OperatingPoint,
+    /// The hoist axis (`hoist`; without it torque 0 and the measured rope length).
+    pub hoist: HoistOutput,
 }
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
@@ -154,6 +157,8 @@ pub struct State {
     /// sliding_gains: each drive's sliding share of the last tick (it decays, so a drive that
     /// passes through zero speed in a move keeps the sliding table).
     pub sliding_share: [f64; 2],
+    /// The hoist axis (`hoist`).
+    pub hoist: HoistState,
 }
 
 /// The running control law.
@@ -176,6 +181,8 @@ pub struct Controller {
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
     /// only when it does.
     scheduled: Option<AtOperatingPoint>,
+    /// The hoist's inputs for the next ticks ([`Controller::set_hoist_input`]).
+    hoist_input: HoistInput,
 }
 
 impl Controller {
@@ -202,8 +209,10 @@ impl Controller {
                 velocity_estimator: VelocityEstimator::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                hoist: HoistState::default(),
             },
             scheduled: None,
+            hoist_input: HoistInput::default(),
         }
     }
 
@@ -211,6 +220,12 @@ impl Controller {
     pub fn designed(config: Config, log: Option<&dyn Log>) -> Result<Controller, ScheduleError> {
         let design = Design::reusing(&config, None, log)?;
         Ok(Controller::new(config, Some(design.schedule().clone())))
+    }
+
+    /// The hoist's inputs (rope speed, rope target) the next start and ticks read; they hold
+    /// until set again, like the inputs of an FMI step.
+    pub fn set_hoist_input(&mut self, input: HoistInput) {
+        self.hoist_input = input;
     }
 
     pub fn config(&self) -> &Config {
@@ -277,7 +292,11 @@ impl Controller {
         s.encoders.reset(&m.q, &m.qd);
         s.velocity_estimator.reset(&m.q);
         s.sliding_share = [0.0; 2];
+        if cfg.hoist.is_some() {
+            s.hoist = HoistState::start(m.op.l_R0, self.hoist_input.target);
+        }
         s.last = TickOutput {
+            hoist: HoistOutput { rope_reference: m.op.l_R0, ..Default::default() },
             reference: r,
             y_l_ref: wy[0],
             phi_l_ref: wphi[0],
@@ -293,7 +312,8 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled, hoist_input } =
+            self;
         let State {
             references,
             observers,
@@ -305,6 +325,7 @@ impl Controller {
             velocity_estimator,
             envelope,
             sliding_share,
+            hoist,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
@@ -313,6 +334,13 @@ impl Controller {
             Some(at) if at.op == m.op => at,
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
         };
+        // Hoisting: the rope's planned length first (the y/b feedforward runs along it); an
+        // operating point outside the gain table refuses every move (the targets held as
+        // last accepted) rather than run on the clamped table's edge.
+        let refused = cfg.hoist.is_some() && at.gains.clamped;
+        let rope = cfg.hoist.as_ref().map(|h| hoist.reference(cfg, h, hoist_input.target, m.op.m_L, t, refused, log));
+        let held = Measurement { targets: envelope.requested, ..*m };
+        let m = if refused { &held } else { m };
         let m = &match &at.estimator {
             Some(model) => {
                 let (q, qd) = velocity_estimator.update(model, &m.q);
@@ -340,9 +368,12 @@ impl Controller {
         // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
         let shifts = cfg.load_moment_observer && cfg.observer;
         let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
-        let mut r = reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig);
+        let mut r = match &rope {
+            Some(wl) => reference_state_hoisting(cfg, &at.flat, &wy, &wphi, wl, phi_ref_trig),
+            None => reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig),
+        };
         let gains = at.gains;
-        if gains.clamped && !*warned_clamp {
+        if gains.clamped && !*warned_clamp && cfg.hoist.is_none() {
             *warned_clamp = true;
             if let Some(log) = log {
                 log.warn(&format!(
@@ -372,6 +403,9 @@ impl Controller {
                 cfg.model.s_L,
                 trig.load,
             );
+        }
+        if cfg.hoist.is_some() {
+            crate::tick::hoist::rope_coupling(&mut observed[0], m.op.m_L, lever, hoist_input.rope_speed);
         }
         let observer_gains = &at.observer_gains;
         let mut estimate = [0, 1].map(|i| observer_gains[i].map_or(0.0, |g| observers[i].estimate(&observed[i], &g)));
@@ -462,6 +496,12 @@ impl Controller {
                 integral[0] += cfg.period * (load[0][0] - wy[0]);
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
+        }
+        if let (Some(h), Some(wl)) = (&cfg.hoist, &rope) {
+            let measured = (m.op.l_R0, hoist_input.rope_speed);
+            out.hoist = hoist.control(h, wl, (r.q[1], r.qd[1]), measured, m.op.m_L, cfg.model.g, cfg.period);
+        } else {
+            out.hoist.rope_reference = m.op.l_R0;
         }
         crate::tick::envelope::finish(cfg, envelope, out.saturated);
         *last = out;

@@ -6,6 +6,7 @@
 
 pub mod envelope;
 pub mod feedforward;
+pub mod hoist;
 pub mod law;
 pub mod sampler;
 pub mod trajectory;

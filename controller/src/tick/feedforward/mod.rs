@@ -1,10 +1,11 @@
 //! The feedforward: the reference state of all four coordinates and the drive forces from
 //! the references y_L, φ_L and their derivatives. [`flat`] is the flat inverse of the
 //! linear model (the paper's), [`statics`] its static terms replaced by the nonlinear
-//! model's (`exact_static_feedforward`); `reference_state` is what the tick and the
-//! envelope use.
+//! model's (`exact_static_feedforward`), [`hoisting`] the flat inverse along the hoist's
+//! planned rope length (`hoist`); `reference_state` is what the tick and the envelope use.
 
 pub mod flat;
+pub mod hoisting;
 pub mod statics;
 
 use crate::config::{Config, Measurement};
@@ -30,6 +31,25 @@ pub(crate) fn reference_state_with(
     if cfg.exact_static_feedforward {
         let trig = sin_cos_phi.unwrap_or_else(|| wphi[0].sin_cos());
         statics::apply_with(&mut r, cfg.mode, c, wphi, trig);
+    }
+    r
+}
+
+/// [`reference_state_with`] along the hoist's planned rope length `wl` (derivatives 0…4):
+/// the exact statics then hold the load's apparent weight m_L (g − l̈).
+pub(crate) fn reference_state_hoisting(
+    cfg: &Config,
+    c: &flat::Coefficients,
+    wy: &Derivatives,
+    wphi: &Derivatives,
+    wl: &Derivatives,
+    sin_cos_phi: Option<(f64, f64)>,
+) -> ReferenceState {
+    let (mut r, apparent) = hoisting::reference(cfg.mode, c, wy, wphi, wl);
+    if cfg.exact_static_feedforward {
+        let trig = sin_cos_phi.unwrap_or_else(|| wphi[0].sin_cos());
+        let at_apparent = flat::Coefficients { g: apparent, weight: c.m * apparent, ..*c };
+        statics::apply_with(&mut r, cfg.mode, &at_apparent, wphi, trig);
     }
     r
 }
