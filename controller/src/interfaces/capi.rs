@@ -164,6 +164,44 @@ pub struct CraneControllerConfig {
     /// positions between counts stay within half a count of the reading.
     pub encoder_resolution_position: f64,
     pub encoder_resolution_angle: f64,
+    /// The hoist axis (false: the rope length is fixed; `crane_controller_set_hoist` and
+    /// `crane_controller_hoist_outputs` then change and report nothing).
+    pub hoist: bool,
+    /// The hoist drive (at the motor and at the rope) and the empty hook's mass.
+    pub J_MH: f64,
+    pub k_GH: f64,
+    pub d_H: f64,
+    pub F_coulomb_H: f64,
+    pub F_static_H: f64,
+    pub v_stribeck_H: f64,
+    pub m_hook: f64,
+    pub tau_MH_max: f64,
+    /// The hoist's rope range (m), its speed and acceleration limits, shortest transition
+    /// and feedback bandwidth.
+    pub l_R_min: f64,
+    pub l_R_max: f64,
+    pub v_max_hoist: f64,
+    pub a_max_hoist: f64,
+    pub transition_time_hoist: f64,
+    pub omega_hoist: f64,
+    /// certificate_friction of the hoist's gain table.
+    pub hoist_certificate_friction: f64,
+    /// The gain table's points when hoisting.
+    pub hoist_m_L_points: i32,
+    pub hoist_l_R_points: i32,
+}
+
+/// The hoist's share of one period's results (`crane_controller_hoist_outputs`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CraneControllerHoistOutputs {
+    /// Hoist motor torque (N.m, positive lifts), saturated at ±tau_MH_max.
+    pub tau_MH: f64,
+    /// Reference rope length (m).
+    pub l_R_ref: f64,
+    pub saturated_H: bool,
+    /// The measured operating point lies outside the gain table: moves are refused.
+    pub outside_table: bool,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -281,12 +319,14 @@ fields!(
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
     real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent,
-    real encoder_resolution_position, real encoder_resolution_angle;
-    integer m_L_points, integer l_R0_points;
+    real encoder_resolution_position, real encoder_resolution_angle,
+    real J_MH, real k_GH, real d_H, real F_coulomb_H, real F_static_H, real v_stribeck_H, real m_hook, real tau_MH_max,
+    real l_R_min, real l_R_max, real v_max_hoist, real a_max_hoist, real transition_time_hoist, real omega_hoist, real hoist_certificate_friction;
+    integer m_L_points, integer l_R0_points, integer hoist_m_L_points, integer hoist_l_R_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing, boolean sliding_gains
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean hoist
 );
 
 /// The typed reference of a configuration field's variable.
@@ -518,6 +558,55 @@ pub unsafe extern "C" fn crane_controller_step(
             warning: h.warnings.get() != before,
             planned_duration_y: env.planned_duration[0],
             planned_duration_phi: env.planned_duration[1],
+        };
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// The hoist's inputs for the next periods: the rope speed dl_R/dt from the drum encoder
+/// (m/s, positive lowering) and the rope target (m; a change starts a transition). The rope
+/// length and load mass are the measurements' l_R0 and m_L. Hold until set again.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_set_hoist(handle: *mut CraneControllerHandle, dl_R: f64, l_R_target: f64) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
+        for (value, r) in [(dl_R, vars::DL_R), (l_R_target, vars::L_R_TARGET)] {
+            if !value.is_finite() || !VARIABLES[r.vr() as usize].admits(value) {
+                h.error.set("a hoist input is not finite or outside its range");
+                return CRANE_CONTROLLER_BAD_INPUT;
+            }
+        }
+        let input = crate::tick::hoist::HoistInput { rope_speed: dl_R, target: l_R_target };
+        h.controller.set_hoist_input(input);
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// The hoist's results of the last period (all zero but l_R_ref, the measured rope length,
+/// without the hoist).
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`; `output` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_hoist_outputs(
+    handle: *const CraneControllerHandle,
+    output: *mut CraneControllerHoistOutputs,
+) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let (Some(h), Some(o)) = (unsafe { handle.as_ref() }, unsafe { output.as_mut() }) else {
+            return CRANE_CONTROLLER_NULL_ARGUMENT;
+        };
+        let out = h.controller.last().hoist;
+        *o = CraneControllerHoistOutputs {
+            tau_MH: out.torque,
+            l_R_ref: out.rope_reference,
+            saturated_H: out.saturated,
+            outside_table: out.outside_table,
         };
         CRANE_CONTROLLER_OK
     })

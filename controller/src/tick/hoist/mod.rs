@@ -26,6 +26,8 @@
 mod tests;
 
 use crate::config::{Config, Hoist, Log};
+#[cfg(test)]
+use crane_interface::HoistDrive;
 use crate::tick::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
 use crate::MAX_TRANSITION_TIME;
 
@@ -36,12 +38,19 @@ use crate::MAX_TRANSITION_TIME;
 pub const SPEED_BOUND: f64 = 1.0;
 
 /// The hoist's inputs of one tick besides the measured rope length (`l_R0`) and load mass.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HoistInput {
     /// l̇_R from the drum encoder (m/s, positive lowering).
     pub rope_speed: f64,
-    /// The requested rope length (m).
+    /// The requested rope length (m); not finite: hold the current target.
     pub target: f64,
+}
+
+impl Default for HoistInput {
+    /// At rest, holding: nothing set yet moves the hoist.
+    fn default() -> Self {
+        HoistInput { rope_speed: 0.0, target: f64::NAN }
+    }
 }
 
 /// The hoist's running state between ticks.
