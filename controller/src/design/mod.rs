@@ -13,6 +13,7 @@ pub mod care;
 pub mod certificate;
 pub mod coupled;
 pub mod eigen;
+pub mod hoist_bound;
 pub mod lqr;
 pub mod parallel;
 pub mod pipeline;

@@ -570,7 +570,11 @@ pub unsafe extern "C" fn crane_controller_step(
 /// # Safety
 /// `handle` is NULL or from `crane_controller_create`.
 #[no_mangle]
-pub unsafe extern "C" fn crane_controller_set_hoist(handle: *mut CraneControllerHandle, dl_R: f64, l_R_target: f64) -> i32 {
+pub unsafe extern "C" fn crane_controller_set_hoist(
+    handle: *mut CraneControllerHandle,
+    dl_R: f64,
+    l_R_target: f64,
+) -> i32 {
     guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
         // SAFETY: per the contract.
         let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };

@@ -385,8 +385,15 @@ impl Saved {
     fn fields(&mut self) -> [Field<'_>; 69] {
         use std::slice::from_mut as one;
         use Field::*;
-        let Saved { references: [ref_y, ref_phi], hoist_reference: ref_h, law, start_time, next_tick, has_gains, gains } =
-            self;
+        let Saved {
+            references: [ref_y, ref_phi],
+            hoist_reference: ref_h,
+            law,
+            start_time,
+            next_tick,
+            has_gains,
+            gains,
+        } = self;
         let State {
             references: _,
             observers: [obs_t, obs_c],
@@ -429,13 +436,7 @@ impl Saved {
             phi_l_ref,
             gains: _,
             op,
-            hoist:
-                crate::tick::hoist::HoistOutput {
-                    torque: tau_h,
-                    saturated: sat_h,
-                    rope_reference,
-                    outside_table,
-                },
+            hoist: crate::tick::hoist::HoistOutput { torque: tau_h, saturated: sat_h, rope_reference, outside_table },
         } = last;
         [
             // The references to y_L and φ_L (checked by `Reference::from_parts`).

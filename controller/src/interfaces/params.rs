@@ -113,7 +113,11 @@ impl Config {
             robust: Robustness { mass: v.real(ROBUST_M_L), rope: v.real(ROBUST_L_R0) },
             encoder_filter_time: v.real(ENCODER_FILTER_TIME),
             encoder_resolution: [v.real(ENCODER_RESOLUTION_POSITION), v.real(ENCODER_RESOLUTION_ANGLE)],
-            certificate_friction: if hoist.is_some() { v.real(HOIST_CERTIFICATE_FRICTION) } else { v.real(CERTIFICATE_FRICTION) },
+            certificate_friction: if hoist.is_some() {
+                v.real(HOIST_CERTIFICATE_FRICTION)
+            } else {
+                v.real(CERTIFICATE_FRICTION)
+            },
             velocity_source: VelocitySource::from_integer(v.enumeration(VELOCITY_SOURCE)).ok_or_else(|| {
                 ModelError::new(format!(
                     "velocity_source = {} is not 0 (measured) or 1 (estimated)",

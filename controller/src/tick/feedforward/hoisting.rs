@@ -37,7 +37,13 @@ pub fn inverse_gravity(g: f64, l: &Derivatives) -> [f64; 3] {
 }
 
 /// y_T, φ_R (value and two derivatives each) and the trolley force from w_y (and w_φ).
-fn trolley(c: &Coefficients, y: &Derivatives, phi: &Derivatives, l: &Derivatives, h: [f64; 3]) -> ([f64; 3], [f64; 3], f64) {
+fn trolley(
+    c: &Coefficients,
+    y: &Derivatives,
+    phi: &Derivatives,
+    l: &Derivatives,
+    h: [f64; 3],
+) -> ([f64; 3], [f64; 3], f64) {
     let j_over_m = c.c_phi * c.g;
     let lever = l[0] + c.s;
     // A = (l + s) ÿ_L + (J/m) φ̈_L and its derivatives along l(t).
@@ -69,7 +75,13 @@ const AT_REST: Derivatives = [0.0; 5];
 /// The reference state along the hoist's planned rope length `l` (derivatives 0…4), and the
 /// apparent gravity G = g − l̈ it was computed with (the exact statics use it too).
 /// `Mode::None` is static: the rope at rest at l(t).
-pub fn reference(mode: Mode, c: &Coefficients, y: &Derivatives, phi: &Derivatives, l: &Derivatives) -> (ReferenceState, f64) {
+pub fn reference(
+    mode: Mode,
+    c: &Coefficients,
+    y: &Derivatives,
+    phi: &Derivatives,
+    l: &Derivatives,
+) -> (ReferenceState, f64) {
     let rope = match mode {
         Mode::None => [l[0], 0.0, 0.0, 0.0, 0.0],
         _ => *l,

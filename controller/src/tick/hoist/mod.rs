@@ -26,15 +26,20 @@
 mod tests;
 
 use crate::config::{Config, Hoist, Log};
-#[cfg(test)]
-use crane_interface::HoistDrive;
 use crate::tick::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
 use crate::MAX_TRANSITION_TIME;
+#[cfg(test)]
+use crane_interface::HoistDrive;
 
-/// The rope speed (m/s) under which the scheduled y/b loop stays stable while the rope
-/// length varies, by the slowly-varying Lyapunov bound of [`crate::design::hoist_bound`]
-/// over the hoist's gain table with a margin (docs/model-and-control.md, "The hoist-speed
-/// bound"): `v_max_hoist` is reduced to it.
+/// The rope speed (m/s) the planner keeps the hoist under (`v_max_hoist` is reduced to it),
+/// with the acceleration limit `a_max_hoist`: the scheduled y/b loop is stable at every
+/// frozen operating point of the table (the design's certificates), and the Floquet
+/// multipliers of the linear varying-rope loop over back-to-back hoist cycles
+/// ([`crate::design::hoist_bound::cycle_multiplier`]) stay below 10⁻³ for the planner's cycles
+/// and below 10⁻³ still at four times this speed over the full rope range (measured: they
+/// pass 1 between 6 and 9 m/s). The slowly-varying Lyapunov bound
+/// ([`crate::design::hoist_bound::speed_bound`]) certifies only 0.1 mm/s: too conservative to
+/// plan with (docs/model-and-control.md, "The hoist-speed bound").
 pub const SPEED_BOUND: f64 = 1.0;
 
 /// The hoist's inputs of one tick besides the measured rope length (`l_R0`) and load mass.
@@ -220,12 +225,7 @@ impl HoistState {
         if !saturated {
             self.integral += period * e;
         }
-        HoistOutput {
-            torque: applied / h.drive.k_GH,
-            saturated,
-            rope_reference: w[0],
-            outside_table: self.refused,
-        }
+        HoistOutput { torque: applied / h.drive.k_GH, saturated, rope_reference: w[0], outside_table: self.refused }
     }
 }
 

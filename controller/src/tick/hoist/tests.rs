@@ -65,7 +65,12 @@ fn the_hoist_follows_a_lift_and_a_lowering_within_its_limits() {
 fn the_integrator_takes_up_a_heavier_load_and_more_friction_than_modelled() {
     let cfg = config();
     let h = cfg.hoist.unwrap();
-    let drive = HoistDrive { F_coulomb_H: 2.0 * h.drive.F_coulomb_H, F_static_H: 2.0 * h.drive.F_static_H, J_MH: 1.3 * h.drive.J_MH, ..h.drive };
+    let drive = HoistDrive {
+        F_coulomb_H: 2.0 * h.drive.F_coulomb_H,
+        F_static_H: 2.0 * h.drive.F_static_H,
+        J_MH: 1.3 * h.drive.J_MH,
+        ..h.drive
+    };
     let [worst, last, _, _] = run(&cfg, 1.1 * 930.0, drive, 6.0, 3.0, 25.0);
     // 93 kg more than measured: 912 N the feedforward misses, taken by k_p at first
     // (912 N / k_p ≈ 15 mm at ω_H = 4/s), then by the integrator.
@@ -91,7 +96,10 @@ fn transitions_keep_to_the_speed_acceleration_and_torque_limits() {
             + hoisted_mass(&h, m_l) * PEAK_ACCELERATION_FACTOR * distance / (d * d)
             + h.drive.d_H * PEAK_SPEED_FACTOR * distance / d
             + h.drive.F_static_H;
-        assert!(peak <= cfg.envelope.transition_share * h.force_limit * (1.0 + 1e-9), "{distance} m, {m_l} kg: {peak} N");
+        assert!(
+            peak <= cfg.envelope.transition_share * h.force_limit * (1.0 + 1e-9),
+            "{distance} m, {m_l} kg: {peak} N"
+        );
     }
     // A load the hoist cannot lift within the share is refused.
     let too_heavy = cfg.envelope.transition_share * h.force_limit / g;

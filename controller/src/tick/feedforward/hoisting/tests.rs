@@ -12,7 +12,10 @@ fn point_mass() -> ModelParameters {
 
 /// The case: from 6 m to 3 m of rope while the load travels 5 m, both in 9 s.
 fn work_cycle_lift() -> (Transition, Transition) {
-    (Transition::new(0.0, 9.0, &[0.0; 5], 5.0).unwrap(), Transition::new(0.0, 9.0, &[6.0, 0.0, 0.0, 0.0, 0.0], 3.0).unwrap())
+    (
+        Transition::new(0.0, 9.0, &[0.0; 5], 5.0).unwrap(),
+        Transition::new(0.0, 9.0, &[6.0, 0.0, 0.0, 0.0, 0.0], 3.0).unwrap(),
+    )
 }
 
 #[test]
