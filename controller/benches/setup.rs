@@ -138,4 +138,24 @@ fn main() {
         .collect();
     second.sort_by(f64::total_cmp);
     println!("  {:<40} {:8.3}", "second instance, the first freed", second[runs / 2]);
+    // Hoisting: the table over the hoist's reach (the empty hook to the rated load, 1 to
+    // 8.5 m of rope; 14 x 16 points against 9 x 7).
+    let mut hoisting = Values::from_start(VARIABLES);
+    hoisting.set_boolean(crane_controller::interfaces::variables::HOIST, true);
+    let h = Config::from_values(&hoisting).expect("the hoisting defaults");
+    let first = median_ms(
+        || {
+            forget_recent_designs();
+            Design::reusing(&h, None, None).unwrap();
+        },
+        runs,
+    );
+    println!("  {:<40} {first:8.3}", format!("hoist: whole set-up ({} x {} points)", h.mass.points, h.rope.points));
+    let kept = median_ms(
+        || {
+            Design::reusing(&h, None, None).unwrap();
+        },
+        runs,
+    );
+    println!("  {:<40} {kept:8.3}", "hoist: second instance (design kept)");
 }

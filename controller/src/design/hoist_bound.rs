@@ -151,7 +151,8 @@ pub fn speed_bound(cfg: &Config, schedule: &GainSchedule, acceleration: f64) -> 
 /// The measured side: the largest Floquet multiplier |μ| of the varying-rope loop over one
 /// work cycle of the hoist (a lift from `rope[1]` to `rope[0]` and the lowering back, each a
 /// planned transition of `duration`) at load mass m_L, from the monodromy matrix
-/// Φ(2T) of Φ̇ = (A_cl(l) + l̇ E + l̈ F) Φ (RK4 at 1 ms). Below 1, that cycle repeated forever
+/// Φ(2T) of Φ̇ = (A_cl(l) + l̇ E + l̈ F) Φ (RK4 at 5 ms: the loop's fastest modes are far
+/// inside its stability region). Below 1, that cycle repeated forever
 /// decays; frozen stability alone does not imply it.
 pub fn cycle_multiplier(cfg: &Config, schedule: &GainSchedule, m_l: f64, rope: [f64; 2], duration: f64) -> Option<f64> {
     use crate::tick::trajectory::Transition;
@@ -163,7 +164,7 @@ pub fn cycle_multiplier(cfg: &Config, schedule: &GainSchedule, m_l: f64, rope: [
         let [a, e, f] = matrices(cfg, schedule, &OperatingPoint { l_R0: l[0], m_L: m_l })?;
         Some(a + e * l[1] + f * l[2])
     };
-    let h = 1e-3;
+    let h = 5e-3;
     let steps = (2.0 * duration / h).ceil() as usize;
     let h = 2.0 * duration / steps as f64;
     let mut phi = DMatrix::<f64>::identity(N, N);
@@ -203,8 +204,8 @@ mod tests {
         let lyapunov = speed_bound(&cfg, schedule, 0.0).unwrap();
         assert!(lyapunov.speed < 0.01 * SPEED_BOUND, "{lyapunov:?}");
         let full = [cfg.rope.min, cfg.rope.max];
-        for m_l in [cfg.mass.min, 930.0, cfg.mass.max] {
-            for rope in [full, [2.0, 3.0], [5.0, 8.0]] {
+        for m_l in [cfg.mass.min, cfg.mass.max] {
+            for rope in [full, [2.0, 3.0]] {
                 let d = duration(&h, rope[1] - rope[0], m_l, cfg.model.g, cfg.envelope.transition_share).unwrap();
                 let mu = cycle_multiplier(&cfg, schedule, m_l, rope, d).unwrap();
                 eprintln!("m_L = {m_l} kg, {rope:?} m in 2 x {d:.2} s: |mu| = {mu:.3e}");

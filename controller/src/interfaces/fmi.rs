@@ -658,8 +658,9 @@ mod tests {
         // design's integral action, then the encoder filter's four positions and velocities,
         // then the velocity estimator's twelve states and two inputs, then the envelope's
         // requested targets, four flags, planned durations, recovery flag, saturation timer,
-        // pending start and start pose, the two sliding shares, and last the operating point
-        // of the last tick's gains.
+        // pending start and start pose, the two sliding shares, the operating point of the
+        // last tick's gains, and last the hoist: its reference (113 bytes), requested target,
+        // integral, planned duration, three flags, torque, saturation, l_R_ref, outside_table.
         assert_eq!(
             bytes.len(),
             2 * 113
@@ -687,6 +688,7 @@ mod tests {
                 + 2 * 8
                 + 2 * 8
                 + 2 * 8
+                + (113 + 3 * 8 + 3 + 8 + 1 + 8 + 1)
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -749,6 +751,11 @@ mod tests {
             "sliding shares",
             "operating point l_R0",
             "operating point m_L",
+            "hoist requested target",
+            "hoist integral",
+            "hoist planned duration",
+            "torque tau_MH",
+            "l_R_ref",
         ];
         let mut checked = Vec::new();
         for f in 0..Saved::empty().fields().len() {

@@ -22,14 +22,9 @@
 //! The planned l_R and its derivatives 1…4 feed the varying-rope flat inverse
 //! ([`crate::tick::feedforward::hoisting`]).
 
-#[cfg(test)]
-mod tests;
-
 use crate::config::{Config, Hoist, Log};
 use crate::tick::trajectory::{Derivatives, Reference, PEAK_ACCELERATION_FACTOR, PEAK_SPEED_FACTOR};
 use crate::MAX_TRANSITION_TIME;
-#[cfg(test)]
-use crane_interface::HoistDrive;
 
 /// The rope speed (m/s) the planner keeps the hoist under (`v_max_hoist` is reduced to it),
 /// with the acceleration limit `a_max_hoist`: the scheduled y/b loop is stable at every
@@ -236,3 +231,6 @@ pub fn rope_coupling(m: &mut crate::estimation::observer::AxisMeasurement, m_l: 
     let coriolis = 2.0 * m_l * rope_speed * m.qd[1];
     m.coupling -= nalgebra::Vector2::new(coriolis, lever * coriolis);
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,6 +1,7 @@
 use super::*;
 use crate::interfaces::variables::*;
 use crate::tick::law::Controller;
+use crane_interface::HoistDrive;
 
 fn hoisting_values() -> fmu::Values {
     let mut v = fmu::Values::from_start(VARIABLES);
