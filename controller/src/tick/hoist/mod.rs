@@ -144,6 +144,7 @@ impl HoistState {
 
     /// The planned rope length and its derivatives 0…4 at t, after taking in a new target
     /// (unless `refused`).
+    #[allow(clippy::too_many_arguments)]
     pub fn reference(
         &mut self,
         cfg: &Config,
