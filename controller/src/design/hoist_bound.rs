@@ -149,24 +149,26 @@ pub fn speed_bound(cfg: &Config, schedule: &GainSchedule, acceleration: f64) -> 
 }
 
 /// The measured side: the largest Floquet multiplier |μ| of the varying-rope loop over one
-/// work cycle of the hoist (a lift from `rope[1]` to `rope[0]` and the lowering back, each a
-/// planned transition of `duration`) at load mass m_L, from the monodromy matrix
-/// Φ(2T) of Φ̇ = (A_cl(l) + l̇ E + l̈ F) Φ (RK4 at 5 ms: the loop's fastest modes are far
-/// inside its stability region). Below 1, that cycle repeated forever
+/// period of a hoist cycle at load mass m_L, from the monodromy matrix Φ(period) of
+/// Φ̇ = (A_cl(l) + l̇ E + l̈ F) Φ (RK4 at 5 ms: the loop's fastest modes are far inside its
+/// stability region). `rope(t)` is [l, l̇, l̈] along the cycle (the tests plan a lift and the
+/// lowering back with the project's transitions). Below 1, that cycle repeated forever
 /// decays; frozen stability alone does not imply it.
-pub fn cycle_multiplier(cfg: &Config, schedule: &GainSchedule, m_l: f64, rope: [f64; 2], duration: f64) -> Option<f64> {
-    use crate::tick::trajectory::Transition;
-    let [lo, hi] = rope;
-    let up = Transition::new(0.0, duration, &[hi, 0.0, 0.0, 0.0, 0.0], lo)?;
-    let down = Transition::new(duration, duration, &[lo, 0.0, 0.0, 0.0, 0.0], hi)?;
+pub fn cycle_multiplier(
+    cfg: &Config,
+    schedule: &GainSchedule,
+    m_l: f64,
+    rope: &dyn Fn(f64) -> [f64; 3],
+    period: f64,
+) -> Option<f64> {
     let system = |t: f64| -> Option<DMatrix<f64>> {
-        let l = if t < duration { up.evaluate(t) } else { down.evaluate(t) };
+        let l = rope(t);
         let [a, e, f] = matrices(cfg, schedule, &OperatingPoint { l_R0: l[0], m_L: m_l })?;
         Some(a + e * l[1] + f * l[2])
     };
     let h = 5e-3;
-    let steps = (2.0 * duration / h).ceil() as usize;
-    let h = 2.0 * duration / steps as f64;
+    let steps = (period / h).ceil() as usize;
+    let h = period / steps as f64;
     let mut phi = DMatrix::<f64>::identity(N, N);
     for k in 0..steps {
         let t = k as f64 * h;
@@ -185,6 +187,20 @@ mod tests {
     use super::*;
     use crate::interfaces::variables::*;
     use crate::tick::law::Controller;
+
+    /// A lift from `rope[1]` to `rope[0]` and the lowering back, each a planned transition of
+    /// `duration`, at m_L: its multiplier.
+    fn cycle(cfg: &Config, schedule: &GainSchedule, m_l: f64, rope: [f64; 2], duration: f64) -> f64 {
+        use crate::tick::trajectory::Transition;
+        let [lo, hi] = rope;
+        let up = Transition::new(0.0, duration, &[hi, 0.0, 0.0, 0.0, 0.0], lo).unwrap();
+        let down = Transition::new(duration, duration, &[lo, 0.0, 0.0, 0.0, 0.0], hi).unwrap();
+        let at = |t: f64| {
+            let l = if t < duration { up.evaluate(t) } else { down.evaluate(t) };
+            [l[0], l[1], l[2]]
+        };
+        cycle_multiplier(cfg, schedule, m_l, &at, 2.0 * duration).unwrap()
+    }
 
     /// The planner's hoist cycles (any range, the speed limit at most [`SPEED_BOUND`], the
     /// acceleration limit) decay; so do full-range cycles at four times the bound's speed, and
@@ -207,12 +223,12 @@ mod tests {
         for m_l in [cfg.mass.min, cfg.mass.max] {
             for rope in [full, [2.0, 3.0]] {
                 let d = duration(&h, rope[1] - rope[0], m_l, cfg.model.g, cfg.envelope.transition_share).unwrap();
-                let mu = cycle_multiplier(&cfg, schedule, m_l, rope, d).unwrap();
+                let mu = cycle(&cfg, schedule, m_l, rope, d);
                 eprintln!("m_L = {m_l} kg, {rope:?} m in 2 x {d:.2} s: |mu| = {mu:.3e}");
                 assert!(mu < 1e-3, "{m_l} kg, {rope:?}: {mu}");
             }
             let fast = PEAK_SPEED_FACTOR * (full[1] - full[0]) / (4.0 * SPEED_BOUND);
-            let mu = cycle_multiplier(&cfg, schedule, m_l, full, fast).unwrap();
+            let mu = cycle(&cfg, schedule, m_l, full, fast);
             eprintln!("m_L = {m_l} kg, full range at 4 x the bound (2 x {fast:.2} s): |mu| = {mu:.3e}");
             assert!(mu < 0.1, "{m_l} kg at 4 x the bound: {mu}");
         }
