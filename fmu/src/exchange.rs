@@ -54,6 +54,11 @@ impl<M: ContinuousModel> Instance<M> {
     /// (FMI 3.0 allows the model's vectors there; FMI 2.0 only the states and indicators).
     fn initial(&mut self, f: Function) -> Result<(), Status> {
         self.enter(f)?;
+        self.initial_state(f)
+    }
+
+    /// [`Instance::initial`] once the call has been entered.
+    fn initial_state(&mut self, f: Function) -> Result<(), Status> {
         if self.core.state == MachineState::InitializationMode && self.core.initial_dirty {
             let ctx = Context { logger: &self.logger, time: self.core.time };
             match self.core.model.initial_outputs(&mut self.core.values, &[], &ctx) {
@@ -91,6 +96,11 @@ impl<M: ContinuousModel> Instance<M> {
         let f = Function::GetDerivatives;
         self.initial(f)?;
         self.length(f, "nx", dx.len(), number_of_states::<M>())?;
+        // The test-only hook of Co-Simulation's step, for Model Exchange's hot call (compiled
+        // out of the packaged FMUs).
+        if cfg!(feature = "test-hooks") && self.panic_in_next_step {
+            panic!("test hook: panic inside the model's derivatives");
+        }
         match self.core.model.derivatives(&self.core.values, dx) {
             Ok(()) => Ok(Status::Ok),
             Err(e) => {
@@ -161,6 +171,86 @@ impl<M: ContinuousModel> Instance<M> {
     pub(crate) fn enter_continuous_time_mode(&mut self) -> Outcome {
         self.enter(Function::EnterContinuousTimeMode)?;
         self.core.state = MachineState::ContinuousTimeMode;
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2GetDirectionalDerivative` / `fmi3GetDirectionalDerivative` of Model Exchange:
+    /// `sensitivity[k]` = Σ_j ∂unknowns[k]/∂knowns[j] · seed[j], the unknowns state
+    /// derivatives, the knowns continuous states or Real inputs (each may repeat; seeds of a
+    /// repeated known add up), at the current state and inputs. The slices have the lengths
+    /// the caller checked (`seed` as `knowns`, `sensitivity` as `unknowns`).
+    pub(crate) fn get_directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Outcome {
+        let f = Function::GetDirectionalDerivative;
+        self.enter(f)?;
+        let provided = M::MODEL_EXCHANGE.is_some_and(|m| m.provides_directional_derivative);
+        if self.interface != Interface::ModelExchange || !provided {
+            // As every capability declared false: a call that asks for nothing is correct.
+            if unknowns.is_empty() {
+                return Ok(Status::Ok);
+            }
+            let which = if provided { " for Co-Simulation (Model Exchange provides them)" } else { "" };
+            return Err(self.fail(f, format_args!("providesDirectionalDerivative is false{which}")));
+        }
+        self.initial_state(f)?;
+        const MAX: usize = 64;
+        let (nx, nu) = (number_of_states::<M>(), crate::real_input_references(M::VARIABLES).count());
+        if nx > MAX || nu > MAX {
+            return Err(self.fail(f, "more than 64 continuous states or inputs"));
+        }
+        let name = |vr: u32| M::VARIABLES.get(vr as usize).map_or("no variable", |v| v.name);
+        let (mut seed_x, mut seed_u) = ([0.0; MAX], [0.0; MAX]);
+        for (k, (&vr, &s)) in knowns.iter().zip(seed).enumerate() {
+            if !s.is_finite() {
+                return Err(self.fail(f, format_args!("seed[{k}] = {s} is not finite")));
+            }
+            if let Some(i) = crate::state_references(M::VARIABLES).position(|r| r == vr) {
+                seed_x[i] += s;
+            } else if let Some(i) = crate::real_input_references(M::VARIABLES).position(|r| r == vr) {
+                seed_u[i] += s;
+            } else {
+                return Err(self.fail(
+                    f,
+                    format_args!(
+                        "known {k} is value reference {vr} ({}): the knowns are the continuous states and the Real \
+                         inputs",
+                        name(vr)
+                    ),
+                ));
+            }
+        }
+        let mut rows = [0usize; MAX];
+        for (k, &vr) in unknowns.iter().enumerate() {
+            match crate::derivative_references(M::VARIABLES).position(|r| r == vr) {
+                Some(i) if k < MAX => rows[k] = i,
+                Some(_) => return Err(self.fail(f, "more than 64 unknowns in one call")),
+                None => {
+                    return Err(self.fail(
+                        f,
+                        format_args!(
+                            "unknown {k} is value reference {vr} ({}): this FMU gives the directional derivatives of \
+                             its state derivatives",
+                            name(vr)
+                        ),
+                    ))
+                }
+            }
+        }
+        let mut dx = [0.0; MAX];
+        if let Err(e) =
+            self.core.model.directional_derivative(&self.core.values, &seed_x[..nx], &seed_u[..nu], &mut dx[..nx])
+        {
+            let t = self.core.time;
+            return Err(self.fail(f, format_args!("at t = {t}: {e}")));
+        }
+        for (out, &i) in sensitivity.iter_mut().zip(&rows) {
+            *out = dx[i];
+        }
         Ok(Status::Ok)
     }
 

@@ -143,11 +143,11 @@ macro_rules! __fmi2_exports {
                         -> fmi2Status = ffi::serialize_fmu_state::<$model>(c, s, bytes, size);
                     fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate)
                         -> fmi2Status = ffi::deserialize_fmu_state::<$model>(c, bytes, size, s);
-                    fmi2GetDirectionalDerivative(c: fmi2Component, _unknown: *const fmi2ValueReference,
-                        n_unknown: usize, _known: *const fmi2ValueReference, _n_known: usize,
-                        _dv_known: *const fmi2Real, _dv_unknown: *mut fmi2Real) -> fmi2Status
-                        = ffi::unsupported::<$model>(c, Function::GetDirectionalDerivative, n_unknown,
-                            "providesDirectionalDerivative is false");
+                    fmi2GetDirectionalDerivative(c: fmi2Component, unknown: *const fmi2ValueReference,
+                        n_unknown: usize, known: *const fmi2ValueReference, n_known: usize,
+                        dv_known: *const fmi2Real, dv_unknown: *mut fmi2Real) -> fmi2Status
+                        = $crate::__fmi2_directional_derivative!($instantiate, $model, c, unknown, n_unknown, known,
+                            n_known, dv_known, dv_unknown);
                     fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize,
                         _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status
                         = ffi::unsupported::<$model>(c, Function::SetRealInputDerivatives, n,
@@ -172,6 +172,21 @@ macro_rules! __fmi2_exports {
                 }
             }
         }
+    };
+}
+
+/// `fmi2GetDirectionalDerivative` of [`export_fmu!`]: the Model Exchange model's, or the
+/// refusal of a Co-Simulation-only model.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi2_directional_derivative {
+    (instantiate, $model:ty, $c:expr, $unknown:expr, $n_unknown:expr, $($rest:expr),*) => {{
+        let _ = ($unknown, $($rest),*);
+        $crate::ffi::unsupported::<$model>($c, $crate::Function::GetDirectionalDerivative, $n_unknown,
+            "providesDirectionalDerivative is false")
+    }};
+    (instantiate_model_exchange, $model:ty, $($arg:expr),*) => {
+        $crate::ffi::get_directional_derivative::<$model>($($arg),*)
     };
 }
 

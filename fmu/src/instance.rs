@@ -274,7 +274,8 @@ pub struct Instance<M> {
     /// Per value reference, from `M::VARIABLES`.
     pub(crate) access: Box<[Access]>,
     pub(crate) core: Core<M>,
-    /// Armed by the test-only hook: the next step panics inside the model call.
+    /// Armed by the test-only hook: the next step (Model Exchange: the next derivatives)
+    /// panics inside the model call.
     pub(crate) panic_in_next_step: bool,
     /// The FMI 3.0 interface this instance was made for, or `None` for FMI 2.0: the names
     /// in messages and the state table follow it.

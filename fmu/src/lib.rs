@@ -56,3 +56,15 @@ pub fn model_description_xml<M: CoSimModel>() -> Result<String, model_descriptio
 pub fn derivative_references(variables: &[Variable]) -> impl Iterator<Item = u32> + '_ {
     variables.iter().filter(|v| v.derivative_of.is_some()).map(|v| v.value_reference)
 }
+
+/// The value references of a model's continuous states, in their order (the states the
+/// derivatives name, see [`derivative_references`]).
+pub fn state_references(variables: &[Variable]) -> impl Iterator<Item = u32> + '_ {
+    variables.iter().filter_map(|v| v.derivative_of)
+}
+
+/// The value references of a model's Real inputs, in the table's order: the inputs a
+/// directional derivative may be taken by ([`ContinuousModel::directional_derivative`]).
+pub fn real_input_references(variables: &[Variable]) -> impl Iterator<Item = u32> + '_ {
+    variables.iter().filter(|v| v.causality == Causality::Input && v.kind == Kind::Real).map(|v| v.value_reference)
+}

@@ -148,6 +148,21 @@ pub trait ContinuousModel: CoSimModel {
 
     fn event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError>;
 
+    /// The directional derivative of [`ContinuousModel::derivatives`]: ∂(dx/dt)/∂x · `seed_states`
+    /// + ∂(dx/dt)/∂u · `seed_inputs` into `dx`, at the current state and inputs (`seed_inputs`
+    /// ordered as [`crate::real_input_references`]). Called only for a model whose
+    /// `MODEL_EXCHANGE` sets `provides_directional_derivative`; allocates nothing.
+    fn directional_derivative(
+        &self,
+        values: &Values,
+        seed_states: &[f64],
+        seed_inputs: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let _ = (values, seed_states, seed_inputs, dx);
+        Err(ModelError::new("this model provides no directional derivatives"))
+    }
+
     /// One pass of the event iteration at the current time and state (`ctx.time`): updates
     /// the discrete state and, where an event demands it, the continuous one. Returns whether
     /// the continuous states changed. A second call without anything set in between changes

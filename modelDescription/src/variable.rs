@@ -272,6 +272,24 @@ pub struct ModelInfo {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ModelExchange {
     pub number_of_event_indicators: u32,
+    /// `providesDirectionalDerivative(s)` of the Model Exchange interface: the state
+    /// derivatives' partial derivatives by the states and the inputs.
+    pub provides_directional_derivative: bool,
+    /// Per state derivative (in the table's order), the value references of the states and
+    /// inputs it depends on: the `dependencies` of the ModelStructure's derivatives. Empty:
+    /// not declared (every state and input).
+    pub derivative_dependencies: &'static [&'static [u32]],
+}
+
+impl ModelExchange {
+    /// Model Exchange without directional derivatives or declared dependencies.
+    pub const fn with_event_indicators(number_of_event_indicators: u32) -> Self {
+        ModelExchange {
+            number_of_event_indicators,
+            provides_directional_derivative: false,
+            derivative_dependencies: &[],
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

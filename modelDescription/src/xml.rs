@@ -562,7 +562,18 @@ fn index_list(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> Strin
     indices.join(" ")
 }
 
-fn model_structure(variables: &[Variable]) -> ModelStructure {
+/// Value references as the 1-based indices of their variables.
+fn index_of_references(variables: &[Variable], vrs: &[u32]) -> String {
+    let indices: Vec<String> = vrs
+        .iter()
+        .filter_map(|&vr| variables.iter().position(|v| v.value_reference == vr))
+        .map(|i| (i + 1).to_string())
+        .collect();
+    indices.join(" ")
+}
+
+fn model_structure(variables: &[Variable], model_exchange: Option<ModelExchange>) -> ModelStructure {
+    let declared = model_exchange.map_or(&[][..], |m| m.derivative_dependencies);
     let is_state = |i: usize| variables.iter().any(|d| d.derivative_of == Some(i as u32));
     let states = index_list(variables, |v| is_state(v.value_reference as usize));
     // Co-simulation outputs change only inside fmi2DoStep: none depends directly on an
@@ -574,12 +585,17 @@ fn model_structure(variables: &[Variable]) -> ModelStructure {
         .filter(|(_, v)| v.causality == Causality::Output)
         .map(|(i, _)| Unknown { index: i + 1, dependencies: Some(states.clone()) })
         .collect();
-    // A derivative depends on the states and the inputs: no list (all of them).
+    // A derivative depends on the states and the inputs: the model's list where it declares
+    // one (value references as 1-based indices), else none (all of them).
     let derivatives: Vec<Unknown> = variables
         .iter()
         .enumerate()
         .filter(|(_, v)| v.derivative_of.is_some())
-        .map(|(i, _)| Unknown { index: i + 1, dependencies: None })
+        .enumerate()
+        .map(|(k, (i, _))| Unknown {
+            index: i + 1,
+            dependencies: declared.get(k).map(|vrs| index_of_references(variables, vrs)),
+        })
         .collect();
     // In initialization mode the knowns are the inputs and the variables with
     // initial="exact" (FMI 2.0 §2.2.8). Every such parameter is listed (a superset: an output
@@ -639,7 +655,7 @@ pub fn model_description_xml_with(
             can_not_use_memory_management_functions: true,
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
-            provides_directional_derivative: false,
+            provides_directional_derivative: model_exchange.is_some_and(|m| m.provides_directional_derivative),
         }),
         co_simulation: CoSimulation {
             model_identifier: info.model_identifier,
@@ -671,7 +687,7 @@ pub fn model_description_xml_with(
             step_size: format_real(info.default_experiment.step_size),
         },
         model_variables: ModelVariables { variables: variables.iter().map(scalar_variable).collect() },
-        model_structure: model_structure(variables),
+        model_structure: model_structure(variables, model_exchange),
     };
     let mut body = String::new();
     let mut ser = quick_xml::se::Serializer::new(&mut body);
@@ -697,8 +713,7 @@ mod tests {
         ];
         let cs = model_description_xml(&INFO, &vars).unwrap();
         assert!(!cs.contains("<ModelExchange") && cs.contains("numberOfEventIndicators=\"0\""));
-        let me =
-            model_description_xml_with(&INFO, &vars, Some(ModelExchange { number_of_event_indicators: 2 })).unwrap();
+        let me = model_description_xml_with(&INFO, &vars, Some(ModelExchange::with_event_indicators(2))).unwrap();
         assert!(me.contains("<ModelExchange modelIdentifier=\"T\"") && me.contains("numberOfEventIndicators=\"2\""));
         assert!(me.find("<ModelExchange").unwrap() < me.find("<CoSimulation").unwrap(), "the schema's order");
         assert!(me.contains("derivative=\"2\""), "the state's 1-based index");
@@ -712,6 +727,27 @@ mod tests {
         let mut bad = vars;
         bad[1] = Variable::boolean("x", "").with_value_reference(1);
         assert!(matches!(model_description_xml(&INFO, &bad), Err(DescriptionError::Derivative("der(x)"))));
+    }
+
+    #[test]
+    fn declared_derivative_dependencies_and_directional_derivatives_reach_the_model_exchange_element() {
+        let vars = [
+            Variable::real("u", "m", "").input(0.0).with_value_reference(0),
+            Variable::real("x", "m", "").with_value_reference(1),
+            Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
+        ];
+        let me = ModelExchange {
+            number_of_event_indicators: 0,
+            provides_directional_derivative: true,
+            derivative_dependencies: &[&[1, 0]],
+        };
+        let xml = model_description_xml_with(&INFO, &vars, Some(me)).unwrap();
+        // Value references 1 and 0 are the variables at indices 2 and 1.
+        assert!(xml.contains("<Unknown index=\"3\" dependencies=\"2 1\"/>"), "{xml}");
+        let element = &xml[xml.find("<ModelExchange").unwrap()..xml.find("<CoSimulation").unwrap()];
+        assert!(element.contains("providesDirectionalDerivative=\"true\""), "{element}");
+        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
+        assert!(cs[..cs.find('>').unwrap()].contains("providesDirectionalDerivative=\"false\""), "{cs}");
     }
 
     #[test]

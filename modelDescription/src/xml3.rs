@@ -343,7 +343,7 @@ fn reference_list(variables: &[Variable], keep: impl Fn(&Variable) -> bool) -> S
 }
 
 /// `indicators`: the value references of the event indicators' variables.
-fn model_structure(variables: &[Variable], indicators: &[u32]) -> ModelStructure3 {
+fn model_structure(variables: &[Variable], indicators: &[u32], declared: &[&[u32]]) -> ModelStructure3 {
     let is_state = |v: &Variable| variables.iter().any(|d| d.derivative_of == Some(v.value_reference));
     // As in FMI 2.0: outputs change only inside a step, so none depends directly on an input;
     // with continuous states (Model Exchange) they are functions of the states.
@@ -353,11 +353,16 @@ fn model_structure(variables: &[Variable], indicators: &[u32]) -> ModelStructure
         .filter(|v| v.causality == Causality::Output)
         .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: Some(states.clone()) })
         .collect();
-    // A derivative depends on the states and the inputs: no list (all of them).
+    // A derivative depends on the states and the inputs: the model's list where it declares
+    // one, else none (all of them).
     let derivatives = variables
         .iter()
         .filter(|v| v.derivative_of.is_some())
-        .map(|v| Unknown3 { value_reference: v.value_reference, dependencies: None })
+        .enumerate()
+        .map(|(k, v)| Unknown3 {
+            value_reference: v.value_reference,
+            dependencies: declared.get(k).map(|vrs| vrs.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")),
+        })
         .collect();
     let is_parameter = |v: &Variable| v.causality != Causality::Input && v.initial == Some(Initial::Exact);
     let parameters_and_inputs = reference_list(variables, |v| v.causality == Causality::Input || is_parameter(v));
@@ -476,7 +481,9 @@ pub fn model_description_xml_fmi3(
             can_be_instantiated_only_once_per_process: false,
             can_get_and_set_fmu_state: true,
             can_serialize_fmu_state: true,
-            provides_directional_derivatives: false,
+            provides_directional_derivatives: interfaces
+                .model_exchange
+                .is_some_and(|m| m.provides_directional_derivative),
             provides_adjoint_derivatives: false,
             provides_per_element_dependencies: false,
             needs_completed_integrator_step: false,
@@ -522,7 +529,11 @@ pub fn model_description_xml_fmi3(
             step_size: format_real(info.default_experiment.step_size),
         },
         model_variables: ModelVariables3 { variables: model_variables },
-        model_structure: model_structure(variables, &indicators),
+        model_structure: model_structure(
+            variables,
+            &indicators,
+            interfaces.model_exchange.map_or(&[][..], |m| m.derivative_dependencies),
+        ),
     };
     serialize(&doc)
 }
@@ -643,10 +654,7 @@ mod tests {
             Variable::real("x", "m", "").output().with_value_reference(1),
             Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
         ];
-        let me = Fmi3Interfaces {
-            model_exchange: Some(ModelExchange { number_of_event_indicators: 2 }),
-            ..Default::default()
-        };
+        let me = Fmi3Interfaces { model_exchange: Some(ModelExchange::with_event_indicators(2)), ..Default::default() };
         let xml = model_description_xml_fmi3(&INFO, &vars, me).unwrap();
         assert!(xml.contains("<ModelExchange modelIdentifier=\"T\""), "{xml}");
         assert!(xml.find("<ModelExchange").unwrap() < xml.find("<CoSimulation").unwrap(), "the schema's order");
@@ -674,5 +682,27 @@ mod tests {
         let clock = PeriodicClock { name: "tick", description: "", value_reference: 4, interval: 0.002 };
         assert!(model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces { scheduled_execution: Some(clock), ..me })
             .is_err());
+    }
+
+    #[test]
+    fn declared_derivative_dependencies_are_value_references_and_directional_derivatives_are_model_exchange_only() {
+        let vars = [
+            Variable::real("u", "N", "").input(0.0).with_value_reference(0),
+            Variable::real("x", "m", "").with_value_reference(1),
+            Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
+        ];
+        let me = ModelExchange {
+            number_of_event_indicators: 0,
+            provides_directional_derivative: true,
+            derivative_dependencies: &[&[1, 0]],
+        };
+        let xml =
+            model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces { model_exchange: Some(me), ..Default::default() })
+                .unwrap();
+        assert!(xml.contains("<ContinuousStateDerivative valueReference=\"2\" dependencies=\"1 0\"/>"), "{xml}");
+        let element = &xml[xml.find("<ModelExchange").unwrap()..xml.find("<CoSimulation").unwrap()];
+        assert!(element.contains("providesDirectionalDerivatives=\"true\""), "{element}");
+        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
+        assert!(cs[..cs.find('>').unwrap()].contains("providesDirectionalDerivatives=\"false\""), "{cs}");
     }
 }

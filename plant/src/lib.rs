@@ -4,6 +4,7 @@
 
 pub mod continuous;
 pub mod dynamics;
+pub mod jacobian;
 mod model_exchange;
 pub mod variables;
 pub mod velocity_output;
@@ -271,8 +272,11 @@ impl CoSimModel for CranePlant {
         ),
     };
     const VARIABLES: &'static [Variable] = VARIABLES;
-    const MODEL_EXCHANGE: Option<fmu::ModelExchange> =
-        Some(fmu::ModelExchange { number_of_event_indicators: continuous::EVENT_INDICATORS as u32 });
+    const MODEL_EXCHANGE: Option<fmu::ModelExchange> = Some(fmu::ModelExchange {
+        number_of_event_indicators: continuous::EVENT_INDICATORS as u32,
+        provides_directional_derivative: true,
+        derivative_dependencies: model_exchange::DERIVATIVE_DEPENDENCIES,
+    });
 
     fn new(values: &Values) -> Self {
         let crane = Self::crane_from(values);

@@ -9,6 +9,31 @@ use crate::dynamics::{Contacts, Crane, CraneState, DriveForces, Vec4, B_C, Y_T};
 use crate::variables::*;
 use crate::CranePlant;
 
+/// What each state derivative depends on (the ModelStructure's `dependencies`): der(q) on
+/// q̇; der(q̇) on every state but y_T (no term of M, h or f contains it) and on both torques.
+pub(crate) const DERIVATIVE_DEPENDENCIES: &[&[u32]] = &[
+    &[STATE[4].vr()],
+    &[STATE[5].vr()],
+    &[STATE[6].vr()],
+    &[STATE[7].vr()],
+    ACCELERATION_DEPENDENCIES,
+    ACCELERATION_DEPENDENCIES,
+    ACCELERATION_DEPENDENCIES,
+    ACCELERATION_DEPENDENCIES,
+];
+
+const ACCELERATION_DEPENDENCIES: &[u32] = &[
+    STATE[1].vr(),
+    STATE[2].vr(),
+    STATE[3].vr(),
+    STATE[4].vr(),
+    STATE[5].vr(),
+    STATE[6].vr(),
+    STATE[7].vr(),
+    TAU_MT.vr(),
+    TAU_MC.vr(),
+];
+
 impl CranePlant {
     fn drive_forces(&self, values: &Values) -> DriveForces {
         let p = &self.crane.p;
@@ -70,6 +95,40 @@ impl ContinuousModel for CranePlant {
             .derivatives(self.x.state(), &self.mode, &self.drive_forces(values))
             .ok_or_else(|| self.not_finite(values))?;
         dx.copy_from_slice(&d[..dx.len().min(STATES)]);
+        Ok(())
+    }
+
+    /// From the analytic Jacobian ([`crate::jacobian`]); the torques act through the gears,
+    /// F = k_G τ.
+    fn directional_derivative(
+        &self,
+        values: &Values,
+        seed_states: &[f64],
+        seed_inputs: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), ModelError> {
+        let jac = self
+            .view
+            .jacobian(self.x.state(), &self.mode, &self.drive_forces(values))
+            .ok_or_else(|| self.not_finite(values))?;
+        let p = &self.crane.p;
+        let mut seed_forces = [0.0; 2];
+        for (vr, &s) in fmu::real_input_references(VARIABLES).zip(seed_inputs) {
+            if vr == TAU_MT.vr() {
+                seed_forces[0] += p.k_GT * s;
+            } else if vr == TAU_MC.vr() {
+                seed_forces[1] += p.k_GC * s;
+            } else if s != 0.0 {
+                return Err(ModelError::new(format!(
+                    "the state derivatives do not depend on input {}",
+                    VARIABLES[vr as usize].name
+                )));
+            }
+        }
+        for (i, out) in dx.iter_mut().enumerate().take(STATES) {
+            let by_states: f64 = (0..STATES).map(|j| jac.states[(i, j)] * seed_states[j]).sum();
+            *out = by_states + jac.forces[(i, 0)] * seed_forces[0] + jac.forces[(i, 1)] * seed_forces[1];
+        }
         Ok(())
     }
 

@@ -135,3 +135,35 @@ pub unsafe fn completed_integrator_step<M: ContinuousModel>(
         })
     }
 }
+
+/// `fmi2GetDirectionalDerivative` of a model with Model Exchange: for a Model Exchange
+/// instance the partial derivatives of the state derivatives by the states and inputs
+/// ([`ContinuousModel::directional_derivative`]); a Co-Simulation instance refuses.
+///
+/// # Safety
+/// `unknown` and `dv_unknown` point to `n_unknown` values, `known` and `dv_known` to `n_known`.
+pub unsafe fn get_directional_derivative<M: ContinuousModel>(
+    c: fmi2Component,
+    unknown: *const fmi2ValueReference,
+    n_unknown: usize,
+    known: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
+    let f = Function::GetDirectionalDerivative;
+    unsafe {
+        with_instance::<M>(c, f, |inst| {
+            let (Some(unknowns), Some(knowns), Some(seed), Some(out)) = (
+                slice(unknown, n_unknown),
+                slice(known, n_known),
+                slice(dv_known, n_known),
+                slice_mut(dv_unknown, n_unknown),
+            ) else {
+                inst.enter(f)?;
+                return Err(inst.fail(f, "vUnknown_ref, vKnown_ref, dvKnown or dvUnknown is NULL with its length > 0"));
+            };
+            inst.get_directional_derivative(unknowns, knowns, seed, out)
+        })
+    }
+}

@@ -171,7 +171,9 @@ macro_rules! export_fmi3 {
                         _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize,
                         _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64,
                         _n_sensitivity: usize) -> fmi3Status
-                        = ffi::unsupported::<$model>(c, Fn3::GetDirectionalDerivative);
+                        = $crate::__fmi3_model_exchange!($me, get_directional_derivative, GetDirectionalDerivative,
+                            $model, c, _unknowns, _n_unknowns, _knowns, _n_knowns, _seed, _n_seed, _sensitivity,
+                            _n_sensitivity);
                     fmi3GetAdjointDerivative(c: fmi3Instance, _unknowns: *const fmi3ValueReference,
                         _n_unknowns: usize, _knowns: *const fmi3ValueReference, _n_knowns: usize,
                         _seed: *const fmi3Float64, _n_seed: usize, _sensitivity: *mut fmi3Float64,

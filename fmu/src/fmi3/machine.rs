@@ -256,10 +256,12 @@ impl Fn3 {
             | GetContinuousStates
             | GetNominalsOfContinuousStates => only(me, readable),
             GetNumberOfEventIndicators | GetNumberOfContinuousStates => only(me, alive),
+            // Where the derivatives are readable; an instance of a model that provides none
+            // refuses with the reason (the instance checks providesDirectionalDerivatives).
+            GetDirectionalDerivative => only(me, readable),
             EnterStepMode
             | GetNumberOfVariableDependencies
             | GetVariableDependencies
-            | GetDirectionalDerivative
             | GetAdjointDerivative
             | EnterConfigurationMode
             | ExitConfigurationMode
@@ -418,6 +420,13 @@ mod tests {
             for i in [Interface::CoSimulation, Interface::ScheduledExecution] {
                 assert_eq!(f.allowed_states(i), 0, "{} for {}", f.name(), i.name());
             }
+        }
+        // Directional derivatives where the derivatives are readable, for Model Exchange only.
+        for (s, a) in states.into_iter().zip([false, true, true, true, true, true]) {
+            assert_eq!(GetDirectionalDerivative.allows(Interface::ModelExchange, s), a, "{s:?}");
+        }
+        for i in [Interface::CoSimulation, Interface::ScheduledExecution] {
+            assert_eq!(GetDirectionalDerivative.allowed_states(i), 0);
         }
         for f in [DoStep, ActivateModelPartition, EnterStepMode, GetOutputDerivatives, GetClock] {
             assert_eq!(f.allowed_states(Interface::ModelExchange), 0, "{}", f.name());

@@ -273,3 +273,48 @@ pub unsafe fn completed_integrator_step<M: ContinuousModel>(
         })
     }
 }
+
+/// `fmi3GetDirectionalDerivative` of Model Exchange: the partial derivatives of the state
+/// derivatives by the continuous states and the Float64 inputs, at the current state
+/// (scalar variables: `nSeed` = `nKnowns`, `nSensitivity` = `nUnknowns`).
+///
+/// # Safety
+/// Each vector points to as many values as its length says.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_directional_derivative<M: ContinuousModel>(
+    c: fmi3Instance,
+    unknowns: *const fmi3ValueReference,
+    n_unknowns: usize,
+    knowns: *const fmi3ValueReference,
+    n_knowns: usize,
+    seed: *const fmi3Float64,
+    n_seed: usize,
+    sensitivity: *mut fmi3Float64,
+    n_sensitivity: usize,
+) -> fmi3Status {
+    let f = Function::GetDirectionalDerivative;
+    unsafe {
+        with_instance3::<M>(c, Fn3::GetDirectionalDerivative, |inst| {
+            if n_seed != n_knowns || n_sensitivity != n_unknowns {
+                inst.enter(f)?;
+                return Err(inst.fail(
+                    f,
+                    format_args!(
+                        "nSeed = {n_seed} with nKnowns = {n_knowns}, nSensitivity = {n_sensitivity} with nUnknowns = \
+                         {n_unknowns}: every variable is a scalar, so each pair must agree"
+                    ),
+                ));
+            }
+            let (Some(unknowns), Some(knowns), Some(seed), Some(out)) = (
+                slice(unknowns, n_unknowns),
+                slice(knowns, n_knowns),
+                slice(seed, n_seed),
+                slice_mut(sensitivity, n_sensitivity),
+            ) else {
+                inst.enter(f)?;
+                return Err(inst.fail(f, "unknowns, knowns, seed or sensitivity is NULL with its length > 0"));
+            };
+            inst.get_directional_derivative(unknowns, knowns, seed, out)
+        })
+    }
+}
