@@ -24,6 +24,8 @@ main_job_tree -p fmu-tests | grep -x bindgen >/dev/null || { echo "test.sh: the 
 CRANE_GLIBC_2_17=1 ./package.sh
 # The same models with the test-only panic hook, for the conformance tests (never packaged).
 cargo build --locked -p plant -p controller --features fmu/test-hooks --target-dir target/hooks
+# The same for FMI 3.0 (tests/python/test_fmi3_panic.py).
+cargo build --locked -p plant -p controller --features fmu/test-hooks,plant/fmi3,controller/fmi3 --target-dir target/hooks3
 # The same models with prefixed FMI names (FMI2_FUNCTION_PREFIX) as shared libraries: the C
 # tests check that they export only the prefixed names.
 cargo build --locked -p plant -p controller --features plant/fmi-prefix,controller/fmi-prefix --target-dir target/prefixed

@@ -148,10 +148,10 @@ pub trait ContinuousModel: CoSimModel {
 
     fn event_indicators(&self, values: &Values, z: &mut [f64]) -> Result<(), ModelError>;
 
-    /// The directional derivative of [`ContinuousModel::derivatives`]: ∂(dx/dt)/∂x · `seed_states`
-    /// + ∂(dx/dt)/∂u · `seed_inputs` into `dx`, at the current state and inputs (`seed_inputs`
-    /// ordered as [`crate::real_input_references`]). Called only for a model whose
-    /// `MODEL_EXCHANGE` sets `provides_directional_derivative`; allocates nothing.
+    /// The directional derivative of [`ContinuousModel::derivatives`] into `dx`, at the current
+    /// state and inputs: ∂(dx/dt)/∂x · `seed_states` plus ∂(dx/dt)/∂u · `seed_inputs`
+    /// (`seed_inputs` ordered as [`crate::real_input_references`]). Called only for a model
+    /// whose `MODEL_EXCHANGE` sets `provides_directional_derivative`; allocates nothing.
     fn directional_derivative(
         &self,
         values: &Values,

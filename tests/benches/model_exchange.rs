@@ -5,8 +5,11 @@
 //! - the derivative of the continuous view (library call: what one fmi2GetDerivatives
 //!   computes), off the stops and with a drive held on its stop;
 //! - the event indicators;
+//! - the analytic Jacobian (8 × 10: states and drive forces), off the stops and held;
 //! - fmi2SetContinuousStates + fmi2GetDerivatives through the packaged binary's C functions,
-//!   as an integrator calls them for one right-hand side.
+//!   as an integrator calls them for one right-hand side;
+//! - fmi2GetDirectionalDerivative through the packaged binary: one column (8 unknowns, one
+//!   known), and the whole Jacobian as ten such calls.
 
 use std::ffi::CString;
 use std::hint::black_box;
@@ -46,6 +49,14 @@ fn main() {
         black_box(view.event_indicators(black_box(&states[k % 64]), &free, black_box(&u)));
     });
     println!("continuous view, event indicators (6): {ns:.0} ns per call");
+    let ns = time_per_call(200, 20_000, |k| {
+        black_box(view.jacobian(black_box(&states[k % 64]), &free, black_box(&u)));
+    });
+    println!("continuous view, Jacobian (8 x 10), off the stops: {ns:.0} ns per call");
+    let ns = time_per_call(200, 20_000, |k| {
+        black_box(view.jacobian(black_box(&states[k % 64]), &held, black_box(&u)));
+    });
+    println!("continuous view, Jacobian, carriage held on its stop: {ns:.0} ns per call");
 
     // Through the packaged FMU: one right-hand side as CVode asks for it.
     let lib = Lib::packaged("CranePlant");
@@ -85,5 +96,30 @@ fn main() {
         black_box(&dx);
     });
     println!("fmi2GetDerivatives alone (packaged binary): {ns:.0} ns per call");
+    let vr = |name: &str| crane_plant::variables::VARIABLES.iter().find(|v| v.name == name).unwrap().value_reference;
+    let derivatives: Vec<u32> = fmu::derivative_references(crane_plant::variables::VARIABLES).collect();
+    let knowns: Vec<u32> =
+        fmu::state_references(crane_plant::variables::VARIABLES).chain([vr("tau_MT"), vr("tau_MC")]).collect();
+    let mut column = [0.0; 8];
+    let ns = time_per_call(200, 20_000, |k| unsafe {
+        let status = lib.api.fmi2GetDirectionalDerivative(
+            c,
+            derivatives.as_ptr(),
+            8,
+            &knowns[k % 10],
+            1,
+            &1.0,
+            column.as_mut_ptr(),
+        );
+        black_box((status, &column));
+    });
+    println!("fmi2GetDirectionalDerivative, one column (packaged binary): {ns:.0} ns per call");
+    let ns = time_per_call(200, 2_000, |_| unsafe {
+        for known in &knowns {
+            lib.api.fmi2GetDirectionalDerivative(c, derivatives.as_ptr(), 8, known, 1, &1.0, column.as_mut_ptr());
+            black_box(&column);
+        }
+    });
+    println!("fmi2GetDirectionalDerivative, the whole Jacobian as 10 columns (packaged binary): {ns:.0} ns");
     lib.free(c);
 }

@@ -14,6 +14,13 @@ PARAMS = list(NOMINAL)
 
 @functools.lru_cache(maxsize=1)
 def _lagrange():
+    eqs, M, h, energy, args = _symbolic()
+    return (sp.lambdify(args, M, "numpy"), sp.lambdify(args, h, "numpy"), sp.lambdify(args, energy, "numpy"))
+
+
+@functools.lru_cache(maxsize=1)
+def _symbolic():
+    """Lagrange's equations as residuals M(q) q'' + h(q, q') in the symbols q0:4, qd0:4, qdd0:4."""
     t = sp.symbols("t")
     p = sp.symbols(PARAMS)
     P = dict(zip(PARAMS, p))
@@ -46,9 +53,35 @@ def _lagrange():
     M = sp.Matrix(4, 4, lambda i, j: eqs[i].coeff(qdds[j]))
     h = sp.Matrix([sp.simplify(eqs[i] - sum(M[i, j] * qdds[j] for j in range(4))) for i in range(4)])
     energy = (T - 0).subs(subs) + V.subs(subs)
-    args = (qs, qds, p)
-    return (sp.lambdify(args, M, "numpy"), sp.lambdify(args, h, "numpy"),
-            sp.lambdify(args, energy.subs(subs), "numpy"))
+    return eqs, M, h, energy.subs(subs), (qs, qds, p)
+
+
+@functools.lru_cache(maxsize=1)
+def _residual_jacobian():
+    """sympy's Jacobian of the residuals r = M(q) q'' + h(q, q') by [q, q'], as a function of
+    (q, q', q'', parameters)."""
+    eqs, _, _, _, (qs, qds, p) = _symbolic()
+    qdds = sp.symbols("qdd0:4")
+    r = sp.Matrix(eqs)
+    return sp.lambdify((qs, qds, qdds, p), r.jacobian(list(qs) + list(qds)), "numpy")
+
+
+def rhs_jacobian(x, par, F_MT=0.0, F_MC=0.0):
+    """The Jacobian of `rhs`: A = d(dx/dt)/dx (8x8) and B = d(dx/dt)/d[F_MT, F_MC] (8x2), from
+    M dq''/dxi = df/dxi - dr/dxi at the current q'' (no friction: the viscous damping only)."""
+    q, qd = x[:4], x[4:]
+    qdd = rhs(x, par, F_MT, F_MC)[4:]
+    values = [par[k] for k in PARAMS]
+    M = mass_matrix(q, qd, par)
+    df = np.zeros((4, 8))
+    df[0, 4], df[2, 6] = -par["d_T"], -par["d_C"]
+    dr = np.array(_residual_jacobian()(q, qd, qdd, values), dtype=float)
+    A = np.zeros((8, 8))
+    A[:4, 4:] = np.eye(4)
+    A[4:, :] = np.linalg.solve(M, df - dr)
+    B = np.zeros((8, 2))
+    B[4:, :] = np.linalg.solve(M, np.array([[1, 0], [0, 0], [0, 1], [0, 0]], dtype=float))
+    return A, B
 
 
 def params(**overrides):

@@ -33,11 +33,12 @@ P = C.c_void_p
 
 
 class Fmu:
-    def __init__(self, name):
+    def __init__(self, name, library=None):
+        """`library`: another build of the same model (the test hooks'), else the archive's."""
         self.md = read_model_description(fmi3_fmu(name))
         self.dir = extract(fmi3_fmu(name))
         ident = self.md.coSimulation.modelIdentifier
-        self.lib = C.CDLL(f"{self.dir}/binaries/x86_64-linux/{ident}.so")
+        self.lib = C.CDLL(str(library or f"{self.dir}/binaries/x86_64-linux/{ident}.so"))
         self.messages = []
         self.on_message = None
         self.logger = LOGGER(self._log)

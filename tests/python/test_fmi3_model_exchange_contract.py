@@ -12,6 +12,7 @@ import pytest
 from test_fmi3_contract import ERROR, LOGGER, OK, Fmu, P, calls, state_round_trip
 
 NX, NZ = 8, 6
+STATE_NAMES = ["y_T", "phi_R", "b_C", "phi_L", "v_T", "omega_R", "v_C", "omega_L"]
 ME_STATES = ["Instantiated", "InitializationMode", "EventMode", "ContinuousTimeMode", "Terminated", "Error"]
 
 
@@ -54,6 +55,8 @@ def me_calls(fmu):
     x, dx, z, nominal = (C.c_double * NX)(), (C.c_double * NX)(), (C.c_double * NZ)(), (C.c_double * NX)()
     flags = [C.c_bool() for _ in range(6)]
     nxt, size = C.c_double(), C.c_size_t()
+    derivatives = (C.c_uint32 * NX)(*[fmu.vr(f"der(state.{n})") for n in STATE_NAMES])
+    tau, seed, sensitivity = (C.c_uint32 * 1)(fmu.vr("tau_MT")), (C.c_double * 1)(1.0), (C.c_double * NX)()
     # States inside the travel: what the instance holds after initialisation.
     states = (C.c_double * NX)(*[0.0] * NX)
     ours = {
@@ -70,6 +73,9 @@ def me_calls(fmu):
         "CompletedIntegratorStep": lambda c: lib.fmi3CompletedIntegratorStep(P(c), False, C.byref(flags[0]),
                                                                              C.byref(flags[1])),
         "SetTime": lambda c: lib.fmi3SetTime(P(c), 0.0),
+        # Every state derivative by the trolley torque.
+        "GetDirectionalDerivative": lambda c: lib.fmi3GetDirectionalDerivative(
+            P(c), derivatives, C.c_size_t(NX), tau, C.c_size_t(1), seed, C.c_size_t(1), sensitivity, C.c_size_t(NX)),
     }
     cs.update(ours)
     return cs
@@ -79,7 +85,7 @@ GETTERS = {"GetFloat64", "GetInt32", "GetInt64", "GetBoolean", "GetFloat32"}
 # The integer variables called are fixed parameters: settable until initialisation ends.
 FIXED = {"SetInt32", "SetInt64"}
 VECTORS = {"GetContinuousStateDerivatives", "GetEventIndicators", "GetContinuousStates",
-           "GetNominalsOfContinuousStates"}
+           "GetNominalsOfContinuousStates", "GetDirectionalDerivative"}
 COUNTS = {"GetNumberOfContinuousStates", "GetNumberOfEventIndicators"}
 ALWAYS = {"SetDebugLogging", "Reset", "GetFMUState", "SerializedFMUStateSize"} | COUNTS
 # The tau inputs are continuous-time, settable between events too; SetString stands for the discrete types.
