@@ -680,6 +680,17 @@ impl<M: CoSimModel> Instance<M> {
         Snapshot::new(self.core.clone())
     }
 
+    /// The snapshot `fmi2GetFMUstate` / `fmi3GetFMUState` hands out. Model Exchange writes its
+    /// outputs lazily (at the next Get after the integrator set the states), so they are
+    /// brought up to date first: a serialised state must carry the outputs of its model state,
+    /// which deserialisation checks bit for bit.
+    pub(crate) fn snapshot_for(&mut self, f: Function) -> Result<Snapshot<M>, Status> {
+        if matches!(self.core.state, MachineState::EventMode | MachineState::ContinuousTimeMode) {
+            self.refresh_continuous(f, &[])?;
+        }
+        Ok(self.snapshot())
+    }
+
     /// An FMU state of a Co-Simulation instance cannot become a Model Exchange one or the
     /// other way round: their states after initialisation differ.
     pub(crate) fn fits(&self, snapshot: &Snapshot<M>) -> Result<(), String> {

@@ -24,9 +24,9 @@ static int messages = 0;
 
 static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message) {
     (void)env;
-    (void)status;
-    (void)category;
-    (void)message;
+    if (status >= fmi3Warning) {
+        fprintf(stderr, "[%d] %s: %s\n", (int)status, category, message);
+    }
     messages++;
 }
 

@@ -6,6 +6,7 @@ dependencies against the Jacobian's pattern, and the argument checks of the stan
 (NULL vectors, unknowns that are no state derivative, knowns that are no state or input, a
 state that does not allow the call, a Co-Simulation instance, FMI 3.0's vector lengths)."""
 import ctypes as C
+import zipfile
 
 import numpy as np
 import pytest
@@ -151,7 +152,12 @@ def test_the_declared_dependencies_are_the_jacobians_pattern_and_the_capability_
     md = read_model_description(dist_fmu("CranePlant"))
     assert md.modelExchange.providesDirectionalDerivative and not md.coSimulation.providesDirectionalDerivative
     md3 = read_model_description(fmi3_fmu("CranePlant"))
-    assert md3.modelExchange.providesDirectionalDerivatives and not md3.coSimulation.providesDirectionalDerivatives
+    # fmpy 0.3.32 does not read FMI 3.0's providesDirectionalDerivatives: the text.
+    with zipfile.ZipFile(fmi3_fmu("CranePlant")) as z:
+        text = z.read("modelDescription.xml").decode()
+    for element, value in [("<ModelExchange", "true"), ("<CoSimulation", "false")]:
+        attributes = text[text.index(element):]
+        assert f'providesDirectionalDerivatives="{value}"' in attributes[:attributes.index(">")], element
     plant = Plant(2)
     pattern = np.zeros((8, 10), dtype=bool)
     for x, tau in POINTS:
@@ -241,4 +247,29 @@ def test_the_arguments_are_checked_as_the_standard_says(version):
     # A Co-Simulation instance of the same archive declares none.
     cs = Plant(version, interface="CS")
     assert caller(cs.fmu)(ref_t(der), ref_t(state)) == error
-    cs.free()
+    cs.fmu.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_fmu_state_taken_right_after_the_integrator_set_the_states_serialises_and_restores(version):
+    """Model Exchange writes its outputs at the next Get after fmiSetContinuousStates; an FMU
+    state taken before any Get must still carry the outputs of its model state (their
+    deserialisation checks them bit for bit: it refused such a state before)."""
+    plant = Plant(version)
+    x, tau = POINTS[0]
+    plant.at(x, tau)
+    fmu = plant.fmu
+    get, set_, free = ((fmu.getFMUstate, fmu.setFMUstate, fmu.freeFMUstate) if version == 2
+                       else (fmu.getFMUState, fmu.setFMUState, fmu.freeFMUState))
+    state = get()
+    restored = fmu.deSerializeFMUstate(fmu.serializeFMUstate(state)) if version == 2 \
+        else fmu.deserializeFMUState(fmu.serializeFMUState(state))
+    y_t = fmu.getFloat64 if version == 3 else fmu.getReal
+    plant.at(POINTS[1][0], POINTS[1][1])
+    set_(restored)
+    assert np.array_equal(plant.dx(), np.concatenate([x[4:], plant.dx()[4:]]))
+    assert y_t([plant.vr["y_L"]])[0] == pytest.approx(x[0] + 4.85 * np.sin(x[1]) + x[2] * np.cos(x[3])
+                                                      + 0.6 * np.sin(x[3]), abs=1e-12)
+    free(state)
+    free(restored)
+    plant.free()

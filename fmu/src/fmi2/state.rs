@@ -34,8 +34,8 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(c: fmi2Component, state: *mut fmi2FMU
             }
             // A non-NULL *FMUstate is a state to overwrite in place.
             match snapshot_ref::<M>(*state) {
-                Some(existing) => *existing = inst.snapshot(),
-                None if (*state).is_null() => *state = register_state(c, inst.snapshot()),
+                Some(existing) => *existing = inst.snapshot_for(f)?,
+                None if (*state).is_null() => *state = register_state(c, inst.snapshot_for(f)?),
                 None => return Err(inst.fail(f, "*FMUstate is neither NULL nor a live state of this FMU")),
             }
             Ok(Status::Ok)

@@ -21,8 +21,8 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(c: fmi3Instance, state: *mut fmi3FMUS
                 return Err(fail3(inst, f, "FMUState is NULL"));
             }
             match snapshot_ref::<M>(*state) {
-                Some(existing) => *existing = inst.snapshot(),
-                None if (*state).is_null() => *state = register_state(c, inst.snapshot()),
+                Some(existing) => *existing = inst.snapshot_for(Function::GetFMUstate)?,
+                None if (*state).is_null() => *state = register_state(c, inst.snapshot_for(Function::GetFMUstate)?),
                 None => return Err(fail3(inst, f, "*FMUState is neither NULL nor a live state of this FMU")),
             }
             Ok(Status::Ok)
