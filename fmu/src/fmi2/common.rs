@@ -4,9 +4,7 @@ use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-use super::{
-    install_panic_hook, live_states, panic_report, shell, slice, slice_mut, string, with_instance, InsideCall, Shell,
-};
+use super::{install_panic_hook, panic_report, shell, slice, slice_mut, string, with_instance, InsideCall, Shell};
 use crate::instance::{Continuous, Fmi2Bool, Instance, SetValue, Snapshot};
 use crate::log::Logger;
 use crate::machine::{Function, Interface};
@@ -145,14 +143,7 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // The states the master did not free go with their instance (FMI 2.0:
         // fmi2FreeInstance releases all memory of the instance).
-        let owned: Vec<usize> = {
-            let mut live = live_states();
-            let owned: Vec<usize> = live.iter().filter(|&(_, &owner)| owner == c as usize).map(|(&s, _)| s).collect();
-            for s in &owned {
-                live.remove(s);
-            }
-            owned
-        };
+        let owned = crate::ffi::forget_states_of(c as usize);
         for state in owned {
             // SAFETY: registered by this instance, hence a live Snapshot<M> made by Box.
             drop(unsafe { Box::from_raw(state as *mut Snapshot<M>) });

@@ -222,6 +222,26 @@ pub(crate) fn live_states() -> std::sync::MutexGuard<'static, BTreeMap<usize, us
     LIVE_STATES.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// Takes the states out of the registry. An emptied map is replaced by a new one, which
+/// holds no allocation: a host that frees every state and then unloads the library
+/// (`dlclose`) loses nothing (a `BTreeMap` keeps its root node when its last entry goes).
+pub(crate) fn forget_states(states: &[usize]) {
+    let mut live = live_states();
+    for s in states {
+        live.remove(s);
+    }
+    if live.is_empty() {
+        *live = BTreeMap::new();
+    }
+}
+
+/// Takes the states `owner` made out of the registry, and returns them.
+pub(crate) fn forget_states_of(owner: usize) -> Vec<usize> {
+    let owned: Vec<usize> = live_states().iter().filter(|&(_, &o)| o == owner).map(|(&s, _)| s).collect();
+    forget_states(&owned);
+    owned
+}
+
 /// Hands out a new FMU state owned by component `owner`.
 pub(crate) fn register_state<M: CoSimModel>(owner: fmi2Component, snapshot: Snapshot<M>) -> fmi2FMUstate {
     let state = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;

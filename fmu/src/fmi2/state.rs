@@ -79,7 +79,7 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi2Component, state: *mut fmi2FM
             }
             match snapshot_ref::<M>(*state) {
                 Some(snap) => {
-                    live_states().remove(&(*state as usize));
+                    crate::ffi::forget_states(&[*state as usize]);
                     snap.tag = 0;
                     drop(Box::from_raw(snap as *mut Snapshot<M>));
                     *state = std::ptr::null_mut();

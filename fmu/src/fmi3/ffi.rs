@@ -18,7 +18,7 @@ pub(crate) use super::call::{enter3, fail3, with_instance3};
 use super::call::{shell3, RUNNING_BASE};
 use super::machine::{Fn3, Interface};
 use super::types::*;
-use crate::ffi::{install_panic_hook, live_states, panic_report, slice, string, InsideCall, Shell};
+use crate::ffi::{install_panic_hook, panic_report, slice, string, InsideCall, Shell};
 use crate::instance::{Continuous, Instance, Snapshot};
 use crate::log::Logger;
 use crate::machine::Function;
@@ -220,14 +220,7 @@ pub unsafe fn free_instance<M: CoSimModel>(c: fmi3Instance) {
     shell.tag.store(0, Ordering::Release);
     let _inside = InsideCall::enter();
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        let owned: Vec<usize> = {
-            let mut live = live_states();
-            let owned: Vec<usize> = live.iter().filter(|&(_, &owner)| owner == c as usize).map(|(&s, _)| s).collect();
-            for s in &owned {
-                live.remove(s);
-            }
-            owned
-        };
+        let owned = crate::ffi::forget_states_of(c as usize);
         for state in owned {
             // SAFETY: registered by this instance, hence a live Snapshot<M> made by Box.
             drop(unsafe { Box::from_raw(state as *mut Snapshot<M>) });

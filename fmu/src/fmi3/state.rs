@@ -4,7 +4,7 @@
 use super::call::{fail3, with_instance3};
 use super::machine::Fn3;
 use super::types::*;
-use crate::ffi::{live_states, register_state, slice, slice_mut, snapshot_ref};
+use crate::ffi::{register_state, slice, slice_mut, snapshot_ref};
 use crate::instance::Snapshot;
 use crate::machine::Function;
 use crate::model::CoSimModel;
@@ -67,7 +67,7 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi3Instance, state: *mut fmi3FMU
             }
             match snapshot_ref::<M>(*state) {
                 Some(snap) => {
-                    live_states().remove(&(*state as usize));
+                    crate::ffi::forget_states(&[*state as usize]);
                     snap.tag = 0;
                     drop(Box::from_raw(snap as *mut Snapshot<M>));
                     *state = std::ptr::null_mut();
