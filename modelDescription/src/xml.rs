@@ -730,27 +730,6 @@ mod tests {
     }
 
     #[test]
-    fn declared_derivative_dependencies_and_directional_derivatives_reach_the_model_exchange_element() {
-        let vars = [
-            Variable::real("u", "m", "").input(0.0).with_value_reference(0),
-            Variable::real("x", "m", "").with_value_reference(1),
-            Variable::real("der(x)", "m/s", "").derivative_of(1).with_value_reference(2),
-        ];
-        let me = ModelExchange {
-            number_of_event_indicators: 0,
-            provides_directional_derivative: true,
-            derivative_dependencies: &[&[1, 0]],
-        };
-        let xml = model_description_xml_with(&INFO, &vars, Some(me)).unwrap();
-        // Value references 1 and 0 are the variables at indices 2 and 1.
-        assert!(xml.contains("<Unknown index=\"3\" dependencies=\"2 1\"/>"), "{xml}");
-        let element = &xml[xml.find("<ModelExchange").unwrap()..xml.find("<CoSimulation").unwrap()];
-        assert!(element.contains("providesDirectionalDerivative=\"true\""), "{element}");
-        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
-        assert!(cs[..cs.find('>').unwrap()].contains("providesDirectionalDerivative=\"false\""), "{cs}");
-    }
-
-    #[test]
     fn an_enumeration_is_declared_once_in_type_definitions_and_used_by_name() {
         let vars = [
             Variable::enumeration("m", &MODE, "d").parameter(1.0).with_value_reference(0),

@@ -685,7 +685,7 @@ mod tests {
     }
 
     #[test]
-    fn declared_derivative_dependencies_are_value_references_and_directional_derivatives_are_model_exchange_only() {
+    fn declared_derivative_dependencies_and_directional_derivatives_reach_both_descriptions() {
         let vars = [
             Variable::real("u", "N", "").input(0.0).with_value_reference(0),
             Variable::real("x", "m", "").with_value_reference(1),
@@ -704,5 +704,12 @@ mod tests {
         assert!(element.contains("providesDirectionalDerivatives=\"true\""), "{element}");
         let cs = &xml[xml.find("<CoSimulation").unwrap()..];
         assert!(cs[..cs.find('>').unwrap()].contains("providesDirectionalDerivatives=\"false\""), "{cs}");
+        // FMI 2.0 lists them by 1-based index: value references 1 and 0 are indices 2 and 1.
+        let xml = crate::model_description_xml_with(&INFO, &vars, Some(me)).unwrap();
+        assert!(xml.contains("<Unknown index=\"3\" dependencies=\"2 1\"/>"), "{xml}");
+        let element = &xml[xml.find("<ModelExchange").unwrap()..xml.find("<CoSimulation").unwrap()];
+        assert!(element.contains("providesDirectionalDerivative=\"true\""), "{element}");
+        let cs = &xml[xml.find("<CoSimulation").unwrap()..];
+        assert!(cs[..cs.find('>').unwrap()].contains("providesDirectionalDerivative=\"false\""), "{cs}");
     }
 }
