@@ -274,7 +274,8 @@ pub struct Instance<M> {
     /// Per value reference, from `M::VARIABLES`.
     pub(crate) access: Box<[Access]>,
     pub(crate) core: Core<M>,
-    /// Armed by the test-only hook: the next step panics inside the model call.
+    /// Armed by the test-only hook: the next step (Model Exchange: the next derivatives)
+    /// panics inside the model call.
     pub(crate) panic_in_next_step: bool,
     /// The FMI 3.0 interface this instance was made for, or `None` for FMI 2.0: the names
     /// in messages and the state table follow it.
@@ -677,6 +678,17 @@ impl<M: CoSimModel> Instance<M> {
 
     pub(crate) fn snapshot(&self) -> Snapshot<M> {
         Snapshot::new(self.core.clone())
+    }
+
+    /// The snapshot `fmi2GetFMUstate` / `fmi3GetFMUState` hands out. Model Exchange writes its
+    /// outputs lazily (at the next Get after the integrator set the states), so they are
+    /// brought up to date first: a serialised state must carry the outputs of its model state,
+    /// which deserialisation checks bit for bit.
+    pub(crate) fn snapshot_for(&mut self, f: Function) -> Result<Snapshot<M>, Status> {
+        if matches!(self.core.state, MachineState::EventMode | MachineState::ContinuousTimeMode) {
+            self.refresh_continuous(f, &[])?;
+        }
+        Ok(self.snapshot())
     }
 
     /// An FMU state of a Co-Simulation instance cannot become a Model Exchange one or the

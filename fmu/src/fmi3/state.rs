@@ -4,7 +4,7 @@
 use super::call::{fail3, with_instance3};
 use super::machine::Fn3;
 use super::types::*;
-use crate::ffi::{live_states, register_state, slice, slice_mut, snapshot_ref};
+use crate::ffi::{register_state, slice, slice_mut, snapshot_ref};
 use crate::instance::Snapshot;
 use crate::machine::Function;
 use crate::model::CoSimModel;
@@ -21,8 +21,8 @@ pub unsafe fn get_fmu_state<M: CoSimModel>(c: fmi3Instance, state: *mut fmi3FMUS
                 return Err(fail3(inst, f, "FMUState is NULL"));
             }
             match snapshot_ref::<M>(*state) {
-                Some(existing) => *existing = inst.snapshot(),
-                None if (*state).is_null() => *state = register_state(c, inst.snapshot()),
+                Some(existing) => *existing = inst.snapshot_for(Function::GetFMUstate)?,
+                None if (*state).is_null() => *state = register_state(c, inst.snapshot_for(Function::GetFMUstate)?),
                 None => return Err(fail3(inst, f, "*FMUState is neither NULL nor a live state of this FMU")),
             }
             Ok(Status::Ok)
@@ -67,7 +67,7 @@ pub unsafe fn free_fmu_state<M: CoSimModel>(c: fmi3Instance, state: *mut fmi3FMU
             }
             match snapshot_ref::<M>(*state) {
                 Some(snap) => {
-                    live_states().remove(&(*state as usize));
+                    crate::ffi::forget_states(&[*state as usize]);
                     snap.tag = 0;
                     drop(Box::from_raw(snap as *mut Snapshot<M>));
                     *state = std::ptr::null_mut();
