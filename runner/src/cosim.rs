@@ -391,6 +391,22 @@ pub fn run_into(
     master: Master,
     trace: &mut Trace,
 ) -> Result<()> {
+    run_timed(fmus, scenario, case, variant, op, master, trace, None)
+}
+
+/// [`run_into`], and with `step_times` the wall time (s) of each controller fmi2DoStep, one
+/// per communication step (for the worst-tick benchmark).
+#[allow(clippy::too_many_arguments)]
+pub fn run_timed(
+    fmus: &Fmus,
+    scenario: &Scenario,
+    case: Option<&crate::scenario::Case>,
+    variant: Variant,
+    op: Option<OperatingPoint>,
+    master: Master,
+    trace: &mut Trace,
+    mut step_times: Option<&mut Vec<f64>>,
+) -> Result<()> {
     // Cleared, not replaced: a Monte Carlo worker reuses its buffers from run to run.
     trace.rows.clear();
     trace.extra_names.clear();
@@ -483,7 +499,11 @@ pub fn run_into(
             let to_plant = &c.values[..plant_in.len()];
             plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
+        let started = step_times.is_some().then(std::time::Instant::now);
         ctrl.instance.do_step(t, h, true).map_err(|e| fail("controller", "fmi2DoStep", t, e))?;
+        if let (Some(times), Some(started)) = (step_times.as_deref_mut(), started) {
+            times.push(started.elapsed().as_secs_f64());
+        }
         ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| fail("controller", "fmi2GetReal", t, e))?;
         if master == Master::GaussSeidel {
             let to_plant: &[f64] = if delay == 0 {

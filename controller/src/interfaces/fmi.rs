@@ -252,6 +252,13 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.check()?;
         }
+        let job = &saved.law.envelope.job;
+        job.check().map_err(invalid)?;
+        let period = running.law.config().period;
+        let ticks = crate::tick::envelope::JOB_TICKS as f64 + 1.0;
+        if job.active && !(time - period..=time + ticks * period).contains(&job.start) {
+            return Err(invalid(format!("the planning job's start {} s does not fit the time {time} s", job.start)));
+        }
         if let Some(x) = saved.law.sliding_share.iter().find(|x| !(0.0..=1.0).contains(*x)) {
             return Err(invalid(format!("sliding share {x} is not within [0, 1]")));
         }
@@ -356,7 +363,7 @@ impl Saved {
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 53] {
+    fn fields(&mut self) -> [Field<'_>; 84] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
@@ -381,7 +388,16 @@ impl Saved {
             saturated_time,
             pending_start,
             start_pose,
+            job,
         } = envelope;
+        let crate::tick::envelope::Job {
+            active,
+            start,
+            targets,
+            op: job_op,
+            axes: [job_y, job_phi],
+            searches: [search_y, search_phi],
+        } = job;
         // The gains are saved flattened, from `gains`.
         let TickOutput {
             torque: [tau_t, tau_c],
@@ -458,6 +474,39 @@ impl Saved {
             // follow from it).
             Numbers("operating point l_R0", one(&mut op.l_R0)),
             Numbers("operating point m_L", one(&mut op.m_L)),
+            // Then the planning job of a bounded tick (checked by `Job::check`): its start,
+            // targets, operating point and axes, and each axis's search.
+            Flag(active),
+            Plain(one(start)),
+            Plain(targets),
+            Plain(one(&mut job_op.l_R0)),
+            Plain(one(&mut job_op.m_L)),
+            Flag(job_y),
+            Flag(job_phi),
+            Count(&mut search_y.phase),
+            Count(&mut search_y.steps),
+            Plain(one(&mut search_y.lo)),
+            Plain(one(&mut search_y.rung)),
+            Plain(one(&mut search_y.hi)),
+            Plain(one(&mut search_y.best_use)),
+            Plain(one(&mut search_y.best_duration)),
+            Flag(&mut search_y.best_is_rung),
+            Flag(&mut search_y.found),
+            Plain(one(&mut search_y.duration)),
+            Flag(&mut search_y.lengthened),
+            Flag(&mut search_y.infeasible),
+            Count(&mut search_phi.phase),
+            Count(&mut search_phi.steps),
+            Plain(one(&mut search_phi.lo)),
+            Plain(one(&mut search_phi.rung)),
+            Plain(one(&mut search_phi.hi)),
+            Plain(one(&mut search_phi.best_use)),
+            Plain(one(&mut search_phi.best_duration)),
+            Flag(&mut search_phi.best_is_rung),
+            Flag(&mut search_phi.found),
+            Plain(one(&mut search_phi.duration)),
+            Flag(&mut search_phi.lengthened),
+            Flag(&mut search_phi.infeasible),
         ]
     }
 }
@@ -596,8 +645,9 @@ mod tests {
         // design's integral action, then the encoder filter's four positions and velocities,
         // then the velocity estimator's twelve states and two inputs, then the envelope's
         // requested targets, four flags, planned durations, recovery flag, saturation timer,
-        // pending start and start pose, the two sliding shares, and last the operating point
-        // of the last tick's gains.
+        // pending start and start pose, the two sliding shares, the operating point of the
+        // last tick's gains, and last the planning job (its flag, start, targets, operating
+        // point, axes and two searches).
         assert_eq!(
             bytes.len(),
             2 * 113
@@ -625,6 +675,12 @@ mod tests {
                 + 2 * 8
                 + 2 * 8
                 + 2 * 8
+                + 1
+                + 8
+                + 2 * 8
+                + 2 * 8
+                + 2
+                + 2 * (2 * 8 + 5 * 8 + 2 + 8 + 2)
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());

@@ -176,6 +176,8 @@ pub struct Controller {
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
     /// only when it does.
     scheduled: Option<AtOperatingPoint>,
+    /// The planning work of the last tick (a count, not part of the state).
+    planning: crate::tick::envelope::Work,
 }
 
 impl Controller {
@@ -204,6 +206,7 @@ impl Controller {
                 sliding_share: [0.0; 2],
             },
             scheduled: None,
+            planning: crate::tick::envelope::Work::new(0),
         }
     }
 
@@ -229,6 +232,12 @@ impl Controller {
     pub fn restore(&mut self, state: State) {
         self.state = state;
         self.scheduled = None;
+    }
+
+    /// The references' planning work of the last tick: reference states and candidates of
+    /// the envelope's searches (bounded by [`crate::tick::envelope::TICK_SAMPLES`]).
+    pub fn planning_work(&self) -> crate::tick::envelope::Work {
+        self.planning
     }
 
     /// What the last tick (or the start) decided.
@@ -293,7 +302,8 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled, planning } =
+            self;
         let State {
             references,
             observers,
@@ -334,8 +344,18 @@ impl Controller {
         // and the integrator's) and the observers' statics.
         let trig = crate::tick::envelope::AngleTrig::of(m);
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
-        let evaluated =
-            crate::tick::envelope::prepare(cfg, m, &at.feasible, references, envelope, integral, t, &load, log);
+        let evaluated = crate::tick::envelope::prepare(
+            cfg,
+            m,
+            &at.feasible,
+            references,
+            envelope,
+            planning,
+            integral,
+            t,
+            &load,
+            log,
+        );
         let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);
         // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
         let shifts = cfg.load_moment_observer && cfg.observer;

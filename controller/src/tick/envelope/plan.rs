@@ -70,13 +70,27 @@ pub(super) const START_TOLERANCE: f64 = 1.05;
 /// Samples of a candidate transition checked against the envelope.
 pub(super) const SAMPLES: usize = 64;
 
-/// The ladder of durations: each 1.25 times the last, at most this many rungs.
-pub(super) const RUNGS: usize = 64;
+/// Reference states a full candidate evaluates: its start and the SAMPLES after it.
+pub const CANDIDATE_SAMPLES: usize = SAMPLES + 1;
+
+/// The ladder of durations: the first FINE_RUNGS rungs each RUNG_FACTOR times the last, then
+/// COARSE_RUNG_FACTOR times (up to MAX_TRANSITION_TIME, at most RUNGS rungs in all): a
+/// duration beyond 5.96 times the requested one is found in a few coarse rungs instead of
+/// dozens of fine ones, and the bisection after refines it.
+pub(super) const RUNGS: usize = 20;
+
+pub(super) const FINE_RUNGS: usize = 8;
 
 pub(super) const RUNG_FACTOR: f64 = 1.25;
 
+pub(super) const COARSE_RUNG_FACTOR: f64 = 8.0;
+
 /// Bisection steps between the last infeasible and the first feasible rung.
 pub(super) const BISECTIONS: usize = 12;
+
+/// The most candidates one axis's search evaluates: the requested duration, the rungs, the
+/// bisection.
+pub const MAX_CANDIDATES: usize = 1 + RUNGS + BISECTIONS;
 
 /// A planned transition of one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -92,27 +106,231 @@ pub struct Plan {
 /// The worst use of the envelope by the references (axis 0: y_L, 1: φ_L) over
 /// [t, t + horizon], relative to what the start already uses (a plan cannot do better than
 /// where it starts).
+#[cfg(test)]
 pub(super) fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
     let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
+    worst_beyond(cfg, &c, &m.op, refs, t, horizon, f64::INFINITY).0
+}
+
+/// [`worst`], stopped as soon as it exceeds `cutoff` (a value beyond the cutoff is then
+/// returned: the samples after it could only raise it), with the number of reference states
+/// evaluated. Same samples in the same order: below the cutoff, the same number.
+fn worst_beyond(
+    cfg: &Config,
+    c: &crate::tick::feedforward::flat::Coefficients,
+    op: &OperatingPoint,
+    refs: &[Reference; 2],
+    t: f64,
+    horizon: f64,
+    cutoff: f64,
+) -> (f64, usize) {
     let at = |time: f64| {
         let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
-        usage(cfg, &m.op, &crate::tick::feedforward::reference_state_with(cfg, &c, &wy, &wphi, None), wphi[0])
+        usage(cfg, op, &crate::tick::feedforward::reference_state_with(cfg, c, &wy, &wphi, None), wphi[0])
     };
     let start = at(t);
     let mut worst = 0.0f64;
     for j in 0..=SAMPLES {
-        let u = at(t + horizon * j as f64 / SAMPLES as f64);
+        // The first sample is the start itself (t + horizon·0 = t).
+        let u = if j == 0 { start } else { at(t + horizon * j as f64 / SAMPLES as f64) };
         for (x, x0) in u.iter().zip(start) {
             // Beyond the envelope at the start already: a little worse than there at most.
             worst = worst.max(if x0 > 1.0 { x / (START_TOLERANCE * x0) } else { *x });
         }
+        if worst > cutoff {
+            return (worst, j + 1);
+        }
     }
-    worst
+    (worst, CANDIDATE_SAMPLES)
+}
+
+/// What one axis's search plans: from `from` (value and derivatives at `t`) to rest at
+/// `target`, at least `requested` long, with the other axis's reference as in `refs`, at the
+/// operating point `op` (with its flat coefficients `c`).
+#[derive(Clone, Copy)]
+pub struct Problem<'a> {
+    pub cfg: &'a Config,
+    pub c: &'a crate::tick::feedforward::flat::Coefficients,
+    pub op: &'a OperatingPoint,
+    pub refs: &'a [Reference; 2],
+    pub axis: usize,
+    pub t: f64,
+    pub from: Derivatives,
+    pub target: f64,
+    pub requested: f64,
+}
+
+impl Problem<'_> {
+    fn reference(&self, duration: f64) -> Option<Reference> {
+        Reference::planned(self.t, &self.from, self.target, duration)
+    }
+
+    /// The use of the envelope by the candidate of `duration` (beyond `cutoff`: some value
+    /// beyond it), charged to `work`; None if no transition of that duration exists.
+    fn candidate(&self, duration: f64, cutoff: f64, work: &mut Work) -> Option<f64> {
+        let r = self.reference(duration)?;
+        let mut both = *self.refs;
+        both[self.axis] = r;
+        let horizon = (self.t + duration).max(self.refs[1 - self.axis].end(self.t)) - self.t;
+        let (w, samples) = worst_beyond(self.cfg, self.c, self.op, &both, self.t, horizon, cutoff);
+        work.charge(samples);
+        Some(w)
+    }
+}
+
+/// The work a tick may spend on searches, in reference states evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Work {
+    pub left: usize,
+    /// Reference states evaluated so far (a count, for the tests and the benchmark).
+    pub done: usize,
+    /// Candidates evaluated so far.
+    pub candidates: usize,
+}
+
+impl Work {
+    pub fn new(budget: usize) -> Work {
+        Work { left: budget, done: 0, candidates: 0 }
+    }
+
+    fn charge(&mut self, samples: usize) {
+        self.left = self.left.saturating_sub(samples);
+        self.done += samples;
+        self.candidates += 1;
+    }
+
+    /// Room for one more candidate, whatever it costs.
+    fn room(&self) -> bool {
+        self.left >= CANDIDATE_SAMPLES
+    }
+}
+
+/// The phases of a [`Search`] (as numbers: they are part of the saved state).
+pub mod phase {
+    /// The requested duration is checked.
+    pub const REQUESTED: u64 = 0;
+    /// Rungs of longer durations, until one is feasible.
+    pub const LADDER: u64 = 1;
+    /// Bisection between the last infeasible and the first feasible rung.
+    pub const BISECTION: u64 = 2;
+    /// Found: `duration`, `lengthened`, `infeasible`; or no transition (`found` false).
+    pub const DONE: u64 = 3;
+}
+
+/// The search for the shortest transition within the envelope, one candidate per step, so
+/// that it can stop when a tick's work is spent and go on in the next: the requested
+/// duration, then the ladder of longer ones up to the first feasible rung, then the
+/// bisection between it and the rung before. Bounded: at most [`MAX_CANDIDATES`] candidates
+/// of [`CANDIDATE_SAMPLES`] reference states each. Plain numbers (part of the saved state).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Search {
+    pub phase: u64,
+    /// Rungs or bisection steps done in the phase.
+    pub steps: u64,
+    /// The last infeasible duration, the current rung, the first feasible duration.
+    pub lo: f64,
+    pub rung: f64,
+    pub hi: f64,
+    /// The candidate that used least of the envelope so far, by use and duration, and
+    /// whether it is a rung (else the requested duration).
+    pub best_use: f64,
+    pub best_duration: f64,
+    pub best_is_rung: bool,
+    /// The outcome (phase DONE).
+    pub found: bool,
+    pub duration: f64,
+    pub lengthened: bool,
+    pub infeasible: bool,
+}
+
+impl Search {
+    pub fn done(&self) -> bool {
+        self.phase == phase::DONE
+    }
+
+    fn finish(&mut self, duration: f64, lengthened: bool, infeasible: bool) {
+        (self.phase, self.found, self.duration, self.lengthened, self.infeasible) =
+            (phase::DONE, true, duration, lengthened, infeasible);
+    }
+
+    fn finish_with_best(&mut self) {
+        self.finish(self.best_duration, self.best_is_rung, self.best_is_rung);
+    }
+
+    /// Steps while the work allows a candidate; true when the search is done.
+    pub fn advance(&mut self, p: &Problem, work: &mut Work) -> bool {
+        if !p.cfg.envelope.enabled && !self.done() {
+            // The request, however fast.
+            self.phase = phase::DONE;
+            self.found = p.reference(p.requested).is_some();
+            (self.duration, self.lengthened, self.infeasible) = (p.requested, false, false);
+        }
+        while !self.done() && work.room() {
+            self.step(p, work);
+        }
+        self.done()
+    }
+
+    /// One candidate.
+    fn step(&mut self, p: &Problem, work: &mut Work) {
+        match self.phase {
+            phase::REQUESTED => match p.candidate(p.requested, f64::INFINITY, work) {
+                None => (self.phase, self.found) = (phase::DONE, false),
+                Some(w) if w <= 1.0 => self.finish(p.requested, false, false),
+                Some(w) => {
+                    (self.best_use, self.best_duration, self.best_is_rung) = (w, p.requested, false);
+                    (self.lo, self.rung, self.phase, self.steps) = (p.requested, p.requested, phase::LADDER, 0);
+                }
+            },
+            phase::LADDER => {
+                let factor = if (self.steps as usize) < FINE_RUNGS { RUNG_FACTOR } else { COARSE_RUNG_FACTOR };
+                self.lo = self.rung;
+                self.rung = (self.rung * factor).min(MAX_TRANSITION_TIME);
+                self.steps += 1;
+                // Beyond both 1 and the least use so far a candidate is neither feasible nor
+                // the best: its remaining samples change nothing.
+                match p.candidate(self.rung, self.best_use.max(1.0), work) {
+                    None => self.finish_with_best(),
+                    Some(w) => {
+                        if w < self.best_use {
+                            (self.best_use, self.best_duration, self.best_is_rung) = (w, self.rung, true);
+                        }
+                        if w <= 1.0 {
+                            (self.hi, self.phase, self.steps) = (self.rung, phase::BISECTION, 0);
+                        } else if self.rung >= MAX_TRANSITION_TIME || self.steps as usize >= RUNGS {
+                            self.finish_with_best();
+                        }
+                    }
+                }
+            }
+            phase::BISECTION => {
+                let mid = 0.5 * (self.lo + self.hi);
+                self.steps += 1;
+                match p.candidate(mid, 1.0, work) {
+                    Some(w) if w <= 1.0 => self.hi = mid,
+                    _ => self.lo = mid,
+                }
+                if self.steps as usize >= BISECTIONS {
+                    self.finish(self.hi, true, false);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// The planned transition of a finished search.
+    pub fn plan(&self, p: &Problem) -> Option<Plan> {
+        if !self.done() || !self.found {
+            return None;
+        }
+        let reference = p.reference(self.duration)?;
+        Some(Plan { reference, duration: self.duration, lengthened: self.lengthened, infeasible: self.infeasible })
+    }
 }
 
 /// The shortest transition of `axis` from `from` at t to rest at `target`, at least
-/// `requested` long, that keeps the envelope with the other axis's reference as it is.
-/// Bounded work: at most RUNGS + BISECTIONS candidates of SAMPLES + 1 samples each.
+/// `requested` long, that keeps the envelope with the other axis's reference as it is: the
+/// whole [`Search`] at once.
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     cfg: &Config,
@@ -124,49 +342,9 @@ pub fn plan(
     target: f64,
     requested: f64,
 ) -> Option<Plan> {
-    if !cfg.envelope.enabled {
-        let reference = Reference::planned(t, from, target, requested)?;
-        return Some(Plan { reference, duration: requested, lengthened: false, infeasible: false });
-    }
-    let candidate = |d: f64| -> Option<(Reference, f64)> {
-        let r = Reference::planned(t, from, target, d)?;
-        let mut both = *refs;
-        both[axis] = r;
-        let horizon = (t + d).max(refs[1 - axis].end(t)) - t;
-        Some((r, worst(cfg, m, &both, t, horizon)))
-    };
-    let first = candidate(requested)?;
-    let plain = Plan { reference: first.0, duration: requested, lengthened: false, infeasible: false };
-    if first.1 <= 1.0 {
-        return Some(plain);
-    }
-    let mut best = (first.1, plain);
-    let (mut lo, mut d) = (requested, requested);
-    let mut feasible = None;
-    for _ in 0..RUNGS {
-        lo = d;
-        d = (d * RUNG_FACTOR).min(MAX_TRANSITION_TIME);
-        let Some((r, w)) = candidate(d) else { break };
-        if w < best.0 {
-            best = (w, Plan { reference: r, duration: d, lengthened: true, infeasible: true });
-        }
-        if w <= 1.0 {
-            feasible = Some((r, d));
-            break;
-        }
-        if d >= MAX_TRANSITION_TIME {
-            break;
-        }
-    }
-    let Some((mut r, mut hi)) = feasible else {
-        return Some(best.1);
-    };
-    for _ in 0..BISECTIONS {
-        let mid = 0.5 * (lo + hi);
-        match candidate(mid) {
-            Some((rm, w)) if w <= 1.0 => (r, hi) = (rm, mid),
-            _ => lo = mid,
-        }
-    }
-    Some(Plan { reference: r, duration: hi, lengthened: true, infeasible: false })
+    let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
+    let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested };
+    let mut search = Search::default();
+    search.advance(&p, &mut Work::new(usize::MAX));
+    search.plan(&p)
 }

@@ -2,8 +2,10 @@
 //! (saturation time), and the references' start.
 
 use crate::config::{Config, Log, Measurement};
+use crate::tick::envelope::job::{Job, TICK_SAMPLES};
 use crate::tick::envelope::measured::*;
 use crate::tick::envelope::plan::*;
+use crate::tick::feedforward::flat::Coefficients;
 use crate::tick::trajectory::{Derivatives, Reference};
 
 /// What the envelope keeps between ticks (part of the FMU state).
@@ -25,6 +27,8 @@ pub struct EnvelopeState {
     pub pending_start: bool,
     /// The measured load pose [y_L, φ_L] the references started from.
     pub start_pose: [f64; 2],
+    /// A re-plan whose searches run over the next ticks ([`Job`]).
+    pub job: Job,
 }
 
 /// Room for the longest warning; a longer one is cut.
@@ -78,21 +82,17 @@ const AXES: [&str; 2] = ["y_L", "phi_L"];
 
 const UNITS: [&str; 2] = ["m", "rad"];
 
-/// Starts a planned transition of `axis` from `from`, reporting a lengthened duration.
-#[allow(clippy::too_many_arguments)]
-fn start_transition(
-    cfg: &Config,
-    m: &Measurement,
+/// Puts a planned transition of `axis` in place, reporting a lengthened duration.
+fn install(
     refs: &mut [Reference; 2],
     env: &mut EnvelopeState,
     axis: usize,
     t: f64,
-    from: &Derivatives,
+    requested: f64,
     target: f64,
+    p: Plan,
     log: Option<&dyn Log>,
 ) {
-    let requested = cfg.duration(axis, target - from[0]);
-    let Some(p) = plan(cfg, m, refs, axis, t, from, target, requested) else { return };
     refs[axis] = p.reference;
     env.planned_duration[axis] = p.duration;
     if let (true, Some(log)) = (p.lengthened, log) {
@@ -113,6 +113,66 @@ fn start_transition(
     }
 }
 
+/// Plans a transition of `axis` from `from` at t to `target`: in this tick if its search
+/// fits into the tick's work, else in a job (made here if there is none yet) that starts it
+/// later from the reference as it is then.
+#[allow(clippy::too_many_arguments)]
+fn start_transition(
+    cfg: &Config,
+    m: &Measurement,
+    refs: &mut [Reference; 2],
+    env: &mut EnvelopeState,
+    work: &mut Work,
+    axis: usize,
+    t: f64,
+    from: &Derivatives,
+    targets: [f64; 2],
+    log: Option<&dyn Log>,
+) {
+    if !env.job.active {
+        let target = targets[axis];
+        let requested = cfg.duration(axis, target - from[0]);
+        let c = Coefficients::of(&cfg.model, &m.op);
+        let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested };
+        let mut search = Search::default();
+        if search.advance(&p, work) {
+            if let Some(plan) = search.plan(&p) {
+                install(refs, env, axis, t, requested, target, plan, log);
+            }
+            return;
+        }
+        env.job = Job::new(cfg, t, targets, m.op);
+    }
+    env.job.axes[axis] = true;
+}
+
+/// A job's part of the tick: its searches with the tick's work, and at its start its
+/// transitions in place of the references.
+fn run_job(
+    cfg: &Config,
+    refs: &mut [Reference; 2],
+    env: &mut EnvelopeState,
+    work: &mut Work,
+    t: f64,
+    log: Option<&dyn Log>,
+) {
+    let job = &mut env.job;
+    job.advance(cfg, refs, work);
+    // Tick times and the start may differ by rounding.
+    if !job.searched() || t < job.start - 0.5 * cfg.period {
+        return;
+    }
+    let job = std::mem::take(&mut env.job);
+    let plans = job.plans(cfg, refs);
+    for (axis, plan) in plans.into_iter().enumerate() {
+        if let Some(p) = plan {
+            let from = refs[axis].evaluate(job.start);
+            let requested = cfg.duration(axis, job.targets[axis] - from[0]);
+            install(refs, env, axis, job.start, requested, job.targets[axis], p, log);
+        }
+    }
+}
+
 /// Before a tick's control law: the feasible targets, transitions towards them, and a
 /// recovery from the measured state when the loop has lost its reference. `load` is the
 /// measured load ([`measured_load`]) of `m`. Returns the references evaluated at t when it
@@ -124,12 +184,17 @@ pub fn prepare(
     feasible: &std::cell::Cell<Option<([u64; 2], [f64; 2])>>,
     refs: &mut [Reference; 2],
     env: &mut EnvelopeState,
+    work: &mut Work,
     integral: &mut [f64; 2],
     t: f64,
     load: &[[f64; 2]; 2],
     log: Option<&dyn Log>,
 ) -> Option<[Derivatives; 2]> {
     env.pending_start = false;
+    *work = Work::new(TICK_SAMPLES);
+    if env.job.active {
+        run_job(cfg, refs, env, work, t, log);
+    }
     let targets = if cfg.envelope.enabled {
         let key = m.targets.map(f64::to_bits);
         match feasible.get() {
@@ -159,18 +224,21 @@ pub fn prepare(
             }
         }
     }
-    for axis in 0..2 {
+    // While a job runs, the references keep their targets until it ends; one made for
+    // y_L here plans φ_L too.
+    let job_running = env.job.active;
+    for axis in (0..2).filter(|_| !job_running) {
         // A clamp that follows a noisy m_L measurement would re-plan at every tick.
         let follows = env.limited[axis] && (targets[axis] - refs[axis].target()).abs() <= CLAMP_DEADBAND;
         if targets[axis] != refs[axis].target() && !follows {
             let from = refs[axis].evaluate(t);
-            start_transition(cfg, m, refs, env, axis, t, &from, targets[axis], log);
+            start_transition(cfg, m, refs, env, work, axis, t, &from, targets, log);
         }
     }
     if !cfg.envelope.enabled {
         return None;
     }
-    if env.recovering && !refs.iter().any(|r| r.moving(t)) {
+    if env.recovering && !env.job.active && !refs.iter().any(|r| r.moving(t)) {
         env.recovering = false;
     }
     // The whole evaluation (its value is the same number as `value`'s): the law needs it.
@@ -197,8 +265,10 @@ pub fn prepare(
     *integral = [0.0; 2];
     let from = measured_derivatives(cfg, m);
     *refs = [0, 1].map(|axis| starting_at(cfg, axis, t, &from[axis]));
+    // A job planned from the lost references is dropped.
+    env.job = Job::default();
     for axis in 0..2 {
-        start_transition(cfg, m, refs, env, axis, t, &from[axis], targets[axis], None);
+        start_transition(cfg, m, refs, env, work, axis, t, &from[axis], targets, None);
     }
     None
 }

@@ -1,7 +1,8 @@
 use crate::config::{Config, Log, Measurement};
 use crate::model::OperatingPoint;
+use crate::tick::envelope::job::{Job, JOB_TICKS, TICK_SAMPLES};
 use crate::tick::envelope::{measured::*, plan::*, run::*};
-use crate::tick::trajectory::Reference;
+use crate::tick::trajectory::{Derivatives, Reference};
 
 use crate::interfaces::variables::*;
 use crate::tick::law::Controller;
@@ -10,7 +11,8 @@ use std::cell::RefCell;
 
 /// [`prepare`] at time t with no memoised targets, no integrators and the measured load of m.
 fn prepare_at(cfg: &Config, m: &Measurement, refs: &mut [Reference; 2], env: &mut EnvelopeState, t: f64) {
-    prepare(cfg, m, &Default::default(), refs, env, &mut [0.0; 2], t, &measured_load(m, cfg.model.s_L), None);
+    let work = &mut Work::new(0);
+    prepare(cfg, m, &Default::default(), refs, env, work, &mut [0.0; 2], t, &measured_load(m, cfg.model.s_L), None);
 }
 
 fn config(edit: impl FnOnce(&mut Values)) -> Config {
@@ -271,4 +273,177 @@ fn the_references_start_at_the_measured_load_and_plan_the_way_to_the_target() {
     c.start(&m, 0.0);
     let out = c.tick(&m, 0.0, None);
     assert!(out.y_l_ref == 0.0 && out.saturated[0], "{out:?}");
+}
+
+/// Searches of one axis from moving states to targets across the travel, feasible and not.
+fn problems(cfg: &Config) -> Vec<(Measurement, [Reference; 2], usize, Derivatives, f64, f64)> {
+    let mut out = Vec::new();
+    for (i, target) in [-9.5, -4.0, 0.3, 6.0, 9.7].into_iter().enumerate() {
+        for speed in [-1.2, 0.0, 0.8] {
+            for requested in [0.01, 1.0, 8.0] {
+                let m = at_rest([0.0; 4], 930.0 + 300.0 * i as f64, [target, 0.0]);
+                let from = [0.5 * speed, speed, -0.4 * speed, 0.0, 0.0];
+                let tilt = Reference::planned(0.0, &[0.0; 5], 0.08 * speed, 4.0).unwrap();
+                out.push((m, [Reference::at_rest(0.0), tilt], 0, from, target, requested));
+                let tilt_target = (0.05 * target).clamp(-0.2, 0.2);
+                let tilt_from = [0.0, 0.1 * speed, 0.0, 0.0, 0.0];
+                out.push((
+                    m,
+                    [Reference::planned(0.0, &from, target, 6.0).unwrap(), Reference::at_rest(0.0)],
+                    1,
+                    tilt_from,
+                    tilt_target,
+                    requested,
+                ));
+            }
+        }
+    }
+    let _ = cfg;
+    out
+}
+
+#[test]
+fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_is_bounded() {
+    let cfg = config(|_| {});
+    let mut jobs_of_more_than_a_tick = 0;
+    for (m, refs, axis, from, target, requested) in problems(&cfg) {
+        let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
+        let p = Problem { cfg: &cfg, c: &c, op: &m.op, refs: &refs, axis, t: 1.0, from, target, requested };
+        let mut whole = Search::default();
+        let mut all = Work::new(usize::MAX);
+        assert!(whole.advance(&p, &mut all));
+        assert!(all.candidates <= MAX_CANDIDATES && all.done <= MAX_CANDIDATES * CANDIDATE_SAMPLES, "{all:?}");
+        jobs_of_more_than_a_tick += usize::from(all.done > TICK_SAMPLES);
+        // One candidate's work per tick.
+        let mut resumed = Search::default();
+        let mut ticks = 0;
+        while !resumed.advance(&p, &mut Work::new(CANDIDATE_SAMPLES)) {
+            ticks += 1;
+            assert!(ticks <= MAX_CANDIDATES, "{resumed:?}");
+        }
+        assert_eq!(resumed, whole);
+        let Some(plan) = whole.plan(&p) else { continue };
+        let mut both = refs;
+        both[axis] = plan.reference;
+        let horizon = (1.0 + plan.duration).max(refs[1 - axis].end(1.0)) - 1.0;
+        let w = worst(&cfg, &m, &both, 1.0, horizon);
+        if plan.lengthened && !plan.infeasible {
+            // The shortest rung within the envelope, refined.
+            assert!(w <= 1.0 && plan.duration > requested, "{plan:?}");
+        } else if !plan.lengthened {
+            // The request, within the envelope, or (no longer duration doing better) the
+            // least demanding one.
+            assert!(plan.duration == requested && !plan.infeasible, "{plan:?}");
+        }
+    }
+    // Some of them need more than one tick's work: the jobs are exercised.
+    assert!(jobs_of_more_than_a_tick > 0);
+}
+
+/// A controller on a measurement that follows its reference with a small swing, so that it
+/// neither saturates for long nor loses its reference.
+fn follower(edit: impl FnOnce(&mut Values)) -> (Controller, Measurement) {
+    let cfg = config(|v| {
+        v.set_real(ENCODER_FILTER_TIME, 0.0);
+        edit(v);
+    });
+    let mut c = Controller::designed(cfg, None).unwrap();
+    let m = at_rest([0.0; 4], 930.0, [0.0, 0.0]);
+    c.start(&m, 0.0);
+    (c, m)
+}
+
+fn follow(c: &Controller, m: &Measurement) -> Measurement {
+    let r = c.last().reference;
+    Measurement { q: r.q, qd: r.qd, ..*m }
+}
+
+#[test]
+fn a_target_every_tick_for_a_second_is_planned_with_bounded_work_and_ends_at_the_last() {
+    let (mut c, mut m) = follower(|_| {});
+    let mut jobs = 0;
+    let mut last_refs = c.state().references;
+    // Targets across the travel and tilts, a new one at every tick for 1 s.
+    let mut x = 0.123_f64;
+    for k in 0..1000 {
+        x = (x * 3.7 + 0.31).fract();
+        m.targets = [-9.0 + 18.0 * x, (0.3 * (x - 0.5)).clamp(-0.12, 0.12)];
+        let t = k as f64 * 1e-3;
+        let job_before = c.state().envelope.job;
+        c.tick(&follow(&c, &m), t, None);
+        let work = c.planning_work();
+        assert!(work.done <= TICK_SAMPLES, "tick {k}: {work:?}");
+        let s = c.state();
+        if s.envelope.job.active && !job_before.active {
+            jobs += 1;
+        }
+        if job_before.active && s.envelope.job == (Job { searches: s.envelope.job.searches, ..job_before }) {
+            // While a job runs (the same one), the references go on as they were.
+            assert_eq!(s.references, last_refs, "tick {k}");
+        }
+        // Four continuous derivatives at every change of the references.
+        for axis in 0..2 {
+            let (before, after) = (last_refs[axis].evaluate(t), s.references[axis].evaluate(t));
+            for d in 0..5 {
+                assert!(
+                    (before[d] - after[d]).abs() <= 1e-6 * (1.0 + before[d].abs()),
+                    "tick {k} axis {axis} derivative {d}"
+                );
+            }
+        }
+        last_refs = s.references;
+    }
+    assert!(jobs > 0, "no search needed more than a tick");
+    // Then the targets stay: within a job's ticks the references head for them.
+    let last = crate::tick::envelope::feasible_targets(c.config(), &m.op, m.targets);
+    for k in 1000..1000 + 2 * JOB_TICKS + 2 {
+        c.tick(&follow(&c, &m), k as f64 * 1e-3, None);
+        assert!(c.planning_work().done <= TICK_SAMPLES);
+    }
+    let s = c.state();
+    assert!(!s.envelope.job.active);
+    assert_eq!(s.references.map(|r| r.target()), last);
+}
+
+#[test]
+fn a_search_beyond_its_tick_starts_its_transition_a_job_later_from_the_reference_then() {
+    // A move requested far too fast: its search runs up the ladder far beyond the request.
+    let (mut c, mut m) = follower(|v| v.set_real(TRANSITION_TIME_Y, 0.01));
+    m.targets = [0.5, 0.0];
+    let mut k = 0;
+    while k < 3000 {
+        c.tick(&follow(&c, &m), k as f64 * 1e-3, None);
+        k += 1;
+    }
+    m.targets = [5.0, 0.1];
+    let t0 = k as f64 * 1e-3;
+    c.tick(&follow(&c, &m), t0, None);
+    let before = c.state().references;
+    let job = c.state().envelope.job;
+    // The y_L search fits into the tick (its duration follows from the speed limit); the
+    // φ_L one, planned against the new y_L reference, does not.
+    assert!(job.active && job.axes == [false, true], "{job:?} {:?}", c.planning_work());
+    assert_eq!(before[0].target(), 5.0);
+    assert!((job.start - (t0 + JOB_TICKS as f64 * 1e-3)).abs() < 1e-9);
+    for _ in 0..JOB_TICKS - 1 {
+        k += 1;
+        c.tick(&follow(&c, &m), k as f64 * 1e-3, None);
+        assert_eq!(c.state().references, before);
+    }
+    k += 1;
+    c.tick(&follow(&c, &m), k as f64 * 1e-3, None);
+    let s = c.state();
+    assert!(!s.envelope.job.active);
+    assert_eq!(s.references.map(|r| r.target()), [5.0, 0.1]);
+    for axis in 1..2 {
+        assert_eq!(s.references[axis].transition_timing().unwrap().0, job.start);
+        let (a, b) = (before[axis].evaluate(job.start), s.references[axis].evaluate(job.start));
+        for d in 0..5 {
+            assert!((a[d] - b[d]).abs() <= 1e-9 * (1.0 + a[d].abs()), "axis {axis} derivative {d}: {a:?} {b:?}");
+        }
+    }
+    assert!(s.envelope.planned_duration[1] > c.config().duration(1, 0.1));
+    // The planned pair within the envelope.
+    let horizon = s.references.iter().map(|r| r.end(job.start)).fold(0.0, f64::max) - job.start;
+    assert!(worst(c.config(), &m, &s.references, job.start, horizon) <= 1.0);
 }
