@@ -6,6 +6,9 @@
 //! in every one (the loop is deterministic). Printed per run: the largest of those minima,
 //! when it happened, and the median step.
 //!
+//! The FMUs' warnings reach the runner's logger, which writes them to stderr: send it to
+//! /dev/null (`2>/dev/null`), or a terminal's write is timed with the tick that warns.
+//!
 //! Runs: every shipped trajectory scenario (each case and variant); a target every tick for
 //! 1 s (positions across the travel, tilts); retargets across the travel every 0.25 s, each
 //! reversing the move under way; and fig8 with the retarget to 6 m at 9 s.
@@ -44,7 +47,9 @@ fn next(x: &mut f64) -> f64 {
 fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = root.join("scenarios");
-    let fmus = Fmus::load(&root.join("dist"), &dir).unwrap();
+    // Another build's FMUs (to compare, in one sitting): WORST_TICK_DIST=path/to/dist.
+    let dist = std::env::var_os("WORST_TICK_DIST").map_or(root.join("dist"), PathBuf::from);
+    let fmus = Fmus::load(&dist, &dir).unwrap();
     let repeats = std::env::var("WORST_TICK_REPEATS").ok().and_then(|r| r.parse().ok()).unwrap_or(5);
     println!("controller fmi2DoStep through the C ABI, per-step minimum of {repeats} repeats (µs):");
     println!("{:<52} {:>9} {:>9} {:>8}", "run", "worst", "at t (s)", "median");
