@@ -67,6 +67,9 @@ pub struct Config {
     pub catch_swing: bool,
     /// Friction-regime gains (`sliding_gains`; coupled design only).
     pub sliding: Option<Sliding>,
+    /// Whether the feedback is designed in continuous time or for the sampled plant
+    /// (`feedback_design`, [`crate::design::dare`]).
+    pub feedback_design: FeedbackDesign,
 }
 
 impl Config {
@@ -180,6 +183,30 @@ impl Scheme {
         match i {
             0 => Some(Scheme::Paper),
             1 => Some(Scheme::Coupled),
+            _ => None,
+        }
+    }
+}
+
+/// How the feedback (either [`Scheme`]) is designed for the loop sampled at T_s (the FMU's
+/// `feedback_design` Enumeration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FeedbackDesign {
+    /// In continuous time, then sampled (the paper's way).
+    Continuous = 0,
+    /// For the plant sampled at T_s: the discrete-time LQR with the same weights
+    /// ([`crate::design::dare`]).
+    Discrete = 1,
+    /// The continuous design where its sampled loop is certified, else the discrete one.
+    Auto = 2,
+}
+
+impl FeedbackDesign {
+    pub fn from_integer(i: i32) -> Option<Self> {
+        match i {
+            0 => Some(FeedbackDesign::Continuous),
+            1 => Some(FeedbackDesign::Discrete),
+            2 => Some(FeedbackDesign::Auto),
             _ => None,
         }
     }

@@ -1,10 +1,11 @@
 //! The paper's time-weighted LQR (16)–(18) on a 4-state axis model, and the rightmost pole
 //! of the closed loops it makes (the paper's tables and their continuous full-model check).
 
-use nalgebra::{Complex, Vector4};
+use nalgebra::{Complex, DMatrix, DVector, Vector4};
 
 use crate::config::AxisTuning;
 use crate::design::care::{self, CareError};
+use crate::design::dare::{self, DareFailure};
 use crate::model::{AxisModel, Mat4, Mat8};
 
 /// Time-weighted LQR (16)–(18): the CARE for A + αI, k = r⁻¹ bᵀ P. All closed-loop poles of
@@ -17,6 +18,19 @@ pub fn lqr(model: &AxisModel, tuning: &AxisTuning) -> Result<Vector4<f64>, CareE
     let g = model.b * model.b.transpose() / r;
     let p = care::solve(&a_alpha, &g, &q)?;
     Ok(p * model.b / r)
+}
+
+/// [`lqr`] for the axis model sampled at `period` ([`crate::design::dare`]): the same
+/// weights over each held period, every pole of the sampled design model inside the circle
+/// of radius e^{−α T_s}.
+pub fn sampled_lqr(model: &AxisModel, tuning: &AxisTuning, period: f64) -> Result<Vector4<f64>, DareFailure> {
+    let w = &tuning.bryson;
+    let q = DMatrix::from_diagonal(&DVector::from_iterator(4, w.state.iter().map(|x| 1.0 / (x * x))));
+    let r = DMatrix::from_element(1, 1, 1.0 / (w.force * w.force));
+    let a = DMatrix::from_column_slice(4, 4, model.a.as_slice());
+    let b = DMatrix::from_column_slice(4, 1, model.b.as_slice());
+    let k = dare::sampled_lqr(&a, &b, &q, &r, tuning.alpha, period, 0..0)?;
+    Ok(Vector4::from_iterator(k.iter().copied()))
 }
 
 fn rightmost(poles: impl Iterator<Item = Complex<f64>>) -> Complex<f64> {

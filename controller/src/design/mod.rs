@@ -12,6 +12,7 @@
 pub mod care;
 pub mod certificate;
 pub mod coupled;
+pub mod dare;
 pub mod eigen;
 pub mod lqr;
 pub mod parallel;

@@ -7,7 +7,7 @@
 
 use std::sync::{Arc, Mutex, Weak};
 
-use crate::config::{Config, Log, Scheme};
+use crate::config::{Config, FeedbackDesign, Log, Scheme};
 use crate::design::certificate;
 use crate::design::schedule::{GainSchedule, ScheduleError};
 use crate::estimation::velocity_estimator as estimator;
@@ -120,6 +120,7 @@ fn design_key(c: &Config) -> DesignKey {
         c.certificate_margin,
     ]
     .into_iter()
+    .chain([c.feedback_design as i32 as f64])
     .chain(coupled_key(c))
     .chain(friction_key(c))
     .chain(estimator::key(c))
@@ -266,14 +267,58 @@ impl Design {
             schedule.coupled = coupled;
             return Ok(schedule);
         }
+        // The paper's tables: their design errors and the continuous check keep their own
+        // kinds; with `auto` a refusal of any kind lets the sampled design try.
+        let error = std::cell::RefCell::new(None);
+        let paper = |sampled: Option<f64>, log: certificate::DesignLog| {
+            let designed = match sampled {
+                None => Self::paper_continuous(config, schedule.clone(), log),
+                Some(_) => Self::paper_sampled(config, sampled, log),
+            };
+            designed.map_err(|e| {
+                let text = e.to_string();
+                error.borrow_mut().get_or_insert(e);
+                text
+            })
+        };
+        match certificate::auto(config, Some(&design_log), paper) {
+            Ok(schedule) => Ok(schedule),
+            // One design tried: its own error; both (auto): the two refusals.
+            Err(text) => match (config.feedback_design, error.into_inner()) {
+                (FeedbackDesign::Auto, _) | (_, None) => Err(ScheduleError::Refused(text)),
+                (_, Some(e)) => Err(e),
+            },
+        }
+    }
+
+    /// The paper's tables designed in continuous time, their continuous full-model check and
+    /// the whole-loop certificate.
+    fn paper_continuous(
+        config: &Config,
+        schedule: GainSchedule,
+        log: certificate::DesignLog,
+    ) -> Result<GainSchedule, ScheduleError> {
         let worst = schedule.certify(&config.model, config.certificate_margin)?;
-        certificate::certify_paper(config, &schedule, Some(&design_log)).map_err(ScheduleError::Refused)?;
+        certificate::certify_paper(config, &schedule, log).map_err(ScheduleError::Refused)?;
         if let Some(log) = log {
-            log.design(&format!(
+            log(&format!(
                 "gain schedule certified on {}x{} points and cell centres: rightmost full closed-loop pole {:.3}{:+.3}i rad/s",
                 config.rope.points, config.mass.points, worst.re, worst.im
             ));
         }
+        Ok(schedule)
+    }
+
+    /// The paper's tables designed for the axis models sampled at T_s and the whole-loop
+    /// certificate (the continuous check does not apply: the sampled loop is what runs).
+    fn paper_sampled(
+        config: &Config,
+        sampled: Option<f64>,
+        log: certificate::DesignLog,
+    ) -> Result<GainSchedule, ScheduleError> {
+        let schedule =
+            GainSchedule::design_for(&config.model, config.rope, config.mass, &config.y, &config.b, sampled)?;
+        certificate::certify_paper(config, &schedule, log).map_err(ScheduleError::Refused)?;
         Ok(schedule)
     }
 

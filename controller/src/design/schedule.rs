@@ -6,7 +6,7 @@ use nalgebra::Vector4;
 
 use crate::config::{AxisTuning, Grid, MAX_GRID_POINTS};
 use crate::design::coupled::CoupledSchedule;
-use crate::design::lqr::{lqr, rightmost_pole};
+use crate::design::lqr::{lqr, rightmost_pole, sampled_lqr};
 use crate::model::{ModelParameters, OperatingPoint};
 
 #[derive(Clone, Debug)]
@@ -20,6 +20,9 @@ pub struct GainSchedule {
     /// The coupled design's gains when `design = coupled` ([`crate::design::coupled`]); the
     /// per-axis tables above then only report the clamping.
     pub coupled: Option<CoupledSchedule>,
+    /// The period the per-axis tables are designed for (`feedback_design`: the sampled
+    /// plant's LQR), None: designed in continuous time.
+    pub sampled: Option<f64>,
 }
 
 /// Scheduled gains at one operating point.
@@ -83,6 +86,23 @@ impl GainSchedule {
         y: &AxisTuning,
         b: &AxisTuning,
     ) -> Result<Self, ScheduleError> {
+        Self::design_for(p, rope, mass, y, b, None)
+    }
+
+    /// [`Self::design`] in continuous time (`sampled` None) or for the axis models sampled
+    /// at the period `sampled`.
+    pub fn design_for(
+        p: &ModelParameters,
+        rope: Grid,
+        mass: Grid,
+        y: &AxisTuning,
+        b: &AxisTuning,
+        sampled: Option<f64>,
+    ) -> Result<Self, ScheduleError> {
+        let axis_lqr = |model: &crate::model::AxisModel, t: &AxisTuning| match sampled {
+            None => lqr(model, t).map_err(|e| e.to_string()),
+            Some(period) => sampled_lqr(model, t, period).map_err(|e| e.why.to_string()),
+        };
         let design_err = |axis, op, why: String| ScheduleError::Design { axis, op, why };
         for (what, g) in [("rope length", &rope), ("load mass", &mass)] {
             if !(2..=MAX_GRID_POINTS).contains(&g.points) {
@@ -93,17 +113,17 @@ impl GainSchedule {
         for j in 0..mass.points {
             let op = OperatingPoint { l_R0: rope.min, m_L: mass.value(j) };
             let model = p.b_axis(op.m_L).ok_or_else(|| design_err("b-axis", op, "singular mass matrix".into()))?;
-            k_b.push(lqr(&model, b).map_err(|e| design_err("b-axis", op, e.to_string()))?);
+            k_b.push(axis_lqr(&model, b).map_err(|e| design_err("b-axis", op, e))?);
         }
         let mut k_y = Vec::with_capacity(rope.points * mass.points);
         for i in 0..rope.points {
             for j in 0..mass.points {
                 let op = OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) };
                 let model = p.y_axis(&op).ok_or_else(|| design_err("y-axis", op, "singular mass matrix".into()))?;
-                k_y.push(lqr(&model, y).map_err(|e| design_err("y-axis", op, e.to_string()))?);
+                k_y.push(axis_lqr(&model, y).map_err(|e| design_err("y-axis", op, e))?);
             }
         }
-        Ok(GainSchedule { rope, mass, k_b, k_y, coupled: None })
+        Ok(GainSchedule { rope, mass, k_b, k_y, coupled: None, sampled })
     }
 
     /// Bilinear in (l_R0, m_L) for k_y, linear in m_L for k_b; no allocation.

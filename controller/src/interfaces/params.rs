@@ -6,8 +6,8 @@ use crane_interface::{DriveFriction, Mechanics};
 use fmu::{FromValues, IntegerRef, ModelError, Values};
 
 use crate::config::{
-    AxisTuning, Bryson, Config, CoupledTuning, EstimatorTuning, Grid, Limits, Mode, Robustness, Scheme, Sliding,
-    VelocitySource, MAX_GRID_POINTS,
+    AxisTuning, Bryson, Config, CoupledTuning, EstimatorTuning, FeedbackDesign, Grid, Limits, Mode, Robustness, Scheme,
+    Sliding, VelocitySource, MAX_GRID_POINTS,
 };
 use crate::interfaces::variables::*;
 use crate::model::ModelParameters;
@@ -42,6 +42,12 @@ impl Config {
         let scheme = Scheme::from_integer(v.enumeration(DESIGN)).ok_or_else(|| {
             ModelError::new(format!("design = {} is not 0 (paper) or 1 (coupled)", v.enumeration(DESIGN)))
         })?;
+        let feedback_design = FeedbackDesign::from_integer(v.enumeration(FEEDBACK_DESIGN)).ok_or_else(|| {
+            ModelError::new(format!(
+                "feedback_design = {} is not 0 (continuous), 1 (discrete) or 2 (auto)",
+                v.enumeration(FEEDBACK_DESIGN)
+            ))
+        })?;
         let model = ModelParameters(Mechanics::from_values(v, MECHANICS));
         let [trolley_friction, carriage_friction] = DriveFriction::from_values(v, FRICTION).drives();
         let envelope = Limits {
@@ -57,6 +63,7 @@ impl Config {
         };
         envelope.check().map_err(ModelError::new)?;
         Ok(Config {
+            feedback_design,
             envelope,
             bumpless_start: v.boolean(BUMPLESS_START),
             catch_swing: v.boolean(CATCH_SWING),

@@ -64,6 +64,29 @@ pub const DESIGN_TYPE: EnumerationType = EnumerationType {
     ],
 };
 
+/// The declared type of `feedback_design`; the values are those of `config::FeedbackDesign`.
+pub const FEEDBACK_DESIGN_TYPE: EnumerationType = EnumerationType {
+    name: "FeedbackDesign",
+    description: "How the feedback is designed for the loop sampled at T_s",
+    items: &[
+        EnumerationItem {
+            name: "continuous",
+            value: 0,
+            description: "The time-weighted LQR in continuous time, then sampled (the paper's way); its loop is certified only where T_s is short against the feedback",
+        },
+        EnumerationItem {
+            name: "discrete",
+            value: 1,
+            description: "The time-weighted LQR of the plant sampled at T_s (zero-order hold, the same Bryson weights over each period, discrete-time Riccati equation)",
+        },
+        EnumerationItem {
+            name: "auto",
+            value: 2,
+            description: "The continuous design where its whole-loop certificate holds, else the discrete one",
+        },
+    ],
+};
+
 fmu::variables! {
     pub VARIABLES;
 
@@ -245,6 +268,8 @@ fmu::variables! {
         real("k_ci[2,1]", "N/(m.s)", "design = coupled: gain of the carriage force F_C on the integral of the y_L error (integral_y_L)").output(),
         real("k_ci[2,2]", "N/(rad.s)", "design = coupled: gain of the carriage force F_C on the integral of the phi_L error (integral_action)").output(),
     ];
+    // Appended (value references stay): the feedback designed for the period it runs at.
+    FEEDBACK_DESIGN @ 159: Enumeration = enumeration("feedback_design", &FEEDBACK_DESIGN_TYPE, "How the feedback (either design) is made for the loop sampled at T_s: continuous (designed in continuous time, then sampled), discrete (designed for the plant sampled at T_s) or auto (the continuous design where its sampled loop is certified, else the discrete one: every T_s from 1 to 20 ms)").parameter(2);
 }
 
 #[cfg(test)]

@@ -4,13 +4,13 @@
 
 use nalgebra::Matrix2;
 
-use crate::config::{Config, CoupledTuning, Sliding};
+use crate::config::{Config, CoupledTuning, FeedbackDesign, Robustness, Sliding};
 use crate::design::certificate::certify::*;
 use crate::design::certificate::loops::*;
 use crate::design::certificate::poles::*;
 use crate::design::certificate::probe::*;
 use crate::design::certificate::sampled::*;
-use crate::design::coupled::{lqr, CoupledSchedule};
+use crate::design::coupled::{lqr_for, CoupledSchedule};
 use crate::design::parallel;
 use crate::design::schedule::GainSchedule;
 use crate::model::OperatingPoint;
@@ -117,25 +117,28 @@ pub(super) fn log_certified(c: &Config, log: DesignLog, name: &str, outcome: &Ou
     }
 }
 
-/// Whether the loop fails on the controller's own model (no load-data error) at the
-/// finding's operating point. Then the load data are not to blame: the design is too fast
-/// for the sampling period.
-fn fails_nominally(c: &Config, f: &Finding, fb: &FullFeedback, s: &LoopStructure) -> bool {
-    if f.plant == f.controller {
-        return true;
+/// Where the loop fails on the controller's own model (no load-data error), at any point of
+/// the table: then the load data are not to blame but the period the feedback is sampled
+/// at. None where every nominal loop holds.
+fn nominal_failure(c: &Config, feedback: Feedback, s: &LoopStructure) -> Option<Finding> {
+    let exact = Robustness { mass: 0.0, rope: 0.0 };
+    match certify(&c.model, &c.rope, &c.mass, feedback, s, &exact, c.certificate_margin) {
+        Outcome::Failed(f) => Some(f),
+        Outcome::Certified { .. } => None,
     }
-    let probed = probe(&c.model, &f.controller, s);
-    let pole = checked_pole(&c.model, probed.as_ref(), &f.controller, fb, s, &mut Vec::new());
-    pole.re.is_nan() || pole.re >= -c.certificate_margin
 }
 
-/// The advice for a nominal failure: it names the period and the weights that set the
-/// loop's speed.
-fn period_advice(c: &Config, weights: &str) -> String {
+/// The advice for a nominal failure: it names the period, the nominal loop's failing pole
+/// and the weights that set the loop's speed.
+fn period_advice(c: &Config, nominal: &Finding, sampled: Option<f64>, weights: &str) -> String {
+    let remedy = match sampled {
+        None => "feedback_design = discrete (or auto) to design for the sampled plant, run the controller at a shorter period, or soften the feedback",
+        Some(_) => "run the controller at a shorter period, or soften the feedback",
+    };
     format!(
-        "the nominal loop (the plant equal to the controller's model) fails here, so the load data are not the cause: \
-         the feedback is too fast for T_s = {} s (poles near pi/T_s = {:.1} rad/s are the sampling's): run the controller \
-         at a shorter period, or soften the feedback ({weights})",
+        "the nominal loop (the plant equal to the controller's model) fails, at {}, so the load data are not the cause: \
+         the feedback is too fast for T_s = {} s (poles near pi/T_s = {:.1} rad/s are the sampling's): {remedy} ({weights})",
+        nominal.describe(),
         c.period,
         std::f64::consts::PI / c.period
     )
@@ -145,6 +148,7 @@ fn period_advice(c: &Config, weights: &str) -> String {
 /// as before, in [`GainSchedule::certify`]).
 pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Result<(), String> {
     let p = &c.model;
+    let name = design_name("paper", schedule.sampled);
     let feedback = |op: &OperatingPoint| {
         let g = schedule.gains(op);
         paper_feedback(p, op, &g.k_y, &g.k_b)
@@ -152,33 +156,119 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Res
     let outcome = certify(p, &c.rope, &c.mass, &feedback, &structure(c), &c.robust, c.certificate_margin);
     match outcome {
         Outcome::Failed(f) => {
-            let advice = if fails_nominally(c, &f, &feedback(&f.controller), &structure(c)) {
-                period_advice(c, "larger bryson_* maxima, a smaller alpha_0")
-            } else {
-                format!(
-                    "lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
+            let advice = match nominal_failure(c, &feedback, &structure(c)) {
+                Some(nominal) => {
+                    period_advice(c, &nominal, schedule.sampled, "larger bryson_* maxima, a smaller alpha_0")
+                }
+                None => format!(
+                    "the loops without load-data errors hold, so the load-data errors are the cause: lower the feedback weights (larger bryson_* maxima), alpha_0, or the load-data errors robust_m_L = {}, robust_l_R0 = {}",
                     c.robust.mass, c.robust.rope
-                )
+                ),
             };
             Err(format!(
-                "stability certificate failed (design = paper): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
+                "stability certificate failed (design = {name}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
                 f.describe(),
                 c.certificate_margin,
                 robustness_text(c),
             ))
         }
         ok => {
-            log_certified(c, log, "paper", &ok);
+            log_certified(c, log, &name, &ok);
             let worst = certify_friction(c, &feedback)
-                .map_err(|e| format!("stability certificate failed (design = paper): {e}"))?;
-            log_friction(c, log, "paper", &worst);
+                .map_err(|e| format!("stability certificate failed (design = {name}): {e}"))?;
+            log_friction(c, log, &name, &worst);
             Ok(())
         }
     }
 }
 
-/// The coupled design over the table and its whole-loop certificate.
+/// The coupled design over the table and its whole-loop certificate, designed as
+/// `feedback_design` says: in continuous time, for the plant sampled at T_s, or the first
+/// where the continuous one is refused ([`auto`]).
 pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, String> {
+    auto(c, log, |sampled, log| match design_coupled_for(c, log, sampled) {
+        // Measured (period_tests, docs/validation.md): beyond the continuous design's reach
+        // the sampled design's loop at rest hunts with the phi_L integrator (its gain
+        // against the stiffness the period leaves), and holds without it. With `auto` the
+        // integrator is then left out (its gains zero, the loop certified without it), and
+        // the log says so.
+        Err(refused) if sampled.is_some() && c.feedback_design == FeedbackDesign::Auto && c.coupled.integral_action => {
+            let plain = Config { coupled: CoupledTuning { integral_action: false, ..c.coupled }, ..c.clone() };
+            let schedule = design_coupled_for(&plain, log, sampled)
+                .map_err(|e| format!("{refused}; without the error integrators it is refused too: {e}"))?;
+            if let Some(log) = log {
+                log(&format!(
+                    "feedback_design = auto: at T_s = {} s the design for the sampled plant runs without the error integrators (integral_action), whose loop is refused: {refused}",
+                    c.period
+                ));
+            }
+            Ok(schedule)
+        }
+        designed => designed,
+    })
+}
+
+/// `feedback_design`: `design(None, log)` designs in continuous time, `design(Some(T_s),
+/// log)` for the sampled plant. With `auto` the continuous design is tried first and its
+/// messages are logged only if it is taken; where it is refused the discrete one is taken
+/// and the log says why; where both are refused, the continuous refusal with the discrete
+/// one's.
+pub fn auto<T>(
+    c: &Config,
+    log: DesignLog,
+    design: impl Fn(Option<f64>, DesignLog) -> Result<T, String>,
+) -> Result<T, String> {
+    match c.feedback_design {
+        FeedbackDesign::Continuous => design(None, log),
+        FeedbackDesign::Discrete => design(Some(c.period), log),
+        FeedbackDesign::Auto => {
+            let messages = std::cell::RefCell::new(Vec::<String>::new());
+            let record = |m: &str| messages.borrow_mut().push(m.to_string());
+            let replay = |messages: &std::cell::RefCell<Vec<String>>| {
+                if let Some(log) = log {
+                    messages.borrow_mut().drain(..).for_each(|m| log(&m));
+                }
+            };
+            match design(None, Some(&record)) {
+                Ok(t) => {
+                    replay(&messages);
+                    Ok(t)
+                }
+                Err(continuous) => {
+                    messages.borrow_mut().clear();
+                    match design(Some(c.period), Some(&record)) {
+                        Ok(t) => {
+                            if let Some(log) = log {
+                                log(&format!(
+                                    "feedback_design = auto: the continuous design is refused at T_s = {} s ({continuous}); the feedback is designed for the plant sampled at T_s instead",
+                                    c.period
+                                ));
+                            }
+                            replay(&messages);
+                            Ok(t)
+                        }
+                        Err(discrete) => Err(format!(
+                            "{continuous}; designed for the plant sampled at T_s (feedback_design = auto tried it) it is refused too: {discrete}"
+                        )),
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The name of a design in the log: with the sampled plant's design, the period.
+pub(crate) fn design_name(name: &str, sampled: Option<f64>) -> String {
+    match sampled {
+        None => name.to_string(),
+        Some(period) => format!("{name}, designed for the plant sampled at T_s = {period} s"),
+    }
+}
+
+/// [`design_coupled`] designed in continuous time (`sampled` None) or for the plant sampled
+/// at `sampled`.
+pub fn design_coupled_for(c: &Config, log: DesignLog, sampled: Option<f64>) -> Result<CoupledSchedule, String> {
+    let name = design_name("coupled", sampled);
     let p = &c.model;
     let t = &c.coupled;
     let integral_weights = match t.integrators() {
@@ -191,7 +281,7 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
         [false, true] => "bryson_c_*, alpha_c, bryson_int_phi_L",
         [false, false] => "bryson_c_*, alpha_c",
     };
-    let schedule = CoupledSchedule::design(p, c.rope, c.mass, t).map_err(|e| {
+    let schedule = CoupledSchedule::design_for(p, c.rope, c.mass, t, sampled).map_err(|e| {
         let pole = e.failure.pole;
         let pole = if pole.re.is_nan() {
             String::new()
@@ -199,7 +289,7 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
             format!("; the Hamiltonian's eigenvalue nearest the imaginary axis (the pole) is {:.4}{:+.4}i rad/s", pole.re, pole.im)
         };
         format!(
-            "design = coupled: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}{pole}",
+            "design = {name}: the full-model LQR (weights {weights}) cannot be solved at m_L = {} kg, l_R0 = {} m: {}{pole}",
             e.op.m_L, e.op.l_R0, e.failure.why
         )
     })?;
@@ -227,7 +317,7 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
             // Which weights to blame: without the integrators, does this loop hold?
             let blame_integral = t.integral_action && {
                 let plain = CoupledTuning { integral_action: false, ..*t };
-                lqr(p, &f.controller, &plain).is_ok_and(|g| {
+                lqr_for(p, &f.controller, &plain, sampled).is_ok_and(|g| {
                     let fb = FullFeedback { k: g.k, k_i: Matrix2::zeros() };
                     let s = LoopStructure { integral: [false; 2], ..s };
                     closed_loop(p, &f.controller, &f.plant, &fb, &s)
@@ -238,13 +328,18 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
                 format!(
                     "the integral weights {integral_weights} are too stiff (the loop without integrators holds here): raise them"
                 )
-            } else if fails_nominally(c, &f, &feedback(&f.controller), &s) {
-                period_advice(c, "larger bryson_c_* maxima of y_L, phi_L and phi_R, a smaller alpha_c")
+            } else if let Some(nominal) = nominal_failure(c, &feedback, &s) {
+                period_advice(
+                    c,
+                    &nominal,
+                    sampled,
+                    "larger bryson_c_* maxima of y_L, phi_L and phi_R, a smaller alpha_c",
+                )
             } else {
-                "the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
+                "the loops without load-data errors hold, so the load-data errors are the cause: the coupled weights are too stiff for these load-data errors: raise the bryson_c_* maxima of y_L, phi_L and phi_R, or lower robust_m_L / robust_l_R0".to_string()
             };
             Err(format!(
-                "stability certificate failed (design = coupled{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
+                "stability certificate failed (design = {name}{}): {} is not left of -certificate_margin = -{} rad/s, checking {}; {advice}",
                 match t.integrators() {
                     [true, _] => ", integral_action",
                     [false, true] => ", integral_action on phi_L (integral_y_L = false)",
@@ -256,10 +351,10 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
             ))
         }
         ok => {
-            log_certified(c, log, "coupled", &ok);
+            log_certified(c, log, &name, &ok);
             let worst = certify_friction(c, &feedback)
-                .map_err(|e| format!("stability certificate failed (design = coupled): {e}"))?;
-            log_friction(c, log, "coupled", &worst);
+                .map_err(|e| format!("stability certificate failed (design = {name}): {e}"))?;
+            log_friction(c, log, &name, &worst);
             match (with_sliding, regimes) {
                 (Some(Ok(both)), Some(outcomes)) => check_sliding(c, both, outcomes, log),
                 (Some(Err(refused)), _) => Err(refused),

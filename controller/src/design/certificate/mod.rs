@@ -24,12 +24,16 @@ pub mod sampled;
 pub mod table;
 
 #[cfg(test)]
+mod period_tests;
+#[cfg(test)]
 mod reference;
 #[cfg(test)]
 mod tests;
 
 pub use certify::{certify, certify_each, points, Feedback, Finding, Outcome};
-pub use designs::{certify_friction, certify_paper, certify_sliding, design_coupled, DesignLog};
+pub use designs::{
+    auto, certify_friction, certify_paper, certify_sliding, design_coupled, design_coupled_for, DesignLog,
+};
 pub use loops::{paper_feedback, structure, FullFeedback, LoopStructure};
 pub use poles::{delay_margin, worst_pole};
 pub use sampled::{closed_loop, estimated_closed_loop};

@@ -17,7 +17,7 @@ use crate::model::{ModelParameters, OperatingPoint};
 /// s halvings bring θ = ‖Ah‖₁ to ≤ 1/2; the series is cut where its remainder
 /// θ^{K+1}/(K+2)! (times 1/(1−θ) ≤ 2) is below 10⁻¹⁸, then s squarings
 /// [Φ Γ; 0 I]² = [Φ² ΦΓ+Γ; 0 I] give the period.
-pub(super) fn discretise(
+pub(crate) fn discretise(
     a: &SMatrix<f64, 8, 8>,
     b: &SMatrix<f64, 8, 2>,
     period: f64,

@@ -1,7 +1,7 @@
 //! The feedback a configuration runs over its gain table, as the certificates see it, for
 //! analyses and reports built on the certificate's loops.
 
-use crate::config::{Config, Scheme};
+use crate::config::{Config, FeedbackDesign, Scheme};
 use crate::design::certificate::loops::*;
 use crate::design::coupled::CoupledSchedule;
 use crate::design::schedule::GainSchedule;
@@ -17,12 +17,28 @@ pub struct TableFeedback {
 }
 
 impl TableFeedback {
-    /// The configuration's gain tables (the coupled one only with `design = coupled`).
+    /// The configuration's gain tables (the coupled one only with `design = coupled`),
+    /// designed as `feedback_design` says; with `auto` the tables the initialisation takes
+    /// (the continuous ones where no design is certified). Where `auto` leaves the error
+    /// integrators out (their gains zero), an analysis of the loop takes
+    /// `integral_action = false` with `feedback_design = discrete` for the same loop.
     pub fn of(c: &Config) -> Option<TableFeedback> {
-        let paper = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).ok()?;
+        let sampled = match c.feedback_design {
+            FeedbackDesign::Continuous => None,
+            FeedbackDesign::Discrete => Some(c.period),
+            FeedbackDesign::Auto => {
+                if let Ok(design) = crate::design::pipeline::Design::reusing(c, None, None) {
+                    let schedule = design.schedule().as_ref().clone();
+                    let coupled = schedule.coupled.clone();
+                    return Some(TableFeedback { model: c.model, paper: schedule, coupled });
+                }
+                None
+            }
+        };
+        let paper = GainSchedule::design_for(&c.model, c.rope, c.mass, &c.y, &c.b, sampled).ok()?;
         let coupled = match c.scheme {
             Scheme::Coupled => {
-                let stiff = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?;
+                let stiff = CoupledSchedule::design_for(&c.model, c.rope, c.mass, &c.coupled, sampled).ok()?;
                 Some(match &c.sliding {
                     Some(sliding) => stiff.with_sliding(&c.model, &c.coupled, sliding).ok()?,
                     None => stiff,

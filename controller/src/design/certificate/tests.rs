@@ -381,9 +381,15 @@ fn a_refusal_names_the_period_when_the_nominal_loop_fails() {
             Err(e) => e.to_string(),
         }
     };
-    let period = refusal(&|v| v.set_real(T_S, 0.01));
+    // Designed in continuous time (feedback_design = continuous; auto takes the sampled
+    // design there, see the next test).
+    let period = refusal(&|v| {
+        v.set_real(T_S, 0.01);
+        v.set_enumeration(FEEDBACK_DESIGN, FeedbackDesign::Continuous as i32);
+    });
     println!("{period}");
     assert!(period.contains("the nominal loop") && period.contains("T_s = 0.01 s"), "{period}");
+    assert!(period.contains("feedback_design = discrete"), "{period}");
     assert!(!period.contains("load-data errors"), "{period}");
     let load_data = refusal(&|v| {
         v.set_real(ROBUST_L_R0, 0.5);

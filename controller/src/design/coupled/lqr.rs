@@ -5,6 +5,7 @@ use nalgebra::{Complex, DMatrix, Matrix2, SMatrix};
 
 use crate::config::CoupledTuning;
 use crate::design::coupled::care::{care, CareFailure};
+use crate::design::dare::sampled_lqr;
 use crate::model::{ModelParameters, OperatingPoint};
 
 /// The coupled feedback at one operating point: u_FB = −K (x − x_ref) − K_i ∫(y − y_ref) dt
@@ -29,6 +30,18 @@ pub fn output_matrix(p: &ModelParameters, op: &OperatingPoint) -> SMatrix<f64, 2
 
 /// The time-weighted LQR of the coupled design at one operating point.
 pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Result<CoupledGains, CareFailure> {
+    lqr_for(p, op, t, None)
+}
+
+/// [`lqr`] designed in continuous time (`sampled` None) or for the plant sampled at the
+/// period `sampled` ([`crate::design::dare`]: the same weights over each held period, the
+/// integrators as the controller runs them, z⁺ = z + T_s C x).
+pub fn lqr_for(
+    p: &ModelParameters,
+    op: &OperatingPoint,
+    t: &CoupledTuning,
+    sampled: Option<f64>,
+) -> Result<CoupledGains, CareFailure> {
     let singular = CareFailure { why: "the mass matrix is singular", pole: Complex::new(f64::NAN, f64::NAN) };
     let (a8, b8) = p.full_state_space(op).ok_or(singular)?;
     let c = output_matrix(p, op);
@@ -65,10 +78,19 @@ pub fn lqr(p: &ModelParameters, op: &OperatingPoint, t: &CoupledTuning) -> Resul
     }
     let r_inv = Matrix2::new(t.force[0] * t.force[0], 0.0, 0.0, t.force[1] * t.force[1]);
     let r_inv = DMatrix::from_column_slice(2, 2, r_inv.as_slice());
-    let a_alpha = &a + DMatrix::<f64>::identity(n, n) * t.alpha;
-    let g = &b * &r_inv * b.transpose();
-    let x = care(&a_alpha, &g, &q)?;
-    let k = r_inv * b.transpose() * x;
+    let k = match sampled {
+        None => {
+            let a_alpha = &a + DMatrix::<f64>::identity(n, n) * t.alpha;
+            let g = &b * &r_inv * b.transpose();
+            let x = care(&a_alpha, &g, &q)?;
+            r_inv * b.transpose() * x
+        }
+        Some(period) => {
+            let r = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(t.force.map(|f| 1.0 / (f * f)).to_vec()));
+            sampled_lqr(&a, &b, &q, &r, t.alpha, period, 8..n)
+                .map_err(|e| CareFailure { why: e.why, pole: Complex::new(f64::NAN, f64::NAN) })?
+        }
+    };
     let mut gains = CoupledGains { k: SMatrix::zeros(), k_i: Matrix2::zeros() };
     gains.k.copy_from(&k.columns(0, 8));
     for (column, &j) in integrated.iter().enumerate() {

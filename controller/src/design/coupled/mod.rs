@@ -20,5 +20,5 @@ pub mod sliding;
 mod tests;
 
 pub use care::{care, residual, CareFailure};
-pub use lqr::{lqr, output_matrix, CoupledGains};
+pub use lqr::{lqr, lqr_for, output_matrix, CoupledGains};
 pub use schedule::{CoupledSchedule, ScheduleFailure};

@@ -3,7 +3,7 @@
 
 use crate::config::{CoupledTuning, Grid, Sliding};
 use crate::design::coupled::care::CareFailure;
-use crate::design::coupled::lqr::{lqr, CoupledGains};
+use crate::design::coupled::lqr::{lqr_for, CoupledGains};
 use crate::model::{ModelParameters, OperatingPoint};
 
 /// The coupled gains over the (l_R0, m_L) table.
@@ -15,6 +15,9 @@ pub struct CoupledSchedule {
     pub(super) table: Vec<CoupledGains>,
     /// The sliding table of `sliding_gains`, on the same grid (empty without).
     sliding: Vec<CoupledGains>,
+    /// The period the tables are designed for (`feedback_design`: the sampled plant's
+    /// LQR), None: designed in continuous time.
+    pub sampled: Option<f64>,
 }
 
 /// An operating point of the table where the coupled LQR has no solution.
@@ -31,7 +34,19 @@ impl CoupledSchedule {
         mass: Grid,
         t: &CoupledTuning,
     ) -> Result<CoupledSchedule, ScheduleFailure> {
-        Self::design_with(p, rope, mass, |_| *t)
+        Self::design_for(p, rope, mass, t, None)
+    }
+
+    /// [`Self::design`] in continuous time (`sampled` None) or for the plant sampled at the
+    /// period `sampled`.
+    pub fn design_for(
+        p: &ModelParameters,
+        rope: Grid,
+        mass: Grid,
+        t: &CoupledTuning,
+        sampled: Option<f64>,
+    ) -> Result<CoupledSchedule, ScheduleFailure> {
+        Self::design_with(p, rope, mass, sampled, |_| *t)
     }
 
     /// The table with the tuning `t(op)` at each of its points.
@@ -39,6 +54,7 @@ impl CoupledSchedule {
         p: &ModelParameters,
         rope: Grid,
         mass: Grid,
+        sampled: Option<f64>,
         t: impl Fn(&OperatingPoint) -> CoupledTuning + Sync,
     ) -> Result<CoupledSchedule, ScheduleFailure> {
         let mut ops = Vec::with_capacity(rope.points * mass.points);
@@ -47,12 +63,12 @@ impl CoupledSchedule {
                 ops.push(OperatingPoint { l_R0: rope.value(i), m_L: mass.value(j) });
             }
         }
-        let solved = crate::design::parallel::map(&ops, |op| lqr(p, op, &t(op)));
+        let solved = crate::design::parallel::map(&ops, |op| lqr_for(p, op, &t(op), sampled));
         let mut table = Vec::with_capacity(ops.len());
         for (op, gains) in ops.into_iter().zip(solved) {
             table.push(gains.map_err(|failure| ScheduleFailure { op, failure })?);
         }
-        Ok(CoupledSchedule { rope, mass, table, sliding: Vec::new() })
+        Ok(CoupledSchedule { rope, mass, table, sliding: Vec::new(), sampled })
     }
 
     /// With the sliding table of `sliding`: the same design with its force maxima (at each
@@ -65,7 +81,7 @@ impl CoupledSchedule {
     ) -> Result<Self, ScheduleFailure> {
         let mut position = t.position;
         position[0] = sliding.y_l;
-        let soft = CoupledSchedule::design_with(p, self.rope, self.mass, |op| CoupledTuning {
+        let soft = CoupledSchedule::design_with(p, self.rope, self.mass, self.sampled, |op| CoupledTuning {
             force: sliding.force_at(op.m_L),
             position,
             ..*t
