@@ -48,11 +48,23 @@ fn main() {
         assert!(matches!(outcome, certificate::Outcome::Certified { .. }));
     };
     println!("controller set-up, defaults, {cores} core(s), median of {runs} (ms):");
-    let phases: [(&str, Phase); 8] = [
+    let phases: [(&str, Phase); 10] = [
         (
             "per-axis tables (reduced models)",
             Box::new(|| {
                 GainSchedule::design(p, c.rope, c.mass, &c.y, &c.b).unwrap();
+            }),
+        ),
+        (
+            "per-axis tables for the sampled plant",
+            Box::new(|| {
+                GainSchedule::design_for(p, c.rope, c.mass, &c.y, &c.b, Some(c.period)).unwrap();
+            }),
+        ),
+        (
+            "stiff coupled table for the sampled plant",
+            Box::new(|| {
+                CoupledSchedule::design_for(p, c.rope, c.mass, &c.coupled, Some(c.period)).unwrap();
             }),
         ),
         (
@@ -138,4 +150,17 @@ fn main() {
         .collect();
     second.sort_by(f64::total_cmp);
     println!("  {:<40} {:8.3}", "second instance, the first freed", second[runs / 2]);
+    // A 10 ms task period: `auto` finds the continuous design refused, then the sampled one
+    // with the integrator, and takes it without (three designs and their certificates).
+    let mut values = Values::from_start(VARIABLES);
+    values.set_real(crane_controller::interfaces::variables::T_S, 0.01);
+    let slow = Config::from_values(&values).expect("T_s = 10 ms");
+    let first_slow = median_ms(
+        || {
+            forget_recent_designs();
+            Design::reusing(&slow, None, None).unwrap();
+        },
+        runs,
+    );
+    println!("  {:<40} {first_slow:8.3}", "whole set-up at T_s = 10 ms, first");
 }

@@ -136,7 +136,7 @@ fn period_advice(c: &Config, nominal: &Finding, sampled: Option<f64>, weights: &
         Some(_) => "run the controller at a shorter period, or soften the feedback",
     };
     format!(
-        "the nominal loop (the plant equal to the controller's model) fails, at {}, so the load data are not the cause: \
+        "{NOMINAL_FAILURE}, at {}, so the load data are not the cause: \
          the feedback is too fast for T_s = {} s (poles near pi/T_s = {:.1} rad/s are the sampling's): {remedy} ({weights})",
         nominal.describe(),
         c.period,
@@ -208,11 +208,15 @@ pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, Str
     })
 }
 
+/// What a refusal says where the nominal loop fails: the period, not the load data.
+const NOMINAL_FAILURE: &str = "the nominal loop (the plant equal to the controller's model) fails";
+
 /// `feedback_design`: `design(None, log)` designs in continuous time, `design(Some(T_s),
 /// log)` for the sampled plant. With `auto` the continuous design is tried first and its
-/// messages are logged only if it is taken; where it is refused the discrete one is taken
-/// and the log says why; where both are refused, the continuous refusal with the discrete
-/// one's.
+/// messages are logged only if it is taken; where its nominal loop fails (the period is
+/// what refuses it) the discrete one is taken and the log says why; where both are
+/// refused, the continuous refusal with the discrete one's. A refusal for another cause
+/// (the load-data errors, the rest loop, the weights) stands as it is.
 pub fn auto<T>(
     c: &Config,
     log: DesignLog,
@@ -234,6 +238,9 @@ pub fn auto<T>(
                     replay(&messages);
                     Ok(t)
                 }
+                // Refused for another reason than the period (load-data errors, the rest
+                // loop, the weights): the refusal as it is.
+                Err(continuous) if !continuous.contains(NOMINAL_FAILURE) => Err(continuous),
                 Err(continuous) => {
                     messages.borrow_mut().clear();
                     match design(Some(c.period), Some(&record)) {

@@ -28,7 +28,7 @@ fn designed(setup: &dyn Fn(&mut Values)) -> Result<Vec<String>, String> {
 const SAMPLED: &str = "designed for the plant sampled at T_s";
 
 /// With the default `auto`, both designs are certified at every period of a PLC's cyclic
-/// tasks (the encoders-only loop of fig8-encoders up to 4 ms); at 1 ms the continuous design is taken
+/// tasks (the encoders-only loop of fig8-encoders up to 2 ms); at 1 ms the continuous design is taken
 /// (today's gains, bit for bit), at 20 ms the coupled one is refused and the sampled plant's
 /// design certified, and the log says so (the paper's softer per-axis design holds in
 /// continuous time up to 20 ms). `discrete` certifies at each period on its own.
@@ -54,14 +54,11 @@ fn every_period_from_1_to_20_ms_is_certified() {
                 let case = format!("design {design}, estimated {estimated}, T_s = {period}");
                 let auto = designed(&setup(FeedbackDesign::Auto));
                 // The encoders-only loop (the Kalman filter's velocities) holds at rest up to
-                // 4 ms: beyond, its rest loop hunts with either design (a known limit,
-                // docs/validation.md), and the refusal says that auto tried both.
-                if estimated && period > 4e-3 {
+                // 2 ms: beyond, its rest loop hunts (a known limit, docs/validation.md), which
+                // is not the period's nominal failure, so auto does not change the design.
+                if estimated && period > 2e-3 {
                     let refused = auto.expect_err(&case);
-                    assert!(
-                        refused.contains("the loop at rest hunts") && refused.contains("refused too"),
-                        "{case}: {refused}"
-                    );
+                    assert!(refused.contains("the loop at rest hunts"), "{case}: {refused}");
                     continue;
                 }
                 let auto = auto.unwrap_or_else(|e| panic!("{case}: {e}"));
@@ -103,4 +100,21 @@ fn the_sampled_design_with_the_integrator_hunts_at_rest_and_auto_leaves_it_out()
     assert!(refused.contains("the loop at rest hunts") && refused.contains(SAMPLED), "{refused}");
     let auto = designed(&setup(FeedbackDesign::Auto)).unwrap();
     assert!(auto.iter().any(|m| m.contains("without the error integrators")), "{auto:?}");
+}
+
+/// `auto` changes the design only for the period: a configuration refused at 1 ms for its
+/// weights (a too stiff y_L integrator, whose loop at rest hunts) is refused as with
+/// `continuous`, not rescued by the sampled design without integrators.
+#[test]
+fn auto_keeps_a_refusal_that_is_not_the_periods() {
+    let stiff = |feedback_design: FeedbackDesign| {
+        move |v: &mut Values| {
+            v.set_boolean(INTEGRAL_Y_L, true);
+            v.set_real(BRYSON_INT_Y_L, 1e-4);
+            v.set_enumeration(FEEDBACK_DESIGN, feedback_design as i32);
+        }
+    };
+    let auto = designed(&stiff(FeedbackDesign::Auto)).unwrap_err();
+    assert_eq!(auto, designed(&stiff(FeedbackDesign::Continuous)).unwrap_err());
+    assert!(!auto.contains("the nominal loop"), "{auto}");
 }

@@ -18,22 +18,18 @@ pub struct TableFeedback {
 
 impl TableFeedback {
     /// The configuration's gain tables (the coupled one only with `design = coupled`),
-    /// designed as `feedback_design` says; with `auto` the tables the initialisation takes
-    /// (the continuous ones where no design is certified). Where `auto` leaves the error
-    /// integrators out (their gains zero), an analysis of the loop takes
-    /// `integral_action = false` with `feedback_design = discrete` for the same loop.
+    /// designed as `feedback_design` says; with `auto` in continuous time or for the sampled
+    /// plant as the initialisation chooses (continuous where no design is certified). With
+    /// the configured integrators: where `auto` leaves them out, the loop that runs is that
+    /// of `integral_action = false` with `feedback_design = discrete`.
     pub fn of(c: &Config) -> Option<TableFeedback> {
         let sampled = match c.feedback_design {
             FeedbackDesign::Continuous => None,
             FeedbackDesign::Discrete => Some(c.period),
-            FeedbackDesign::Auto => {
-                if let Ok(design) = crate::design::pipeline::Design::reusing(c, None, None) {
-                    let schedule = design.schedule().as_ref().clone();
-                    let coupled = schedule.coupled.clone();
-                    return Some(TableFeedback { model: c.model, paper: schedule, coupled });
-                }
-                None
-            }
+            FeedbackDesign::Auto => crate::design::pipeline::Design::reusing(c, None, None).ok().and_then(|d| {
+                let s = d.schedule();
+                s.coupled.as_ref().map_or(s.sampled, |coupled| coupled.sampled)
+            }),
         };
         let paper = GainSchedule::design_for(&c.model, c.rope, c.mass, &c.y, &c.b, sampled).ok()?;
         let coupled = match c.scheme {
