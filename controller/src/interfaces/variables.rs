@@ -64,6 +64,29 @@ pub const DESIGN_TYPE: EnumerationType = EnumerationType {
     ],
 };
 
+/// The declared type of `feedback_design`; the values are those of `config::FeedbackDesign`.
+pub const FEEDBACK_DESIGN_TYPE: EnumerationType = EnumerationType {
+    name: "FeedbackDesign",
+    description: "How the feedback is designed for the loop sampled at T_s",
+    items: &[
+        EnumerationItem {
+            name: "continuous",
+            value: 0,
+            description: "The time-weighted LQR in continuous time, then sampled (the paper's way); its loop is certified only where T_s is short against the feedback",
+        },
+        EnumerationItem {
+            name: "discrete",
+            value: 1,
+            description: "The time-weighted LQR of the plant sampled at T_s (zero-order hold, the same Bryson weights over each period, discrete-time Riccati equation)",
+        },
+        EnumerationItem {
+            name: "auto",
+            value: 2,
+            description: "The continuous design where its whole-loop certificate holds, else the discrete one",
+        },
+    ],
+};
+
 fmu::variables! {
     pub VARIABLES;
 
@@ -265,6 +288,8 @@ fmu::variables! {
     L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
     SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();
     OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table: every move is refused and the references are held until it is back inside (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
+    // Appended (value references stay): the feedback designed for the period it runs at.
+    FEEDBACK_DESIGN @ 300: Enumeration = enumeration("feedback_design", &FEEDBACK_DESIGN_TYPE, "How the feedback (either design) is made for the loop sampled at T_s: continuous (designed in continuous time, then sampled), discrete (designed for the plant sampled at T_s) or auto (the continuous design where its sampled loop is certified, else the discrete one: every T_s from 1 to 20 ms)").parameter(2);
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! The feedback a configuration runs over its gain table, as the certificates see it, for
 //! analyses and reports built on the certificate's loops.
 
-use crate::config::{Config, Scheme};
+use crate::config::{Config, FeedbackDesign, Scheme};
 use crate::design::certificate::loops::*;
 use crate::design::coupled::CoupledSchedule;
 use crate::design::schedule::GainSchedule;
@@ -17,12 +17,24 @@ pub struct TableFeedback {
 }
 
 impl TableFeedback {
-    /// The configuration's gain tables (the coupled one only with `design = coupled`).
+    /// The configuration's gain tables (the coupled one only with `design = coupled`),
+    /// designed as `feedback_design` says; with `auto` in continuous time or for the sampled
+    /// plant as the initialisation chooses (continuous where no design is certified). With
+    /// the configured integrators: where `auto` leaves them out, the loop that runs is that
+    /// of `integral_action = false` with `feedback_design = discrete`.
     pub fn of(c: &Config) -> Option<TableFeedback> {
-        let paper = GainSchedule::design(&c.model, c.rope, c.mass, &c.y, &c.b).ok()?;
+        let sampled = match c.feedback_design {
+            FeedbackDesign::Continuous => None,
+            FeedbackDesign::Discrete => Some(c.period),
+            FeedbackDesign::Auto => crate::design::pipeline::Design::reusing(c, None, None).ok().and_then(|d| {
+                let s = d.schedule();
+                s.coupled.as_ref().map_or(s.sampled, |coupled| coupled.sampled)
+            }),
+        };
+        let paper = GainSchedule::design_for(&c.model, c.rope, c.mass, &c.y, &c.b, sampled).ok()?;
         let coupled = match c.scheme {
             Scheme::Coupled => {
-                let stiff = CoupledSchedule::design(&c.model, c.rope, c.mass, &c.coupled).ok()?;
+                let stiff = CoupledSchedule::design_for(&c.model, c.rope, c.mass, &c.coupled, sampled).ok()?;
                 Some(match &c.sliding {
                     Some(sliding) => stiff.with_sliding(&c.model, &c.coupled, sliding).ok()?,
                     None => stiff,
