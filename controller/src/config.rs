@@ -67,6 +67,9 @@ pub struct Config {
     pub catch_swing: bool,
     /// Friction-regime gains (`sliding_gains`; coupled design only).
     pub sliding: Option<Sliding>,
+    /// The plausibility checks of the measurements and the safe stop
+    /// ([`crate::tick::supervision`]).
+    pub supervision: Supervision,
 }
 
 impl Config {
@@ -272,6 +275,34 @@ pub struct EstimatorTuning {
     pub disturbance_drift: f64,
     /// Random walk of the moments on the rope and on the load: standard deviation after 1 s [N·m].
     pub moment_drift: [f64; 2],
+}
+
+/// The thresholds of the plausibility checks and the safe stop (`supervision`, `fault_*`,
+/// `safe_stop_time`); how the defaults follow from the drives and the encoders: docs/reliability.md.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Supervision {
+    pub enabled: bool,
+    /// Fastest change a reading can make [positions m/s, angles rad/s] (the rate check).
+    pub speed: [f64; 2],
+    /// Fastest change of a velocity [m/s², rad/s²] (the velocity's rate check).
+    pub acceleration: [f64; 2],
+    /// How far [m, rad] the velocity must have carried a reading that has not changed
+    /// before it counts as frozen (beyond two counts).
+    pub freeze: [f64; 2],
+    /// How far beyond the travel and stroke a position may read (m).
+    pub range_margin: f64,
+    /// The largest |φ_R|, |φ_L| (rad) a reading may show.
+    pub angle_max: f64,
+    /// The largest relative change of the measured load mass within one tick.
+    pub mass_jump: f64,
+    /// Time constant (s) of the differenced positions the velocities are compared with.
+    pub velocity_filter_time: f64,
+    /// How far [m/s, rad/s] a velocity may stay off its differenced position (filtered).
+    pub consistency: [f64; 2],
+    /// The duration (s) of the safe stop's transitions to rest.
+    pub stop_time: f64,
+    /// The time (s) the torques take to their holding values when no stop is possible.
+    pub ramp_time: f64,
 }
 
 /// The envelope's parameters.

@@ -164,6 +164,46 @@ pub struct CraneControllerConfig {
     /// positions between counts stay within half a count of the reading.
     pub encoder_resolution_position: f64,
     pub encoder_resolution_angle: f64,
+    /// Plausibility checks of the measurements and the safe stop on a fault (see the
+    /// FMU's documentation of each threshold; `crane_controller_faults` reports).
+    pub supervision: bool,
+    pub fault_speed_max: f64,
+    pub fault_angular_speed_max: f64,
+    pub fault_acceleration_max: f64,
+    pub fault_angular_acceleration_max: f64,
+    pub fault_freeze_position: f64,
+    pub fault_freeze_angle: f64,
+    pub fault_range_margin: f64,
+    pub fault_angle_max: f64,
+    pub fault_mass_jump: f64,
+    pub fault_velocity_filter_time: f64,
+    pub fault_consistency_velocity: f64,
+    pub fault_consistency_angular_velocity: f64,
+    pub safe_stop_time: f64,
+    pub fault_ramp_time: f64,
+}
+
+/// Which values of a `CraneControllerMeasurements` the caller vouches for: false says the
+/// value is stale or missing (a fieldbus timeout, a sensor the drive reports as failed).
+/// The controller then treats it as a fault of that measurement (code 1) and stops safely;
+/// the value itself is not read (it may be NaN).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CraneControllerValidity {
+    pub measured: [bool; 8],
+    pub m_L: bool,
+}
+
+/// The supervision's state: a fault code per measurement (in the order of
+/// `CraneControllerValidity`: 0 none, 1 missing, 2 out of range, 3 jump, 4 frozen,
+/// 5 inconsistent with its position, 6 differenced), the safe stop and the holding ramp.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CraneControllerFaults {
+    pub measured: [i32; 8],
+    pub m_L: i32,
+    pub safe_stop: bool,
+    pub holding: bool,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -281,12 +321,17 @@ fields!(
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
     real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent,
-    real encoder_resolution_position, real encoder_resolution_angle;
+    real encoder_resolution_position, real encoder_resolution_angle,
+    real fault_speed_max, real fault_angular_speed_max, real fault_acceleration_max,
+    real fault_angular_acceleration_max, real fault_freeze_position, real fault_freeze_angle,
+    real fault_range_margin, real fault_angle_max, real fault_mass_jump, real fault_velocity_filter_time,
+    real fault_consistency_velocity, real fault_consistency_angular_velocity, real safe_stop_time,
+    real fault_ramp_time;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing, boolean sliding_gains
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean supervision
 );
 
 /// The typed reference of a configuration field's variable.
@@ -472,6 +517,88 @@ pub unsafe extern "C" fn crane_controller_step(
     input: *const CraneControllerMeasurements,
     output: *mut CraneControllerOutputs,
 ) -> i32 {
+    // SAFETY: the same contract.
+    unsafe { step(handle, input, &ALL_VALID, output) }
+}
+
+const ALL_VALID: CraneControllerValidity = CraneControllerValidity { measured: [true; 8], m_L: true };
+
+/// `crane_controller_step` with a validity flag per measurement: a value flagged false is
+/// not read and is a fault of that measurement (`crane_controller_faults`).
+///
+/// # Safety
+/// As `crane_controller_step`; `valid` NULL or valid.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_step_flagged(
+    handle: *mut CraneControllerHandle,
+    input: *const CraneControllerMeasurements,
+    valid: *const CraneControllerValidity,
+    output: *mut CraneControllerOutputs,
+) -> i32 {
+    // SAFETY: per the contract.
+    match unsafe { valid.as_ref() } {
+        Some(valid) => unsafe { step(handle, input, valid, output) },
+        None => guard(CRANE_CONTROLLER_INTERNAL_ERROR, || match unsafe { handle.as_mut() } {
+            Some(h) => {
+                h.error.set("valid is NULL");
+                CRANE_CONTROLLER_NULL_ARGUMENT
+            }
+            None => CRANE_CONTROLLER_NULL_ARGUMENT,
+        }),
+    }
+}
+
+/// The fault codes, the safe stop and the holding ramp after the last step.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`; `faults` NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_faults(
+    handle: *const CraneControllerHandle,
+    faults: *mut CraneControllerFaults,
+) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let (Some(h), Some(f)) = (unsafe { handle.as_ref() }, unsafe { faults.as_mut() }) else {
+            return CRANE_CONTROLLER_NULL_ARGUMENT;
+        };
+        let s = &h.controller.state().supervision;
+        let codes = s.codes();
+        *f = CraneControllerFaults {
+            measured: std::array::from_fn(|i| codes[i]),
+            m_L: codes[crate::tick::supervision::MASS],
+            safe_stop: s.safe_stop,
+            holding: s.holding,
+        };
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// Clears the faults and the safe stop (the only way besides `crane_controller_reset`):
+/// the next step checks afresh and the references go to the targets again.
+///
+/// # Safety
+/// `handle` is NULL or from `crane_controller_create`.
+#[no_mangle]
+pub unsafe extern "C" fn crane_controller_fault_reset(handle: *mut CraneControllerHandle) -> i32 {
+    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
+        // SAFETY: per the contract.
+        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
+        h.controller.reset_faults();
+        CRANE_CONTROLLER_OK
+    })
+}
+
+/// One step with these validity flags.
+///
+/// # Safety
+/// As `crane_controller_step`.
+unsafe fn step(
+    handle: *mut CraneControllerHandle,
+    input: *const CraneControllerMeasurements,
+    valid: &CraneControllerValidity,
+    output: *mut CraneControllerOutputs,
+) -> i32 {
     guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
         // SAFETY: per the contract.
         let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
@@ -479,16 +606,25 @@ pub unsafe extern "C" fn crane_controller_step(
             h.error.set("input or output is NULL");
             return CRANE_CONTROLLER_NULL_ARGUMENT;
         };
+        let flags: [bool; 10] = std::array::from_fn(|k| match k {
+            0..=7 => valid.measured[k],
+            8 => valid.m_L,
+            _ => true,
+        });
         let inputs = i.measured.iter().zip(vars::MEASUREMENTS).chain([(&i.m_L, vars::M_L), (&i.l_R0, vars::L_R0)]);
-        for (x, r) in inputs {
-            if !x.is_finite() || !VARIABLES[r.vr() as usize].admits(*x) {
+        for ((x, r), trusted) in inputs.zip(flags) {
+            if trusted && (!x.is_finite() || !VARIABLES[r.vr() as usize].admits(*x)) {
                 h.error.set("a measurement is NaN, infinite or outside its range; nothing was computed");
                 return CRANE_CONTROLLER_BAD_INPUT;
             }
         }
-        let (q, qd) = crane_interface::split(i.measured);
-        let m =
-            Measurement { q, qd, op: crate::model::OperatingPoint { l_R0: i.l_R0, m_L: i.m_L }, targets: h.targets };
+        // A value flagged invalid is not read: its last trusted one stands in (the checks
+        // see the flag).
+        let value = |k: usize, x: f64| if flags[k] { x } else { h.controller.state().supervision.trusted[k] };
+        let (q, qd) = crane_interface::split(std::array::from_fn(|k| value(k, i.measured[k])));
+        let m_l = value(crate::tick::supervision::MASS, i.m_L);
+        let m = Measurement { q, qd, op: crate::model::OperatingPoint { l_R0: i.l_R0, m_L: m_l }, targets: h.targets };
+        h.controller.set_validity(std::array::from_fn(|k| flags[k]));
         if !h.started {
             h.controller.start(&m, 0.0);
             h.sampler.restart(0.0);

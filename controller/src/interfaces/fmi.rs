@@ -182,6 +182,9 @@ impl CoSimModel for CraneController {
             return Err(ModelError::new("the controller is not initialised"));
         };
         let m = Measurement::from_values(values);
+        if values.boolean(FAULT_RESET) {
+            law.reset_faults();
+        }
         // The inputs hold over the step.
         sampler.run(t, h, |tick_time| {
             law.tick(&m, tick_time, Some(ctx));
@@ -225,6 +228,12 @@ impl CoSimModel for CraneController {
         v.set_real(PLANNED_DURATION_Y, env.planned_duration[0]);
         v.set_real(PLANNED_DURATION_PHI, env.planned_duration[1]);
         v.set_boolean(RECOVERING, env.recovering);
+        let faults = self.running.as_ref().map(|r| r.law.state().supervision).unwrap_or_default();
+        for (vr, code) in FAULT_CODES.into_iter().zip(faults.codes()) {
+            v.set_integer(vr, code);
+        }
+        v.set_boolean(SAFE_STOP, faults.safe_stop);
+        v.set_boolean(FAULT_HOLDING, faults.holding);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -252,6 +261,7 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.check()?;
         }
+        saved.law.supervision = crate::tick::supervision::SupervisionState::from_numbers(&saved.supervision).map_err(invalid)?;
         if let Some(x) = saved.law.sliding_share.iter().find(|x| !(0.0..=1.0).contains(*x)) {
             return Err(invalid(format!("sliding share {x} is not within [0, 1]")));
         }
@@ -296,6 +306,8 @@ struct Saved {
     next_tick: u64,
     has_gains: bool,
     gains: Gains,
+    /// The law's supervision as numbers ([`crate::tick::supervision::SupervisionState::to_numbers`]).
+    supervision: [f64; crate::tick::supervision::SAVED_NUMBERS],
 }
 
 /// One saved field, in the serialized state's order, and how a restored value is checked.
@@ -328,6 +340,7 @@ impl Saved {
             has_gains: law.last.gains.is_some(),
             // The gains of the last tick: the scheduling inputs may have changed since.
             gains: law.last.gains.unwrap_or_else(no_gains),
+            supervision: law.supervision.to_numbers(),
         }
     }
 
@@ -346,20 +359,22 @@ impl Saved {
                 velocity_estimator: Default::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                supervision: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
             has_gains: false,
             gains: no_gains(),
+            supervision: [0.0; crate::tick::supervision::SAVED_NUMBERS],
         }
     }
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 53] {
+    fn fields(&mut self) -> [Field<'_>; 54] {
         use std::slice::from_mut as one;
         use Field::*;
-        let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains } = self;
+        let Saved { references: [ref_y, ref_phi], law, start_time, next_tick, has_gains, gains, supervision } = self;
         let State {
             references: _,
             observers: [obs_t, obs_c],
@@ -371,6 +386,7 @@ impl Saved {
             velocity_estimator,
             envelope,
             sliding_share,
+            supervision: _,
         } = law;
         let crate::tick::envelope::EnvelopeState {
             requested,
@@ -458,6 +474,8 @@ impl Saved {
             // follow from it).
             Numbers("operating point l_R0", one(&mut op.l_R0)),
             Numbers("operating point m_L", one(&mut op.m_L)),
+            // Then the supervision: its readings, predictions, faults and safe stop.
+            Numbers("supervision", supervision),
         ]
     }
 }
@@ -625,6 +643,7 @@ mod tests {
                 + 2 * 8
                 + 2 * 8
                 + 2 * 8
+                + crate::tick::supervision::SAVED_NUMBERS * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -687,6 +706,7 @@ mod tests {
             "sliding shares",
             "operating point l_R0",
             "operating point m_L",
+            "supervision",
         ];
         let mut checked = Vec::new();
         for f in 0..Saved::empty().fields().len() {

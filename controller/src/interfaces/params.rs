@@ -7,7 +7,7 @@ use fmu::{FromValues, IntegerRef, ModelError, Values};
 
 use crate::config::{
     AxisTuning, Bryson, Config, CoupledTuning, EstimatorTuning, Grid, Limits, Mode, Robustness, Scheme, Sliding,
-    VelocitySource, MAX_GRID_POINTS,
+    Supervision, VelocitySource, MAX_GRID_POINTS,
 };
 use crate::interfaces::variables::*;
 use crate::model::ModelParameters;
@@ -144,6 +144,19 @@ impl Config {
             transition_time: [v.real(TRANSITION_TIME_Y), v.real(TRANSITION_TIME_PHI)],
             speed_limit: [v.real(V_MAX_Y), v.real(OMEGA_MAX_PHI)],
             acceleration_limit: [v.real(A_MAX_Y), v.real(DOMEGA_MAX_PHI)],
+            supervision: Supervision {
+                enabled: v.boolean(SUPERVISION),
+                speed: [v.real(FAULT_SPEED_MAX), v.real(FAULT_ANGULAR_SPEED_MAX)],
+                acceleration: [v.real(FAULT_ACCELERATION_MAX), v.real(FAULT_ANGULAR_ACCELERATION_MAX)],
+                freeze: [v.real(FAULT_FREEZE_POSITION), v.real(FAULT_FREEZE_ANGLE)],
+                range_margin: v.real(FAULT_RANGE_MARGIN),
+                angle_max: v.real(FAULT_ANGLE_MAX),
+                mass_jump: v.real(FAULT_MASS_JUMP),
+                velocity_filter_time: v.real(FAULT_VELOCITY_FILTER_TIME),
+                consistency: [v.real(FAULT_CONSISTENCY_VELOCITY), v.real(FAULT_CONSISTENCY_ANGULAR_VELOCITY)],
+                stop_time: v.real(SAFE_STOP_TIME),
+                ramp_time: v.real(FAULT_RAMP_TIME),
+            },
         })
     }
 }

@@ -245,6 +245,38 @@ fmu::variables! {
         real("k_ci[2,1]", "N/(m.s)", "design = coupled: gain of the carriage force F_C on the integral of the y_L error (integral_y_L)").output(),
         real("k_ci[2,2]", "N/(rad.s)", "design = coupled: gain of the carriage force F_C on the integral of the phi_L error (integral_action)").output(),
     ];
+    // Plausibility checks of the measurements and the safe stop (tick::supervision; the
+    // reasons of the defaults in docs/reliability.md). Explicit numbers: these stay where they
+    // are whatever is declared before them.
+    SUPERVISION @ 159: Boolean = boolean("supervision", "Plausibility checks of every measurement (range, rate, a frozen reading, velocity against the differenced position, load mass) and on a fault the safe stop: the faulty reading replaced by a prediction, the references planned to rest, fault_* and safe_stop outputs and one warning per fault; observes only until a fault (false: no checks)").parameter(true);
+    FAULT_SPEED_MAX @ 160: Real = real("fault_speed_max", "m/s", "supervision: the fastest change of y_T or b_C between two readings (the rate check: a larger jump is a fault, beyond two encoder counts)").parameter(3.0).range(1e-3, 1e3);
+    FAULT_ANGULAR_SPEED_MAX @ 161: Real = real("fault_angular_speed_max", "rad/s", "supervision: the fastest change of phi_R or phi_L between two readings").parameter(5.0).range(1e-3, 1e3);
+    FAULT_ACCELERATION_MAX @ 162: Real = real("fault_acceleration_max", "m/s2", "supervision: the fastest change of v_T or v_C between two readings; velocities that change faster again and again (ten times within about a second) are differenced positions, not measured velocities (fault code 6)").parameter(20.0).range(1e-3, 1e6);
+    FAULT_ANGULAR_ACCELERATION_MAX @ 163: Real = real("fault_angular_acceleration_max", "rad/s2", "supervision: the fastest change of omega_R or omega_L between two readings").parameter(50.0).range(1e-3, 1e6);
+    FAULT_FREEZE_POSITION @ 164: Real = real("fault_freeze_position", "m", "supervision: a y_T or b_C reading that has not changed while the velocity carried the drive this far (plus two counts) is frozen").parameter(1e-3).range(1e-9, 10.0);
+    FAULT_FREEZE_ANGLE @ 165: Real = real("fault_freeze_angle", "rad", "supervision: a phi_R or phi_L reading that has not changed while the angular velocity turned it this far (plus two counts) is frozen").parameter(1e-3).range(1e-9, 1.0);
+    FAULT_RANGE_MARGIN @ 166: Real = real("fault_range_margin", "m", "supervision: a y_T or b_C reading this far beyond the travel [y_T_min, y_T_max] or the stroke [b_C_min, b_C_max] is out of range").parameter(0.1).range(0.0, 1e3);
+    FAULT_ANGLE_MAX @ 167: Real = real("fault_angle_max", "rad", "supervision: a |phi_R| or |phi_L| reading beyond this is out of range").parameter(1.0).range(1e-3, 3.2);
+    FAULT_MASS_JUMP @ 168: Real = real("fault_mass_jump", "1", "supervision: a measured load mass that changes by more than this share within one tick, or lies outside [m_L_min/2, 2 m_L_max], is a fault: the gains stay at the last trusted mass").parameter(0.2).range(1e-6, 100.0);
+    FAULT_VELOCITY_FILTER_TIME @ 169: Real = real("fault_velocity_filter_time", "s", "supervision: time constant of the differenced positions that each measured velocity is compared with (both filtered alike), and of the velocity that replaces a faulty one").parameter(0.02).range(1e-4, 10.0);
+    FAULT_CONSISTENCY_VELOCITY @ 170: Real = real("fault_consistency_velocity", "m/s", "supervision: how far v_T or v_C may stay off the differenced y_T or b_C (after the filter, beyond three counts per filter time)").parameter(0.1).range(1e-6, 100.0);
+    FAULT_CONSISTENCY_ANGULAR_VELOCITY @ 171: Real = real("fault_consistency_angular_velocity", "rad/s", "supervision: how far omega_R or omega_L may stay off the differenced phi_R or phi_L").parameter(0.1).range(1e-6, 100.0);
+    SAFE_STOP_TIME @ 172: Real = real("safe_stop_time", "s", "supervision: duration of the safe stop's transitions from the reference at the fault to rest (at least; the envelope may lengthen them)").parameter(3.0).range(0.01, 1e4);
+    FAULT_RAMP_TIME @ 173: Real = real("fault_ramp_time", "s", "supervision: a fault that leaves no stop possible (a position and its velocity both faulty, or two positions) ramps the torques linearly to their holding values (0 and m_L g sin(phi_L,ref)/k_GC) in this time").parameter(1.0).range(1e-3, 1e3);
+    FAULT_RESET @ 174: Boolean = boolean("fault_reset", "supervision: while true, the faults are cleared and the checks start afresh at each step (the law then plans from its references to the targets again); nothing else clears a fault but fmi2Reset").input(false);
+    FAULT_CODES @ [175, 176, 177, 178, 179, 180, 181, 182, 183]: [Integer; 9] = [
+        integer("fault_y_T", "supervision: fault code of the y_T reading: 0 none, 1 missing (not valid), 2 out of range, 3 jump (rate), 4 frozen, 5 inconsistent with its position, 6 differenced (changes faster than any drive, again and again)").output(),
+        integer("fault_phi_R", "supervision: fault code of the phi_R reading (as fault_y_T)").output(),
+        integer("fault_b_C", "supervision: fault code of the b_C reading (as fault_y_T)").output(),
+        integer("fault_phi_L", "supervision: fault code of the phi_L reading (as fault_y_T)").output(),
+        integer("fault_v_T", "supervision: fault code of the v_T reading (as fault_y_T)").output(),
+        integer("fault_omega_R", "supervision: fault code of the omega_R reading (as fault_y_T)").output(),
+        integer("fault_v_C", "supervision: fault code of the v_C reading (as fault_y_T)").output(),
+        integer("fault_omega_L", "supervision: fault code of the omega_L reading (as fault_y_T)").output(),
+        integer("fault_m_L", "supervision: fault code of the load mass m_L (1 missing, 2 outside [m_L_min/2, 2 m_L_max], 3 jump): the gains stay at the last trusted mass, no stop").output(),
+    ];
+    SAFE_STOP @ 184: Boolean = boolean("safe_stop", "supervision: a measurement fault was detected: the faulty readings are replaced by predictions and the references go to rest (until fault_reset or fmi2Reset)").output();
+    FAULT_HOLDING @ 185: Boolean = boolean("fault_holding", "supervision: the faults leave no stop possible: the torques ramp to their holding values (fault_ramp_time)").output();
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ use crate::estimation::velocity_estimator::{self as estimator, EstimatorModel, V
 use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
 use crate::tick::feedforward::{reference_state, reference_state_with};
+use crate::tick::supervision::{SupervisionState, SIGNALS};
 use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
@@ -154,6 +155,8 @@ pub struct State {
     /// sliding_gains: each drive's sliding share of the last tick (it decays, so a drive that
     /// passes through zero speed in a move keeps the sliding table).
     pub sliding_share: [f64; 2],
+    /// The plausibility checks and the safe stop ([`crate::tick::supervision`]).
+    pub supervision: SupervisionState,
 }
 
 /// The running control law.
@@ -176,6 +179,9 @@ pub struct Controller {
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
     /// only when it does.
     scheduled: Option<AtOperatingPoint>,
+    /// Which readings of the next ticks the caller vouches for (the C API's validity flags;
+    /// all true through FMI, where a value that is not a number is refused by fmi2SetReal).
+    valid: [bool; SIGNALS],
 }
 
 impl Controller {
@@ -202,8 +208,10 @@ impl Controller {
                 velocity_estimator: VelocityEstimator::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                supervision: SupervisionState::default(),
             },
             scheduled: None,
+            valid: [true; SIGNALS],
         }
     }
 
@@ -229,6 +237,17 @@ impl Controller {
     pub fn restore(&mut self, state: State) {
         self.state = state;
         self.scheduled = None;
+    }
+
+    /// Which readings the following ticks may trust (false: stale or missing, a fault).
+    pub fn set_validity(&mut self, valid: [bool; SIGNALS]) {
+        self.valid = valid;
+    }
+
+    /// Clears the faults and the safe stop: the checks start afresh from the next reading
+    /// and the references go from where they are to the targets again.
+    pub fn reset_faults(&mut self) {
+        self.state.supervision = SupervisionState::default();
     }
 
     /// What the last tick (or the start) decided.
@@ -277,6 +296,7 @@ impl Controller {
         s.encoders.reset(&m.q, &m.qd);
         s.velocity_estimator.reset(&m.q);
         s.sliding_share = [0.0; 2];
+        s.supervision = SupervisionState::default();
         s.last = TickOutput {
             reference: r,
             y_l_ref: wy[0],
@@ -293,7 +313,7 @@ impl Controller {
             self.start(m, t);
         }
         // Disjoint borrows: the configuration is read while the running state changes.
-        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled } = self;
+        let Controller { config, schedule, decay, sliding_decay, holds, encoder_gain, state, scheduled, valid } = self;
         let State {
             references,
             observers,
@@ -305,10 +325,27 @@ impl Controller {
             velocity_estimator,
             envelope,
             sliding_share,
+            supervision,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
+        // The readings the checks trust, the faulty ones replaced by their predictions; a
+        // new fault plans the references to rest, and the law goes on towards that rest.
+        let law_velocity: [f64; 4] = match cfg.velocity_source {
+            VelocitySource::Estimated => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
+            VelocitySource::Measured => last.reference.qd,
+        };
+        let stopping = supervision.safe_stop;
+        let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        if supervision.safe_stop {
+            if !stopping {
+                supervision.stop_targets =
+                    crate::tick::supervision::safe_stop_targets(cfg, &m, references, envelope, t, log);
+            }
+            m.targets = supervision.stop_targets;
+        }
+        let m = &m;
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
@@ -462,6 +499,9 @@ impl Controller {
                 integral[0] += cfg.period * (load[0][0] - wy[0]);
             }
             integral[1] += cfg.period * (m.q[3] - wphi[0]);
+        }
+        if supervision.safe_stop {
+            crate::tick::supervision::hold(cfg, supervision, &mut out, last.torque, t, log);
         }
         crate::tick::envelope::finish(cfg, envelope, out.saturated);
         *last = out;

@@ -8,4 +8,5 @@ pub mod envelope;
 pub mod feedforward;
 pub mod law;
 pub mod sampler;
+pub mod supervision;
 pub mod trajectory;

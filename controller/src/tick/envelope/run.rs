@@ -48,7 +48,7 @@ impl std::fmt::Write for Text {
     }
 }
 
-fn warn(log: &dyn Log, args: std::fmt::Arguments) {
+pub(crate) fn warn(log: &dyn Log, args: std::fmt::Arguments) {
     let mut t = Text { bytes: [0; WARNING_BYTES], len: 0 };
     let _ = std::fmt::write(&mut t, args);
     log.warn(std::str::from_utf8(&t.bytes[..t.len]).unwrap_or("envelope warning"));

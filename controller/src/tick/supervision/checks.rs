@@ -1,0 +1,224 @@
+//! The plausibility checks of one tick, per reading x_i (thresholds: [`Supervision`]):
+//! - range: y_T, b_C within the travel and stroke ± `range_margin`, |φ| ≤ `angle_max`,
+//!   |v| ≤ the rate bound, m_L in [m_L,min/2, 2 m_L,max];
+//! - rate: |x_k − x_last change| ≤ v_max (t_k − t_last change) + 2 counts (a master that holds
+//!   its inputs over several ticks changes them at one tick: the bound grows with the time);
+//!   the velocities likewise with a_max, where repeated violations (ten within about a
+//!   second) say "differenced counts";
+//! - frozen: a position whose reading has not changed while ∫v dt since its last change
+//!   exceeds `freeze` + 2 counts (v: the measured velocity, or the law's estimate);
+//! - consistency: F(v) − F(Δq/T_s) within `consistency` + 3 counts/τ, F the first-order
+//!   filter of time constant τ = `velocity_filter_time` (both filtered alike, so its lag
+//!   cancels and a count's step leaves at most a count/τ);
+//! - m_L: a change beyond `mass_jump` of the last value within one tick.
+//!
+//! A fault latches; the faulty reading is replaced by its prediction: a position by the last
+//! trusted value carried on by its velocity, a velocity by the filtered differenced
+//! position (or the law's, if the position is faulty too), the mass by its last trusted value.
+
+use crate::config::{Config, Log, Measurement, Supervision, VelocitySource};
+use crate::tick::supervision::{Fault, SupervisionState, MASS, NAMES, SIGNALS, UNITS};
+
+/// The readings of a measurement as the [`SIGNALS`].
+fn readings(m: &Measurement) -> [f64; SIGNALS] {
+    let mut x = [0.0; SIGNALS];
+    x[..4].copy_from_slice(&m.q);
+    x[4..8].copy_from_slice(&m.qd);
+    x[MASS] = m.op.m_L;
+    x
+}
+
+/// Counts per coordinate [y_T, φ_R, b_C, φ_L] (0: exact) and the kind (0 position, 1 angle).
+fn count(cfg: &Config, coordinate: usize) -> f64 {
+    cfg.encoder_resolution[coordinate % 2]
+}
+
+/// A position's reading against its range: the fault and the bound it broke.
+fn position_range(cfg: &Config, sup: &Supervision, i: usize, x: f64) -> Option<f64> {
+    let limits = match i {
+        0 => cfg.envelope.travel,
+        2 => cfg.envelope.stroke,
+        _ => return (x.abs() > sup.angle_max).then_some(sup.angle_max),
+    };
+    let (lo, hi) = (limits[0] - sup.range_margin, limits[1] + sup.range_margin);
+    (x < lo).then_some(lo).or((x > hi).then_some(hi))
+}
+
+/// Checks this tick's measurement and returns what the law runs on: `m` itself while no
+/// reading is faulty, else `m` with each faulty reading replaced by its prediction. New
+/// faults are warned about, once each, and set `safe_stop` (a fault of the mass alone
+/// does not: the gains stay at the last trusted mass and the move goes on).
+/// `law_velocity`: the velocities the law used at the last tick (the evidence that a
+/// position moves when the velocity inputs are not read).
+pub fn supervise(
+    cfg: &Config,
+    s: &mut SupervisionState,
+    m: &Measurement,
+    valid: &[bool; SIGNALS],
+    t: f64,
+    law_velocity: &[f64; 4],
+    log: Option<&dyn Log>,
+) -> Measurement {
+    let sup = &cfg.supervision;
+    if !sup.enabled {
+        return *m;
+    }
+    let x = readings(m);
+    let measured = cfg.velocity_source == VelocitySource::Measured;
+    let dt = cfg.period;
+    if !s.started {
+        *s = SupervisionState {
+            started: true,
+            previous: x,
+            changed_at: [t; SIGNALS],
+            trusted: x,
+            differenced: if measured { m.qd } else { [0.0; 4] },
+            filtered: if measured { m.qd } else { [0.0; 4] },
+            ..Default::default()
+        };
+    }
+    let was = s.faults;
+    let gain = (dt / sup.velocity_filter_time).min(1.0);
+    // The threshold each new fault broke, for its warning.
+    let mut threshold = [0.0; SIGNALS];
+    let mut raise = |s: &mut SupervisionState, i: usize, fault: Fault, bound: f64| {
+        if s.faults[i] == Fault::None {
+            s.faults[i] = fault;
+            threshold[i] = bound;
+        }
+    };
+    for i in 0..4 {
+        let kind = i % 2;
+        let (xi, dx, since) = (x[i], x[i] - s.previous[i], t - s.changed_at[i]);
+        let v = if measured && s.faults[4 + i] == Fault::None { x[4 + i] } else { law_velocity[i] };
+        if dx != 0.0 {
+            s.changed_at[i] = t;
+            s.travelled[i] = 0.0;
+        } else {
+            s.travelled[i] += v * dt;
+        }
+        if dx.is_finite() {
+            s.differenced[i] += gain * (dx / dt - s.differenced[i]);
+        }
+        let counts = 2.0 * count(cfg, i);
+        let jump = sup.speed[kind] * since + counts;
+        let freeze = sup.freeze[kind] + counts;
+        if !valid[i] || !xi.is_finite() {
+            raise(s, i, Fault::Missing, 0.0);
+        } else if let Some(bound) = position_range(cfg, sup, i, xi) {
+            raise(s, i, Fault::Range, bound);
+        } else if dx.abs() > jump {
+            raise(s, i, Fault::Jump, jump);
+        } else if s.travelled[i].abs() > freeze {
+            raise(s, i, Fault::Frozen, freeze);
+        }
+    }
+    for c in 0..4 {
+        let (i, kind) = (4 + c, c % 2);
+        if !measured {
+            // The velocity inputs are not read.
+            continue;
+        }
+        let (xi, dv, since) = (x[i], x[i] - s.previous[i], t - s.changed_at[i]);
+        if dv != 0.0 {
+            s.changed_at[i] = t;
+        }
+        if xi.is_finite() {
+            s.filtered[c] += gain * (xi - s.filtered[c]);
+        }
+        s.jumps[c] *= (1.0 - dt).max(0.0);
+        let step = sup.acceleration[kind] * since + 2.0 * count(cfg, c) / sup.velocity_filter_time;
+        if dv.abs() > step {
+            s.jumps[c] += 1.0;
+        }
+        let consistency = sup.consistency[kind] + 3.0 * count(cfg, c) / sup.velocity_filter_time;
+        if !valid[i] || !xi.is_finite() {
+            raise(s, i, Fault::Missing, 0.0);
+        } else if xi.abs() > sup.speed[kind] {
+            raise(s, i, Fault::Range, sup.speed[kind]);
+        } else if s.jumps[c] > DIFFERENCED_JUMPS {
+            raise(s, i, Fault::Differenced, step);
+        } else if s.faults[c] == Fault::None && (s.filtered[c] - s.differenced[c]).abs() > consistency {
+            raise(s, i, Fault::Inconsistent, consistency);
+        }
+    }
+    let mass = x[MASS];
+    let (lo, hi) = (0.5 * cfg.mass.min, 2.0 * cfg.mass.max);
+    let mass_jump = sup.mass_jump * s.previous[MASS].abs();
+    if !valid[MASS] || !mass.is_finite() {
+        raise(s, MASS, Fault::Missing, 0.0);
+    } else if !(lo..=hi).contains(&mass) {
+        raise(s, MASS, Fault::Range, if mass < lo { lo } else { hi });
+    } else if (mass - s.previous[MASS]).abs() > mass_jump {
+        raise(s, MASS, Fault::Jump, mass_jump);
+    }
+    s.previous = x;
+    predict(cfg, s, &x, &was, law_velocity);
+    if s.faults == was && !s.any() {
+        return *m;
+    }
+    for i in (0..SIGNALS).filter(|&i| was[i] == Fault::None && s.faults[i] != Fault::None) {
+        if i != MASS {
+            s.safe_stop = true;
+        }
+        if let Some(log) = log {
+            crate::tick::envelope::run::warn(
+                log,
+                format_args!(
+                    "supervision: at t = {t} s the reading {} = {} {} is {} (threshold {} {}); it is replaced by its prediction {} {}{}",
+                    NAMES[i],
+                    x[i],
+                    UNITS[i],
+                    s.faults[i].what(),
+                    threshold[i],
+                    UNITS[i],
+                    s.trusted[i],
+                    UNITS[i],
+                    if i == MASS { ", the gains stay at the last trusted mass" } else { "; safe stop" }
+                ),
+            );
+        }
+    }
+    let mut out = *m;
+    out.q.copy_from_slice(&s.trusted[..4]);
+    if measured {
+        out.qd.copy_from_slice(&s.trusted[4..8]);
+    }
+    out.op.m_L = s.trusted[MASS];
+    out
+}
+
+/// More velocity changes beyond the drives than this within about a second: differenced.
+const DIFFERENCED_JUMPS: f64 = 10.0;
+
+/// The trusted values after this tick's readings `x`: a good reading itself, a faulty one
+/// its prediction (`was`: the faults before this tick).
+fn predict(cfg: &Config, s: &mut SupervisionState, x: &[f64; SIGNALS], was: &[Fault; SIGNALS], law_velocity: &[f64; 4]) {
+    let dt = cfg.period;
+    let measured = cfg.velocity_source == VelocitySource::Measured;
+    let velocity = |s: &SupervisionState, c: usize| {
+        if !measured {
+            law_velocity[c]
+        } else if s.faults[4 + c] == Fault::None {
+            x[4 + c]
+        } else if s.faults[c] == Fault::None {
+            s.differenced[c]
+        } else {
+            law_velocity[c]
+        }
+    };
+    for c in 0..4 {
+        s.trusted[c] = match (was[c], s.faults[c]) {
+            (_, Fault::None) => x[c],
+            // Frozen: it has moved by what the velocity carried it since the last change.
+            (Fault::None, Fault::Frozen) => s.trusted[c] + s.travelled[c],
+            _ => s.trusted[c] + velocity(s, c) * dt,
+        };
+    }
+    for c in 0..4 {
+        s.trusted[4 + c] = if s.faults[4 + c] == Fault::None { x[4 + c] } else { velocity(s, c) };
+    }
+    if s.faults[MASS] == Fault::None {
+        s.trusted[MASS] = x[MASS];
+    }
+}
