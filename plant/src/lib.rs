@@ -5,6 +5,7 @@
 pub mod continuous;
 pub mod dynamics;
 mod model_exchange;
+pub mod sensor_faults;
 pub mod variables;
 pub mod velocity_output;
 
@@ -59,6 +60,8 @@ struct Sensors {
     mass_factor: f64,
     rope_length_factor: f64,
     velocity: velocity_output::VelocitySensor,
+    /// An injected fault of one output ([`sensor_faults`]).
+    fault: sensor_faults::SensorFault,
 }
 
 /// x rounded to a multiple of `resolution` (0 = exact). A resolution so fine against x that
@@ -227,13 +230,14 @@ impl CranePlant {
     fn write_outputs_with(&self, v: &mut Values, counts: [f64; 4]) {
         let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
-        let measured = crane_interface::join(counts, s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
-        for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
+        let mut readings = self.readings(counts);
+        s.fault.apply(&mut readings);
+        for (r, x) in MEASUREMENTS.into_iter().zip(readings) {
             v.set_real(r, x);
         }
         v.set_real(Y_L, self.crane.load_position(&self.x));
         v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
-        v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
+        v.set_real(M_L_MEAS, readings[8]);
         v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
         let (f_ft, f_fc) = self.x.terms().friction;
         v.set_real(F_FT, f_ft);
@@ -243,6 +247,14 @@ impl CranePlant {
         for (r, x) in STATE.into_iter().zip(q.iter().chain(qd.iter())) {
             v.set_real(r, *x);
         }
+    }
+
+    /// The measurement outputs before any injected fault: the counts, the velocity sensor's
+    /// velocities, the measured load mass.
+    fn readings(&self, counts: [f64; 4]) -> [f64; sensor_faults::SIGNALS] {
+        let (qd, s) = (&self.x.state().qd, &self.sensors);
+        let measured = crane_interface::join(counts, s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
+        std::array::from_fn(|i| if i < 8 { measured[i] } else { self.crane.p.m_L * s.mass_factor })
     }
 
     /// Current true state (for tests and tools linking the plant as a library).
@@ -293,6 +305,7 @@ impl CoSimModel for CranePlant {
                         .map(|r| values.real(r)),
                     values.integer(VELOCITY_NOISE_SEED),
                 ),
+                fault: sensor_faults::SensorFault::from_values(values),
             },
             max_substep: values.real(MAX_SUBSTEP),
             checked: None,
@@ -352,6 +365,8 @@ impl CoSimModel for CranePlant {
         let qd = x.state().qd;
         self.sensors.velocity.after_step(&before, &after, &[qd[0], qd[1], qd[2], qd[3]], h);
         self.contacts = contacts;
+        let readings = self.readings(after);
+        self.sensors.fault.advance(t + h, &readings);
         self.write_outputs_with(values, after);
         Ok(())
     }
@@ -367,6 +382,7 @@ impl CoSimModel for CranePlant {
         w.bool(self.contacts.carriage);
         self.sensors.velocity.save(w);
         model_exchange::save_mode(&self.mode, w);
+        self.sensors.fault.save(w);
     }
 
     fn load_state(&mut self, _values: &Values, _time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -376,6 +392,8 @@ impl CoSimModel for CranePlant {
         let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
         self.sensors.velocity.load(r)?;
         let mode = model_exchange::load_mode(r)?;
+        let mut fault = self.sensors.fault;
+        fault.load(r)?;
         // Named as the outputs that measure them, in the order of q and q̇.
         let names = MEASUREMENTS.map(|r| VARIABLES[r.vr() as usize].name);
         if let Some((name, v)) = names.iter().zip(x.q.iter().chain(x.qd.iter())).find(|(_, v)| !v.is_finite()) {
@@ -397,6 +415,7 @@ impl CoSimModel for CranePlant {
         self.x = self.crane.evaluated(x);
         self.contacts = contacts;
         self.mode = mode;
+        self.sensors.fault = fault;
         Ok(())
     }
 }

@@ -88,6 +88,14 @@ fmu::variables! {
         real("der(state.v_C)", "m/s2", "Carriage acceleration, time derivative of state.v_C").derivative_of(STATE[6]),
         real("der(state.omega_L)", "rad/s2", "Load angular acceleration, time derivative of state.omega_L").derivative_of(STATE[7]),
     ];
+
+    // Sensor fault injection (crate::sensor_faults): one measurement output goes wrong from
+    // sensor_fault_time on. Explicit numbers: these stay where they are.
+    SENSOR_FAULT_SIGNAL @ 77: Integer = integer("sensor_fault_signal", "Sensor fault injection: the output that goes wrong: 0 none, 1 y_T, 2 phi_R, 3 b_C, 4 phi_L, 5 v_T, 6 omega_R, 7 v_C, 8 omega_L, 9 m_L_meas (Co-Simulation; the exact outputs stay true)").parameter(0).range(0, 9);
+    SENSOR_FAULT_KIND @ 78: Enumeration = enumeration("sensor_fault_kind", &crate::sensor_faults::SENSOR_FAULT_KIND_TYPE, "Sensor fault injection: freeze (the reading at the fault time stays), spike (plus sensor_fault_magnitude for sensor_fault_duration, one step if 0), drift (plus sensor_fault_magnitude per second), dropout (0), step (plus sensor_fault_magnitude)").parameter(0);
+    SENSOR_FAULT_TIME @ 79: Real = real("sensor_fault_time", "s", "Sensor fault injection: when the fault starts (the first communication point at or after it)").parameter(0.0).range(0.0, 1e9);
+    SENSOR_FAULT_MAGNITUDE @ 80: Real = real("sensor_fault_magnitude", "1", "Sensor fault injection: the spike's or step's size, the drift per second, in the unit of the output").parameter(0.0).range(-1e6, 1e6);
+    SENSOR_FAULT_DURATION @ 81: Real = real("sensor_fault_duration", "s", "Sensor fault injection: how long the fault lasts (0: to the end; a spike then lasts one communication step)").parameter(0.0).range(0.0, 1e9);
 }
 
 fmu::record! {

@@ -90,6 +90,22 @@ pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("tau_MC_applied", Simulator::Plant, "tau_MC"),
 ];
 
+/// The controller's supervision outputs, recorded besides the envelope columns in a run
+/// whose `[expect]` checks faults ([`crate::faults::checks_faults`]); codes as numbers.
+pub const FAULT_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("safe_stop", Simulator::Controller, "safe_stop"),
+    ("fault_holding", Simulator::Controller, "fault_holding"),
+    ("fault_y_T", Simulator::Controller, "fault_y_T"),
+    ("fault_phi_R", Simulator::Controller, "fault_phi_R"),
+    ("fault_b_C", Simulator::Controller, "fault_b_C"),
+    ("fault_phi_L", Simulator::Controller, "fault_phi_L"),
+    ("fault_v_T", Simulator::Controller, "fault_v_T"),
+    ("fault_omega_R", Simulator::Controller, "fault_omega_R"),
+    ("fault_v_C", Simulator::Controller, "fault_v_C"),
+    ("fault_omega_L", Simulator::Controller, "fault_omega_L"),
+    ("fault_m_L", Simulator::Controller, "fault_m_L"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -131,6 +147,9 @@ struct ExtraReads {
     bool_at: Vec<(usize, usize)>,
     bool_vrs: Vec<u32>,
     bool_values: Vec<bool>,
+    int_at: Vec<(usize, usize)>,
+    int_vrs: Vec<u32>,
+    int_values: Vec<i32>,
 }
 
 impl ExtraReads {
@@ -147,13 +166,19 @@ impl ExtraReads {
         for &(col, i) in &self.bool_at {
             row[col] = f64::from(u8::from(self.bool_values[i]));
         }
+        if !self.int_vrs.is_empty() {
+            sim.instance.get_integer(&self.int_vrs, &mut self.int_values)?;
+        }
+        for &(col, i) in &self.int_at {
+            row[col] = f64::from(self.int_values[i]);
+        }
         Ok(())
     }
 }
 
 /// Resolves the envelope columns against both instances: the extra columns' names, the
 /// reads per simulator, and the columns left out.
-fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
+fn envelope_reads(plant: &Sim, ctrl: &Sim, faults: bool) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
     let mut names = Vec::new();
     let mut missing = Vec::new();
     let mut reads = [plant, ctrl].map(|_| ExtraReads {
@@ -163,8 +188,12 @@ fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 
         bool_at: Vec::new(),
         bool_vrs: Vec::new(),
         bool_values: Vec::new(),
+        int_at: Vec::new(),
+        int_vrs: Vec::new(),
+        int_values: Vec::new(),
     });
-    for &(column, simulator, variable) in ENVELOPE_COLUMNS {
+    let fault_columns = if faults { FAULT_COLUMNS } else { &[] };
+    for &(column, simulator, variable) in ENVELOPE_COLUMNS.iter().chain(fault_columns) {
         let (sim, r) = match simulator {
             Simulator::Plant => (plant, &mut reads[0]),
             Simulator::Controller => (ctrl, &mut reads[1]),
@@ -178,6 +207,10 @@ fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 
             Some(VarType::Boolean) => {
                 r.bool_at.push((col, r.bool_vrs.len()));
                 r.bool_vrs.push(sim.vr(variable));
+            }
+            Some(VarType::Integer) if faults => {
+                r.int_at.push((col, r.int_vrs.len()));
+                r.int_vrs.push(sim.vr(variable));
             }
             other => {
                 let why = match other {
@@ -193,6 +226,7 @@ fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 
     for r in &mut reads {
         r.real_values = vec![0.0; r.real_vrs.len()];
         r.bool_values = vec![false; r.bool_vrs.len()];
+        r.int_values = vec![0; r.int_vrs.len()];
     }
     Ok((names, reads, missing))
 }
@@ -428,8 +462,8 @@ pub fn run_into(
             scenario.name
         )));
     }
-    let mut envelope = if scenario.expect.is_some() {
-        let (names, reads, missing) = envelope_reads(&plant, &ctrl)?;
+    let mut envelope = if let Some(expect) = &scenario.expect {
+        let (names, reads, missing) = envelope_reads(&plant, &ctrl, crate::faults::checks_faults(expect))?;
         trace.extra.reserve(n * names.len());
         (trace.extra_names, trace.missing) = (names, missing);
         Some(reads)
@@ -464,6 +498,7 @@ pub fn run_into(
     let mut delayed = vec![0.0; width];
     let mut slot = 0;
     let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
+    let mut fieldbus = scenario.fieldbus.as_ref().map(|f| crate::faults::Bus::new(f, h, ctrl_in.len()));
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {
@@ -477,7 +512,10 @@ pub fn run_into(
             next += 1;
         }
         plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, e))?;
-        let to_controller = &p.values[..ctrl_in.len()];
+        let to_controller = match fieldbus.as_mut() {
+            Some(bus) => bus.frame(k, &p.values[..ctrl_in.len()]),
+            None => &p.values[..ctrl_in.len()],
+        };
         ctrl.instance.set_real(&ctrl_in, to_controller).map_err(|e| fail("controller", "fmi2SetReal", t, e))?;
         if master == Master::Jacobi {
             let to_plant = &c.values[..plant_in.len()];

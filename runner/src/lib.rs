@@ -5,6 +5,7 @@
 
 pub mod cosim;
 pub mod error;
+pub mod faults;
 pub mod fmi2;
 pub mod fmi3;
 pub mod metrics;

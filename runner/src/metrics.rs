@@ -154,6 +154,9 @@ pub struct Envelope {
     /// Peak-to-peak swing (N·m) of the commanded torques over the last [`HOLD_WINDOW`],
     /// trolley and carriage ([`final_swing`]): a hold that hunts.
     pub final_torque_swing: [f64; 2],
+    /// What the supervision did, in a run that checks faults ([`crate::faults`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::faults::FaultFigures>,
 }
 
 /// max − min of the samples in the last `window` seconds of a run sampled at `step`.
@@ -303,6 +306,7 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
         torque_noise: ["tau_MT", "tau_MC"].map(|c| rms_above_20_hz(&trace.column(c), step)),
         torque_oscillation: ["tau_MT", "tau_MC"].map(|c| oscillation_3_to_20_hz(&trace.column(c), step)),
         final_torque_swing: ["tau_MT", "tau_MC"].map(|c| final_swing(&trace.column(c), step, HOLD_WINDOW)),
+        faults: crate::faults::figures(trace, step, expect),
     }
 }
 
@@ -375,6 +379,9 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
             },
             pass: *raised == Some(true),
         });
+    }
+    if let Some(f) = &e.faults {
+        out.extend(crate::faults::check(f, expect));
     }
     out
 }

@@ -75,6 +75,31 @@ pub struct Expect {
     /// [`crate::metrics::HOLD_WINDOW`] of the run, which ends at rest: a hold that hunts (a
     /// count, the friction) keeps its torques moving, a still one holds them.
     pub max_final_torque_swing: Option<[f64; 2]>,
+    /// When a sensor fault is injected (s): the start of the fault checks below. Giving it
+    /// (or `no_safe_stop`) also records the supervision columns
+    /// ([`crate::cosim::FAULT_COLUMNS`]).
+    pub fault_at: Option<f64>,
+    /// Longest time (s) from `fault_at` to the controller's `safe_stop` (or, for the load
+    /// mass, to its fault code).
+    pub max_detection_time: Option<f64>,
+    /// Longest time (s) from the detection until the load is at rest for good (its speed
+    /// |dy_L/dt| below [`crate::faults::REST_SPEED`] and the rope's |dphi_R/dt| below
+    /// [`crate::faults::REST_ANGULAR_SPEED`] to the end of the run).
+    pub max_rest_time: Option<f64>,
+    /// The supervision must raise nothing (no safe stop, no fault code) in the whole run.
+    #[serde(default)]
+    pub no_fault: bool,
+}
+
+/// Faults of the fieldbus between the plant's measurements and the controller's inputs.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Fieldbus {
+    /// Every this many seconds one measurement frame is the previous one again (repeated).
+    pub repeat_period: Option<f64>,
+    /// Every this many seconds one frame arrives one step late: the controller gets the
+    /// previous frame in its place, and the late one at the next step.
+    pub late_period: Option<f64>,
 }
 
 /// The paper's measured figures for the table (its section 8), where it gives them.
@@ -143,6 +168,8 @@ pub struct Scenario {
     /// The distributions of a Monte Carlo study (`cosim montecarlo`); see
     /// [`crate::montecarlo::MonteCarlo`]. Ordinary runs ignore it.
     pub montecarlo: Option<crate::montecarlo::MonteCarlo>,
+    /// Fieldbus faults of the measurement frames ([`Fieldbus`]).
+    pub fieldbus: Option<Fieldbus>,
 }
 
 impl Scenario {
@@ -167,6 +194,7 @@ impl Scenario {
             torque_delay_steps: 0,
             expect: None,
             montecarlo: None,
+            fieldbus: None,
         }
     }
 }

@@ -76,7 +76,8 @@ pub fn connections() -> Vec<Connection> {
     let link = |from, output, to, input, transfer| Connection { from, output, to, input, transfer };
     let mut c: Vec<Connection> =
         MEASUREMENTS.iter().map(|&m| link(Plant, m, Controller, m, Transfer::EveryStep)).collect();
-    c.push(link(Plant, "m_L_meas", Controller, "m_L", Transfer::AtStart));
+    // Every step: the supervision checks the load cell as it reads (a jump, a dropout).
+    c.push(link(Plant, "m_L_meas", Controller, "m_L", Transfer::EveryStep));
     c.push(link(Plant, "l_R0_meas", Controller, "l_R0", Transfer::AtStart));
     c.push(link(Controller, "tau_MT", Plant, "tau_MT", Transfer::EveryStep));
     c.push(link(Controller, "tau_MC", Plant, "tau_MC", Transfer::EveryStep));

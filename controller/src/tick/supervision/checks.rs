@@ -1,8 +1,8 @@
 //! The plausibility checks of one tick, per reading x_i (thresholds: [`Supervision`]):
 //! - range: y_T, b_C within the travel and stroke ± `range_margin`, |φ| ≤ `angle_max`,
 //!   |v| ≤ the rate bound, m_L in [m_L,min/2, 2 m_L,max];
-//! - rate: |x_k − x_last change| ≤ v_max (t_k − t_last change) + 2 counts (a master that holds
-//!   its inputs over several ticks changes them at one tick: the bound grows with the time);
+//! - rate: |x_k − x_last change| ≤ v_max min(t_k − t_last change, [`LONGEST_HOLD`]) + 2 counts
+//!   (a master that holds its inputs over several ticks changes them at one tick);
 //!   the velocities likewise with a_max, where repeated violations (ten within about a
 //!   second) say "differenced counts";
 //! - frozen: a position whose reading has not changed while ∫v dt since its last change
@@ -89,8 +89,14 @@ pub fn supervise(
     };
     for i in 0..4 {
         let kind = i % 2;
-        let (xi, dx, since) = (x[i], x[i] - s.previous[i], t - s.changed_at[i]);
-        let v = if measured && s.faults[4 + i] == Fault::None { x[4 + i] } else { law_velocity[i] };
+        let (xi, dx, since) = (x[i], x[i] - s.previous[i], held(cfg, t - s.changed_at[i]));
+        // What says the reading must move: its velocity, or, where that is faulty, the
+        // differenced position itself (a freeze then cannot be told from a standstill).
+        let v = match (measured, s.faults[4 + i]) {
+            (false, _) => law_velocity[i],
+            (true, Fault::None) => x[4 + i],
+            (true, _) => s.differenced[i],
+        };
         if dx != 0.0 {
             s.changed_at[i] = t;
             s.travelled[i] = 0.0;
@@ -119,7 +125,7 @@ pub fn supervise(
             // The velocity inputs are not read.
             continue;
         }
-        let (xi, dv, since) = (x[i], x[i] - s.previous[i], t - s.changed_at[i]);
+        let (xi, dv, since) = (x[i], x[i] - s.previous[i], held(cfg, t - s.changed_at[i]));
         if dv != 0.0 {
             s.changed_at[i] = t;
         }
@@ -187,6 +193,17 @@ pub fn supervise(
     out.op.m_L = s.trusted[MASS];
     out
 }
+
+/// The time a reading may have been held unchanged by a master that steps slower than the
+/// controller, which then changes it at one tick by what it moved over the step: the time
+/// since its last change, but at most [`LONGEST_HOLD`] or four periods (a reading that has
+/// stood still at rest for a second and then jumps by a metre is a fault, not a long step).
+fn held(cfg: &Config, since: f64) -> f64 {
+    since.min(LONGEST_HOLD.max(4.0 * cfg.period))
+}
+
+/// The longest communication step (s) over which a master may hold the measurements.
+pub const LONGEST_HOLD: f64 = 0.02;
 
 /// More velocity changes beyond the drives than this within about a second: differenced.
 const DIFFERENCED_JUMPS: f64 = 10.0;
