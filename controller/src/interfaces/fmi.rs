@@ -277,10 +277,15 @@ impl CoSimModel for CraneController {
             }
             if let Some((start, duration)) = reference.transition_timing() {
                 let started = start <= time + 1e-9 * (1.0 + time.abs());
-                if !started || !(cfg.transition_time[axis]..=MAX_TRANSITION_TIME).contains(&duration) {
+                // A safe stop's transitions last safe_stop_time (at least).
+                let shortest = match saved.law.supervision.safe_stop {
+                    true => cfg.transition_time[axis].min(cfg.supervision.stop_time),
+                    false => cfg.transition_time[axis],
+                };
+                if !started || !(shortest..=MAX_TRANSITION_TIME).contains(&duration) {
                     return Err(invalid(format!(
-                        "the {} transition from t = {start} s lasting {duration} s does not fit the time {time} s or the limits [{}, {MAX_TRANSITION_TIME}] s",
-                        var.name, cfg.transition_time[axis]
+                        "the {} transition from t = {start} s lasting {duration} s does not fit the time {time} s or the limits [{shortest}, {MAX_TRANSITION_TIME}] s",
+                        var.name
                     )));
                 }
             }
@@ -655,6 +660,26 @@ mod tests {
         assert_eq!(a.law.state(), b.law.state());
         assert_eq!(a.sampler, b.sampler);
         assert_eq!(saved(&d), bytes);
+    }
+
+    #[test]
+    fn a_fault_and_its_safe_stop_survive_a_saved_state() {
+        let mut c = running();
+        let mut v = Values::from_start(VARIABLES);
+        v.set_real(Y_L_TARGET, 1.0);
+        v.set_real(MEASUREMENTS[0], 1.0);
+        let Running { law, sampler } = c.running.as_mut().unwrap();
+        sampler.run(0.05, 0.01, |t| {
+            law.tick(&Measurement::from_values(&v), t, None);
+        });
+        assert!(law.state().supervision.safe_stop && law.state().supervision.faults[0] != Default::default());
+        let bytes = saved(&c);
+        let mut d = CraneController::configured(&v, None).unwrap();
+        d.load_state(&v, 0.06, &mut StateReader::new(&bytes)).unwrap();
+        assert_eq!(d.running.as_ref().unwrap().law.state(), c.running.as_ref().unwrap().law.state());
+        // Written as outputs (fault_reset and fmi2Reset: tests/python/test_faults.py).
+        d.write_outputs(&mut v);
+        assert!(v.boolean(SAFE_STOP) && v.integer(FAULT_CODES[0]) == 3);
     }
 
     #[test]

@@ -175,8 +175,12 @@ fn a_retarget_mid_move_is_planned_from_the_current_reference_and_its_derivatives
 
 #[test]
 fn the_law_clamps_and_warns_once_and_recovers_from_a_lost_reference() {
-    // The measured positions as they come (no encoder filter smoothing the jump below).
-    let cfg = config(|v| v.set_real(ENCODER_FILTER_TIME, 0.0));
+    // The measured positions as they come (no encoder filter smoothing the jump below), and
+    // no supervision (which takes a 1 m jump in one tick for a sensor fault: safe stop).
+    let cfg = config(|v| {
+        v.set_real(ENCODER_FILTER_TIME, 0.0);
+        v.set_boolean(SUPERVISION, false);
+    });
     let mut c = Controller::designed(cfg, None).unwrap();
     let log = Collect::default();
     let ten = 10f64.to_radians();
@@ -207,6 +211,7 @@ fn the_law_clamps_and_warns_once_and_recovers_from_a_lost_reference() {
         config(|v| {
             v.set_boolean(ENVELOPE, false);
             v.set_real(ENCODER_FILTER_TIME, 0.0);
+            v.set_boolean(SUPERVISION, false);
         }),
         None,
     )
