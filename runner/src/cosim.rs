@@ -105,6 +105,22 @@ pub const HOIST_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("rope_slack", Simulator::Plant, "rope_slack"),
 ];
 
+/// The controller's supervision outputs, recorded besides the envelope columns in a run
+/// whose `[expect]` checks faults ([`crate::faults::checks_faults`]); codes as numbers.
+pub const FAULT_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("safe_stop", Simulator::Controller, "safe_stop"),
+    ("fault_holding", Simulator::Controller, "fault_holding"),
+    ("fault_y_T", Simulator::Controller, "fault_y_T"),
+    ("fault_phi_R", Simulator::Controller, "fault_phi_R"),
+    ("fault_b_C", Simulator::Controller, "fault_b_C"),
+    ("fault_phi_L", Simulator::Controller, "fault_phi_L"),
+    ("fault_v_T", Simulator::Controller, "fault_v_T"),
+    ("fault_omega_R", Simulator::Controller, "fault_omega_R"),
+    ("fault_v_C", Simulator::Controller, "fault_v_C"),
+    ("fault_omega_L", Simulator::Controller, "fault_omega_L"),
+    ("fault_m_L", Simulator::Controller, "fault_m_L"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -149,6 +165,9 @@ struct ExtraReads {
     bool_at: Vec<(usize, usize)>,
     bool_vrs: Vec<u32>,
     bool_values: Vec<bool>,
+    int_at: Vec<(usize, usize)>,
+    int_vrs: Vec<u32>,
+    int_values: Vec<i32>,
 }
 
 impl ExtraReads {
@@ -164,6 +183,12 @@ impl ExtraReads {
         }
         for &(col, i) in &self.bool_at {
             row[col] = f64::from(u8::from(self.bool_values[i]));
+        }
+        if !self.int_vrs.is_empty() {
+            sim.instance.get_integer(&self.int_vrs, &mut self.int_values)?;
+        }
+        for &(col, i) in &self.int_at {
+            row[col] = f64::from(self.int_values[i]);
         }
         Ok(())
     }
@@ -185,6 +210,9 @@ fn envelope_reads(
         bool_at: Vec::new(),
         bool_vrs: Vec::new(),
         bool_values: Vec::new(),
+        int_at: Vec::new(),
+        int_vrs: Vec::new(),
+        int_values: Vec::new(),
     });
     for &(column, simulator, variable) in columns {
         let (sim, r) = match simulator {
@@ -201,10 +229,14 @@ fn envelope_reads(
                 r.bool_at.push((col, r.bool_vrs.len()));
                 r.bool_vrs.push(sim.vr(variable));
             }
+            Some(VarType::Integer) => {
+                r.int_at.push((col, r.int_vrs.len()));
+                r.int_vrs.push(sim.vr(variable));
+            }
             other => {
                 let why = match other {
                     None => "not declared",
-                    Some(_) => "neither Real nor Boolean",
+                    Some(_) => "neither Real, Integer nor Boolean",
                 };
                 missing.push(format!("{column}: the {} FMU's {variable} is {why}", simulator.name()));
                 continue;
@@ -215,6 +247,7 @@ fn envelope_reads(
     for r in &mut reads {
         r.real_values = vec![0.0; r.real_vrs.len()];
         r.bool_values = vec![false; r.bool_vrs.len()];
+        r.int_values = vec![0; r.int_vrs.len()];
     }
     Ok((names, reads, missing))
 }
@@ -522,12 +555,14 @@ pub fn run_timed(
     let mut loads = scenario.loads.clone();
     loads.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next_load = 0;
-    let extra_columns: Vec<_> = [(scenario.expect.is_some(), ENVELOPE_COLUMNS), (hoist, HOIST_COLUMNS)]
-        .into_iter()
-        .filter_map(|(on, columns)| on.then_some(columns))
-        .flatten()
-        .copied()
-        .collect();
+    let faults = scenario.expect.as_ref().is_some_and(|e| crate::faults::checks_faults(e));
+    let extra_columns: Vec<_> =
+        [(scenario.expect.is_some(), ENVELOPE_COLUMNS), (faults, FAULT_COLUMNS), (hoist, HOIST_COLUMNS)]
+            .into_iter()
+            .filter_map(|(on, columns)| on.then_some(columns))
+            .flatten()
+            .copied()
+            .collect();
     let mut envelope = if !extra_columns.is_empty() {
         let (names, reads, missing) = envelope_reads(&plant, &ctrl, &extra_columns)?;
         trace.extra.reserve(n * names.len());
@@ -564,6 +599,7 @@ pub fn run_timed(
     let mut delayed = vec![0.0; width];
     let mut slot = 0;
     let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
+    let mut fieldbus = scenario.fieldbus.as_ref().map(|f| crate::faults::Bus::new(f, h, ctrl_in.len()));
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {
@@ -584,7 +620,10 @@ pub fn run_timed(
             next_load += 1;
         }
         plant.instance.get_real(&p.vrs, &mut p.values).map_err(|e| fail("plant", "fmi2GetReal", t, e))?;
-        let to_controller = &p.values[..ctrl_in.len()];
+        let to_controller = match fieldbus.as_mut() {
+            Some(bus) => bus.frame(k, &p.values[..ctrl_in.len()]),
+            None => &p.values[..ctrl_in.len()],
+        };
         ctrl.instance.set_real(&ctrl_in, to_controller).map_err(|e| fail("controller", "fmi2SetReal", t, e))?;
         if master == Master::Jacobi {
             let to_plant = &c.values[..plant_in.len()];

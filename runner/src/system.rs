@@ -92,7 +92,8 @@ pub fn connections_for(hoist: bool) -> Vec<Connection> {
     if hoist {
         c.push(link(Plant, HOIST_LINKS[0].0, Controller, HOIST_LINKS[0].1, Transfer::EveryStep));
     }
-    c.push(link(Plant, "m_L_meas", Controller, "m_L", operating_point));
+    // Every step: the supervision checks the load cell as it reads (a jump, a dropout).
+    c.push(link(Plant, "m_L_meas", Controller, "m_L", Transfer::EveryStep));
     c.push(link(Plant, "l_R0_meas", Controller, "l_R0", operating_point));
     c.push(link(Controller, "tau_MT", Plant, "tau_MT", Transfer::EveryStep));
     c.push(link(Controller, "tau_MC", Plant, "tau_MC", Transfer::EveryStep));

@@ -91,6 +91,7 @@ fn main() {
             t,
             y_L: Some(-9.0 + 18.0 * next(&mut x)),
             phi_L_deg: Some(-6.0 + 12.0 * next(&mut x)),
+            l_R: None,
         });
     }
     // Retargets across the travel every 0.25 s, each reversing the move under way.
@@ -102,13 +103,14 @@ fn main() {
             t: 1.0 + 0.25 * k as f64,
             y_L: Some(side * (5.0 + 4.0 * next(&mut x))),
             phi_L_deg: Some(-side * 5.0 * next(&mut x)),
+            l_R: None,
         });
     }
     // The retarget the issue measured: fig8 sent to 6 m at 9 s.
     let mut fig8 = scenario::find(&dir, "fig8").unwrap();
     fig8.name = "fig8-retarget-6m-at-9s".into();
     fig8.duration = 20.0;
-    fig8.targets.push(Target { t: 9.0, y_L: Some(6.0), phi_L_deg: None });
+    fig8.targets.push(Target { t: 9.0, y_L: Some(6.0), phi_L_deg: None, l_R: None });
     for s in [every_tick, reversals, fig8] {
         for &v in &s.variants {
             report(format!("{}-{}", s.name, v.name()), &s, None, v);

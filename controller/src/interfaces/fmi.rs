@@ -197,6 +197,9 @@ impl CoSimModel for CraneController {
         };
         let m = Measurement::from_values(values);
         law.set_hoist_input(hoist_input(values));
+        if values.boolean(FAULT_RESET) {
+            law.reset_faults();
+        }
         // The inputs hold over the step.
         sampler.run(t, h, |tick_time| {
             law.tick(&m, tick_time, Some(ctx));
@@ -244,6 +247,12 @@ impl CoSimModel for CraneController {
         v.set_real(L_R_REF, o.hoist.rope_reference);
         v.set_boolean(SATURATED_H, o.hoist.saturated);
         v.set_boolean(OUTSIDE_TABLE, o.hoist.outside_table);
+        let faults = self.running.as_ref().map(|r| r.law.state().supervision).unwrap_or_default();
+        for (vr, code) in FAULT_CODES.into_iter().zip(faults.codes()) {
+            v.set_integer(vr, code);
+        }
+        v.set_boolean(SAFE_STOP, faults.safe_stop);
+        v.set_boolean(FAULT_HOLDING, faults.holding);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -280,6 +289,8 @@ impl CoSimModel for CraneController {
         if job.active && !(time - period..=time + ticks * period).contains(&job.start) {
             return Err(invalid(format!("the planning job's start {} s does not fit the time {time} s", job.start)));
         }
+        saved.law.supervision =
+            crate::tick::supervision::SupervisionState::from_numbers(&saved.supervision).map_err(invalid)?;
         if let Some(x) = saved.law.sliding_share.iter().find(|x| !(0.0..=1.0).contains(*x)) {
             return Err(invalid(format!("sliding share {x} is not within [0, 1]")));
         }
@@ -295,10 +306,15 @@ impl CoSimModel for CraneController {
             }
             if let Some((start, duration)) = reference.transition_timing() {
                 let started = start <= time + 1e-9 * (1.0 + time.abs());
-                if !started || !(cfg.transition_time[axis]..=MAX_TRANSITION_TIME).contains(&duration) {
+                // A safe stop's transitions last safe_stop_time (at least).
+                let shortest = match saved.law.supervision.safe_stop {
+                    true => cfg.transition_time[axis].min(cfg.supervision.stop_time),
+                    false => cfg.transition_time[axis],
+                };
+                if !started || !(shortest..=MAX_TRANSITION_TIME).contains(&duration) {
                     return Err(invalid(format!(
-                        "the {} transition from t = {start} s lasting {duration} s does not fit the time {time} s or the limits [{}, {MAX_TRANSITION_TIME}] s",
-                        var.name, cfg.transition_time[axis]
+                        "the {} transition from t = {start} s lasting {duration} s does not fit the time {time} s or the limits [{shortest}, {MAX_TRANSITION_TIME}] s",
+                        var.name
                     )));
                 }
             }
@@ -326,6 +342,8 @@ struct Saved {
     next_tick: u64,
     has_gains: bool,
     gains: Gains,
+    /// The law's supervision as numbers ([`crate::tick::supervision::SupervisionState::to_numbers`]).
+    supervision: [f64; crate::tick::supervision::SAVED_NUMBERS],
 }
 
 /// One saved field, in the serialized state's order, and how a restored value is checked.
@@ -359,6 +377,7 @@ impl Saved {
             has_gains: law.last.gains.is_some(),
             // The gains of the last tick: the scheduling inputs may have changed since.
             gains: law.last.gains.unwrap_or_else(no_gains),
+            supervision: law.supervision.to_numbers(),
         }
     }
 
@@ -379,17 +398,19 @@ impl Saved {
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
                 hoist: Default::default(),
+                supervision: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
             has_gains: false,
             gains: no_gains(),
+            supervision: [0.0; crate::tick::supervision::SAVED_NUMBERS],
         }
     }
 
     /// Every saved field once: `save_state` writes them in this order, `load_state` reads
     /// them in this order and then checks each.
-    fn fields(&mut self) -> [Field<'_>; 100] {
+    fn fields(&mut self) -> [Field<'_>; 101] {
         use std::slice::from_mut as one;
         use Field::*;
         let Saved {
@@ -400,6 +421,7 @@ impl Saved {
             next_tick,
             has_gains,
             gains,
+            supervision,
         } = self;
         let State {
             references: _,
@@ -422,6 +444,7 @@ impl Saved {
                     warned_refusal,
                     warned_overload,
                 },
+            supervision: _,
         } = law;
         let crate::tick::envelope::EnvelopeState {
             requested,
@@ -569,6 +592,8 @@ impl Saved {
             Plain(one(&mut search_phi.duration)),
             Flag(&mut search_phi.lengthened),
             Flag(&mut search_phi.infeasible),
+            // Then the supervision: its readings, predictions, faults and safe stop.
+            Numbers("supervision", supervision),
         ]
     }
 }
@@ -746,6 +771,7 @@ mod tests {
                 + 2 * 8
                 + 2
                 + 2 * (2 * 8 + 5 * 8 + 2 + 8 + 2)
+                + crate::tick::supervision::SAVED_NUMBERS * 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -757,6 +783,26 @@ mod tests {
         assert_eq!(a.law.state(), b.law.state());
         assert_eq!(a.sampler, b.sampler);
         assert_eq!(saved(&d), bytes);
+    }
+
+    #[test]
+    fn a_fault_and_its_safe_stop_survive_a_saved_state() {
+        let mut c = running();
+        let mut v = Values::from_start(VARIABLES);
+        v.set_real(Y_L_TARGET, 1.0);
+        v.set_real(MEASUREMENTS[0], 1.0);
+        let Running { law, sampler } = c.running.as_mut().unwrap();
+        sampler.run(0.05, 0.01, |t| {
+            law.tick(&Measurement::from_values(&v), t, None);
+        });
+        assert!(law.state().supervision.safe_stop && law.state().supervision.faults[0] != Default::default());
+        let bytes = saved(&c);
+        let mut d = CraneController::configured(&v, None).unwrap();
+        d.load_state(&v, 0.06, &mut StateReader::new(&bytes)).unwrap();
+        assert_eq!(d.running.as_ref().unwrap().law.state(), c.running.as_ref().unwrap().law.state());
+        // Written as outputs (fault_reset and fmi2Reset: tests/python/test_faults.py).
+        d.write_outputs(&mut v);
+        assert!(v.boolean(SAFE_STOP) && v.integer(FAULT_CODES[0]) == 3);
     }
 
     #[test]
@@ -813,6 +859,7 @@ mod tests {
             "hoist planned duration",
             "torque tau_MH",
             "l_R_ref",
+            "supervision",
         ];
         let mut checked = Vec::new();
         for f in 0..Saved::empty().fields().len() {

@@ -22,6 +22,7 @@ use crate::model::{ModelParameters, OperatingPoint, ReducedModel};
 use crate::tick::feedforward::flat::{Coefficients, ReferenceState};
 use crate::tick::feedforward::{reference_state, reference_state_hoisting, reference_state_with};
 use crate::tick::hoist::{HoistInput, HoistOutput, HoistState};
+use crate::tick::supervision::{SupervisionState, SIGNALS};
 use crate::tick::trajectory::Reference;
 
 /// The reduced design models (8)–(15) of both axes at an operating point.
@@ -159,6 +160,8 @@ pub struct State {
     pub sliding_share: [f64; 2],
     /// The hoist axis (`hoist`).
     pub hoist: HoistState,
+    /// The plausibility checks and the safe stop ([`crate::tick::supervision`]).
+    pub supervision: SupervisionState,
 }
 
 /// The running control law.
@@ -185,6 +188,9 @@ pub struct Controller {
     hoist_input: HoistInput,
     /// The planning work of the last tick (a count, not part of the state).
     planning: crate::tick::envelope::Work,
+    /// Which readings of the next ticks the caller vouches for (the C API's validity flags;
+    /// all true through FMI, where a value that is not a number is refused by fmi2SetReal).
+    valid: [bool; SIGNALS],
 }
 
 impl Controller {
@@ -212,10 +218,12 @@ impl Controller {
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
                 hoist: HoistState::default(),
+                supervision: SupervisionState::default(),
             },
             scheduled: None,
             hoist_input: HoistInput::default(),
             planning: crate::tick::envelope::Work::new(0),
+            valid: [true; SIGNALS],
         }
     }
 
@@ -253,6 +261,17 @@ impl Controller {
     /// the envelope's searches (bounded by [`crate::tick::envelope::TICK_SAMPLES`]).
     pub fn planning_work(&self) -> crate::tick::envelope::Work {
         self.planning
+    }
+
+    /// Which readings the following ticks may trust (false: stale or missing, a fault).
+    pub fn set_validity(&mut self, valid: [bool; SIGNALS]) {
+        self.valid = valid;
+    }
+
+    /// Clears the faults and the safe stop: the checks start afresh from the next reading
+    /// and the references go from where they are to the targets again.
+    pub fn reset_faults(&mut self) {
+        self.state.supervision = SupervisionState::default();
     }
 
     /// What the last tick (or the start) decided.
@@ -304,6 +323,7 @@ impl Controller {
         if cfg.hoist.is_some() {
             s.hoist = HoistState::start(m.op.l_R0, self.hoist_input.target);
         }
+        s.supervision = SupervisionState::default();
         s.last = TickOutput {
             hoist: HoistOutput { rope_reference: m.op.l_R0, ..Default::default() },
             reference: r,
@@ -332,8 +352,8 @@ impl Controller {
             scheduled,
             hoist_input,
             planning,
-        } =
-            self;
+            valid,
+        } = self;
         let State {
             references,
             observers,
@@ -346,10 +366,27 @@ impl Controller {
             envelope,
             sliding_share,
             hoist,
+            supervision,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
         };
+        // The readings the checks trust, the faulty ones replaced by their predictions; a
+        // new fault plans the references to rest, and the law goes on towards that rest.
+        let law_velocity: [f64; 4] = match cfg.velocity_source {
+            VelocitySource::Estimated => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
+            VelocitySource::Measured => last.reference.qd,
+        };
+        let stopping = supervision.safe_stop;
+        let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        if supervision.safe_stop {
+            if !stopping {
+                supervision.stop_targets =
+                    crate::tick::supervision::safe_stop_targets(cfg, &m, references, envelope, t, log);
+            }
+            m.targets = supervision.stop_targets;
+        }
+        let m = &m;
         let at: &AtOperatingPoint = match scheduled {
             Some(at) if at.op == m.op => at,
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
@@ -532,6 +569,9 @@ impl Controller {
             out.hoist = hoist.control(h, wl, (r.q[1], r.qd[1]), measured, m.op.m_L, cfg.model.g, cfg.period);
         } else {
             out.hoist.rope_reference = m.op.l_R0;
+        }
+        if supervision.safe_stop {
+            crate::tick::supervision::hold(cfg, supervision, &mut out, last.torque, t, log);
         }
         crate::tick::envelope::finish(cfg, envelope, out.saturated);
         *last = out;

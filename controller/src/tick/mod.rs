@@ -9,4 +9,5 @@ pub mod feedforward;
 pub mod hoist;
 pub mod law;
 pub mod sampler;
+pub mod supervision;
 pub mod trajectory;
