@@ -67,6 +67,8 @@ pub struct Config {
     pub catch_swing: bool,
     /// Friction-regime gains (`sliding_gains`; coupled design only).
     pub sliding: Option<Sliding>,
+    /// The holding brakes at rest (`standstill_enabled`; [`crate::tick::standstill`]).
+    pub standstill: Option<crate::tick::standstill::Tolerances>,
 }
 
 impl Config {

@@ -21,6 +21,8 @@
 //! - [`design`]: the initialisation's work, from a configuration to a certified gain schedule;
 //! - [`tick`]: one controller period, from the measurements to the torques;
 //! - [`interfaces`]: the FMU, the native C API, the parameters and the variable declaration.
+// The variable table's macro recurses once per declaration.
+#![recursion_limit = "256"]
 
 // Not in alphabetical order (blank lines keep rustfmt from sorting them): cbindgen walks the
 // modules in declaration order, and so the C header keeps its published order of constants.

@@ -31,17 +31,35 @@ impl Friction {
             // tanh(±0) = ±0 and the level is finite and ≥ 0: the product is v itself.
             return v;
         }
+        self.level(v) * tanh(v / self.regularisation_velocity)
+    }
+
+
+    /// The Stribeck level F_c + (F_s − F_c) e^{−(v/v_s)²} at speed |v|.
+    pub fn level(&self, v: f64) -> f64 {
         let stribeck = (v / self.stribeck_velocity).powi(2);
         let excess = self.static_ - self.coulomb;
         // Above the Stribeck range the hump is below half an ulp of F_c whenever
         // (F_s − F_c) e^{−40} < F_c 2^{−54}, i.e. F_s − F_c < 13 F_c: the sum rounds to F_c
         // exactly, so the exponential is skipped without changing a bit.
-        let level = if stribeck > 40.0 && excess < 13.0 * self.coulomb {
+        if stribeck > 40.0 && excess < 13.0 * self.coulomb {
             self.coulomb
         } else {
             self.coulomb + excess * (-stribeck).exp()
-        };
-        level * tanh(v / self.regularisation_velocity)
+        }
+    }
+
+    /// The breakaway force of true stiction: what a drive at rest holds before it slips.
+    pub fn breakaway(&self) -> f64 {
+        self.static_.max(self.coulomb)
+    }
+
+    /// Stick-slip friction of a sliding drive: the Stribeck level against the direction of
+    /// sliding `direction` (±1), without the tanh regularisation. At rest the force is the
+    /// constraint's, up to [`Friction::breakaway`]; the plant switches between the two
+    /// (plant/src/hold.rs), so a drive sticks instead of creeping.
+    pub fn sliding_force(&self, v: f64, direction: f64) -> f64 {
+        self.level(v) * direction
     }
 }
 
@@ -126,6 +144,22 @@ mod tests {
                 assert_eq!(f.force(v).to_bits(), law(&f, v).to_bits(), "{f:?} at v = {v:e}");
             }
         }
+    }
+
+    #[test]
+    fn stick_slip_slides_at_the_level_without_regularisation_and_breaks_away_at_the_static_force() {
+        let f = TROLLEY;
+        assert_eq!(f.breakaway(), 350.0);
+        // Sliding: the level with the direction's sign, even at creep speed, where the
+        // regularised law has almost nothing (0.35 N at 1 um/s).
+        assert_eq!(f.sliding_force(1e-6, 1.0), f.level(1e-6));
+        assert!((f.sliding_force(1e-6, -1.0) + 350.0).abs() < 1e-6);
+        assert!(f.force(1e-6).abs() < 0.36);
+        // Well above the Stribeck range the level is F_c, and the two laws agree there.
+        assert_eq!(f.sliding_force(0.5, 1.0), 250.0);
+        assert_eq!(f.force(0.5), f.sliding_force(0.5, 1.0));
+        // A breakaway below the Coulomb level is read as the Coulomb level.
+        assert_eq!(Friction { static_: 100.0, ..f }.breakaway(), 250.0);
     }
 
     #[test]

@@ -21,11 +21,11 @@ pub const PHI_L: usize = 3;
 /// sin and cos of φ_R, φ_L and φ_R − φ_L, computed once per evaluation (two sin_cos; the
 /// difference by the angle-difference identities).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Angles {
-    sin_r: f64,
-    cos_r: f64,
-    sin_l: f64,
-    cos_l: f64,
+pub(crate) struct Angles {
+    pub(crate) sin_r: f64,
+    pub(crate) cos_r: f64,
+    pub(crate) sin_l: f64,
+    pub(crate) cos_l: f64,
     sin_rl: f64,
     cos_rl: f64,
 }
@@ -53,7 +53,7 @@ impl Angles {
     /// for sin δ and cos δ replace two sin_cos calls. For |δ| ≤ 10⁻³ rad the series
     /// truncation (δ⁷/5040, δ⁶/720) is below 10⁻²⁰, far under rounding; larger turns take
     /// sin_cos.
-    fn turned(&self, delta_r: f64, delta_l: f64) -> Self {
+    pub(crate) fn turned(&self, delta_r: f64, delta_l: f64) -> Self {
         fn sin_cos_small(d: f64) -> (f64, f64) {
             if d.abs() <= 1e-3 {
                 let d2 = d * d;
@@ -118,7 +118,7 @@ impl Ldl4 {
     }
 
     /// M⁻¹ b: L y = b, then Lᵀ x = D⁻¹ y.
-    fn solve(&self, b: &Vec4) -> Vec4 {
+    pub(crate) fn solve(&self, b: &Vec4) -> Vec4 {
         let l = &self.l;
         let mut y = [0.0; 4];
         for i in 0..4 {
@@ -172,7 +172,7 @@ impl CraneParameters {
         self.mass_matrix_with(&Angles::of(q), q[B_C])
     }
 
-    fn mass_matrix_with(&self, a: &Angles, b: f64) -> Mat4 {
+    pub(crate) fn mass_matrix_with(&self, a: &Angles, b: f64) -> Mat4 {
         let (m, l, s) = (self.m_L, self.l_R0, self.s_L);
         let m12 = m * l * a.cos_r;
         let m13 = m * a.cos_l;
@@ -270,7 +270,7 @@ pub struct CraneState {
 /// outputs; the next step's first Runge–Kutta stage is at that same state and reuses them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateTerms {
-    angles: Angles,
+    pub(crate) angles: Angles,
     /// F_FT, F_FC.
     pub friction: (f64, f64),
 }
@@ -308,10 +308,10 @@ pub struct Contacts {
 }
 
 /// The constrained coordinates for the end stops: y_T and b_C.
-const STOP_COORDS: [usize; 2] = [Y_T, B_C];
+pub(crate) const STOP_COORDS: [usize; 2] = [Y_T, B_C];
 
 impl Crane {
-    fn travel(&self, i: usize) -> Travel {
+    pub(crate) fn travel(&self, i: usize) -> Travel {
         if i == 0 {
             self.trolley_travel
         } else {
@@ -343,7 +343,7 @@ impl Crane {
     }
 
     /// Generalised forces on the right-hand side minus h.
-    fn rhs(&self, x: &CraneState, u: &DriveForces, terms: &StateTerms) -> Vec4 {
+    pub(crate) fn rhs(&self, x: &CraneState, u: &DriveForces, terms: &StateTerms) -> Vec4 {
         let (f_ft, f_fc) = terms.friction;
         let angles = &terms.angles;
         let applied =
@@ -378,7 +378,7 @@ impl Crane {
 
     /// +1 at the upper stop, −1 at the lower one, if the drive sits there and does not move
     /// away.
-    fn at_stop(&self, k: usize, x: &CraneState) -> Option<f64> {
+    pub(crate) fn at_stop(&self, k: usize, x: &CraneState) -> Option<f64> {
         let j = STOP_COORDS[k];
         let t = self.travel(k);
         if x.q[j] >= t.max && x.qd[j] >= 0.0 {
@@ -522,7 +522,7 @@ impl Crane {
     /// on its stop that its applied forces press back within this step stays held: its
     /// stop's pressing force over the step takes up the kick, so both impulses are solved
     /// together. A kick too strong for that lets it leave.
-    fn impact(&self, next: &CraneState, u: &DriveForces, hit: [bool; 2], h: f64) -> Option<Vec4> {
+    pub(crate) fn impact(&self, next: &CraneState, u: &DriveForces, hit: [bool; 2], h: f64) -> Option<Vec4> {
         let m = Ldl4::of(&self.p.mass_matrix(&next.q))?;
         let (after, _) = Self::project(&m, &next.qd, hit)?;
         let mut held = hit;

@@ -4,6 +4,7 @@
 
 pub mod continuous;
 pub mod dynamics;
+pub mod hold;
 mod model_exchange;
 pub mod variables;
 pub mod velocity_output;
@@ -34,6 +35,9 @@ pub struct CranePlant {
     /// Model Exchange: the crane with and without stops, and which drives the stops hold.
     view: continuous::ContinuousView,
     mode: continuous::Mode,
+    /// Brakes, stiction and the push on the load (crate::hold; Co-Simulation).
+    holding: hold::Holding,
+    hold: hold::HoldState,
 }
 
 /// Every parameter as bits: what the integration check depends on.
@@ -86,6 +90,18 @@ impl CranePlant {
             friction_enabled: v.boolean(FRICTION_ENABLED),
             trolley_travel: Travel { min: v.real(Y_T_MIN), max: v.real(Y_T_MAX) },
             carriage_travel: Travel { min: v.real(B_C_MIN), max: v.real(B_C_MAX) },
+        }
+    }
+
+    fn holding_from(v: &Values, crane: &Crane) -> hold::Holding {
+        let brake = |torque: RealRef, k_g: f64| hold::BrakeParameters {
+            holding_force: k_g * v.real(torque),
+            close_time: v.real(BRAKE_CLOSE_TIME),
+            open_time: v.real(BRAKE_OPEN_TIME),
+        };
+        hold::Holding {
+            brakes: [brake(BRAKE_TORQUE_T, crane.p.k_GT), brake(BRAKE_TORQUE_C, crane.p.k_GC)],
+            stick_slip: v.boolean(STICK_SLIP),
         }
     }
 
@@ -235,9 +251,17 @@ impl CranePlant {
         v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
         v.set_real(M_L_MEAS, self.crane.p.m_L * s.mass_factor);
         v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
-        let (f_ft, f_fc) = self.x.terms().friction;
+        let (f_ft, f_fc) =
+            if self.hold.engaged { (self.hold.resisting[0], self.hold.resisting[1]) } else { self.x.terms().friction };
         v.set_real(F_FT, f_ft);
         v.set_real(F_FC, f_fc);
+        let h = &self.hold;
+        v.set_boolean(BRAKE_CLOSED_T, h.brakes[0].closed());
+        v.set_boolean(BRAKE_CLOSED_C, h.brakes[1].closed());
+        v.set_real(BRAKE_ENGAGEMENT_T, h.brakes[0].engagement);
+        v.set_real(BRAKE_ENGAGEMENT_C, h.brakes[1].engagement);
+        v.set_boolean(STUCK_T, h.engaged && h.grips[0].stuck);
+        v.set_boolean(STUCK_C, h.engaged && h.grips[1].stuck);
         v.set_boolean(END_STOP_T, self.contacts.trolley);
         v.set_boolean(END_STOP_C, self.contacts.carriage);
         for (r, x) in STATE.into_iter().zip(q.iter().chain(qd.iter())) {
@@ -298,6 +322,12 @@ impl CoSimModel for CranePlant {
             checked: None,
             view: continuous::ContinuousView::new(crane),
             mode: continuous::Mode::default(),
+            holding: Self::holding_from(values, &crane),
+            hold: hold::HoldState {
+                // A brake commanded closed at the start is closed.
+                brakes: [BRAKE_T, BRAKE_C].map(|b| hold::Brake { engagement: f64::from(u8::from(values.boolean(b))) }),
+                ..Default::default()
+            },
         }
     }
 
@@ -323,8 +353,18 @@ impl CoSimModel for CranePlant {
         let dt = h / n;
         let mut x = self.x;
         let mut contacts = self.contacts;
+        let inputs = hold::HoldInputs { close: [values.boolean(BRAKE_T), values.boolean(BRAKE_C)], load_force: values.real(F_LOAD) };
+        let holding = self.holding.needed(&self.hold, &inputs);
+        if !holding {
+            self.hold.engaged = false;
+        }
         for _ in 0..n as u64 {
-            let (next, c) = self.crane.rk4_step_from(&x, &u, dt).ok_or_else(|| {
+            let stepped = if holding {
+                self.holding.substep(&self.crane, &mut self.hold, &x, &u, &inputs, dt)
+            } else {
+                self.crane.rk4_step_from(&x, &u, dt)
+            };
+            let (next, c) = stepped.ok_or_else(|| {
                 ModelError::new(format!(
                     "the state became non-finite or the mass matrix singular (q = {:?}, dq/dt = {:?}); inputs tau_MT = {}, tau_MC = {}",
                     x.state().q.as_slice(),
@@ -367,6 +407,7 @@ impl CoSimModel for CranePlant {
         w.bool(self.contacts.carriage);
         self.sensors.velocity.save(w);
         model_exchange::save_mode(&self.mode, w);
+        self.hold.save(w);
     }
 
     fn load_state(&mut self, _values: &Values, _time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -376,6 +417,7 @@ impl CoSimModel for CranePlant {
         let contacts = Contacts { trolley: r.bool()?, carriage: r.bool()? };
         self.sensors.velocity.load(r)?;
         let mode = model_exchange::load_mode(r)?;
+        let hold = hold::HoldState::load(r)?;
         // Named as the outputs that measure them, in the order of q and q̇.
         let names = MEASUREMENTS.map(|r| VARIABLES[r.vr() as usize].name);
         if let Some((name, v)) = names.iter().zip(x.q.iter().chain(x.qd.iter())).find(|(_, v)| !v.is_finite()) {
@@ -397,6 +439,7 @@ impl CoSimModel for CranePlant {
         self.x = self.crane.evaluated(x);
         self.contacts = contacts;
         self.mode = mode;
+        self.hold = hold;
         Ok(())
     }
 }

@@ -88,6 +88,23 @@ fmu::variables! {
         real("der(state.v_C)", "m/s2", "Carriage acceleration, time derivative of state.v_C").derivative_of(STATE[6]),
         real("der(state.omega_L)", "rad/s2", "Load angular acceleration, time derivative of state.omega_L").derivative_of(STATE[7]),
     ];
+
+    // Holding brakes, stick-slip friction and a force on the load (crate::hold). Appended:
+    // the brakes' range of value references is 140-159 once the table may leave gaps.
+    BRAKE_T: Boolean = boolean("brake_T", "Trolley holding brake command: true closes the brake (it engages over brake_close_time and then holds up to k_GT*brake_torque_T), false opens it (over brake_open_time)").input(false);
+    BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command: true closes the brake (it engages over brake_close_time and then holds up to k_GC*brake_torque_C), false opens it (over brake_open_time)").input(false);
+    F_LOAD: Real = real("F_load", "N", "External horizontal force on the load's centre of gravity, in the direction of y (a push on the load; 0: none)").input(0.0);
+    BRAKE_TORQUE_T: Real = real("brake_torque_T", "N.m", "Holding torque of the closed trolley brake at the motor shaft: it holds the drive up to F = k_GT*brake_torque_T and slips beyond, against that force plus the drive's friction").parameter(20.0).range(0.0, 1e4);
+    BRAKE_TORQUE_C: Real = real("brake_torque_C", "N.m", "Holding torque of the closed carriage brake at the motor shaft: it holds the drive up to F = k_GC*brake_torque_C and slips beyond, against that force plus the drive's friction").parameter(5.0).range(0.0, 1e4);
+    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "Time a brake takes from open to closed: its holding force rises linearly over it (0: at once)").parameter(0.2).range(0.0, 10.0);
+    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "Time a brake takes from closed to open: its holding force falls linearly over it (0: at once)").parameter(0.15).range(0.0, 10.0);
+    STICK_SLIP: Boolean = boolean("stick_slip", "Drive friction with true stiction: a drive at rest sticks until the force on it exceeds its breakaway force F_static, and slides against the Stribeck level without the tanh regularisation (v_friction_reg unused); false: the regularised law, under which a drive creeps").parameter(false);
+    BRAKE_CLOSED_T: Boolean = boolean("brake_closed_T", "The trolley brake is fully closed").output().initially_from_parameters();
+    BRAKE_CLOSED_C: Boolean = boolean("brake_closed_C", "The carriage brake is fully closed").output().initially_from_parameters();
+    BRAKE_ENGAGEMENT_T: Real = real("brake_engagement_T", "1", "Engagement of the trolley brake, 0 open to 1 closed: the share of its holding torque it holds").output().initially_from_parameters();
+    BRAKE_ENGAGEMENT_C: Real = real("brake_engagement_C", "1", "Engagement of the carriage brake, 0 open to 1 closed: the share of its holding torque it holds").output().initially_from_parameters();
+    STUCK_T: Boolean = boolean("stuck_T", "The trolley drive is held at rest by its brake or by stiction (stick_slip)").output().initially_from_parameters();
+    STUCK_C: Boolean = boolean("stuck_C", "The carriage drive is held at rest by its brake or by stiction (stick_slip)").output().initially_from_parameters();
 }
 
 fmu::record! {

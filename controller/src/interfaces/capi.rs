@@ -164,6 +164,18 @@ pub struct CraneControllerConfig {
     /// positions between counts stay within half a count of the reading.
     pub encoder_resolution_position: f64,
     pub encoder_resolution_angle: f64,
+    /// Standstill: at rest the holding brakes take over (outputs brake_T, brake_C), with
+    /// these tolerances (m, rad), times (s) and slip detection (m).
+    pub standstill_enabled: bool,
+    pub standstill_time: f64,
+    pub standstill_position_tolerance: f64,
+    pub standstill_angle_tolerance: f64,
+    pub standstill_sway_tolerance: f64,
+    pub standstill_release_sway: f64,
+    pub brake_slip_tolerance: f64,
+    pub standstill_ramp_time: f64,
+    pub brake_close_time: f64,
+    pub brake_open_time: f64,
 }
 
 /// The measured state and the scheduling inputs of one period: the measurements in the
@@ -231,6 +243,13 @@ pub struct CraneControllerOutputs {
     /// Durations of the last planned y_L and phi_L transitions (s).
     pub planned_duration_y: f64,
     pub planned_duration_phi: f64,
+    /// Holding brake commands (true: close; standstill_enabled).
+    pub brake_T: bool,
+    pub brake_C: bool,
+    /// The standstill is under way: brakes closing, holding or being released.
+    pub standstill: bool,
+    /// A drive moved while its brake held it; latched until the next target.
+    pub brake_slip: bool,
 }
 
 /// Maps the configuration's fields to the variables of the same names, both ways.
@@ -281,12 +300,15 @@ fields!(
     real transition_share, real recovery_saturation_time, real recovery_error_y_L, real recovery_error_phi_L,
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
     real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent,
-    real encoder_resolution_position, real encoder_resolution_angle;
+    real encoder_resolution_position, real encoder_resolution_angle, real standstill_time,
+    real standstill_position_tolerance, real standstill_angle_tolerance, real standstill_sway_tolerance,
+    real standstill_release_sway, real brake_slip_tolerance, real standstill_ramp_time, real brake_close_time,
+    real brake_open_time;
     integer m_L_points, integer l_R0_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing, boolean sliding_gains
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean standstill_enabled
 );
 
 /// The typed reference of a configuration field's variable.
@@ -518,6 +540,10 @@ pub unsafe extern "C" fn crane_controller_step(
             warning: h.warnings.get() != before,
             planned_duration_y: env.planned_duration[0],
             planned_duration_phi: env.planned_duration[1],
+            brake_T: out.brakes[0],
+            brake_C: out.brakes[1],
+            standstill: out.standstill,
+            brake_slip: out.brake_slip,
         };
         CRANE_CONTROLLER_OK
     })

@@ -225,6 +225,10 @@ impl CoSimModel for CraneController {
         v.set_real(PLANNED_DURATION_Y, env.planned_duration[0]);
         v.set_real(PLANNED_DURATION_PHI, env.planned_duration[1]);
         v.set_boolean(RECOVERING, env.recovering);
+        v.set_boolean(BRAKE_T, o.brakes[0]);
+        v.set_boolean(BRAKE_C, o.brakes[1]);
+        v.set_boolean(STANDSTILL, o.standstill);
+        v.set_boolean(BRAKE_SLIP, o.brake_slip);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -234,6 +238,7 @@ impl CoSimModel for CraneController {
         for field in Saved::of(r).fields() {
             field.write(w);
         }
+        r.law.state().standstill.save(w);
     }
 
     fn load_state(&mut self, _values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -245,6 +250,8 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.read(r)?;
         }
+        saved.law.standstill = crate::tick::standstill::StandstillState::load(r)?;
+        saved.law.standstill.write_outputs(&mut saved.law.last);
         for (reference, parts) in saved.law.references.iter_mut().zip(&saved.references) {
             *reference =
                 Reference::from_parts(parts).map_err(|why| StateError::Invalid(format!("reference: {why}")))?;
@@ -346,6 +353,7 @@ impl Saved {
                 velocity_estimator: Default::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                standstill: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -371,6 +379,8 @@ impl Saved {
             velocity_estimator,
             envelope,
             sliding_share,
+            // Saved after these fields (`StandstillState::save`).
+            standstill: _,
         } = law;
         let crate::tick::envelope::EnvelopeState {
             requested,
@@ -392,6 +402,10 @@ impl Saved {
             phi_l_ref,
             gains: _,
             op,
+            // Implied by the standstill's state.
+            brakes: _,
+            standstill: _,
+            brake_slip: _,
         } = last;
         [
             // The references to y_L and φ_L (checked by `Reference::from_parts`).

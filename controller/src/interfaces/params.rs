@@ -56,7 +56,19 @@ impl Config {
             recovery_error: [v.real(RECOVERY_ERROR_Y_L), v.real(RECOVERY_ERROR_PHI_L)],
         };
         envelope.check().map_err(ModelError::new)?;
+        let standstill = v.boolean(STANDSTILL_ENABLED).then(|| crate::tick::standstill::Tolerances {
+            time: v.real(STANDSTILL_TIME),
+            position: v.real(STANDSTILL_POSITION_TOLERANCE),
+            angle: v.real(STANDSTILL_ANGLE_TOLERANCE),
+            sway: v.real(STANDSTILL_SWAY_TOLERANCE),
+            release_sway: v.real(STANDSTILL_RELEASE_SWAY),
+            slip: v.real(BRAKE_SLIP_TOLERANCE),
+            ramp_time: v.real(STANDSTILL_RAMP_TIME),
+            close_time: v.real(BRAKE_CLOSE_TIME),
+            open_time: v.real(BRAKE_OPEN_TIME),
+        });
         Ok(Config {
+            standstill,
             envelope,
             bumpless_start: v.boolean(BUMPLESS_START),
             catch_swing: v.boolean(CATCH_SWING),

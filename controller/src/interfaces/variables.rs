@@ -245,6 +245,22 @@ fmu::variables! {
         real("k_ci[2,1]", "N/(m.s)", "design = coupled: gain of the carriage force F_C on the integral of the y_L error (integral_y_L)").output(),
         real("k_ci[2,2]", "N/(rad.s)", "design = coupled: gain of the carriage force F_C on the integral of the phi_L error (integral_action)").output(),
     ];
+    // Standstill with the holding brakes (tick::standstill). Appended: the brakes' range of
+    // value references is 240-259 once the table may leave gaps.
+    STANDSTILL_ENABLED: Boolean = boolean("standstill_enabled", "Standstill: once the load rests within the standstill tolerances for standstill_time, close the holding brakes (outputs brake_T, brake_C) and ramp the torques to zero; for a new target, a sway beyond standstill_release_sway, a load angle off its target or a slipping brake, build the holding torque up again, open the brakes, and only then move. false: the feedback holds the load at rest (the paper's scheme)").parameter(false);
+    STANDSTILL_TIME: Real = real("standstill_time", "s", "standstill_enabled: how long the load must rest within the tolerances before the brakes close").parameter(1.0).range(0.0, 1e3);
+    STANDSTILL_POSITION_TOLERANCE: Real = real("standstill_position_tolerance", "m", "standstill_enabled: the measured load position within this of its target, and the y_T and b_C readings within a band this wide over standstill_time").parameter(2e-4).range(0.0, 1.0);
+    STANDSTILL_ANGLE_TOLERANCE: Real = real("standstill_angle_tolerance", "rad", "standstill_enabled: the measured load angle within this of its target and its reading within a band this wide over standstill_time; at rest a load angle farther off opens the brakes").parameter(8.7e-4).range(0.0, 0.5);
+    STANDSTILL_SWAY_TOLERANCE: Real = real("standstill_sway_tolerance", "rad", "standstill_enabled: the rope angle within this of 0 and its reading within a band this wide over standstill_time").parameter(3.5e-4).range(0.0, 0.5);
+    STANDSTILL_RELEASE_SWAY: Real = real("standstill_release_sway", "rad", "standstill_enabled: a rope angle beyond this with the brakes closed (a push on the load) opens them, so the feedback damps the sway").parameter(1e-3).range(0.0, 0.5);
+    BRAKE_SLIP_TOLERANCE: Real = real("brake_slip_tolerance", "m", "standstill_enabled: a drive held by its brake whose reading moved farther than this slips: reported (brake_slip, a warning), the brakes opened, the feedback holds the load; no standstill until the next target").parameter(3e-4).range(0.0, 1.0);
+    STANDSTILL_RAMP_TIME: Real = real("standstill_ramp_time", "s", "standstill_enabled: time of the torques' ramp to zero once the brakes are closed, and back to the holding torque before they open").parameter(0.5).range(1e-3, 100.0);
+    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "standstill_enabled: the brakes' closing time, as the plant's: the ramp down starts after it").parameter(0.2).range(0.0, 10.0);
+    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "standstill_enabled: the brakes' opening time, as the plant's: the move starts after it").parameter(0.15).range(0.0, 10.0);
+    BRAKE_T: Boolean = boolean("brake_T", "Trolley holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
+    BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
+    STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
+    BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
 }
 
 #[cfg(test)]

@@ -75,6 +75,11 @@ pub struct TickOutput {
     pub gains: Option<Gains>,
     /// The measured operating point the gains were scheduled at.
     pub op: OperatingPoint,
+    /// [`crate::tick::standstill`]: the brake commands (true: closed), whether the brakes
+    /// hold or are being closed or opened, and whether a brake slipped.
+    pub brakes: [bool; 2],
+    pub standstill: bool,
+    pub brake_slip: bool,
 }
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
@@ -154,6 +159,8 @@ pub struct State {
     /// sliding_gains: each drive's sliding share of the last tick (it decays, so a drive that
     /// passes through zero speed in a move keeps the sliding table).
     pub sliding_share: [f64; 2],
+    /// The holding brakes' phases ([`crate::tick::standstill`]).
+    pub standstill: crate::tick::standstill::StandstillState,
 }
 
 /// The running control law.
@@ -202,6 +209,7 @@ impl Controller {
                 velocity_estimator: VelocityEstimator::default(),
                 envelope: Default::default(),
                 sliding_share: [0.0; 2],
+                standstill: Default::default(),
             },
             scheduled: None,
         }
@@ -223,6 +231,10 @@ impl Controller {
 
     pub fn state(&self) -> &State {
         &self.state
+    }
+
+    pub(crate) fn state_mut(&mut self) -> &mut State {
+        &mut self.state
     }
 
     /// Continues from a saved running state.
@@ -287,8 +299,17 @@ impl Controller {
         };
     }
 
-    /// One controller period at time t. No allocation. Without gains nothing changes.
+    /// One controller period at time t: the law's tick, with `standstill` through the
+    /// brakes' phases ([`crate::tick::standstill`]). No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
+        match self.config.standstill {
+            Some(tolerances) => crate::tick::standstill::tick(self, &tolerances, m, t, log),
+            None => self.tick_law(m, t, log),
+        }
+    }
+
+    /// The law's tick at time t. No allocation. Without gains nothing changes.
+    pub(crate) fn tick_law(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
         if crate::tick::envelope::restart_needed(&self.config, &self.state.envelope, m) {
             self.start(m, t);
         }
@@ -305,6 +326,7 @@ impl Controller {
             velocity_estimator,
             envelope,
             sliding_share,
+            standstill: _,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
