@@ -388,13 +388,21 @@ mod tests {
     fn a_closed_brake_holds_below_its_force_exactly_and_slips_beyond_it() {
         let c = crane();
         let h = holding(false);
-        let closed = HoldState { brakes: [Brake { engagement: 1.0 }; 2], ..Default::default() };
+        // Engaged and stuck from the start, so that each phase change counts.
+        let closed = HoldState {
+            brakes: [Brake { engagement: 1.0 }; 2],
+            grips: [Grip { stuck: true, direction: 0.0 }; 2],
+            engaged: true,
+            ..Default::default()
+        };
         let rest = CraneState { q: Vec4::new(0.5, 0.0, 0.0, 0.0), qd: Vec4::zeros() };
         let inputs = HoldInputs { close: [true; 2], load_force: 0.0 };
-        // 2900 N against a 3000 N brake: nothing moves, to the bit.
+        // 2900 N against a 3000 N brake: the drives do not move, to the bit (the load takes
+        // the reaction to rounding: 1e-17 rad).
         let mut s = closed;
         let (x, changes) = run(&c, &h, &mut s, rest, DriveForces { trolley: 2900.0, carriage: -3000.0 }, inputs, 500);
-        assert_eq!(x, rest);
+        assert_eq!((x.q[Y_T], x.q[B_C], x.qd[Y_T], x.qd[B_C]), (0.5, 0.0, 0.0, 0.0));
+        assert!(x.q.amax() == 0.5 && (x.q - rest.q).amax() < 1e-12 && x.qd.amax() < 1e-12, "{x:?}");
         assert_eq!(changes, [0, 0]);
         assert!((s.resisting[0] - 2900.0).abs() < 1e-9 && (s.resisting[1] + 3000.0).abs() < 1e-9, "{:?}", s.resisting);
         // 3100 N: it slips at once and keeps sliding against brake and friction.
@@ -404,7 +412,7 @@ mod tests {
         assert_eq!(changes[0], 1);
         assert!(s.resisting[0] > 3000.0, "brake and friction: {:?}", s.resisting);
         // The brake stops a sliding drive and then holds it: one change, to stuck.
-        let mut s = HoldState { engaged: true, grips: [Grip { stuck: false, direction: 1.0 }; 2], ..closed };
+        let mut s = HoldState { grips: [Grip { stuck: false, direction: 1.0 }, Grip { stuck: true, direction: 0.0 }], ..closed };
         let moving = CraneState { qd: Vec4::new(0.05, 0.0, 0.0, 0.0), ..rest };
         let (x, changes) = run(&c, &h, &mut s, moving, DriveForces { trolley: 0.0, carriage: 0.0 }, inputs, 2000);
         assert_eq!(changes[0], 1);
@@ -432,7 +440,7 @@ mod tests {
         }
         assert!(x.q[Y_T] > 1e-4, "{x:?}");
         // 400 N breaks it away; then slides against F_c and damping.
-        let mut s = HoldState::default();
+        let mut s = HoldState { grips: [Grip { stuck: true, direction: 0.0 }; 2], engaged: true, ..Default::default() };
         let (x, changes) =
             run(&c, &holding(true), &mut s, rest, DriveForces { trolley: 400.0, carriage: 0.0 }, inputs, 1000);
         assert_eq!(changes[0], 1);

@@ -90,6 +90,18 @@ pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("tau_MC_applied", Simulator::Plant, "tau_MC"),
 ];
 
+/// The columns recorded besides [`ENVELOPE_COLUMNS`] when the controller's standstill drives
+/// the plant's brakes (`standstill_enabled`).
+pub const STANDSTILL_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("brake_closed_T", Simulator::Plant, "brake_closed_T"),
+    ("brake_closed_C", Simulator::Plant, "brake_closed_C"),
+    ("stuck_T", Simulator::Plant, "stuck_T"),
+    ("stuck_C", Simulator::Plant, "stuck_C"),
+    ("standstill", Simulator::Controller, "standstill"),
+    ("brake_slip", Simulator::Controller, "brake_slip"),
+    ("F_load", Simulator::Plant, "F_load"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -153,7 +165,7 @@ impl ExtraReads {
 
 /// Resolves the envelope columns against both instances: the extra columns' names, the
 /// reads per simulator, and the columns left out.
-fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
+fn envelope_reads(plant: &Sim, ctrl: &Sim, standstill: bool) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
     let mut names = Vec::new();
     let mut missing = Vec::new();
     let mut reads = [plant, ctrl].map(|_| ExtraReads {
@@ -164,7 +176,8 @@ fn envelope_reads(plant: &Sim, ctrl: &Sim) -> Result<(Vec<String>, [ExtraReads; 
         bool_vrs: Vec::new(),
         bool_values: Vec::new(),
     });
-    for &(column, simulator, variable) in ENVELOPE_COLUMNS {
+    let extra = if standstill { STANDSTILL_COLUMNS } else { &[] };
+    for &(column, simulator, variable) in ENVELOPE_COLUMNS.iter().chain(extra) {
         let (sim, r) = match simulator {
             Simulator::Plant => (plant, &mut reads[0]),
             Simulator::Controller => (ctrl, &mut reads[1]),
@@ -428,8 +441,18 @@ pub fn run_into(
             scenario.name
         )));
     }
+    // The standstill's brake commands go to the plant's brakes (Booleans, beside the Real
+    // connections); pushes drive the plant's F_load. Neither is touched otherwise.
+    let standstill = matches!(controller_values.get("standstill_enabled"), Some(crate::scenario::Value::Bool(true)));
+    let brake_links = if standstill {
+        Some((ctrl.try_vrs(&["brake_T", "brake_C"])?, plant.try_vrs(&["brake_T", "brake_C"])?))
+    } else {
+        None
+    };
+    let mut brakes = [false; 2];
+    let push_vr = if scenario.pushes.is_empty() { None } else { Some(plant.try_vrs(&["F_load"])?[0]) };
     let mut envelope = if scenario.expect.is_some() {
-        let (names, reads, missing) = envelope_reads(&plant, &ctrl)?;
+        let (names, reads, missing) = envelope_reads(&plant, &ctrl, standstill)?;
         trace.extra.reserve(n * names.len());
         (trace.extra_names, trace.missing) = (names, missing);
         Some(reads)
@@ -496,6 +519,15 @@ pub fn run_into(
                 &delayed
             };
             plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
+        }
+        if let Some((from, to)) = &brake_links {
+            ctrl.instance.get_boolean(from, &mut brakes).map_err(|e| fail("controller", "fmi2GetBoolean", t, e))?;
+            plant.instance.set_boolean(to, &brakes).map_err(|e| fail("plant", "fmi2SetBoolean", t, e))?;
+        }
+        if let Some(vr) = push_vr {
+            let force: f64 =
+                scenario.pushes.iter().filter(|p| p.t <= t + 1e-9 && t + 1e-9 < p.t + p.duration).map(|p| p.force).sum();
+            plant.instance.set_real(&[vr], &[force]).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
         if let Some([plant_extra, ctrl_extra]) = envelope.as_mut() {
             plant_extra.read(&mut plant, &mut extra_row).map_err(|e| fail("plant", "fmi2Get", t, e))?;

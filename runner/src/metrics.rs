@@ -154,6 +154,28 @@ pub struct Envelope {
     /// Peak-to-peak swing (N·m) of the commanded torques over the last [`HOLD_WINDOW`],
     /// trolley and carriage ([`final_swing`]): a hold that hunts.
     pub final_torque_swing: [f64; 2],
+    /// max |τ| (N·m) over the last [`HOLD_WINDOW`], trolley and carriage.
+    pub final_torque: [f64; 2],
+    /// Both brakes closed over the whole last [`HOLD_WINDOW`] (None: no brake columns).
+    pub final_brakes_closed: Option<bool>,
+    /// Time (s) from the end of the last push to the start of the brakes' last closed
+    /// stretch, which lasts to the end (None: no push or brake columns; infinite: the brakes
+    /// are open at the end).
+    pub standstill_return_time: Option<f64>,
+    /// Largest step-to-step change (N·m) of the torques after the first 2 s.
+    pub torque_step: [f64; 2],
+}
+
+/// Time from the end of the last nonzero `push` sample to the start of the last stretch of
+/// `closed` that reaches the end (infinite if `closed` is false at the end).
+fn return_time(push: &[f64], closed: &[bool], step: f64) -> Option<f64> {
+    let end = push.iter().rposition(|&f| f != 0.0)? + 1;
+    let open_last = closed.iter().rposition(|&c| !c);
+    Some(match open_last {
+        Some(i) if i + 1 == closed.len() => f64::INFINITY,
+        Some(i) => ((i + 1).max(end) - end) as f64 * step,
+        None => 0.0,
+    })
 }
 
 /// max − min of the samples in the last `window` seconds of a run sampled at `step`.
@@ -284,6 +306,10 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
     let from = ((expect.sway_after.unwrap_or(0.0) / step).round() as usize).min(n);
     let stops = trace.extra_column("end_stop_T").zip(trace.extra_column("end_stop_C"));
     let saturation = |name: &str| trace.extra_column(name).map(|x| set_time(&x, step).1);
+    let closed: Option<Vec<bool>> = trace
+        .extra_column("brake_closed_T")
+        .zip(trace.extra_column("brake_closed_C"))
+        .map(|(t, c)| t.iter().zip(&c).map(|(a, b)| *a != 0.0 && *b != 0.0).collect());
     Envelope {
         end_stop_time: stops.as_ref().map(|(t, c)| {
             let either: Vec<f64> = t.iter().zip(c).map(|(a, b)| a.max(*b)).collect();
@@ -303,6 +329,24 @@ pub fn envelope(trace: &Trace, step: f64, expect: &Expect) -> Envelope {
         torque_noise: ["tau_MT", "tau_MC"].map(|c| rms_above_20_hz(&trace.column(c), step)),
         torque_oscillation: ["tau_MT", "tau_MC"].map(|c| oscillation_3_to_20_hz(&trace.column(c), step)),
         final_torque_swing: ["tau_MT", "tau_MC"].map(|c| final_swing(&trace.column(c), step, HOLD_WINDOW)),
+        final_torque: ["tau_MT", "tau_MC"].map(|c| {
+            let x = trace.column(c);
+            let from = x.len().saturating_sub((HOLD_WINDOW / step).round() as usize);
+            max_abs(x[from..].iter().copied())
+        }),
+        final_brakes_closed: closed.as_ref().map(|c| {
+            let from = c.len().saturating_sub((HOLD_WINDOW / step).round() as usize);
+            c[from..].iter().all(|&b| b)
+        }),
+        standstill_return_time: closed
+            .as_ref()
+            .zip(trace.extra_column("F_load"))
+            .and_then(|(c, push)| return_time(&push, c, step)),
+        torque_step: ["tau_MT", "tau_MC"].map(|c| {
+            let x = trace.column(c);
+            let from = ((2.0 / step).round() as usize).min(x.len());
+            max_abs(x[from..].windows(2).map(|w| w[1] - w[0]))
+        }),
     }
 }
 
@@ -364,6 +408,25 @@ pub fn check(e: &Envelope, expect: &Expect) -> Vec<Check> {
     if let Some(limit) = expect.max_final_torque_swing {
         let what = format!("torque swing at rest (last {HOLD_WINDOW} s, peak to peak)");
         out.push(torques(&what, limit, e.final_torque_swing));
+    }
+    if let Some(limit) = expect.max_final_torque {
+        out.push(torques(&format!("|torque| at rest (last {HOLD_WINDOW} s)"), limit, e.final_torque));
+    }
+    if let Some(limit) = expect.max_torque_step {
+        out.push(torques("torque step per communication step", limit, e.torque_step));
+    }
+    if let Some(want) = expect.final_brakes_closed {
+        out.push(Check {
+            what: format!("brakes closed over the last {HOLD_WINDOW} s: {want}"),
+            measured: match e.final_brakes_closed {
+                Some(c) => c.to_string(),
+                None => "not in the trace (no standstill)".into(),
+            },
+            pass: e.final_brakes_closed == Some(want),
+        });
+    }
+    if let Some(max) = expect.max_standstill_return_time {
+        out.push(limit(format!("back in standstill after the push <= {max} s"), e.standstill_return_time, max, "s"));
     }
     for (flag, raised) in &e.flags {
         out.push(Check {

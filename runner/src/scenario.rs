@@ -28,6 +28,15 @@ pub struct Target {
     pub phi_L_deg: Option<f64>,
 }
 
+/// A push on the load: the plant's input `F_load` (N) is `force` from `t` for `duration` s.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    pub t: f64,
+    pub duration: f64,
+    pub force: f64,
+}
+
 /// A variation of the scenario, e.g. with and without observer.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
@@ -75,6 +84,18 @@ pub struct Expect {
     /// [`crate::metrics::HOLD_WINDOW`] of the run, which ends at rest: a hold that hunts (a
     /// count, the friction) keeps its torques moving, a still one holds them.
     pub max_final_torque_swing: Option<[f64; 2]>,
+    /// Largest |τ| (N·m) of the trolley and the carriage torque over the last
+    /// [`crate::metrics::HOLD_WINDOW`]: torques ramped to zero under closed brakes.
+    pub max_final_torque: Option<[f64; 2]>,
+    /// Both brakes closed (the plant's `brake_closed_T`, `brake_closed_C`) over the whole last
+    /// [`crate::metrics::HOLD_WINDOW`].
+    pub final_brakes_closed: Option<bool>,
+    /// Longest time (s) from the end of the last push (`[[pushes]]`) until both brakes are
+    /// closed again for good.
+    pub max_standstill_return_time: Option<f64>,
+    /// Largest change (N·m) of the trolley and the carriage torque from one step to the next,
+    /// after the first 2 s: a standstill's ramps, not steps.
+    pub max_torque_step: Option<[f64; 2]>,
 }
 
 /// The paper's measured figures for the table (its section 8), where it gives them.
@@ -136,6 +157,9 @@ pub struct Scenario {
     /// computed this many communication steps earlier (0: none).
     #[serde(default)]
     pub torque_delay_steps: usize,
+    /// Pushes on the load (the plant's `F_load`).
+    #[serde(default)]
+    pub pushes: Vec<Push>,
     /// Envelope checks; see [`Expect`]. Boxed: the `Option` is then a pointer, all of it
     /// initialised (unboxed, its `None` lives in a niche of `Expect` and the optimised code
     /// read `Expect`'s other, unset bytes before the branch: valgrind's memcheck flagged it).
@@ -165,6 +189,7 @@ impl Scenario {
             sweep_m_L: Vec::new(),
             sweep_l_R0: Vec::new(),
             torque_delay_steps: 0,
+            pushes: Vec::new(),
             expect: None,
             montecarlo: None,
         }
