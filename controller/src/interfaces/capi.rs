@@ -169,6 +169,7 @@ pub struct CraneControllerConfig {
     pub standstill_enabled: bool,
     pub standstill_time: f64,
     pub standstill_position_tolerance: f64,
+    pub standstill_close_tolerance: f64,
     pub standstill_angle_tolerance: f64,
     pub standstill_sway_tolerance: f64,
     pub standstill_release_sway: f64,
@@ -301,7 +302,7 @@ fields!(
     real bryson_s_F_MT, real bryson_s_F_MC, real sliding_velocity, real sliding_hold_time,
     real sliding_rest_velocity, real bryson_s_y_L, real bryson_s_heavy_mass, real bryson_s_heavy_exponent,
     real encoder_resolution_position, real encoder_resolution_angle, real standstill_time,
-    real standstill_position_tolerance, real standstill_angle_tolerance, real standstill_sway_tolerance,
+    real standstill_position_tolerance, real standstill_close_tolerance, real standstill_angle_tolerance, real standstill_sway_tolerance,
     real standstill_release_sway, real brake_slip_tolerance, real standstill_ramp_time, real brake_close_time,
     real brake_open_time;
     integer m_L_points, integer l_R0_points;

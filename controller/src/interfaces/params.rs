@@ -59,6 +59,7 @@ impl Config {
         let standstill = v.boolean(STANDSTILL_ENABLED).then(|| crate::tick::standstill::Tolerances {
             time: v.real(STANDSTILL_TIME),
             position: v.real(STANDSTILL_POSITION_TOLERANCE),
+            close: v.real(STANDSTILL_CLOSE_TOLERANCE),
             angle: v.real(STANDSTILL_ANGLE_TOLERANCE),
             sway: v.real(STANDSTILL_SWAY_TOLERANCE),
             release_sway: v.real(STANDSTILL_RELEASE_SWAY),

@@ -10,7 +10,7 @@
 //! | closing   | close  | ticks      | τ_law           | the brakes have had their closing time      |
 //! | ramp down | closed | held       | σ τ_law, σ ↓ 0  | σ = 0 over `ramp_time`                       |
 //! | rest      | closed | held       | 0               | a release (below)                           |
-//! | ramp up   | closed | ticks      | σ τ_law, σ ↑ 1  | σ = 1: the torque that holds the load       |
+//! | ramp up   | closed | held       | σ τ_hold, σ ↑ 1 | σ = 1: the torque that holds the load       |
 //! | opening   | open   | ticks      | τ_law           | the brakes have had their opening time      |
 //!
 //! A release — a new target or a retarget, the sway beyond `release_sway`, the load angle
@@ -18,8 +18,12 @@
 //! drive that moved while held (a brake that slips) — leaves closing for opening at once
 //! (the law's torque is still applied), ramp down and rest for ramp up; the move itself only
 //! starts when the brakes are open: until then the law holds the targets the load rests at.
-//! From rest the law restarts at the measured pose (bumpless), since its estimates and
-//! integrators did not run while the brakes held. A slipping brake is reported once and
+//! τ_hold is the torque that holds the load where it is: from rest, the first tick of the law
+//! restarted at the measured pose (its feedforward's statics; the feedback sees no error),
+//! from a ramp down the torque it ramps from. The law restarts at the measured pose (bumpless)
+//! when the brakes open, since its estimates and integrators did not run while they held:
+//! ticking it against held drives would wind its observers and integrators up on a swing it
+//! cannot move. A slipping brake is reported once and
 //! latches the standstill off until the next target, so the feedback keeps the axis.
 //!
 //! Every decision uses the encoder readings themselves, not velocities: the load counts as
@@ -36,6 +40,9 @@ pub struct Tolerances {
     pub time: f64,
     /// |y_L − y_L,target| and the band of y_T and b_C (m).
     pub position: f64,
+    /// The brakes close at a tick where y_T and b_C read within this of the middle of their
+    /// bands (m): a hold that hunts is caught where it passes its mean, not at an end.
+    pub close: f64,
     /// |φ_L − φ_L,target| and the band of φ_L (rad).
     pub angle: f64,
     /// |φ_R| and its band (rad).
@@ -72,7 +79,7 @@ impl Phase {
 
     /// Whether the law ticks in this phase (else its torque is held).
     fn law_runs(self) -> bool {
-        !matches!(self, Phase::RampDown | Phase::Rest)
+        matches!(self, Phase::Moving | Phase::Closing | Phase::Opening)
     }
 }
 
@@ -147,8 +154,11 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
         match s.phase {
             Phase::Closing => s.phase = Phase::Opening,
             Phase::Rest => {
-                // Restart at the measured pose, holding the targets the load rests at.
-                c.start(&Measurement { targets: s.targets, ..*m }, t);
+                // τ_hold: the first tick of the law restarted at the measured pose, holding the
+                // targets the load rests at.
+                let held = Measurement { targets: s.targets, ..*m };
+                c.start(&held, t);
+                s.law_torque = c.tick_law(&held, t, log).torque;
                 s.phase = Phase::RampUp;
             }
             _ => s.phase = Phase::RampUp,
@@ -187,7 +197,9 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
                     s.low[i] = s.low[i].min(m.q[i]);
                     s.high[i] = s.high[i].max(m.q[i]);
                 }
-                if t - s.since >= tol.time - 0.5 * period {
+                // Where a hunting drive passes the middle of its band (a still one is there).
+                let centred = |i: usize| (m.q[i] - 0.5 * (s.low[i] + s.high[i])).abs() <= tol.close;
+                if t - s.since >= tol.time - 0.5 * period && centred(0) && centred(2) {
                     s.phase = Phase::Closing;
                     s.since = t;
                 }
@@ -212,6 +224,8 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
         Phase::RampUp => {
             s.share = (s.share + period / tol.ramp_time).min(1.0);
             if s.share == 1.0 {
+                // The law takes over from the measured pose as the brakes open.
+                c.start(&held, t);
                 s.phase = Phase::Opening;
                 s.since = t;
             }
