@@ -40,6 +40,14 @@ ENVELOPE_COLUMNS = [
     ("recovering", "controller", "recovering"),
     ("tau_MT_applied", "plant", "tau_MT"), ("tau_MC_applied", "plant", "tau_MC"),
 ]
+# Recorded besides them when the controller's standstill drives the plant's brakes
+# (runner/src/cosim.rs STANDSTILL_COLUMNS).
+STANDSTILL_COLUMNS = [
+    ("brake_closed_T", "plant", "brake_closed_T"), ("brake_closed_C", "plant", "brake_closed_C"),
+    ("stuck_T", "plant", "stuck_T"), ("stuck_C", "plant", "stuck_C"),
+    ("standstill", "controller", "standstill"), ("brake_slip", "controller", "brake_slip"),
+    ("F_load", "plant", "F_load"),
+]
 ENVELOPE_PREFIX = "envelope-"
 FINAL_WINDOW = 1.0
 # The window at the end of a run the torques' final swing is taken over (s), as the runner's HOLD_WINDOW.
@@ -169,7 +177,14 @@ def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
         envelope = "expect" in scenario
         units = {"plant": plant, "controller": ctrl}
         extra_cols, missing = [], []
-        for column, who, variable in ENVELOPE_COLUMNS if envelope else []:
+        # The standstill's brake commands go to the plant's brakes; pushes drive its F_load.
+        standstill = controller_values.get("standstill_enabled") is True
+        brake_from = [ctrl.vr("brake_T"), ctrl.vr("brake_C")] if standstill else None
+        brake_to = [plant.vr("brake_T"), plant.vr("brake_C")] if standstill else None
+        pushes = scenario.get("pushes", [])
+        push_vr = plant.vr("F_load") if pushes else None
+        columns = ENVELOPE_COLUMNS + (STANDSTILL_COLUMNS if standstill else [])
+        for column, who, variable in columns if envelope else []:
             v = units[who].vars.get(variable)
             if v is None or v.type not in ("Real", "Boolean"):
                 missing.append(f"{column}: the {who} FMU's {variable} is {'not declared' if v is None else 'neither Real nor Boolean'}")
@@ -204,6 +219,11 @@ def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
                     tau, ring[slot] = ring[slot], tau
                     slot = (slot + 1) % delay
                 plant.fmu.setReal(tau_vr, tau)
+                if standstill:
+                    plant.fmu.setBoolean(brake_to, ctrl.fmu.getBoolean(brake_from))
+                if pushes:
+                    force = sum(p["force"] for p in pushes if p["t"] <= t + 1e-9 < p["t"] + p["duration"])
+                    plant.fmu.setReal([push_vr], [float(force)])
                 p = plant.fmu.getReal(obs_vr)
                 rows[k] = [t, p[0], c[2], p[0] - c[2], p[1], c[3], p[1] - c[3], p[2], p[3], p[4], c[0], c[1], c[4], c[5]]
                 read_extra(k, plant)
@@ -275,7 +295,24 @@ def envelope(trace, step, expect):
     stops = ("end_stop_T" in ex and "end_stop_C" in ex)
     sat = lambda name: set_time(ex[name])[1] if name in ex else None
     start = min(n, int(round(expect.get("sway_after", 0.0) / step)))
+    hold = max(0, n - int(round(HOLD_WINDOW / step)))
+    closed = (ex["brake_closed_T"] != 0.0) & (ex["brake_closed_C"] != 0.0) if "brake_closed_T" in ex else None
+
+    def return_time():
+        if closed is None or "F_load" not in ex or not np.any(ex["F_load"] != 0.0):
+            return None
+        end = int(np.nonzero(ex["F_load"] != 0.0)[0][-1]) + 1
+        if not closed[-1]:
+            return float("inf")
+        still_open = np.nonzero(~closed)[0]
+        return 0.0 if len(still_open) == 0 else (max(int(still_open[-1]) + 1, end) - end) * step
+
+    skip = min(n, int(round(2.0 / step)))
     return dict(
+        final_torque=[amax(col["tau_MT"][hold:]), amax(col["tau_MC"][hold:])],
+        final_brakes_closed=None if closed is None else bool(np.all(closed[hold:])),
+        standstill_return_time=return_time(),
+        torque_step=[amax(np.diff(col["tau_MT"][skip:])), amax(np.diff(col["tau_MC"][skip:]))],
         end_stop_time=set_time(np.maximum(ex["end_stop_T"], ex["end_stop_C"]))[0] if stops else None,
         end_stop_contacts=rises(ex["end_stop_T"]) + rises(ex["end_stop_C"]) if stops else None,
         saturation_T_longest=sat("saturated_T"), saturation_C_longest=sat("saturated_C"),
@@ -399,6 +436,17 @@ def check(e, expect, stopped=None):
     if "max_final_torque_swing" in expect:
         torques(f"torque swing at rest (last {HOLD_WINDOW:g} s, peak to peak)", expect["max_final_torque_swing"],
                 e["final_torque_swing"])
+    if "max_final_torque" in expect:
+        torques(f"|torque| at rest (last {HOLD_WINDOW:g} s)", expect["max_final_torque"], e["final_torque"])
+    if "max_torque_step" in expect:
+        torques("torque step per communication step", expect["max_torque_step"], e["torque_step"])
+    if "final_brakes_closed" in expect:
+        want, got = expect["final_brakes_closed"], e["final_brakes_closed"]
+        out.append((f"brakes closed over the last {HOLD_WINDOW:g} s: {str(want).lower()}",
+                    "not in the trace (no standstill)" if got is None else str(got).lower(), got == want))
+    if "max_standstill_return_time" in expect:
+        limit(f"back in standstill after the push <= {expect['max_standstill_return_time']} s",
+              e["standstill_return_time"], expect["max_standstill_return_time"], "s")
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
     return out

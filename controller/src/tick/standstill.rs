@@ -23,8 +23,9 @@
 //! from a ramp down the torque it ramps from. The law restarts at the measured pose (bumpless)
 //! when the brakes open, since its estimates and integrators did not run while they held:
 //! ticking it against held drives would wind its observers and integrators up on a swing it
-//! cannot move. A slipping brake is reported once and
-//! latches the standstill off until the next target, so the feedback keeps the axis.
+//! cannot move. A slipping brake is reported once, the law takes the axis at once (restarted
+//! at the measured pose, its whole torque applied: a ramp would let the drive slide on), and
+//! the standstill stays off until the next target, so the feedback keeps the axis.
 //!
 //! Every decision uses the encoder readings themselves, not velocities: the load counts as
 //! resting when each reading stayed within its tolerance band (and the load within it of its
@@ -131,6 +132,7 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
         }
     };
     let mut released = None;
+    let mut slip = false;
     if matches!(s.phase, Phase::Closing | Phase::RampDown | Phase::Rest) {
         let sway = m.q[1].abs() > tol.release_sway;
         let tilt = (m.q[3] - s.targets[1]).abs() > tol.angle;
@@ -149,10 +151,17 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
         if new_target || op_changed || sway || tilt || slipping {
             released = Some(());
         }
+        slip = slipping;
     }
     if released.is_some() {
         match s.phase {
             Phase::Closing => s.phase = Phase::Opening,
+            _ if slip => {
+                // The brake cannot hold: the law takes the axis at once, from the measured pose.
+                c.start(&Measurement { targets: s.targets, ..*m }, t);
+                s.share = 1.0;
+                s.phase = Phase::Opening;
+            }
             Phase::Rest => {
                 // τ_hold: the first tick of the law restarted at the measured pose, holding the
                 // targets the load rests at.
