@@ -34,7 +34,6 @@ impl Friction {
         self.level(v) * tanh(v / self.regularisation_velocity)
     }
 
-
     /// The Stribeck level F_c + (F_s − F_c) e^{−(v/v_s)²} at speed |v|.
     pub fn level(&self, v: f64) -> f64 {
         let stribeck = (v / self.stribeck_velocity).powi(2);

@@ -117,7 +117,9 @@ impl HoldState {
             let mut v = [0.0; 3];
             r.f64s(&mut v)?;
             if !(0.0..=1.0).contains(&v[0]) || ![-1.0, 0.0, 1.0].contains(&v[1]) || !v[2].is_finite() {
-                return Err(StateError::Invalid(format!("plant state: brake or grip of drive {k} out of range: {v:?}")));
+                return Err(StateError::Invalid(format!(
+                    "plant state: brake or grip of drive {k} out of range: {v:?}"
+                )));
             }
             s.brakes[k].engagement = v[0];
             s.grips[k] = Grip { stuck: r.bool()?, direction: v[1] };
@@ -236,8 +238,7 @@ impl Holding {
         let mut lambda = [0.0; 2];
         for _ in 0..2 {
             let stuck = s.grips.map(|g| g.stuck);
-            let (_, l, _) =
-                Self::acceleration(crane, x, &angles, friction_at(s, x), u, inputs.load_force, stuck)?;
+            let (_, l, _) = Self::acceleration(crane, x, &angles, friction_at(s, x), u, inputs.load_force, stuck)?;
             lambda = l;
             let mut changed = false;
             for k in 0..2 {
@@ -285,9 +286,8 @@ impl Holding {
         }
         // Sliding → stuck where the drive stopped and something holds it; a stuck drive that
         // an impact moved is held again. Its velocity goes by an impulse through M.
-        for k in 0..2 {
-            let g = &mut s.grips[k];
-            if !g.stuck && capacity[k] > 0.0 && g.direction != 0.0 && qd(&next, k) * g.direction <= 0.0 {
+        for (k, (g, &h)) in s.grips.iter_mut().zip(&capacity).enumerate() {
+            if !g.stuck && h > 0.0 && g.direction != 0.0 && qd(&next, k) * g.direction <= 0.0 {
                 *g = Grip { stuck: true, direction: 0.0 };
             }
         }
@@ -299,7 +299,8 @@ impl Holding {
         }
         let (f0, f1) = friction_at(s, &next);
         s.resisting = [if held[0] { -lambda[0] } else { f0 }, if held[1] { -lambda[1] } else { f1 }];
-        let contacts = Contacts { trolley: crane.at_stop(0, &next).is_some(), carriage: crane.at_stop(1, &next).is_some() };
+        let contacts =
+            Contacts { trolley: crane.at_stop(0, &next).is_some(), carriage: crane.at_stop(1, &next).is_some() };
         let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
         finite.then_some((next, contacts))
     }
@@ -412,7 +413,10 @@ mod tests {
         assert_eq!(changes[0], 1);
         assert!(s.resisting[0] > 3000.0, "brake and friction: {:?}", s.resisting);
         // The brake stops a sliding drive and then holds it: one change, to stuck.
-        let mut s = HoldState { grips: [Grip { stuck: false, direction: 1.0 }, Grip { stuck: true, direction: 0.0 }], ..closed };
+        let mut s = HoldState {
+            grips: [Grip { stuck: false, direction: 1.0 }, Grip { stuck: true, direction: 0.0 }],
+            ..closed
+        };
         let moving = CraneState { qd: Vec4::new(0.05, 0.0, 0.0, 0.0), ..rest };
         let (x, changes) = run(&c, &h, &mut s, moving, DriveForces { trolley: 0.0, carriage: 0.0 }, inputs, 2000);
         assert_eq!(changes[0], 1);

@@ -353,7 +353,10 @@ impl CoSimModel for CranePlant {
         let dt = h / n;
         let mut x = self.x;
         let mut contacts = self.contacts;
-        let inputs = hold::HoldInputs { close: [values.boolean(BRAKE_T), values.boolean(BRAKE_C)], load_force: values.real(F_LOAD) };
+        let inputs = hold::HoldInputs {
+            close: [values.boolean(BRAKE_T), values.boolean(BRAKE_C)],
+            load_force: values.real(F_LOAD),
+        };
         let holding = self.holding.needed(&self.hold, &inputs);
         if !holding {
             self.hold.engaged = false;

@@ -525,8 +525,12 @@ pub fn run_into(
             plant.instance.set_boolean(to, &brakes).map_err(|e| fail("plant", "fmi2SetBoolean", t, e))?;
         }
         if let Some(vr) = push_vr {
-            let force: f64 =
-                scenario.pushes.iter().filter(|p| p.t <= t + 1e-9 && t + 1e-9 < p.t + p.duration).map(|p| p.force).sum();
+            let force: f64 = scenario
+                .pushes
+                .iter()
+                .filter(|p| p.t <= t + 1e-9 && t + 1e-9 < p.t + p.duration)
+                .map(|p| p.force)
+                .sum();
             plant.instance.set_real(&[vr], &[force]).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
         if let Some([plant_extra, ctrl_extra]) = envelope.as_mut() {

@@ -20,9 +20,11 @@ H = 1e-3
 
 
 def torques(t):
-    """Forces at the drives (N) that break both drives away, let them stick and break again:
-    F_MT = 450 sin(pi t), F_MC = 380 sin(1.4 pi t), held over each communication step."""
-    return np.array([450.0 * np.sin(np.pi * t), 380.0 * np.sin(1.4 * np.pi * t)])
+    """Forces at the drives (N), held over each communication step: F_MT = 450 sin(pi t)
+    breaks the trolley away, lets it stick and breaks it away again; the carriage has none
+    and its closed brake (3140 N) and stiction hold it (free, the b-axis of a load hanging
+    from a carriage without stiffness runs away)."""
+    return np.array([450.0 * np.sin(np.pi * t), 0.0])
 
 
 def level(k, v):
@@ -57,6 +59,7 @@ def reference(times, par):
     """The hybrid integration: phases held between events, located by DOP853."""
     x = np.zeros(8)
     stuck, direction = [True, True], [0.0, 0.0]
+    capacity = [FRICTION[0]["F_s"], FRICTION[1]["F_s"] + 628.0 * 5.0]
     out = [x.copy()]
     transitions = 0
     for t0 in times[:-1]:
@@ -67,7 +70,7 @@ def reference(times, par):
             # force lam (the force the hold adds).
             _, lam = accelerations(x, par, force, stuck, direction)
             for k in range(2):
-                if stuck[k] and abs(lam[k]) > FRICTION[k]["F_s"]:
+                if stuck[k] and abs(lam[k]) > capacity[k]:
                     stuck[k], direction[k] = False, -float(np.sign(lam[k]))
                     transitions += 1
 
@@ -83,7 +86,7 @@ def reference(times, par):
             for k, j in enumerate(DRIVES):
                 if stuck[k]:
                     def breakaway(_t, y, k=k):
-                        return abs(accelerations(y, par, force, stuck, direction)[1][k]) - FRICTION[k]["F_s"]
+                        return abs(accelerations(y, par, force, stuck, direction)[1][k]) - capacity[k]
                     breakaway.terminal = True
                     breakaway.direction = 1
                     events.append(breakaway)
@@ -123,7 +126,7 @@ def plant_run(path, times):
     try:
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)
-        fmu.setBoolean([vr["stick_slip"]], [True])
+        fmu.setBoolean([vr["stick_slip"], vr["brake_C"]], [True, True])
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
         names = ["state.y_T", "state.phi_R", "state.b_C", "state.phi_L", "state.v_T", "state.omega_R",
@@ -144,23 +147,29 @@ def plant_run(path, times):
 
 
 def test_stick_slip_agrees_with_a_hybrid_integration_with_event_detection(plant_fmu):
-    times = np.arange(0, 3001) * H
+    times = np.arange(0, 4001) * H
     plant, stuck = plant_run(plant_fmu, times)
     par = ref.params()
     expected, transitions = reference(times, par)
-    # Both drives stick and slip several times: the test exercises the switching.
-    assert transitions >= 8, transitions
-    plant_transitions = int(np.sum(np.abs(np.diff(stuck.astype(int), axis=0))))
-    assert plant_transitions >= 8, plant_transitions
+    # The trolley sticks and slips several times: the test exercises the switching. The
+    # plant's phases switch at the reference's events, to within a communication step (its
+    # first step reports the drives stuck: the phases start there).
+    changes = [times[1:][np.diff(stuck[:, k].astype(int)) != 0] for k in range(2)]
+    print("transitions: reference", transitions, "plant", changes)
+    assert transitions >= 6, transitions
+    assert len(changes[0]) == transitions + 1 and changes[0][0] == H, changes
+    assert list(changes[1]) == [H], "the carriage stays held"
     worst = {name: float(np.max(np.abs(plant[:, i] - expected[:, i])))
              for i, name in enumerate(["y_T", "phi_R", "b_C", "phi_L"])}
     scale = {name: float(np.ptp(expected[:, i])) for i, name in enumerate(["y_T", "phi_R", "b_C", "phi_L"])}
-    print("stick-slip: largest deviation from the hybrid DOP853 run over 3 s:", worst, "ranges:", scale)
-    # The plant locates each switch to within a substep (1 ms) where the drive is slow: the
-    # positions agree to a small share of their travel.
-    for name in worst:
-        assert scale[name] > 0.0
-        assert worst[name] <= 0.02 * scale[name], (name, worst[name], scale[name])
+    print("stick-slip: largest deviation from the hybrid DOP853 run over 4 s:", worst, "ranges:", scale)
+    # The plant switches between its 1 ms substeps where the reference locates the event,
+    # where the drive is slow or held: measured 5.9e-8 m, 1.3e-8 rad and 2.2e-8 rad over
+    # ranges of 9.8 mm, 2.7 mrad and 5.1 mrad.
+    for name in ["y_T", "phi_R", "phi_L"]:
+        assert scale[name] > 1e-3
+        assert worst[name] <= 1e-6, (name, worst[name], scale[name])
+    assert worst["b_C"] == 0.0 and scale["b_C"] == 0.0
     # A stuck drive does not creep: the plant's stuck stretches hold the position to the bit.
     for k, j in enumerate(DRIVES):
         held = stuck[1:, k] & stuck[:-1, k]

@@ -124,7 +124,11 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
     // The brakes' engagement, as the plant's brakes follow the command.
     let step = |e: f64, close: bool| {
         if close {
-            if tol.close_time > 0.0 { (e + period / tol.close_time).min(1.0) } else { 1.0 }
+            if tol.close_time > 0.0 {
+                (e + period / tol.close_time).min(1.0)
+            } else {
+                1.0
+            }
         } else if tol.open_time > 0.0 {
             (e - period / tol.open_time).max(0.0)
         } else {
@@ -298,7 +302,12 @@ impl StandstillState {
         let ok = (0.0..=1.0).contains(&s.share) && (0.0..=1.0).contains(&s.engagement);
         match Phase::ALL.get(phase[0] as usize) {
             Some(p) if ok && phase[0].fract() == 0.0 => s.phase = *p,
-            _ => return Err(fmu::StateError::Invalid(format!("standstill state out of range: {s:?}, phase {}", phase[0]))),
+            _ => {
+                return Err(fmu::StateError::Invalid(format!(
+                    "standstill state out of range: {s:?}, phase {}",
+                    phase[0]
+                )))
+            }
         }
         Ok(s)
     }
