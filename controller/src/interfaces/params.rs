@@ -56,7 +56,7 @@ impl Config {
             recovery_error: [v.real(RECOVERY_ERROR_Y_L), v.real(RECOVERY_ERROR_PHI_L)],
         };
         envelope.check().map_err(ModelError::new)?;
-        let standstill = v.boolean(STANDSTILL_ENABLED).then(|| crate::tick::standstill::Tolerances {
+        let standstill = v.boolean(STANDSTILL_ENABLED).then(|| crate::config::StandstillTolerances {
             time: v.real(STANDSTILL_TIME),
             position: v.real(STANDSTILL_POSITION_TOLERANCE),
             close: v.real(STANDSTILL_CLOSE_TOLERANCE),

@@ -31,33 +31,8 @@
 //! resting when each reading stayed within its tolerance band (and the load within it of its
 //! target) for `time`, which is what an estimate from counts could tell at best.
 
-use crate::config::{Log, Measurement};
+use crate::config::{Log, Measurement, StandstillTolerances as Tolerances};
 use crate::tick::law::{Controller, TickOutput};
-
-/// The standstill's parameters (`standstill_*`, `brake_*_time`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tolerances {
-    /// Rest time before the brakes close (s).
-    pub time: f64,
-    /// |y_L − y_L,target| and the band of y_T and b_C (m).
-    pub position: f64,
-    /// The brakes close at a tick where y_T and b_C read within this of the middle of their
-    /// bands (m): a hold that hunts is caught where it passes its mean, not at an end.
-    pub close: f64,
-    /// |φ_L − φ_L,target| and the band of φ_L (rad).
-    pub angle: f64,
-    /// |φ_R| and its band (rad).
-    pub sway: f64,
-    /// |φ_R| beyond which the brakes open to damp the sway (rad).
-    pub release_sway: f64,
-    /// A drive held by its brake that moved farther than this slips (m).
-    pub slip: f64,
-    /// The torques' ramp to zero and back (s).
-    pub ramp_time: f64,
-    /// The brakes' closing and opening times (s), as the plant's.
-    pub close_time: f64,
-    pub open_time: f64,
-}
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Phase {
