@@ -107,12 +107,27 @@ fmu::variables! {
     ROPE_SLACK @ 95: Boolean = boolean("rope_slack", "The rope force F_R is negative: a real rope would go slack, the model's rigid rope keeps holding the load (a warning at each onset)").output();
     END_STOP_H @ 96: Boolean = boolean("end_stop_H", "The rope is at its shortest or longest length (l_R_min, l_R_max): set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
     // Sensor fault injection (crate::sensor_faults): one measurement output goes wrong from
-    // sensor_fault_time on. Explicit numbers: these stay where they are.
+    // sensor_fault_time on.
     SENSOR_FAULT_SIGNAL: Integer = integer("sensor_fault_signal", "Sensor fault injection: the output that goes wrong: 0 none, 1 y_T, 2 phi_R, 3 b_C, 4 phi_L, 5 v_T, 6 omega_R, 7 v_C, 8 omega_L, 9 m_L_meas (Co-Simulation; the exact outputs stay true)").parameter(0).range(0, 9);
     SENSOR_FAULT_KIND: Enumeration = enumeration("sensor_fault_kind", &crate::sensor_faults::SENSOR_FAULT_KIND_TYPE, "Sensor fault injection: freeze (the reading at the fault time stays), spike (plus sensor_fault_magnitude for sensor_fault_duration, one step if 0), drift (plus sensor_fault_magnitude per second), dropout (0), step (plus sensor_fault_magnitude)").parameter(0);
     SENSOR_FAULT_TIME: Real = real("sensor_fault_time", "s", "Sensor fault injection: when the fault starts (the first communication point at or after it)").parameter(0.0).range(0.0, 1e9);
     SENSOR_FAULT_MAGNITUDE: Real = real("sensor_fault_magnitude", "1", "Sensor fault injection: the spike's or step's size, the drift per second, in the unit of the output").parameter(0.0).range(-1e6, 1e6);
     SENSOR_FAULT_DURATION: Real = real("sensor_fault_duration", "s", "Sensor fault injection: how long the fault lasts (0: to the end; a spike then lasts one communication step)").parameter(0.0).range(0.0, 1e9);
+    // Holding brakes, stick-slip friction and a force on the load (crate::hold).
+    BRAKE_T: Boolean = boolean("brake_T", "Trolley holding brake command: true closes the brake (it engages over brake_close_time and then holds up to k_GT*brake_torque_T), false opens it (over brake_open_time)").input(false);
+    BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command: true closes the brake (it engages over brake_close_time and then holds up to k_GC*brake_torque_C), false opens it (over brake_open_time)").input(false);
+    F_LOAD: Real = real("F_load", "N", "External horizontal force on the load's centre of gravity, in the direction of y (a push on the load; 0: none)").input(0.0);
+    BRAKE_TORQUE_T: Real = real("brake_torque_T", "N.m", "Holding torque of the closed trolley brake at the motor shaft: it holds the drive up to F = k_GT*brake_torque_T and slips beyond, against that force plus the drive's friction").parameter(20.0).range(0.0, 1e4);
+    BRAKE_TORQUE_C: Real = real("brake_torque_C", "N.m", "Holding torque of the closed carriage brake at the motor shaft: it holds the drive up to F = k_GC*brake_torque_C and slips beyond, against that force plus the drive's friction").parameter(5.0).range(0.0, 1e4);
+    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "Time a brake takes from open to closed: its holding force rises linearly over it (0: at once)").parameter(0.2).range(0.0, 10.0);
+    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "Time a brake takes from closed to open: its holding force falls linearly over it (0: at once)").parameter(0.15).range(0.0, 10.0);
+    STICK_SLIP: Boolean = boolean("stick_slip", "Drive friction with true stiction: a drive at rest sticks until the force on it exceeds its breakaway force F_static, and slides against the Stribeck level without the tanh regularisation (v_friction_reg unused); false: the regularised law, under which a drive creeps").parameter(false);
+    BRAKE_CLOSED_T: Boolean = boolean("brake_closed_T", "The trolley brake is fully closed").output().initially_from_parameters();
+    BRAKE_CLOSED_C: Boolean = boolean("brake_closed_C", "The carriage brake is fully closed").output().initially_from_parameters();
+    BRAKE_ENGAGEMENT_T: Real = real("brake_engagement_T", "1", "Engagement of the trolley brake, 0 open to 1 closed: the share of its holding torque it holds").output().initially_from_parameters();
+    BRAKE_ENGAGEMENT_C: Real = real("brake_engagement_C", "1", "Engagement of the carriage brake, 0 open to 1 closed: the share of its holding torque it holds").output().initially_from_parameters();
+    STUCK_T: Boolean = boolean("stuck_T", "The trolley drive is held at rest by its brake or by stiction (stick_slip)").output().initially_from_parameters();
+    STUCK_C: Boolean = boolean("stuck_C", "The carriage drive is held at rest by its brake or by stiction (stick_slip)").output().initially_from_parameters();
 }
 
 fmu::record! {

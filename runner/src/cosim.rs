@@ -121,6 +121,18 @@ pub const FAULT_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("fault_m_L", Simulator::Controller, "fault_m_L"),
 ];
 
+/// The columns recorded besides [`ENVELOPE_COLUMNS`] when the controller's standstill drives
+/// the plant's brakes (`standstill_enabled`).
+pub const STANDSTILL_COLUMNS: &[(&str, Simulator, &str)] = &[
+    ("brake_closed_T", Simulator::Plant, "brake_closed_T"),
+    ("brake_closed_C", Simulator::Plant, "brake_closed_C"),
+    ("stuck_T", Simulator::Plant, "stuck_T"),
+    ("stuck_C", Simulator::Plant, "stuck_C"),
+    ("standstill", Simulator::Controller, "standstill"),
+    ("brake_slip", Simulator::Controller, "brake_slip"),
+    ("F_load", Simulator::Plant, "F_load"),
+];
+
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -552,17 +564,31 @@ pub fn run_timed(
             scenario.name
         )));
     }
+    // The standstill's brake commands go to the plant's brakes (Booleans, beside the Real
+    // connections); pushes drive the plant's F_load. Neither is touched otherwise.
+    let standstill = matches!(controller_values.get("standstill_enabled"), Some(crate::scenario::Value::Bool(true)));
+    let brake_links = if standstill {
+        Some((ctrl.try_vrs(&["brake_T", "brake_C"])?, plant.try_vrs(&["brake_T", "brake_C"])?))
+    } else {
+        None
+    };
+    let mut brakes = [false; 2];
+    let push_vr = if scenario.pushes.is_empty() { None } else { Some(plant.try_vrs(&["F_load"])?[0]) };
     let mut loads = scenario.loads.clone();
     loads.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next_load = 0;
     let faults = scenario.expect.as_ref().is_some_and(|e| crate::faults::checks_faults(e));
-    let extra_columns: Vec<_> =
-        [(scenario.expect.is_some(), ENVELOPE_COLUMNS), (faults, FAULT_COLUMNS), (hoist, HOIST_COLUMNS)]
-            .into_iter()
-            .filter_map(|(on, columns)| on.then_some(columns))
-            .flatten()
-            .copied()
-            .collect();
+    let extra_columns: Vec<_> = [
+        (scenario.expect.is_some(), ENVELOPE_COLUMNS),
+        (faults, FAULT_COLUMNS),
+        (scenario.expect.is_some() && standstill, STANDSTILL_COLUMNS),
+        (hoist, HOIST_COLUMNS),
+    ]
+    .into_iter()
+    .filter_map(|(on, columns)| on.then_some(columns))
+    .flatten()
+    .copied()
+    .collect();
     let mut envelope = if !extra_columns.is_empty() {
         let (names, reads, missing) = envelope_reads(&plant, &ctrl, &extra_columns)?;
         trace.extra.reserve(n * names.len());
@@ -646,6 +672,19 @@ pub fn run_timed(
                 &delayed
             };
             plant.instance.set_real(&plant_in, to_plant).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
+        }
+        if let Some((from, to)) = &brake_links {
+            ctrl.instance.get_boolean(from, &mut brakes).map_err(|e| fail("controller", "fmi2GetBoolean", t, e))?;
+            plant.instance.set_boolean(to, &brakes).map_err(|e| fail("plant", "fmi2SetBoolean", t, e))?;
+        }
+        if let Some(vr) = push_vr {
+            let force: f64 = scenario
+                .pushes
+                .iter()
+                .filter(|p| p.t <= t + 1e-9 && t + 1e-9 < p.t + p.duration)
+                .map(|p| p.force)
+                .sum();
+            plant.instance.set_real(&[vr], &[force]).map_err(|e| fail("plant", "fmi2SetReal", t, e))?;
         }
         if let Some([plant_extra, ctrl_extra]) = envelope.as_mut() {
             plant_extra.read(&mut plant, &mut extra_row).map_err(|e| fail("plant", "fmi2Get", t, e))?;

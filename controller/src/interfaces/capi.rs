@@ -206,6 +206,19 @@ pub struct CraneControllerConfig {
     pub fault_consistency_angular_velocity: f64,
     pub safe_stop_time: f64,
     pub fault_ramp_time: f64,
+    /// Standstill: at rest the holding brakes take over (outputs brake_T, brake_C), with
+    /// these tolerances (m, rad), times (s) and slip detection (m).
+    pub standstill_enabled: bool,
+    pub standstill_time: f64,
+    pub standstill_position_tolerance: f64,
+    pub standstill_close_tolerance: f64,
+    pub standstill_angle_tolerance: f64,
+    pub standstill_sway_tolerance: f64,
+    pub standstill_release_sway: f64,
+    pub brake_slip_tolerance: f64,
+    pub standstill_ramp_time: f64,
+    pub brake_close_time: f64,
+    pub brake_open_time: f64,
 }
 
 /// Which values of a `CraneControllerMeasurements` the caller vouches for: false says the
@@ -309,6 +322,13 @@ pub struct CraneControllerOutputs {
     /// Durations of the last planned y_L and phi_L transitions (s).
     pub planned_duration_y: f64,
     pub planned_duration_phi: f64,
+    /// Holding brake commands (true: close; standstill_enabled).
+    pub brake_T: bool,
+    pub brake_C: bool,
+    /// The standstill is under way: brakes closing, holding or being released.
+    pub standstill: bool,
+    /// A drive moved while its brake held it; latched until the next target.
+    pub brake_slip: bool,
 }
 
 /// Maps the configuration's fields to the variables of the same names, both ways.
@@ -366,12 +386,16 @@ fields!(
     real fault_angular_acceleration_max, real fault_freeze_position, real fault_freeze_angle,
     real fault_range_margin, real fault_angle_max, real fault_mass_jump, real fault_velocity_filter_time,
     real fault_consistency_velocity, real fault_consistency_angular_velocity, real safe_stop_time,
-    real fault_ramp_time;
+    real fault_ramp_time,
+    real standstill_time,
+    real standstill_position_tolerance, real standstill_close_tolerance, real standstill_angle_tolerance, real standstill_sway_tolerance,
+    real standstill_release_sway, real brake_slip_tolerance, real standstill_ramp_time, real brake_close_time,
+    real brake_open_time;
     integer m_L_points, integer l_R0_points, integer hoist_m_L_points, integer hoist_l_R_points;
     enumeration feedforward, enumeration design, enumeration velocity_source;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean hoist, boolean supervision
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean hoist, boolean supervision, boolean standstill_enabled
 );
 
 /// The typed reference of a configuration field's variable.
@@ -694,6 +718,10 @@ unsafe fn step(
             warning: h.warnings.get() != before,
             planned_duration_y: env.planned_duration[0],
             planned_duration_phi: env.planned_duration[1],
+            brake_T: out.brakes[0],
+            brake_C: out.brakes[1],
+            standstill: out.standstill,
+            brake_slip: out.brake_slip,
         };
         CRANE_CONTROLLER_OK
     })

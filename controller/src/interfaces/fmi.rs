@@ -253,6 +253,10 @@ impl CoSimModel for CraneController {
         }
         v.set_boolean(SAFE_STOP, faults.safe_stop);
         v.set_boolean(FAULT_HOLDING, faults.holding);
+        v.set_boolean(BRAKE_T, o.brakes[0]);
+        v.set_boolean(BRAKE_C, o.brakes[1]);
+        v.set_boolean(STANDSTILL, o.standstill);
+        v.set_boolean(BRAKE_SLIP, o.brake_slip);
     }
 
     fn save_state(&self, w: &mut StateWriter) {
@@ -262,6 +266,7 @@ impl CoSimModel for CraneController {
         for field in Saved::of(r).fields() {
             field.write(w);
         }
+        r.law.state().standstill.save(w);
     }
 
     fn load_state(&mut self, _values: &Values, time: f64, r: &mut StateReader) -> Result<(), StateError> {
@@ -273,6 +278,8 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.read(r)?;
         }
+        saved.law.standstill = crate::tick::standstill::StandstillState::load(r)?;
+        saved.law.standstill.write_outputs(&mut saved.law.last);
         for (reference, parts) in saved.law.references.iter_mut().zip(&saved.references) {
             *reference =
                 Reference::from_parts(parts).map_err(|why| StateError::Invalid(format!("reference: {why}")))?;
@@ -399,6 +406,7 @@ impl Saved {
                 sliding_share: [0.0; 2],
                 hoist: Default::default(),
                 supervision: Default::default(),
+                standstill: Default::default(),
             },
             start_time: 0.0,
             next_tick: 0,
@@ -445,6 +453,8 @@ impl Saved {
                     warned_overload,
                 },
             supervision: _,
+            // Saved after these fields (`StandstillState::save`).
+            standstill: _,
         } = law;
         let crate::tick::envelope::EnvelopeState {
             requested,
@@ -476,6 +486,10 @@ impl Saved {
             gains: _,
             op,
             hoist: crate::tick::hoist::HoistOutput { torque: tau_h, saturated: sat_h, rope_reference, outside_table },
+            // Implied by the standstill's state.
+            brakes: _,
+            standstill: _,
+            brake_slip: _,
         } = last;
         [
             // The references to y_L and φ_L (checked by `Reference::from_parts`).

@@ -291,8 +291,7 @@ fmu::variables! {
     // Appended (value references stay): the feedback designed for the period it runs at.
     FEEDBACK_DESIGN: Enumeration = enumeration("feedback_design", &FEEDBACK_DESIGN_TYPE, "How the feedback (either design) is made for the loop sampled at T_s: continuous (designed in continuous time, then sampled), discrete (designed for the plant sampled at T_s) or auto (the continuous design where its sampled loop is certified, else the discrete one: every T_s from 1 to 20 ms)").parameter(2);
     // Plausibility checks of the measurements and the safe stop (tick::supervision; the
-    // reasons of the defaults in docs/reliability.md). Explicit numbers: these stay where they
-    // are whatever is declared before them.
+    // reasons of the defaults in docs/reliability.md).
     SUPERVISION: Boolean = boolean("supervision", "Plausibility checks of every measurement (range, rate, a frozen reading, velocity against the differenced position, load mass) and on a fault the safe stop: the faulty reading replaced by a prediction, the references planned to rest, fault_* and safe_stop outputs and one warning per fault; observes only until a fault (false: no checks)").parameter(true);
     FAULT_SPEED_MAX: Real = real("fault_speed_max", "m/s", "supervision: the fastest change of y_T or b_C between two readings (the rate check: a larger jump is a fault, beyond two encoder counts)").parameter(3.0).range(1e-3, 1e3);
     FAULT_ANGULAR_SPEED_MAX: Real = real("fault_angular_speed_max", "rad/s", "supervision: the fastest change of phi_R or phi_L between two readings").parameter(5.0).range(1e-3, 1e3);
@@ -322,6 +321,22 @@ fmu::variables! {
     ];
     SAFE_STOP: Boolean = boolean("safe_stop", "supervision: a measurement fault was detected: the faulty readings are replaced by predictions and the references go to rest (until fault_reset or fmi2Reset)").output();
     FAULT_HOLDING: Boolean = boolean("fault_holding", "supervision: the faults leave no stop possible: the torques ramp to their holding values (fault_ramp_time)").output();
+    // Standstill with the holding brakes (tick::standstill).
+    STANDSTILL_ENABLED: Boolean = boolean("standstill_enabled", "Standstill: once the load rests within the standstill tolerances for standstill_time, close the holding brakes (outputs brake_T, brake_C) and ramp the torques to zero; for a new target, a sway beyond standstill_release_sway, a load angle off its target or a slipping brake, build the holding torque up again, open the brakes, and only then move. false: the feedback holds the load at rest (the paper's scheme)").parameter(false);
+    STANDSTILL_TIME: Real = real("standstill_time", "s", "standstill_enabled: how long the load must rest within the tolerances before the brakes close").parameter(1.0).range(0.0, 1e3);
+    STANDSTILL_POSITION_TOLERANCE: Real = real("standstill_position_tolerance", "m", "standstill_enabled: the measured load position within this of its target, and the y_T and b_C readings within a band this wide over standstill_time").parameter(1e-3).range(0.0, 1.0);
+    STANDSTILL_CLOSE_TOLERANCE: Real = real("standstill_close_tolerance", "m", "standstill_enabled: once at rest, the brakes close at a tick where the y_T and b_C readings lie within this of the middle of their bands over standstill_time, so that a hold that hunts between counts is caught where it passes its mean, not at an end of its swing").parameter(1e-4).range(0.0, 1.0);
+    STANDSTILL_ANGLE_TOLERANCE: Real = real("standstill_angle_tolerance", "rad", "standstill_enabled: the measured load angle within this of its target and its reading within a band this wide over standstill_time; at rest a load angle farther off opens the brakes").parameter(8.7e-4).range(0.0, 0.5);
+    STANDSTILL_SWAY_TOLERANCE: Real = real("standstill_sway_tolerance", "rad", "standstill_enabled: the rope angle within this of 0 and its reading within a band this wide over standstill_time").parameter(3.5e-4).range(0.0, 0.5);
+    STANDSTILL_RELEASE_SWAY: Real = real("standstill_release_sway", "rad", "standstill_enabled: a rope angle beyond this with the brakes closed (a push on the load) opens them, so the feedback damps the sway").parameter(1e-3).range(0.0, 0.5);
+    BRAKE_SLIP_TOLERANCE: Real = real("brake_slip_tolerance", "m", "standstill_enabled: a drive held by its brake whose reading moved farther than this slips: reported (brake_slip, a warning), the brakes opened, the feedback holds the load; no standstill until the next target").parameter(3e-4).range(0.0, 1.0);
+    STANDSTILL_RAMP_TIME: Real = real("standstill_ramp_time", "s", "standstill_enabled: time of the torques' ramp to zero once the brakes are closed, and back to the holding torque before they open").parameter(0.5).range(1e-3, 100.0);
+    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "standstill_enabled: the brakes' closing time, as the plant's: the ramp down starts after it").parameter(0.2).range(0.0, 10.0);
+    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "standstill_enabled: the brakes' opening time, as the plant's: the move starts after it").parameter(0.15).range(0.0, 10.0);
+    BRAKE_T: Boolean = boolean("brake_T", "Trolley holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
+    BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
+    STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
+    BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
 }
 
 #[cfg(test)]

@@ -79,6 +79,11 @@ pub struct TickOutput {
     pub op: OperatingPoint,
     /// The hoist axis (`hoist`; without it torque 0 and the measured rope length).
     pub hoist: HoistOutput,
+    /// [`crate::tick::standstill`]: the brake commands (true: closed), whether the brakes
+    /// hold or are being closed or opened, and whether a brake slipped.
+    pub brakes: [bool; 2],
+    pub standstill: bool,
+    pub brake_slip: bool,
 }
 
 /// What a tick derives from the operating point alone: scheduled gains, design models and
@@ -162,6 +167,8 @@ pub struct State {
     pub hoist: HoistState,
     /// The plausibility checks and the safe stop ([`crate::tick::supervision`]).
     pub supervision: SupervisionState,
+    /// The holding brakes' phases ([`crate::tick::standstill`]).
+    pub standstill: crate::tick::standstill::StandstillState,
 }
 
 /// The running control law.
@@ -219,6 +226,7 @@ impl Controller {
                 sliding_share: [0.0; 2],
                 hoist: HoistState::default(),
                 supervision: SupervisionState::default(),
+                standstill: Default::default(),
             },
             scheduled: None,
             hoist_input: HoistInput::default(),
@@ -249,6 +257,10 @@ impl Controller {
 
     pub fn state(&self) -> &State {
         &self.state
+    }
+
+    pub(crate) fn state_mut(&mut self) -> &mut State {
+        &mut self.state
     }
 
     /// Continues from a saved running state.
@@ -335,8 +347,17 @@ impl Controller {
         };
     }
 
-    /// One controller period at time t. No allocation. Without gains nothing changes.
+    /// One controller period at time t: the law's tick, with `standstill` through the
+    /// brakes' phases ([`crate::tick::standstill`]). No allocation.
     pub fn tick(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
+        match self.config.standstill {
+            Some(tolerances) => crate::tick::standstill::tick(self, &tolerances, m, t, log),
+            None => self.tick_law(m, t, log),
+        }
+    }
+
+    /// The law's tick at time t. No allocation. Without gains nothing changes.
+    pub(crate) fn tick_law(&mut self, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
         if crate::tick::envelope::restart_needed(&self.config, &self.state.envelope, m) {
             self.start(m, t);
         }
@@ -367,6 +388,7 @@ impl Controller {
             sliding_share,
             hoist,
             supervision,
+            standstill: _,
         } = state;
         let (cfg, Some(schedule)) = (&**config, schedule.as_deref()) else {
             return TickOutput::default();
