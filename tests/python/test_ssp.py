@@ -122,8 +122,9 @@ def test_the_connections_are_the_runners_and_wire_every_input():
     connected = {(b, vb) for _, _, b, vb in ssp_connections}
     for name, variables in causality.items():
         for var, c in variables.items():
-            # The targets are the operator's inputs, not coupled.
-            if c == "input" and var not in ("y_L_target", "phi_L_target"):
+            # The targets are the operator's inputs, not coupled; the hoist's torque and rope
+            # speed are coupled only when hoisting (the SSP's fig8 keeps the rope fixed).
+            if c == "input" and var not in ("y_L_target", "phi_L_target", "l_R_target", "tau_MH", "dl_R"):
                 assert (name, var) in connected, f"{name}.{var} is not connected"
 
 
