@@ -89,6 +89,14 @@ impl ContinuousModel for CranePlant {
     }
 
     fn event_update(&mut self, values: &mut Values, ctx: &Context) -> Result<bool, ModelError> {
+        if values.real(M_L) != self.crane.p.m_L {
+            return Err(ModelError::new(format!(
+                "m_L changed to {} kg: the fixed-rope plant keeps its load (m_L = {} kg); loads are picked up and set \
+                 down with hoist = true, in Co-Simulation",
+                values.real(M_L),
+                self.crane.p.m_L
+            )));
+        }
         let mut x = *self.x.state();
         let mut mode = self.mode;
         let outcome =
