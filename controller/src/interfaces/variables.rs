@@ -260,7 +260,7 @@ fmu::variables! {
     HOIST_L_R_POINTS: Integer = integer("hoist_l_R_points", "hoist: gain table points over the rope length, from l_R_min to l_R_max (in place of l_R0_min, l_R0_max, l_R0_points)").parameter(16).range(2, 200);
     HOIST_CERTIFICATE_FRICTION: Real = real("hoist_certificate_friction", "1", "hoist: certificate_friction of the hoist's gain table (in place of certificate_friction): light loads hunt sooner at rest (measured with the default weights: 200 kg on a 2 m rope hunts with 1.5 x the model's friction, pole +0.006 +- 5.86i rad/s; the whole table from the empty hook holds 1.4 x)").parameter(1.4).range(0.0, 100.0);
     DL_R: Real = crane_interface::ROPE_SPEED.input();
-    L_R_TARGET: Real = real("l_R_target", "m", "hoist: target rope length (clamped to [l_R_min, l_R_max]); a change starts a transition").input(4.85).range(0.0, 100.0);
+    L_R_TARGET: Real = real("l_R_target", "m", "hoist: target rope length (clamped to [l_R_min, l_R_max]); a change starts a transition (at start the hoist holds the measured rope length, whatever the target)").input(4.85).range(0.0, 100.0);
     TAU_MH: Real = real("tau_MH", "N.m", "Hoist motor torque (positive lifts: the rope force F_MH = k_GH tau_MH), saturated at ±tau_MH_max; 0 without the hoist").output().range(-1e4, 1e4).initially_from_parameters();
     L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
     SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();

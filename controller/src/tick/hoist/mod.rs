@@ -132,14 +132,10 @@ pub fn duration(h: &Hoist, distance: f64, m_l: f64, g: f64, share: f64) -> Optio
 }
 
 impl HoistState {
-    /// At rest at the measured rope length (bumpless); the first tick plans the transition
-    /// to the target if it differs.
+    /// At rest at the measured rope length, the target input as it stands taken as seen: a
+    /// hoist does not move at start, only when the target changes afterwards.
     pub fn start(l_measured: f64, target: f64) -> Self {
-        HoistState {
-            reference: Reference::at_rest(l_measured),
-            requested: f64::from_bits(target.to_bits() ^ 1),
-            ..Default::default()
-        }
+        HoistState { reference: Reference::at_rest(l_measured), requested: target, ..Default::default() }
     }
 
     /// The planned rope length and its derivatives 0…4 at t, after taking in a new target

@@ -22,7 +22,7 @@ fn run(cfg: &Config, plant_mass: f64, plant_drive: HoistDrive, from: f64, to: f6
     let friction = plant_drive.friction(h.friction.regularisation_velocity);
     let inertia = plant_drive.J_MH * plant_drive.k_GH * plant_drive.k_GH + plant_mass;
     let (g, dt, m_measured) = (cfg.model.g, cfg.period, 930.0);
-    let mut st = HoistState::start(from, to);
+    let mut st = HoistState::start(from, from);
     let (mut l, mut v) = (from, 0.0f64);
     let (mut worst, mut last, mut torque, mut speed) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let substeps = 10;
@@ -112,10 +112,22 @@ fn rope_targets_are_clamped_to_the_hoists_range() {
     let cfg = config();
     let h = cfg.hoist.unwrap();
     for (target, expect) in [(0.2, h.rope[0]), (20.0, h.rope[1]), (f64::NAN, 5.0)] {
-        let mut st = HoistState::start(5.0, target);
+        let mut st = HoistState::start(5.0, 5.0);
         st.reference(&cfg, &h, target, 930.0, 0.0, false, None);
         assert_eq!(st.reference.target(), expect, "{target}");
     }
+}
+
+#[test]
+fn the_hoist_holds_the_measured_rope_at_start_and_moves_on_a_change_of_target() {
+    let cfg = config();
+    let h = cfg.hoist.unwrap();
+    let mut st = HoistState::start(6.0, 4.85);
+    let w = st.reference(&cfg, &h, 4.85, 930.0, 0.5, false, None);
+    assert_eq!((w, st.reference.target()), ([6.0, 0.0, 0.0, 0.0, 0.0], 6.0));
+    st.reference(&cfg, &h, 3.0, 930.0, 1.0, false, None);
+    assert_eq!(st.reference.target(), 3.0);
+    assert!(st.reference.moving(1.5));
 }
 
 #[test]
