@@ -264,7 +264,7 @@ fmu::variables! {
     TAU_MH: Real = real("tau_MH", "N.m", "Hoist motor torque (positive lifts: the rope force F_MH = k_GH tau_MH), saturated at ±tau_MH_max; 0 without the hoist").output().range(-1e4, 1e4).initially_from_parameters();
     L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
     SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();
-    OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table: every move is refused and the references are held until it is back inside (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
+    OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table by more than its certificate covers (robust_m_L, robust_l_R0 beyond the edge): every move is refused and the references are held until it is back (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
 }
 
 #[cfg(test)]

@@ -335,9 +335,9 @@ impl Controller {
             _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
         };
         // Hoisting: the rope's planned length first (the y/b feedforward runs along it); an
-        // operating point outside the gain table refuses every move (the targets held as
-        // last accepted) rather than run on the clamped table's edge.
-        let refused = cfg.hoist.is_some() && at.gains.clamped;
+        // operating point outside the gain table by more than its certificate covers refuses
+        // every move (the targets held as last accepted).
+        let refused = cfg.hoist.is_some() && at.gains.clamped && crate::tick::hoist::beyond_certified(cfg, &m.op);
         let rope = cfg.hoist.as_ref().map(|h| hoist.reference(cfg, h, hoist_input.target, m.op.m_L, t, refused, log));
         let held = Measurement { targets: envelope.requested, ..*m };
         let m = if refused { &held } else { m };

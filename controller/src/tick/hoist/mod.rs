@@ -63,7 +63,8 @@ pub struct HoistState {
     pub integral: f64,
     /// The duration of the last planned transition (s).
     pub planned_duration: f64,
-    /// The operating point lies outside the gain table: moves are refused.
+    /// The operating point lies outside the gain table (beyond what its certificate covers):
+    /// moves are refused.
     pub refused: bool,
     /// The refusal was reported (once per run).
     pub warned_refusal: bool,
@@ -95,6 +96,19 @@ pub struct HoistOutput {
     pub rope_reference: f64,
     /// The operating point is outside the gain table (moves refused, references held).
     pub outside_table: bool,
+}
+
+/// The operating point lies outside the gain table by more than the certificate covers: the
+/// edge's gains are certified for a plant whose mass and rope are off by up to `robust_m_L`
+/// and `robust_l_R0` (relative), so a load cell reading a rated load a little high (or a
+/// rope a little beyond its range) is no reason to stop; beyond that the gains would be
+/// uncertified and every move is refused.
+pub fn beyond_certified(cfg: &Config, op: &crate::model::OperatingPoint) -> bool {
+    let (mass, rope, r) = (&cfg.mass, &cfg.rope, &cfg.robust);
+    op.m_L < mass.min * (1.0 - r.mass)
+        || op.m_L > mass.max * (1.0 + r.mass)
+        || op.l_R0 < rope.min * (1.0 - r.rope)
+        || op.l_R0 > rope.max * (1.0 + r.rope)
 }
 
 /// J_MH k_GH² + m_L: the mass the hoist accelerates along the rope.
@@ -157,7 +171,7 @@ impl HoistState {
                 self.warned_refusal = true;
                 if let Some(log) = log {
                     log.warn(&format!(
-                        "hoist: the operating point m_L = {m_l} kg, l_R0 = {} m lies outside the gain table [{}, {}] kg x [{}, {}] m: moves are refused and the references held until it is back inside",
+                        "hoist: the operating point m_L = {m_l} kg, l_R0 = {} m lies outside the gain table [{}, {}] kg x [{}, {}] m by more than its certificate covers: moves are refused and the references held until it is back",
                         self.reference.value(t),
                         cfg.mass.min,
                         cfg.mass.max,

@@ -160,11 +160,15 @@ fn outside_the_table_every_move_is_refused_held_flagged_and_reported_once() {
     let cfg = config();
     let mut law = Controller::designed(cfg.clone(), None).unwrap();
     let log = Count::default();
-    // 2400 kg: beyond the rated load m_L_max = 2000 kg.
+    // A rated load read 3 % high: on the table's edge, within what its certificate covers
+    // (robust_m_L = 20 %): no refusal.
+    assert!(!beyond_certified(&cfg, &crate::model::OperatingPoint { l_R0: 5.0, m_L: 2060.0 }));
+    assert!(!beyond_certified(&cfg, &crate::model::OperatingPoint { l_R0: 8.7, m_L: 40.5 }));
+    // 2500 kg: beyond the rated load m_L_max = 2000 kg by more than 20 %.
     let mut m = crate::config::Measurement {
         q: [0.0; 4],
         qd: [0.0; 4],
-        op: crate::model::OperatingPoint { l_R0: 5.0, m_L: 2400.0 },
+        op: crate::model::OperatingPoint { l_R0: 5.0, m_L: 2500.0 },
         targets: [0.0, 0.0],
     };
     law.set_hoist_input(HoistInput { rope_speed: 0.0, target: 5.0 });
