@@ -74,7 +74,7 @@ fn the_integrator_takes_up_a_heavier_load_and_more_friction_than_modelled() {
     };
     let [worst, last, _, _] = run(&cfg, 1.1 * 930.0, drive, 6.0, 3.0, 25.0);
     // 93 kg more than measured: 912 N the feedforward misses, taken by k_p at first
-    // (912 N / k_p ≈ 15 mm at ω_H = 4/s), then by the integrator.
+    // (912 N / k_p, 1.7 mm at ω_H = 12/s), then by the integrator.
     let k_p = gains(&h, 930.0)[0];
     assert!(worst < 1.5 * 0.1 * 930.0 * cfg.model.g / k_p, "max error {worst} m");
     // At rest the doubled static friction holds the drum within a band of a fraction of a
