@@ -22,7 +22,7 @@ fn run(cfg: &Config, plant_mass: f64, plant_drive: HoistDrive, from: f64, to: f6
     let friction = plant_drive.friction(h.friction.regularisation_velocity);
     let inertia = plant_drive.J_MH * plant_drive.k_GH * plant_drive.k_GH + plant_mass;
     let (g, dt, m_measured) = (cfg.model.g, cfg.period, 930.0);
-    let mut st = HoistState::start(from, to);
+    let mut st = HoistState::start(from, from);
     let (mut l, mut v) = (from, 0.0f64);
     let (mut worst, mut last, mut torque, mut speed) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let substeps = 10;
@@ -74,7 +74,7 @@ fn the_integrator_takes_up_a_heavier_load_and_more_friction_than_modelled() {
     };
     let [worst, last, _, _] = run(&cfg, 1.1 * 930.0, drive, 6.0, 3.0, 25.0);
     // 93 kg more than measured: 912 N the feedforward misses, taken by k_p at first
-    // (912 N / k_p ≈ 15 mm at ω_H = 4/s), then by the integrator.
+    // (912 N / k_p, 1.7 mm at ω_H = 12/s), then by the integrator.
     let k_p = gains(&h, 930.0)[0];
     assert!(worst < 1.5 * 0.1 * 930.0 * cfg.model.g / k_p, "max error {worst} m");
     // At rest the doubled static friction holds the drum within a band of a fraction of a
@@ -112,10 +112,22 @@ fn rope_targets_are_clamped_to_the_hoists_range() {
     let cfg = config();
     let h = cfg.hoist.unwrap();
     for (target, expect) in [(0.2, h.rope[0]), (20.0, h.rope[1]), (f64::NAN, 5.0)] {
-        let mut st = HoistState::start(5.0, target);
+        let mut st = HoistState::start(5.0, 5.0);
         st.reference(&cfg, &h, target, 930.0, 0.0, false, None);
         assert_eq!(st.reference.target(), expect, "{target}");
     }
+}
+
+#[test]
+fn the_hoist_holds_the_measured_rope_at_start_and_moves_on_a_change_of_target() {
+    let cfg = config();
+    let h = cfg.hoist.unwrap();
+    let mut st = HoistState::start(6.0, 4.85);
+    let w = st.reference(&cfg, &h, 4.85, 930.0, 0.5, false, None);
+    assert_eq!((w, st.reference.target()), ([6.0, 0.0, 0.0, 0.0, 0.0], 6.0));
+    st.reference(&cfg, &h, 3.0, 930.0, 1.0, false, None);
+    assert_eq!(st.reference.target(), 3.0);
+    assert!(st.reference.moving(1.5));
 }
 
 #[test]
@@ -148,11 +160,15 @@ fn outside_the_table_every_move_is_refused_held_flagged_and_reported_once() {
     let cfg = config();
     let mut law = Controller::designed(cfg.clone(), None).unwrap();
     let log = Count::default();
-    // 2400 kg: beyond the rated load m_L_max = 2000 kg.
+    // A rated load read 3 % high: on the table's edge, within what its certificate covers
+    // (robust_m_L = 20 %): no refusal.
+    assert!(!beyond_certified(&cfg, &crate::model::OperatingPoint { l_R0: 5.0, m_L: 2060.0 }));
+    assert!(!beyond_certified(&cfg, &crate::model::OperatingPoint { l_R0: 8.7, m_L: 40.5 }));
+    // 2500 kg: beyond the rated load m_L_max = 2000 kg by more than 20 %.
     let mut m = crate::config::Measurement {
         q: [0.0; 4],
         qd: [0.0; 4],
-        op: crate::model::OperatingPoint { l_R0: 5.0, m_L: 2400.0 },
+        op: crate::model::OperatingPoint { l_R0: 5.0, m_L: 2500.0 },
         targets: [0.0, 0.0],
     };
     law.set_hoist_input(HoistInput { rope_speed: 0.0, target: 5.0 });
