@@ -49,7 +49,8 @@ def test_the_plant_declares_model_exchange_with_the_fmi2_states_and_event_indica
     md3, md2 = read_model_description(fmi3_fmu("CranePlant")), read_model_description(dist_fmu("CranePlant"))
     me = md3.modelExchange
     assert me.modelIdentifier == md3.coSimulation.modelIdentifier == md2.modelExchange.modelIdentifier
-    assert not me.providesDirectionalDerivative and me.canGetAndSetFMUstate and me.canSerializeFMUstate
+    # providesDirectionalDerivatives (which fmpy does not read for FMI 3.0): test_directional_derivatives.py.
+    assert me.canGetAndSetFMUstate and me.canSerializeFMUstate
     assert not me.needsCompletedIntegratorStep and not me.providesEvaluateDiscreteStates
     # The same states, named by value reference in FMI 3.0 as by index in FMI 2.0.
     pairs = lambda md: [(d.variable.name, d.variable.derivative.name) for d in md.derivatives]
