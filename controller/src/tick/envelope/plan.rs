@@ -73,6 +73,22 @@ pub(super) const SAMPLES: usize = 64;
 /// Reference states a full candidate evaluates: its start and the SAMPLES after it.
 pub const CANDIDATE_SAMPLES: usize = SAMPLES + 1;
 
+/// The order the samples j (at t + horizon·j/SAMPLES) are checked in: the start, then coarse
+/// to fine (1…63 bit-reversed: 32, 16, 48, 8, 40, …), then the end, so that a candidate
+/// beyond its cutoff shows it after a few samples wherever its peak lies. The same samples
+/// as in time order, so the same maximum.
+const ORDER: [usize; CANDIDATE_SAMPLES] = {
+    assert!(SAMPLES == 64, "the bit reversal is of 6 bits");
+    let mut order = [0; CANDIDATE_SAMPLES];
+    let mut i = 1;
+    while i < SAMPLES {
+        order[i] = ((i as u8).reverse_bits() >> 2) as usize;
+        i += 1;
+    }
+    order[SAMPLES] = SAMPLES;
+    order
+};
+
 /// The ladder of durations: the first FINE_RUNGS rungs each RUNG_FACTOR times the last, then
 /// COARSE_RUNG_FACTOR times (up to MAX_TRANSITION_TIME, at most RUNGS rungs in all): a
 /// duration beyond 5.96 times the requested one is found in a few coarse rungs instead of
@@ -130,7 +146,7 @@ fn worst_beyond(
     };
     let start = at(t);
     let mut worst = 0.0f64;
-    for j in 0..=SAMPLES {
+    for (n, &j) in ORDER.iter().enumerate() {
         // The first sample is the start itself (t + horizon·0 = t).
         let u = if j == 0 { start } else { at(t + horizon * j as f64 / SAMPLES as f64) };
         for (x, x0) in u.iter().zip(start) {
@@ -138,7 +154,7 @@ fn worst_beyond(
             worst = worst.max(if x0 > 1.0 { x / (START_TOLERANCE * x0) } else { *x });
         }
         if worst > cutoff {
-            return (worst, j + 1);
+            return (worst, n + 1);
         }
     }
     (worst, CANDIDATE_SAMPLES)

@@ -302,6 +302,22 @@ fn problems(cfg: &Config) -> Vec<(Measurement, [Reference; 2], usize, Derivative
     out
 }
 
+/// [`worst`] with its samples in time order and its own arithmetic.
+fn in_time_order(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
+    let at = |time: f64| {
+        let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
+        usage(cfg, &m.op, &crate::tick::feedforward::reference_state(cfg, m, &wy, &wphi), wphi[0])
+    };
+    let start = at(t);
+    let mut worst = 0.0f64;
+    for j in 0..=64 {
+        for (x, x0) in at(t + horizon * j as f64 / 64.0).iter().zip(start) {
+            worst = worst.max(if x0 > 1.0 { x / (1.05 * x0) } else { *x });
+        }
+    }
+    worst
+}
+
 #[test]
 fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_is_bounded() {
     let cfg = config(|_| {});
@@ -327,6 +343,7 @@ fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_
         both[axis] = plan.reference;
         let horizon = (1.0 + plan.duration).max(refs[1 - axis].end(1.0)) - 1.0;
         let w = worst(&cfg, &m, &both, 1.0, horizon);
+        assert_eq!(w.to_bits(), in_time_order(&cfg, &m, &both, 1.0, horizon).to_bits());
         if plan.lengthened && !plan.infeasible {
             // The shortest rung within the envelope, refined.
             assert!(w <= 1.0 && plan.duration > requested, "{plan:?}");
