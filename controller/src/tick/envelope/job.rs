@@ -114,14 +114,13 @@ impl Job {
     /// transition found).
     pub fn plans(&self, cfg: &Config, refs: &[Reference; 2]) -> [Option<Plan>; 2] {
         let c = Coefficients::of(&cfg.model, &self.op);
-        let mut out = [None; 2];
-        for axis in 0..2 {
-            if self.axes[axis] {
-                let others = self.references(cfg, &c, refs, axis);
-                out[axis] = self.plan(cfg, &c, refs, &others, axis);
+        [0, 1].map(|axis| {
+            if !self.axes[axis] {
+                return None;
             }
-        }
-        out
+            let others = self.references(cfg, &c, refs, axis);
+            self.plan(cfg, &c, refs, &others, axis)
+        })
     }
 
     /// Why a restored job cannot be continued, if it cannot.
@@ -139,7 +138,7 @@ impl Job {
             let numbers = [s.lo, s.rung, s.hi, s.best_use, s.best_duration, s.duration];
             if s.phase > crate::tick::envelope::plan::phase::DONE
                 || s.steps > MAX_CANDIDATES as u64
-                || numbers.iter().any(|x| !(*x >= 0.0))
+                || numbers.iter().any(|x| x.is_nan() || *x < 0.0)
             {
                 return Err(format!("planning job search {s:?}"));
             }

@@ -83,6 +83,7 @@ const AXES: [&str; 2] = ["y_L", "phi_L"];
 const UNITS: [&str; 2] = ["m", "rad"];
 
 /// Puts a planned transition of `axis` in place, reporting a lengthened duration.
+#[allow(clippy::too_many_arguments)]
 fn install(
     refs: &mut [Reference; 2],
     env: &mut EnvelopeState,
@@ -267,8 +268,8 @@ pub fn prepare(
     *refs = [0, 1].map(|axis| starting_at(cfg, axis, t, &from[axis]));
     // A job planned from the lost references is dropped.
     env.job = Job::default();
-    for axis in 0..2 {
-        start_transition(cfg, m, refs, env, work, axis, t, &from[axis], targets, None);
+    for (axis, from) in from.iter().enumerate() {
+        start_transition(cfg, m, refs, env, work, axis, t, from, targets, None);
     }
     None
 }

@@ -399,8 +399,8 @@ fn a_target_every_tick_for_a_second_is_planned_with_bounded_work_and_ends_at_the
             assert_eq!(s.references, last_refs, "tick {k}");
         }
         // Four continuous derivatives at every change of the references.
-        for axis in 0..2 {
-            let (before, after) = (last_refs[axis].evaluate(t), s.references[axis].evaluate(t));
+        for (axis, (old, new)) in last_refs.iter().zip(&s.references).enumerate() {
+            let (before, after) = (old.evaluate(t), new.evaluate(t));
             for d in 0..5 {
                 assert!(
                     (before[d] - after[d]).abs() <= 1e-6 * (1.0 + before[d].abs()),
@@ -452,12 +452,11 @@ fn a_search_beyond_its_tick_starts_its_transition_a_job_later_from_the_reference
     let s = c.state();
     assert!(!s.envelope.job.active);
     assert_eq!(s.references.map(|r| r.target()), [5.0, 0.1]);
-    for axis in 1..2 {
-        assert_eq!(s.references[axis].transition_timing().unwrap().0, job.start);
-        let (a, b) = (before[axis].evaluate(job.start), s.references[axis].evaluate(job.start));
-        for d in 0..5 {
-            assert!((a[d] - b[d]).abs() <= 1e-9 * (1.0 + a[d].abs()), "axis {axis} derivative {d}: {a:?} {b:?}");
-        }
+    // The φ_L transition of the job.
+    assert_eq!(s.references[1].transition_timing().unwrap().0, job.start);
+    let (a, b) = (before[1].evaluate(job.start), s.references[1].evaluate(job.start));
+    for d in 0..5 {
+        assert!((a[d] - b[d]).abs() <= 1e-9 * (1.0 + a[d].abs()), "derivative {d}: {a:?} {b:?}");
     }
     assert!(s.envelope.planned_duration[1] > c.config().duration(1, 0.1));
     // The planned pair within the envelope.
