@@ -13,7 +13,8 @@ use crate::tick::feedforward::flat::Coefficients;
 use crate::tick::trajectory::Reference;
 
 /// The reference states a tick may evaluate for its searches: 16 full candidates (their
-/// time is in docs/performance.md). Every search of the shipped scenarios fits into it.
+/// time is in docs/performance.md). Every search of the shipped scenarios fits into it but
+/// the one of a 5 m move requested in 10 ms, so that their transitions stay as they were.
 pub const TICK_SAMPLES: usize = 16 * CANDIDATE_SAMPLES;
 
 /// The ticks a job has for its searches: enough for both axes' at their longest, since every
