@@ -13,7 +13,8 @@ use crate::tick::feedforward::flat::Coefficients;
 use crate::tick::trajectory::Reference;
 
 /// The reference states a tick may evaluate for its searches: 16 full candidates (their
-/// time is in docs/performance.md). Every search of the shipped scenarios fits into it.
+/// time is in docs/performance.md). Every search of the shipped scenarios fits into it but
+/// the one of a 5 m move requested in 10 ms, so that their transitions stay as they were.
 pub const TICK_SAMPLES: usize = 16 * CANDIDATE_SAMPLES;
 
 /// The ticks a job has for its searches: enough for both axes' at their longest, since every
@@ -114,14 +115,13 @@ impl Job {
     /// transition found).
     pub fn plans(&self, cfg: &Config, refs: &[Reference; 2]) -> [Option<Plan>; 2] {
         let c = Coefficients::of(&cfg.model, &self.op);
-        let mut out = [None; 2];
-        for axis in 0..2 {
-            if self.axes[axis] {
-                let others = self.references(cfg, &c, refs, axis);
-                out[axis] = self.plan(cfg, &c, refs, &others, axis);
+        [0, 1].map(|axis| {
+            if !self.axes[axis] {
+                return None;
             }
-        }
-        out
+            let others = self.references(cfg, &c, refs, axis);
+            self.plan(cfg, &c, refs, &others, axis)
+        })
     }
 
     /// Why a restored job cannot be continued, if it cannot.
@@ -139,7 +139,7 @@ impl Job {
             let numbers = [s.lo, s.rung, s.hi, s.best_use, s.best_duration, s.duration];
             if s.phase > crate::tick::envelope::plan::phase::DONE
                 || s.steps > MAX_CANDIDATES as u64
-                || numbers.iter().any(|x| !(*x >= 0.0))
+                || numbers.iter().any(|x| x.is_nan() || *x < 0.0)
             {
                 return Err(format!("planning job search {s:?}"));
             }

@@ -307,6 +307,22 @@ fn problems(cfg: &Config) -> Vec<(Measurement, [Reference; 2], usize, Derivative
     out
 }
 
+/// [`worst`] with its samples in time order and its own arithmetic.
+fn in_time_order(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
+    let at = |time: f64| {
+        let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
+        usage(cfg, &m.op, &crate::tick::feedforward::reference_state(cfg, m, &wy, &wphi), wphi[0])
+    };
+    let start = at(t);
+    let mut worst = 0.0f64;
+    for j in 0..=64 {
+        for (x, x0) in at(t + horizon * j as f64 / 64.0).iter().zip(start) {
+            worst = worst.max(if x0 > 1.0 { x / (1.05 * x0) } else { *x });
+        }
+    }
+    worst
+}
+
 #[test]
 fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_is_bounded() {
     let cfg = config(|_| {});
@@ -332,6 +348,7 @@ fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_
         both[axis] = plan.reference;
         let horizon = (1.0 + plan.duration).max(refs[1 - axis].end(1.0)) - 1.0;
         let w = worst(&cfg, &m, &both, 1.0, horizon);
+        assert_eq!(w.to_bits(), in_time_order(&cfg, &m, &both, 1.0, horizon).to_bits());
         if plan.lengthened && !plan.infeasible {
             // The shortest rung within the envelope, refined.
             assert!(w <= 1.0 && plan.duration > requested, "{plan:?}");
@@ -387,8 +404,8 @@ fn a_target_every_tick_for_a_second_is_planned_with_bounded_work_and_ends_at_the
             assert_eq!(s.references, last_refs, "tick {k}");
         }
         // Four continuous derivatives at every change of the references.
-        for axis in 0..2 {
-            let (before, after) = (last_refs[axis].evaluate(t), s.references[axis].evaluate(t));
+        for (axis, (old, new)) in last_refs.iter().zip(&s.references).enumerate() {
+            let (before, after) = (old.evaluate(t), new.evaluate(t));
             for d in 0..5 {
                 assert!(
                     (before[d] - after[d]).abs() <= 1e-6 * (1.0 + before[d].abs()),
@@ -440,12 +457,11 @@ fn a_search_beyond_its_tick_starts_its_transition_a_job_later_from_the_reference
     let s = c.state();
     assert!(!s.envelope.job.active);
     assert_eq!(s.references.map(|r| r.target()), [5.0, 0.1]);
-    for axis in 1..2 {
-        assert_eq!(s.references[axis].transition_timing().unwrap().0, job.start);
-        let (a, b) = (before[axis].evaluate(job.start), s.references[axis].evaluate(job.start));
-        for d in 0..5 {
-            assert!((a[d] - b[d]).abs() <= 1e-9 * (1.0 + a[d].abs()), "axis {axis} derivative {d}: {a:?} {b:?}");
-        }
+    // The φ_L transition of the job.
+    assert_eq!(s.references[1].transition_timing().unwrap().0, job.start);
+    let (a, b) = (before[1].evaluate(job.start), s.references[1].evaluate(job.start));
+    for d in 0..5 {
+        assert!((a[d] - b[d]).abs() <= 1e-9 * (1.0 + a[d].abs()), "derivative {d}: {a:?} {b:?}");
     }
     assert!(s.envelope.planned_duration[1] > c.config().duration(1, 0.1));
     // The planned pair within the envelope.
