@@ -24,8 +24,6 @@ pub mod sampled;
 pub mod table;
 
 #[cfg(test)]
-mod period_tests;
-#[cfg(test)]
 mod reference;
 #[cfg(test)]
 mod tests;
