@@ -7,7 +7,7 @@
 
 use std::sync::{Arc, Mutex, Weak};
 
-use crate::config::{Config, FeedbackDesign, Log, Scheme};
+use crate::config::{Config, Log, Scheme};
 use crate::design::certificate;
 use crate::design::schedule::{GainSchedule, ScheduleError};
 use crate::estimation::velocity_estimator as estimator;
@@ -269,7 +269,8 @@ impl Design {
         }
         // The paper's tables: their design errors and the continuous check keep their own
         // kinds; with `auto` a refusal of any kind lets the sampled design try.
-        let error = std::cell::RefCell::new(None);
+        // The refusals of the designs tried, in order.
+        let errors = std::cell::RefCell::new(Vec::new());
         let paper = |sampled: Option<f64>, log: certificate::DesignLog| {
             let designed = match sampled {
                 None => Self::paper_continuous(config, schedule.clone(), log),
@@ -277,17 +278,20 @@ impl Design {
             };
             designed.map_err(|e| {
                 let text = e.to_string();
-                error.borrow_mut().get_or_insert(e);
+                errors.borrow_mut().push(e);
                 text
             })
         };
         match certificate::auto(config, Some(&design_log), paper) {
             Ok(schedule) => Ok(schedule),
-            // One design tried: its own error; both (auto): the two refusals.
-            Err(text) => match (config.feedback_design, error.into_inner()) {
-                (FeedbackDesign::Auto, _) | (_, None) => Err(ScheduleError::Refused(text)),
-                (_, Some(e)) => Err(e),
-            },
+            // One design tried: its own error; two (auto): both refusals in one message.
+            Err(text) => {
+                let mut errors = errors.into_inner();
+                match errors.len() {
+                    1 => Err(errors.remove(0)),
+                    _ => Err(ScheduleError::Refused(text)),
+                }
+            }
         }
     }
 

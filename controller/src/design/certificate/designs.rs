@@ -187,7 +187,7 @@ pub fn certify_paper(c: &Config, schedule: &GainSchedule, log: DesignLog) -> Res
 /// where the continuous one is refused ([`auto`]).
 pub fn design_coupled(c: &Config, log: DesignLog) -> Result<CoupledSchedule, String> {
     auto(c, log, |sampled, log| match design_coupled_for(c, log, sampled) {
-        // Measured (period_tests, docs/validation.md): beyond the continuous design's reach
+        // Measured (design::dare's period tests, docs/validation.md): beyond the continuous design's reach
         // the sampled design's loop at rest hunts with the phi_L integrator (its gain
         // against the stiffness the period leaves), and holds without it. With `auto` the
         // integrator is then left out (its gains zero, the loop certified without it), and
