@@ -144,7 +144,9 @@ impl SensorFault {
         let mut x = [0.0; 3];
         r.f64s(&mut x)?;
         if !x[0].is_finite() || x[1].is_infinite() || x[2].is_infinite() {
-            return Err(StateError::Invalid(format!("plant state: sensor fault times and reading {x:?} are not finite")));
+            return Err(StateError::Invalid(format!(
+                "plant state: sensor fault times and reading {x:?} are not finite"
+            )));
         }
         let known = |v: f64| (!v.is_nan()).then_some(v);
         (self.now, self.first_step, self.frozen) = (x[0], known(x[1]), known(x[2]));
@@ -183,7 +185,13 @@ mod tests {
     fn each_kind_changes_its_output_alone_from_the_fault_time() {
         let clean = run(fault(Kind::None, 1, 0.0, 0.0));
         let cases = [
-            (Kind::Freeze, 1, 0.0, 0.0, Box::new(|_t: f64, x: f64| if x >= 1.0 { 1.0 } else { x }) as Box<dyn Fn(f64, f64) -> f64>),
+            (
+                Kind::Freeze,
+                1,
+                0.0,
+                0.0,
+                Box::new(|_t: f64, x: f64| if x >= 1.0 { 1.0 } else { x }) as Box<dyn Fn(f64, f64) -> f64>,
+            ),
             (Kind::Spike, 2, 0.5, 0.0, Box::new(|t: f64, x: f64| if (t - 1.0).abs() < 1e-9 { x + 0.5 } else { x })),
             (Kind::Drift, 3, 2.0, 0.0, Box::new(|t: f64, x: f64| if t >= 1.0 { x + 2.0 * (t - 1.0) } else { x })),
             (Kind::Dropout, 9, 0.0, 1.0, Box::new(|t: f64, x: f64| if (1.0..2.0).contains(&t) { 0.0 } else { x })),

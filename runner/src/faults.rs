@@ -48,7 +48,7 @@ impl Bus {
 
     /// The frame the controller gets at step `k` when the plant's measurements are `fresh`.
     pub fn frame(&mut self, k: usize, fresh: &[f64]) -> &[f64] {
-        let hit = |every: usize| every > 0 && k > 0 && k % every == 0;
+        let hit = |every: usize| every > 0 && k > 0 && k.is_multiple_of(every);
         self.out.copy_from_slice(fresh);
         if !self.previous.is_empty() {
             if self.late_due == Some(k) {
@@ -95,7 +95,9 @@ pub fn figures(trace: &Trace, step: f64, expect: &Expect) -> Option<FaultFigures
     let detected_at = detected.map(|k| k as f64 * step);
     let (y, phi_r) = (trace.column("y_L"), trace.column("phi_R"));
     let moving = |k: usize| {
-        k > 0 && ((y[k] - y[k - 1]).abs() > REST_SPEED * step || (phi_r[k] - phi_r[k - 1]).abs() > REST_ANGULAR_SPEED * step)
+        k > 0
+            && ((y[k] - y[k - 1]).abs() > REST_SPEED * step
+                || (phi_r[k] - phi_r[k - 1]).abs() > REST_ANGULAR_SPEED * step)
     };
     let rest_time = detected.map(|d| {
         let last_move = (d..y.len()).rev().find(|&k| moving(k)).unwrap_or(d);

@@ -802,7 +802,8 @@ mod fault_tests {
             }
             assert_eq!(faults(h), CraneControllerFaults::default());
             // A stale phi_R, even NaN: no error, a fault of that measurement and a safe stop.
-            let stale = CraneControllerMeasurements { measured: [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], ..at_rest };
+            let stale =
+                CraneControllerMeasurements { measured: [0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], ..at_rest };
             valid.measured[1] = false;
             assert_eq!(crane_controller_step_flagged(h, &stale, &valid, &mut out), CRANE_CONTROLLER_OK);
             assert!(out.warning && out.tau_MT.is_finite() && out.tau_MC.is_finite());
@@ -823,7 +824,10 @@ mod fault_tests {
             assert_eq!(crane_controller_step_flagged(h, &empty, &valid, &mut out), CRANE_CONTROLLER_OK);
             let f = faults(h);
             assert!(f.m_L == 1 && !f.safe_stop, "{f:?}");
-            assert_eq!(crane_controller_step_flagged(h, &at_rest, std::ptr::null(), &mut out), CRANE_CONTROLLER_NULL_ARGUMENT);
+            assert_eq!(
+                crane_controller_step_flagged(h, &at_rest, std::ptr::null(), &mut out),
+                CRANE_CONTROLLER_NULL_ARGUMENT
+            );
             crane_controller_destroy(h);
         }
     }

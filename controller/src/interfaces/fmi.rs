@@ -261,7 +261,8 @@ impl CoSimModel for CraneController {
         for field in saved.fields() {
             field.check()?;
         }
-        saved.law.supervision = crate::tick::supervision::SupervisionState::from_numbers(&saved.supervision).map_err(invalid)?;
+        saved.law.supervision =
+            crate::tick::supervision::SupervisionState::from_numbers(&saved.supervision).map_err(invalid)?;
         if let Some(x) = saved.law.sliding_share.iter().find(|x| !(0.0..=1.0).contains(*x)) {
             return Err(invalid(format!("sliding share {x} is not within [0, 1]")));
         }

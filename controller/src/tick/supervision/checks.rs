@@ -210,7 +210,13 @@ const DIFFERENCED_JUMPS: f64 = 10.0;
 
 /// The trusted values after this tick's readings `x`: a good reading itself, a faulty one
 /// its prediction (`was`: the faults before this tick).
-fn predict(cfg: &Config, s: &mut SupervisionState, x: &[f64; SIGNALS], was: &[Fault; SIGNALS], law_velocity: &[f64; 4]) {
+fn predict(
+    cfg: &Config,
+    s: &mut SupervisionState,
+    x: &[f64; SIGNALS],
+    was: &[Fault; SIGNALS],
+    law_velocity: &[f64; 4],
+) {
     let dt = cfg.period;
     let measured = cfg.velocity_source == VelocitySource::Measured;
     let velocity = |s: &SupervisionState, c: usize| {

@@ -75,7 +75,14 @@ fn no_stop_possible(cfg: &Config, s: &SupervisionState) -> Option<(usize, usize)
 }
 
 /// After the law's torques: once no stop is possible, they ramp to the holding values.
-pub fn hold(cfg: &Config, s: &mut SupervisionState, out: &mut TickOutput, last_torque: [f64; 2], t: f64, log: Option<&dyn Log>) {
+pub fn hold(
+    cfg: &Config,
+    s: &mut SupervisionState,
+    out: &mut TickOutput,
+    last_torque: [f64; 2],
+    t: f64,
+    log: Option<&dyn Log>,
+) {
     if !s.holding {
         let Some((a, b)) = no_stop_possible(cfg, s) else { return };
         s.holding = true;
@@ -94,8 +101,6 @@ pub fn hold(cfg: &Config, s: &mut SupervisionState, out: &mut TickOutput, last_t
     let share = ((t - s.ramp_start) / cfg.supervision.ramp_time).clamp(0.0, 1.0);
     let p = &cfg.model;
     let holding = [0.0, out.op.m_L * p.g * out.phi_l_ref.sin() / p.k_GC];
-    for i in 0..2 {
-        out.torque[i] = s.ramp_from[i] + share * (holding[i] - s.ramp_from[i]);
-        out.saturated[i] = false;
-    }
+    out.torque = std::array::from_fn(|i| s.ramp_from[i] + share * (holding[i] - s.ramp_from[i]));
+    out.saturated = [false; 2];
 }

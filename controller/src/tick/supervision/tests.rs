@@ -227,4 +227,3 @@ fn switched_off_nothing_is_checked() {
     });
     assert_eq!(first_faults(&states), vec![]);
 }
-
