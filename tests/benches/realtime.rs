@@ -38,6 +38,25 @@ fn main() {
         std::hint::black_box(c.tick(&m, (k % 8000) as f64 * 1e-3, None));
     });
     println!("controller tick (library, all parts on):          {tick:8.1} ns  (goal <= 120 ns)");
+    // The same ticks without the plausibility checks: their cost is the difference. These
+    // measurements jump (a 1 m wrap every second), so the ticks above run in a safe stop
+    // after the first jump: checks and predictions both.
+    let mut v = Values::from_start(cv::VARIABLES);
+    v.set_boolean(cv::SUPERVISION, false);
+    let mut c = CraneController::configured(&v, None).unwrap();
+    m.targets = [0.0, 0.0];
+    c.start(&m, 0.0);
+    m.targets = [2.0, 0.05];
+    let unchecked = time_per_call(41, 20_000, |k| {
+        let x = 1e-3 * ((k % 1000) as f64);
+        m.q = [x, 0.01 * x, -0.1 * x, 0.02 * x];
+        m.qd = [0.1, 0.001, -0.01, 0.002];
+        std::hint::black_box(c.tick(&m, (k % 8000) as f64 * 1e-3, None));
+    });
+    println!(
+        "controller tick without supervision:               {unchecked:8.1} ns  (checks: {:+.1} ns)",
+        tick - unchecked
+    );
 
     // Through the C functions of the packaged binaries.
     let ctrl = Lib::packaged("CraneController");
