@@ -40,6 +40,13 @@ ENVELOPE_COLUMNS = [
     ("recovering", "controller", "recovering"),
     ("tau_MT_applied", "plant", "tau_MT"), ("tau_MC_applied", "plant", "tau_MC"),
 ]
+# The supervision's outputs (runner/src/cosim.rs FAULT_COLUMNS), recorded besides for a
+# scenario whose [expect] checks faults (fault_at or no_fault).
+FAULT_COLUMNS = [(c, "controller", c) for c in ["safe_stop", "fault_holding", "fault_y_T", "fault_phi_R", "fault_b_C",
+                                                 "fault_phi_L", "fault_v_T", "fault_omega_R", "fault_v_C",
+                                                 "fault_omega_L", "fault_m_L"]]
+# At rest (runner/src/faults.rs): |dy_L/dt| below this (m/s) and |dphi_R/dt| below that (rad/s).
+REST_SPEED, REST_ANGULAR_SPEED = 1e-3, 2.5e-3
 ENVELOPE_PREFIX = "envelope-"
 FINAL_WINDOW = 1.0
 # The window at the end of a run the torques' final swing is taken over (s), as the runner's HOLD_WINDOW.
@@ -167,11 +174,12 @@ def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
         target_vr = {"y_L": ctrl.vr("y_L_target"), "phi_L_deg": ctrl.vr("phi_L_target")}
         rows = np.empty((n, len(COLUMNS)))
         envelope = "expect" in scenario
+        faults = envelope and ("fault_at" in scenario["expect"] or scenario["expect"].get("no_fault", False))
         units = {"plant": plant, "controller": ctrl}
         extra_cols, missing = [], []
-        for column, who, variable in ENVELOPE_COLUMNS if envelope else []:
+        for column, who, variable in (ENVELOPE_COLUMNS + (FAULT_COLUMNS if faults else [])) if envelope else []:
             v = units[who].vars.get(variable)
-            if v is None or v.type not in ("Real", "Boolean"):
+            if v is None or v.type not in ("Real", "Boolean", "Integer"):
                 missing.append(f"{column}: the {who} FMU's {variable} is {'not declared' if v is None else 'neither Real nor Boolean'}")
             else:
                 extra_cols.append((column, units[who], v.type, v.valueReference))
@@ -184,8 +192,15 @@ def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
         def read_extra(k, who):
             for j, (_, unit, kind, vr) in enumerate(extra_cols):
                 if unit is who:
-                    extra[k, j] = float(unit.fmu.getBoolean([vr])[0]) if kind == "Boolean" else unit.fmu.getReal([vr])[0]
+                    get = {"Boolean": unit.fmu.getBoolean, "Integer": unit.fmu.getInteger}.get(kind, unit.fmu.getReal)
+                    extra[k, j] = float(get([vr])[0])
 
+        # The measurement frames (and the load cell) every step; [fieldbus]: one frame repeated,
+        # one a step late, every repeat_period / late_period seconds (runner/src/faults.rs Bus).
+        meas_vr, ctrl_meas_vr = meas_vr + [plant.vr("m_L_meas")], ctrl_meas_vr + [ctrl.vr("m_L")]
+        bus = scenario.get("fieldbus", {})
+        every = {key: max(1, int(round(bus[key] / h))) for key in ("repeat_period", "late_period") if key in bus}
+        previous, held, late_due = None, None, None
         stopped = None
         for k in range(n):
             t = k * h
@@ -196,7 +211,18 @@ def run_trace(scenario, case, variant, dist, mismatch, op=None, unpacked=None):
                     ctrl.fmu.setReal([target_vr["phi_L_deg"]], [np.radians(targets[nxt]["phi_L_deg"])])
                 nxt += 1
             try:
-                ctrl.fmu.setReal(ctrl_meas_vr, plant.fmu.getReal(meas_vr))
+                fresh = list(plant.fmu.getReal(meas_vr))
+                frame = fresh
+                hit = lambda key: key in every and k > 0 and k % every[key] == 0
+                if previous is not None:
+                    if late_due == k:
+                        frame, late_due = held, None
+                    elif hit("late_period"):
+                        frame, held, late_due = previous, fresh, k + 1
+                    elif hit("repeat_period"):
+                        frame = previous
+                previous = fresh
+                ctrl.fmu.setReal(ctrl_meas_vr, frame)
                 ctrl.fmu.doStep(t, h)
                 c = ctrl.fmu.getReal(out_vr)
                 tau = list(c[:2])
@@ -285,7 +311,29 @@ def envelope(trace, step, expect):
         flags={f: (bool(np.any(ex[f] != 0.0)) if f in ex else None) for f in expect.get("flags", [])},
         torque_noise=[rms_above_20_hz(col["tau_MT"], step), rms_above_20_hz(col["tau_MC"], step)],
         torque_oscillation=[oscillation_3_to_20_hz(col["tau_MT"], step), oscillation_3_to_20_hz(col["tau_MC"], step)],
-        final_torque_swing=[final_swing(col["tau_MT"], step), final_swing(col["tau_MC"], step)])
+        final_torque_swing=[final_swing(col["tau_MT"], step), final_swing(col["tau_MC"], step)],
+        faults=fault_figures(trace, step, expect))
+
+
+def fault_figures(trace, step, expect):
+    """What the supervision did (runner/src/faults.rs `figures`), for a run that checks faults."""
+    if "fault_at" not in expect and not expect.get("no_fault", False):
+        return None
+    ex = trace.extra
+    cols = {c: ex[c] for c, _, _ in FAULT_COLUMNS if c in ex}
+    firsts = [int(np.argmax(x != 0.0)) for x in cols.values() if np.any(x != 0.0)]
+    detected = min(firsts) if firsts else None
+    y, phi_r = trace.rows[:, COLUMNS.index("y_L")], trace.rows[:, COLUMNS.index("phi_R")]
+    moving = np.concatenate([[False], (np.abs(np.diff(y)) > REST_SPEED * step)
+                             | (np.abs(np.diff(phi_r)) > REST_ANGULAR_SPEED * step)])
+    rest = None
+    if detected is not None:
+        after = np.nonzero(moving[detected:])[0]
+        rest = (after[-1] if len(after) else 0) * step
+    at = None if detected is None else detected * step
+    return dict(detection_time=None if at is None or "fault_at" not in expect else at - expect["fault_at"],
+                rest_time=rest, raised=[c for c, x in cols.items() if np.any(x != 0.0)],
+                missing=len(cols) < len(FAULT_COLUMNS))
 
 
 def final_swing(x, step):
@@ -401,6 +449,22 @@ def check(e, expect, stopped=None):
                 e["final_torque_swing"])
     for flag, raised in e["flags"].items():
         out.append((f"{flag} raised", {True: "raised", False: "never raised", None: "not in the trace"}[raised], raised is True))
+    f = e.get("faults")
+    if f is not None:
+        seconds = lambda x: "never" if x is None else f"{x:.4f} s"
+        if "max_detection_time" in expect:
+            m = expect["max_detection_time"]
+            d = f["detection_time"]
+            out.append((f"fault detected within {m} s of t = {expect.get('fault_at', 0.0)} s", seconds(d),
+                        d is not None and -1e-9 <= d <= m + 1e-9))
+        if "max_rest_time" in expect:
+            r = f["rest_time"]
+            out.append((f"load at rest within {expect['max_rest_time']} s of the detection", seconds(r),
+                        r is not None and r <= expect["max_rest_time"] + 1e-9))
+        if expect.get("no_fault", False):
+            out.append(("no fault raised", ", ".join(f["raised"]) or "none", not f["raised"] and not f["missing"]))
+        if f["missing"]:
+            out.append(("the supervision outputs are in the trace", "the controller FMU does not declare them", False))
     return out
 
 
