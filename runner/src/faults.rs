@@ -48,7 +48,7 @@ impl Bus {
 
     /// The frame the controller gets at step `k` when the plant's measurements are `fresh`.
     pub fn frame(&mut self, k: usize, fresh: &[f64]) -> &[f64] {
-        let hit = |every: usize| every > 0 && k > 0 && k % every == 0;
+        let hit = |every: usize| every > 0 && k > 0 && k.is_multiple_of(every);
         self.out.copy_from_slice(fresh);
         if !self.previous.is_empty() {
             if self.late_due == Some(k) {

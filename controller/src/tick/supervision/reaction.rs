@@ -101,8 +101,6 @@ pub fn hold(
     let share = ((t - s.ramp_start) / cfg.supervision.ramp_time).clamp(0.0, 1.0);
     let p = &cfg.model;
     let holding = [0.0, out.op.m_L * p.g * out.phi_l_ref.sin() / p.k_GC];
-    for i in 0..2 {
-        out.torque[i] = s.ramp_from[i] + share * (holding[i] - s.ramp_from[i]);
-        out.saturated[i] = false;
-    }
+    out.torque = std::array::from_fn(|i| s.ramp_from[i] + share * (holding[i] - s.ramp_from[i]));
+    out.saturated = [false; 2];
 }
