@@ -256,6 +256,9 @@ pub struct Hoist {
     pub transition_time: f64,
     /// ω_H of the hoist feedback: a triple closed-loop pole at −ω_H (1/s).
     pub bandwidth: f64,
+    /// The y/b feedforward runs along the planned rope length (false: the constant-rope flat
+    /// inverse at the measured length, for comparison).
+    pub varying_rope_feedforward: bool,
 }
 
 /// Relative errors of the load data the loop must tolerate.

@@ -93,7 +93,7 @@ pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
 /// The columns recorded besides [`COLUMNS`] in the runs of a hoisting scenario (the plant's
 /// `hoist` on), after the envelope columns if any: the rope length, the load height, the
 /// hoist torque the plant applies, the load mass and its load-cell reading, the rope force
-/// and the hoist's flags.
+/// and the hoist's flags; the controller's reference rope length and its hoist flags.
 pub const HOIST_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("l_R", Simulator::Plant, "l_R"),
     ("z_L", Simulator::Plant, "z_L"),
@@ -103,6 +103,9 @@ pub const HOIST_COLUMNS: &[(&str, Simulator, &str)] = &[
     ("F_R", Simulator::Plant, "F_R"),
     ("end_stop_H", Simulator::Plant, "end_stop_H"),
     ("rope_slack", Simulator::Plant, "rope_slack"),
+    ("l_R_ref", Simulator::Controller, "l_R_ref"),
+    ("saturated_H", Simulator::Controller, "saturated_H"),
+    ("outside_table", Simulator::Controller, "outside_table"),
 ];
 
 #[derive(Clone, Debug, Default)]
@@ -480,8 +483,13 @@ pub fn run_into(
     plant.start().map_err(|e| e.context("plant"))?;
     let mut controller_values = scenario.controller.clone();
     controller_values.extend(case_ctrl.clone());
-    apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
     let hoist = scenario.hoists(case);
+    // A hoist holds its rope until the scenario's first rope target: its target starts at the
+    // plant's rope length (the input's own start value would move the hoist at once).
+    if hoist && ctrl.has("l_R_target").is_some() && !controller_values.contains_key("l_R_target") {
+        controller_values.insert("l_R_target".into(), Value::Real(plant.try_get("l_R0")?));
+    }
+    apply(&mut ctrl, "controller", &controller_values, &ctrl_names)?;
     let links = hoist_links(scenario, case, &plant, &ctrl, &mut trace.notes)?;
     // The controller initialises from the plant's initial outputs.
     for c in links.iter().filter(|c| c.from == Simulator::Plant) {

@@ -8,6 +8,7 @@ pub mod error;
 pub mod fmi2;
 pub mod fmi3;
 pub mod metrics;
+pub mod metrics_hoist;
 pub mod montecarlo;
 pub mod montecarlo_report;
 pub mod scenario;
@@ -80,7 +81,7 @@ pub fn column_unit(name: &str) -> &'static str {
         "F_FT_hat" | "F_FC_hat" => "N",
         "tau_MT_applied" | "tau_MC_applied" => "N.m",
         "planned_duration_y" | "planned_duration_phi" => "s",
-        "l_R" | "z_L" => "m",
+        "l_R" | "z_L" | "l_R_ref" => "m",
         "tau_MH" => "N.m",
         "m_L" | "m_L_meas" => "kg",
         "F_R" => "N",
@@ -407,6 +408,9 @@ pub fn run_trajectory_with(
             let envelope = s.expect.as_ref().map(|x| metrics::envelope(&trace, s.step, x));
             let mut checks =
                 s.expect.as_ref().zip(envelope.as_ref()).map(|(x, e)| metrics::check(e, x)).unwrap_or_default();
+            if let Some(h) = s.expect.as_ref().and_then(|x| x.hoist.as_ref()) {
+                checks.extend(metrics_hoist::checks(&trace, s.step, h));
+            }
             if let Some(why) = &stopped {
                 // The step that failed: the one after the last recorded row.
                 let t_end = trace.rows.len() as f64 * s.step;

@@ -89,6 +89,8 @@ pub struct Expect {
     /// [`crate::metrics::HOLD_WINDOW`] of the run, which ends at rest: a hold that hunts (a
     /// count, the friction) keeps its torques moving, a still one holds them.
     pub max_final_torque_swing: Option<[f64; 2]>,
+    /// The goals of a hoisting run (`[expect.hoist]`); see [`crate::metrics_hoist::HoistExpect`].
+    pub hoist: Option<crate::metrics_hoist::HoistExpect>,
 }
 
 /// The paper's measured figures for the table (its section 8), where it gives them.

@@ -50,5 +50,6 @@ pub fn config_from_values(v: &Values) -> Result<Option<Hoist>, ModelError> {
         acceleration_limit: v.real(A_MAX_HOIST),
         transition_time: v.real(TRANSITION_TIME_HOIST),
         bandwidth: v.real(OMEGA_HOIST),
+        varying_rope_feedforward: v.boolean(VARYING_ROPE_FEEDFORWARD),
     }))
 }

@@ -265,6 +265,7 @@ fmu::variables! {
     L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
     SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();
     OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table: every move is refused and the references are held until it is back inside (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
+    VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
 }
 
 #[cfg(test)]

@@ -369,8 +369,10 @@ impl Controller {
         let shifts = cfg.load_moment_observer && cfg.observer;
         let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
         let mut r = match &rope {
-            Some(wl) => reference_state_hoisting(cfg, &at.flat, &wy, &wphi, wl, phi_ref_trig),
-            None => reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig),
+            Some(wl) if cfg.hoist.as_ref().is_some_and(|h| h.varying_rope_feedforward) => {
+                reference_state_hoisting(cfg, &at.flat, &wy, &wphi, wl, phi_ref_trig)
+            }
+            _ => reference_state_with(cfg, &at.flat, &wy, &wphi, phi_ref_trig),
         };
         let gains = at.gains;
         if gains.clamped && !*warned_clamp && cfg.hoist.is_none() {
