@@ -34,6 +34,9 @@ pub struct HoistExpect {
     pub max_rope_end_stop_contacts: Option<usize>,
     /// Peak-to-peak swing (N·m) of the hoist torque over the last 10 s of the run.
     pub max_final_hoist_torque_swing: Option<f64>,
+    /// The rope length (m) the run ends at, within 1 mm: the hoist's moves were made (a
+    /// refused move holds its reference, and the height error alone does not see it).
+    pub final_l_R: Option<f64>,
     /// The rope never goes slack (`rope_slack` never raised).
     #[serde(default)]
     pub rope_taut: bool,
@@ -120,6 +123,14 @@ pub fn checks(trace: &Trace, step: f64, expect: &HoistExpect) -> Vec<Check> {
         let what = format!("hoist torque swing at rest (last {HOLD_WINDOW} s) <= {m} N.m");
         let swing = trace.extra_column("tau_MH").map(|x| final_swing(&x, step, HOLD_WINDOW));
         out.push(limit(what, swing, m, "N.m", "not in the trace"));
+    }
+    if let Some(l) = expect.final_l_R {
+        let end = trace.extra_column("l_R").and_then(|x| x.last().copied());
+        out.push(Check {
+            what: format!("final l_R = {l} m within 1 mm"),
+            measured: end.map_or("not in the trace".into(), |e| format!("{e:.4} m")),
+            pass: end.is_some_and(|e| (e - l).abs() <= 1e-3),
+        });
     }
     if expect.rope_taut {
         let slack = trace.extra_column("rope_slack").map(|x| x.iter().any(|&v| v != 0.0));
