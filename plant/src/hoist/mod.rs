@@ -230,8 +230,11 @@ impl HoistPlant {
                     values.real(TAU_MC)
                 ))
             })?;
-            let (qdd, _) = self.crane.acceleration(&next, &u).ok_or_else(|| ModelError::new("singular mass matrix"))?;
-            rope_force = self.crane.p.rope_force(&next, &qdd);
+            let (_, _, f_r) = self
+                .crane
+                .acceleration_and_rope_force(&next, &u)
+                .ok_or_else(|| ModelError::new("singular mass matrix"))?;
+            rope_force = f_r;
             if rope_force < 0.0 && slack_onset.is_none() {
                 slack_onset = Some(rope_force);
             }
@@ -339,8 +342,7 @@ impl HoistPlant {
                 return Err(StateError::Invalid(format!("hoist state: {what} = {v} is not finite")));
             }
         }
-        for k in 0..3 {
-            let (j, t) = (STOPS[k], self.crane.travel[k]);
+        for (&j, t) in STOPS.iter().zip(self.crane.travel) {
             if !(t.min..=t.max).contains(&x.q[j]) {
                 return Err(StateError::Invalid(format!(
                     "hoist state: {} = {} lies outside its travel [{}, {}]",
