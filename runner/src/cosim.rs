@@ -358,6 +358,28 @@ fn hoist_links(
     }
     let fixed_torque = case.and_then(|c| c.plant.get("tau_MH")).or_else(|| scenario.plant.get("tau_MH"));
     let mut links = connections_for(true);
+    // A controller FMU with the hoist axis drives the hoist only with it switched on: off, its
+    // tau_MH is 0 and would drop the load.
+    let axis_on = |c: &BTreeMap<String, Value>| c.get("hoist").map(|v| *v == Value::Bool(true));
+    let axis_on = case.and_then(|c| axis_on(&c.controller)).or_else(|| axis_on(&scenario.controller)).unwrap_or(false);
+    if ctrl.has("tau_MH").is_some() && !axis_on {
+        if let Some(torque) = fixed_torque {
+            let torque = match torque {
+                Value::Real(x) => x.to_string(),
+                Value::Int(i) => i.to_string(),
+                Value::Bool(b) => b.to_string(),
+            };
+            notes.push(format!(
+                "the controller's hoist axis is off (hoist = false in [controller]): the plant's hoist torque stays at tau_MH = {torque} N.m"
+            ));
+            links.retain(|c| c.input != "tau_MH");
+        } else {
+            return Err(Error::scenario(format!(
+                "{name} hoists (hoist = true in [plant]), but the controller's hoist axis is off: set hoist = true in \
+                 [controller], or hold the hoist at a constant torque (tau_MH in [plant])"
+            )));
+        }
+    }
     if ctrl.has("tau_MH").is_none() {
         let Some(torque) = fixed_torque else {
             return Err(Error::scenario(format!(
