@@ -42,6 +42,10 @@ pub struct HoistExpect {
     pub rope_taut: bool,
 }
 
+/// One error's goals: its name, its values per row (None: not in the trace), the limits over
+/// the run and at steady state, its unit.
+type ErrorGoal<'a> = (&'a str, Option<&'a [f64]>, Option<f64>, Option<f64>, &'a str);
+
 fn max_abs(xs: impl Iterator<Item = f64>) -> f64 {
     xs.fold(0.0, |m, x| m.max(x.abs()))
 }
@@ -69,7 +73,7 @@ pub fn checks(trace: &Trace, step: f64, expect: &HoistExpect) -> Vec<Check> {
     let deg = |x: &[f64]| x.iter().map(|v| v.to_degrees()).collect::<Vec<_>>();
     let (ey_mm, ephi_deg) = (mm(&ey), deg(&ephi));
     let height_mm = height_error(trace).map(|h| mm(&h));
-    let errors: [(&str, Option<&[f64]>, Option<f64>, Option<f64>, &str); 3] = [
+    let errors: [ErrorGoal; 3] = [
         ("y_L error", Some(&ey_mm), expect.max_y_L_error_mm, expect.steady_y_L_error_mm, "mm"),
         ("phi_L error", Some(&ephi_deg), expect.max_phi_L_error_deg, expect.steady_phi_L_error_deg, "deg"),
         ("load height error", height_mm.as_deref(), expect.max_height_error_mm, expect.steady_height_error_mm, "mm"),
