@@ -124,6 +124,8 @@ pub struct Expect {
     /// Largest change (N·m) of the trolley and the carriage torque from one step to the next,
     /// after the first 2 s: a standstill's ramps, not steps.
     pub max_torque_step: Option<[f64; 2]>,
+    /// The goals of a hoisting run (`[expect.hoist]`); see [`crate::metrics_hoist::HoistExpect`].
+    pub hoist: Option<crate::metrics_hoist::HoistExpect>,
 }
 
 /// Faults of the fieldbus between the plant's measurements and the controller's inputs.

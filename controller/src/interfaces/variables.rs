@@ -337,6 +337,7 @@ fmu::variables! {
     BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
     STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
     BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
+    VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
 }
 
 #[cfg(test)]
