@@ -444,12 +444,14 @@ pub fn run_into(
     // The standstill's brake commands go to the plant's brakes (Booleans, beside the Real
     // connections); pushes drive the plant's F_load. Neither is touched otherwise.
     let standstill = matches!(controller_values.get("standstill_enabled"), Some(crate::scenario::Value::Bool(true)));
+    let commands: Vec<&Connection> = links.iter().filter(|c| c.transfer == Transfer::Command).collect();
     let brake_links = if standstill {
-        Some((ctrl.try_vrs(&["brake_T", "brake_C"])?, plant.try_vrs(&["brake_T", "brake_C"])?))
+        let (from, to): (Vec<&str>, Vec<&str>) = commands.iter().map(|c| (c.output, c.input)).unzip();
+        Some((ctrl.try_vrs(&from)?, plant.try_vrs(&to)?))
     } else {
         None
     };
-    let mut brakes = [false; 2];
+    let mut brakes = vec![false; commands.len()];
     let push_vr = if scenario.pushes.is_empty() { None } else { Some(plant.try_vrs(&["F_load"])?[0]) };
     let mut envelope = if scenario.expect.is_some() {
         let (names, reads, missing) = envelope_reads(&plant, &ctrl, standstill)?;

@@ -56,6 +56,10 @@ pub enum Transfer {
     AtStart,
     /// Before the controller's initialisation and at every communication point.
     EveryStep,
+    /// A Boolean command at every communication point (the holding brakes'): the runner passes
+    /// it where the controller's standstill drives it (`standstill_enabled`); unpassed it keeps
+    /// its start value, false, as the controller's output is then.
+    Command,
 }
 
 /// One coupling: `from`'s variable `output` drives `to`'s variable `input`.
@@ -80,6 +84,8 @@ pub fn connections() -> Vec<Connection> {
     c.push(link(Plant, "l_R0_meas", Controller, "l_R0", Transfer::AtStart));
     c.push(link(Controller, "tau_MT", Plant, "tau_MT", Transfer::EveryStep));
     c.push(link(Controller, "tau_MC", Plant, "tau_MC", Transfer::EveryStep));
+    c.push(link(Controller, "brake_T", Plant, "brake_T", Transfer::Command));
+    c.push(link(Controller, "brake_C", Plant, "brake_C", Transfer::Command));
     c
 }
 
@@ -126,7 +132,7 @@ mod tests {
             assert_eq!((to_controller[0].input, to_controller[0].transfer), (*m, Transfer::EveryStep));
         }
         let back: Vec<_> = c.iter().filter(|c| c.from == Simulator::Controller).map(|c| c.input).collect();
-        assert_eq!(back, ["tau_MT", "tau_MC"]);
+        assert_eq!(back, ["tau_MT", "tau_MC", "brake_T", "brake_C"]);
         let osp = osp_system_structure(1e-3);
         assert_eq!(osp.matches("<VariableConnection>").count(), c.len());
         assert!(osp.contains("<Simulator name=\"plant\" source=\"CranePlant.fmu\" stepSize=\"0.001\"/>"), "{osp}");

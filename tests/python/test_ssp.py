@@ -113,7 +113,7 @@ def test_the_connections_are_the_runners_and_wire_every_input():
     for c in osp.findall(".//o:VariableConnection", ons):
         a, b = c.findall("o:Variable", ons)
         osp_connections.add((a.get("simulator"), a.get("name"), b.get("simulator"), b.get("name")))
-    assert ssp_connections == osp_connections and len(ssp_connections) == 12
+    assert ssp_connections == osp_connections and len(ssp_connections) == 14
     md = {name: fmpy.read_model_description(str(ROOT / "dist" / f"{fmu}.fmu"))
           for name, fmu in [("plant", "CranePlant"), ("controller", "CraneController")]}
     causality = {name: {v.name: v.causality for v in d.modelVariables} for name, d in md.items()}
@@ -122,8 +122,8 @@ def test_the_connections_are_the_runners_and_wire_every_input():
     connected = {(b, vb) for _, _, b, vb in ssp_connections}
     for name, variables in causality.items():
         for var, c in variables.items():
-            # The targets are the operator's inputs, not coupled.
-            if c == "input" and var not in ("y_L_target", "phi_L_target"):
+            # The targets are the operator's inputs, a push on the load the world's: not coupled.
+            if c == "input" and var not in ("y_L_target", "phi_L_target", "F_load"):
                 assert (name, var) in connected, f"{name}.{var} is not connected"
 
 
