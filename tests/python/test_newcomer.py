@@ -34,7 +34,8 @@ def units():
     u = {}
     for sim, name in [("plant", "CranePlant"), ("controller", "CraneController")]:
         md = fmpy.read_model_description(dist_fmu(name))
-        u.update({(sim, v.name): v.unit for v in md.modelVariables})
+        # A Boolean has no unit: an empty cell.
+        u.update({(sim, v.name): v.unit or "" for v in md.modelVariables})
     return u
 
 
