@@ -639,6 +639,12 @@ mod tests {
                 + 2 * 8
                 + 2 * 8
                 + 2 * 8
+                // The standstill: since, share, engagement, the bands, the law's torques,
+                // the rest targets, where the brakes held, the operating point, the slip flag
+                // and the phase.
+                + 19 * 8
+                + 1
+                + 8
         );
         let law = c.running.as_ref().unwrap().law.state();
         assert_eq!(bytes[226..234], law.observers[0].rho.to_le_bytes());
@@ -655,6 +661,8 @@ mod tests {
     #[test]
     fn each_checked_field_refuses_a_value_out_of_reach() {
         let c = running();
+        // The standstill's state follows the fields (`StandstillState::save`).
+        let standstill = c.running.as_ref().unwrap().law.state().standstill;
         let v = Values::from_start(VARIABLES);
         let mut d = CraneController::configured(&v, None).unwrap();
         let at = |f: usize| {
@@ -665,6 +673,7 @@ mod tests {
                 let name = *name;
                 let mut w = StateWriter::default();
                 fields.iter().for_each(|field| field.write(&mut w));
+                standstill.save(&mut w);
                 Some((name, w.into_bytes()))
             } else {
                 None
@@ -719,6 +728,7 @@ mod tests {
             xs[0] = f64::INFINITY;
             let mut w = StateWriter::default();
             fields.iter().for_each(|field| field.write(&mut w));
+            standstill.save(&mut w);
             let err = d.load_state(&v, 0.05, &mut StateReader::new(&w.into_bytes())).unwrap_err();
             assert!(matches!(err, StateError::Invalid(_)), "field {f}: {err}");
         }
@@ -727,6 +737,7 @@ mod tests {
         s.law.sliding_share = [0.5, 1.5];
         let mut w = StateWriter::default();
         s.fields().iter().for_each(|field| field.write(&mut w));
+        standstill.save(&mut w);
         let err = d.load_state(&v, 0.05, &mut StateReader::new(&w.into_bytes())).unwrap_err();
         assert!(err.to_string().contains("sliding share 1.5"), "{err}");
         // Truncated anywhere: refused as truncated.

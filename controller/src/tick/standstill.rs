@@ -274,7 +274,9 @@ impl StandstillState {
         s.slipped = r.bool()?;
         let mut phase = [0.0];
         r.f64s(&mut phase)?;
-        let ok = (0.0..=1.0).contains(&s.share) && (0.0..=1.0).contains(&s.engagement);
+        let numbers = [s.since].into_iter().chain(s.low).chain(s.high).chain(s.law_torque).chain(s.targets);
+        let finite = numbers.chain(s.held_at).chain(s.op).all(f64::is_finite);
+        let ok = finite && (0.0..=1.0).contains(&s.share) && (0.0..=1.0).contains(&s.engagement);
         match Phase::ALL.get(phase[0] as usize) {
             Some(p) if ok && phase[0].fract() == 0.0 => s.phase = *p,
             _ => {
