@@ -256,8 +256,10 @@ fmu::variables! {
     STANDSTILL_RELEASE_SWAY: Real = real("standstill_release_sway", "rad", "standstill_enabled: a rope angle beyond this with the brakes closed (a push on the load) opens them, so the feedback damps the sway").parameter(1e-3).range(0.0, 0.5);
     BRAKE_SLIP_TOLERANCE: Real = real("brake_slip_tolerance", "m", "standstill_enabled: a drive held by its brake whose reading moved farther than this slips: reported (brake_slip, a warning), the brakes opened, the feedback holds the load; no standstill until the next target").parameter(3e-4).range(0.0, 1.0);
     STANDSTILL_RAMP_TIME: Real = real("standstill_ramp_time", "s", "standstill_enabled: time of the torques' ramp to zero once the brakes are closed, and back to the holding torque before they open").parameter(0.5).range(1e-3, 100.0);
-    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "standstill_enabled: the brakes' closing time, as the plant's: the ramp down starts after it").parameter(0.2).range(0.0, 10.0);
-    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "standstill_enabled: the brakes' opening time, as the plant's: the move starts after it").parameter(0.15).range(0.0, 10.0);
+    // The plant's declarations (the same parameters of the same brakes): standstill_enabled
+    // waits this long for the brakes to close before the ramp down, to open before the move.
+    BRAKE_CLOSE_TIME: Real = real("brake_close_time", "s", "Time a brake takes from open to closed: its holding force rises linearly over it (0: at once)").parameter(0.2).range(0.0, 10.0);
+    BRAKE_OPEN_TIME: Real = real("brake_open_time", "s", "Time a brake takes from closed to open: its holding force falls linearly over it (0: at once)").parameter(0.15).range(0.0, 10.0);
     BRAKE_T: Boolean = boolean("brake_T", "Trolley holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
     BRAKE_C: Boolean = boolean("brake_C", "Carriage holding brake command (true: close), for the plant's input of the same name; false unless standstill_enabled").output().initially_from_parameters();
     STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
