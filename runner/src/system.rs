@@ -56,6 +56,10 @@ pub enum Transfer {
     AtStart,
     /// Before the controller's initialisation and at every communication point.
     EveryStep,
+    /// A Boolean command at every communication point (the holding brakes'): the runner passes
+    /// it where the controller's standstill drives it (`standstill_enabled`); unpassed it keeps
+    /// its start value, false, as the controller's output is then.
+    Command,
 }
 
 /// One coupling: `from`'s variable `output` drives `to`'s variable `input`.
@@ -100,6 +104,8 @@ pub fn connections_for(hoist: bool) -> Vec<Connection> {
     if hoist {
         c.push(link(Controller, HOIST_LINKS[1].0, Plant, HOIST_LINKS[1].1, Transfer::EveryStep));
     }
+    c.push(link(Controller, "brake_T", Plant, "brake_T", Transfer::Command));
+    c.push(link(Controller, "brake_C", Plant, "brake_C", Transfer::Command));
     c
 }
 
@@ -146,7 +152,7 @@ mod tests {
             assert_eq!((to_controller[0].input, to_controller[0].transfer), (*m, Transfer::EveryStep));
         }
         let back: Vec<_> = c.iter().filter(|c| c.from == Simulator::Controller).map(|c| c.input).collect();
-        assert_eq!(back, ["tau_MT", "tau_MC"]);
+        assert_eq!(back, ["tau_MT", "tau_MC", "brake_T", "brake_C"]);
         // Hoisting: the operating point every step, the rope speed and the hoist torque too.
         let hoisting = connections_for(true);
         let every = |name: &str| hoisting.iter().any(|c| c.output == name && c.transfer == Transfer::EveryStep);
