@@ -219,6 +219,13 @@ pub struct CraneControllerConfig {
     pub standstill_ramp_time: f64,
     pub brake_close_time: f64,
     pub brake_open_time: f64,
+    /// How the feedback is made for the period: 0 continuous (designed in continuous time,
+    /// then sampled), 1 discrete (for the plant sampled at T_s), 2 auto (continuous where its
+    /// sampled loop is certified, else discrete).
+    pub feedback_design: i32,
+    /// Hoisting: the y/b feedforward along the planned rope length (false: the constant-rope
+    /// one at the measured length).
+    pub varying_rope_feedforward: bool,
 }
 
 /// Which values of a `CraneControllerMeasurements` the caller vouches for: false says the
@@ -392,10 +399,11 @@ fields!(
     real standstill_release_sway, real brake_slip_tolerance, real standstill_ramp_time, real brake_close_time,
     real brake_open_time;
     integer m_L_points, integer l_R0_points, integer hoist_m_L_points, integer hoist_l_R_points;
-    enumeration feedforward, enumeration design, enumeration velocity_source;
+    enumeration feedforward, enumeration design, enumeration velocity_source, enumeration feedback_design;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,
     boolean load_moment_observer, boolean integral_action, boolean integral_y_L, boolean envelope,
-    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean hoist, boolean supervision, boolean standstill_enabled
+    boolean bumpless_start, boolean catch_swing, boolean sliding_gains, boolean hoist, boolean supervision, boolean standstill_enabled,
+    boolean varying_rope_feedforward
 );
 
 /// The typed reference of a configuration field's variable.

@@ -157,7 +157,10 @@ impl Log for Count {
 
 #[test]
 fn outside_the_table_every_move_is_refused_held_flagged_and_reported_once() {
-    let cfg = config();
+    // The load is set down in one tick below: the supervision would take that for a load-cell
+    // fault and keep the last trusted mass; this test is about the refusal alone.
+    let mut cfg = config();
+    cfg.supervision.enabled = false;
     let mut law = Controller::designed(cfg.clone(), None).unwrap();
     let log = Count::default();
     // A rated load read 3 % high: on the table's edge, within what its certificate covers
