@@ -51,3 +51,24 @@ impl HoistDrive {
         }
     }
 }
+
+/// The shortest rope the hoist allows: the plant's upper rope end stop, the lower end of the
+/// controller's rope targets and of its hoisting gain table.
+pub const ROPE_LENGTH_MIN: Parameter = Parameter {
+    name: "l_R_min",
+    unit: "m",
+    description: "hoist: shortest rope length: the plant's upper rope end stop (rigid, inelastic); the controller clamps rope targets to [l_R_min, l_R_max] and spans its hoisting gain table over it",
+    nominal: 1.0,
+    min: 0.1,
+    max: 100.0,
+};
+
+/// The longest rope the hoist allows (as [`ROPE_LENGTH_MIN`]).
+pub const ROPE_LENGTH_MAX: Parameter = Parameter {
+    name: "l_R_max",
+    unit: "m",
+    description: "hoist: longest rope length: the plant's lower rope end stop (rigid, inelastic); the controller clamps rope targets to [l_R_min, l_R_max] and spans its hoisting gain table over it",
+    nominal: 8.5,
+    min: 0.1,
+    max: 100.0,
+};

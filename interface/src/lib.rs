@@ -264,7 +264,7 @@ pub const ENCODER_RESOLUTION_ANGLE: Parameter = Parameter {
 };
 
 mod hoist;
-pub use hoist::{HoistDrive, HOIST, ROPE_SPEED};
+pub use hoist::{HoistDrive, HOIST, ROPE_LENGTH_MAX, ROPE_LENGTH_MIN, ROPE_SPEED};
 
 #[cfg(test)]
 mod tests {

@@ -94,8 +94,8 @@ fmu::variables! {
     // changes the fixed-rope plant.
     HOIST_ON @ 77: Boolean = HOIST.parameter(false);
     HOIST_DRIVE @ [78, 79, 80, 81, 82, 83, 84]: [Real; 7] = HoistDrive::declarations();
-    L_R_MIN @ 85: Real = real("l_R_min", "m", "Shortest rope length (hoist on): the hook block's upper end stop, rigid and inelastic").parameter(1.0).range(0.1, 100.0);
-    L_R_MAX @ 86: Real = real("l_R_max", "m", "Longest rope length (hoist on): the rope's lower end stop, rigid and inelastic").parameter(10.0).range(0.1, 100.0);
+    L_R_MIN @ 85: Real = crane_interface::ROPE_LENGTH_MIN.parameter();
+    L_R_MAX @ 86: Real = crane_interface::ROPE_LENGTH_MAX.parameter();
     T_LOAD_CELL @ 87: Real = real("T_load_cell", "s", "Time constant of the load cell (hoist on): m_L_meas follows the load mass m_L with this first-order lag (0: at once)").parameter(0.5).range(0.0, 100.0);
     VELOCITY_NOISE_DL_R @ 88: Real = real("velocity_noise_dl_R", "m/s", "velocity_output = noisy: standard deviation of the noise on dl_R").parameter(1e-3).range(0.0, 10.0);
     TAU_MH @ 89: Real = real("tau_MH", "N.m", "Hoist motor torque tau_MH (hoist on; positive lifts the load); drive force at the rope F_MH = k_GH*tau_MH").input(0.0);

@@ -189,7 +189,10 @@ fn the_estimator_meets_the_encoder_goals_where_the_differenced_or_noisy_velociti
     // going with the load held far off. Measured: trolley torque noise 14.1 N·m (goal 0.3),
     // φ_L in the last 10 s 5.74° (goal 0.01°); the bands are 10 × and 100 × the goals, so a
     // run that fails for another reason, or that merely misses a goal, fails the test.
-    let differenced = run(&fmus, &with(&base, "differenced-measured", 1, 0)).unwrap();
+    // (The law alone: the supervision would flag the differenced velocities and stop.)
+    let mut alone = with(&base, "differenced-measured", 1, 0);
+    alone.controller.insert("supervision".into(), Value::Bool(false));
+    let differenced = run(&fmus, &alone).unwrap();
     assert!(differenced.noise[0] > 3.0 && differenced.phi_late_deg > 1.0, "differenced velocities used directly");
 
     // Noisy velocities: used directly, the torques chatter; the estimator never reads them,

@@ -83,7 +83,10 @@ fn run(f: &Fmus, s: &Scenario) -> Result<Outcome, String> {
 }
 
 /// The old behaviour: no envelope, references starting at the targets.
-const OFF: [(&str, Value); 2] = [("envelope", Value::Bool(false)), ("bumpless_start", Value::Bool(false))];
+/// The law without its envelope (and without the supervision, whose safe stop would otherwise
+/// catch what the envelope is there to prevent).
+const OFF: [(&str, Value); 3] =
+    [("envelope", Value::Bool(false)), ("bumpless_start", Value::Bool(false)), ("supervision", Value::Bool(false))];
 
 /// How the load was lost.
 #[derive(Debug, PartialEq, Eq)]
@@ -281,6 +284,9 @@ fn the_c_api_starts_from_the_measured_load_when_targets_are_set_before_the_first
             assert_eq!(crane_controller_config_default(&mut config), CRANE_CONTROLLER_OK);
             config.bumpless_start = bumpless;
             config.envelope = bumpless;
+            // The load mass jumps from 930 to 2000 kg below: the supervision would keep the
+            // trusted mass; the envelope's clamp is the point here.
+            config.supervision = false;
             let mut h = std::ptr::null_mut();
             assert_eq!(crane_controller_create(&config, &mut h), CRANE_CONTROLLER_OK);
             assert_eq!(crane_controller_set_targets(h, 0.0, 0.0), CRANE_CONTROLLER_OK);

@@ -273,8 +273,8 @@ fmu::variables! {
     HOIST: Boolean = crane_interface::HOIST.parameter(false);
     HOIST_DRIVE: [Real; 7] = crane_interface::HoistDrive::declarations();
     TAU_MH_MAX: Real = real("tau_MH_max", "N.m", "Hoist torque limit (the output tau_MH is in ±tau_MH_max)").parameter(200.0).range(1e-6, 1e4);
-    L_R_MIN: Real = real("l_R_min", "m", "hoist: shortest rope the hoist reaches (rope targets are clamped to [l_R_min, l_R_max]; the gain table's shortest rope when hoisting)").parameter(1.0).range(0.1, 100.0);
-    L_R_MAX: Real = real("l_R_max", "m", "hoist: longest rope the hoist reaches (the gain table's longest rope when hoisting)").parameter(8.5).range(0.1, 100.0);
+    L_R_MIN: Real = crane_interface::ROPE_LENGTH_MIN.parameter();
+    L_R_MAX: Real = crane_interface::ROPE_LENGTH_MAX.parameter();
     V_MAX_HOIST: Real = real("v_max_hoist", "m/s", "hoist: peak rope speed of a hoist transition; at most the speed under which the scheduled loop stays stable while the rope length varies (larger values are reduced to it)").parameter(1.0).range(1e-3, 10.0);
     A_MAX_HOIST: Real = real("a_max_hoist", "m/s2", "hoist: peak rope acceleration of a hoist transition").parameter(0.5).range(1e-3, 10.0);
     TRANSITION_TIME_HOIST: Real = real("transition_time_hoist", "s", "hoist: shortest duration of a rope-length transition (limits may lengthen it)").parameter(8.0).range(0.01, 1e4);

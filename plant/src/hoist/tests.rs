@@ -118,8 +118,8 @@ fn energy_is_conserved_without_friction_and_damping_while_the_rope_length_swings
 /// Counts contact-flag changes of the rope while it is driven into a stop for 5 s.
 #[test]
 fn the_rope_stops_at_its_length_limits_once_without_chatter_and_holds_the_load() {
-    let p = plant(&[("l_R0", 9.9)], true);
-    let mut values = values_with(&[("l_R0", 9.9)], true);
+    let p = plant(&[("l_R0", 9.9), ("l_R_max", 10.0)], true);
+    let mut values = values_with(&[("l_R0", 9.9), ("l_R_max", 10.0)], true);
     let mut hp = p;
     hp.start(&values).unwrap();
     let mut sensors = crate::CranePlant::new(&values).sensors;
