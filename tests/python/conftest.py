@@ -24,7 +24,9 @@ def measurements():
     plant = read_model_description(dist_fmu("CranePlant"))
     controller = {v.name: v for v in read_model_description(dist_fmu("CraneController")).modelVariables}
     names = [v.name for v in plant.modelVariables
-             if v.causality == "output" and v.name in controller and controller[v.name].causality == "input"]
+             if v.causality == "output" and v.name in controller and controller[v.name].causality == "input"
+             # The rope speed is the hoist's, wired only when hoisting.
+             and v.name != "dl_R"]
     assert len(names) == 8, names
     return names
 

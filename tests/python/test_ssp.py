@@ -122,10 +122,11 @@ def test_the_connections_are_the_runners_and_wire_every_input():
     connected = {(b, vb) for _, _, b, vb in ssp_connections}
     for name, variables in causality.items():
         for var, c in variables.items():
-            # The targets are the operator's inputs and a push on the load the world's: not
-            # coupled; the hoist's torque and rope speed are coupled only when hoisting (the
-            # SSP's fig8 keeps the rope fixed).
-            if c == "input" and var not in ("y_L_target", "phi_L_target", "l_R_target", "tau_MH", "dl_R", "F_load"):
+            # The targets and the fault reset are the operator's inputs and a push on the load
+            # the world's: not coupled; the hoist's torque and rope speed are coupled only when
+            # hoisting (the SSP's fig8 keeps the rope fixed).
+            operator = ("y_L_target", "phi_L_target", "l_R_target", "fault_reset")
+            if c == "input" and var not in operator + ("tau_MH", "dl_R", "F_load"):
                 assert (name, var) in connected, f"{name}.{var} is not connected"
 
 

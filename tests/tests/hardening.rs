@@ -434,9 +434,9 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
                 assert!(deps.contains(d), "{model}: {name} moves with {} but does not list it", vars[*d].name);
             }
             // A list that names inputs is not a blanket one: some input does move it.
-            // (The rope force moves with the hoist torque only with the hoist on, and the
-            // probe runs with the defaults: hoist off, F_R = 0.)
-            if deps.iter().any(|&d| is_input(d)) && name != "F_R" {
+            // (The rope force and the hoist's friction move with the hoist torque only with
+            // the hoist on, and the probe runs with the defaults: hoist off, both 0.)
+            if deps.iter().any(|&d| is_input(d)) && name != "F_R" && name != "F_FH" {
                 assert!(observed[k].iter().any(|&d| is_input(d)), "{model}: {name} lists inputs but moves with none");
             }
         }

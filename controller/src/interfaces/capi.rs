@@ -276,37 +276,6 @@ pub struct CraneControllerMeasurements {
     pub l_R0: f64,
 }
 
-/// The C declarations of the measurements that controller/cbindgen.toml puts into the
-/// header (a test checks that it holds exactly this text): the X-macro
-/// `CRANE_MEASUREMENTS(X)`, calling `X(name, unit, description, min, max)` per
-/// measurement, and `CraneControllerMeasurements` declared from it.
-pub fn c_measurements() -> String {
-    use std::fmt::Write;
-    let mut h = String::from(
-        "// The measurements, in the order of the plant's outputs and the controller's inputs\n\
-         // (crane_interface::MEASUREMENTS): X(name, unit, description, min, max) each.\n\
-         #define CRANE_MEASUREMENTS(X)",
-    );
-    for s in &crane_interface::MEASUREMENTS {
-        let _ = write!(h, " \\\n  X({}, \"{}\", \"{}\", {:e}, {:e})", s.name, s.unit, s.description, s.min, s.max);
-    }
-    let _ = write!(
-        h,
-        "\n\n// The measured state and the scheduling inputs of one period: the CRANE_MEASUREMENTS, then\n\
-         // the measured load mass and rope length.\n\
-         typedef struct CraneControllerMeasurements {{\n\
-         #define CRANE_MEASUREMENT_FIELD(name, unit, description, min, max) double name;\n  \
-         CRANE_MEASUREMENTS(CRANE_MEASUREMENT_FIELD)\n\
-         #undef CRANE_MEASUREMENT_FIELD\n  \
-         double {};\n  \
-         double {};\n\
-         }} CraneControllerMeasurements;\n",
-        crane_interface::LOAD_MASS.name,
-        crane_interface::ROPE_LENGTH.name
-    );
-    h
-}
-
 /// What one period decided.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -735,59 +704,6 @@ unsafe fn step(
     })
 }
 
-/// The hoist's inputs for the next periods: the rope speed dl_R/dt from the drum encoder
-/// (m/s, positive lowering) and the rope target (m; a change starts a transition). The rope
-/// length and load mass are the measurements' l_R0 and m_L. Hold until set again.
-///
-/// # Safety
-/// `handle` is NULL or from `crane_controller_create`.
-#[no_mangle]
-pub unsafe extern "C" fn crane_controller_set_hoist(
-    handle: *mut CraneControllerHandle,
-    dl_R: f64,
-    l_R_target: f64,
-) -> i32 {
-    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
-        // SAFETY: per the contract.
-        let Some(h) = (unsafe { handle.as_mut() }) else { return CRANE_CONTROLLER_NULL_ARGUMENT };
-        for (value, r) in [(dl_R, vars::DL_R), (l_R_target, vars::L_R_TARGET)] {
-            if !value.is_finite() || !VARIABLES[r.vr() as usize].admits(value) {
-                h.error.set("a hoist input is not finite or outside its range");
-                return CRANE_CONTROLLER_BAD_INPUT;
-            }
-        }
-        let input = crate::tick::hoist::HoistInput { rope_speed: dl_R, target: l_R_target };
-        h.controller.set_hoist_input(input);
-        CRANE_CONTROLLER_OK
-    })
-}
-
-/// The hoist's results of the last period (all zero but l_R_ref, the measured rope length,
-/// without the hoist).
-///
-/// # Safety
-/// `handle` is NULL or from `crane_controller_create`; `output` NULL or writable.
-#[no_mangle]
-pub unsafe extern "C" fn crane_controller_hoist_outputs(
-    handle: *const CraneControllerHandle,
-    output: *mut CraneControllerHoistOutputs,
-) -> i32 {
-    guard(CRANE_CONTROLLER_INTERNAL_ERROR, || {
-        // SAFETY: per the contract.
-        let (Some(h), Some(o)) = (unsafe { handle.as_ref() }, unsafe { output.as_mut() }) else {
-            return CRANE_CONTROLLER_NULL_ARGUMENT;
-        };
-        let out = h.controller.last().hoist;
-        *o = CraneControllerHoistOutputs {
-            tau_MH: out.torque,
-            l_R_ref: out.rope_reference,
-            saturated_H: out.saturated,
-            outside_table: out.outside_table,
-        };
-        CRANE_CONTROLLER_OK
-    })
-}
-
 /// Back to the state right after `crane_controller_create` (same configuration).
 ///
 /// # Safety
@@ -846,54 +762,13 @@ pub unsafe extern "C" fn crane_controller_last_error(handle: *const CraneControl
     }
 }
 
+mod header;
+mod hoist;
+pub use header::c_measurements;
+pub use hoist::{crane_controller_hoist_outputs, crane_controller_set_hoist};
+
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use fmu::{Causality, Kind};
-
-    #[test]
-    fn every_parameter_has_exactly_one_field_and_targets_too() {
-        let mut expected: Vec<&str> = VARIABLES
-            .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .map(|v| v.name)
-            .chain(["y_L_target", "phi_L_target"])
-            .collect();
-        let mut names = CraneControllerConfig::NAMES.to_vec();
-        expected.sort_unstable();
-        names.sort_unstable();
-        assert_eq!(names, expected);
-        for n in CraneControllerConfig::NAMES {
-            let kind = variable(n).kind;
-            assert!(matches!(kind, Kind::Real | Kind::Integer | Kind::Boolean));
-        }
-    }
-
-    #[test]
-    fn the_measurement_struct_has_the_layout_of_the_headers_declaration() {
-        use std::mem::{offset_of, size_of};
-        let n = crane_interface::MEASUREMENTS.len();
-        assert_eq!(size_of::<CraneControllerMeasurements>(), (n + 2) * size_of::<f64>());
-        assert_eq!(offset_of!(CraneControllerMeasurements, m_L), n * size_of::<f64>());
-        assert_eq!(offset_of!(CraneControllerMeasurements, l_R0), (n + 1) * size_of::<f64>());
-        // The names the header gives the fields after the measurements.
-        assert_eq!(
-            [crane_interface::LOAD_MASS.name, crane_interface::ROPE_LENGTH.name],
-            [VARIABLES[vars::M_L.vr() as usize].name, VARIABLES[vars::L_R0.vr() as usize].name]
-        );
-    }
-
-    #[test]
-    fn the_header_declares_the_measurements_from_the_interface() {
-        let config = include_str!("../../cbindgen.toml");
-        let text = c_measurements();
-        assert!(
-            config.contains(&format!("after_includes = \'\'\'\n{text}\'\'\'")),
-            "controller/cbindgen.toml's after_includes must be exactly:\n{text}"
-        );
-        assert!(config.contains("\"CraneControllerMeasurements\""), "cbindgen leaves the struct to after_includes");
-    }
-}
+mod tests;
 
 #[cfg(test)]
 mod fault_tests;
