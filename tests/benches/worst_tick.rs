@@ -106,7 +106,7 @@ fn main() {
             l_R: None,
         });
     }
-    // The retarget the issue measured: fig8 sent to 6 m at 9 s.
+    // The retarget measured at its worst before the bounded tick: fig8 sent to 6 m at 9 s.
     let mut fig8 = scenario::find(&dir, "fig8").unwrap();
     fig8.name = "fig8-retarget-6m-at-9s".into();
     fig8.duration = 20.0;

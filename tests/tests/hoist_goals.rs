@@ -72,7 +72,7 @@ fn the_table_edges_keep_their_limits() {
     assert!(meets_its_goals(&fmus(), "hoist-table-edges") >= 2 * 2 * 9);
 }
 
-/// The feedforward ablation: the work cycle with the constant-rope flat inverse
+/// The feedforward ablation: the work cycle with the constant-rope flat inverse
 /// (evaluated at the measured rope length) against the varying-rope one.
 #[test]
 fn the_varying_rope_feedforward_tracks_the_work_cycle_at_least_3x_better_than_the_constant_rope_one() {
@@ -88,7 +88,7 @@ fn the_varying_rope_feedforward_tracks_the_work_cycle_at_least_3x_better_than_th
         let (hoisting, constant) = (y_max(&s), y_max(&constant));
         println!("{v:?}: y_L max {:.3} mm hoisting, {:.3} mm constant-rope", hoisting * 1e3, constant * 1e3);
         assert!(constant >= 3.0 * hoisting, "{v:?}: {constant} vs {hoisting}");
-        // The constant-rope inverse misses by centimetres (the estimate: 12 mm on
+        // The constant-rope inverse misses by centimetres (the estimate: 12 mm on
         // a point-mass crane for 6 -> 3 m over 5 m in 9 s).
         assert!(constant > 5e-3, "{v:?}: {constant}");
     }

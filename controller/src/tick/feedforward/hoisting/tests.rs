@@ -10,7 +10,7 @@ fn point_mass() -> ModelParameters {
     ModelParameters(crane_interface::Mechanics { s_L: 0.0, J_Lx: 0.0, ..crane_interface::Mechanics::NOMINAL })
 }
 
-/// The case: from 6 m to 3 m of rope while the load travels 5 m, both in 9 s.
+/// The reference case: from 6 m to 3 m of rope while the load travels 5 m, both in 9 s.
 fn work_cycle_lift() -> (Transition, Transition) {
     (
         Transition::new(0.0, 9.0, &[0.0; 5], 5.0).unwrap(),
@@ -56,7 +56,7 @@ fn the_derivatives_are_those_of_the_relations_along_the_rope() {
     }
 }
 
-/// y_T(t), ẏ_T, ÿ_T of the feedforward along the lift (ÿ_T by central differences of
+/// y_T(t), ẏ_T, ÿ_T of the feedforward along the reference lift (ÿ_T by central differences of
 /// ẏ_T, an independent route to the second derivative).
 fn trolley_path(p: &ModelParameters, hoisting: bool) -> impl Fn(f64) -> [f64; 3] {
     let (y_tr, l_tr) = work_cycle_lift();
