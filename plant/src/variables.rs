@@ -102,9 +102,9 @@ fmu::variables! {
     L_R @ 90: Real = real("l_R", "m", "Rope length l_R, true (not quantised; hoist off: l_R0)").output().initially_from_parameters();
     DL_R @ 91: Real = ROPE_SPEED.output().initially_from_parameters();
     Z_L @ 92: Real = real("z_L", "m", "Height of the load's centre of gravity above the trolley's rope suspension, -l_R cos(phi_R) + b_C sin(phi_L) - s_L cos(phi_L) (exact; negative: below)").output().initially_from_parameters();
-    F_R @ 93: Real = real("F_R", "N", "Rope force (tension; hoist on, 0 with the hoist off): negative means the rope would push, i.e. it goes slack (rope_slack)").output();
-    F_FH @ 94: Real = real("F_FH", "N", "Friction force acting on the hoist drive at the rope (the plant's true friction; hoist on)").output();
-    ROPE_SLACK @ 95: Boolean = boolean("rope_slack", "The rope force F_R is negative: a real rope would go slack, the model's rigid rope keeps holding the load (a warning at each onset)").output();
+    F_R @ 93: Real = real("F_R", "N", "Rope force (tension; hoist on, 0 with the hoist off): negative means the rope would push, i.e. it goes slack (rope_slack)").output().initially_from_parameters();
+    F_FH @ 94: Real = real("F_FH", "N", "Friction force acting on the hoist drive at the rope (the plant's true friction; hoist on)").output().initially_from_parameters();
+    ROPE_SLACK @ 95: Boolean = boolean("rope_slack", "The rope force F_R is negative: a real rope would go slack, the model's rigid rope keeps holding the load (a warning at each onset)").output().initially_from_parameters();
     END_STOP_H @ 96: Boolean = boolean("end_stop_H", "The rope is at its shortest or longest length (l_R_min, l_R_max): set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
     // Sensor fault injection (crate::sensor_faults): one measurement output goes wrong from
     // sensor_fault_time on.

@@ -434,11 +434,7 @@ fn initial_unknowns_declare_their_dependencies_and_the_models_agree() {
                 assert!(deps.contains(d), "{model}: {name} moves with {} but does not list it", vars[*d].name);
             }
             // A list that names inputs is not a blanket one: some input does move it.
-            // (The hoist's outputs move with the hoist torque only with the hoist on, and the
-            // probe runs with the defaults: hoist off, the rope's force, friction and slack
-            // flag held at 0.)
-            let hoist_only = ["F_R", "F_FH", "rope_slack", "end_stop_H", "dl_R"].contains(&name.as_str());
-            if deps.iter().any(|&d| is_input(d)) && !hoist_only {
+            if deps.iter().any(|&d| is_input(d)) {
                 assert!(observed[k].iter().any(|&d| is_input(d)), "{model}: {name} lists inputs but moves with none");
             }
         }

@@ -285,7 +285,7 @@ fmu::variables! {
     DL_R: Real = crane_interface::ROPE_SPEED.input();
     L_R_TARGET: Real = real("l_R_target", "m", "hoist: target rope length (clamped to [l_R_min, l_R_max]); a change starts a transition (at start the hoist holds the measured rope length, whatever the target)").input(4.85).range(0.0, 100.0);
     TAU_MH: Real = real("tau_MH", "N.m", "Hoist motor torque (positive lifts: the rope force F_MH = k_GH tau_MH), saturated at ±tau_MH_max; 0 without the hoist").output().range(-1e4, 1e4).initially_from_parameters();
-    L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output().initially_from_parameters();
+    L_R_REF: Real = real("l_R_ref", "m", "hoist: reference rope length of the planned transition (without the hoist: the measured l_R0)").output();
     SATURATED_H: Boolean = boolean("saturated_H", "The hoist torque was limited in the last tick").output().initially_from_parameters();
     OUTSIDE_TABLE: Boolean = boolean("outside_table", "hoist: the measured operating point (m_L, l_R0) lies outside the gain table by more than its certificate covers (robust_m_L, robust_l_R0 beyond the edge): every move is refused and the references are held until it is back (without the hoist: false; see schedule_clamped)").output().initially_from_parameters();
     // Appended (value references stay): the feedback designed for the period it runs at.
@@ -309,18 +309,18 @@ fmu::variables! {
     FAULT_RAMP_TIME: Real = real("fault_ramp_time", "s", "supervision: a fault that leaves no stop possible (a position and its velocity both faulty, or two positions) ramps the torques linearly to their holding values (0 and m_L g sin(phi_L,ref)/k_GC) in this time").parameter(1.0).range(1e-3, 1e3);
     FAULT_RESET: Boolean = boolean("fault_reset", "supervision: while true, the faults are cleared and the checks start afresh at each step (the law then plans from its references to the targets again); nothing else clears a fault but fmi2Reset").input(false);
     FAULT_CODES: [Integer; 9] = [
-        integer("fault_y_T", "supervision: fault code of the y_T reading: 0 none, 1 missing (not valid), 2 out of range, 3 jump (rate), 4 frozen, 5 inconsistent with its position, 6 differenced (changes faster than any drive, again and again)").output(),
-        integer("fault_phi_R", "supervision: fault code of the phi_R reading (as fault_y_T)").output(),
-        integer("fault_b_C", "supervision: fault code of the b_C reading (as fault_y_T)").output(),
-        integer("fault_phi_L", "supervision: fault code of the phi_L reading (as fault_y_T)").output(),
-        integer("fault_v_T", "supervision: fault code of the v_T reading (as fault_y_T)").output(),
-        integer("fault_omega_R", "supervision: fault code of the omega_R reading (as fault_y_T)").output(),
-        integer("fault_v_C", "supervision: fault code of the v_C reading (as fault_y_T)").output(),
-        integer("fault_omega_L", "supervision: fault code of the omega_L reading (as fault_y_T)").output(),
-        integer("fault_m_L", "supervision: fault code of the load mass m_L (1 missing, 2 outside [m_L_min/2, 2 m_L_max], 3 jump): the gains stay at the last trusted mass, no stop").output(),
+        integer("fault_y_T", "supervision: fault code of the y_T reading: 0 none, 1 missing (not valid), 2 out of range, 3 jump (rate), 4 frozen, 5 inconsistent with its position, 6 differenced (changes faster than any drive, again and again)").output().initially_from_parameters(),
+        integer("fault_phi_R", "supervision: fault code of the phi_R reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_b_C", "supervision: fault code of the b_C reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_phi_L", "supervision: fault code of the phi_L reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_v_T", "supervision: fault code of the v_T reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_omega_R", "supervision: fault code of the omega_R reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_v_C", "supervision: fault code of the v_C reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_omega_L", "supervision: fault code of the omega_L reading (as fault_y_T)").output().initially_from_parameters(),
+        integer("fault_m_L", "supervision: fault code of the load mass m_L (1 missing, 2 outside [m_L_min/2, 2 m_L_max], 3 jump): the gains stay at the last trusted mass, no stop").output().initially_from_parameters(),
     ];
-    SAFE_STOP: Boolean = boolean("safe_stop", "supervision: a measurement fault was detected: the faulty readings are replaced by predictions and the references go to rest (until fault_reset or fmi2Reset)").output();
-    FAULT_HOLDING: Boolean = boolean("fault_holding", "supervision: the faults leave no stop possible: the torques ramp to their holding values (fault_ramp_time)").output();
+    SAFE_STOP: Boolean = boolean("safe_stop", "supervision: a measurement fault was detected: the faulty readings are replaced by predictions and the references go to rest (until fault_reset or fmi2Reset)").output().initially_from_parameters();
+    FAULT_HOLDING: Boolean = boolean("fault_holding", "supervision: the faults leave no stop possible: the torques ramp to their holding values (fault_ramp_time)").output().initially_from_parameters();
     // Standstill with the holding brakes (tick::standstill).
     STANDSTILL_ENABLED: Boolean = boolean("standstill_enabled", "Standstill: once the load rests within the standstill tolerances for standstill_time, close the holding brakes (outputs brake_T, brake_C) and ramp the torques to zero; for a new target, a sway beyond standstill_release_sway, a load angle off its target or a slipping brake, build the holding torque up again, open the brakes, and only then move. false: the feedback holds the load at rest (the paper's scheme)").parameter(false);
     STANDSTILL_TIME: Real = real("standstill_time", "s", "standstill_enabled: how long the load must rest within the tolerances before the brakes close").parameter(1.0).range(0.0, 1e3);
