@@ -24,4 +24,7 @@ pub use xml::{
     check, format_real, model_description_xml, model_description_xml_with, DescriptionError, STANDARD_LOG_CATEGORIES,
     TRACE_LOG_CATEGORY,
 };
-pub use xml3::{build_description_xml, model_description_xml_fmi3, Fmi3Interfaces, PeriodicClock};
+pub use xml3::{
+    build_description_xml, model_description_xml_fmi3, Fmi3Interfaces, PeriodicClock, FMI3_CLOCK_VALUE_REFERENCE,
+    FMI3_TIME_VALUE_REFERENCE,
+};

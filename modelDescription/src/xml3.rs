@@ -19,14 +19,22 @@ use crate::xml::{
 /// The name of the independent variable.
 pub const TIME: &str = "time";
 
+/// The value reference of the independent variable `time`. The variables FMI 3.0 has and
+/// FMI 2.0 lacks (time, the clock, the event indicators) are numbered from here, far above
+/// the declared variables, so that adding a variable to a model moves none of them.
+pub const FMI3_TIME_VALUE_REFERENCE: u32 = 1_000_000;
+
+/// The value reference of the clock or, in a Model Exchange archive, of the first event
+/// indicator (an archive has one or the other).
+pub const FMI3_CLOCK_VALUE_REFERENCE: u32 = FMI3_TIME_VALUE_REFERENCE + 1;
+
 /// A periodic input clock whose ticks the importer (the scheduler) activates, one model
 /// partition per tick: FMI 3.0 Scheduled Execution.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodicClock {
     pub name: &'static str,
     pub description: &'static str,
-    /// The value reference of the clock: the second one after the model's variables (the
-    /// first is the independent variable `time`).
+    /// The value reference of the clock: [`FMI3_CLOCK_VALUE_REFERENCE`].
     pub value_reference: u32,
     /// The period in seconds.
     pub interval: f64,
@@ -399,11 +407,17 @@ pub fn model_description_xml_fmi3(
     interfaces: Fmi3Interfaces,
 ) -> Result<String, DescriptionError> {
     check(variables)?;
+    if variables.len() >= FMI3_TIME_VALUE_REFERENCE as usize {
+        return Err(DescriptionError::Xml(format!(
+            "{} variables reach the value references of FMI 3.0's time and clock ({FMI3_TIME_VALUE_REFERENCE})",
+            variables.len()
+        )));
+    }
     if let Some(clock) = interfaces.scheduled_execution {
-        if clock.value_reference as usize != variables.len() + 1 {
+        if clock.value_reference != FMI3_CLOCK_VALUE_REFERENCE {
             return Err(DescriptionError::ValueReference {
                 variable: clock.name,
-                expected: variables.len() as u32 + 1,
+                expected: FMI3_CLOCK_VALUE_REFERENCE,
                 found: clock.value_reference,
             });
         }
@@ -421,11 +435,11 @@ pub fn model_description_xml_fmi3(
         return Err(DescriptionError::DuplicateName(TIME));
     }
     let types = enumeration_types(variables)?;
-    // FMI 3.0 asks for exactly one independent variable; it takes the first value reference
-    // after the declared variables, so that theirs stay the FMI 2.0 numbers.
+    // FMI 3.0 asks for exactly one independent variable; its value reference is fixed apart
+    // from the declared variables, so that theirs stay the FMI 2.0 numbers.
     let mut model_variables = vec![Variable3::Float64(Attributes {
         name: TIME.into(),
-        value_reference: variables.len() as u32,
+        value_reference: FMI3_TIME_VALUE_REFERENCE,
         description: "Simulation time",
         causality: "independent",
         variability: "continuous",
@@ -438,7 +452,7 @@ pub fn model_description_xml_fmi3(
     if n_indicators > 0 && interfaces.scheduled_execution.is_some() {
         return Err(DescriptionError::Xml("event indicators and a clock would share value references".into()));
     }
-    let indicators: Vec<u32> = (0..n_indicators).map(|k| variables.len() as u32 + 1 + k).collect();
+    let indicators: Vec<u32> = (0..n_indicators).map(|k| FMI3_CLOCK_VALUE_REFERENCE + k).collect();
     for (k, &vr) in indicators.iter().enumerate() {
         let name = event_indicator_name(k as u32 + 1);
         if variables.iter().any(|v| v.name == name) {
@@ -611,8 +625,13 @@ mod tests {
     }
 
     #[test]
-    fn a_clock_takes_the_next_value_reference_and_declares_scheduled_execution() {
-        let clock = PeriodicClock { name: "tick", description: "", value_reference: 6, interval: 0.002 };
+    fn a_clock_takes_its_fixed_value_reference_and_declares_scheduled_execution() {
+        let clock = PeriodicClock {
+            name: "tick",
+            description: "",
+            value_reference: FMI3_CLOCK_VALUE_REFERENCE,
+            interval: 0.002,
+        };
         let xml = model_description_xml_fmi3(
             &INFO,
             &vars(),
@@ -622,16 +641,18 @@ mod tests {
         assert!(xml.contains("<ScheduledExecution modelIdentifier=\"T\""), "{xml}");
         assert!(
             xml.contains(
-                "<Float64 name=\"time\" valueReference=\"5\" description=\"Simulation time\" causality=\"independent\""
+                "<Float64 name=\"time\" valueReference=\"1000000\" description=\"Simulation time\" causality=\"independent\""
             ),
             "{xml}"
         );
         assert!(
-            xml.contains("<Clock name=\"tick\" valueReference=\"6\"") && xml.contains("intervalDecimal=\"0.002\""),
+            xml.contains("<Clock name=\"tick\" valueReference=\"1000001\"")
+                && xml.contains("intervalDecimal=\"0.002\""),
             "{xml}"
         );
         for bad in [
             PeriodicClock { value_reference: 5, ..clock },
+            PeriodicClock { value_reference: 6, ..clock },
             PeriodicClock { interval: 0.0, ..clock },
             PeriodicClock { name: "u", ..clock },
         ] {
@@ -662,8 +683,9 @@ mod tests {
         // FMI 3.0 names the state by value reference.
         let der = &xml[xml.find("<Float64 name=\"der(x)\"").unwrap()..];
         assert!(der[..der.find("/>").unwrap()].contains("derivative=\"1\""), "{xml}");
-        // time is 3; the indicators 4 and 5, listed in the model structure after the initial unknowns.
-        for (k, vr) in [(1, 4), (2, 5)] {
+        // The indicators follow time's fixed value reference, listed in the model structure after
+        // the initial unknowns.
+        for (k, vr) in [(1, 1_000_001), (2, 1_000_002)] {
             assert!(xml.contains(&format!("<Float64 name=\"eventIndicator[{k}]\" valueReference=\"{vr}\"")), "{xml}");
             assert!(xml.contains(&format!("<EventIndicator valueReference=\"{vr}\"/>")), "{xml}");
         }
@@ -679,7 +701,12 @@ mod tests {
         // Without Model Exchange: no element, no indicators; indicators and a clock cannot share.
         let cs = model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces::default()).unwrap();
         assert!(!cs.contains("<ModelExchange") && !cs.contains("eventIndicator"), "{cs}");
-        let clock = PeriodicClock { name: "tick", description: "", value_reference: 4, interval: 0.002 };
+        let clock = PeriodicClock {
+            name: "tick",
+            description: "",
+            value_reference: FMI3_CLOCK_VALUE_REFERENCE,
+            interval: 0.002,
+        };
         assert!(model_description_xml_fmi3(&INFO, &vars, Fmi3Interfaces { scheduled_execution: Some(clock), ..me })
             .is_err());
     }

@@ -35,12 +35,12 @@ def test_the_fmi3_archive_is_valid_and_declares_the_fmi2_variables(name):
     v3 = [(v.name, v.valueReference, v.type, v.causality, v.variability, v.start, v.unit) for v in md3.modelVariables
           if v.causality != "independent" and v.type != "Clock" and not v.name.startswith("eventIndicator[")]
     assert v3 == v2
-    # FMI 3.0's one independent variable takes the first free value reference.
+    # FMI 3.0's one independent variable and the controller's Scheduled Execution clock have
+    # value references of their own, published once: a new variable moves neither.
     (time,) = [v for v in md3.modelVariables if v.causality == "independent"]
-    assert (time.name, time.valueReference) == ("time", len(v2))
-    # The controller's Scheduled Execution clock takes the next one.
+    assert (time.name, time.valueReference) == ("time", 1_000_000)
     clocks = [(v.name, v.valueReference, v.causality) for v in md3.modelVariables if v.type == "Clock"]
-    assert clocks == ([("tick", len(v2) + 1, "input")] if name == "CraneController" else [])
+    assert clocks == ([("tick", 1_000_001, "input")] if name == "CraneController" else [])
     assert (md3.scheduledExecution is not None) == (name == "CraneController")
     assert md3.instantiationToken == md2.guid
 
@@ -55,11 +55,10 @@ def test_the_plant_declares_model_exchange_with_the_fmi2_states_and_event_indica
     # The same states, named by value reference in FMI 3.0 as by index in FMI 2.0.
     pairs = lambda md: [(d.variable.name, d.variable.derivative.name) for d in md.derivatives]
     assert pairs(md3) == pairs(md2) and len(pairs(md3)) == 8
-    # One variable per event indicator, after time: as many as FMI 2.0's numberOfEventIndicators.
+    # One variable per event indicator, after time's: as many as FMI 2.0's numberOfEventIndicators.
     n = md2.numberOfEventIndicators
     indicators = [v for v in md3.modelVariables if v.name.startswith("eventIndicator[")]
-    assert n == 6 and [v.valueReference for v in indicators] == list(range(len(md2.modelVariables) + 1,
-                                                                          len(md2.modelVariables) + 1 + n))
+    assert n == 6 and [v.valueReference for v in indicators] == list(range(1_000_001, 1_000_001 + n))
     assert [e.variable.name for e in md3.eventIndicators] == [v.name for v in indicators]
     assert all(v.causality == "local" and v.variability == "continuous" for v in indicators)
 

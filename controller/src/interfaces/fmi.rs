@@ -653,8 +653,7 @@ impl fmu::fmi3::scheduled::ScheduledModel for CraneController {
     const CLOCK: fmu::model_description::PeriodicClock = fmu::model_description::PeriodicClock {
         name: "tick",
         description: "The sampling clock: one controller period (one tick of the law) per activation, every T_s",
-        // After the variables and the independent variable time.
-        value_reference: VARIABLES.len() as u32 + 1,
+        value_reference: fmu::model_description::FMI3_CLOCK_VALUE_REFERENCE,
         interval: match VARIABLES[T_S.vr() as usize].start {
             Some(t) => t,
             None => panic!("T_s has a start value"),

@@ -12,7 +12,7 @@ use model_description::{Fmi3Interfaces, PeriodicClock};
 
 /// A model that FMI 3.0 Scheduled Execution can run.
 pub trait ScheduledModel: CoSimModel {
-    /// The clock; its value reference follows the variables and the independent variable.
+    /// The clock; its value reference is `model_description::FMI3_CLOCK_VALUE_REFERENCE`.
     const CLOCK: PeriodicClock;
 
     /// The period the model runs at with these values: it must be the clock's interval,
