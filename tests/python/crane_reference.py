@@ -36,24 +36,26 @@ def _symbolic():
          + sp.Rational(1, 2) * P["m_L"] * (yL.diff(t) ** 2 + zL.diff(t) ** 2)
          + sp.Rational(1, 2) * P["J_Lx"] * phiL.diff(t) ** 2)
     V = P["m_L"] * P["g"] * zL
+    eqs, M, h, subs, (qs, qds, _) = lagrange_residuals(T, V, q, t, sp.simplify)
+    return eqs, M, h, (T + V).subs(subs), (qs, qds, p)
+
+
+def lagrange_residuals(T, V, q, t, tidy=sp.expand):
+    """Lagrange's equations d/dt dL/dq' - dL/dq of L = T - V for the coordinates q(t), with the
+    functions replaced by the plain symbols q0.., qd0.., qdd0..: the residuals, M (the
+    coefficients of q''), h (the rest, passed through `tidy`), the substitution and the symbols."""
+    n = len(q)
     L = T - V
     eqs = [sp.diff(L.diff(qi.diff(t)), t) - L.diff(qi) for qi in q]
-    # Replace functions by plain symbols: q, qd, qdd.
-    qs = sp.symbols("q0:4")
-    qds = sp.symbols("qd0:4")
-    qdds = sp.symbols("qdd0:4")
-    subs = {}
-    for i, qi in enumerate(q):
-        subs[qi.diff(t, 2)] = qdds[i]
-    for i, qi in enumerate(q):
-        subs[qi.diff(t)] = qds[i]
-    for i, qi in enumerate(q):
-        subs[qi] = qs[i]
+    qs, qds, qdds = sp.symbols(f"q0:{n}"), sp.symbols(f"qd0:{n}"), sp.symbols(f"qdd0:{n}")
+    # The second derivatives first, so that the first derivatives inside them stay whole.
+    subs = {qi.diff(t, 2): qdds[i] for i, qi in enumerate(q)}
+    subs.update({qi.diff(t): qds[i] for i, qi in enumerate(q)})
+    subs.update({qi: qs[i] for i, qi in enumerate(q)})
     eqs = [sp.expand(e.subs(subs)) for e in eqs]
-    M = sp.Matrix(4, 4, lambda i, j: eqs[i].coeff(qdds[j]))
-    h = sp.Matrix([sp.simplify(eqs[i] - sum(M[i, j] * qdds[j] for j in range(4))) for i in range(4)])
-    energy = (T - 0).subs(subs) + V.subs(subs)
-    return eqs, M, h, energy.subs(subs), (qs, qds, p)
+    M = sp.Matrix(n, n, lambda i, j: eqs[i].coeff(qdds[j]))
+    h = sp.Matrix([tidy(eqs[i] - sum(M[i, j] * qdds[j] for j in range(n))) for i in range(n)])
+    return eqs, M, h, subs, (qs, qds, qdds)
 
 
 @functools.lru_cache(maxsize=1)

@@ -9,6 +9,7 @@ import numpy as np
 import sympy as sp
 
 from crane_reference import NOMINAL as FIXED_ROPE
+from crane_reference import lagrange_residuals
 
 NOMINAL = dict(FIXED_ROPE, J_MH=0.01, k_GH=200.0, d_H=200.0)
 PARAMS = list(NOMINAL)
@@ -33,20 +34,8 @@ def _lagrange():
          + sp.Rational(1, 2) * P["m_L"] * (yL.diff(t) ** 2 + zL.diff(t) ** 2)
          + sp.Rational(1, 2) * P["J_Lx"] * phiL.diff(t) ** 2)
     V = P["m_L"] * P["g"] * zL
-    L = T - V
-    eqs = [sp.diff(L.diff(qi.diff(t)), t) - L.diff(qi) for qi in q]
-    qs, qds, qdds = sp.symbols("q0:5"), sp.symbols("qd0:5"), sp.symbols("qdd0:5")
-    subs = {}
-    for i, qi in enumerate(q):
-        subs[qi.diff(t, 2)] = qdds[i]
-    for i, qi in enumerate(q):
-        subs[qi.diff(t)] = qds[i]
-    for i, qi in enumerate(q):
-        subs[qi] = qs[i]
-    eqs = [sp.expand(e.subs(subs)) for e in eqs]
-    M = sp.Matrix(5, 5, lambda i, j: eqs[i].coeff(qdds[j]))
-    h = sp.Matrix([sp.expand(eqs[i] - sum(M[i, j] * qdds[j] for j in range(5))) for i in range(5)])
-    energy = T.subs(subs) + V.subs(subs)
+    _, M, h, subs, (qs, qds, _) = lagrange_residuals(T, V, q, t)
+    energy = (T + V).subs(subs)
     args = (qs, qds, p)
     return (sp.lambdify(args, M, "numpy"), sp.lambdify(args, h, "numpy"), sp.lambdify(args, energy, "numpy"),
             sp.lambdify(args, zL.subs(subs), "numpy"))
