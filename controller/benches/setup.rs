@@ -150,6 +150,10 @@ fn main() {
         .collect();
     second.sort_by(f64::total_cmp);
     println!("  {:<40} {:8.3}", "second instance, the first freed", second[runs / 2]);
+    // SETUP_EXTRAS=0: the defaults only (no hoisting, no 10 ms period).
+    if std::env::var("SETUP_EXTRAS").as_deref() == Ok("0") {
+        return;
+    }
     // Hoisting: the table over the hoist's reach (the empty hook to the rated load, 1 to
     // 8.5 m of rope; 14 x 16 points against 9 x 7).
     let mut hoisting = Values::from_start(VARIABLES);

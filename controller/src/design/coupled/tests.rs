@@ -341,3 +341,69 @@ mod failure_tests {
         assert!(!err.contains("NaN"), "{err}");
     }
 }
+
+#[test]
+fn the_kronecker_solve_in_its_fixed_buffer_is_nalgebras_to_the_bit() {
+    let bits = |x: &Option<DMatrix<f64>>| x.as_ref().map(|x| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    let mut compared = 0;
+    // The Newton–Kleinman steps' equations of the coupled design at every table point,
+    // with 0, 1 and 2 error integrators (8 to 10 states, 36 to 55 unknowns).
+    for (integral, y_l) in [(false, false), (true, false), (true, true)] {
+        let mut c = config(Scheme::Coupled, integral);
+        c.coupled.integral_y_l = y_l;
+        let t = &c.coupled;
+        for i in 0..c.rope.points {
+            for j in 0..c.mass.points {
+                let op = OperatingPoint { l_R0: c.rope.value(i), m_L: c.mass.value(j) };
+                let (a8, b8) = c.model.full_state_space(&op).unwrap();
+                let outputs = output_matrix(&c.model, &op);
+                let integrated: Vec<usize> = (0..2).filter(|&k| t.integrators()[k]).collect();
+                let n = 8 + integrated.len();
+                let mut a = DMatrix::<f64>::identity(n, n) * t.alpha;
+                let mut a_top = a.view_mut((0, 0), (8, 8));
+                a_top += &a8;
+                for (row, &k) in integrated.iter().enumerate() {
+                    a.view_mut((8 + row, 0), (1, 8)).copy_from(&outputs.row(k));
+                }
+                let mut b = DMatrix::<f64>::zeros(n, 2);
+                b.view_mut((0, 0), (8, 2)).copy_from(&b8);
+                let r_inv = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(t.force.map(|f| f * f).to_vec()));
+                let g = &b * r_inv * b.transpose();
+                let mut q = DMatrix::<f64>::zeros(n, n);
+                for k in 0..n {
+                    q[(k, k)] = 1.0 / (1.0 + k as f64).powi(2);
+                }
+                let x = care(&a, &g, &q).unwrap();
+                // The step from the solution, and from a guess off it by 1e-3 (a step that moves).
+                for guess in [x.clone(), &x * (1.0 + 1e-3)] {
+                    let (ak, ck) = (&a - &g * &guess, &q + &guess * &g * &guess);
+                    let reference = lyapunov_reference(&ak, &ck);
+                    assert!(reference.is_some());
+                    assert_eq!(bits(&lyapunov_fixed(&ak, &ck)), bits(&reference), "{n} states at {op:?}");
+                    compared += 1;
+                }
+            }
+        }
+    }
+    // Dense pseudo-random matrices of every size with entries over twelve decades (pivots
+    // swapped at nearly every step), a matrix with tied pivots and a singular one.
+    let mut seed = 2024u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+    };
+    for n in 1..=10 {
+        let a = DMatrix::<f64>::from_fn(n, n, |_, _| next() * 10f64.powf(12.0 * next()));
+        let c = DMatrix::<f64>::from_fn(n, n, |_, _| next());
+        assert_eq!(bits(&lyapunov_fixed(&a, &c)), bits(&lyapunov_reference(&a, &c)), "{n} states");
+        let tied =
+            DMatrix::<f64>::from_fn(n, n, |i, j| if (i + j) % 2 == 0 { 1.0 } else { -1.0 } * (1 + i.min(j)) as f64);
+        assert_eq!(bits(&lyapunov_fixed(&tied, &c)), bits(&lyapunov_reference(&tied, &c)), "{n} tied");
+        compared += 2;
+    }
+    // AᵀX + XA = −C with A = diag(1, −1): the unknown X_12 has a zero coefficient.
+    let singular = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+    assert_eq!(lyapunov_reference(&singular, &singular), None);
+    assert_eq!(lyapunov_fixed(&singular, &singular), None);
+    assert_eq!(compared, 3 * 63 * 2 + 20);
+}
