@@ -469,3 +469,59 @@ fn the_certificates_sharing_their_plants_have_the_outcomes_of_each_alone() {
     // The margin that fails fails some of them (so that the first failure is compared too).
     assert!(failed > 0);
 }
+
+/// Every loop the certificates check for the default configuration and the variants of
+/// each structure (the 9 plants and the friction slope sets at every grid point and cell
+/// centre, with the table's feedback and, with sliding gains, each regime's): the reworked
+/// eigenvalue routine finds the eigenvalues of the first one to the bit, so every
+/// certificate's verdict and logged worst pole stay as they were.
+#[test]
+fn the_certificates_loops_have_the_eigenvalues_of_the_first_routine_to_the_bit() {
+    use crate::interfaces::variables::*;
+    let mut compared = 0;
+    for (name, set) in crate::interfaces::variants::structure_variants() {
+        let mut v = Values::from_start(VARIABLES);
+        set(&mut v);
+        let c = Config::from_values(&v).unwrap();
+        let table = TableFeedback::of(&c).unwrap();
+        let base = structure(&c);
+        let creep = c.creep_slopes();
+        let model_slope = if c.friction_aware_observer { creep } else { [0.0; 2] };
+        let k = c.certificate_friction;
+        for (op, _) in points(&c.rope, &c.mass) {
+            let feedbacks = [Some(table.at(&op)), table.sliding_at(&op)];
+            let mut loops = Vec::new();
+            for fm in [0.0, -1.0, 1.0] {
+                for fl in [0.0, -1.0, 1.0] {
+                    let plant = OperatingPoint {
+                        l_R0: op.l_R0 * (1.0 + fl * c.robust.rope),
+                        m_L: op.m_L * (1.0 + fm * c.robust.mass),
+                    };
+                    loops.push((plant, base));
+                }
+            }
+            for slope in [[k * creep[0], creep[1]], [creep[0], k * creep[1]], [k * creep[0], k * creep[1]]] {
+                loops.push((op, LoopStructure { plant_slope: slope, model_slope, ..base }));
+            }
+            for fb in feedbacks.iter().flatten() {
+                for (plant, s) in &loops {
+                    let phi = closed_loop(&c.model, &op, plant, fb, s).unwrap();
+                    if phi.nrows() > eigen::MAX {
+                        continue;
+                    }
+                    let mut m = Square::zeros(phi.nrows());
+                    for i in 0..m.n {
+                        for j in 0..m.n {
+                            m.a[i][j] = phi[(i, j)];
+                        }
+                    }
+                    let [ours, first] = eigen::reference::both_bits(&m);
+                    assert_eq!(ours, first, "{name}, {op:?}, {plant:?}, {s:?}");
+                    compared += 1;
+                }
+            }
+        }
+    }
+    eprintln!("{compared} loops compared");
+    assert!(compared > 5000, "{compared}");
+}
