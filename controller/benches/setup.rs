@@ -2,7 +2,9 @@
 //! default parameters: `cargo bench -p controller --bench setup`; on one core:
 //! `taskset -c 0 cargo bench -p controller --bench setup`. Medians over repeated runs, each
 //! from scratch (the process's recent designs forgotten), and the second instance with the
-//! same parameters (the design kept from the first).
+//! same parameters (the design kept from the first). `SETUP_RUNS=N` sets the runs of each
+//! median; `SETUP_PHASES=0`, `SETUP_ONLY=NAME` and `SETUP_EXTRAS=0` select what runs, for
+//! counting instructions under callgrind (see docs/performance.md).
 
 use std::time::Instant;
 
@@ -121,11 +123,17 @@ fn main() {
             }),
         ),
     ];
-    // SETUP_PHASES=0: the whole set-up only (for counting its instructions).
+    // SETUP_PHASES=0: the whole set-up only (for counting its instructions). SETUP_ONLY=NAME:
+    // only the phase of that name, and nothing after it (a phase's
+    // instructions are those of the run less those of a run with SETUP_ONLY=none).
+    let only = std::env::var("SETUP_ONLY").ok();
     if std::env::var("SETUP_PHASES").as_deref() != Ok("0") {
-        for (name, f) in &phases {
+        for (name, f) in phases.iter().filter(|(name, _)| only.as_ref().is_none_or(|o| name == o)) {
             println!("  {name:<40} {:8.3}", median_ms(f, runs));
         }
+    }
+    if only.is_some() {
+        return;
     }
     let first = median_ms(
         || {

@@ -3,8 +3,8 @@
 //! paper's per-axis tables ([`lqr`] on the reduced models, [`schedule`]) and their
 //! certificates, or the coupled design ([`coupled`]) and its certificate; the whole-loop
 //! certificates ([`certificate`]) probe the estimators of [`crate::estimation`] as they run.
-//! The numerics: the Riccati equations ([`care`], [`coupled::care`](mod@coupled::care), its
-//! Kronecker systems solved by [`lu`]), the eigenvalues of the sampled loops ([`eigen`]) and the split of independent work over two threads
+//! The numerics: the Riccati equations ([`care`], [`coupled::care`](mod@coupled::care)), the eigenvalues of the
+//! sampled loops ([`eigen`]) and the split of independent work over two threads
 //! ([`parallel`]). [`rest_loop`] is the analysis of the loop at rest with the drives'
 //! friction (hunting) that the certificates' friction check guards against, for the
 //! examples and the tests.
@@ -16,7 +16,6 @@ pub mod dare;
 pub mod eigen;
 pub mod hoist_bound;
 pub mod lqr;
-pub mod lu;
 pub mod parallel;
 pub mod pipeline;
 pub mod rest_loop;

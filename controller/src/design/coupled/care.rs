@@ -4,8 +4,6 @@
 
 use nalgebra::{Complex, DMatrix};
 
-use crate::design::lu::System;
-
 /// Why an LQR of the coupled design could not be solved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CareFailure {
@@ -24,40 +22,11 @@ pub fn residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatri
 
 /// AᵀX + XA = −C for symmetric C by its Kronecker form on the symmetric matrices: the
 /// n(n+1)/2 unknowns X_ij, i ≤ j (n ≤ 10 here). The map X ↦ AᵀX + XA keeps symmetry, so
-/// where the full n²-unknown system has a unique solution it is this symmetric one. The
-/// system is solved in a fixed buffer ([`crate::design::lu`]), with the arithmetic of
-/// nalgebra's LU to the bit (the first implementation, kept for the test).
+/// where the full n²-unknown system has a unique solution it is this symmetric one.
 fn lyapunov(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     let n = a.nrows();
     let m = n * (n + 1) / 2;
     // Unknown of X_ij = X_ji.
-    let index = |i: usize, j: usize| {
-        let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        i * n - i * (i + 1) / 2 + j
-    };
-    let mut k = System::zeros(m);
-    for i in 0..n {
-        for j in i..n {
-            let row = index(i, j);
-            // (AᵀX)_ij = Σ_l A_li X_lj, (XA)_ij = Σ_l X_il A_lj.
-            for l in 0..n {
-                k.a[index(l, j)][row] += a[(l, i)];
-                k.a[index(i, l)][row] += a[(l, j)];
-            }
-            k.b[row] = -0.5 * (c[(i, j)] + c[(j, i)]);
-        }
-    }
-    if !k.solve() {
-        return None;
-    }
-    Some(DMatrix::from_fn(n, n, |i, j| k.b[index(i, j)]))
-}
-
-/// [`lyapunov`] as first written, on nalgebra's dynamic matrices and LU.
-#[cfg(test)]
-pub(super) fn lyapunov_reference(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = a.nrows();
-    let m = n * (n + 1) / 2;
     let index = |i: usize, j: usize| {
         let (i, j) = if i <= j { (i, j) } else { (j, i) };
         i * n - i * (i + 1) / 2 + j
@@ -67,6 +36,7 @@ pub(super) fn lyapunov_reference(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<D
     for i in 0..n {
         for j in i..n {
             let row = index(i, j);
+            // (AᵀX)_ij = Σ_l A_li X_lj, (XA)_ij = Σ_l X_il A_lj.
             for l in 0..n {
                 k[(row, index(l, j))] += a[(l, i)];
                 k[(row, index(i, l))] += a[(l, j)];
@@ -76,11 +46,6 @@ pub(super) fn lyapunov_reference(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<D
     }
     let x = k.lu().solve(&rhs)?;
     Some(DMatrix::from_fn(n, n, |i, j| x[index(i, j)]))
-}
-
-#[cfg(test)]
-pub(super) fn lyapunov_fixed(a: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    lyapunov(a, c)
 }
 
 /// The largest Hamiltonian the coupled design solves: 2 × (8 states + 2 integrators).

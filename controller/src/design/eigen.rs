@@ -1,11 +1,37 @@
-//! The eigenvalue routine as first written, kept for the test that the reworked one
-//! computes the same eigenvalues to the bit.
+//! Eigenvalues of the certificate's small dense loop matrices (n ≤ [`MAX`]) without heap
+//! allocation: balancing, Householder reduction to Hessenberg form, then the implicit
+//! double-shift (Francis) QR iteration on the active block only, since no Schur vectors are
+//! needed. Each QR step is an orthogonal similarity, so the computed eigenvalues are those
+//! of a matrix within a few ulps of the balanced one (relative to its norm).
+//!
+//! Balancing matters here: a sampled loop mixes metres and radians with the observers'
+//! forces (10³–10⁴ N), so its entries span 20 orders of magnitude, and without it a
+//! backward error of ε‖Φ‖ moves a pole by up to 10⁻⁵ relative (measured; the
+//! Schur decomposition of the unbalanced matrix errs by 10⁻⁶). The scaling is a diagonal
+//! similarity by powers of two, exact in floating point.
 
+// Index loops over rows and columns read as the algorithm is written.
 #![allow(clippy::needless_range_loop)]
 
 use nalgebra::Complex;
 
-use super::{Square, MAX};
+/// The largest loop: 8 plant states, 2 axis observers, 4 load-moment observer states,
+/// 2 error integrators.
+pub const MAX: usize = 16;
+
+/// An n × n matrix in a fixed buffer, row-major (`a[row][column]`).
+#[derive(Clone, Copy, Debug)]
+pub struct Square {
+    pub n: usize,
+    pub a: [[f64; MAX]; MAX],
+}
+
+impl Square {
+    pub fn zeros(n: usize) -> Self {
+        assert!(n <= MAX, "{n} states exceed the certificate's {MAX}");
+        Square { n, a: [[0.0; MAX]; MAX] }
+    }
+}
 
 /// A Householder reflector I − τ v vᵀ (v of 2 or 3 entries) that maps x to (β, 0, 0);
 /// None when x is already of that form.
@@ -23,7 +49,7 @@ fn reflector(x: [f64; 3], len: usize) -> Option<([f64; 3], f64, f64)> {
 
 /// D⁻¹ A D with D a diagonal of powers of two that brings each row's and column's
 /// off-diagonal 1-norms within a factor of two of each other (Parlett and Reinsch).
-fn balance(m: &mut Square) {
+pub(crate) fn balance(m: &mut Square) {
     let n = m.n;
     let a = &mut m.a;
     for _ in 0..100 {
@@ -129,7 +155,7 @@ fn pair(a: f64, b: f64, c: f64, d: f64) -> [Complex<f64>; 2] {
 /// The eigenvalues of `m` in `out[..n]`, NaN for those of a cluster the QR iteration could
 /// not split (30 max(n, 10) double-shift steps without a deflation); returns a bound of
 /// their moduli (0 when every eigenvalue was found, NaN for a matrix with NaN entries).
-pub(crate) fn eigenvalues(m: &Square, out: &mut [Complex<f64>; MAX]) -> f64 {
+pub fn eigenvalues(m: &Square, out: &mut [Complex<f64>; MAX]) -> f64 {
     let n = m.n;
     let mut h = *m;
     balance(&mut h);
@@ -260,14 +286,82 @@ pub(crate) fn eigenvalues(m: &Square, out: &mut [Complex<f64>; MAX]) -> f64 {
     unresolved
 }
 
-/// The eigenvalues and the returned bound of `m`, as bits, by [`super::eigenvalues`] and by
-/// the first implementation.
-pub(crate) fn both_bits(m: &Square) -> [Vec<u64>; 2] {
-    let bits = |ev: &[Complex<f64>; MAX], bound: f64| {
-        ev[..m.n].iter().flat_map(|z| [z.re.to_bits(), z.im.to_bits()]).chain([bound.to_bits()]).collect()
-    };
-    let (mut ours, mut first) = ([Complex::new(0.0, 0.0); MAX], [Complex::new(0.0, 0.0); MAX]);
-    let bound = super::eigenvalues(m, &mut ours);
-    let first_bound = eigenvalues(m, &mut first);
-    [bits(&ours, bound), bits(&first, first_bound)]
+/// The eigenvalue of largest modulus (of a conjugate pair the one with negative imaginary
+/// part), or None if it is not known: within an unsplit cluster that might be larger.
+pub fn dominant(m: &Square) -> Option<Complex<f64>> {
+    let mut ev = [Complex::new(0.0, 0.0); MAX];
+    let unresolved = eigenvalues(m, &mut ev);
+    let mut best: Option<Complex<f64>> = None;
+    for z in ev.iter().take(m.n).filter(|z| !z.re.is_nan()) {
+        if best.is_none_or(|b| z.norm_sqr() >= b.norm_sqr()) {
+            best = Some(*z);
+        }
+    }
+    best.filter(|b| b.norm_sqr() > unresolved * unresolved).map(|z| if z.im > 0.0 { z.conj() } else { z })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    fn square(m: &DMatrix<f64>) -> Square {
+        let mut s = Square::zeros(m.nrows());
+        for i in 0..m.nrows() {
+            for j in 0..m.ncols() {
+                s.a[i][j] = m[(i, j)];
+            }
+        }
+        s
+    }
+
+    fn sorted(mut v: Vec<Complex<f64>>) -> Vec<Complex<f64>> {
+        v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        v
+    }
+
+    #[test]
+    fn the_eigenvalues_are_those_of_the_schur_decomposition() {
+        // Pseudo-random dense matrices of every size up to MAX (a linear congruential
+        // sequence), against nalgebra's Schur decomposition.
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for n in 1..=MAX {
+            let m = DMatrix::<f64>::from_fn(n, n, |_, _| next());
+            let mut ev = [Complex::new(0.0, 0.0); MAX];
+            assert_eq!(eigenvalues(&square(&m), &mut ev), 0.0);
+            let ours = sorted(ev[..n].to_vec());
+            let theirs = sorted(m.complex_eigenvalues().iter().copied().collect());
+            for (a, b) in ours.iter().zip(&theirs) {
+                assert!((a - b).norm() < 1e-12, "n = {n}: {ours:?} vs {theirs:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_dominant_eigenvalue_of_a_rotation_with_decay_and_of_a_jordan_block() {
+        // 0.9 (cos θ ± i sin θ) and 0.5, behind a similarity.
+        let (r, t) = (0.9f64, 0.3f64);
+        let d = DMatrix::from_row_slice(
+            3,
+            3,
+            &[r * t.cos(), -r * t.sin(), 0.0, r * t.sin(), r * t.cos(), 0.0, 0.0, 0.0, 0.5],
+        );
+        let s = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, 0.5, 0.0, 1.0, -1.0, 0.3, 0.0, 2.0]);
+        let m = &s * d * s.clone().try_inverse().unwrap();
+        let z = dominant(&square(&m)).unwrap();
+        assert!((z.norm() - r).abs() < 1e-14 && (z.im + r * t.sin()).abs() < 1e-14, "{z}");
+        // A Jordan block of four at 0.99 beside 0.5: the repeated eigenvalue is found to
+        // its conditioning, eps^(1/4).
+        let mut j = DMatrix::<f64>::identity(5, 5) * 0.99;
+        for i in 0..3 {
+            j[(i, i + 1)] = 1.0;
+        }
+        j[(4, 4)] = 0.5;
+        let z = dominant(&square(&j)).unwrap();
+        assert!((z.norm() - 0.99).abs() < 1e-3, "{z}");
+    }
 }
