@@ -2,7 +2,9 @@
 //! default parameters: `cargo bench -p controller --bench setup`; on one core:
 //! `taskset -c 0 cargo bench -p controller --bench setup`. Medians over repeated runs, each
 //! from scratch (the process's recent designs forgotten), and the second instance with the
-//! same parameters (the design kept from the first).
+//! same parameters (the design kept from the first). `SETUP_RUNS=N` sets the runs of each
+//! median; `SETUP_PHASES=0`, `SETUP_ONLY=NAME` and `SETUP_EXTRAS=0` select what runs, for
+//! counting instructions under callgrind (see docs/performance.md).
 
 use std::time::Instant;
 
@@ -121,11 +123,17 @@ fn main() {
             }),
         ),
     ];
-    // SETUP_PHASES=0: the whole set-up only (for counting its instructions).
+    // SETUP_PHASES=0: the whole set-up only (for counting its instructions). SETUP_ONLY=NAME:
+    // only the phase of that name, and nothing after it (a phase's
+    // instructions are those of the run less those of a run with SETUP_ONLY=none).
+    let only = std::env::var("SETUP_ONLY").ok();
     if std::env::var("SETUP_PHASES").as_deref() != Ok("0") {
-        for (name, f) in &phases {
+        for (name, f) in phases.iter().filter(|(name, _)| only.as_ref().is_none_or(|o| name == o)) {
             println!("  {name:<40} {:8.3}", median_ms(f, runs));
         }
+    }
+    if only.is_some() {
+        return;
     }
     let first = median_ms(
         || {
@@ -150,6 +158,10 @@ fn main() {
         .collect();
     second.sort_by(f64::total_cmp);
     println!("  {:<40} {:8.3}", "second instance, the first freed", second[runs / 2]);
+    // SETUP_EXTRAS=0: the defaults only (no hoisting, no 10 ms period).
+    if std::env::var("SETUP_EXTRAS").as_deref() == Ok("0") {
+        return;
+    }
     // Hoisting: the table over the hoist's reach (the empty hook to the rated load, 1 to
     // 8.5 m of rope; 14 x 16 points against 9 x 7).
     let mut hoisting = Values::from_start(VARIABLES);
