@@ -28,7 +28,7 @@ COLUMNS = ["t", "y_L", "y_L_ref", "e_y", "phi_L", "phi_L_ref", "e_phi", "y_T", "
 UNITS = dict(t="s", y_L="m", y_L_ref="m", e_y="m", phi_L="rad", phi_L_ref="rad", e_phi="rad", y_T="m", phi_R="rad",
              b_C="m", tau_MT="N.m", tau_MC="N.m", F_FT_hat="N", F_FC_hat="N", tau_MT_applied="N.m",
              tau_MC_applied="N.m", planned_duration_y="s", planned_duration_phi="s")
-# The runner's envelope columns (runner/src/cosim.rs ENVELOPE_COLUMNS), recorded for a scenario
+# The runner's envelope columns (runner/src/cosim.rs EXTRA_COLUMNS, group Envelope), recorded for a scenario
 # with an [expect]: (column, "plant" or "controller", variable). One the FMU does not declare
 # is left out, and a check that needs it fails.
 ENVELOPE_COLUMNS = [
@@ -41,14 +41,14 @@ ENVELOPE_COLUMNS = [
     ("tau_MT_applied", "plant", "tau_MT"), ("tau_MC_applied", "plant", "tau_MC"),
 ]
 # Recorded besides them when the controller's standstill drives the plant's brakes
-# (runner/src/cosim.rs STANDSTILL_COLUMNS).
+# (runner/src/cosim.rs EXTRA_COLUMNS, group Standstill).
 STANDSTILL_COLUMNS = [
     ("brake_closed_T", "plant", "brake_closed_T"), ("brake_closed_C", "plant", "brake_closed_C"),
     ("stuck_T", "plant", "stuck_T"), ("stuck_C", "plant", "stuck_C"),
     ("standstill", "controller", "standstill"), ("brake_slip", "controller", "brake_slip"),
     ("F_load", "plant", "F_load"),
 ]
-# The supervision's outputs (runner/src/cosim.rs FAULT_COLUMNS), recorded besides for a
+# The supervision's outputs (runner/src/cosim.rs EXTRA_COLUMNS, group Fault), recorded besides for a
 # scenario whose [expect] checks faults (fault_at or no_fault).
 FAULT_COLUMNS = [(c, "controller", c) for c in ["safe_stop", "fault_holding", "fault_y_T", "fault_phi_R", "fault_b_C",
                                                  "fault_phi_L", "fault_v_T", "fault_omega_R", "fault_v_C",

@@ -11,6 +11,9 @@ use crate::sim::{import_fmu, Fmu, Sim, VarType};
 pub use crate::system::{connections, connections_for, osp_system_structure, MEASUREMENTS};
 use crate::system::{Connection, Simulator, Transfer};
 
+use crate::columns::envelope_reads;
+pub use crate::columns::{group_columns, recorded_columns, ExtraColumn, Group, Recording, EXTRA_COLUMNS};
+
 /// Where a trace column's value comes from.
 #[derive(Clone, Copy, Debug)]
 enum Source {
@@ -71,71 +74,6 @@ pub const COLUMNS: [&str; TRACE.len()] = {
     names
 };
 
-/// The columns recorded besides [`COLUMNS`] in the runs of an envelope scenario (one with an
-/// `[expect]`), after them: (column, simulator, variable). Booleans as 0/1. A column whose
-/// variable the loaded FMU does not declare is left out of the trace (and a check that needs
-/// it fails, naming it), so a new controller output is wired by adding its line here.
-/// The `*_applied` columns are the plant's torque inputs over the step (after a
-/// `torque_delay_steps` delay), read back from the plant.
-pub const ENVELOPE_COLUMNS: &[(&str, Simulator, &str)] = &[
-    ("end_stop_T", Simulator::Plant, "end_stop_T"),
-    ("end_stop_C", Simulator::Plant, "end_stop_C"),
-    ("saturated_T", Simulator::Controller, "saturated_T"),
-    ("saturated_C", Simulator::Controller, "saturated_C"),
-    ("target_limited", Simulator::Controller, "target_limited"),
-    ("planned_duration_y", Simulator::Controller, "planned_duration_y"),
-    ("planned_duration_phi", Simulator::Controller, "planned_duration_phi"),
-    ("recovering", Simulator::Controller, "recovering"),
-    ("tau_MT_applied", Simulator::Plant, "tau_MT"),
-    ("tau_MC_applied", Simulator::Plant, "tau_MC"),
-];
-
-/// The columns recorded besides [`COLUMNS`] in the runs of a hoisting scenario (the plant's
-/// `hoist` on), after the envelope columns if any: the rope length, the load height, the
-/// hoist torque the plant applies, the load mass and its load-cell reading, the rope force
-/// and the hoist's flags; the controller's reference rope length and its hoist flags.
-pub const HOIST_COLUMNS: &[(&str, Simulator, &str)] = &[
-    ("l_R", Simulator::Plant, "l_R"),
-    ("z_L", Simulator::Plant, "z_L"),
-    ("tau_MH", Simulator::Plant, "tau_MH"),
-    ("m_L", Simulator::Plant, "m_L"),
-    ("m_L_meas", Simulator::Plant, "m_L_meas"),
-    ("F_R", Simulator::Plant, "F_R"),
-    ("end_stop_H", Simulator::Plant, "end_stop_H"),
-    ("rope_slack", Simulator::Plant, "rope_slack"),
-    ("l_R_ref", Simulator::Controller, "l_R_ref"),
-    ("saturated_H", Simulator::Controller, "saturated_H"),
-    ("outside_table", Simulator::Controller, "outside_table"),
-];
-
-/// The controller's supervision outputs, recorded besides the envelope columns in a run
-/// whose `[expect]` checks faults ([`crate::faults::checks_faults`]); codes as numbers.
-pub const FAULT_COLUMNS: &[(&str, Simulator, &str)] = &[
-    ("safe_stop", Simulator::Controller, "safe_stop"),
-    ("fault_holding", Simulator::Controller, "fault_holding"),
-    ("fault_y_T", Simulator::Controller, "fault_y_T"),
-    ("fault_phi_R", Simulator::Controller, "fault_phi_R"),
-    ("fault_b_C", Simulator::Controller, "fault_b_C"),
-    ("fault_phi_L", Simulator::Controller, "fault_phi_L"),
-    ("fault_v_T", Simulator::Controller, "fault_v_T"),
-    ("fault_omega_R", Simulator::Controller, "fault_omega_R"),
-    ("fault_v_C", Simulator::Controller, "fault_v_C"),
-    ("fault_omega_L", Simulator::Controller, "fault_omega_L"),
-    ("fault_m_L", Simulator::Controller, "fault_m_L"),
-];
-
-/// The columns recorded besides [`ENVELOPE_COLUMNS`] when the controller's standstill drives
-/// the plant's brakes (`standstill_enabled`).
-pub const STANDSTILL_COLUMNS: &[(&str, Simulator, &str)] = &[
-    ("brake_closed_T", Simulator::Plant, "brake_closed_T"),
-    ("brake_closed_C", Simulator::Plant, "brake_closed_C"),
-    ("stuck_T", Simulator::Plant, "stuck_T"),
-    ("stuck_C", Simulator::Plant, "stuck_C"),
-    ("standstill", Simulator::Controller, "standstill"),
-    ("brake_slip", Simulator::Controller, "brake_slip"),
-    ("F_load", Simulator::Plant, "F_load"),
-];
-
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
     pub rows: Vec<[f64; COLUMNS.len()]>,
@@ -168,103 +106,6 @@ impl Trace {
         let n = self.extra_names.len();
         &self.extra[k * n..(k + 1) * n]
     }
-}
-
-/// The envelope columns of one simulator present in its FMU, split by type for one
-/// batched fmi2GetReal and one fmi2GetBoolean per step, with buffers reused.
-struct ExtraReads {
-    /// (trace position among the extra columns, index in `real_values`) per Real.
-    real_at: Vec<(usize, usize)>,
-    real_vrs: Vec<u32>,
-    real_values: Vec<f64>,
-    bool_at: Vec<(usize, usize)>,
-    bool_vrs: Vec<u32>,
-    bool_values: Vec<bool>,
-    int_at: Vec<(usize, usize)>,
-    int_vrs: Vec<u32>,
-    int_values: Vec<i32>,
-}
-
-impl ExtraReads {
-    fn read(&mut self, sim: &mut Sim, row: &mut [f64]) -> Result<()> {
-        if !self.real_vrs.is_empty() {
-            sim.instance.get_real(&self.real_vrs, &mut self.real_values)?;
-        }
-        if !self.bool_vrs.is_empty() {
-            sim.instance.get_boolean(&self.bool_vrs, &mut self.bool_values)?;
-        }
-        for &(col, i) in &self.real_at {
-            row[col] = self.real_values[i];
-        }
-        for &(col, i) in &self.bool_at {
-            row[col] = f64::from(u8::from(self.bool_values[i]));
-        }
-        if !self.int_vrs.is_empty() {
-            sim.instance.get_integer(&self.int_vrs, &mut self.int_values)?;
-        }
-        for &(col, i) in &self.int_at {
-            row[col] = f64::from(self.int_values[i]);
-        }
-        Ok(())
-    }
-}
-
-/// Resolves the envelope columns against both instances: the extra columns' names, the
-/// reads per simulator, and the columns left out.
-fn envelope_reads(
-    plant: &Sim,
-    ctrl: &Sim,
-    columns: &[(&str, Simulator, &str)],
-) -> Result<(Vec<String>, [ExtraReads; 2], Vec<String>)> {
-    let mut names = Vec::new();
-    let mut missing = Vec::new();
-    let mut reads = [plant, ctrl].map(|_| ExtraReads {
-        real_at: Vec::new(),
-        real_vrs: Vec::new(),
-        real_values: Vec::new(),
-        bool_at: Vec::new(),
-        bool_vrs: Vec::new(),
-        bool_values: Vec::new(),
-        int_at: Vec::new(),
-        int_vrs: Vec::new(),
-        int_values: Vec::new(),
-    });
-    for &(column, simulator, variable) in columns {
-        let (sim, r) = match simulator {
-            Simulator::Plant => (plant, &mut reads[0]),
-            Simulator::Controller => (ctrl, &mut reads[1]),
-        };
-        let col = names.len();
-        match sim.has(variable) {
-            Some(VarType::Real) => {
-                r.real_at.push((col, r.real_vrs.len()));
-                r.real_vrs.push(sim.vr(variable));
-            }
-            Some(VarType::Boolean) => {
-                r.bool_at.push((col, r.bool_vrs.len()));
-                r.bool_vrs.push(sim.vr(variable));
-            }
-            Some(VarType::Integer) => {
-                r.int_at.push((col, r.int_vrs.len()));
-                r.int_vrs.push(sim.vr(variable));
-            }
-            other => {
-                let why = match other {
-                    None => "not declared",
-                    Some(_) => "neither Real, Integer nor Boolean",
-                };
-                missing.push(format!("{column}: the {} FMU's {variable} is {why}", simulator.name()));
-                continue;
-            }
-        }
-        names.push(column.to_string());
-    }
-    for r in &mut reads {
-        r.real_values = vec![0.0; r.real_vrs.len()];
-        r.bool_values = vec![false; r.bool_vrs.len()];
-        r.int_values = vec![0; r.int_vrs.len()];
-    }
-    Ok((names, reads, missing))
 }
 
 /// The two imported FMUs and the definition of the mismatch variant.
@@ -610,17 +451,8 @@ pub fn run_timed(
     loads.sort_by(|a, b| a.t.total_cmp(&b.t));
     let mut next_load = 0;
     let faults = scenario.expect.as_ref().is_some_and(|e| crate::faults::checks_faults(e));
-    let extra_columns: Vec<_> = [
-        (scenario.expect.is_some(), ENVELOPE_COLUMNS),
-        (faults, FAULT_COLUMNS),
-        (scenario.expect.is_some() && standstill, STANDSTILL_COLUMNS),
-        (hoist, HOIST_COLUMNS),
-    ]
-    .into_iter()
-    .filter_map(|(on, columns)| on.then_some(columns))
-    .flatten()
-    .copied()
-    .collect();
+    let recording = Recording { expect: scenario.expect.is_some(), faults, standstill, hoist };
+    let extra_columns: Vec<ExtraColumn> = recorded_columns(recording).copied().collect();
     let mut envelope = if !extra_columns.is_empty() {
         let (names, reads, missing) = envelope_reads(&plant, &ctrl, &extra_columns)?;
         trace.extra.reserve(n * names.len());

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::cosim::{Trace, FAULT_COLUMNS};
+use crate::cosim::{group_columns, Group, Trace};
 use crate::metrics::Check;
 use crate::scenario::{Expect, Fieldbus};
 
@@ -89,7 +89,7 @@ pub fn figures(trace: &Trace, step: f64, expect: &Expect) -> Option<FaultFigures
         return None;
     }
     let columns: Vec<(&str, Vec<f64>)> =
-        FAULT_COLUMNS.iter().filter_map(|(name, _, _)| Some((*name, trace.extra_column(name)?))).collect();
+        group_columns(Group::Fault).filter_map(|c| Some((c.name, trace.extra_column(c.name)?))).collect();
     let first = |x: &[f64]| x.iter().position(|&v| v != 0.0);
     let detected = columns.iter().filter_map(|(_, x)| first(x)).min();
     let detected_at = detected.map(|k| k as f64 * step);
@@ -108,7 +108,7 @@ pub fn figures(trace: &Trace, step: f64, expect: &Expect) -> Option<FaultFigures
         detection_time: detected_at.zip(expect.fault_at).map(|(d, f)| d - f),
         rest_time,
         raised: columns.iter().filter(|(_, x)| first(x).is_some()).map(|(n, _)| n.to_string()).collect(),
-        missing: columns.len() < FAULT_COLUMNS.len(),
+        missing: columns.len() < group_columns(Group::Fault).count(),
     })
 }
 

@@ -3,6 +3,7 @@
 // Field names follow the paper's symbols (m_L, l_R0, y_L, phi_L).
 #![allow(non_snake_case)]
 
+mod columns;
 pub mod cosim;
 pub mod error;
 pub mod faults;

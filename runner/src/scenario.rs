@@ -66,7 +66,7 @@ pub struct Case {
 
 /// Limits an envelope scenario's runs must keep (`[expect]`), each checked on every run and
 /// reported PASS/FAIL. Absent keys are not checked. Giving an `[expect]` also records the
-/// envelope columns ([`crate::cosim::ENVELOPE_COLUMNS`]) in the trace.
+/// envelope columns ([`crate::cosim::Group::Envelope`]) in the trace.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct Expect {
@@ -100,7 +100,7 @@ pub struct Expect {
     pub max_final_torque_swing: Option<[f64; 2]>,
     /// When a sensor fault is injected (s): the start of the fault checks below. Giving it
     /// (or `no_safe_stop`) also records the supervision columns
-    /// ([`crate::cosim::FAULT_COLUMNS`]).
+    /// ([`crate::cosim::Group::Fault`]).
     pub fault_at: Option<f64>,
     /// Longest time (s) from `fault_at` to the controller's `safe_stop` (or, for the load
     /// mass, to its fault code).
