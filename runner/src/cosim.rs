@@ -338,13 +338,49 @@ impl Reads {
     }
 }
 
-/// A trace column resolved to the read buffers.
-#[derive(Clone, Copy)]
-enum Cell {
-    Time,
-    Plant(usize),
-    Controller(usize),
-    Difference(usize, usize),
+/// The trace columns resolved to the read buffers, by kind, so that a row is filled by
+/// plain copies (the loop's own work per step, beside the FMUs' calls).
+#[derive(Default)]
+struct Cells {
+    time: Vec<usize>,
+    /// (column, index in the plant's reads).
+    plant: Vec<(usize, usize)>,
+    /// (column, index in the controller's reads).
+    controller: Vec<(usize, usize)>,
+    /// (column, plant index, controller index): plant minus controller.
+    difference: Vec<(usize, usize, usize)>,
+}
+
+impl Cells {
+    fn new(p: &Reads, c: &Reads) -> Cells {
+        let mut cells = Cells::default();
+        for (col, (_, source)) in TRACE.iter().enumerate() {
+            match *source {
+                Source::Time => cells.time.push(col),
+                Source::Plant(name) => cells.plant.push((col, p.index(name))),
+                Source::Controller(name) => cells.controller.push((col, c.index(name))),
+                Source::Difference(a, b) => cells.difference.push((col, p.index(a), c.index(b))),
+            }
+        }
+        cells
+    }
+
+    fn row(&self, t: f64, plant: &[f64], controller: &[f64]) -> [f64; COLUMNS.len()] {
+        let mut row = [0.0; COLUMNS.len()];
+        for &col in &self.time {
+            row[col] = t;
+        }
+        for &(col, i) in &self.plant {
+            row[col] = plant[i];
+        }
+        for &(col, j) in &self.controller {
+            row[col] = controller[j];
+        }
+        for &(col, i, j) in &self.difference {
+            row[col] = plant[i] - controller[j];
+        }
+        row
+    }
 }
 
 /// Runs one closed loop with the given master algorithm. The couplings are the system's
@@ -475,12 +511,7 @@ pub fn run_timed(
     let mut c = Reads::new(&ctrl, &outputs(&driven), traced(Simulator::Controller))?;
     let ctrl_in = ctrl.try_vrs(&inputs(&measured))?;
     let plant_in = plant.try_vrs(&inputs(&driven))?;
-    let cells = TRACE.map(|(_, source)| match source {
-        Source::Time => Cell::Time,
-        Source::Plant(name) => Cell::Plant(p.index(name)),
-        Source::Controller(name) => Cell::Controller(c.index(name)),
-        Source::Difference(a, b) => Cell::Difference(p.index(a), c.index(b)),
-    });
+    let cells = Cells::new(&p, &c);
     ctrl.instance.get_real(&c.vrs, &mut c.values).map_err(|e| e.context("controller fmi2GetReal"))?;
     // The torque delay: a ring of the last `delay` torques, oldest at `slot`; before the
     // controller's first step the plant gets its initial outputs.
@@ -555,12 +586,7 @@ pub fn run_timed(
             ctrl_extra.read(&mut ctrl, &mut extra_row).map_err(|e| fail("controller", "fmi2Get", t, e))?;
             trace.extra.extend_from_slice(&extra_row);
         }
-        trace.rows.push(cells.map(|cell| match cell {
-            Cell::Time => t,
-            Cell::Plant(i) => p.values[i],
-            Cell::Controller(j) => c.values[j],
-            Cell::Difference(i, j) => p.values[i] - c.values[j],
-        }));
+        trace.rows.push(cells.row(t, &p.values, &c.values));
         plant.instance.do_step(t, h, true).map_err(|e| fail("plant", "fmi2DoStep", t, e))?;
     }
     Ok(())

@@ -251,3 +251,30 @@ fn each_checked_field_refuses_a_value_out_of_reach() {
     // A genuine state still restores after the refusals.
     d.load_state(&v, 0.05, &mut StateReader::new(&bytes)).unwrap();
 }
+
+#[test]
+fn the_measured_operating_point_is_no_design_parameter() {
+    // A Monte Carlo study draws the load-mass and rope-length measurement errors of each run:
+    // they reach the controller as its inputs m_L and l_R0, which select the point of the
+    // gain table but do not shape it, so every run of the study shares one design.
+    let mut v = Values::from_start(VARIABLES);
+    // A weight no other test uses, so that no design of it is in the process's cache.
+    v.set_real(BRYSON_F_MT, 2999.625);
+    let before = designs();
+    let a = CraneController::configured_reusing(&v, None, None).unwrap();
+    let mut previous = a.design.clone();
+    for (m_l, l_r0) in [(930.0 * 1.05, 4.85 * 0.98), (930.0 * 0.95, 4.85 * 1.02), (450.0, 2.0)] {
+        v.set_real(M_L, m_l);
+        v.set_real(L_R0, l_r0);
+        let b = CraneController::configured_reusing(&v, None, previous.as_ref()).unwrap();
+        assert!(Arc::ptr_eq(design_of(&a), design_of(&b)), "m_L = {m_l}, l_R0 = {l_r0}: the design is shared");
+        previous = b.design.clone();
+    }
+    assert_eq!(designs(), before + 1, "one design for every measured operating point");
+    // A model parameter of the controller does shape it.
+    let j_lx = MECHANICS[5];
+    v.set_real(j_lx, 1.01 * v.real(j_lx));
+    let c = CraneController::configured_reusing(&v, None, previous.as_ref()).unwrap();
+    assert!(!Arc::ptr_eq(design_of(&a), design_of(&c)));
+    assert_eq!(designs(), before + 2);
+}
