@@ -52,6 +52,18 @@ impl Lib {
         lib
     }
 
+    /// The binary inside the packaged FMU `name` of another folder (a benchmark's baseline
+    /// build, or dist/ without the test-only builds the tests also need).
+    pub fn packaged_in(dist: &Path, name: &'static str) -> Lib {
+        let fmu = dist.join(format!("{name}.fmu"));
+        let import = fmi::import::from_path::<Fmi2Import>(&fmu)
+            .unwrap_or_else(|e| panic!("the fmi crate imports {}: {e}", fmu.display()));
+        let so = import.archive_path().join("binaries/linux64").join(format!("{name}.so"));
+        let mut lib = Self::from_parts(name, &so, &import);
+        lib._import = Some(import);
+        lib
+    }
+
     /// The same model built with the test-only hooks (`test.sh` builds them into
     /// target/hooks), with the packaged FMU's description.
     pub fn with_test_hooks(name: &'static str) -> Lib {
