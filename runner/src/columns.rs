@@ -50,7 +50,7 @@ impl Group {
     }
 }
 
-/// A column recorded besides [`COLUMNS`]: its group, its name in the trace and the variable
+/// A column recorded besides [`crate::cosim::COLUMNS`]: its group, its name in the trace and the variable
 /// of the simulator it reads (Booleans as 0/1, Integers as numbers).
 #[derive(Clone, Copy, Debug)]
 pub struct ExtraColumn {
@@ -64,7 +64,7 @@ const fn column(group: Group, name: &'static str, simulator: Simulator, variable
     ExtraColumn { group, name, simulator, variable }
 }
 
-/// Every column a run may record besides [`COLUMNS`], after them, in this order, group by
+/// Every column a run may record besides [`crate::cosim::COLUMNS`], after them, in this order, group by
 /// group ([`Group::recorded`] picks the groups). A column whose variable the loaded FMU does
 /// not declare is left out of the trace (and a check that needs it fails, naming it), so a
 /// new output is wired by adding its line to its group here.
