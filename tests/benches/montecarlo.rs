@@ -5,7 +5,8 @@
 //!   of a fresh process (this bench started again for each sample, so that no design is
 //!   memoised yet) and for a second instance with the same parameters in that process;
 //! - the Monte Carlo study of fig8 (`cosim montecarlo fig8`) at a small number of runs on
-//!   every core: the time per run and thread, the same runs cut to one step (their set-up),
+//!   every core: the time per run and thread, ten times as many runs of one step (a run's
+//!   set-up with the design reused),
 //!   the 10 000-run figure this extrapolates to, and the same study with fmpy as the master
 //!   (examples/fmpy_montecarlo.py on processes) beside it.
 //!
@@ -111,10 +112,9 @@ fn setup_figures(baseline: Option<&std::path::Path>, goals: &mut Vec<String>) {
     }
 }
 
-/// The study's wall and CPU time per run (s) with the FMUs of `dist`.
-fn study_of(dist: &std::path::Path, s: &runner::scenario::Scenario, runs: usize, threads: usize) -> (f64, f64) {
-    let fmus = Fmus::load(dist, &root().join("scenarios")).unwrap();
-    let study = Study::new(&fmus, s, 1).unwrap();
+/// The study's wall and CPU time per run (s) with these FMUs.
+fn study_of(fmus: &Fmus, s: &runner::scenario::Scenario, runs: usize, threads: usize) -> (f64, f64) {
+    let study = Study::new(fmus, s, 1).unwrap();
     let (start, cpu) = (Instant::now(), runner::montecarlo::process_cpu_seconds());
     let results = study.run(runs, threads, &|_, _| {});
     let t = start.elapsed().as_secs_f64();
@@ -128,13 +128,16 @@ fn study_figures(baseline: Option<&std::path::Path>, goals: &mut Vec<String>) {
     let s = runner::scenario::find(&scenarios, "fig8").unwrap();
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let runs = 4 * threads;
-    let timed = |s: &runner::scenario::Scenario| study_of(&dist, s, runs, threads);
-    let (full, full_cpu) = timed(&s);
+    // The libraries loaded once, as `cosim montecarlo` does: the study's first run designs
+    // the controller, every later one (and every run of the set-up's study) reuses it.
+    let fmus = Fmus::load(&dist, &scenarios).unwrap();
+    let (full, full_cpu) = study_of(&fmus, &s, runs, threads);
     let per_run = full * threads as f64 / runs as f64;
     let mut one_step = s.clone();
     one_step.duration = one_step.step;
-    let (setup, setup_cpu) = timed(&one_step);
-    let setup = setup * threads as f64 / runs as f64;
+    // Ten times the runs: a run's set-up is a few CPU clock ticks (10 ms) at most.
+    let (setup, setup_cpu) = study_of(&fmus, &one_step, 10 * runs, threads);
+    let setup = setup * threads as f64 / (10 * runs) as f64;
     println!(
         "Monte Carlo fig8 ({} s), {runs} runs on {threads} threads:                  {:8.2} s  = {:.0} ms per run and thread ({:.0} ms CPU)",
         s.duration,
@@ -143,7 +146,7 @@ fn study_figures(baseline: Option<&std::path::Path>, goals: &mut Vec<String>) {
         full_cpu * 1e3
     );
     println!(
-        "  of which set-up (the same runs cut to one step):                         {:8.0} ms per run ({:.0} ms CPU, {:.0} %)",
+        "  of which set-up (runs of one step, the design reused):                   {:8.1} ms per run ({:.1} ms CPU, {:.0} %)",
         setup * 1e3,
         setup_cpu * 1e3,
         100.0 * setup_cpu / full_cpu
@@ -155,7 +158,7 @@ fn study_figures(baseline: Option<&std::path::Path>, goals: &mut Vec<String>) {
         ten_thousand, at_cpu
     );
     if let Some(old) = baseline {
-        let (t, cpu) = study_of(old, &s, runs, threads);
+        let (t, cpu) = study_of(&Fmus::load(old, &scenarios).unwrap(), &s, runs, threads);
         println!(
             "  the baseline's study, the same runs:                                     {t:8.2} s  ({:.0} ms CPU per run; new / baseline = {:.2})",
             cpu * 1e3,
