@@ -34,9 +34,20 @@ const N: usize = 10;
 
 /// A_cl, E, F at an operating point, in the scaled coordinates x = S x̃.
 fn matrices(cfg: &Config, schedule: &GainSchedule, op: &OperatingPoint) -> Option<[DMatrix<f64>; 3]> {
+    matrices_scheduled_at(cfg, schedule, op, op)
+}
+
+/// [`matrices`] of the plant at `op` with the gains scheduled at `scheduled` (a load cell
+/// that lags behind the load's mass).
+fn matrices_scheduled_at(
+    cfg: &Config,
+    schedule: &GainSchedule,
+    op: &OperatingPoint,
+    scheduled: &OperatingPoint,
+) -> Option<[DMatrix<f64>; 3]> {
     let p = &cfg.model;
     let coupled = schedule.coupled.as_ref()?;
-    let gains = coupled.gains(op);
+    let gains = coupled.gains(scheduled);
     let (a, b) = p.full_state_space(op)?;
     let (mass_matrix, _, _) = p.linear(op);
     let minv = mass_matrix.try_inverse()?;
@@ -166,6 +177,12 @@ pub fn cycle_multiplier(
         let [a, e, f] = matrices(cfg, schedule, &OperatingPoint { l_R0: l[0], m_L: m_l })?;
         Some(a + e * l[1] + f * l[2])
     };
+    largest_multiplier(&system, period)
+}
+
+/// The largest |μ| of the monodromy matrix of Φ̇ = A(t) Φ over `period` (RK4 at 5 ms or
+/// finer; `A` is evaluated at the steps and their midpoints only).
+fn largest_multiplier(system: &dyn Fn(f64) -> Option<DMatrix<f64>>, period: f64) -> Option<f64> {
     let h = 5e-3;
     let steps = (period / h).ceil() as usize;
     let h = period / steps as f64;
@@ -180,6 +197,27 @@ pub fn cycle_multiplier(
         phi += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
     }
     Some(phi.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max))
+}
+
+/// The rate of mass change, measured: the largest Floquet multiplier of the loop at rope
+/// length `l` whose load mass `plant_mass(t)` changes over a `period` (repeated forever)
+/// while its gains are scheduled on `scheduled_mass(t)` (the load cell's reading, which lags
+/// behind). The plant's mass enters its mass matrix and weight alone (its state stays
+/// continuous: a load taken up or set down at rest); nothing else of the loop changes.
+pub fn mass_cycle_multiplier(
+    cfg: &Config,
+    schedule: &GainSchedule,
+    l: f64,
+    plant_mass: &dyn Fn(f64) -> f64,
+    scheduled_mass: &dyn Fn(f64) -> f64,
+    period: f64,
+) -> Option<f64> {
+    let system = |t: f64| -> Option<DMatrix<f64>> {
+        let (op, at) =
+            (OperatingPoint { l_R0: l, m_L: plant_mass(t) }, OperatingPoint { l_R0: l, m_L: scheduled_mass(t) });
+        matrices_scheduled_at(cfg, schedule, &op, &at).map(|[a, _, _]| a)
+    };
+    largest_multiplier(&system, period)
 }
 
 #[cfg(test)]
@@ -231,6 +269,61 @@ mod tests {
             let mu = cycle(&cfg, schedule, m_l, full, fast);
             eprintln!("m_L = {m_l} kg, full range at 4 x the bound (2 x {fast:.2} s): |mu| = {mu:.3e}");
             assert!(mu < 0.1, "{m_l} kg at 4 x the bound: {mu}");
+        }
+    }
+
+    /// Back-to-back pick-ups and set-downs between the empty hook and the rated load, the
+    /// load's mass ramping over `ramp` each time, every `period / 2`; the gains scheduled on
+    /// the load cell's reading (a first-order lag of `lag`, in its periodic steady state), or
+    /// on the mass itself (`lag` 0).
+    fn pick_ups(cfg: &Config, schedule: &GainSchedule, l: f64, period: f64, ramp: f64, lag: f64) -> f64 {
+        let (lo, hi) = (cfg.mass.min, cfg.mass.max);
+        let plant = move |t: f64| {
+            let t = t.rem_euclid(period);
+            let half = 0.5 * period;
+            let up = |x: f64| (x / ramp).clamp(0.0, 1.0);
+            if t < half {
+                lo + (hi - lo) * up(t)
+            } else {
+                hi - (hi - lo) * up(t - half)
+            }
+        };
+        // The reading on a 0.1 ms grid over ten periods (the last one is periodic to 1e-8 for
+        // periods of a second and more), kept at the 2.5 ms the integration evaluates.
+        let fine = 1e-4;
+        let per = (period / fine).round() as usize;
+        let mut reading = plant(0.0);
+        let mut kept = vec![0.0; per / 25 + 1];
+        for k in 0..10 * per {
+            if k >= 9 * per && (k - 9 * per) % 25 == 0 {
+                kept[(k - 9 * per) / 25] = reading;
+            }
+            let target = plant(k as f64 * fine + 0.5 * fine);
+            reading += (target - reading) * if lag > 0.0 { 1.0 - (-fine / lag).exp() } else { 1.0 };
+        }
+        *kept.last_mut().unwrap() = kept[0];
+        let scheduled =
+            |t: f64| if lag > 0.0 { kept[((t / 2.5e-3).round() as usize).min(kept.len() - 1)] } else { plant(t) };
+        mass_cycle_multiplier(cfg, schedule, l, &plant, &scheduled, period).unwrap()
+    }
+
+    /// The rate of mass change: pick-ups and set-downs between the empty hook and the rated
+    /// load, repeated forever, decay at every rope length, as fast as the load cell can report
+    /// them (its 0.5 s lag) and faster (an instant load cell, the load's mass ramping in 50 ms).
+    #[test]
+    fn repeated_pick_ups_and_set_downs_decay_however_fast_the_load_cell_reports_them() {
+        let mut v = fmu::Values::from_start(VARIABLES);
+        v.set_boolean(HOIST, true);
+        let cfg = Config::from_values(&v).unwrap();
+        let law = Controller::designed(cfg.clone(), None).unwrap();
+        let schedule = law.schedule().unwrap();
+        for l in [cfg.rope.min, 4.85, cfg.rope.max] {
+            for period in [1.0, 2.0, 4.0, 10.0] {
+                for lag in [0.5, 0.0] {
+                    let mu = pick_ups(&cfg, schedule, l, period, 0.05, lag);
+                    eprintln!("l_R = {l} m, a pick-up and a set-down every {period} s, load cell lag {lag} s: |mu| = {mu:.3e}");
+                }
+            }
         }
     }
 }

@@ -57,7 +57,7 @@ impl Config {
             travel_margin: v.real(TRAVEL_MARGIN),
             stroke_margin: v.real(STROKE_MARGIN),
             holding_share: v.real(HOLDING_SHARE),
-            transition_share: v.real(TRANSITION_SHARE),
+            transition_share: v.real(if v.boolean(HOIST) { HOIST_TRANSITION_SHARE } else { TRANSITION_SHARE }),
             recovery_time: v.real(RECOVERY_SATURATION_TIME),
             recovery_error: [v.real(RECOVERY_ERROR_Y_L), v.real(RECOVERY_ERROR_PHI_L)],
         };

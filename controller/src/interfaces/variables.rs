@@ -278,7 +278,7 @@ fmu::variables! {
     V_MAX_HOIST: Real = real("v_max_hoist", "m/s", "hoist: peak rope speed of a hoist transition; at most the speed under which the scheduled loop stays stable while the rope length varies (larger values are reduced to it)").parameter(1.0).range(1e-3, 10.0);
     A_MAX_HOIST: Real = real("a_max_hoist", "m/s2", "hoist: peak rope acceleration of a hoist transition").parameter(0.5).range(1e-3, 10.0);
     TRANSITION_TIME_HOIST: Real = real("transition_time_hoist", "s", "hoist: shortest duration of a rope-length transition (limits may lengthen it)").parameter(8.0).range(0.01, 1e4);
-    OMEGA_HOIST: Real = real("omega_hoist", "1/s", "hoist: bandwidth of the rope-length feedback (a triple closed-loop pole at -omega_hoist of the hoist's own model, at the measured load mass)").parameter(12.0).range(0.01, 100.0);
+    OMEGA_HOIST: Real = real("omega_hoist", "1/s", "hoist: bandwidth of the rope-length feedback (a triple closed-loop pole at -omega_hoist of the hoist's own model, at the measured load mass; stiff enough that a load picked up is caught within the load cell's lag: a 930 -> 2000 kg step at rest sags the rope by 4.6 mm at 20 1/s, 11 mm at 12 1/s)").parameter(20.0).range(0.01, 100.0);
     HOIST_M_L_POINTS: Integer = integer("hoist_m_L_points", "hoist: gain table points over the load mass, from the empty hook m_hook to m_L_max (in place of m_L_min, m_L_points)").parameter(14).range(2, 200);
     HOIST_L_R_POINTS: Integer = integer("hoist_l_R_points", "hoist: gain table points over the rope length, from l_R_min to l_R_max (in place of l_R0_min, l_R0_max, l_R0_points)").parameter(16).range(2, 200);
     HOIST_CERTIFICATE_FRICTION: Real = real("hoist_certificate_friction", "1", "hoist: certificate_friction of the hoist's gain table (in place of certificate_friction): light loads hunt sooner at rest (measured with the default weights: 200 kg on a 2 m rope hunts with 1.5 x the model's friction, pole +0.006 +- 5.86i rad/s; the whole table from the empty hook holds 1.4 x)").parameter(1.4).range(0.0, 100.0);
@@ -340,6 +340,7 @@ fmu::variables! {
     STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
     BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
     VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
+    HOIST_TRANSITION_SHARE: Real = real("hoist_transition_share", "1", "hoist: transition_share while hoisting (in place of transition_share): the moves' feedforward within this share of the torque limits leaves the feedback its share within 60 % (a 5 m return with the rated 2000 kg peaks at 64 % of the trolley's limit at 0.6); at 0.5 the hoist could not lift the rated load read 3 % high").parameter(0.53).range(0.01, 1.0);
 }
 
 #[cfg(test)]

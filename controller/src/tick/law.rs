@@ -451,6 +451,7 @@ impl Controller {
             integral,
             t,
             &load,
+            crate::tick::hoist::planned_rope(cfg, hoist),
             log,
         );
         let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);

@@ -48,17 +48,26 @@ impl Job {
 
     /// The references the search of `axis` plans against: the ones now, with the new y_L
     /// transition in place for the φ_L search.
-    fn references(&self, cfg: &Config, c: &Coefficients, refs: &[Reference; 2], axis: usize) -> [Reference; 2] {
+    fn references(
+        &self,
+        cfg: &Config,
+        c: &Coefficients,
+        refs: &[Reference; 2],
+        rope: Option<&Reference>,
+        axis: usize,
+    ) -> [Reference; 2] {
         let mut planned = *refs;
         if axis == 1 && self.axes[0] {
-            if let Some(p) = self.plan(cfg, c, refs, &planned, 0) {
+            if let Some(p) = self.plan(cfg, c, refs, &planned, rope, 0) {
                 planned[0] = p.reference;
             }
         }
         planned
     }
 
-    /// The problem of `axis`: from the current reference at the job's start, against `others`.
+    /// The problem of `axis`: from the current reference at the job's start, against `others`
+    /// (along the hoist's planned rope length `rope`, if any).
+    #[allow(clippy::too_many_arguments)]
     fn problem<'a>(
         &self,
         cfg: &'a Config,
@@ -66,6 +75,7 @@ impl Job {
         op: &'a OperatingPoint,
         refs: &[Reference; 2],
         others: &'a [Reference; 2],
+        rope: Option<&'a Reference>,
         axis: usize,
     ) -> Problem<'a> {
         let from = refs[axis].evaluate(self.start);
@@ -80,6 +90,7 @@ impl Job {
             from,
             target,
             requested: cfg.duration(axis, target - from[0]),
+            rope,
         }
     }
 
@@ -90,21 +101,22 @@ impl Job {
         c: &Coefficients,
         refs: &[Reference; 2],
         others: &[Reference; 2],
+        rope: Option<&Reference>,
         axis: usize,
     ) -> Option<Plan> {
-        self.searches[axis].plan(&self.problem(cfg, c, &self.op, refs, others, axis))
+        self.searches[axis].plan(&self.problem(cfg, c, &self.op, refs, others, rope, axis))
     }
 
     /// Runs the searches with the tick's work.
-    pub fn advance(&mut self, cfg: &Config, refs: &[Reference; 2], work: &mut Work) {
+    pub fn advance(&mut self, cfg: &Config, refs: &[Reference; 2], rope: Option<&Reference>, work: &mut Work) {
         let c = Coefficients::of(&cfg.model, &self.op);
         for axis in 0..2 {
             if !self.axes[axis] || self.searches[axis].done() {
                 continue;
             }
-            let others = self.references(cfg, &c, refs, axis);
+            let others = self.references(cfg, &c, refs, rope, axis);
             let op = self.op;
-            let p = self.problem(cfg, &c, &op, refs, &others, axis);
+            let p = self.problem(cfg, &c, &op, refs, &others, rope, axis);
             if !self.searches[axis].advance(&p, work) {
                 return;
             }
@@ -113,14 +125,14 @@ impl Job {
 
     /// The planned transitions of a searched job, per axis (None: not planned by it, or no
     /// transition found).
-    pub fn plans(&self, cfg: &Config, refs: &[Reference; 2]) -> [Option<Plan>; 2] {
+    pub fn plans(&self, cfg: &Config, refs: &[Reference; 2], rope: Option<&Reference>) -> [Option<Plan>; 2] {
         let c = Coefficients::of(&cfg.model, &self.op);
         [0, 1].map(|axis| {
             if !self.axes[axis] {
                 return None;
             }
-            let others = self.references(cfg, &c, refs, axis);
-            self.plan(cfg, &c, refs, &others, axis)
+            let others = self.references(cfg, &c, refs, rope, axis);
+            self.plan(cfg, &c, refs, &others, rope, axis)
         })
     }
 

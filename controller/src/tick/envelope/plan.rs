@@ -125,24 +125,32 @@ pub struct Plan {
 #[cfg(test)]
 pub(super) fn worst(cfg: &Config, m: &Measurement, refs: &[Reference; 2], t: f64, horizon: f64) -> f64 {
     let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
-    worst_beyond(cfg, &c, &m.op, refs, t, horizon, f64::INFINITY).0
+    worst_beyond(cfg, &c, &m.op, refs, None, t, horizon, f64::INFINITY).0
 }
 
 /// [`worst`], stopped as soon as it exceeds `cutoff` (a value beyond the cutoff is then
 /// returned: the samples after it could only raise it), with the number of reference states
-/// evaluated. Same samples in the same order: below the cutoff, the same number.
+/// evaluated. Same samples in the same order: below the cutoff, the same number. With the
+/// hoist's planned rope length `rope`, the reference states are the varying-rope flat
+/// inverse's along it (what the feedforward will be), else the constant-rope ones at `op`.
+#[allow(clippy::too_many_arguments)]
 fn worst_beyond(
     cfg: &Config,
     c: &crate::tick::feedforward::flat::Coefficients,
     op: &OperatingPoint,
     refs: &[Reference; 2],
+    rope: Option<&Reference>,
     t: f64,
     horizon: f64,
     cutoff: f64,
 ) -> (f64, usize) {
     let at = |time: f64| {
         let (wy, wphi) = (refs[0].evaluate(time), refs[1].evaluate(time));
-        usage(cfg, op, &crate::tick::feedforward::reference_state_with(cfg, c, &wy, &wphi, None), wphi[0])
+        let r = match rope {
+            Some(l) => crate::tick::feedforward::reference_state_hoisting(cfg, c, &wy, &wphi, &l.evaluate(time), None),
+            None => crate::tick::feedforward::reference_state_with(cfg, c, &wy, &wphi, None),
+        };
+        usage(cfg, op, &r, wphi[0])
     };
     let start = at(t);
     let mut worst = 0.0f64;
@@ -162,7 +170,8 @@ fn worst_beyond(
 
 /// What one axis's search plans: from `from` (value and derivatives at `t`) to rest at
 /// `target`, at least `requested` long, with the other axis's reference as in `refs`, at the
-/// operating point `op` (with its flat coefficients `c`).
+/// operating point `op` (with its flat coefficients `c`), along the hoist's planned rope
+/// length `rope` when it hoists with the varying-rope feedforward.
 #[derive(Clone, Copy)]
 pub struct Problem<'a> {
     pub cfg: &'a Config,
@@ -174,6 +183,7 @@ pub struct Problem<'a> {
     pub from: Derivatives,
     pub target: f64,
     pub requested: f64,
+    pub rope: Option<&'a Reference>,
 }
 
 impl Problem<'_> {
@@ -188,7 +198,7 @@ impl Problem<'_> {
         let mut both = *self.refs;
         both[self.axis] = r;
         let horizon = (self.t + duration).max(self.refs[1 - self.axis].end(self.t)) - self.t;
-        let (w, samples) = worst_beyond(self.cfg, self.c, self.op, &both, self.t, horizon, cutoff);
+        let (w, samples) = worst_beyond(self.cfg, self.c, self.op, &both, self.rope, self.t, horizon, cutoff);
         work.charge(samples);
         Some(w)
     }
@@ -359,7 +369,7 @@ pub fn plan(
     requested: f64,
 ) -> Option<Plan> {
     let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
-    let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested };
+    let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested, rope: None };
     let mut search = Search::default();
     search.advance(&p, &mut Work::new(usize::MAX));
     search.plan(&p)

@@ -128,13 +128,14 @@ fn start_transition(
     t: f64,
     from: &Derivatives,
     targets: [f64; 2],
+    rope: Option<&Reference>,
     log: Option<&dyn Log>,
 ) {
     if !env.job.active {
         let target = targets[axis];
         let requested = cfg.duration(axis, target - from[0]);
         let c = Coefficients::of(&cfg.model, &m.op);
-        let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested };
+        let p = Problem { cfg, c: &c, op: &m.op, refs, axis, t, from: *from, target, requested, rope };
         let mut search = Search::default();
         if search.advance(&p, work) {
             if let Some(plan) = search.plan(&p) {
@@ -155,16 +156,17 @@ fn run_job(
     env: &mut EnvelopeState,
     work: &mut Work,
     t: f64,
+    rope: Option<&Reference>,
     log: Option<&dyn Log>,
 ) {
     let job = &mut env.job;
-    job.advance(cfg, refs, work);
+    job.advance(cfg, refs, rope, work);
     // Tick times and the start may differ by rounding.
     if !job.searched() || t < job.start - 0.5 * cfg.period {
         return;
     }
     let job = std::mem::take(&mut env.job);
-    let plans = job.plans(cfg, refs);
+    let plans = job.plans(cfg, refs, rope);
     for (axis, plan) in plans.into_iter().enumerate() {
         if let Some(p) = plan {
             let from = refs[axis].evaluate(job.start);
@@ -178,6 +180,8 @@ fn run_job(
 /// recovery from the measured state when the loop has lost its reference. `load` is the
 /// measured load ([`measured_load`]) of `m`. Returns the references evaluated at t when it
 /// evaluated them for the recovery check and did not re-plan them after (the law's, then).
+/// `rope`: the hoist's planned rope length, which transitions are planned along (None: the
+/// constant-rope relations at the measured rope length).
 #[allow(clippy::too_many_arguments)]
 pub fn prepare(
     cfg: &Config,
@@ -189,12 +193,13 @@ pub fn prepare(
     integral: &mut [f64; 2],
     t: f64,
     load: &[[f64; 2]; 2],
+    rope: Option<&Reference>,
     log: Option<&dyn Log>,
 ) -> Option<[Derivatives; 2]> {
     env.pending_start = false;
     *work = Work::new(TICK_SAMPLES);
     if env.job.active {
-        run_job(cfg, refs, env, work, t, log);
+        run_job(cfg, refs, env, work, t, rope, log);
     }
     let targets = if cfg.envelope.enabled {
         let key = m.targets.map(f64::to_bits);
@@ -233,7 +238,7 @@ pub fn prepare(
         let follows = env.limited[axis] && (targets[axis] - refs[axis].target()).abs() <= CLAMP_DEADBAND;
         if targets[axis] != refs[axis].target() && !follows {
             let from = refs[axis].evaluate(t);
-            start_transition(cfg, m, refs, env, work, axis, t, &from, targets, log);
+            start_transition(cfg, m, refs, env, work, axis, t, &from, targets, rope, log);
         }
     }
     if !cfg.envelope.enabled {
@@ -269,7 +274,7 @@ pub fn prepare(
     // A job planned from the lost references is dropped.
     env.job = Job::default();
     for (axis, from) in from.iter().enumerate() {
-        start_transition(cfg, m, refs, env, work, axis, t, from, targets, None);
+        start_transition(cfg, m, refs, env, work, axis, t, from, targets, rope, None);
     }
     None
 }

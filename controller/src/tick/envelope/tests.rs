@@ -12,7 +12,19 @@ use std::cell::RefCell;
 /// [`prepare`] at time t with no memoised targets, no integrators and the measured load of m.
 fn prepare_at(cfg: &Config, m: &Measurement, refs: &mut [Reference; 2], env: &mut EnvelopeState, t: f64) {
     let work = &mut Work::new(0);
-    prepare(cfg, m, &Default::default(), refs, env, work, &mut [0.0; 2], t, &measured_load(m, cfg.model.s_L), None);
+    prepare(
+        cfg,
+        m,
+        &Default::default(),
+        refs,
+        env,
+        work,
+        &mut [0.0; 2],
+        t,
+        &measured_load(m, cfg.model.s_L),
+        None,
+        None,
+    );
 }
 
 fn config(edit: impl FnOnce(&mut Values)) -> Config {
@@ -329,7 +341,7 @@ fn a_search_resumed_candidate_by_candidate_ends_where_the_whole_search_does_and_
     let mut jobs_of_more_than_a_tick = 0;
     for (m, refs, axis, from, target, requested) in problems(&cfg) {
         let c = crate::tick::feedforward::flat::Coefficients::of(&cfg.model, &m.op);
-        let p = Problem { cfg: &cfg, c: &c, op: &m.op, refs: &refs, axis, t: 1.0, from, target, requested };
+        let p = Problem { cfg: &cfg, c: &c, op: &m.op, refs: &refs, axis, t: 1.0, from, target, requested, rope: None };
         let mut whole = Search::default();
         let mut all = Work::new(usize::MAX);
         assert!(whole.advance(&p, &mut all));

@@ -235,6 +235,14 @@ impl HoistState {
     }
 }
 
+/// The rope length the envelope plans the y/b transitions along: the hoist's planned one
+/// when the y/b feedforward follows it (`varying_rope_feedforward`), so that the planned
+/// transitions keep the torque and travel limits while the rope moves; None otherwise (the
+/// constant-rope relations at the measured length, as the feedforward).
+pub fn planned_rope<'a>(cfg: &Config, hoist: &'a HoistState) -> Option<&'a Reference> {
+    cfg.hoist.as_ref().filter(|h| h.varying_rope_feedforward).map(|_| &hoist.reference)
+}
+
 /// The y-axis observer's known forces on a varying rope: the Coriolis force of the rope's
 /// speed, −2 m_L l̇_R φ̇_R on the trolley row and −2 m_L (l + s_L) l̇_R φ̇_R on the rope row
 /// (from the measured l̇_R and φ̇_R), which the constant-rope design model lacks.
