@@ -322,6 +322,11 @@ mod tests {
                 for lag in [0.5, 0.0] {
                     let mu = pick_ups(&cfg, schedule, l, period, 0.05, lag);
                     eprintln!("l_R = {l} m, a pick-up and a set-down every {period} s, load cell lag {lag} s: |mu| = {mu:.3e}");
+                    // Measured at most 0.34 (every 2 s, 8.5 m, the lagging load cell).
+                    assert!(mu < 0.5, "{l} m every {period} s, lag {lag} s: {mu}");
+                    if period >= 10.0 {
+                        assert!(mu < 1e-5, "{l} m every {period} s, lag {lag} s: {mu}");
+                    }
                 }
             }
         }
