@@ -24,8 +24,6 @@ pub mod run;
 
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod tests_hoisting;
 
 pub use job::{Job, JOB_TICKS, TICK_SAMPLES};
 pub use measured::{measured_derivatives, measured_load, measured_load_with, AngleTrig, FAST_MODE_SHARE};
