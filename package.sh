@@ -3,7 +3,8 @@
 # binary writes modelDescription.xml and documentation from the Rust declaration and zips
 # them with the binary. Deterministic: two runs give the same bytes.
 #
-#   ./package.sh          everything: FMUs, dist/OspSystemStructure.xml, dist/Crane.ssp,
+#   ./package.sh          everything: FMUs, dist/OspSystemStructure.xml, dist/Crane.ssp (and
+#                         dist/CraneHoist.ssp, the hoisting one),
 #                         the C header and the C libraries (dist/include, dist/lib), the
 #                         FMI cross-check tree (dist/cross-check, when .venv has fmpy)
 #   ./package.sh --fmus   only what the main job (run.sh) needs: the FMUs, the runner and the
@@ -66,10 +67,12 @@ target/release/package-plant --fmi3 --binary "linux64=$fmi3_dir/libcrane_plant.s
 target/release/package-controller --fmi3 --binary "linux64=$fmi3_dir/libcrane_controller.so" dist/fmi3/CraneController.fmu
 target/release/cosim --osp dist/OspSystemStructure.xml
 target/release/cosim --ssp dist/Crane.ssp
+# The hoisting system (the work cycle's parameters; the hoist's torque and rope speed wired).
+target/release/cosim --ssp dist/CraneHoist.ssp --scenarios scenarios/hoist hoist-work-cycle
 # What the binaries in dist/ were built for (tests/python/test_platforms.py compares).
 echo "$target_line" >target/package-linux-target
 if [ "$fmus_only" = 1 ]; then
-  echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp"
+  echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/CraneHoist.ssp"
   exit 0
 fi
 
@@ -94,4 +97,4 @@ if [[ -x .venv/bin/python ]]; then
 else
   echo "package.sh: dist/cross-check/ not written: it needs fmpy in .venv (scripts/setup.sh makes it)" >&2
 fi
-echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/include/ dist/lib/${cross_check}"
+echo "package.sh: wrote dist/CranePlant.fmu dist/CraneController.fmu dist/fmi3/ dist/OspSystemStructure.xml dist/Crane.ssp dist/CraneHoist.ssp dist/include/ dist/lib/${cross_check}"

@@ -4,6 +4,11 @@ the master, from the same scenario files as the Rust runner (scenarios/*.toml), 
 the paper's figures with matplotlib.
 
     python examples/fmpy_cosim.py [SCENARIO ...] [--out DIR] [--no-plots]
+    python examples/fmpy_cosim.py hoist-work-cycle --scenario-dir scenarios/hoist
+
+A hoisting scenario (the hoist on in [plant] and [controller]) runs through
+examples/fmpy_hoist.py's master, which also wires the hoist's torque, rope speed and the
+operating point every step: its goal figures are printed and its CSV written.
 
 The master is Gauss-Seidel like the runner's default: at each communication point the
 measurements go to the controller, the controller steps, its torques go to the plant, the
@@ -667,7 +672,9 @@ def main(argv=None):
         if not (dist / fmu).exists():
             raise SystemExit(f"{dist / fmu} not found: build it with ./package.sh")
     out.mkdir(parents=True, exist_ok=True)
-    with open(sdir / "variants" / "mismatch.toml", "rb") as f:
+    # A subfolder of scenarios (scenarios/hoist/) shares its parent's mismatch variant.
+    variants = sdir / "variants" if (sdir / "variants").exists() else sdir.parent / "variants"
+    with open(variants / "mismatch.toml", "rb") as f:
         mismatch = tomllib.load(f)
     results = []
     traces = {}
@@ -690,6 +697,15 @@ def main(argv=None):
                 print(f"sweep: {i + 1}/{len(points)}", file=sys.stderr)
             continue
         cases = s.get("cases") or [{"name": ""}]
+        if s["plant"].get("hoist") and s["controller"].get("hoist"):
+            import fmpy_hoist  # the hoisting master (built on this file's helpers)
+            for case in cases:
+                for variant in s["variants"]:
+                    rows = fmpy_hoist.run(s, case, variant, dist, mismatch)
+                    label = "-".join(x for x in [s["name"], case["name"], variant] if x)
+                    print(fmpy_hoist.describe(label, fmpy_hoist.goals(rows, s["step"])))
+                    fmpy_hoist.write_csv(out, label, rows)
+            continue
         for case in cases:
             limits = torque_limits(s, case, dist)
             for variant in s["variants"]:

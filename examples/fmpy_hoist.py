@@ -105,6 +105,23 @@ def goals(rows, step):
                 tau_peaks=[amax(col[c]) for c in ["tau_MT", "tau_MC", "tau_MH"]])
 
 
+def describe(label, g):
+    """One line of a run's goal figures (max / steady)."""
+    fmt = lambda x, d: "-" if x is None else f"{x:.{d}f}"
+    return (f"{label}: y_L {fmt(g['y_L_max_mm'], 3)} / {fmt(g['y_L_steady_mm'], 3)} mm, "
+            f"phi_L {fmt(g['phi_L_max_deg'], 4)} / {fmt(g['phi_L_steady_deg'], 4)} deg, "
+            f"height {fmt(g['height_max_mm'], 2)} / {fmt(g['height_steady_mm'], 3)} mm (max / steady), "
+            f"torque peaks {' / '.join(f'{x:.2f}' for x in g['tau_peaks'])} N.m")
+
+
+def write_csv(folder, label, rows):
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f"{label}.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(COLUMNS)
+        w.writerows(rows.tolist())
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenarios", nargs="*", default=["hoist-work-cycle"])
@@ -121,18 +138,9 @@ def main():
                 rows = run(s, case, variant, pathlib.Path(args.dist), mismatch)
                 g = goals(rows, s["step"])
                 label = "-".join(x for x in [name, case.get("name"), variant] if x)
-                fmt = lambda x, d: "-" if x is None else f"{x:.{d}f}"
-                print(f"{label}: y_L {fmt(g['y_L_max_mm'], 3)} / {fmt(g['y_L_steady_mm'], 3)} mm, "
-                      f"phi_L {fmt(g['phi_L_max_deg'], 4)} / {fmt(g['phi_L_steady_deg'], 4)} deg, "
-                      f"height {fmt(g['height_max_mm'], 2)} / {fmt(g['height_steady_mm'], 3)} mm (max / steady), "
-                      f"torque peaks {' / '.join(f'{x:.2f}' for x in g['tau_peaks'])} N.m")
+                print(describe(label, g))
                 if args.out:
-                    path = pathlib.Path(args.out)
-                    path.mkdir(parents=True, exist_ok=True)
-                    with open(path / f"{label}.csv", "w", newline="") as f:
-                        w = csv.writer(f)
-                        w.writerow(COLUMNS)
-                        w.writerows(rows.tolist())
+                    write_csv(pathlib.Path(args.out), label, rows)
 
 
 if __name__ == "__main__":

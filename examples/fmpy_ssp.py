@@ -3,6 +3,11 @@
 and parameter sets, in a fixed-step Jacobi loop like the runner's `--master jacobi`.
 
     python examples/fmpy_ssp.py [--stop-time 10] [--mismatch]
+    python examples/fmpy_ssp.py --hoist [--stop-time 12] [--mismatch]
+
+`--hoist` runs dist/CraneHoist.ssp, the hoisting system (the work cycle's parameters, the
+hoist's torque and rope speed wired): its first move, lifting from 6 m to 3 m of rope while
+the load travels 5 m from t = 1 s.
 
 fmpy's own `fmpy.ssp.simulation.simulate_ssp` cannot run this system as it stands (fmpy
 0.3.32): it feeds 0.0 to every input at the first step, before any output is read, and the
@@ -22,9 +27,12 @@ from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, get_connectio
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def simulate(path, stop_time, step_size=1e-3, targets=((1.0, 2.0),), bindings=None, unzipdir=None):
-    """{time: (y_L, phi_L_exact)} of the plant after each step. `targets`: (t, y_L_target)
-    set on the controller at t (the fig8 scenario's move by default); `bindings`: a
+def simulate(path, stop_time, step_size=1e-3, targets=((1.0, 2.0),), bindings=None, unzipdir=None, inputs=(),
+             record=("y_L", "phi_L_exact")):
+    """{time: (y_L, phi_L_exact)} of the plant after each step (its outputs `record`).
+    `targets`: (t, y_L_target) set on the controller at t (the fig8 scenario's move by
+    default); `inputs`: more (t, component, name, value) set at t (a rope target
+    `l_R_target` on the controller, a load mass `m_L` on the plant); `bindings`: a
     parameter set of the archive per component name, instead of the SSD's (for the
     Mismatch.ssd variant: {"plant": "resources/CranePlant-mismatch.ssv"})."""
     path = str(path)
@@ -57,11 +65,14 @@ def simulate(path, stop_time, step_size=1e-3, targets=((1.0, 2.0),), bindings=No
         for when, target in targets:
             if abs(t - when) < 0.5 * step_size:
                 ssp.set_value(controller, "y_L_target", target)
+        for when, component, name, value in inputs:
+            if abs(t - when) < 0.5 * step_size:
+                ssp.set_value(components[component], name, value)
         for c in components.values():
             ssp.do_step(c, t, step_size)
         for start, end in connections:
             end.value = start.value
-        samples[round((k + 1) * step_size, 9)] = (ssp.get_value(plant, "y_L"), ssp.get_value(plant, "phi_L_exact"))
+        samples[round((k + 1) * step_size, 9)] = tuple(ssp.get_value(plant, name) for name in record)
     for c in components.values():
         c.fmu.terminate()
         c.fmu.freeInstance()
@@ -72,8 +83,15 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop-time", type=float, default=10.0)
     parser.add_argument("--mismatch", action="store_true", help="the plant of Mismatch.ssd")
+    parser.add_argument("--hoist", action="store_true", help="dist/CraneHoist.ssp: lift 6 -> 3 m while travelling 5 m")
     args = parser.parse_args()
     bindings = {"plant": "resources/CranePlant-mismatch.ssv"} if args.mismatch else None
+    if args.hoist:
+        samples = simulate(ROOT / "dist" / "CraneHoist.ssp", args.stop_time, targets=[(1.0, 5.0)], bindings=bindings,
+                           inputs=[(1.0, "controller", "l_R_target", 3.0)], record=("y_L", "phi_L_exact", "l_R"))
+        t, (y, phi, l) = max(samples.items())
+        print(f"t = {t:g} s: y_L = {y:.6f} m, phi_L = {phi:.3e} rad, l_R = {l:.6f} m")
+        return
     samples = simulate(ROOT / "dist" / "Crane.ssp", args.stop_time, bindings=bindings)
     t, (y, phi) = max(samples.items())
     print(f"t = {t:g} s: y_L = {y:.6f} m, phi_L = {phi:.3e} rad")

@@ -5,7 +5,7 @@
 //!       (default: fig8; Gauss-Seidel master; `envelope` names every envelope-* scenario)
 //! cosim --list
 //! cosim --osp FILE      writes the libcosim (OSP) system structure of the coupling
-//! cosim --ssp FILE      writes the SSP 1.0 archive of the coupled system (fig8 parameters)
+//! cosim --ssp FILE [SCENARIO]  writes the SSP 1.0 archive of the coupled system (SCENARIO's parameters, fig8)
 //! cosim --help          usage on stdout, exit status 0 (a usage error: stderr, 2)
 //! cosim montecarlo SCENARIO [--runs N] [--seed S] [--threads T] [--run K] [--out DIR]
 //! ```
@@ -50,7 +50,7 @@ const USAGE: &str = "\
 usage: cosim [SCENARIO ...] [--out DIR] [--dist DIR] [--scenarios DIR] [--master gauss-seidel|jacobi] [--fmi 2|3|3se] [--strict]
        cosim --list
        cosim --osp FILE
-       cosim --ssp FILE
+       cosim --ssp FILE [SCENARIO] [--scenarios DIR]
        cosim --help
        cosim montecarlo SCENARIO [--runs N] [--seed S] [--threads T] [--run K] [--out DIR]
                         [--dist DIR] [--scenarios DIR]
@@ -70,7 +70,9 @@ Co-simulates dist/CranePlant.fmu and dist/CraneController.fmu (build them with .
                     (without it, the PASS/FAIL table and summary.json report them)
   --list            lists the scenarios
   --osp FILE        writes the libcosim (OSP) system structure of the coupling
-  --ssp FILE        writes the SSP 1.0 archive of the coupled system (fig8 parameters)
+  --ssp FILE        writes the SSP 1.0 archive of the coupled system with the parameters of
+                    SCENARIO (default fig8); a hoisting one (hoist-work-cycle of
+                    scenarios/hoist) also wires the hoist's torque and rope speed
   -h, --help        prints this help
 
 cosim montecarlo runs the scenario's closed loop over plants drawn from its [montecarlo]
@@ -239,8 +241,9 @@ fn main() {
         return;
     }
     if let Some(path) = &args.ssp {
-        // The SSP's parameter sets are the ones of fig8 and its mismatch variant.
-        let written = scenario::find(&args.scenario_dir, "fig8").and_then(|s| {
+        // The SSP's parameter sets are the ones of the scenario (fig8) and its mismatch variant.
+        let name = args.scenarios.first().map_or("fig8", String::as_str);
+        let written = scenario::find(&args.scenario_dir, name).and_then(|s| {
             let fmus = runner::cosim::Fmus::load(&args.dist, &args.scenario_dir)?;
             runner::ssp::write_ssp(&fmus, &s, &args.dist, path)
         });

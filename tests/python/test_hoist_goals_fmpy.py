@@ -56,3 +56,33 @@ def test_without_the_hoist_axis_the_controller_drops_the_load():
     col = {c: rows[:, i] for i, c in enumerate(fmpy_hoist.COLUMNS)}
     assert np.all(col["tau_MH"] == 0.0)
     assert col["l_R"][-1] > 5.0, col["l_R"][-1]
+
+
+def test_fmpy_cosim_runs_a_hoisting_scenario_through_the_hoisting_master(tmp_path, capsys):
+    """`examples/fmpy_cosim.py SCENARIO --scenario-dir scenarios/hoist`: a scenario that
+    hoists (plant and controller) runs with the hoist wired, as examples/fmpy_hoist.py runs
+    it; shortened here to the pick-up and 5 s after it, nominal."""
+    import fmpy_cosim
+
+    dist_fmu("CranePlant")
+    folder = tmp_path / "scenarios" / "hoist"
+    folder.mkdir(parents=True)
+    (tmp_path / "scenarios" / "variants").mkdir()
+    (tmp_path / "scenarios" / "variants" / "mismatch.toml").write_text(
+        (ROOT / "scenarios" / "variants" / "mismatch.toml").read_text())
+    text = (ROOT / "scenarios" / "hoist" / "hoist-pick-up.toml").read_text()
+    text = text.replace("duration = 70.0", 'duration = 10.0\nvariants = ["nominal"]')
+    assert "duration = 10.0" in text
+    (folder / "hoist-pick-up.toml").write_text(text)
+    out = tmp_path / "out"
+    fmpy_cosim.main(["hoist-pick-up", "--scenario-dir", str(folder), "--out", str(out), "--no-plots"])
+    printed = capsys.readouterr().out
+    assert "hoist-pick-up-nominal: y_L" in printed and "height" in printed, printed
+    rows = np.genfromtxt(out / "hoist-pick-up-nominal.csv", delimiter=",", skip_header=1)
+    s = fmpy_hoist.cosim.load_scenario("hoist-pick-up", folder)
+    direct = fmpy_hoist.run(s, {"name": ""}, "nominal", ROOT / "dist", mismatch())
+    assert rows.shape == direct.shape and np.array_equal(rows, direct)
+    col = {c: rows[:, i] for i, c in enumerate(fmpy_hoist.COLUMNS)}
+    # The hoist holds the picked-up load: 2000 kg, the rope within 5 mm of 4.85 m, lifting.
+    assert col["m_L"][-1] == 2000.0 and np.all(np.abs(col["l_R"] - 4.85) < 5e-3), np.abs(col["l_R"] - 4.85).max()
+    assert col["tau_MH"][-1] > 90.0, col["tau_MH"][-1]

@@ -249,3 +249,74 @@ def test_libcosim_runs_the_ssp_and_agrees_with_the_runners_jacobi_master(tmp_pat
     assert compared > 15000
     assert max(v[0] for v in samples.values()) > 1.99, "the load moved"
     assert worst_y < TOL and worst_phi < TOL
+
+
+# The hoisting system: dist/CraneHoist.ssp, the work cycle's parameters.
+SSP_HOIST = ROOT / "dist" / "CraneHoist.ssp"
+HOIST_LINKS = {("plant", "dl_R", "controller", "dl_R"), ("controller", "tau_MH", "plant", "tau_MH")}
+
+
+def connections_of(path):
+    with zipfile.ZipFile(path) as z:
+        ssd = etree.fromstring(z.read("SystemStructure.ssd"))
+    return {(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+            for c in ssd.findall(".//ssd:Connection", NS)}
+
+
+def values_of(z, name):
+    """{name: value} of a parameter set, booleans as bool."""
+    out = {}
+    for p in etree.fromstring(z.read(name)).findall(".//ssv:Parameter", NS):
+        (value,) = list(p)
+        kind, text = etree.QName(value).localname, value.get("value")
+        out[p.get("name")] = text == "true" if kind == "Boolean" else float(text) if kind == "Real" else int(text)
+    return out
+
+
+def test_the_hoisting_ssp_wires_the_hoist_and_carries_the_work_cycles_parameters():
+    if not SSP_HOIST.exists():
+        raise FileNotFoundError(f"{SSP_HOIST} is missing: run ./package.sh (the test command does) first")
+    hoisting, fixed = connections_of(SSP_HOIST), connections_of(ssp_path())
+    # The fixed-rope system's connections and the hoist's torque and rope speed: 16.
+    assert hoisting == fixed | HOIST_LINKS and not HOIST_LINKS & fixed and len(hoisting) == 16
+    ssd_schema, ssv_schema = schema("SystemStructureDescription.xsd"), schema("SystemStructureParameterValues.xsd")
+    scenario = tomllib.loads((ROOT / "scenarios" / "hoist" / "hoist-work-cycle.toml").read_text())
+    with zipfile.ZipFile(SSP_HOIST) as z:
+        for n in z.namelist():
+            if n.endswith(".ssd"):
+                assert ssd_schema.validate(etree.fromstring(z.read(n))), (n, ssd_schema.error_log)
+            if n.endswith(".ssv"):
+                assert ssv_schema.validate(etree.fromstring(z.read(n))), (n, ssv_schema.error_log)
+        plant = values_of(z, "resources/CranePlant-nominal.ssv")
+        controller = values_of(z, "resources/CraneController-nominal.ssv")
+    assert plant == {k: float(v) if not isinstance(v, bool) else v for k, v in scenario["plant"].items()}
+    assert controller == scenario["controller"] and controller["hoist"] is True
+
+
+def test_fmpy_runs_the_hoisting_ssp_as_the_runners_jacobi_master_does(tmp_path):
+    """The work cycle's first move through dist/CraneHoist.ssp in fmpy (examples/fmpy_ssp.py):
+    lifting 6 -> 3 m while the load travels 5 m, both from 1 s. Over its first 12 s the load
+    and the rope are where the runner's Jacobi master has them, within the tolerance above;
+    the rope has left 6 m (the hoist drives it: without the tau_MH connection the load would
+    drop to the lower end stop)."""
+    stop = 12.0
+    samples = fmpy_ssp.simulate(str(SSP_HOIST), stop, H, targets=[(1.0, 5.0)], unzipdir=str(tmp_path / "ssp-hoist"),
+                                inputs=[(1.0, "controller", "l_R_target", 3.0)], record=("y_L", "phi_L_exact", "l_R"))
+    out = tmp_path / "runner-hoist"
+    subprocess.run([str(ROOT / "target" / "release" / "cosim"), "--scenarios", str(ROOT / "scenarios" / "hoist"),
+                    "hoist-work-cycle", "--master", "jacobi", "--out", str(out)], check=True, capture_output=True)
+    with open(out / "hoist-work-cycle-nominal.csv") as f:
+        reference = {round(float(r["t [s]"]), 6): (float(r["y_L [m]"]), float(r["phi_L [rad]"]), float(r["l_R [m]"]))
+                     for r in csv.DictReader(f) if float(r["t [s]"]) <= stop + 1e-9}
+    worst = [0.0, 0.0, 0.0]
+    compared = 0
+    for t, values in samples.items():
+        if t in reference:
+            worst = [max(w, abs(a - b)) for w, a, b in zip(worst, values, reference[t])]
+            compared += 1
+    print(f"fmpy hoisting SSP vs Rust runner (Jacobi), {compared} time points: y_L {worst[0]:.2e} m, "
+          f"phi_L {worst[1]:.2e} rad, l_R {worst[2]:.2e} m")
+    assert compared >= 11999
+    assert max(worst) < TOL, worst
+    assert samples[stop][2] < 3.5 and samples[1.0][2] > 5.999, "the rope is lifted, not before the target"
+    assert samples[stop][0] > 4.5, "the load travels while lifting"
