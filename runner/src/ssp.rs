@@ -144,7 +144,17 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
     let empty = BTreeMap::new();
     let nominal = plant_values(fmus, scenario, &empty, Variant::Nominal, None);
     let mismatch = plant_values(fmus, scenario, &empty, Variant::Mismatch, None);
-    let controller = scenario.controller.clone();
+    let mut controller = scenario.controller.clone();
+    if hoisting(scenario) {
+        // The controller starts at the plant's rope and load, as the runner starts it (the
+        // measured operating point set before its initialisation): its hoist holds the rope
+        // where it is. An SSP master couples the connections only after initialisation.
+        for name in ["l_R0", "m_L"] {
+            if let Some(v) = nominal.get(name) {
+                controller.insert(name.to_string(), v.clone());
+            }
+        }
+    }
     let ssv = |fmu: &Fmu, name: &str, values: &BTreeMap<String, Value>| {
         parameter_set(fmu, name, values).map(String::into_bytes)
     };

@@ -290,7 +290,9 @@ def test_the_hoisting_ssp_wires_the_hoist_and_carries_the_work_cycles_parameters
         plant = values_of(z, "resources/CranePlant-nominal.ssv")
         controller = values_of(z, "resources/CraneController-nominal.ssv")
     assert plant == {k: float(v) if not isinstance(v, bool) else v for k, v in scenario["plant"].items()}
-    assert controller == scenario["controller"] and controller["hoist"] is True
+    # The controller starts at the plant's rope and load (the runner sets them before its
+    # initialisation; an SSP master couples only after it).
+    assert controller == dict(scenario["controller"], l_R0=plant["l_R0"], m_L=plant["m_L"]) and controller["hoist"] is True
 
 
 def test_fmpy_runs_the_hoisting_ssp_as_the_runners_jacobi_master_does(tmp_path):

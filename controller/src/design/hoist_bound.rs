@@ -15,6 +15,10 @@
 //! at every l (λ of the symmetric parts, in the Bryson-scaled coordinates of the design so
 //! that the units weigh nothing). The bound is sufficient, not necessary, and covers the
 //! state feedback on the design model: the observers and the drives' friction are not in it.
+//!
+//! The measured side, [`cycle_multiplier`], takes Floquet multipliers of hoist cycles; and
+//! [`mass_cycle_multiplier`] the same for the load's mass: pick-ups and set-downs with the
+//! gains scheduled on a lagging load cell's reading.
 
 use nalgebra::{DMatrix, DVector, SMatrix};
 
