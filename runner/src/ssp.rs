@@ -151,7 +151,7 @@ pub fn archive_entries(fmus: &Fmus, scenario: &Scenario, dist: &Path) -> Result<
         // where it is. An SSP master couples the connections only after initialisation.
         for name in ["l_R0", "m_L"] {
             if let Some(v) = nominal.get(name) {
-                controller.insert(name.to_string(), v.clone());
+                controller.insert(name.to_string(), *v);
             }
         }
     }

@@ -299,7 +299,7 @@ mod tests {
         let mut reading = plant(0.0);
         let mut kept = vec![0.0; per / 25 + 1];
         for k in 0..10 * per {
-            if k >= 9 * per && (k - 9 * per) % 25 == 0 {
+            if k >= 9 * per && (k - 9 * per).is_multiple_of(25) {
                 kept[(k - 9 * per) / 25] = reading;
             }
             let target = plant(k as f64 * fine + 0.5 * fine);
