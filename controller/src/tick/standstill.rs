@@ -158,6 +158,10 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
     let law_input = if matches!(s.phase, Phase::Moving) { m } else { &held };
     let mut out = if s.phase.law_runs() {
         let out = c.tick_law(law_input, t, log);
+        if s.phase != Phase::Moving {
+            // The brakes hold the drives (closing or opening): no frozen reading.
+            c.state_mut().supervision.pause_held_drives();
+        }
         s.law_torque = out.torque;
         out
     } else {

@@ -107,6 +107,15 @@ pub struct SupervisionState {
 }
 
 impl SupervisionState {
+    /// The drives y_T and b_C are held by their brakes (the standstill's closing, holding
+    /// and opening): their readings stand still by right while the law's velocity, which
+    /// knows no brake, may carry them on, so the frozen-reading check starts afresh for them.
+    pub fn pause_held_drives(&mut self) {
+        for i in [0, 2] {
+            self.travelled[i] = 0.0;
+        }
+    }
+
     /// Any reading is faulty.
     pub fn any(&self) -> bool {
         self.faults.iter().any(|f| *f != Fault::None)
