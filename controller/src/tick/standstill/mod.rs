@@ -34,6 +34,9 @@
 use crate::config::{Log, Measurement, StandstillTolerances as Tolerances};
 use crate::tick::law::{Controller, TickOutput};
 
+#[cfg(test)]
+mod tests;
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Phase {
     #[default]
