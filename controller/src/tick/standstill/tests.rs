@@ -149,7 +149,7 @@ fn the_brakes_do_not_close_while_a_reading_moves_beyond_its_band() {
     let y_t = rig.m.q[0];
     // The trolley hunts by 1.2 mm every 0.4 s: a band wider than the tolerance (1 mm).
     for _ in 0..4 * REST_TICKS {
-        rig.m.q[0] = if (rig.k / 400) % 2 == 0 { y_t } else { y_t + 1.2e-3 };
+        rig.m.q[0] = if (rig.k / 400).is_multiple_of(2) { y_t } else { y_t + 1.2e-3 };
         rig.tick();
         assert_eq!(rig.phase(), Phase::Moving);
     }
@@ -184,8 +184,8 @@ fn each_release_ramps_the_holding_torque_up_then_opens_and_a_smaller_change_does
         let mut ticks = 1;
         while rig.phase() == Phase::RampUp {
             let share = (ticks as f64 / RAMP_TICKS as f64).min(1.0);
-            for i in 0..2 {
-                assert_near(rig.last.torque[i], share * hold[i], 1e-9 * hold[i].abs().max(1.0), what);
+            for (torque, hold) in rig.last.torque.iter().zip(hold) {
+                assert_near(*torque, share * hold, 1e-9 * hold.abs().max(1.0), what);
             }
             assert_eq!(rig.last.brakes, [true; 2], "{what}");
             rig.tick();
@@ -234,8 +234,8 @@ fn a_new_target_while_the_brakes_close_opens_them_at_once_without_a_torque_step(
     assert_eq!(rig.last.brakes, [false; 2]);
     // Still the law's torque: no ramp, no step.
     assert_eq!(rig.c.state().standstill.share, 1.0);
-    for i in 0..2 {
-        assert_near(rig.last.torque[i], before[i], 0.01, "torque at the release");
+    for (torque, before) in rig.last.torque.iter().zip(before) {
+        assert_near(*torque, before, 0.01, "torque at the release");
     }
     // Open after the share of the opening time the half-closed brake needs; no move before.
     let opening = rig.until(Phase::Moving, OPEN_TICKS);
