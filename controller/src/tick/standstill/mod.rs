@@ -31,7 +31,7 @@
 //! resting when each reading stayed within its tolerance band (and the load within it of its
 //! target) for `time`, which is what an estimate from counts could tell at best.
 
-use crate::config::{Log, Measurement, StandstillTolerances as Tolerances};
+use crate::config::{Log, Measurement, StandstillTolerances as Tolerances, VelocitySource};
 use crate::tick::law::{Controller, TickOutput};
 
 #[cfg(test)]
@@ -77,6 +77,8 @@ pub struct StandstillState {
     pub engagement: f64,
     /// The law's last torque.
     pub law_torque: [f64; 2],
+    /// Opening: the torque the law's share σ is blended in from (τ_hold; else 0).
+    pub preload: [f64; 2],
     /// The targets the load rests at, and the readings y_T, b_C where the brakes held.
     pub targets: [f64; 2],
     pub held_at: [f64; 2],
@@ -115,9 +117,11 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
     };
     let mut released = None;
     let mut slip = false;
+    let mut disturbed = false;
     if matches!(s.phase, Phase::Closing | Phase::RampDown | Phase::Rest) {
         let sway = m.q[1].abs() > tol.release_sway;
         let tilt = (m.q[3] - s.targets[1]).abs() > tol.angle;
+        disturbed = sway || tilt;
         let moved = [m.q[0] - s.held_at[0], m.q[2] - s.held_at[1]];
         let slipping = s.phase != Phase::Closing && moved.iter().any(|d| d.abs() > tol.slip);
         if slipping && !s.slipped {
@@ -142,6 +146,18 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
                 // The brake cannot hold: the law takes the axis at once, from the measured pose.
                 c.start(&Measurement { targets: s.targets, ..*m }, t);
                 s.share = 1.0;
+                s.phase = Phase::Opening;
+            }
+            Phase::Rest if disturbed && c.config().velocity_source == VelocitySource::Measured => {
+                // A push or a tilt: the law takes over from the measured pose at once, its
+                // torque coming in as the brakes' holding force goes out (σ = 1 − e, from
+                // the rest's zero torque), with no ramp up against the closed brakes first:
+                // the swing does not wait. (On encoders the restart zeroes the velocity
+                // estimate, which mid-swing is wrong: there the ramp up comes first and the
+                // law restarts 0.5 s later, nearer the swing's turning point.)
+                c.start(&Measurement { targets: s.targets, ..*m }, t);
+                s.share = 0.0;
+                s.preload = [0.0; 2];
                 s.phase = Phase::Opening;
             }
             Phase::Rest => {
@@ -219,14 +235,21 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
         Phase::RampUp => {
             s.share = (s.share + period / tol.ramp_time).min(1.0);
             if s.share == 1.0 {
-                // The law takes over from the measured pose as the brakes open.
+                // The law takes over from the measured pose as the brakes open, its torque
+                // blended in from τ_hold as their holding force goes out (bumpless: the law
+                // restarted on a swinging load asks for another torque than τ_hold).
                 c.start(&held, t);
+                s.preload = s.law_torque;
+                s.share = 0.0;
                 s.phase = Phase::Opening;
                 s.since = t;
             }
         }
         Phase::Opening => {
+            // σ = 1, or after a disturbance at rest the share the opening brakes give up.
+            s.share = s.share.max(1.0 - step(s.engagement, false));
             if s.engagement <= 0.0 {
+                s.preload = [0.0; 2];
                 s.phase = Phase::Moving;
                 s.since = t;
                 s.low = m.q;
@@ -236,7 +259,10 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
     }
     s.engagement = step(s.engagement, s.phase.brakes_closed());
     for i in 0..2 {
-        out.torque[i] = s.share * s.law_torque[i];
+        out.torque[i] = match s.phase {
+            Phase::Opening => s.share * s.law_torque[i] + (1.0 - s.share) * s.preload[i],
+            _ => s.share * s.law_torque[i],
+        };
         // Saturated only where the law saturated and its torque is applied.
         out.saturated[i] &= s.share == 1.0 && s.phase.law_runs();
     }
@@ -259,6 +285,7 @@ impl StandstillState {
         w.f64s(&self.low);
         w.f64s(&self.high);
         w.f64s(&self.law_torque);
+        w.f64s(&self.preload);
         w.f64s(&self.targets);
         w.f64s(&self.held_at);
         w.f64s(&self.op);
@@ -275,13 +302,15 @@ impl StandstillState {
         r.f64s(&mut s.low)?;
         r.f64s(&mut s.high)?;
         r.f64s(&mut s.law_torque)?;
+        r.f64s(&mut s.preload)?;
         r.f64s(&mut s.targets)?;
         r.f64s(&mut s.held_at)?;
         r.f64s(&mut s.op)?;
         s.slipped = r.bool()?;
         let mut phase = [0.0];
         r.f64s(&mut phase)?;
-        let numbers = [s.since].into_iter().chain(s.low).chain(s.high).chain(s.law_torque).chain(s.targets);
+        let numbers =
+            [s.since].into_iter().chain(s.low).chain(s.high).chain(s.law_torque).chain(s.preload).chain(s.targets);
         let finite = numbers.chain(s.held_at).chain(s.op).all(f64::is_finite);
         let ok = finite && (0.0..=1.0).contains(&s.share) && (0.0..=1.0).contains(&s.engagement);
         match Phase::ALL.get(phase[0] as usize) {

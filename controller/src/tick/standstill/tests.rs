@@ -155,26 +155,16 @@ fn the_brakes_do_not_close_while_a_reading_moves_beyond_its_band() {
     }
 }
 
-/// Each release from rest: the torque ramps up to the one that holds the load there, then
-/// the brakes open, and only then does the law move; a change just short of each threshold
-/// keeps the brakes closed.
+/// A new target or operating point at rest: the torque ramps up to the one that holds the
+/// load there, then the brakes open with the law's torque blended in from it, and only then
+/// does the move start.
 #[test]
-fn each_release_ramps_the_holding_torque_up_then_opens_and_a_smaller_change_does_not() {
+fn a_new_target_or_operating_point_ramps_the_holding_torque_up_then_opens_bumplessly() {
     type Change = fn(&mut Measurement);
-    let causes: [(&str, Change, Change); 4] = [
-        ("new target", |m| m.targets[0] += 0.5, |m| m.targets[0] += 0.0),
-        ("sway push", |m| m.q[1] = 1.2e-3, |m| m.q[1] = 0.9e-3),
-        ("tilt", |m| m.q[3] += 1.0e-3, |m| m.q[3] += 0.8e-3),
-        ("operating point", |m| m.op.m_L = 1000.0, |m| m.op.m_L += 0.0),
-    ];
-    for (what, release, short) in causes {
+    let causes: [(&str, Change); 2] =
+        [("new target", |m| m.targets[0] += 0.5), ("operating point", |m| m.op.m_L = 1000.0)];
+    for (what, release) in causes {
         let mut rig = Rig::at_rest(|_| {});
-        short(&mut rig.m);
-        for _ in 0..500 {
-            rig.tick();
-        }
-        assert_eq!(rig.phase(), Phase::Rest, "{what}: a smaller change releases");
-        assert_eq!(rig.last.torque, [0.0; 2], "{what}");
         release(&mut rig.m);
         rig.tick();
         assert_eq!(rig.phase(), Phase::RampUp, "{what}");
@@ -193,18 +183,30 @@ fn each_release_ramps_the_holding_torque_up_then_opens_and_a_smaller_change_does
         }
         assert!((RAMP_TICKS - 1..=RAMP_TICKS + 1).contains(&ticks), "{what}: ramp up took {ticks} ticks");
         assert_eq!(rig.phase(), Phase::Opening, "{what}");
-        // Opening: the brakes open for their opening time. The law, restarted at the
-        // measured pose, holds the targets the load rests at: a new target waits for the
-        // brakes to open (a swing or a tilt is brought back to rest at once).
-        let waits = matches!(what, "new target" | "operating point");
+        assert_eq!(rig.last.torque, hold, "{what}: τ_hold as the brakes start to open");
+        // Opening: the brakes open for their opening time, the law's torque blended in from
+        // τ_hold by σ = 1 − e; the law holds the targets the load rests at.
         let mut opening = 0;
+        let mut previous = rig.last.torque;
         while rig.phase() == Phase::Opening {
-            let moving = rig.c.state().references.iter().any(|r| r.moving(rig.t()));
-            assert!(!(waits && moving), "{what}: moved before open");
+            assert!(rig.c.state().references.iter().all(|r| !r.moving(rig.t())), "{what}: moved before open");
             assert_eq!(rig.c.state().envelope.requested, rig.c.state().standstill.targets, "{what}");
             rig.tick();
+            let st = rig.c.state().standstill;
             assert_eq!(rig.last.brakes, [false; 2], "{what}");
             assert_eq!(rig.last.standstill, rig.phase() == Phase::Opening, "{what}");
+            if rig.phase() == Phase::Opening {
+                assert_near(st.share, 1.0 - st.engagement, 1e-12, what);
+                for i in 0..2 {
+                    let blend = st.share * st.law_torque[i] + (1.0 - st.share) * hold[i];
+                    assert_near(rig.last.torque[i], blend, 1e-12, what);
+                }
+            }
+            // No step: τ_law and τ_hold differ by little here, the blend moves by 1/150 of it.
+            for (now, before) in rig.last.torque.iter().zip(previous) {
+                assert!((now - before).abs() < 0.01, "{what}: a torque step {before} to {now}");
+            }
+            previous = rig.last.torque;
             opening += 1;
             assert!(opening <= OPEN_TICKS + 1, "{what}: still opening");
         }
@@ -214,6 +216,46 @@ fn each_release_ramps_the_holding_torque_up_then_opens_and_a_smaller_change_does
             rig.tick();
             assert!(rig.c.state().references[0].moving(rig.t()), "the move starts once open");
         }
+        assert!(rig.warnings().is_empty(), "{what}: {:?}", rig.warnings());
+    }
+}
+
+/// A push (the rope angle beyond standstill_release_sway) or a tilt (the load angle off its
+/// target by more than the angle tolerance) at rest: the brakes open at once and the law,
+/// restarted at the measured pose, comes in as they let go, from the rest's zero torque. A
+/// change just short of either keeps the brakes closed.
+#[test]
+fn a_push_or_a_tilt_at_rest_opens_at_once_the_law_coming_in_as_the_brakes_let_go() {
+    type Change = fn(&mut Measurement);
+    let causes: [(&str, Change, Change); 2] =
+        [("sway push", |m| m.q[1] = 1.2e-3, |m| m.q[1] = 0.9e-3), ("tilt", |m| m.q[3] += 1.0e-3, |m| m.q[3] += 0.8e-3)];
+    for (what, release, short) in causes {
+        let mut rig = Rig::at_rest(|_| {});
+        short(&mut rig.m);
+        for _ in 0..500 {
+            rig.tick();
+        }
+        assert_eq!((rig.phase(), rig.last.torque), (Phase::Rest, [0.0; 2]), "{what}: a smaller change releases");
+        release(&mut rig.m);
+        let mut opening = 0;
+        loop {
+            rig.tick();
+            let st = rig.c.state().standstill;
+            if rig.phase() != Phase::Opening {
+                break;
+            }
+            opening += 1;
+            assert_eq!(rig.last.brakes, [false; 2], "{what}");
+            let share = (opening as f64 / OPEN_TICKS as f64).min(1.0);
+            assert_near(st.share, share, 1e-9, what);
+            for i in 0..2 {
+                assert_near(rig.last.torque[i], share * st.law_torque[i], 1e-12, what);
+            }
+            assert!(opening <= OPEN_TICKS + 1, "{what}: still opening");
+        }
+        assert!(opening >= OPEN_TICKS - 1, "{what}: opened after {opening} ticks");
+        assert_eq!(rig.phase(), Phase::Moving, "{what}");
+        assert!(rig.last.torque.iter().any(|t| t.abs() > 0.05), "{what}: the law acts {:?}", rig.last.torque);
         assert!(rig.warnings().is_empty(), "{what}: {:?}", rig.warnings());
     }
 }
