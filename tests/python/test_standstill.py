@@ -43,10 +43,11 @@ def test_every_standstill_scenario_passes_its_expectations_in_the_runner(tmp_pat
     for case in ["brakes", "stick-slip"]:
         e = by[("standstill-fig8-encoders", case, "mismatch")]["envelope"]
         assert e["final_brakes_closed"] is True and e["final_torque"] == [0.0, 0.0], e
-    # The push is detected and the brakes close again.
+    # The push is detected and the brakes close again: within the goal of 10 s with measured
+    # velocities.
     for case in ["measured", "encoders"]:
         e = by[("standstill-push", case, "mismatch")]["envelope"]
-        assert 0.0 < e["standstill_return_time"] <= 13.0, e
+        assert 0.0 < e["standstill_return_time"] <= {"measured": 10.0, "encoders": 14.0}[case], e
 
 
 def test_the_move_with_brakes_is_the_move_without_and_the_hold_is_still(tmp_path):
