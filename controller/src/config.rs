@@ -427,4 +427,7 @@ pub struct StandstillTolerances {
     /// The brakes' closing and opening times (s), as the plant's.
     pub close_time: f64,
     pub open_time: f64,
+    /// On encoders: the largest estimated swing of the rope at the load (m) the brakes close
+    /// on (0: not checked).
+    pub swing: f64,
 }

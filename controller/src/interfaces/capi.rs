@@ -226,6 +226,9 @@ pub struct CraneControllerConfig {
     /// Hoisting: the y/b feedforward along the planned rope length (false: the constant-rope
     /// one at the measured length).
     pub varying_rope_feedforward: bool,
+    /// Standstill on estimated velocities: the largest estimated swing of the rope at the
+    /// load (m) the brakes close on (0: not checked).
+    pub standstill_swing_tolerance: f64,
 }
 
 /// Which values of a `CraneControllerMeasurements` the caller vouches for: false says the
@@ -366,7 +369,7 @@ fields!(
     real standstill_time,
     real standstill_position_tolerance, real standstill_close_tolerance, real standstill_angle_tolerance, real standstill_sway_tolerance,
     real standstill_release_sway, real brake_slip_tolerance, real standstill_ramp_time, real brake_close_time,
-    real brake_open_time;
+    real brake_open_time, real standstill_swing_tolerance;
     integer m_L_points, integer l_R0_points, integer hoist_m_L_points, integer hoist_l_R_points;
     enumeration feedforward, enumeration design, enumeration velocity_source, enumeration feedback_design;
     boolean friction_feedforward, boolean observer, boolean friction_aware_observer, boolean exact_static_feedforward,

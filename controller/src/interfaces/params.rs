@@ -73,6 +73,7 @@ impl Config {
             ramp_time: v.real(STANDSTILL_RAMP_TIME),
             close_time: v.real(BRAKE_CLOSE_TIME),
             open_time: v.real(BRAKE_OPEN_TIME),
+            swing: v.real(STANDSTILL_SWING_TOLERANCE),
         });
         let hoist = crate::interfaces::hoist::config_from_values(v)?;
         let (rope, mass) = match &hoist {

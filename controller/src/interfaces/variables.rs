@@ -340,6 +340,7 @@ fmu::variables! {
     STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
     BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
     VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
+    STANDSTILL_SWING_TOLERANCE: Real = real("standstill_swing_tolerance", "m", "standstill_enabled with velocity_source = estimated: the brakes close only where the estimated swing of the rope moves the load by at most this (a swing below one count of the rope angle is invisible to the readings' bands, and the held drives do not damp it); 0: not checked").parameter(0.0).range(0.0, 1.0);
 }
 
 #[cfg(test)]

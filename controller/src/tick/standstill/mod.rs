@@ -94,6 +94,22 @@ fn load_position(m: &Measurement, s_l: f64) -> f64 {
     m.q[0] + m.op.l_R0 * m.q[1].sin() + m.q[2] * cos_l + s_l * sin_l
 }
 
+/// Whether the rope's swing, as the law estimates it, moves the load by at most `amplitude`:
+/// on encoders a swing below one count of the rope angle (0.85 mm at the load) is invisible
+/// to the readings' bands, and once the brakes hold the drives nothing damps it. The slow
+/// pendulum's amplitude l √(φ̂_R² + φ̂̇_R²/ω²), ω² = g/l, from the velocity estimate
+/// (`standstill_swing_tolerance`; 0: not checked); with measured velocities the bands see
+/// the swing themselves.
+fn swing_within(c: &Controller, m: &Measurement, amplitude: f64) -> bool {
+    if amplitude <= 0.0 || c.config().velocity_source != VelocitySource::Estimated {
+        return true;
+    }
+    let z = &c.state().velocity_estimator.state;
+    let l = m.op.l_R0;
+    let w2 = c.config().model.g / l;
+    l * (z[1] * z[1] + z[5] * z[5] / w2).sqrt() <= amplitude
+}
+
 /// One tick with the standstill on: the law's tick (or its held torque) and the phases.
 pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: Option<&dyn Log>) -> TickOutput {
     let period = c.config().period;
@@ -210,7 +226,7 @@ pub fn tick(c: &mut Controller, tol: &Tolerances, m: &Measurement, t: f64, log: 
                 }
                 // Where a hunting drive passes the middle of its band (a still one is there).
                 let centred = |i: usize| (m.q[i] - 0.5 * (s.low[i] + s.high[i])).abs() <= tol.close;
-                if t - s.since >= tol.time - 0.5 * period && centred(0) && centred(2) {
+                if t - s.since >= tol.time - 0.5 * period && centred(0) && centred(2) && swing_within(c, m, tol.swing) {
                     s.phase = Phase::Closing;
                     s.since = t;
                 }
