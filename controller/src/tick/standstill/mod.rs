@@ -11,7 +11,7 @@
 //! | ramp down | closed | held       | σ τ_law, σ ↓ 0  | σ = 0 over `ramp_time`                       |
 //! | rest      | closed | held       | 0               | a release (below)                           |
 //! | ramp up   | closed | held       | σ τ_hold, σ ↑ 1 | σ = 1: the torque that holds the load       |
-//! | opening   | open   | ticks      | τ_law           | the brakes have had their opening time      |
+//! | opening   | open   | ticks      | σ τ_law + (1 − σ) τ_pre, σ = 1 − e ↑ 1 | the brakes' opening time |
 //!
 //! A release — a new target or a retarget, the sway beyond `release_sway`, the load angle
 //! off its target by more than the angle tolerance, an operating point that changed, or a
@@ -23,13 +23,20 @@
 //! from a ramp down the torque it ramps from. The law restarts at the measured pose (bumpless)
 //! when the brakes open, since its estimates and integrators did not run while they held:
 //! ticking it against held drives would wind its observers and integrators up on a swing it
-//! cannot move. A slipping brake is reported once, the law takes the axis at once (restarted
+//! cannot move. As the brakes open (engagement e ↓ 0) the law's torque comes in as their
+//! holding force goes out, from τ_pre = τ_hold (bumpless: restarted on a swinging load the law
+//! asks for another torque). A push or a tilt at rest with measured velocities skips the
+//! ramp up (the swing does not wait): the brakes open at once, τ_pre = 0. While the brakes
+//! hold the drives, the supervision's frozen-reading check starts afresh for y_T and b_C at
+//! every tick the law runs. A slipping brake is reported once, the law takes the axis at once (restarted
 //! at the measured pose, its whole torque applied: a ramp would let the drive slide on), and
 //! the standstill stays off until the next target, so the feedback keeps the axis.
 //!
 //! Every decision uses the encoder readings themselves, not velocities: the load counts as
 //! resting when each reading stayed within its tolerance band (and the load within it of its
-//! target) for `time`, which is what an estimate from counts could tell at best.
+//! target) for `time`, which is what an estimate from counts could tell at best; on
+//! estimated velocities `swing` adds the estimated rope swing, which the bands cannot see
+//! below a count.
 
 use crate::config::{Log, Measurement, StandstillTolerances as Tolerances, VelocitySource};
 use crate::tick::law::{Controller, TickOutput};
