@@ -197,8 +197,8 @@ fn a_new_target_or_operating_point_ramps_the_holding_torque_up_then_opens_bumple
             assert_eq!(rig.last.standstill, rig.phase() == Phase::Opening, "{what}");
             if rig.phase() == Phase::Opening {
                 assert_near(st.share, 1.0 - st.engagement, 1e-12, what);
-                for i in 0..2 {
-                    let blend = st.share * st.law_torque[i] + (1.0 - st.share) * hold[i];
+                for (i, from) in hold.iter().enumerate() {
+                    let blend = st.share * st.law_torque[i] + (1.0 - st.share) * from;
                     assert_near(rig.last.torque[i], blend, 1e-12, what);
                 }
             }
