@@ -116,10 +116,10 @@ fn the_saved_state_restores_exactly_in_the_published_layout() {
             + 2
             + 2 * (2 * 8 + 5 * 8 + 2 + 8 + 2)
             + crate::tick::supervision::SAVED_NUMBERS * 8
-            // The standstill: since, share, engagement, the bands, the law's torques,
-            // the rest targets, where the brakes held, the operating point, the slip flag
-            // and the phase.
-            + 19 * 8
+            // The standstill: since, share, engagement, the bands, the law's torques, the
+            // torques the opening blends from, the rest targets, where the brakes held, the
+            // operating point, the slip flag and the phase.
+            + 21 * 8
             + 1
             + 8
     );
