@@ -358,3 +358,33 @@ fn held_drives_raise_no_frozen_reading_on_encoders() {
     assert!(travelled[0].abs() > 1.2e-3, "{travelled:?}");
     assert!(!rig.c.state().supervision.safe_stop);
 }
+
+/// On estimated velocities the brakes close only once the estimated swing of the rope at the
+/// load is within `standstill_swing_tolerance`: l √(φ̂_R² + φ̂̇_R²/ω²).
+#[test]
+fn the_swing_check_reads_the_estimated_pendulum_amplitude() {
+    let encoders = |v: &mut fmu::Values, tolerance: f64| {
+        v.set_enumeration(crate::interfaces::variables::VELOCITY_SOURCE, 1);
+        v.set_real(crate::interfaces::variables::CERTIFICATE_FRICTION, 1.2);
+        v.set_real(crate::interfaces::variables::STANDSTILL_SWING_TOLERANCE, tolerance);
+    };
+    let mut rig = Rig::new(|v| encoders(v, 3e-4));
+    let l = rig.m.op.l_R0;
+    let omega = (rig.c.config().model.g / l).sqrt();
+    let mut with = |angle: f64, rate: f64| {
+        let z = &mut rig.c.state_mut().velocity_estimator.state;
+        (z[1], z[5]) = (angle, rate);
+        swing_within(&rig.c, &rig.m, 3e-4)
+    };
+    // 0.29 mm and 0.31 mm at the load, as an angle and as a rate at the bottom of the swing.
+    assert!(with(0.29e-3 / l, 0.0) && !with(0.31e-3 / l, 0.0));
+    assert!(with(0.0, 0.29e-3 / l * omega) && !with(0.0, 0.31e-3 / l * omega));
+    // 0.6 · 0.29 and 0.8 · 0.29 mm: the amplitude of both together.
+    assert!(with(0.6 * 0.29e-3 / l, 0.8 * 0.29e-3 / l * omega));
+    assert!(!with(0.6 * 0.31e-3 / l, 0.8 * 0.31e-3 / l * omega));
+    // Off (0) it does not check; nor with measured velocities, whose bands see the swing.
+    assert!(swing_within(&rig.c, &rig.m, 0.0));
+    let measured = Rig::new(|_| {});
+    assert!(swing_within(&measured.c, &measured.m, 1e-9));
+    assert_eq!(measured.c.config().standstill.unwrap().swing, 0.0, "off by default");
+}
