@@ -341,6 +341,7 @@ fmu::variables! {
     BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
     VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
     HOIST_TRANSITION_SHARE: Real = real("hoist_transition_share", "1", "hoist: transition_share while hoisting (in place of transition_share): the moves' feedforward within this share of the torque limits leaves the feedback its share within 60 % (a 5 m return with the rated 2000 kg peaks at 64 % of the trolley's limit at 0.6); at 0.5 the hoist could not lift the rated load read 3 % high").parameter(0.53).range(0.01, 1.0);
+    STANDSTILL_SWING_TOLERANCE: Real = real("standstill_swing_tolerance", "m", "standstill_enabled with velocity_source = estimated: the brakes close only where the estimated swing of the rope moves the load by at most this (a swing below one count of the rope angle is invisible to the readings' bands, and the held drives do not damp it); 0: not checked").parameter(0.0).range(0.0, 1.0);
 }
 
 #[cfg(test)]
