@@ -186,6 +186,8 @@ pub struct Controller {
     /// the configuration, not divided anew every tick.
     holds: [f64; 2],
     encoder_gain: f64,
+    /// The supervision's thresholds, derived from the configuration once.
+    thresholds: crate::tick::supervision::checks::Thresholds,
     state: State,
     /// The gains of the last operating point: the schedule is a pure function of it and the
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
@@ -211,6 +213,7 @@ impl Controller {
             },
             encoder_gain: config.period / config.encoder_filter_time,
             sliding_decay: config.sliding.map_or(0.0, |s| s.decay(config.period)),
+            thresholds: crate::tick::supervision::checks::Thresholds::of(&config),
             config: Arc::new(config),
             schedule,
             state: State {
@@ -369,6 +372,7 @@ impl Controller {
             sliding_decay,
             holds,
             encoder_gain,
+            thresholds,
             state,
             scheduled,
             hoist_input,
@@ -400,7 +404,16 @@ impl Controller {
             VelocitySource::Measured => last.reference.qd,
         };
         let stopping = supervision.safe_stop;
-        let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        let mut m = crate::tick::supervision::checks::supervise_with(
+            cfg,
+            thresholds,
+            supervision,
+            m,
+            valid,
+            t,
+            &law_velocity,
+            log,
+        );
         if supervision.safe_stop {
             if !stopping {
                 supervision.stop_targets =

@@ -59,6 +59,59 @@ pub fn supervise(
     law_velocity: &[f64; 4],
     log: Option<&dyn Log>,
 ) -> Measurement {
+    supervise_with(cfg, &Thresholds::of(cfg), s, m, valid, t, law_velocity, log)
+}
+
+/// What the checks derive from the configuration alone, once (the law keeps it): the same
+/// expressions as written in the checks, so the same bits, without a division per tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thresholds {
+    /// The filters' gain min(T_s/τ, 1).
+    gain: f64,
+    /// The jump counts' decay per tick, max(1 − T_s, 0).
+    jump_decay: f64,
+    /// The longest hold a reading's rate bound allows for, max([`LONGEST_HOLD`], 4 T_s).
+    longest_hold: f64,
+    /// Per coordinate: two counts (the rate bound's slack), `freeze` + two counts, two
+    /// counts per τ (the velocity's rate bound's slack) and `consistency` + three counts per τ.
+    counts: [f64; 4],
+    freeze: [f64; 4],
+    velocity_counts: [f64; 4],
+    consistency: [f64; 4],
+    /// The load mass's range [m_L,min/2, 2 m_L,max].
+    mass: (f64, f64),
+}
+
+impl Thresholds {
+    pub fn of(cfg: &Config) -> Thresholds {
+        let sup = &cfg.supervision;
+        let tau = sup.velocity_filter_time;
+        let counts = std::array::from_fn(|i| 2.0 * count(cfg, i));
+        Thresholds {
+            gain: (cfg.period / tau).min(1.0),
+            jump_decay: (1.0 - cfg.period).max(0.0),
+            longest_hold: LONGEST_HOLD.max(4.0 * cfg.period),
+            counts,
+            freeze: std::array::from_fn(|i| sup.freeze[i % 2] + counts[i]),
+            velocity_counts: std::array::from_fn(|i| 2.0 * count(cfg, i) / tau),
+            consistency: std::array::from_fn(|i| sup.consistency[i % 2] + 3.0 * count(cfg, i) / tau),
+            mass: (0.5 * cfg.mass.min, 2.0 * cfg.mass.max),
+        }
+    }
+}
+
+/// [`supervise`] with the configuration's [`Thresholds`] at hand.
+#[allow(clippy::too_many_arguments)]
+pub fn supervise_with(
+    cfg: &Config,
+    th: &Thresholds,
+    s: &mut SupervisionState,
+    m: &Measurement,
+    valid: &[bool; SIGNALS],
+    t: f64,
+    law_velocity: &[f64; 4],
+    log: Option<&dyn Log>,
+) -> Measurement {
     let sup = &cfg.supervision;
     if !sup.enabled {
         return *m;
@@ -78,7 +131,7 @@ pub fn supervise(
         };
     }
     let was = s.faults;
-    let gain = (dt / sup.velocity_filter_time).min(1.0);
+    let gain = th.gain;
     // The threshold each new fault broke, for its warning.
     let mut threshold = [0.0; SIGNALS];
     let mut raise = |s: &mut SupervisionState, i: usize, fault: Fault, bound: f64| {
@@ -89,7 +142,7 @@ pub fn supervise(
     };
     for i in 0..4 {
         let kind = i % 2;
-        let (xi, dx, since) = (x[i], x[i] - s.previous[i], held(cfg, t - s.changed_at[i]));
+        let (xi, dx, since) = (x[i], x[i] - s.previous[i], held(th, t - s.changed_at[i]));
         // What says the reading must move: its velocity, or, where that is faulty, the
         // differenced position itself (a freeze then cannot be told from a standstill).
         let v = match (measured, s.faults[4 + i]) {
@@ -106,9 +159,8 @@ pub fn supervise(
         if dx.is_finite() {
             s.differenced[i] += gain * (dx / dt - s.differenced[i]);
         }
-        let counts = 2.0 * count(cfg, i);
-        let jump = sup.speed[kind] * since + counts;
-        let freeze = sup.freeze[kind] + counts;
+        let jump = sup.speed[kind] * since + th.counts[i];
+        let freeze = th.freeze[i];
         if !valid[i] || !xi.is_finite() {
             raise(s, i, Fault::Missing, 0.0);
         } else if let Some(bound) = position_range(cfg, sup, i, xi) {
@@ -125,19 +177,19 @@ pub fn supervise(
             // The velocity inputs are not read.
             continue;
         }
-        let (xi, dv, since) = (x[i], x[i] - s.previous[i], held(cfg, t - s.changed_at[i]));
+        let (xi, dv, since) = (x[i], x[i] - s.previous[i], held(th, t - s.changed_at[i]));
         if dv != 0.0 {
             s.changed_at[i] = t;
         }
         if xi.is_finite() {
             s.filtered[c] += gain * (xi - s.filtered[c]);
         }
-        s.jumps[c] *= (1.0 - dt).max(0.0);
-        let step = sup.acceleration[kind] * since + 2.0 * count(cfg, c) / sup.velocity_filter_time;
+        s.jumps[c] *= th.jump_decay;
+        let step = sup.acceleration[kind] * since + th.velocity_counts[c];
         if dv.abs() > step {
             s.jumps[c] += 1.0;
         }
-        let consistency = sup.consistency[kind] + 3.0 * count(cfg, c) / sup.velocity_filter_time;
+        let consistency = th.consistency[c];
         if !valid[i] || !xi.is_finite() {
             raise(s, i, Fault::Missing, 0.0);
         } else if xi.abs() > sup.speed[kind] {
@@ -149,7 +201,7 @@ pub fn supervise(
         }
     }
     let mass = x[MASS];
-    let (lo, hi) = (0.5 * cfg.mass.min, 2.0 * cfg.mass.max);
+    let (lo, hi) = th.mass;
     let mass_jump = sup.mass_jump * s.previous[MASS].abs();
     if !valid[MASS] || !mass.is_finite() {
         raise(s, MASS, Fault::Missing, 0.0);
@@ -198,8 +250,8 @@ pub fn supervise(
 /// controller, which then changes it at one tick by what it moved over the step: the time
 /// since its last change, but at most [`LONGEST_HOLD`] or four periods (a reading that has
 /// stood still at rest for a second and then jumps by a metre is a fault, not a long step).
-fn held(cfg: &Config, since: f64) -> f64 {
-    since.min(LONGEST_HOLD.max(4.0 * cfg.period))
+fn held(th: &Thresholds, since: f64) -> f64 {
+    since.min(th.longest_hold)
 }
 
 /// The longest communication step (s) over which a master may hold the measurements.
