@@ -33,7 +33,8 @@ fn main() {
         v.set_boolean(cv::SUPERVISION, false);
     }
     let mut c = CraneController::configured(&v, None).expect("default design");
-    let mut m = Measurement { q: [0.0; 4], qd: [0.0; 4], op: OperatingPoint { l_R0: 4.85, m_L: 930.0 }, targets: [0.0, 0.0] };
+    let mut m =
+        Measurement { q: [0.0; 4], qd: [0.0; 4], op: OperatingPoint { l_R0: 4.85, m_L: 930.0 }, targets: [0.0, 0.0] };
     c.start(&m, 0.0);
     m.targets = [2.0, 0.05];
     let mut k = 0usize;

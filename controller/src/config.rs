@@ -31,6 +31,10 @@ pub struct Config {
     /// [`crate::estimation::load_observer`].
     pub friction_aware_observer: bool,
     pub exact_static_feedforward: bool,
+    /// The tick's sin and cos of small angles by polynomial and the tangent as their
+    /// quotient ([`crate::tick::fastmath`]: within two ulps of the library's); false: the
+    /// library's functions. Not a parameter: on, and off in the tests that bound the difference.
+    pub fast_math: bool,
     pub load_moment_observer: bool,
     pub alpha_0: f64,
     pub y: AxisTuning,

@@ -88,6 +88,7 @@ impl Config {
             ),
         };
         Ok(Config {
+            fast_math: true,
             hoist,
             feedback_design,
             standstill,

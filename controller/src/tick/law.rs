@@ -450,9 +450,10 @@ impl Controller {
                 ..*m
             },
         };
-        // Every tick: one sin_cos per measured angle, for the measured load (the envelope's
+        // Every tick: one sin_cos per measured angle (`fast_math`: of small angles by
+        // polynomial, crate::tick::fastmath), for the measured load (the envelope's
         // and the integrator's) and the observers' statics.
-        let trig = crate::tick::envelope::AngleTrig::of(m);
+        let trig = crate::tick::envelope::AngleTrig::of_as(m, cfg.fast_math);
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
         let evaluated = crate::tick::envelope::prepare(
             cfg,
@@ -469,7 +470,8 @@ impl Controller {
         let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);
         // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
         let shifts = cfg.load_moment_observer && cfg.observer;
-        let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
+        let phi_ref_trig =
+            (cfg.exact_static_feedforward || shifts).then(|| crate::tick::fastmath::sin_cos_as(cfg.fast_math, wphi[0]));
         let mut r = match &rope {
             Some(wl) if cfg.hoist.as_ref().is_some_and(|h| h.varying_rope_feedforward) => {
                 reference_state_hoisting(cfg, &at.flat, &wy, &wphi, wl, phi_ref_trig)

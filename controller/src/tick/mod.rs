@@ -6,6 +6,7 @@
 //! [`standstill`] hands a load at rest to the holding brakes and takes it back.
 
 pub mod envelope;
+pub mod fastmath;
 pub mod feedforward;
 pub mod hoist;
 pub mod law;

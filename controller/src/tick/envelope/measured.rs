@@ -23,6 +23,12 @@ impl AngleTrig {
     pub fn of(m: &Measurement) -> AngleTrig {
         AngleTrig { rope: m.q[1].sin_cos(), load: m.q[3].sin_cos() }
     }
+
+    /// [`AngleTrig::of`], by [`crate::tick::fastmath`] if `fast` (`fast_math`).
+    pub fn of_as(m: &Measurement, fast: bool) -> AngleTrig {
+        use crate::tick::fastmath::sin_cos_as;
+        AngleTrig { rope: sin_cos_as(fast, m.q[1]), load: sin_cos_as(fast, m.q[3]) }
+    }
 }
 
 /// [`measured_load`] with the angles' sin and cos already known.

@@ -19,7 +19,7 @@ pub(crate) fn reference_state(cfg: &Config, m: &Measurement, wy: &Derivatives, w
 }
 
 /// [`reference_state`] with the operating point's coefficients known, and (sin φ_L, cos φ_L)
-/// of the reference if the caller has them.
+/// of the reference if the caller has them (the tick's, by `fast_math`).
 pub(crate) fn reference_state_with(
     cfg: &Config,
     c: &flat::Coefficients,
@@ -29,10 +29,20 @@ pub(crate) fn reference_state_with(
 ) -> ReferenceState {
     let mut r = flat::reference_with(cfg.mode, c, wy, wphi);
     if cfg.exact_static_feedforward {
-        let trig = sin_cos_phi.unwrap_or_else(|| wphi[0].sin_cos());
-        statics::apply_with(&mut r, cfg.mode, c, wphi, trig);
+        let (trig, tan) = trig_of(cfg, wphi[0], sin_cos_phi);
+        statics::apply_with(&mut r, cfg.mode, c, wphi, trig, tan);
     }
     r
+}
+
+/// sin, cos and tan of φ_L,ref: the caller's sin and cos, and with `fast_math` their quotient
+/// for the tangent ([`crate::tick::fastmath`]); without them the library's.
+fn trig_of(cfg: &Config, phi: f64, sin_cos_phi: Option<(f64, f64)>) -> ((f64, f64), f64) {
+    match sin_cos_phi {
+        Some((sin, cos)) if cfg.fast_math => ((sin, cos), sin / cos),
+        Some(trig) => (trig, phi.tan()),
+        None => (phi.sin_cos(), phi.tan()),
+    }
 }
 
 /// [`reference_state_with`] along the hoist's planned rope length `wl` (derivatives 0…4):
@@ -47,9 +57,9 @@ pub(crate) fn reference_state_hoisting(
 ) -> ReferenceState {
     let (mut r, apparent) = hoisting::reference(cfg.mode, c, wy, wphi, wl);
     if cfg.exact_static_feedforward {
-        let trig = sin_cos_phi.unwrap_or_else(|| wphi[0].sin_cos());
+        let (trig, tan) = trig_of(cfg, wphi[0], sin_cos_phi);
         let at_apparent = flat::Coefficients { g: apparent, weight: c.m * apparent, ..*c };
-        statics::apply_with(&mut r, cfg.mode, &at_apparent, wphi, trig);
+        statics::apply_with(&mut r, cfg.mode, &at_apparent, wphi, trig, tan);
     }
     r
 }

@@ -16,12 +16,12 @@ use crate::tick::trajectory::Derivatives;
 
 /// The rest relation b_C = −s_L tan φ_L and its first two time derivatives along φ_L(t).
 pub fn rest_carriage(s_l: f64, phi: &Derivatives) -> [f64; 3] {
-    rest_carriage_with_cos(s_l, phi, phi[0].cos())
+    rest_carriage_with(s_l, phi, phi[0].cos(), phi[0].tan())
 }
 
 /// [`rest_carriage`] with cos φ already known.
-fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
-    let (t, sec2) = (phi[0].tan(), 1.0 / cos.powi(2));
+fn rest_carriage_with(s_l: f64, phi: &Derivatives, cos: f64, t: f64) -> [f64; 3] {
+    let sec2 = 1.0 / cos.powi(2);
     // d/dt tan φ = sec²φ φ̇;  d²/dt² tan φ = sec²φ (φ̈ + 2 tan φ φ̇²)
     [-s_l * t, -s_l * sec2 * phi[1], -s_l * sec2 * (phi[2] + 2.0 * t * phi[1] * phi[1])]
 }
@@ -30,12 +30,19 @@ fn rest_carriage_with_cos(s_l: f64, phi: &Derivatives, cos: f64) -> [f64; 3] {
 /// reference by the exact rest relations; the dynamic terms of the flat inverse are kept.
 /// With `Mode::None` only the static reference state is changed (it has no forces).
 pub fn apply(r: &mut ReferenceState, mode: Mode, p: &ModelParameters, op: &OperatingPoint, phi: &Derivatives) {
-    apply_with(r, mode, &Coefficients::of(p, op), phi, phi[0].sin_cos());
+    apply_with(r, mode, &Coefficients::of(p, op), phi, phi[0].sin_cos(), phi[0].tan());
 }
 
 /// [`apply`] with the operating point's coefficients and (sin φ_L, cos φ_L) of the
 /// reference already known (the tick shares them with the load observer's carriage shift).
-pub fn apply_with(r: &mut ReferenceState, mode: Mode, c: &Coefficients, phi: &Derivatives, (sin, cos): (f64, f64)) {
+pub fn apply_with(
+    r: &mut ReferenceState,
+    mode: Mode,
+    c: &Coefficients,
+    phi: &Derivatives,
+    (sin, cos): (f64, f64),
+    tan: f64,
+) {
     let s = c.s;
     // What feedforward::carriage used: φ_L, φ̇_L, φ̈_L in its static term (only φ_L for
     // Mode::None, whose reference is static).
@@ -43,7 +50,7 @@ pub fn apply_with(r: &mut ReferenceState, mode: Mode, c: &Coefficients, phi: &De
         Mode::None => [phi[0], phi[1], 0.0, 0.0, 0.0],
         _ => *phi,
     };
-    let exact = rest_carriage_with_cos(s, &used, cos);
+    let exact = rest_carriage_with(s, &used, cos, tan);
     let linear = [-s * used[0], -s * used[1], -s * used[2]];
     r.q[2] += exact[0] - linear[0];
     r.qd[2] += exact[1] - linear[1];
