@@ -211,10 +211,12 @@ pub fn supervise_with(
         raise(s, MASS, Fault::Jump, mass_jump);
     }
     s.previous = x;
-    predict(cfg, s, &x, &was, law_velocity);
-    if s.faults == was && !s.any() {
+    if !s.any() {
+        // No reading is faulty, so every one is trusted as it is (what `predict` gives then).
+        s.trusted = x;
         return *m;
     }
+    predict(cfg, s, &x, &was, law_velocity);
     for i in (0..SIGNALS).filter(|&i| was[i] == Fault::None && s.faults[i] != Fault::None) {
         if i != MASS {
             s.safe_stop = true;
