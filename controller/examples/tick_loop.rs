@@ -51,7 +51,7 @@ fn main() {
                     let sway = [2e-5, 4e-5, -3e-5, 5e-5];
                     m.q = std::array::from_fn(|i| r.q[i] + sway[i] * s);
                     m.qd = std::array::from_fn(|i| r.qd[i] + 7.0 * sway[i] * co);
-                    m.targets = if (k / 4000) % 2 == 0 { [1.5, 0.04] } else { [0.0, 0.0] };
+                    m.targets = [[1.5, 0.04], [0.0, 0.0]][(k / 4000) % 2];
                 } else {
                     let x = 1e-3 * ((k % 1000) as f64);
                     m.q = [x, 0.01 * x, -0.1 * x, 0.02 * x];

@@ -61,10 +61,11 @@ const COS: [f64; 7] = [
 /// (sin x, cos x): by the polynomials for |x| ≤ [`SMALL_ANGLE`], else the library's.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= SMALL_ANGLE) {
+    let a = x.abs();
+    if a.is_nan() || a > SMALL_ANGLE {
         return x.sin_cos();
     }
-    if x.abs() < TINY {
+    if a < TINY {
         // x³/6 is below half an ulp of x and x²/2 below half an ulp of 1 (this keeps −0).
         return (x, 1.0);
     }
