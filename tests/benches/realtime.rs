@@ -38,6 +38,27 @@ fn main() {
         std::hint::black_box(c.tick(&m, (k % 8000) as f64 * 1e-3, None));
     });
     println!("controller tick (library, all parts on):          {tick:8.1} ns  (goal <= 120 ns)");
+    // A run's ticks (controller/examples/tick_loop.rs `tracking`): readings that follow the
+    // last reference with a small sway (velocities its derivative: no check trips), targets
+    // alternating every 4 s. The loop above runs faulty from its first wrap on, its trusted
+    // positions carried on by the constant velocities for minutes (angles of radians,
+    // re-plans): work no run sees.
+    let mut c = CraneController::configured(&Values::from_start(cv::VARIABLES), None).unwrap();
+    m.targets = [0.0, 0.0];
+    c.start(&m, 0.0);
+    let mut last = crane_controller::TickOutput::default();
+    let tracking = time_per_call(41, 20_000, |k| {
+        let t = k as f64 * 1e-3;
+        let (r, (s, co)) = (last.reference, (7.0 * t).sin_cos());
+        let sway = [2e-5, 4e-5, -3e-5, 5e-5];
+        m.q = std::array::from_fn(|i| r.q[i] + sway[i] * s);
+        m.qd = std::array::from_fn(|i| r.qd[i] + 7.0 * sway[i] * co);
+        m.targets = [[1.5, 0.04], [0.0, 0.0]][(k / 4000) % 2];
+        last = std::hint::black_box(c.tick(&m, t, None));
+    });
+    // (With the loop's own sin_cos of the sway, some 100 instructions.)
+    println!("controller tick, tracking moves (no fault):       {tracking:8.1} ns");
+    (m.q, m.qd) = ([0.0; 4], [0.0; 4]);
     // The same ticks without the plausibility checks: their cost is the difference. These
     // measurements jump (a 1 m wrap every second), so the ticks above run in a safe stop
     // after the first jump: checks and predictions both.
