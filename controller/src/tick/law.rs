@@ -186,6 +186,8 @@ pub struct Controller {
     /// the configuration, not divided anew every tick.
     holds: [f64; 2],
     encoder_gain: f64,
+    /// The supervision's thresholds, derived from the configuration once.
+    thresholds: crate::tick::supervision::checks::Thresholds,
     state: State,
     /// The gains of the last operating point: the schedule is a pure function of it and the
     /// operating point (load mass, rope length) changes rarely, so the interpolation runs
@@ -211,6 +213,7 @@ impl Controller {
             },
             encoder_gain: config.period / config.encoder_filter_time,
             sliding_decay: config.sliding.map_or(0.0, |s| s.decay(config.period)),
+            thresholds: crate::tick::supervision::checks::Thresholds::of(&config),
             config: Arc::new(config),
             schedule,
             state: State {
@@ -369,6 +372,7 @@ impl Controller {
             sliding_decay,
             holds,
             encoder_gain,
+            thresholds,
             state,
             scheduled,
             hoist_input,
@@ -400,7 +404,16 @@ impl Controller {
             VelocitySource::Measured => last.reference.qd,
         };
         let stopping = supervision.safe_stop;
-        let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        let mut m = crate::tick::supervision::checks::supervise_with(
+            cfg,
+            thresholds,
+            supervision,
+            m,
+            valid,
+            t,
+            &law_velocity,
+            log,
+        );
         if supervision.safe_stop {
             if !stopping {
                 supervision.stop_targets =
@@ -437,9 +450,10 @@ impl Controller {
                 ..*m
             },
         };
-        // Every tick: one sin_cos per measured angle, for the measured load (the envelope's
+        // Every tick: one sin_cos per measured angle (`fast_math`: of small angles by
+        // polynomial, crate::tick::fastmath), for the measured load (the envelope's
         // and the integrator's) and the observers' statics.
-        let trig = crate::tick::envelope::AngleTrig::of(m);
+        let trig = crate::tick::envelope::AngleTrig::of_as(m, cfg.fast_math);
         let load = crate::tick::envelope::measured_load_with(m, cfg.model.s_L, &trig);
         let evaluated = crate::tick::envelope::prepare(
             cfg,
@@ -457,7 +471,8 @@ impl Controller {
         let [wy, wphi] = evaluated.unwrap_or_else(|| [references[0].evaluate(t), references[1].evaluate(t)]);
         // sin and cos of φ_L,ref, once for the exact statics and the carriage shift.
         let shifts = cfg.load_moment_observer && cfg.observer;
-        let phi_ref_trig = (cfg.exact_static_feedforward || shifts).then(|| wphi[0].sin_cos());
+        let phi_ref_trig =
+            (cfg.exact_static_feedforward || shifts).then(|| crate::tick::fastmath::sin_cos_as(cfg.fast_math, wphi[0]));
         let mut r = match &rope {
             Some(wl) if cfg.hoist.as_ref().is_some_and(|h| h.varying_rope_feedforward) => {
                 reference_state_hoisting(cfg, &at.flat, &wy, &wphi, wl, phi_ref_trig)
