@@ -12,7 +12,10 @@ pub(crate) fn continuous<M: ContinuousModel>() -> Continuous<M> {
     Continuous {
         refresh: refresh::<M>,
         initialize: M::initialize_continuous,
-        first_refreshed: crate::derivative_references(M::VARIABLES).min().unwrap_or(u32::MAX),
+        refreshed: (
+            crate::derivative_references(M::VARIABLES).min().unwrap_or(u32::MAX),
+            crate::derivative_references(M::VARIABLES).max().unwrap_or(0),
+        ),
     }
 }
 

@@ -252,9 +252,10 @@ pub(crate) struct Continuous<M> {
     /// Writes the state derivatives (and, for Model Exchange, the outputs) into `values`.
     pub refresh: fn(&mut Core<M>, Interface) -> Result<(), ModelError>,
     pub initialize: fn(&mut M, &mut Values, &Context) -> Result<(), ModelError>,
-    /// The smallest value reference `refresh` writes: a Co-Simulation Get below it needs no
-    /// refresh.
-    pub first_refreshed: u32,
+    /// The smallest and the largest value reference `refresh` writes: a Co-Simulation Get
+    /// of none between them needs no refresh (outputs declared after the derivatives, as
+    /// the hoist's are, are read without computing the derivatives).
+    pub refreshed: (u32, u32),
 }
 
 impl<M> Clone for Continuous<M> {
@@ -497,7 +498,8 @@ impl<M: CoSimModel> Instance<M> {
     pub(crate) fn refresh_continuous(&mut self, f: Function, vrs: &[u32]) -> Result<(), Status> {
         let Some(c) = self.continuous else { return Ok(()) };
         if !self.core.continuous_stale
-            || (self.interface == Interface::CoSimulation && vrs.iter().all(|&vr| vr < c.first_refreshed))
+            || (self.interface == Interface::CoSimulation
+                && vrs.iter().all(|&vr| vr < c.refreshed.0 || vr > c.refreshed.1))
         {
             return Ok(());
         }

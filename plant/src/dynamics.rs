@@ -26,8 +26,8 @@ pub(crate) struct Angles {
     pub(crate) cos_r: f64,
     pub(crate) sin_l: f64,
     pub(crate) cos_l: f64,
-    sin_rl: f64,
-    cos_rl: f64,
+    pub(crate) sin_rl: f64,
+    pub(crate) cos_rl: f64,
 }
 
 impl Angles {
@@ -84,9 +84,9 @@ impl Angles {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Ldl4 {
     /// l[i][j] (i > j) of the unit lower factor.
-    l: [[f64; 4]; 4],
+    pub(crate) l: [[f64; 4]; 4],
     /// 1 / d[j].
-    inv: [f64; 4],
+    pub(crate) inv: [f64; 4],
 }
 
 impl Ldl4 {
@@ -342,6 +342,13 @@ impl Crane {
         self.p.load_position_with(&e.terms.angles, &e.x.q)
     }
 
+    /// z_L at an evaluated state, from its trigonometry: [`CraneParameters::load_height`]
+    /// to the bit (sin_cos gives the sine and cosine of sin and cos).
+    pub fn load_height(&self, e: &EvaluatedState) -> f64 {
+        let (a, q) = (&e.terms.angles, &e.x.q);
+        -self.p.l_R0 * a.cos_r + q[B_C] * a.sin_l - self.p.s_L * a.cos_l
+    }
+
     /// Generalised forces on the right-hand side minus h.
     pub(crate) fn rhs(&self, x: &CraneState, u: &DriveForces, terms: &StateTerms) -> Vec4 {
         let (f_ft, f_fc) = terms.friction;
@@ -395,9 +402,28 @@ impl Crane {
         self.acceleration_with(x, &self.terms(x), u)
     }
 
-    fn acceleration_with(&self, x: &CraneState, terms: &StateTerms, u: &DriveForces) -> Option<(Vec4, Contacts)> {
+    pub(crate) fn acceleration_with(
+        &self,
+        x: &CraneState,
+        terms: &StateTerms,
+        u: &DriveForces,
+    ) -> Option<(Vec4, Contacts)> {
         let m = Ldl4::of(&self.p.mass_matrix_with(&terms.angles, x.q[B_C]))?;
         let free = m.solve(&self.rhs(x, u, terms));
+        self.with_stop_reactions(&m, x, free)
+    }
+
+    /// The accelerations `free` (M⁻¹ of the right-hand side, M factored in `m`) with the
+    /// reactions of the end stops where a drive sits at its stop and is pushed into it.
+    pub(crate) fn with_stop_reactions(&self, m: &Ldl4, x: &CraneState, free: Vec4) -> Option<(Vec4, Contacts)> {
+        // Both drives strictly inside their travel (the common case): no stop holds one.
+        let inside = |k: usize| {
+            let (v, t) = (x.q[STOP_COORDS[k]], self.travel(k));
+            v > t.min && v < t.max
+        };
+        if inside(0) && inside(1) {
+            return Some((free, Contacts::default()));
+        }
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
         let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
         if active == [false, false] {
@@ -406,7 +432,7 @@ impl Crane {
         // A stop can only push: one whose reaction would pull drops out (two stops, so at
         // most two rounds).
         loop {
-            let (a, lambda) = Self::project(&m, &free, active)?;
+            let (a, lambda) = Self::project(m, &free, active)?;
             let pulling = [0, 1].map(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
             if pulling == [false, false] {
                 return Some((a, Contacts { trolley: active[0], carriage: active[1] }));
@@ -415,11 +441,6 @@ impl Crane {
                 active[k] &= !pulling[k];
             }
         }
-    }
-
-    fn derivative_with(&self, x: &CraneState, terms: &StateTerms, u: &DriveForces) -> Option<CraneState> {
-        let (qdd, _) = self.acceleration_with(x, terms, u)?;
-        Some(CraneState { q: x.qd, qd: qdd })
     }
 
     /// Whether classical Runge–Kutta with step `h` diverges on the motion linearised at `x`
@@ -567,44 +588,10 @@ impl Crane {
         self.rk4_step_from(&self.evaluated(*x), u, h)
     }
 
-    /// [`Crane::rk4_step`] from an evaluated state: the first stage uses its terms.
+    /// [`Crane::rk4_step`] from an evaluated state: the first stage uses its terms
+    /// (crate::stages: the unrolled step).
     pub fn rk4_step_from(&self, e: &EvaluatedState, u: &DriveForces, h: f64) -> Option<(CraneState, Contacts)> {
-        let add = |a: &CraneState, k: &CraneState, s: f64| CraneState { q: a.q + k.q * s, qd: a.qd + k.qd * s };
-        let x = &e.x;
-        // Each stage's angles are the step's start angles turned by the stage offset s k.q.
-        let stage = |k: &CraneState, s: f64| {
-            let xs = add(x, k, s);
-            let angles = e.terms.angles.turned(s * k.q[PHI_R], s * k.q[PHI_L]);
-            self.derivative_with(&xs, &StateTerms { angles, friction: self.friction(&xs.qd) }, u)
-        };
-        let k1 = self.derivative_with(x, &e.terms, u)?;
-        let k2 = stage(&k1, 0.5 * h)?;
-        let k3 = stage(&k2, 0.5 * h)?;
-        let k4 = stage(&k3, h)?;
-        let mut next = CraneState {
-            q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
-            qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
-        };
-        let mut hit = [false; 2];
-        for (k, &j) in STOP_COORDS.iter().enumerate() {
-            let t = self.travel(k);
-            // `>=`: a drive resting on its stop that picked up an outward velocity of
-            // rounding size is stopped again here rather than creeping through.
-            if next.q[j] >= t.max {
-                next.q[j] = t.max;
-                hit[k] = next.qd[j] > 0.0;
-            } else if next.q[j] <= t.min {
-                next.q[j] = t.min;
-                hit[k] = next.qd[j] < 0.0;
-            }
-        }
-        if hit[0] || hit[1] {
-            next.qd = self.impact(&next, u, hit, h)?;
-        }
-        let contacts =
-            Contacts { trolley: self.at_stop(0, &next).is_some(), carriage: self.at_stop(1, &next).is_some() };
-        let finite = next.q.iter().chain(next.qd.iter()).all(|v| v.is_finite());
-        finite.then_some((next, contacts))
+        crate::stages::Stages::new(self, u)?.rk4_step(e, h)
     }
 }
 
@@ -688,6 +675,7 @@ mod tests {
         let e = c.evaluated(x);
         assert_eq!(e.terms(), &c.terms(&x));
         assert_eq!(e.terms().friction, c.friction(&x.qd));
+        assert_eq!(c.load_height(&e).to_bits(), c.p.load_height(&x.q).to_bits());
         let y_l = c.load_position(&e);
         assert!((y_l - c.p.load_position(&x.q)).abs() <= 2.0 * f64::EPSILON * y_l.abs(), "{y_l}");
         let u = DriveForces { trolley: 800.0, carriage: -40.0 };

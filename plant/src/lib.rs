@@ -9,6 +9,7 @@ pub mod hold;
 pub mod jacobian;
 mod model_exchange;
 pub mod sensor_faults;
+mod stages;
 pub mod variables;
 pub mod velocity_output;
 
@@ -284,7 +285,7 @@ impl CranePlant {
         // The hoist's outputs of the fixed rope.
         v.set_real(L_R, self.crane.p.l_R0);
         v.set_real(DL_R, 0.0);
-        v.set_real(Z_L, self.crane.p.load_height(q));
+        v.set_real(Z_L, self.crane.load_height(&self.x));
         v.set_real(F_R, 0.0);
         v.set_real(F_FH, 0.0);
         v.set_boolean(ROPE_SLACK, false);
@@ -441,7 +442,9 @@ impl CoSimModel for CranePlant {
                 ctx.info("logEndStops", &format!("the {what} left its end stop at t = {:.6} s", t + h));
             }
         }
-        let before = self.counts();
+        // The counts before the step only for velocities differenced from them.
+        let differenced = self.sensors.velocity.mode == velocity_output::Mode::Differenced;
+        let before = if differenced { self.counts() } else { [0.0; 4] };
         self.x = x;
         let after = self.counts();
         let qd = x.state().qd;

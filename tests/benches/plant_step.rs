@@ -11,14 +11,16 @@
 //!   --collect-atstart=no --toggle-collect=fmi2DoStep --toggle-collect=fmi2SetReal
 //!   --toggle-collect=fmi2GetReal`, whose instruction count divided by N is a step's.
 //!
-//! The loops are those of the `realtime` bench: both axes under PD tracking of slow sines
+//! Each figure is the median over batches of 5 000 steps of the thread's CPU time per step
+//! (the wall clock of a batch on a loaded machine includes the time other processes had the
+//! core), then the median over the rounds. The loops are those of the `realtime` bench: both axes under PD tracking of slow sines
 //! (moving), the carriage pressed against its upper end stop, and the hoisting plant
 //! (`hoist = true`) with a PD on the rope swinging it between 4 m and 6 m. Value references
 //! are resolved once and buffers reused, as in a master's loop.
 
 use std::path::{Path, PathBuf};
 
-use fmu_tests::timing::{median, time_per_call};
+use fmu_tests::timing::median;
 use runner::sim::{import_fmu, Fmu, Sim};
 
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -94,6 +96,39 @@ impl Driver {
     }
 }
 
+/// This thread's CPU time (ns): unlike the wall clock, it stops while the thread waits for a
+/// core, which on a shared machine is most of a long batch's wall time.
+fn thread_cpu_ns() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    extern "C" {
+        fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut t = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: the C library's clock_gettime writes one timespec into `t`.
+    assert_eq!(unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut t) }, 0);
+    t.sec as f64 * 1e9 + t.nsec as f64
+}
+
+/// Median CPU time per call (ns) over `batches` batches of `per_batch` calls.
+fn cpu_time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut()) -> f64 {
+    median(
+        (0..batches)
+            .map(|_| {
+                let start = thread_cpu_ns();
+                for _ in 0..per_batch {
+                    f();
+                }
+                (thread_cpu_ns() - start) / per_batch as f64
+            })
+            .collect(),
+    )
+}
+
 /// Median ns per step of each loop (moving, stop, hoist) for one build.
 fn round(fmu: &Fmu) -> [f64; 3] {
     [(Loop::Moving, 41), (Loop::Stop, 21), (Loop::Hoist, 41)].map(|(which, batches)| {
@@ -104,7 +139,7 @@ fn round(fmu: &Fmu) -> [f64; 3] {
                 d.step();
             }
         }
-        let ns = time_per_call(batches, 5_000, |_| d.step());
+        let ns = cpu_time_per_call(batches, 5_000, || d.step());
         d.check();
         ns
     })
@@ -145,7 +180,7 @@ fn main() {
     let new = medians(&new);
     let labels = ["moving", "at an end stop", "hoisting (5-DOF)"];
     let goals = ["(goal <= 200 ns)", "(goal <= 250 ns)", ""];
-    println!("plant 1 ms fmi2DoStep + Set/Get, median of {rounds} rounds (ns per step):");
+    println!("plant 1 ms fmi2DoStep + Set/Get, CPU time per step (ns), median of {rounds} rounds:");
     if baseline.is_some() {
         let old = medians(&old);
         println!("{:<20} {:>9} {:>9} {:>7}", "", "baseline", "this", "ratio");
