@@ -18,7 +18,9 @@ use crate::dynamics::Travel;
 use crate::variables::*;
 use crate::{quantise, Sensors, END_STOP_HYSTERESIS};
 use crane_interface::{DriveFriction, HoistDrive, Mechanics};
-use model::{HoistCrane, HoistForces, HoistParameters, HoistState, Stops, Vec5, B_C, PHI_L, PHI_R, STOPS, Y_T};
+use model::{
+    HoistCrane, HoistForces, HoistParameters, HoistState, HoistTerms, Stops, Vec5, B_C, PHI_L, PHI_R, STOPS, Y_T,
+};
 /// The rope length's index in q (`L_R` is its output).
 const ROPE: usize = model::L_R;
 
@@ -27,6 +29,9 @@ const ROPE: usize = model::L_R;
 pub struct HoistPlant {
     pub crane: HoistCrane,
     pub x: HoistState,
+    /// The state-only terms of `x` (None until a step has computed them, and after a load
+    /// change): the outputs' and the next substep's first stage's.
+    terms: Option<HoistTerms>,
     /// Contact flags of the trolley, the rope and the carriage (held until the coordinate
     /// has left its stop by [`END_STOP_HYSTERESIS`]).
     contacts: Stops,
@@ -94,6 +99,7 @@ impl HoistPlant {
         Some(HoistPlant {
             crane,
             x,
+            terms: None,
             contacts: [false; 3],
             rope_force: 0.0,
             slack: false,
@@ -158,6 +164,7 @@ impl HoistPlant {
         self.rope_force = self.crane.p.rope_force(&self.x, &qdd);
         self.slack = self.rope_force < 0.0;
         self.rope_speed = 0.0;
+        self.terms = None;
         Ok(())
     }
 
@@ -211,6 +218,8 @@ impl HoistPlant {
         if m_l != self.crane.p.m_L {
             events.load_change = Some((self.crane.p.m_L, m_l));
             self.crane.p.m_L = m_l;
+            // M changed with the load.
+            self.terms = None;
         }
         let u = forces(&self.crane.p, values);
         let dt = h / n;
@@ -218,22 +227,26 @@ impl HoistPlant {
         let mut contacts = self.contacts;
         let mut rope_force = self.rope_force;
         let mut slack_onset = None;
-        for _ in 0..n as u64 {
-            let (next, stops) = self.crane.rk4_step(&x, &u, dt).ok_or_else(|| {
-                ModelError::new(format!(
-                    "the hoisting crane's state became non-finite or its mass matrix singular (q = {:?}, dq/dt = {:?}); \
+        let diverged = |x: &HoistState| {
+            ModelError::new(format!(
+                "the hoisting crane's state became non-finite or its mass matrix singular (q = {:?}, dq/dt = {:?}); \
                      inputs tau_MT = {}, tau_MH = {}, tau_MC = {}",
-                    x.q.as_slice(),
-                    x.qd.as_slice(),
-                    values.real(TAU_MT),
-                    values.real(TAU_MH),
-                    values.real(TAU_MC)
-                ))
-            })?;
-            let (_, _, f_r) = self
-                .crane
-                .acceleration_and_rope_force(&next, &u)
-                .ok_or_else(|| ModelError::new("singular mass matrix"))?;
+                x.q.as_slice(),
+                x.qd.as_slice(),
+                values.real(TAU_MT),
+                values.real(TAU_MH),
+                values.real(TAU_MC)
+            ))
+        };
+        let mut terms = match self.terms {
+            Some(t) => t,
+            None => self.crane.terms(&x).ok_or_else(|| diverged(&x))?,
+        };
+        for _ in 0..n as u64 {
+            let (next, stops) = self.crane.rk4_step_from(&x, &terms, &u, dt).ok_or_else(|| diverged(&x))?;
+            let singular = || ModelError::new("singular mass matrix");
+            terms = self.crane.terms(&next).ok_or_else(singular)?;
+            let (_, _, f_r) = self.crane.acceleration_and_rope_force_from(&next, &u, &terms).ok_or_else(singular)?;
             rope_force = f_r;
             if rope_force < 0.0 && slack_onset.is_none() {
                 slack_onset = Some(rope_force);
@@ -250,8 +263,10 @@ impl HoistPlant {
         if !self.slack {
             events.slack_onset = slack_onset;
         }
-        let before = self.counts(sensors);
-        let drum_before = quantise(self.x.q[ROPE], sensors.position_resolution);
+        // The counts before the step only for velocities differenced from them.
+        let differenced = sensors.velocity.mode == crate::velocity_output::Mode::Differenced;
+        let before = if differenced { self.counts(sensors) } else { [0.0; 4] };
+        let drum_before = if differenced { quantise(self.x.q[ROPE], sensors.position_resolution) } else { 0.0 };
         self.x = x;
         let after = self.counts(sensors);
         let drum_after = quantise(x.q[ROPE], sensors.position_resolution);
@@ -267,6 +282,7 @@ impl HoistPlant {
         self.contacts = contacts;
         self.rope_force = rope_force;
         self.slack = slack;
+        self.terms = Some(terms);
         self.write_outputs(sensors, values, after);
         Ok(events)
     }
@@ -286,7 +302,10 @@ impl HoistPlant {
         for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
             v.set_real(r, x);
         }
-        let (y_l, z_l) = self.crane.p.load_position(&self.x.q);
+        let (y_l, z_l) = match &self.terms {
+            Some(t) => self.crane.p.load_position_from(&self.x.q, t),
+            None => self.crane.p.load_position(&self.x.q),
+        };
         v.set_real(Y_L, y_l);
         v.set_real(Z_L, z_l);
         v.set_real(PHI_L_EXACT, self.x.q[PHI_L]);
@@ -295,7 +314,7 @@ impl HoistPlant {
         v.set_real(L_R, self.x.q[ROPE]);
         v.set_real(DL_R, self.rope_speed);
         v.set_real(F_R, self.rope_force);
-        let [f_t, f_h, f_c] = self.crane.friction_forces(&self.x.qd);
+        let [f_t, f_h, f_c] = self.terms.map_or_else(|| self.crane.friction_forces(&self.x.qd), |t| t.friction);
         v.set_real(F_FT, f_t);
         v.set_real(F_FH, f_h);
         v.set_real(F_FC, f_c);
@@ -354,6 +373,7 @@ impl HoistPlant {
             return Err(StateError::Invalid(format!("hoist state: m_L = {m_l} is not positive")));
         }
         self.x = x;
+        self.terms = None;
         self.contacts = contacts;
         self.rope_force = rope_force;
         self.slack = slack;

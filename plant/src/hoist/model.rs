@@ -69,12 +69,33 @@ pub struct HoistForces {
 
 /// The load's kinematics at (q, q̇), from one sin_cos of each angle: the columns of J(q),
 /// ∂(y_L, z_L)/∂q_i, and J̇ q̇, the acceleration of C_L at q̈ = 0.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Kinematics {
     j: [[f64; 2]; 5],
     a: [f64; 2],
     sin_r: f64,
     cos_r: f64,
+    sin_l: f64,
+    cos_l: f64,
+}
+
+/// What the right-hand side at a state takes from the state alone: the load's kinematics,
+/// the factored mass matrix and the drives' friction. A substep evaluates them at its end
+/// state for the rope force; the next substep's first stage is at that same state and
+/// reuses them (its inputs are the only new part of its right-hand side).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoistTerms {
+    k: Kinematics,
+    /// The Cholesky factor of M in nalgebra's packed form (lower triangle).
+    factor: Mat5,
+    /// F_FT, F_FH, F_FC.
+    pub friction: [f64; 3],
+}
+
+impl HoistTerms {
+    fn cholesky(&self) -> Cholesky<f64, U5> {
+        Cholesky::pack_dirty(self.factor)
+    }
 }
 
 fn kinematics(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> Kinematics {
@@ -92,6 +113,8 @@ fn kinematics(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> Kinematics {
         ],
         sin_r,
         cos_r,
+        sin_l,
+        cos_l,
     }
 }
 
@@ -134,6 +157,15 @@ impl HoistParameters {
     pub fn load_position(&self, q: &Vec5) -> (f64, f64) {
         let (sin_r, cos_r) = q[PHI_R].sin_cos();
         let (sin_l, cos_l) = q[PHI_L].sin_cos();
+        self.load_position_with(q, [sin_r, cos_r, sin_l, cos_l])
+    }
+
+    /// (y_L, z_L) at q from the state's terms (their sines and cosines).
+    pub fn load_position_from(&self, q: &Vec5, t: &HoistTerms) -> (f64, f64) {
+        self.load_position_with(q, [t.k.sin_r, t.k.cos_r, t.k.sin_l, t.k.cos_l])
+    }
+
+    fn load_position_with(&self, q: &Vec5, [sin_r, cos_r, sin_l, cos_l]: [f64; 4]) -> (f64, f64) {
         let (l, b, s) = (q[L_R], q[B_C], self.mechanics.s_L);
         (q[Y_T] + l * sin_r + b * cos_l + s * sin_l, -l * cos_r + b * sin_l - s * cos_l)
     }
@@ -189,7 +221,10 @@ impl HoistCrane {
     }
 
     fn rhs_with(&self, x: &HoistState, u: &HoistForces, k: &Kinematics) -> Vec5 {
-        let [f_t, f_h, f_c] = self.friction_forces(&x.qd);
+        self.rhs_from(x, u, k, self.friction_forces(&x.qd))
+    }
+
+    fn rhs_from(&self, x: &HoistState, u: &HoistForces, k: &Kinematics, [f_t, f_h, f_c]: [f64; 3]) -> Vec5 {
         let (m, d) = (&self.p.mechanics, &self.p.drive);
         let applied = Vec5::new(
             u.trolley - m.d_T * x.qd[Y_T] - f_t,
@@ -254,11 +289,41 @@ impl HoistCrane {
     fn acceleration_with(&self, x: &HoistState, u: &HoistForces, k: &Kinematics) -> Option<(Vec5, Stops)> {
         let m = self.p.mass_matrix_with(k).cholesky()?;
         let free = m.solve(&self.rhs_with(x, u, k));
+        self.with_stop_reactions(&m, x, free)
+    }
+
+    /// The state-only terms at `x` (None if M is not positive definite there).
+    pub fn terms(&self, x: &HoistState) -> Option<HoistTerms> {
+        let k = kinematics(&self.p, &x.q, &x.qd);
+        let factor = self.p.mass_matrix_with(&k).cholesky()?.unpack_dirty();
+        Some(HoistTerms { k, factor, friction: self.friction_forces(&x.qd) })
+    }
+
+    /// [`HoistCrane::acceleration`] from the state's terms.
+    fn acceleration_from(&self, x: &HoistState, u: &HoistForces, t: &HoistTerms) -> Option<(Vec5, Stops)> {
+        let m = t.cholesky();
+        let free = m.solve(&self.rhs_from(x, u, &t.k, t.friction));
+        self.with_stop_reactions(&m, x, free)
+    }
+
+    /// [`HoistCrane::acceleration_and_rope_force`] from the state's terms.
+    pub fn acceleration_and_rope_force_from(
+        &self,
+        x: &HoistState,
+        u: &HoistForces,
+        t: &HoistTerms,
+    ) -> Option<(Vec5, Stops, f64)> {
+        let (qdd, stops) = self.acceleration_from(x, u, t)?;
+        Some((qdd, stops, self.p.rope_force_with(&t.k, &qdd)))
+    }
+
+    /// The accelerations `free` with the reactions of the stops that hold.
+    fn with_stop_reactions(&self, m: &Cholesky<f64, U5>, x: &HoistState, free: Vec5) -> Option<(Vec5, Stops)> {
         let dir: [Option<f64>; 3] = std::array::from_fn(|k| self.at_stop(k, x));
         let mut active: Stops = std::array::from_fn(|k| dir[k].is_some_and(|d| free[STOPS[k]] * d > 0.0));
         // At most three rounds: each drops a stop whose reaction would pull.
         while active.iter().any(|&a| a) {
-            let (a, lambda) = Self::project(&m, &free, active)?;
+            let (a, lambda) = Self::project(m, &free, active)?;
             let pulling: Stops = std::array::from_fn(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
             if !pulling.iter().any(|&p| p) {
                 return Some((a, active));
@@ -316,8 +381,19 @@ impl HoistCrane {
     /// crossed its stop (put back on it, its velocity removed by an inelastic impulse).
     /// Returns the state and the stops that hold it.
     pub fn rk4_step(&self, x: &HoistState, u: &HoistForces, h: f64) -> Option<(HoistState, Stops)> {
+        self.rk4_step_from(x, &self.terms(x)?, u, h)
+    }
+
+    /// [`HoistCrane::rk4_step`] with the start state's terms (its first stage uses them).
+    pub fn rk4_step_from(
+        &self,
+        x: &HoistState,
+        terms: &HoistTerms,
+        u: &HoistForces,
+        h: f64,
+    ) -> Option<(HoistState, Stops)> {
         let add = |k: &HoistState, s: f64| HoistState { q: x.q + k.q * s, qd: x.qd + k.qd * s };
-        let k1 = self.derivative(x, u)?;
+        let k1 = HoistState { q: x.qd, qd: self.acceleration_from(x, u, terms)?.0 };
         let k2 = self.derivative(&add(&k1, 0.5 * h), u)?;
         let k3 = self.derivative(&add(&k2, 0.5 * h), u)?;
         let k4 = self.derivative(&add(&k3, h), u)?;
