@@ -425,22 +425,10 @@ impl Crane {
             return Some((free, Contacts::default()));
         }
         let dir = [self.at_stop(0, x), self.at_stop(1, x)];
-        let mut active = [0, 1].map(|k| dir[k].is_some_and(|d| free[STOP_COORDS[k]] * d > 0.0));
-        if active == [false, false] {
-            return Some((free, Contacts::default()));
-        }
-        // A stop can only push: one whose reaction would pull drops out (two stops, so at
-        // most two rounds).
-        loop {
-            let (a, lambda) = Self::project(m, &free, active)?;
-            let pulling = [0, 1].map(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
-            if pulling == [false, false] {
-                return Some((a, Contacts { trolley: active[0], carriage: active[1] }));
-            }
-            for k in 0..2 {
-                active[k] &= !pulling[k];
-            }
-        }
+        let along = STOP_COORDS.map(|j| free[j]);
+        let (a, [trolley, carriage]) =
+            crate::end_stops::hold_at_stops(free, dir, along, |active| Self::project(m, &free, active))?;
+        Some((a, Contacts { trolley, carriage }))
     }
 
     /// Whether classical Runge–Kutta with step `h` diverges on the motion linearised at `x`

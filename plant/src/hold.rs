@@ -265,22 +265,9 @@ impl Holding {
         let k2 = stage(&k1, 0.5 * h)?;
         let k3 = stage(&k2, 0.5 * h)?;
         let k4 = stage(&k3, h)?;
-        let mut next = CraneState {
-            q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
-            qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
-        };
+        let mut next = crate::stages::rk4_combination(x, [&k1, &k2, &k3, &k4], h);
         // The end stops, as the ordinary step has them.
-        let mut hit = [false; 2];
-        for (k, &j) in STOP_COORDS.iter().enumerate() {
-            let t = crane.travel(k);
-            if next.q[j] >= t.max {
-                next.q[j] = t.max;
-                hit[k] = next.qd[j] > 0.0;
-            } else if next.q[j] <= t.min {
-                next.q[j] = t.min;
-                hit[k] = next.qd[j] < 0.0;
-            }
-        }
+        let hit = crane.clamp_to_stops(&mut next);
         if hit.contains(&true) {
             next.qd = crane.impact(&next, u, hit, h)?;
         }

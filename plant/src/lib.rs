@@ -4,6 +4,7 @@
 
 pub mod continuous;
 pub mod dynamics;
+mod end_stops;
 pub mod hoist;
 pub mod hold;
 pub mod jacobian;

@@ -320,19 +320,7 @@ impl HoistCrane {
     /// The accelerations `free` with the reactions of the stops that hold.
     fn with_stop_reactions(&self, m: &Cholesky<f64, U5>, x: &HoistState, free: Vec5) -> Option<(Vec5, Stops)> {
         let dir: [Option<f64>; 3] = std::array::from_fn(|k| self.at_stop(k, x));
-        let mut active: Stops = std::array::from_fn(|k| dir[k].is_some_and(|d| free[STOPS[k]] * d > 0.0));
-        // At most three rounds: each drops a stop whose reaction would pull.
-        while active.iter().any(|&a| a) {
-            let (a, lambda) = Self::project(m, &free, active)?;
-            let pulling: Stops = std::array::from_fn(|k| active[k] && lambda[k] * dir[k].unwrap_or(0.0) > 0.0);
-            if !pulling.iter().any(|&p| p) {
-                return Some((a, active));
-            }
-            for k in 0..3 {
-                active[k] &= !pulling[k];
-            }
-        }
-        Some((free, [false; 3]))
+        crate::end_stops::hold_at_stops(free, dir, STOPS.map(|j| free[j]), |active| Self::project(m, &free, active))
     }
 
     fn derivative(&self, x: &HoistState, u: &HoistForces) -> Option<HoistState> {
