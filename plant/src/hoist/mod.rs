@@ -10,7 +10,6 @@
 //! the load (as a rod would) until F_R is positive again; the motion while the flag is up is
 //! not a real crane's, which a controller or a test must treat as a failure.
 
-mod cholesky;
 pub mod model;
 
 use fmu::{Context, FromValues, ModelError, StateError, StateReader, StateWriter, Values};

@@ -21,11 +21,10 @@
 //! Coriolis terms 2 l̇_R φ̇_R). With l̇_R = 0 and l_R = l_R0 the rows of y_T, φ_R, b_C, φ_L
 //! are the 4-DOF model's (`crate::dynamics`), which the tests check.
 
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector3, U5};
 
 use crane_interface::{HoistDrive, Mechanics};
 
-use super::cholesky::Cholesky5;
 use crate::dynamics::{Friction, Travel};
 
 pub type Vec5 = SVector<f64, 5>;
@@ -87,10 +86,16 @@ struct Kinematics {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HoistTerms {
     k: Kinematics,
-    /// The Cholesky factor of M.
-    factor: Cholesky5,
+    /// The Cholesky factor of M in nalgebra's packed form (lower triangle).
+    factor: Mat5,
     /// F_FT, F_FH, F_FC.
     pub friction: [f64; 3],
+}
+
+impl HoistTerms {
+    fn cholesky(&self) -> Cholesky<f64, U5> {
+        Cholesky::pack_dirty(self.factor)
+    }
 }
 
 fn kinematics(p: &HoistParameters, q: &Vec5, qd: &Vec5) -> Kinematics {
@@ -233,7 +238,7 @@ impl HoistCrane {
 
     /// v + M⁻¹Eλ with Eᵀ(v + M⁻¹Eλ) = 0 in the active coordinates (λ a force for
     /// accelerations, an impulse at an impact), and λ (0 where inactive).
-    fn project(m: &Cholesky5, v: &Vec5, active: Stops) -> Option<(Vec5, [f64; 3])> {
+    fn project(m: &Cholesky<f64, U5>, v: &Vec5, active: Stops) -> Option<(Vec5, [f64; 3])> {
         let minv_e = STOPS.map(|j| m.solve(&Vec5::ith(j, 1.0)));
         // Inactive stops get an identity row: their λ is 0.
         let s = Matrix3::from_fn(|r, c| {
@@ -282,7 +287,7 @@ impl HoistCrane {
     }
 
     fn acceleration_with(&self, x: &HoistState, u: &HoistForces, k: &Kinematics) -> Option<(Vec5, Stops)> {
-        let m = Cholesky5::of(&self.p.mass_matrix_with(k))?;
+        let m = self.p.mass_matrix_with(k).cholesky()?;
         let free = m.solve(&self.rhs_with(x, u, k));
         self.with_stop_reactions(&m, x, free)
     }
@@ -290,15 +295,15 @@ impl HoistCrane {
     /// The state-only terms at `x` (None if M is not positive definite there).
     pub fn terms(&self, x: &HoistState) -> Option<HoistTerms> {
         let k = kinematics(&self.p, &x.q, &x.qd);
-        let factor = Cholesky5::of(&self.p.mass_matrix_with(&k))?;
+        let factor = self.p.mass_matrix_with(&k).cholesky()?.unpack_dirty();
         Some(HoistTerms { k, factor, friction: self.friction_forces(&x.qd) })
     }
 
     /// [`HoistCrane::acceleration`] from the state's terms.
     fn acceleration_from(&self, x: &HoistState, u: &HoistForces, t: &HoistTerms) -> Option<(Vec5, Stops)> {
-        let m = &t.factor;
+        let m = t.cholesky();
         let free = m.solve(&self.rhs_from(x, u, &t.k, t.friction));
-        self.with_stop_reactions(m, x, free)
+        self.with_stop_reactions(&m, x, free)
     }
 
     /// [`HoistCrane::acceleration_and_rope_force`] from the state's terms.
@@ -313,7 +318,7 @@ impl HoistCrane {
     }
 
     /// The accelerations `free` with the reactions of the stops that hold.
-    fn with_stop_reactions(&self, m: &Cholesky5, x: &HoistState, free: Vec5) -> Option<(Vec5, Stops)> {
+    fn with_stop_reactions(&self, m: &Cholesky<f64, U5>, x: &HoistState, free: Vec5) -> Option<(Vec5, Stops)> {
         let dir: [Option<f64>; 3] = std::array::from_fn(|k| self.at_stop(k, x));
         crate::end_stops::hold_at_stops(free, dir, STOPS.map(|j| free[j]), |active| Self::project(m, &free, active))
     }
@@ -328,7 +333,7 @@ impl HoistCrane {
     /// the impulse would throw off is held as well when its applied forces press it back
     /// within the step (as the 4-DOF plant does: no taking turns between stops).
     fn impact(&self, next: &HoistState, u: &HoistForces, hit: Stops, h: f64) -> Option<Vec5> {
-        let m = Cholesky5::of(&self.p.mass_matrix(&next.q))?;
+        let m = self.p.mass_matrix(&next.q).cholesky()?;
         let mut held = hit;
         for _ in 0..3 {
             let (after, _) = Self::project(&m, &next.qd, held)?;
