@@ -367,3 +367,32 @@ fn a_velocity_output_of_communication_steps_is_refused_in_model_exchange() {
     assert!(host.said(ERROR, &["velocity_output", "Model Exchange"]));
     lib.free(c);
 }
+
+/// In Co-Simulation the published derivatives are computed only when a Get asks for one of
+/// them: a Get of an output declared after them (the hoist's rope speed) leaves them to the
+/// next Get that wants them, which still sees the state the last step left.
+#[test]
+fn a_co_simulation_get_computes_the_derivatives_only_when_it_reads_one() {
+    let lib = Lib::packaged("CranePlant");
+    let host = Host::new();
+    let der = ["der(state.y_T)", "der(state.v_T)", "der(state.omega_L)"];
+    assert!(lib.vr("dl_R") > lib.vr("der(state.omega_L)"), "dl_R is declared after the derivatives");
+    let (a, b) = (ready_from_cs(&lib, &host), ready_from_cs(&lib, &host));
+    for k in 0..3 {
+        for c in [a, b] {
+            assert_eq!(lib.set_real(c, &["tau_MT", "tau_MC"], &[4.0 + k as f64, -1.0]), OK);
+            assert_eq!(lib.step(c, k as f64 * 1e-3, 1e-3), OK);
+        }
+        // a reads the rope speed first, b the derivatives at once.
+        let (s, rope_speed) = lib.get_real(a, &["dl_R", "v_T"]);
+        assert_eq!((s, rope_speed[0]), (OK, 0.0));
+        let (sa, from_a) = lib.get_real(a, &der);
+        let (sb, from_b) = lib.get_real(b, &der);
+        assert_eq!((sa, sb), (OK, OK));
+        assert_eq!(from_a, from_b, "step {k}");
+        assert_eq!(from_a[0], rope_speed[1], "der(y_T) = v_T after step {k}");
+        assert!(from_a[1] > 0.0, "the trolley accelerates: {from_a:?}");
+    }
+    lib.free(a);
+    lib.free(b);
+}
