@@ -256,12 +256,11 @@ impl CranePlant {
         }
     }
 
-    /// The outputs, with the encoder counts of the current state already known (a step has
-    /// them from its velocity sensor's update: one quantisation per step, not two).
-    fn write_outputs_with(&self, v: &mut Values, counts: [f64; 4]) {
+    /// The outputs, with the measurements of the current state before any fault already
+    /// known (a step has them for the fault injection: one quantisation per step, not two).
+    fn write_outputs_with(&self, v: &mut Values, mut readings: [f64; sensor_faults::SIGNALS]) {
         let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
-        let mut readings = self.readings(counts);
         s.fault.apply(&mut readings);
         for (r, x) in MEASUREMENTS.into_iter().zip(readings) {
             v.set_real(r, x);
@@ -453,14 +452,14 @@ impl CoSimModel for CranePlant {
         self.contacts = contacts;
         let readings = self.readings(after);
         self.sensors.fault.advance(t + h, &readings);
-        self.write_outputs_with(values, after);
+        self.write_outputs_with(values, readings);
         Ok(())
     }
 
     fn write_outputs(&self, v: &mut Values) {
         match &self.hoist {
             Some(h) => h.write_outputs(&self.sensors, v, h.counts(&self.sensors)),
-            None => self.write_outputs_with(v, self.counts()),
+            None => self.write_outputs_with(v, self.readings(self.counts())),
         }
     }
 

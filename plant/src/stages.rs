@@ -99,7 +99,14 @@ impl<'a> Stages<'a> {
     fn derivative(&self, x: &CraneState, terms: &StateTerms) -> Option<CraneState> {
         let m = self.factor(&terms.angles, x.q[B_C])?;
         let free = m.solve(&self.crane.rhs(x, self.u, terms));
-        let (qdd, _) = self.crane.with_stop_reactions(&m, x, free)?;
+        let crane = self.crane;
+        // Both drives strictly inside their travel (the common case): no stop holds one, as
+        // `with_stop_reactions` finds first; checked here without the call.
+        let inside = |k: usize| {
+            let (v, t) = (x.q[STOP_COORDS[k]], crane.travel(k));
+            v > t.min && v < t.max
+        };
+        let qdd = if inside(0) && inside(1) { free } else { crane.with_stop_reactions(&m, x, free)?.0 };
         Some(CraneState { q: x.qd, qd: qdd })
     }
 
