@@ -4,11 +4,13 @@
 
 pub mod continuous;
 pub mod dynamics;
+mod end_stops;
 pub mod hoist;
 pub mod hold;
 pub mod jacobian;
 mod model_exchange;
 pub mod sensor_faults;
+mod stages;
 pub mod variables;
 pub mod velocity_output;
 
@@ -254,12 +256,11 @@ impl CranePlant {
         }
     }
 
-    /// The outputs, with the encoder counts of the current state already known (a step has
-    /// them from its velocity sensor's update: one quantisation per step, not two).
-    fn write_outputs_with(&self, v: &mut Values, counts: [f64; 4]) {
+    /// The outputs, with the measurements of the current state before any fault already
+    /// known (a step has them for the fault injection: one quantisation per step, not two).
+    fn write_outputs_with(&self, v: &mut Values, mut readings: [f64; sensor_faults::SIGNALS]) {
         let (q, qd) = (&self.x.state().q, &self.x.state().qd);
         let s = &self.sensors;
-        let mut readings = self.readings(counts);
         s.fault.apply(&mut readings);
         for (r, x) in MEASUREMENTS.into_iter().zip(readings) {
             v.set_real(r, x);
@@ -284,7 +285,7 @@ impl CranePlant {
         // The hoist's outputs of the fixed rope.
         v.set_real(L_R, self.crane.p.l_R0);
         v.set_real(DL_R, 0.0);
-        v.set_real(Z_L, self.crane.p.load_height(q));
+        v.set_real(Z_L, self.crane.load_height(&self.x));
         v.set_real(F_R, 0.0);
         v.set_real(F_FH, 0.0);
         v.set_boolean(ROPE_SLACK, false);
@@ -441,7 +442,9 @@ impl CoSimModel for CranePlant {
                 ctx.info("logEndStops", &format!("the {what} left its end stop at t = {:.6} s", t + h));
             }
         }
-        let before = self.counts();
+        // The counts before the step only for velocities differenced from them.
+        let differenced = self.sensors.velocity.mode == velocity_output::Mode::Differenced;
+        let before = if differenced { self.counts() } else { [0.0; 4] };
         self.x = x;
         let after = self.counts();
         let qd = x.state().qd;
@@ -449,14 +452,14 @@ impl CoSimModel for CranePlant {
         self.contacts = contacts;
         let readings = self.readings(after);
         self.sensors.fault.advance(t + h, &readings);
-        self.write_outputs_with(values, after);
+        self.write_outputs_with(values, readings);
         Ok(())
     }
 
     fn write_outputs(&self, v: &mut Values) {
         match &self.hoist {
             Some(h) => h.write_outputs(&self.sensors, v, h.counts(&self.sensors)),
-            None => self.write_outputs_with(v, self.counts()),
+            None => self.write_outputs_with(v, self.readings(self.counts())),
         }
     }
 
