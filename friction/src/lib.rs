@@ -26,6 +26,7 @@ impl Friction {
     }
 
     /// The friction force at velocity v, with the sign of v.
+    #[inline]
     pub fn force(&self, v: f64) -> f64 {
         if v == 0.0 {
             // tanh(±0) = ±0 and the level is finite and ≥ 0: the product is v itself.
@@ -35,6 +36,7 @@ impl Friction {
     }
 
     /// The Stribeck level F_c + (F_s − F_c) e^{−(v/v_s)²} at speed |v|.
+    #[inline]
     pub fn level(&self, v: f64) -> f64 {
         let stribeck = (v / self.stribeck_velocity).powi(2);
         let excess = self.static_ - self.coulomb;
@@ -66,6 +68,7 @@ impl Friction {
 /// through when it starts, stops or creeps: from one exponential, 1 − 2/(e^{2|x|} + 1),
 /// where that is accurate (|x| ≥ 0.55, so tanh |x| ≥ 1/2 and the subtraction loses
 /// nothing); nearer 0 from e^{−2|x|} − 1 computed without cancellation (exp_m1), as −t/(t + 2).
+#[inline]
 pub fn tanh(x: f64) -> f64 {
     let a = x.abs();
     if a >= 20.0 {
