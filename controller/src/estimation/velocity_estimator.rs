@@ -154,8 +154,14 @@ fn clamped(c: &Config, op: &OperatingPoint) -> OperatingPoint {
 pub fn at(c: &Config, op: &OperatingPoint) -> Option<EstimatorModel> {
     match c.velocity_source {
         VelocitySource::Measured => None,
-        VelocitySource::Estimated => EstimatorModel::new(&c.model, &clamped(c, op), c.period, &c.estimator),
+        VelocitySource::Estimated => filter_at(c, op),
     }
+}
+
+/// The filter at the operating point of a tick whatever the velocity source (the
+/// supervision switches to it when the velocity inputs turn out differenced counts).
+pub fn filter_at(c: &Config, op: &OperatingPoint) -> Option<EstimatorModel> {
+    EstimatorModel::new(&c.model, &clamped(c, op), c.period, &c.estimator)
 }
 
 /// What the check at initialisation depends on, for the design key.

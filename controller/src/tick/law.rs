@@ -102,8 +102,10 @@ struct AtOperatingPoint {
     coupled: Option<CoupledGains>,
     /// The sliding table's gains (`sliding_gains`).
     sliding: Option<CoupledGains>,
-    /// The velocity estimator's model and gain (velocity_source = estimated).
+    /// The velocity estimator's model and gain (velocity_source = estimated, or the
+    /// supervision's switch to it: `estimated`).
     estimator: Option<EstimatorModel>,
+    estimated: bool,
     /// The load-moment observer's model.
     load_model: LoadModel,
     /// The flat inverse's coefficients.
@@ -124,16 +126,18 @@ fn reported_gains(schedule: &GainSchedule, op: &OperatingPoint) -> Gains {
 }
 
 impl AtOperatingPoint {
-    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
+    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint, estimated: bool) -> Self {
         let models = design_models(&cfg.model, &op);
         AtOperatingPoint {
             op,
             gains: reported_gains(schedule, &op),
             coupled: schedule.coupled.as_ref().map(|c| c.gains(&op)),
-            sliding: schedule.coupled.as_ref().and_then(|c| c.sliding_gains(&op)),
+            // On the filter's velocities the stiff table alone, as the estimator's certificate.
+            sliding: schedule.coupled.as_ref().filter(|_| !estimated).and_then(|c| c.sliding_gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
-            estimator: estimator::at(cfg, &op),
+            estimator: if estimated { estimator::filter_at(cfg, &op) } else { estimator::at(cfg, &op) },
+            estimated,
             feasible: std::cell::Cell::new(None),
             load_model: load_model(cfg, &op),
             flat: Coefficients::of(&cfg.model, &op),
@@ -395,12 +399,15 @@ impl Controller {
         };
         // The readings the checks trust, the faulty ones replaced by their predictions; a
         // new fault plans the references to rest, and the law goes on towards that rest.
-        let law_velocity: [f64; 4] = match cfg.velocity_source {
-            VelocitySource::Estimated => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
-            VelocitySource::Measured => last.reference.qd,
+        let estimated_before = crate::tick::supervision::velocities_estimated(cfg, supervision);
+        let law_velocity: [f64; 4] = match estimated_before {
+            true => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
+            false => last.reference.qd,
         };
         let stopping = supervision.safe_stop;
         let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        crate::tick::supervision::start_filter(cfg, supervision, estimated_before, velocity_estimator, &m, t, log);
+        let estimated = crate::tick::supervision::velocities_estimated(cfg, supervision);
         if supervision.safe_stop {
             if !stopping {
                 supervision.stop_targets =
@@ -410,8 +417,8 @@ impl Controller {
         }
         let m = &m;
         let at: &AtOperatingPoint = match scheduled {
-            Some(at) if at.op == m.op => at,
-            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+            Some(at) if at.op == m.op && at.estimated == estimated => at,
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op, estimated)),
         };
         // Hoisting: the rope's planned length first (the y/b feedforward runs along it); an
         // operating point outside the gain table by more than its certificate covers refuses

@@ -16,7 +16,7 @@
 //! trusted value carried on by its velocity, a velocity by the filtered differenced
 //! position (or the law's, if the position is faulty too), the mass by its last trusted value.
 
-use crate::config::{Config, Log, Measurement, Supervision, VelocitySource};
+use crate::config::{Config, Log, Measurement, Supervision};
 use crate::tick::supervision::{Fault, SupervisionState, MASS, NAMES, SIGNALS, UNITS};
 
 /// The readings of a measurement as the [`SIGNALS`].
@@ -64,7 +64,8 @@ pub fn supervise(
         return *m;
     }
     let x = readings(m);
-    let measured = cfg.velocity_source == VelocitySource::Measured;
+    // Once the velocity inputs are found differenced, they are not read any more.
+    let measured = !crate::tick::supervision::velocities_estimated(cfg, s);
     let dt = cfg.period;
     if !s.started {
         *s = SupervisionState {
@@ -218,7 +219,7 @@ fn predict(
     law_velocity: &[f64; 4],
 ) {
     let dt = cfg.period;
-    let measured = cfg.velocity_source == VelocitySource::Measured;
+    let measured = !crate::tick::supervision::velocities_estimated(cfg, s);
     let velocity = |s: &SupervisionState, c: usize| {
         if !measured {
             law_velocity[c]

@@ -8,12 +8,14 @@
 
 pub mod checks;
 pub mod reaction;
+pub mod switch;
 
 #[cfg(test)]
 mod tests;
 
 pub use checks::supervise;
 pub use reaction::{hold, safe_stop_targets};
+pub use switch::{start_filter, velocities_estimated};
 
 /// The supervised signals: q = [y_T, φ_R, b_C, φ_L], q̇, and the load mass m_L.
 pub const SIGNALS: usize = 9;

@@ -13,7 +13,7 @@
 //! to the holding ones, τ_T = 0 and τ_C = m_L g sin(φ_L,ref) / k_GC (the held tilt), in
 //! `fault_ramp_time`, and a warning says so.
 
-use crate::config::{Config, Log, Measurement, VelocitySource};
+use crate::config::{Config, Log, Measurement};
 use crate::tick::envelope::{feasible_targets, plan, EnvelopeState};
 use crate::tick::law::TickOutput;
 use crate::tick::supervision::{Fault, SupervisionState, NAMES};
@@ -59,10 +59,10 @@ pub fn safe_stop_targets(
 }
 
 /// Whether the faults leave the feedback without what it needs: a position and its velocity
-/// (with measured velocities), or two positions. Returns the two readings that are missing.
+/// (with measured velocities the law still reads), or two positions. Returns the two readings that are missing.
 fn no_stop_possible(cfg: &Config, s: &SupervisionState) -> Option<(usize, usize)> {
     let faulty = |i: usize| s.faults[i] != Fault::None;
-    if cfg.velocity_source == VelocitySource::Measured {
+    if !crate::tick::supervision::velocities_estimated(cfg, s) {
         if let Some(c) = (0..4).find(|&c| faulty(c) && faulty(4 + c)) {
             return Some((c, 4 + c));
         }

@@ -227,3 +227,69 @@ fn switched_off_nothing_is_checked() {
     });
     assert_eq!(first_faults(&states), vec![]);
 }
+
+#[derive(Default)]
+struct Collect(std::cell::RefCell<Vec<String>>);
+
+impl crate::config::Log for Collect {
+    fn design(&self, _: &str) {}
+    fn warn(&self, m: &str) {
+        self.0.borrow_mut().push(m.to_string());
+    }
+}
+
+/// Differenced counts for velocities: the law switches to the Kalman filter on the
+/// positions, starts it from the filtered differenced velocities, says so once, and reads
+/// the velocity inputs no more: whatever they carry afterwards (even values out of range)
+/// changes no torque and raises no further fault.
+#[test]
+fn differenced_velocities_switch_the_law_to_the_filter_and_it_reads_them_no_more() {
+    let noise = |k: usize, m: &mut Measurement| {
+        if k >= 1000 {
+            m.qd[2] += if k % 2 == 0 { 0.05 } else { -0.05 };
+        }
+    };
+    let mut c = controller(|_| {});
+    let log = Collect::default();
+    let mut m = Measurement { targets: [1.0, 0.0], ..at_rest() };
+    let mut switched_at = None;
+    for k in 0..1100 {
+        let r = c.last().reference;
+        (m.q, m.qd) = (r.q, r.qd);
+        noise(k, &mut m);
+        let before = c.state().supervision.differenced;
+        c.tick(&m, k as f64 * 1e-3, Some(&log));
+        let s = &c.state().supervision;
+        if switched_at.is_none() && switch::switched(c.config(), s) {
+            switched_at = Some(k);
+            // Bumpless: the filter starts from the velocities the supervision had filtered
+            // (this tick's update of them included), not from zero.
+            let filter = &c.state().velocity_estimator;
+            assert_ne!(s.differenced, before);
+            assert!(filter.state[4..8].iter().zip(&s.differenced).all(|(a, b)| (a - b).abs() < 0.05), "{filter:?}");
+        }
+    }
+    let k0 = switched_at.expect("the differenced counts switch the law to the filter");
+    assert!((1000..1012).contains(&k0), "{k0}");
+    assert!(c.state().supervision.safe_stop);
+    let said = |part: &str| log.0.borrow().iter().filter(|m| m.contains(part)).count();
+    assert_eq!(said("switches to the Kalman filter"), 1, "{:?}", log.0.borrow());
+    // From here on two runs whose velocity inputs differ wildly give the same torques.
+    let faults = c.state().supervision.faults;
+    let mut other = c.clone();
+    for k in 1100..2500 {
+        let t = k as f64 * 1e-3;
+        let r = c.last().reference;
+        (m.q, m.qd) = (r.q, r.qd);
+        let a = c.tick(&m, t, Some(&log));
+        let wild = Measurement { qd: [9.0, -7.0, 1e3, f64::NAN], ..m };
+        let b = other.tick(&wild, t, None);
+        assert_eq!(a.torque, b.torque, "tick {k}");
+    }
+    assert_eq!(c.state().supervision.faults, faults);
+    assert_eq!(other.state().supervision.faults, faults);
+    assert_eq!(said("switches to the Kalman filter"), 1);
+    // A reset reads the velocity inputs again.
+    c.reset_faults();
+    assert!(!switch::switched(c.config(), &c.state().supervision));
+}
