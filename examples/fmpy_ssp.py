@@ -6,7 +6,7 @@ and parameter sets, in a fixed-step Jacobi loop like the runner's `--master jaco
 
 fmpy's own `fmpy.ssp.simulation.simulate_ssp` cannot run this system as it stands (fmpy
 0.3.32): it feeds 0.0 to every input at the first step, before any output is read, and the
-controller refuses the measured load mass m_L = 0 (declared range 1 to 1e5 kg); it also
+controller refuses the measured rope length l_R0 = 0 (declared range 0.1 to 100 m); it also
 applies no parameter set unless one is passed with component-prefixed names. The loop
 below uses fmpy's own pieces for everything else and differs in two places: each
 component gets the parameter set its SSD binds, and the connections start from the outputs

@@ -71,3 +71,34 @@ def test_the_plant_freezes_the_reading_it_is_told_to():
     frozen = res[res["time"] >= 0.5]["y_T"]
     assert (frozen == frozen[0]).all()
     assert res["state.y_T"][-1] > frozen[0] + 1e-3, "the trolley moves on, its reading does not"
+
+
+def test_a_dead_load_cell_reads_0_a_mass_fault_with_the_gains_kept(capfd):
+    """m_L = 0 is inside the input's declared range: fmi2SetReal takes it, the supervision
+    flags the mass (code 2, out of range) once, no safe stop, and the torques are those of an
+    instance whose load cell kept reading 930 kg."""
+    pair = [instance("CraneController") for _ in range(2)]
+    for fmu, vr in pair:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([vr["y_L_target"]], [1.0])
+        fmu.exitInitializationMode()
+    vr = pair[0][1]
+    torques = [vr["tau_MT"], vr["tau_MC"]]
+    for k in range(1500):
+        masses = [0.0 if k >= 500 else 930.0, 930.0]
+        for (fmu, _), m_L in zip(pair, masses):
+            fmu.setReal([vr["m_L"]], [m_L])
+            fmu.doStep(k * 1e-3, 1e-3)
+        dead, good = (fmu.getReal(torques) for fmu, _ in pair)
+        assert dead == good, (k, dead, good)
+    assert max(abs(x) for x in good) > 0.1, "the move drives the torques"
+    dead, good = pair[0][0], pair[1][0]
+    assert dead.getInteger([vr["fault_m_L"]]) == [2]
+    assert dead.getBoolean([vr["safe_stop"]]) == [False]
+    assert good.getInteger([vr["fault_m_L"]]) == [0]
+    out, err = capfd.readouterr()
+    assert (out + err).count("m_L = 0 kg is out of range") == 1, out + err
+    for fmu, _ in pair:
+        fmu.terminate()
+        fmu.freeInstance()

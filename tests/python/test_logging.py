@@ -150,8 +150,8 @@ def test_all_categories_include_the_trace_and_none_switch_everything_off(control
     assert r.messages[before:] == []
     # Errors still reach the logger.
     with pytest.raises(FMICallException):
-        fmu.setReal([vr["m_L"]], [0.0])
-    assert any(m[0] == ERROR and "m_L = 0 refused" in m[2] for m in r.messages[before:]), r.messages[before:]
+        fmu.setReal([vr["m_L"]], [-1.0])
+    assert any(m[0] == ERROR and "m_L = -1 refused" in m[2] for m in r.messages[before:]), r.messages[before:]
     fmu.freeInstance()
 
 

@@ -161,16 +161,17 @@ def test_the_parameter_sets_are_fig8_and_its_mismatch_variant():
     assert sources == {"plant": "resources/CranePlant-mismatch.ssv", "controller": "resources/CraneController-nominal.ssv"}
 
 
-def test_fmpy_simulate_ssp_as_is_starts_every_input_at_zero_and_the_controller_refuses_m_L_0(capfd):
+def test_fmpy_simulate_ssp_as_is_starts_every_input_at_zero_and_the_controller_refuses_l_R0_0(capfd):
     """fmpy 0.3.32's simulate_ssp sets every connector to 0.0 and feeds it to the inputs
     before the first step, without reading the outputs after initialisation; the controller
-    rejects the measured load mass 0 (declared range 1..1e5 kg); nothing in an SSP 1.0
-    archive changes that (fmpy reads no start value of a connector). examples/fmpy_ssp.py
-    is the loop that runs it."""
+    takes the measured load mass 0 (a dead load cell: a load-mass fault) but rejects the
+    measured rope length 0 (declared range 0.1..100 m); nothing in an SSP 1.0 archive
+    changes that (fmpy reads no start value of a connector). examples/fmpy_ssp.py is the
+    loop that runs it."""
     with pytest.raises(Exception, match="fmi2SetReal"):
         ssp_sim.simulate_ssp(ssp_path(), stop_time=0.01, step_size=H)
     out, err = capfd.readouterr()
-    assert "m_L = 0 refused" in out + err
+    assert "l_R0 = 0 refused" in out + err
 
 
 def fmpy_run(tmp_path, variant, stop_time=T_END):

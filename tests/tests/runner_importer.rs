@@ -42,10 +42,10 @@ fn a_refused_value_is_an_error_with_the_fmus_message() {
     let mut i = fmu.instantiate("refuse", false).unwrap();
     i.set_debug_logging(true, &["logStatusError"]).unwrap();
     let vr = fmu.description.variable("m_L").unwrap().value_reference;
-    let e = i.set_real(&[vr], &[0.0]).unwrap_err();
+    let e = i.set_real(&[vr], &[-1.0]).unwrap_err();
     assert!(matches!(e, runner::Error::Fmi { function: "fmi2SetReal", .. }), "{e:?}");
     let e = e.to_string();
-    assert!(e.contains("fmi2SetReal") && e.contains("fmi2Error") && e.contains("m_L = 0 refused"), "{e}");
+    assert!(e.contains("fmi2SetReal") && e.contains("fmi2Error") && e.contains("m_L = -1 refused"), "{e}");
     // fmi2Error puts the instance in the error state: further calls say so, fmi2Reset
     // brings it back.
     let e = i.set_real(&[vr], &[930.0]).unwrap_err().to_string();

@@ -67,7 +67,11 @@ fn the_two_fmus_agree_on_every_shared_declaration() {
             // A plant parameter the controller measures (m_L, l_R0): the same nominal value
             // and range; a plant input it computes (the torques) starts at 0.
             assert_eq!(p.start, c.start, "{}", p.name);
-            if p.causality == Causality::Parameter {
+            // The measured load mass admits a dead load cell's 0, which the plant's parameter
+            // does not: the controller's supervision flags it.
+            if p.causality == Causality::Parameter && p.name == "m_L" {
+                assert_eq!((Some(0.0), p.max), (c.min, c.max), "{}", p.name);
+            } else if p.causality == Causality::Parameter {
                 assert_eq!((p.min, p.max), (c.min, c.max), "{}", p.name);
             }
         }

@@ -93,7 +93,9 @@ fmu::variables! {
     // Inputs: the plant's measurements, by the plant's output names.
     MEASUREMENTS: [Real; 8] = crane_interface::inputs(&crane_interface::MEASUREMENTS);
     // Scheduling inputs p = [l_R0, m_L] (measured).
-    M_L: Real = LOAD_MASS.input("Measured load mass (gain scheduling)");
+    // From 0: a dead load cell reads 0, and the supervision must see it to react (an input
+    // outside its declared range is refused by fmi2SetReal before the law could).
+    M_L: Real = LOAD_MASS.input("Measured load mass (gain scheduling); 0 (a dead load cell) and any value outside the gain table by more than a factor of 2 is a load-mass fault: the gains stay at the last trusted mass").range(0.0, LOAD_MASS.max);
     L_R0: Real = ROPE_LENGTH.input("Measured rope length (gain scheduling)");
     // Targets: a change starts a degree-9 transition from the current reference.
     Y_L_TARGET: Real = real("y_L_target", "m", "Target load position; a change starts a transition").input(0.0).range(-1e4, 1e4);

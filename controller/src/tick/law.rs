@@ -287,7 +287,7 @@ impl Controller {
     /// Clears the faults and the safe stop: the checks start afresh from the next reading
     /// and the references go from where they are to the targets again.
     pub fn reset_faults(&mut self) {
-        self.state.supervision = SupervisionState::default();
+        self.state.supervision = SupervisionState::starting_with(self.state.last.op.m_L);
     }
 
     /// What the last tick (or the start) decided.
@@ -316,6 +316,7 @@ impl Controller {
             VelocitySource::Measured => *m,
             VelocitySource::Estimated => Measurement { qd: [0.0; 4], ..*m },
         };
+        let m = &crate::tick::supervision::checks::startable(&cfg, m);
         let s = &mut self.state;
         let pose = crate::tick::envelope::start_pose(&cfg, m);
         s.references = crate::tick::envelope::start_references(&cfg, m, t0);
@@ -339,7 +340,7 @@ impl Controller {
         if cfg.hoist.is_some() {
             s.hoist = HoistState::start(m.op.l_R0, self.hoist_input.target);
         }
-        s.supervision = SupervisionState::default();
+        s.supervision = SupervisionState::starting_with(m.op.m_L);
         s.last = TickOutput {
             hoist: HoistOutput { rope_reference: m.op.l_R0, ..Default::default() },
             reference: r,

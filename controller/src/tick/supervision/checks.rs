@@ -68,6 +68,11 @@ pub fn supervise(
     let measured = !crate::tick::supervision::velocities_estimated(cfg, s);
     let dt = cfg.period;
     if !s.started {
+        // The mass the law was started (or reset) with stands in for a first reading that is
+        // not a mass: a dead load cell's 0 from the start keeps the gains where they were.
+        let start_mass = s.trusted[MASS];
+        let (lo, hi) = mass_range(cfg);
+        let first = if valid[MASS] && (lo..=hi).contains(&x[MASS]) || start_mass <= 0.0 { x[MASS] } else { start_mass };
         *s = SupervisionState {
             started: true,
             previous: x,
@@ -77,6 +82,7 @@ pub fn supervise(
             filtered: if measured { m.qd } else { [0.0; 4] },
             ..Default::default()
         };
+        (s.previous[MASS], s.trusted[MASS]) = (first, first);
     }
     let was = s.faults;
     let gain = (dt / sup.velocity_filter_time).min(1.0);
@@ -150,7 +156,7 @@ pub fn supervise(
         }
     }
     let mass = x[MASS];
-    let (lo, hi) = (0.5 * cfg.mass.min, 2.0 * cfg.mass.max);
+    let (lo, hi) = mass_range(cfg);
     let mass_jump = sup.mass_jump * s.previous[MASS].abs();
     if !valid[MASS] || !mass.is_finite() {
         raise(s, MASS, Fault::Missing, 0.0);
@@ -193,6 +199,25 @@ pub fn supervise(
     }
     out.op.m_L = s.trusted[MASS];
     out
+}
+
+/// The mass range outside which a reading is no mass ([`Fault::Range`]).
+fn mass_range(cfg: &Config) -> (f64, f64) {
+    (0.5 * cfg.mass.min, 2.0 * cfg.mass.max)
+}
+
+/// The measurement the law starts from: a load mass that is no mass (a dead load cell's 0,
+/// which leaves the models singular) is taken at the gain table's nearest edge, and the
+/// first tick flags it; the checks off, as it is.
+pub fn startable(cfg: &Config, m: &Measurement) -> Measurement {
+    let (lo, hi) = mass_range(cfg);
+    match cfg.supervision.enabled && !(lo..=hi).contains(&m.op.m_L) {
+        true => Measurement {
+            op: crate::model::OperatingPoint { m_L: m.op.m_L.clamp(cfg.mass.min, cfg.mass.max), ..m.op },
+            ..*m
+        },
+        false => *m,
+    }
 }
 
 /// The time a reading may have been held unchanged by a master that steps slower than the

@@ -109,6 +109,14 @@ pub struct SupervisionState {
 }
 
 impl SupervisionState {
+    /// Before the first reading, with the load mass the law was started with: it stays the
+    /// trusted mass if the first reading is none (a dead load cell's 0).
+    pub fn starting_with(m_l: f64) -> SupervisionState {
+        let mut s = SupervisionState::default();
+        s.trusted[MASS] = m_l;
+        s
+    }
+
     /// Any reading is faulty.
     pub fn any(&self) -> bool {
         self.faults.iter().any(|f| *f != Fault::None)

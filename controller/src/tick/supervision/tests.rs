@@ -193,7 +193,7 @@ fn the_reset_clears_the_faults_and_the_law_goes_to_its_targets_again() {
     let stop = states.last().unwrap().stop_targets;
     assert!(stop[0] < 1.0, "{stop:?}");
     c.reset_faults();
-    assert_eq!(c.state().supervision, SupervisionState::default());
+    assert_eq!(c.state().supervision, SupervisionState::starting_with(930.0));
     let states = run_from(&mut c, 2500, 100, |_, _| {});
     assert!(!states.last().unwrap().any(), "{:?}", first_faults(&states));
     assert_eq!(c.state().references[0].target(), 1.0);
