@@ -267,7 +267,7 @@ impl CranePlant {
         v.set_real(Y_L, self.crane.load_position(&self.x));
         v.set_real(PHI_L_EXACT, q[dynamics::PHI_L]);
         v.set_real(M_L_MEAS, readings[8]);
-        v.set_real(L_R0_MEAS, self.crane.p.l_R0 * s.rope_length_factor);
+        v.set_real(L_R0_MEAS, readings[sensor_faults::ROPE_LENGTH]);
         let (f_ft, f_fc) =
             if self.hold.engaged { (self.hold.resisting[0], self.hold.resisting[1]) } else { self.x.terms().friction };
         v.set_real(F_FT, f_ft);
@@ -283,7 +283,7 @@ impl CranePlant {
         v.set_boolean(END_STOP_C, self.contacts.carriage);
         // The hoist's outputs of the fixed rope.
         v.set_real(L_R, self.crane.p.l_R0);
-        v.set_real(DL_R, 0.0);
+        v.set_real(DL_R, readings[sensor_faults::ROPE_SPEED]);
         v.set_real(Z_L, self.crane.p.load_height(q));
         v.set_real(F_R, 0.0);
         v.set_real(F_FH, 0.0);
@@ -295,11 +295,12 @@ impl CranePlant {
     }
 
     /// The measurement outputs before any injected fault: the counts, the velocity sensor's
-    /// velocities, the measured load mass.
+    /// velocities, the measured load mass, the fixed rope's length and speed 0.
     fn readings(&self, counts: [f64; 4]) -> [f64; sensor_faults::SIGNALS] {
         let (qd, s) = (&self.x.state().qd, &self.sensors);
         let measured = crane_interface::join(counts, s.velocity.velocities(&[qd[0], qd[1], qd[2], qd[3]]));
-        std::array::from_fn(|i| if i < 8 { measured[i] } else { self.crane.p.m_L * s.mass_factor })
+        let rope = [self.crane.p.m_L * s.mass_factor, self.crane.p.l_R0 * s.rope_length_factor, 0.0];
+        std::array::from_fn(|i| if i < 8 { measured[i] } else { rope[i - 8] })
     }
 
     /// Current true state (for tests and tools linking the plant as a library).

@@ -3,7 +3,8 @@
 //! the true state and the exact outputs (y_L, phi_L_exact, state.*) stay true.
 //!
 //! Kinds (`sensor_fault_kind`), for the output `sensor_fault_signal` (1…8: the
-//! measurements y_T, phi_R, b_C, phi_L, v_T, omega_R, v_C, omega_L; 9: m_L_meas), from
+//! measurements y_T, phi_R, b_C, phi_L, v_T, omega_R, v_C, omega_L; 9: m_L_meas; 10, 11:
+//! the drum encoder's l_R0_meas and dl_R), from
 //! `sensor_fault_time` on for `sensor_fault_duration` (0: to the end):
 //! - freeze: the reading at the first communication point at or after the fault time stays;
 //! - spike: the reading plus `sensor_fault_magnitude` (one communication step long when the
@@ -60,13 +61,17 @@ impl Kind {
     }
 }
 
-/// The measurement outputs a fault may hit: the eight measurements, then the load mass.
-pub const SIGNALS: usize = 9;
+/// The measurement outputs a fault may hit: the eight measurements, the load mass, the
+/// rope length and the rope speed.
+pub const SIGNALS: usize = 11;
+/// The indices of l_R0_meas and dl_R among the [`SIGNALS`].
+pub const ROPE_LENGTH: usize = 9;
+pub const ROPE_SPEED: usize = 10;
 
 /// One injected fault and what it keeps (the frozen reading).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorFault {
-    /// 0: none; 1…9 the output ([`SIGNALS`], counted from 1).
+    /// 0: none; 1…11 the output ([`SIGNALS`], counted from 1).
     signal: usize,
     kind: Kind,
     time: f64,
@@ -94,7 +99,8 @@ impl SensorFault {
         }
     }
 
-    fn active(&self) -> bool {
+    /// A fault is configured (it may not have started yet).
+    pub fn active(&self) -> bool {
         self.signal > 0 && self.kind != Kind::None
     }
 
@@ -196,6 +202,9 @@ mod tests {
             (Kind::Drift, 3, 2.0, 0.0, Box::new(|t: f64, x: f64| if t >= 1.0 { x + 2.0 * (t - 1.0) } else { x })),
             (Kind::Dropout, 9, 0.0, 1.0, Box::new(|t: f64, x: f64| if (1.0..2.0).contains(&t) { 0.0 } else { x })),
             (Kind::Step, 5, -3.0, 0.0, Box::new(|t: f64, x: f64| if t >= 1.0 { x - 3.0 } else { x })),
+            // The drum encoder: the rope length and its speed.
+            (Kind::Step, 10, 1.0, 0.0, Box::new(|t: f64, x: f64| if t >= 1.0 { x + 1.0 } else { x })),
+            (Kind::Freeze, 11, 0.0, 0.0, Box::new(|_t: f64, x: f64| if x >= 11.0 { 11.0 } else { x })),
         ];
         for (kind, signal, magnitude, duration, expect) in cases {
             let faulty = run(fault(kind, signal, magnitude, duration));

@@ -108,7 +108,7 @@ fmu::variables! {
     END_STOP_H @ 96: Boolean = boolean("end_stop_H", "The rope is at its shortest or longest length (l_R_min, l_R_max): set when it reaches one, cleared once it has left by more than 0.1 mm").output().initially_from_parameters();
     // Sensor fault injection (crate::sensor_faults): one measurement output goes wrong from
     // sensor_fault_time on.
-    SENSOR_FAULT_SIGNAL: Integer = integer("sensor_fault_signal", "Sensor fault injection: the output that goes wrong: 0 none, 1 y_T, 2 phi_R, 3 b_C, 4 phi_L, 5 v_T, 6 omega_R, 7 v_C, 8 omega_L, 9 m_L_meas (Co-Simulation; the exact outputs stay true)").parameter(0).range(0, 9);
+    SENSOR_FAULT_SIGNAL: Integer = integer("sensor_fault_signal", "Sensor fault injection: the output that goes wrong: 0 none, 1 y_T, 2 phi_R, 3 b_C, 4 phi_L, 5 v_T, 6 omega_R, 7 v_C, 8 omega_L, 9 m_L_meas, 10 l_R0_meas, 11 dl_R (the drum encoder; Co-Simulation; the exact outputs stay true)").parameter(0).range(0, 11);
     SENSOR_FAULT_KIND: Enumeration = enumeration("sensor_fault_kind", &crate::sensor_faults::SENSOR_FAULT_KIND_TYPE, "Sensor fault injection: freeze (the reading at the fault time stays), spike (plus sensor_fault_magnitude for sensor_fault_duration, one step if 0), drift (plus sensor_fault_magnitude per second), dropout (0), step (plus sensor_fault_magnitude)").parameter(0);
     SENSOR_FAULT_TIME: Real = real("sensor_fault_time", "s", "Sensor fault injection: when the fault starts (the first communication point at or after it)").parameter(0.0).range(0.0, 1e9);
     SENSOR_FAULT_MAGNITUDE: Real = real("sensor_fault_magnitude", "1", "Sensor fault injection: the spike's or step's size, the drift per second, in the unit of the output").parameter(0.0).range(-1e6, 1e6);

@@ -102,3 +102,17 @@ def test_a_dead_load_cell_reads_0_a_mass_fault_with_the_gains_kept(capfd):
     for fmu, _ in pair:
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_the_hoisting_plant_freezes_its_drum_encoder_while_the_rope_runs():
+    """sensor_fault_signal = 10 (l_R0_meas) with the hoist on: the reading stays from the
+    fault time on while the rope (l_R, exact) pays out under a hoist torque short of the
+    load's weight."""
+    res = fmpy.simulate_fmu(dist_fmu("CranePlant"), stop_time=1.0, step_size=1e-3, output_interval=1e-3,
+                            start_values=dict(hoist=True, tau_MH=30.0, sensor_fault_signal=10, sensor_fault_kind=1,
+                                              sensor_fault_time=0.5),
+                            output=["l_R0_meas", "l_R"])
+    before, after = res[res["time"] < 0.5], res[res["time"] >= 0.5]
+    assert (after["l_R0_meas"] == after["l_R0_meas"][0]).all()
+    assert after["l_R"][-1] > after["l_R"][0] + 1e-3, "the rope pays out, its reading does not"
+    assert (abs(before["l_R0_meas"] - before["l_R"]) < 1e-9).all(), "exact before the fault"

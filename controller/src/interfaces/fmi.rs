@@ -251,6 +251,8 @@ impl CoSimModel for CraneController {
         for (vr, code) in FAULT_CODES.into_iter().zip(faults.codes()) {
             v.set_integer(vr, code);
         }
+        v.set_integer(FAULT_L_R0, faults.drum.faults[0].code());
+        v.set_integer(FAULT_DL_R, faults.drum.faults[1].code());
         v.set_boolean(SAFE_STOP, faults.safe_stop);
         v.set_boolean(FAULT_HOLDING, faults.holding);
         v.set_boolean(BRAKE_T, o.brakes[0]);

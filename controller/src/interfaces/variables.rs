@@ -342,6 +342,9 @@ fmu::variables! {
     STANDSTILL: Boolean = boolean("standstill", "The standstill is under way: the brakes close, hold, or are released for a move (false while the feedback moves or holds the load)").output().initially_from_parameters();
     BRAKE_SLIP: Boolean = boolean("brake_slip", "A drive moved while its brake held it (more than brake_slip_tolerance): the brake slips; latched until the next target").output().initially_from_parameters();
     VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
+    // The drum encoder's checks while hoisting (tick::supervision::drum).
+    FAULT_L_R0: Integer = integer("fault_l_R0", "supervision (hoist on): fault code of the drum encoder's rope length reading l_R0 (as fault_y_T: 1 missing, 3 jump, 4 frozen while the rope speed moves it); a fault safe-stops the hoist too").output().initially_from_parameters();
+    FAULT_DL_R: Integer = integer("fault_dl_R", "supervision (hoist on): fault code of the rope speed reading dl_R (as fault_y_T: 1 missing, 2 beyond fault_speed_max)").output().initially_from_parameters();
 }
 
 #[cfg(test)]

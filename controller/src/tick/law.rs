@@ -407,12 +407,15 @@ impl Controller {
         };
         let stopping = supervision.safe_stop;
         let mut m = crate::tick::supervision::supervise(cfg, supervision, m, valid, t, &law_velocity, log);
+        let hoist_input =
+            &crate::tick::supervision::drum::trusted_input(cfg, supervision, &mut m, hoist_input, hoist, t, log);
         crate::tick::supervision::start_filter(cfg, supervision, estimated_before, velocity_estimator, &m, t, log);
         let estimated = crate::tick::supervision::velocities_estimated(cfg, supervision);
         if supervision.safe_stop {
             if !stopping {
                 supervision.stop_targets =
                     crate::tick::supervision::safe_stop_targets(cfg, &m, references, envelope, t, log);
+                crate::tick::supervision::drum::plan_stop(cfg, supervision, hoist, t);
             }
             m.targets = supervision.stop_targets;
         }
@@ -425,7 +428,10 @@ impl Controller {
         // operating point outside the gain table by more than its certificate covers refuses
         // every move (the targets held as last accepted).
         let refused = cfg.hoist.is_some() && at.gains.clamped && crate::tick::hoist::beyond_certified(cfg, &m.op);
-        let rope = cfg.hoist.as_ref().map(|h| hoist.reference(cfg, h, hoist_input.target, m.op.m_L, t, refused, log));
+        let rope = cfg.hoist.as_ref().map(|h| {
+            let target = crate::tick::supervision::drum::target(cfg, supervision, hoist_input);
+            hoist.reference(cfg, h, target, m.op.m_L, t, refused, log)
+        });
         let held = Measurement { targets: envelope.requested, ..*m };
         let m = if refused { &held } else { m };
         let m = &match &at.estimator {

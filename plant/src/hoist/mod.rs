@@ -176,6 +176,12 @@ impl HoistPlant {
         ctx: &Context,
     ) -> Result<(), ModelError> {
         let events = self.step(sensors, values, h, n)?;
+        if sensors.fault.active() {
+            // The injected fault at the new time (a freeze catches its reading), on the outputs.
+            let counts = self.counts(sensors);
+            sensors.fault.advance(t + h, &self.readings(sensors, counts));
+            self.write_outputs(sensors, values, counts);
+        }
         if let Some((from, to)) = events.load_change {
             if ctx.enabled("logLoad") {
                 let what = if to > from { "picked up" } else { "set down" };
@@ -271,6 +277,19 @@ impl HoistPlant {
         Ok(events)
     }
 
+    /// The measurement outputs before any injected fault (`sensor_faults`): the counts and
+    /// velocities, the load cell, the drum encoder's rope length and speed.
+    pub(crate) fn readings(&self, s: &Sensors, counts: [f64; 4]) -> [f64; crate::sensor_faults::SIGNALS] {
+        let (_, qd4) = fixed_rope_view(&self.x);
+        let measured = crane_interface::join(counts, s.velocity.velocities(&qd4));
+        let rope = [
+            self.load_cell * s.mass_factor,
+            quantise(self.x.q[ROPE], s.position_resolution) * s.rope_length_factor,
+            self.rope_speed,
+        ];
+        std::array::from_fn(|i| if i < 8 { measured[i] } else { rope[i - 8] })
+    }
+
     /// The encoder counts of y_T, φ_R, b_C, φ_L.
     pub(crate) fn counts(&self, s: &Sensors) -> [f64; 4] {
         let (q, _) = fixed_rope_view(&self.x);
@@ -282,18 +301,19 @@ impl HoistPlant {
     /// counts of the current state).
     pub(crate) fn write_outputs(&self, s: &Sensors, v: &mut Values, counts: [f64; 4]) {
         let (q4, qd4) = fixed_rope_view(&self.x);
-        let measured = crane_interface::join(counts, s.velocity.velocities(&qd4));
-        for (r, x) in MEASUREMENTS.into_iter().zip(measured) {
+        let mut readings = self.readings(s, counts);
+        s.fault.apply(&mut readings);
+        for (r, x) in MEASUREMENTS.into_iter().zip(readings) {
             v.set_real(r, x);
         }
         let (y_l, z_l) = self.crane.p.load_position(&self.x.q);
         v.set_real(Y_L, y_l);
         v.set_real(Z_L, z_l);
         v.set_real(PHI_L_EXACT, self.x.q[PHI_L]);
-        v.set_real(M_L_MEAS, self.load_cell * s.mass_factor);
-        v.set_real(L_R0_MEAS, quantise(self.x.q[ROPE], s.position_resolution) * s.rope_length_factor);
+        v.set_real(M_L_MEAS, readings[8]);
+        v.set_real(L_R0_MEAS, readings[crate::sensor_faults::ROPE_LENGTH]);
         v.set_real(L_R, self.x.q[ROPE]);
-        v.set_real(DL_R, self.rope_speed);
+        v.set_real(DL_R, readings[crate::sensor_faults::ROPE_SPEED]);
         v.set_real(F_R, self.rope_force);
         let [f_t, f_h, f_c] = self.crane.friction_forces(&self.x.qd);
         v.set_real(F_FT, f_t);

@@ -7,9 +7,12 @@
 //! explicit reset (`fault_reset`, `fmi2Reset`, `crane_controller_fault_reset`).
 
 pub mod checks;
+pub mod drum;
 pub mod reaction;
 pub mod switch;
 
+#[cfg(test)]
+mod drum_tests;
 #[cfg(test)]
 mod tests;
 
@@ -63,7 +66,7 @@ impl Fault {
         Fault::ALL.into_iter().find(|f| f.code() == code)
     }
 
-    fn what(self) -> &'static str {
+    pub(crate) fn what(self) -> &'static str {
         match self {
             Fault::None => "no fault",
             Fault::Missing => "missing (not valid or not a number)",
@@ -106,6 +109,8 @@ pub struct SupervisionState {
     /// When the holding ramp started (s) and the torques it started from.
     pub ramp_start: f64,
     pub ramp_from: [f64; 2],
+    /// The drum encoder's checks while hoisting ([`drum`]).
+    pub drum: drum::DrumState,
 }
 
 impl SupervisionState {
@@ -128,14 +133,15 @@ impl SupervisionState {
 }
 
 /// The numbers of a saved [`SupervisionState`] (flags and codes as numbers).
-pub const SAVED_NUMBERS: usize = 1 + 9 * 4 + 4 * 4 + 1 + 1 + 2 + 1 + 2;
+pub const SAVED_NUMBERS: usize = 1 + 9 * 4 + 4 * 4 + 1 + 1 + 2 + 1 + 2 + drum::SAVED_NUMBERS;
 
 impl SupervisionState {
     /// As plain numbers, for an FMU state: [`SupervisionState::from_numbers`] reads them.
     pub fn to_numbers(&self) -> [f64; SAVED_NUMBERS] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         let mut out = [0.0; SAVED_NUMBERS];
-        let parts: [&[f64]; 13] = [
+        let drum = self.drum.to_numbers();
+        let parts: [&[f64]; 14] = [
             &[flag(self.started)],
             &self.faults.map(|f| f.code() as f64),
             &self.previous,
@@ -149,6 +155,7 @@ impl SupervisionState {
             &self.stop_targets,
             &[self.ramp_start],
             &self.ramp_from,
+            &drum,
         ];
         let mut k = 0;
         for part in parts {
@@ -192,6 +199,7 @@ impl SupervisionState {
         s.stop_targets.copy_from_slice(take(2));
         s.ramp_start = take(1)[0];
         s.ramp_from.copy_from_slice(take(2));
+        s.drum = drum::DrumState::from_numbers(take(drum::SAVED_NUMBERS))?;
         Ok(s)
     }
 }
