@@ -657,7 +657,8 @@ pub fn run_timed(
     let mut delayed = vec![0.0; width];
     let mut slot = 0;
     let fail = |who: &str, what: &str, t: f64, e: Error| e.context(format!("{who} {what} at t = {t}"));
-    let mut fieldbus = scenario.fieldbus.as_ref().map(|f| crate::faults::Bus::new(f, h, ctrl_in.len()));
+    let mut fieldbus = crate::faults::Bus::of(scenario, h, &inputs(&measured))
+        .map_err(|message| Error::Scenario { message, cause: None })?;
     for k in 0..n {
         let t = k as f64 * h;
         while next < targets.len() && targets[next].t <= t + 1e-9 {

@@ -1,8 +1,9 @@
-//! Faults in a run: the fieldbus faults of the measurement frames ([`Bus`]) and the figures
-//! and checks of a scenario that injects a sensor fault (`[expect]` `fault_at`,
-//! `max_detection_time`, `max_rest_time`, `no_fault`).
+//! Faults in a run: the fieldbus faults of the measurement frames ([`Bus`]), seeded random
+//! fault trains in the frames ([`Train`], `[faults] random`), and the figures and checks of
+//! a scenario that injects a sensor fault (`[expect]` `fault_at`, `max_detection_time`,
+//! `max_rest_time`, `no_fault`).
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::cosim::{Trace, FAULT_COLUMNS};
 use crate::metrics::Check;
@@ -31,6 +32,9 @@ pub struct Bus {
     out: Vec<f64>,
     /// A late frame is due at this step.
     late_due: Option<usize>,
+    /// The random fault train on the frames, and the step it is timed by (s).
+    train: Option<Train>,
+    step: f64,
 }
 
 impl Bus {
@@ -43,11 +47,37 @@ impl Bus {
             held: vec![0.0; width],
             out: vec![0.0; width],
             late_due: None,
+            train: None,
+            step,
         }
+    }
+
+    /// The bus of a scenario's `[fieldbus]` and `[faults]` (None: neither), for the frames
+    /// of the controller inputs `inputs` (by name, in frame order) over `duration` s.
+    pub fn of(scenario: &crate::scenario::Scenario, step: f64, inputs: &[&str]) -> Result<Option<Bus>, String> {
+        let train = match scenario.faults.as_ref().and_then(|f| f.random.as_ref()) {
+            Some(spec) => Some(Train::draw(spec, inputs, scenario.duration)?),
+            None => None,
+        };
+        if scenario.fieldbus.is_none() && train.is_none() {
+            return Ok(None);
+        }
+        let mut bus = Bus::new(scenario.fieldbus.as_ref().unwrap_or(&Fieldbus::default()), step, inputs.len());
+        bus.train = train;
+        bus.step = step;
+        Ok(Some(bus))
     }
 
     /// The frame the controller gets at step `k` when the plant's measurements are `fresh`.
     pub fn frame(&mut self, k: usize, fresh: &[f64]) -> &[f64] {
+        self.frame_on_bus(k, fresh);
+        if let Some(train) = self.train.as_mut() {
+            train.apply(k as f64 * self.step, &mut self.out);
+        }
+        &self.out
+    }
+
+    fn frame_on_bus(&mut self, k: usize, fresh: &[f64]) {
         let hit = |every: usize| every > 0 && k > 0 && k.is_multiple_of(every);
         self.out.copy_from_slice(fresh);
         if !self.previous.is_empty() {
@@ -65,7 +95,6 @@ impl Bus {
         }
         self.previous.clear();
         self.previous.extend_from_slice(fresh);
-        &self.out
     }
 }
 
@@ -147,6 +176,146 @@ pub fn check(f: &FaultFigures, expect: &Expect) -> Vec<Check> {
     out
 }
 
+/// `[faults]`: faults injected into the measurement frames by the runner.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    pub random: Option<RandomFaults>,
+}
+
+/// `[faults] random = { seed, rate, kinds }`: a train of sensor faults drawn from `seed`, at
+/// times of a Poisson process of `rate` faults per second within `window`, each of a kind
+/// drawn from `kinds` on a measurement drawn from `signals`, lasting `duration` s (0: to the
+/// end of the run). Kinds: `freeze` (the reading at the fault's start stays), `jump` (plus
+/// 1 m, 0.1 rad, 1 m/s or 0.5 rad/s by the signal's unit), `dropout` (0).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RandomFaults {
+    pub seed: u64,
+    pub rate: f64,
+    pub kinds: Vec<String>,
+    #[serde(default = "default_signals")]
+    pub signals: Vec<String>,
+    /// When faults may start (s); default the whole run.
+    pub window: Option<[f64; 2]>,
+    #[serde(default)]
+    pub duration: f64,
+}
+
+fn default_signals() -> Vec<String> {
+    ["y_T", "phi_R", "b_C", "phi_L"].map(String::from).to_vec()
+}
+
+/// The kinds of a [`RandomFaults`] train.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum TrainKind {
+    Freeze,
+    Jump,
+    Dropout,
+}
+
+/// One fault of a train: on frame entry `index` (the measurement `signal`) from `start` to
+/// `end` (s).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DrawnFault {
+    pub kind: TrainKind,
+    pub signal: String,
+    #[serde(skip)]
+    pub index: usize,
+    pub start: f64,
+    pub end: f64,
+    #[serde(skip)]
+    jump: f64,
+    #[serde(skip)]
+    frozen: Option<f64>,
+}
+
+/// A drawn fault train, applied to the frames step by step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Train {
+    pub faults: Vec<DrawnFault>,
+}
+
+/// SplitMix64: a seeded, portable sequence of uniform numbers in [0, 1).
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn pick<'a, T>(&mut self, from: &'a [T]) -> &'a T {
+        &from[((self.next() * from.len() as f64) as usize).min(from.len() - 1)]
+    }
+}
+
+impl Train {
+    /// Draws the train of `spec` for a run of `duration` s whose frames carry `inputs`.
+    pub fn draw(spec: &RandomFaults, inputs: &[&str], duration: f64) -> Result<Train, String> {
+        let kinds: Vec<TrainKind> = spec
+            .kinds
+            .iter()
+            .map(|k| match k.as_str() {
+                "freeze" => Ok(TrainKind::Freeze),
+                "jump" => Ok(TrainKind::Jump),
+                "dropout" => Ok(TrainKind::Dropout),
+                other => Err(format!("[faults] random: kind {other:?} is none of freeze, jump, dropout")),
+            })
+            .collect::<Result<_, _>>()?;
+        let signals: Vec<(usize, &str)> = spec
+            .signals
+            .iter()
+            .map(|s| {
+                inputs
+                    .iter()
+                    .position(|i| i == s)
+                    .map(|i| (i, s.as_str()))
+                    .ok_or_else(|| format!("[faults] random: {s:?} is not a measurement the controller reads"))
+            })
+            .collect::<Result<_, _>>()?;
+        if kinds.is_empty() || signals.is_empty() || !(spec.rate > 0.0 && spec.rate.is_finite()) {
+            return Err("[faults] random needs a rate > 0, a kind and a signal".into());
+        }
+        let [from, to] = spec.window.unwrap_or([0.0, duration]);
+        let mut rng = SplitMix(spec.seed);
+        let mut faults = Vec::new();
+        let mut t = from;
+        loop {
+            // Exponential gaps: a Poisson process of `rate`.
+            t += -(1.0 - rng.next()).ln() / spec.rate;
+            if t > to {
+                break;
+            }
+            let kind = *rng.pick(&kinds);
+            let (index, signal) = *rng.pick(&signals);
+            let jump = match signal {
+                "phi_R" | "phi_L" => 0.1,
+                "omega_R" | "omega_L" => 0.5,
+                _ => 1.0,
+            };
+            let end = if spec.duration > 0.0 { t + spec.duration } else { f64::INFINITY };
+            faults.push(DrawnFault { kind, signal: signal.into(), index, start: t, end, jump, frozen: None });
+        }
+        Ok(Train { faults })
+    }
+
+    /// The frame at time t with the faults that cover t.
+    pub fn apply(&mut self, t: f64, frame: &mut [f64]) {
+        for f in self.faults.iter_mut().filter(|f| f.start <= t + 1e-12 && t < f.end) {
+            let x = &mut frame[f.index];
+            match f.kind {
+                TrainKind::Freeze => *x = *f.frozen.get_or_insert(*x),
+                TrainKind::Jump => *x += f.jump,
+                TrainKind::Dropout => *x = 0.0,
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,5 +327,73 @@ mod tests {
         let got: Vec<f64> = (0..8).map(|k| bus.frame(k, &[k as f64])[0]).collect();
         // k = 3, 6: repeated; k = 5 late (4 again), its frame at k = 6 (in place of 6).
         assert_eq!(got, vec![0.0, 1.0, 2.0, 2.0, 4.0, 4.0, 5.0, 7.0]);
+    }
+}
+
+#[cfg(test)]
+mod train_tests {
+    use super::*;
+
+    fn spec(seed: u64) -> RandomFaults {
+        RandomFaults {
+            seed,
+            rate: 0.5,
+            kinds: vec!["freeze".into(), "jump".into(), "dropout".into()],
+            signals: default_signals(),
+            window: Some([2.0, 18.0]),
+            duration: 0.0,
+        }
+    }
+
+    const INPUTS: [&str; 4] = ["y_T", "phi_R", "b_C", "phi_L"];
+
+    #[test]
+    fn a_seed_draws_the_same_train_and_another_seed_another() {
+        let a = Train::draw(&spec(7), &INPUTS, 20.0).unwrap();
+        assert_eq!(a, Train::draw(&spec(7), &INPUTS, 20.0).unwrap());
+        assert_ne!(a, Train::draw(&spec(8), &INPUTS, 20.0).unwrap());
+        // Within the window, in order; about rate × 16 s of them over many seeds.
+        let counts: Vec<usize> = (0..400).map(|s| Train::draw(&spec(s), &INPUTS, 20.0).unwrap().faults.len()).collect();
+        let mean = counts.iter().sum::<usize>() as f64 / counts.len() as f64;
+        assert!((mean - 8.0).abs() < 0.6, "{mean}");
+        for s in 0..50 {
+            let t = Train::draw(&spec(s), &INPUTS, 20.0).unwrap();
+            assert!(t.faults.windows(2).all(|w| w[0].start <= w[1].start));
+            assert!(t.faults.iter().all(|f| (2.0..=18.0).contains(&f.start) && f.end.is_infinite()));
+        }
+    }
+
+    #[test]
+    fn each_kind_changes_its_reading_alone() {
+        for (kind, want) in [("freeze", [5.0, 5.0]), ("jump", [6.0, 7.0]), ("dropout", [0.0, 0.0])] {
+            let s = RandomFaults {
+                kinds: vec![kind.into()],
+                signals: vec!["b_C".into()],
+                rate: 1e3,
+                window: Some([0.0, 1e-3]),
+                ..spec(1)
+            };
+            let mut train = Train::draw(&s, &INPUTS, 1.0).unwrap();
+            assert!(!train.faults.is_empty());
+            let start = train.faults[0].start;
+            let mut got = Vec::new();
+            for (k, reading) in [5.0, 6.0].into_iter().enumerate() {
+                let mut frame = [1.0, 2.0, reading, 4.0];
+                train.apply(start + k as f64, &mut frame);
+                assert_eq!((frame[0], frame[1], frame[3]), (1.0, 2.0, 4.0));
+                got.push(frame[2]);
+            }
+            // Several faults may stack on b_C (rate 1000/s over 1 ms): a jump adds each.
+            if kind == "jump" {
+                let n = train.faults.len() as f64;
+                assert_eq!(got, vec![5.0 + n, 6.0 + n], "{kind}");
+            } else {
+                assert_eq!(got, want.to_vec(), "{kind}");
+            }
+        }
+        let bad = RandomFaults { kinds: vec!["melt".into()], ..spec(1) };
+        assert!(Train::draw(&bad, &INPUTS, 1.0).unwrap_err().contains("melt"));
+        let unknown = RandomFaults { signals: vec!["z".into()], ..spec(1) };
+        assert!(Train::draw(&unknown, &INPUTS, 1.0).unwrap_err().contains("\"z\""));
     }
 }

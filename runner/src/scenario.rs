@@ -213,6 +213,8 @@ pub struct Scenario {
     pub montecarlo: Option<crate::montecarlo::MonteCarlo>,
     /// Fieldbus faults of the measurement frames ([`Fieldbus`]).
     pub fieldbus: Option<Fieldbus>,
+    /// Sensor faults the runner injects into the measurement frames ([`crate::faults::Faults`]).
+    pub faults: Option<crate::faults::Faults>,
 }
 
 impl Scenario {
@@ -240,6 +242,7 @@ impl Scenario {
             expect: None,
             montecarlo: None,
             fieldbus: None,
+            faults: None,
         }
     }
 }

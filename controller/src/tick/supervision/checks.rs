@@ -94,6 +94,10 @@ pub fn supervise(
             threshold[i] = bound;
         }
     };
+    // Per position, the bound of a change its velocity explains (v since + a_max since²/2 +
+    // 2 counts) where this tick's change is beyond it: a velocity that then disagrees with
+    // the differenced position is not the faulty reading, the position is.
+    let mut unexplained = [None; 4];
     for i in 0..4 {
         let kind = i % 2;
         let (xi, dx, since) = (x[i], x[i] - s.previous[i], held(cfg, t - s.changed_at[i]));
@@ -114,6 +118,9 @@ pub fn supervise(
             s.differenced[i] += gain * (dx / dt - s.differenced[i]);
         }
         let counts = 2.0 * count(cfg, i);
+        let span = since.max(dt);
+        let explained = v.abs() * span + 0.5 * sup.acceleration[kind] * span * span + counts;
+        unexplained[i] = (dx.abs() > explained).then_some(explained);
         let jump = sup.speed[kind] * since + counts;
         let freeze = sup.freeze[kind] + counts;
         if !valid[i] || !xi.is_finite() {
@@ -152,7 +159,10 @@ pub fn supervise(
         } else if s.jumps[c] > DIFFERENCED_JUMPS {
             raise(s, i, Fault::Differenced, step);
         } else if s.faults[c] == Fault::None && (s.filtered[c] - s.differenced[c]).abs() > consistency {
-            raise(s, i, Fault::Inconsistent, consistency);
+            match unexplained[c] {
+                Some(bound) => raise(s, c, Fault::Jump, bound),
+                None => raise(s, i, Fault::Inconsistent, consistency),
+            }
         }
     }
     let mass = x[MASS];

@@ -246,7 +246,7 @@ impl crate::config::Log for Collect {
 fn differenced_velocities_switch_the_law_to_the_filter_and_it_reads_them_no_more() {
     let noise = |k: usize, m: &mut Measurement| {
         if k >= 1000 {
-            m.qd[2] += if k % 2 == 0 { 0.05 } else { -0.05 };
+            m.qd[2] += if k.is_multiple_of(2) { 0.05 } else { -0.05 };
         }
     };
     let mut c = controller(|_| {});
