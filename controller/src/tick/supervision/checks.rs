@@ -133,7 +133,7 @@ pub fn supervise(
             raise(s, i, Fault::Frozen, freeze);
         }
     }
-    for c in 0..4 {
+    for (c, unexplained) in unexplained.into_iter().enumerate() {
         let (i, kind) = (4 + c, c % 2);
         if !measured {
             // The velocity inputs are not read.
@@ -159,7 +159,7 @@ pub fn supervise(
         } else if s.jumps[c] > DIFFERENCED_JUMPS {
             raise(s, i, Fault::Differenced, step);
         } else if s.faults[c] == Fault::None && (s.filtered[c] - s.differenced[c]).abs() > consistency {
-            match unexplained[c] {
+            match unexplained {
                 Some(bound) => raise(s, c, Fault::Jump, bound),
                 None => raise(s, i, Fault::Inconsistent, consistency),
             }
