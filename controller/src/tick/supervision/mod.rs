@@ -12,8 +12,6 @@ pub mod reaction;
 pub mod switch;
 
 #[cfg(test)]
-mod drum_tests;
-#[cfg(test)]
 mod tests;
 
 pub use checks::supervise;
