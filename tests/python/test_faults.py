@@ -71,3 +71,48 @@ def test_the_plant_freezes_the_reading_it_is_told_to():
     frozen = res[res["time"] >= 0.5]["y_T"]
     assert (frozen == frozen[0]).all()
     assert res["state.y_T"][-1] > frozen[0] + 1e-3, "the trolley moves on, its reading does not"
+
+
+def test_a_dead_load_cell_reads_0_a_mass_fault_with_the_gains_kept(capfd):
+    """m_L = 0 is inside the input's declared range: fmi2SetReal takes it, the supervision
+    flags the mass (code 2, out of range) once, no safe stop, and the torques are those of an
+    instance whose load cell kept reading 930 kg."""
+    pair = [instance("CraneController") for _ in range(2)]
+    for fmu, vr in pair:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([vr["y_L_target"]], [1.0])
+        fmu.exitInitializationMode()
+    vr = pair[0][1]
+    torques = [vr["tau_MT"], vr["tau_MC"]]
+    for k in range(1500):
+        masses = [0.0 if k >= 500 else 930.0, 930.0]
+        for (fmu, _), m_L in zip(pair, masses):
+            fmu.setReal([vr["m_L"]], [m_L])
+            fmu.doStep(k * 1e-3, 1e-3)
+        dead, good = (fmu.getReal(torques) for fmu, _ in pair)
+        assert dead == good, (k, dead, good)
+    assert max(abs(x) for x in good) > 0.1, "the move drives the torques"
+    dead, good = pair[0][0], pair[1][0]
+    assert dead.getInteger([vr["fault_m_L"]]) == [2]
+    assert dead.getBoolean([vr["safe_stop"]]) == [False]
+    assert good.getInteger([vr["fault_m_L"]]) == [0]
+    out, err = capfd.readouterr()
+    assert (out + err).count("m_L = 0 kg is out of range") == 1, out + err
+    for fmu, _ in pair:
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def test_the_hoisting_plant_freezes_its_drum_encoder_while_the_rope_runs():
+    """sensor_fault_signal = 10 (l_R0_meas) with the hoist on: the reading stays from the
+    fault time on while the rope (l_R, exact) pays out under a hoist torque short of the
+    load's weight."""
+    res = fmpy.simulate_fmu(dist_fmu("CranePlant"), stop_time=1.0, step_size=1e-3, output_interval=1e-3,
+                            start_values=dict(hoist=True, tau_MH=30.0, sensor_fault_signal=10, sensor_fault_kind=1,
+                                              sensor_fault_time=0.5),
+                            output=["l_R0_meas", "l_R"])
+    before, after = res[res["time"] < 0.5], res[res["time"] >= 0.5]
+    assert (after["l_R0_meas"] == after["l_R0_meas"][0]).all()
+    assert after["l_R"][-1] > after["l_R"][0] + 1e-3, "the rope pays out, its reading does not"
+    assert (abs(before["l_R0_meas"] - before["l_R"]) < 1e-9).all(), "exact before the fault"

@@ -93,7 +93,9 @@ fmu::variables! {
     // Inputs: the plant's measurements, by the plant's output names.
     MEASUREMENTS: [Real; 8] = crane_interface::inputs(&crane_interface::MEASUREMENTS);
     // Scheduling inputs p = [l_R0, m_L] (measured).
-    M_L: Real = LOAD_MASS.input("Measured load mass (gain scheduling)");
+    // From 0: a dead load cell reads 0, and the supervision must see it to react (an input
+    // outside its declared range is refused by fmi2SetReal before the law could).
+    M_L: Real = LOAD_MASS.input("Measured load mass (gain scheduling); 0 (a dead load cell) and any value outside the gain table by more than a factor of 2 is a load-mass fault: the gains stay at the last trusted mass").range(0.0, LOAD_MASS.max);
     L_R0: Real = ROPE_LENGTH.input("Measured rope length (gain scheduling)");
     // Targets: a change starts a degree-9 transition from the current reference.
     Y_L_TARGET: Real = real("y_L_target", "m", "Target load position; a change starts a transition").input(0.0).range(-1e4, 1e4);
@@ -342,6 +344,9 @@ fmu::variables! {
     VARYING_ROPE_FEEDFORWARD: Boolean = boolean("varying_rope_feedforward", "hoist: the y/b feedforward is the flat inverse along the planned rope length l_R(t) and its derivatives (false: the constant-rope flat inverse at the measured rope length, for comparison)").parameter(true);
     HOIST_TRANSITION_SHARE: Real = real("hoist_transition_share", "1", "hoist: transition_share while hoisting (in place of transition_share): the moves' feedforward within this share of the torque limits leaves the feedback its share within 60 % (a 5 m return with the rated 2000 kg peaks at 64 % of the trolley's limit at 0.6); at 0.5 the hoist could not lift the rated load read 3 % high").parameter(0.53).range(0.01, 1.0);
     STANDSTILL_SWING_TOLERANCE: Real = real("standstill_swing_tolerance", "m", "standstill_enabled with velocity_source = estimated: the brakes close only where the estimated swing of the rope moves the load by at most this (a swing below one count of the rope angle is invisible to the readings' bands, and the held drives do not damp it); 0: not checked").parameter(0.0).range(0.0, 1.0);
+    // The drum encoder's checks while hoisting (tick::supervision::drum).
+    FAULT_L_R0: Integer = integer("fault_l_R0", "supervision (hoist on): fault code of the drum encoder's rope length reading l_R0 (as fault_y_T: 1 missing, 3 jump, 4 frozen while the rope speed moves it); a fault safe-stops the hoist too").output().initially_from_parameters();
+    FAULT_DL_R: Integer = integer("fault_dl_R", "supervision (hoist on): fault code of the rope speed reading dl_R (as fault_y_T: 1 missing, 2 beyond fault_speed_max)").output().initially_from_parameters();
 }
 
 #[cfg(test)]

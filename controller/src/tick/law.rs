@@ -102,8 +102,10 @@ struct AtOperatingPoint {
     coupled: Option<CoupledGains>,
     /// The sliding table's gains (`sliding_gains`).
     sliding: Option<CoupledGains>,
-    /// The velocity estimator's model and gain (velocity_source = estimated).
+    /// The velocity estimator's model and gain (velocity_source = estimated, or the
+    /// supervision's switch to it: `estimated`).
     estimator: Option<EstimatorModel>,
+    estimated: bool,
     /// The load-moment observer's model.
     load_model: LoadModel,
     /// The flat inverse's coefficients.
@@ -124,16 +126,18 @@ fn reported_gains(schedule: &GainSchedule, op: &OperatingPoint) -> Gains {
 }
 
 impl AtOperatingPoint {
-    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint) -> Self {
+    fn new(cfg: &Config, schedule: &GainSchedule, op: OperatingPoint, estimated: bool) -> Self {
         let models = design_models(&cfg.model, &op);
         AtOperatingPoint {
             op,
             gains: reported_gains(schedule, &op),
             coupled: schedule.coupled.as_ref().map(|c| c.gains(&op)),
-            sliding: schedule.coupled.as_ref().and_then(|c| c.sliding_gains(&op)),
+            // On the filter's velocities the stiff table alone, as the estimator's certificate.
+            sliding: schedule.coupled.as_ref().filter(|_| !estimated).and_then(|c| c.sliding_gains(&op)),
             models,
             observer_gains: models.map(|m| observer::Gains::of(&m, cfg.alpha_0)),
-            estimator: estimator::at(cfg, &op),
+            estimator: if estimated { estimator::filter_at(cfg, &op) } else { estimator::at(cfg, &op) },
+            estimated,
             feasible: std::cell::Cell::new(None),
             load_model: load_model(cfg, &op),
             flat: Coefficients::of(&cfg.model, &op),
@@ -286,7 +290,7 @@ impl Controller {
     /// Clears the faults and the safe stop: the checks start afresh from the next reading
     /// and the references go from where they are to the targets again.
     pub fn reset_faults(&mut self) {
-        self.state.supervision = SupervisionState::default();
+        self.state.supervision = SupervisionState::starting_with(self.state.last.op.m_L);
     }
 
     /// What the last tick (or the start) decided.
@@ -315,6 +319,7 @@ impl Controller {
             VelocitySource::Measured => *m,
             VelocitySource::Estimated => Measurement { qd: [0.0; 4], ..*m },
         };
+        let m = &crate::tick::supervision::checks::startable(&cfg, m);
         let s = &mut self.state;
         let pose = crate::tick::envelope::start_pose(&cfg, m);
         s.references = crate::tick::envelope::start_references(&cfg, m, t0);
@@ -338,7 +343,7 @@ impl Controller {
         if cfg.hoist.is_some() {
             s.hoist = HoistState::start(m.op.l_R0, self.hoist_input.target);
         }
-        s.supervision = SupervisionState::default();
+        s.supervision = SupervisionState::starting_with(m.op.m_L);
         s.last = TickOutput {
             hoist: HoistOutput { rope_reference: m.op.l_R0, ..Default::default() },
             reference: r,
@@ -399,9 +404,10 @@ impl Controller {
         };
         // The readings the checks trust, the faulty ones replaced by their predictions; a
         // new fault plans the references to rest, and the law goes on towards that rest.
-        let law_velocity: [f64; 4] = match cfg.velocity_source {
-            VelocitySource::Estimated => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
-            VelocitySource::Measured => last.reference.qd,
+        let estimated_before = crate::tick::supervision::velocities_estimated(cfg, supervision);
+        let law_velocity: [f64; 4] = match estimated_before {
+            true => std::array::from_fn(|i| velocity_estimator.state[4 + i]),
+            false => last.reference.qd,
         };
         let stopping = supervision.safe_stop;
         let mut m = crate::tick::supervision::checks::supervise_with(
@@ -414,23 +420,31 @@ impl Controller {
             &law_velocity,
             log,
         );
+        let hoist_input =
+            &crate::tick::supervision::drum::trusted_input(cfg, supervision, &mut m, hoist_input, hoist, t, log);
+        crate::tick::supervision::start_filter(cfg, supervision, estimated_before, velocity_estimator, &m, t, log);
+        let estimated = crate::tick::supervision::velocities_estimated(cfg, supervision);
         if supervision.safe_stop {
             if !stopping {
                 supervision.stop_targets =
                     crate::tick::supervision::safe_stop_targets(cfg, &m, references, envelope, t, log);
+                crate::tick::supervision::drum::plan_stop(cfg, supervision, hoist, t);
             }
             m.targets = supervision.stop_targets;
         }
         let m = &m;
         let at: &AtOperatingPoint = match scheduled {
-            Some(at) if at.op == m.op => at,
-            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op)),
+            Some(at) if at.op == m.op && at.estimated == estimated => at,
+            _ => scheduled.insert(AtOperatingPoint::new(cfg, schedule, m.op, estimated)),
         };
         // Hoisting: the rope's planned length first (the y/b feedforward runs along it); an
         // operating point outside the gain table by more than its certificate covers refuses
         // every move (the targets held as last accepted).
         let refused = cfg.hoist.is_some() && at.gains.clamped && crate::tick::hoist::beyond_certified(cfg, &m.op);
-        let rope = cfg.hoist.as_ref().map(|h| hoist.reference(cfg, h, hoist_input.target, m.op.m_L, t, refused, log));
+        let rope = cfg.hoist.as_ref().map(|h| {
+            let target = crate::tick::supervision::drum::target(cfg, supervision, hoist_input);
+            hoist.reference(cfg, h, target, m.op.m_L, t, refused, log)
+        });
         let held = Measurement { targets: envelope.requested, ..*m };
         let m = if refused { &held } else { m };
         let m = &match &at.estimator {

@@ -16,7 +16,7 @@
 //! trusted value carried on by its velocity, a velocity by the filtered differenced
 //! position (or the law's, if the position is faulty too), the mass by its last trusted value.
 
-use crate::config::{Config, Log, Measurement, Supervision, VelocitySource};
+use crate::config::{Config, Log, Measurement, Supervision};
 use crate::tick::supervision::{Fault, SupervisionState, MASS, NAMES, SIGNALS, UNITS};
 
 /// The readings of a measurement as the [`SIGNALS`].
@@ -117,9 +117,15 @@ pub fn supervise_with(
         return *m;
     }
     let x = readings(m);
-    let measured = cfg.velocity_source == VelocitySource::Measured;
+    // Once the velocity inputs are found differenced, they are not read any more.
+    let measured = !crate::tick::supervision::velocities_estimated(cfg, s);
     let dt = cfg.period;
     if !s.started {
+        // The mass the law was started (or reset) with stands in for a first reading that is
+        // not a mass: a dead load cell's 0 from the start keeps the gains where they were.
+        let start_mass = s.trusted[MASS];
+        let (lo, hi) = mass_range(cfg);
+        let first = if valid[MASS] && (lo..=hi).contains(&x[MASS]) || start_mass <= 0.0 { x[MASS] } else { start_mass };
         *s = SupervisionState {
             started: true,
             previous: x,
@@ -129,6 +135,7 @@ pub fn supervise_with(
             filtered: if measured { m.qd } else { [0.0; 4] },
             ..Default::default()
         };
+        (s.previous[MASS], s.trusted[MASS]) = (first, first);
     }
     let was = s.faults;
     let gain = th.gain;
@@ -140,6 +147,10 @@ pub fn supervise_with(
             threshold[i] = bound;
         }
     };
+    // Per position, the bound of a change its velocity explains (v since + a_max since²/2 +
+    // 2 counts) where this tick's change is beyond it: a velocity that then disagrees with
+    // the differenced position is not the faulty reading, the position is.
+    let mut unexplained = [None; 4];
     for i in 0..4 {
         let kind = i % 2;
         let (xi, dx, since) = (x[i], x[i] - s.previous[i], held(th, t - s.changed_at[i]));
@@ -159,6 +170,9 @@ pub fn supervise_with(
         if dx.is_finite() {
             s.differenced[i] += gain * (dx / dt - s.differenced[i]);
         }
+        let span = since.max(dt);
+        let explained = v.abs() * span + 0.5 * sup.acceleration[kind] * span * span + th.counts[i];
+        unexplained[i] = (dx.abs() > explained).then_some(explained);
         let jump = sup.speed[kind] * since + th.counts[i];
         let freeze = th.freeze[i];
         if !valid[i] || !xi.is_finite() {
@@ -171,7 +185,7 @@ pub fn supervise_with(
             raise(s, i, Fault::Frozen, freeze);
         }
     }
-    for c in 0..4 {
+    for (c, unexplained) in unexplained.into_iter().enumerate() {
         let (i, kind) = (4 + c, c % 2);
         if !measured {
             // The velocity inputs are not read.
@@ -197,7 +211,10 @@ pub fn supervise_with(
         } else if s.jumps[c] > DIFFERENCED_JUMPS {
             raise(s, i, Fault::Differenced, step);
         } else if s.faults[c] == Fault::None && (s.filtered[c] - s.differenced[c]).abs() > consistency {
-            raise(s, i, Fault::Inconsistent, consistency);
+            match unexplained {
+                Some(bound) => raise(s, c, Fault::Jump, bound),
+                None => raise(s, i, Fault::Inconsistent, consistency),
+            }
         }
     }
     let mass = x[MASS];
@@ -248,6 +265,25 @@ pub fn supervise_with(
     out
 }
 
+/// The mass range outside which a reading is no mass ([`Fault::Range`]).
+fn mass_range(cfg: &Config) -> (f64, f64) {
+    (0.5 * cfg.mass.min, 2.0 * cfg.mass.max)
+}
+
+/// The measurement the law starts from: a load mass that is no mass (a dead load cell's 0,
+/// which leaves the models singular) is taken at the gain table's nearest edge, and the
+/// first tick flags it; the checks off, as it is.
+pub fn startable(cfg: &Config, m: &Measurement) -> Measurement {
+    let (lo, hi) = mass_range(cfg);
+    match cfg.supervision.enabled && !(lo..=hi).contains(&m.op.m_L) {
+        true => Measurement {
+            op: crate::model::OperatingPoint { m_L: m.op.m_L.clamp(cfg.mass.min, cfg.mass.max), ..m.op },
+            ..*m
+        },
+        false => *m,
+    }
+}
+
 /// The time a reading may have been held unchanged by a master that steps slower than the
 /// controller, which then changes it at one tick by what it moved over the step: the time
 /// since its last change, but at most [`LONGEST_HOLD`] or four periods (a reading that has
@@ -272,7 +308,7 @@ fn predict(
     law_velocity: &[f64; 4],
 ) {
     let dt = cfg.period;
-    let measured = cfg.velocity_source == VelocitySource::Measured;
+    let measured = !crate::tick::supervision::velocities_estimated(cfg, s);
     let velocity = |s: &SupervisionState, c: usize| {
         if !measured {
             law_velocity[c]

@@ -7,13 +7,16 @@
 //! explicit reset (`fault_reset`, `fmi2Reset`, `crane_controller_fault_reset`).
 
 pub mod checks;
+pub mod drum;
 pub mod reaction;
+pub mod switch;
 
 #[cfg(test)]
 mod tests;
 
 pub use checks::supervise;
 pub use reaction::{hold, safe_stop_targets};
+pub use switch::{start_filter, velocities_estimated};
 
 /// The supervised signals: q = [y_T, φ_R, b_C, φ_L], q̇, and the load mass m_L.
 pub const SIGNALS: usize = 9;
@@ -61,7 +64,7 @@ impl Fault {
         Fault::ALL.into_iter().find(|f| f.code() == code)
     }
 
-    fn what(self) -> &'static str {
+    pub(crate) fn what(self) -> &'static str {
         match self {
             Fault::None => "no fault",
             Fault::Missing => "missing (not valid or not a number)",
@@ -104,6 +107,8 @@ pub struct SupervisionState {
     /// When the holding ramp started (s) and the torques it started from.
     pub ramp_start: f64,
     pub ramp_from: [f64; 2],
+    /// The drum encoder's checks while hoisting ([`drum`]).
+    pub drum: drum::DrumState,
 }
 
 impl SupervisionState {
@@ -114,6 +119,14 @@ impl SupervisionState {
         for i in [0, 2] {
             self.travelled[i] = 0.0;
         }
+    }
+
+    /// Before the first reading, with the load mass the law was started with: it stays the
+    /// trusted mass if the first reading is none (a dead load cell's 0).
+    pub fn starting_with(m_l: f64) -> SupervisionState {
+        let mut s = SupervisionState::default();
+        s.trusted[MASS] = m_l;
+        s
     }
 
     /// Any reading is faulty.
@@ -127,14 +140,15 @@ impl SupervisionState {
 }
 
 /// The numbers of a saved [`SupervisionState`] (flags and codes as numbers).
-pub const SAVED_NUMBERS: usize = 1 + 9 * 4 + 4 * 4 + 1 + 1 + 2 + 1 + 2;
+pub const SAVED_NUMBERS: usize = 1 + 9 * 4 + 4 * 4 + 1 + 1 + 2 + 1 + 2 + drum::SAVED_NUMBERS;
 
 impl SupervisionState {
     /// As plain numbers, for an FMU state: [`SupervisionState::from_numbers`] reads them.
     pub fn to_numbers(&self) -> [f64; SAVED_NUMBERS] {
         let flag = |b: bool| if b { 1.0 } else { 0.0 };
         let mut out = [0.0; SAVED_NUMBERS];
-        let parts: [&[f64]; 13] = [
+        let drum = self.drum.to_numbers();
+        let parts: [&[f64]; 14] = [
             &[flag(self.started)],
             &self.faults.map(|f| f.code() as f64),
             &self.previous,
@@ -148,6 +162,7 @@ impl SupervisionState {
             &self.stop_targets,
             &[self.ramp_start],
             &self.ramp_from,
+            &drum,
         ];
         let mut k = 0;
         for part in parts {
@@ -191,6 +206,7 @@ impl SupervisionState {
         s.stop_targets.copy_from_slice(take(2));
         s.ramp_start = take(1)[0];
         s.ramp_from.copy_from_slice(take(2));
+        s.drum = drum::DrumState::from_numbers(take(drum::SAVED_NUMBERS))?;
         Ok(s)
     }
 }
