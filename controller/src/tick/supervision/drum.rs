@@ -39,7 +39,7 @@ pub struct DrumState {
 }
 
 /// The numbers of a saved [`DrumState`].
-pub const SAVED_NUMBERS: usize = 1 + 2 + 2 + 2 + 2 + 1;
+pub(crate) const SAVED_NUMBERS: usize = 1 + 2 + 2 + 2 + 2 + 1;
 
 impl DrumState {
     pub fn to_numbers(&self) -> [f64; SAVED_NUMBERS] {
