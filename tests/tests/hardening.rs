@@ -216,13 +216,14 @@ fn calls_from_inside_an_instances_own_logger_are_refused() {
         Duration::from_secs(600),
         &valgrind,
         || {
-            // fmi2Reset during the controller's "outside the gain table" warning, in fmi2DoStep.
+            // fmi2Reset during the controller's warning of an implausible load-cell reading (the
+            // supervision's), in fmi2DoStep.
             let lib = Lib::packaged("CraneController");
             let host = Host::new();
             let c = ready_from(&lib, &host, "reentered", 0.0);
             enable_warnings(&lib, c);
             let lib_ptr: *const Lib = &lib;
-            host.on_message("outside the gain table", move || unsafe { (*lib_ptr).api.fmi2Reset(c) });
+            host.on_message("is out of range", move || unsafe { (*lib_ptr).api.fmi2Reset(c) });
             assert_eq!(lib.set_real(c, &["m_L"], &[5000.0]), OK);
             assert_eq!(lib.step(c, 0.0, 1e-3), OK, "the interrupted step completes");
             assert_eq!(host.nested_status(), Some(ERROR), "fmi2Reset from inside the logger");
