@@ -30,3 +30,26 @@ pub(crate) fn hold_at_stops<V, const N: usize>(
     }
     Some((free, [false; N]))
 }
+
+/// Puts each stop's coordinate of `q` (`stops`: the coordinate and its travel) back on the
+/// stop a step carried it onto or beyond, and says which stops the step hit moving outwards
+/// (their velocity in `qd` is for the impact to remove). `>=`: a coordinate resting on its
+/// stop that picked up an outward velocity of rounding size is stopped again rather than
+/// creeping through.
+pub(crate) fn clamp_at_stops<const N: usize>(
+    q: &mut [f64],
+    qd: &[f64],
+    stops: [(usize, crate::dynamics::Travel); N],
+) -> [bool; N] {
+    let mut hit = [false; N];
+    for (k, (j, t)) in stops.into_iter().enumerate() {
+        if q[j] >= t.max {
+            q[j] = t.max;
+            hit[k] = qd[j] > 0.0;
+        } else if q[j] <= t.min {
+            q[j] = t.min;
+            hit[k] = qd[j] < 0.0;
+        }
+    }
+    hit
+}

@@ -147,22 +147,10 @@ pub(crate) fn rk4_combination(x: &CraneState, [k1, k2, k3, k4]: [&CraneState; 4]
 
 impl Crane {
     /// Puts a drive that crossed its stop back on it; returns which of them hit it moving
-    /// outwards (their velocity is for the impact to remove). `>=`: a drive resting on its
-    /// stop that picked up an outward velocity of rounding size is stopped again here rather
-    /// than creeping through.
+    /// outwards ([`crate::end_stops::clamp_at_stops`]).
     pub(crate) fn clamp_to_stops(&self, next: &mut CraneState) -> [bool; 2] {
-        let mut hit = [false; 2];
-        for (k, &j) in STOP_COORDS.iter().enumerate() {
-            let t = self.travel(k);
-            if next.q[j] >= t.max {
-                next.q[j] = t.max;
-                hit[k] = next.qd[j] > 0.0;
-            } else if next.q[j] <= t.min {
-                next.q[j] = t.min;
-                hit[k] = next.qd[j] < 0.0;
-            }
-        }
-        hit
+        let stops = std::array::from_fn(|k| (STOP_COORDS[k], self.travel(k)));
+        crate::end_stops::clamp_at_stops(next.q.as_mut_slice(), next.qd.as_slice(), stops)
     }
 }
 

@@ -389,17 +389,8 @@ impl HoistCrane {
             q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
             qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
         };
-        let mut hit = [false; 3];
-        for k in 0..3 {
-            let (j, t) = (STOPS[k], self.travel[k]);
-            if next.q[j] >= t.max {
-                next.q[j] = t.max;
-                hit[k] = next.qd[j] > 0.0;
-            } else if next.q[j] <= t.min {
-                next.q[j] = t.min;
-                hit[k] = next.qd[j] < 0.0;
-            }
-        }
+        let stops = std::array::from_fn(|k| (STOPS[k], self.travel[k]));
+        let hit = crate::end_stops::clamp_at_stops(next.q.as_mut_slice(), next.qd.as_slice(), stops);
         if hit.iter().any(|&h| h) {
             next.qd = self.impact(&next, u, hit, h)?;
         }
