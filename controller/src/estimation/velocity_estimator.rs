@@ -95,6 +95,23 @@ fn dare_doubling(a: MatN, g: MatN, h: MatN) -> Option<MatN> {
     None
 }
 
+/// The period at which `estimator_force_noise` is stated: its σ_F is the unknown force's
+/// standard deviation per period of 1 ms.
+pub(crate) const FORCE_NOISE_PERIOD: f64 = 1e-3;
+
+/// σ_F²(T_s) / σ_F² = T₁ / T_s, T₁ = 1 ms: the force noise as a continuous intensity.
+///
+/// A force held over a period T with variance σ² moves the velocity by Γ_w ≈ B T of it, a
+/// variance of B² σ² T², where white force noise of intensity q_c moves it by B² q_c T: the
+/// same intensity q_c = σ_F² T₁ at every period needs σ² = σ_F² T₁ / T. Kept per period
+/// instead, the filter's process noise would grow with T_s against the encoders' fixed
+/// quantisation (R, a count over √12 per reading whatever T_s), and the filter would speed
+/// up towards the sampling limit (its rest loop hunted at π / T_s from 4 ms on). At 1 ms
+/// the factor is exactly 1.
+pub(crate) fn force_noise_period_factor(period: f64) -> f64 {
+    FORCE_NOISE_PERIOD / period
+}
+
 impl EstimatorModel {
     /// The filter at an operating point; None where the model is singular or the Riccati
     /// equation has no solution.
@@ -107,7 +124,7 @@ impl EstimatorModel {
         let [sp, sa] = t.measurement_noise;
         let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::<f64, 4>::new(sp * sp, sa * sa, sp * sp, sa * sa));
         let r_inv = r.try_inverse()?;
-        let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise);
+        let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise * force_noise_period_factor(period));
         // d = [d_T, d_R, d_C, d_L] in the order of q: drive forces and moments.
         let force = t.disturbance_drift.powi(2) * period;
         let [rope, load] = t.moment_drift.map(|w| w * w * period);
