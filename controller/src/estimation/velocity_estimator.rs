@@ -329,6 +329,43 @@ mod tests {
         println!("error decay rates {slow:.3} to {fast:.1} 1/s; velocity error {worst_v:.2e} m/s (differenced {worst_diff:.2e})");
     }
 
+    /// A filter with the force noise kept per period instead (the weights before the
+    /// scaling): σ_F² Γ_w Γ_wᵀ at every T_s.
+    fn per_period(p: &ModelParameters, op: &OperatingPoint, period: f64) -> EstimatorModel {
+        let mut t = tuning();
+        t.force_noise *= force_noise_period_factor(period).powf(-0.5);
+        EstimatorModel::new(p, op, period, &t).expect("a filter")
+    }
+
+    #[test]
+    fn the_force_noise_is_a_continuous_intensity_exactly_as_stated_at_1_ms() {
+        assert_eq!(force_noise_period_factor(1e-3), 1.0);
+        assert_eq!(force_noise_period_factor(0.004), 0.25);
+        let p = model();
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        // The intensity the filter assumes, Q_d / T_s on the velocities (Γ_w's rows 4..8,
+        // ≈ M⁻¹ B T_s): the same at 1 and 8 ms within what Φ's coupling over a period
+        // changes (ω T_s ≪ 1), where kept per period it would be 8 times larger.
+        let intensity = |period: f64, factor: f64| {
+            let (_, gamma) = discretise(&p, &op, period).unwrap();
+            let v = gamma.fixed_rows::<4>(4).into_owned();
+            (v * v.transpose() * factor / period).norm()
+        };
+        let at_1ms = intensity(1e-3, force_noise_period_factor(1e-3));
+        let scaled = intensity(0.008, force_noise_period_factor(0.008));
+        let kept = intensity(0.008, 1.0);
+        assert!((scaled / at_1ms - 1.0).abs() < 0.05, "{scaled} against {at_1ms}");
+        assert!((kept / at_1ms - 8.0).abs() < 0.4, "{kept} against {at_1ms}");
+        let (slow_1, fast_1) = EstimatorModel::new(&p, &op, 1e-3, &tuning()).unwrap().bandwidth(1e-3);
+        for period in [0.002, 0.004, 0.005, 0.008, 0.01, 0.02] {
+            let (slow, fast) = EstimatorModel::new(&p, &op, period, &tuning()).unwrap().bandwidth(period);
+            let (slow_pp, fast_pp) = per_period(&p, &op, period).bandwidth(period);
+            println!(
+                "T_s = {period}: error decay rates {slow:.3} to {fast:.1} 1/s (per period: {slow_pp:.3} to {fast_pp:.1}; 1 ms: {slow_1:.3} to {fast_1:.1})"
+            );
+        }
+    }
+
     #[test]
     fn the_default_tuning_has_a_stable_filter_on_the_whole_gain_table() {
         let mut v = fmu::Values::from_start(crate::interfaces::variables::VARIABLES);
