@@ -15,8 +15,9 @@
 //! L = P Cᵀ (C P Cᵀ + R)⁻¹ from the filter's discrete Riccati equation
 //! P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + R)⁻¹ C P Φᵀ + Q (structured doubling). The weights are
 //! physical: R = diag(σ_y², σ_φ², σ_b², σ_φ²), the encoders' quantisation error (a count
-//! over √12); Q = Γ_w σ_F² Γ_wᵀ, an unknown force of standard deviation σ_F per period at
-//! each drive (`estimator_force_noise`), plus a random walk of d whose standard deviation
+//! over √12, whatever T_s); Q = Γ_w σ_F² (T₁ / T_s) Γ_wᵀ, an unknown force of standard
+//! deviation σ_F per period of T₁ = 1 ms at each drive (`estimator_force_noise`), a continuous
+//! intensity ([`force_noise_period_factor`]), plus a random walk of d whose standard deviation
 //! grows by σ_d per √s (`estimator_disturbance_drift` at the drives,
 //! `estimator_rope_moment_drift` on the rope, `estimator_moment_drift` on the load). The
 //! ratio of Q to R sets the estimator's bandwidth: the slowest and fastest error poles are
