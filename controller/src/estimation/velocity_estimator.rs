@@ -15,8 +15,9 @@
 //! L = P Cᵀ (C P Cᵀ + R)⁻¹ from the filter's discrete Riccati equation
 //! P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + R)⁻¹ C P Φᵀ + Q (structured doubling). The weights are
 //! physical: R = diag(σ_y², σ_φ², σ_b², σ_φ²), the encoders' quantisation error (a count
-//! over √12); Q = Γ_w σ_F² Γ_wᵀ, an unknown force of standard deviation σ_F per period at
-//! each drive (`estimator_force_noise`), plus a random walk of d whose standard deviation
+//! over √12, whatever T_s); Q = Γ_w σ_F² (T₁ / T_s) Γ_wᵀ, an unknown force of standard
+//! deviation σ_F per period of T₁ = 1 ms at each drive (`estimator_force_noise`), a continuous
+//! intensity ([`force_noise_period_factor`]), plus a random walk of d whose standard deviation
 //! grows by σ_d per √s (`estimator_disturbance_drift` at the drives,
 //! `estimator_rope_moment_drift` on the rope, `estimator_moment_drift` on the load). The
 //! ratio of Q to R sets the estimator's bandwidth: the slowest and fastest error poles are
@@ -95,6 +96,23 @@ fn dare_doubling(a: MatN, g: MatN, h: MatN) -> Option<MatN> {
     None
 }
 
+/// The period at which `estimator_force_noise` is stated: its σ_F is the unknown force's
+/// standard deviation per period of 1 ms.
+pub(crate) const FORCE_NOISE_PERIOD: f64 = 1e-3;
+
+/// σ_F²(T_s) / σ_F² = T₁ / T_s, T₁ = 1 ms: the force noise as a continuous intensity.
+///
+/// A force held over a period T with variance σ² moves the velocity by Γ_w ≈ B T of it, a
+/// variance of B² σ² T², where white force noise of intensity q_c moves it by B² q_c T: the
+/// same intensity q_c = σ_F² T₁ at every period needs σ² = σ_F² T₁ / T. Kept per period
+/// instead, the filter's process noise would grow with T_s against the encoders' fixed
+/// quantisation (R, a count over √12 per reading whatever T_s), and the filter would speed
+/// up towards the sampling limit (its rest loop hunted at π / T_s from 4 ms on). At 1 ms
+/// the factor is exactly 1.
+pub(crate) fn force_noise_period_factor(period: f64) -> f64 {
+    FORCE_NOISE_PERIOD / period
+}
+
 impl EstimatorModel {
     /// The filter at an operating point; None where the model is singular or the Riccati
     /// equation has no solution.
@@ -107,7 +125,7 @@ impl EstimatorModel {
         let [sp, sa] = t.measurement_noise;
         let r = SMatrix::<f64, 4, 4>::from_diagonal(&SVector::<f64, 4>::new(sp * sp, sa * sa, sp * sp, sa * sa));
         let r_inv = r.try_inverse()?;
-        let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise);
+        let mut q = gamma * gamma.transpose() * (t.force_noise * t.force_noise * force_noise_period_factor(period));
         // d = [d_T, d_R, d_C, d_L] in the order of q: drive forces and moments.
         let force = t.disturbance_drift.powi(2) * period;
         let [rope, load] = t.moment_drift.map(|w| w * w * period);
@@ -310,6 +328,43 @@ mod tests {
         assert!(worst_diff > 0.05, "{worst_diff}");
         assert!(worst_v < 0.1 * worst_diff, "estimate off by {worst_v} m/s, differenced counts by {worst_diff} m/s");
         println!("error decay rates {slow:.3} to {fast:.1} 1/s; velocity error {worst_v:.2e} m/s (differenced {worst_diff:.2e})");
+    }
+
+    /// A filter with the force noise kept per period instead (the weights before the
+    /// scaling): σ_F² Γ_w Γ_wᵀ at every T_s.
+    fn per_period(p: &ModelParameters, op: &OperatingPoint, period: f64) -> EstimatorModel {
+        let mut t = tuning();
+        t.force_noise *= force_noise_period_factor(period).powf(-0.5);
+        EstimatorModel::new(p, op, period, &t).expect("a filter")
+    }
+
+    #[test]
+    fn the_force_noise_is_a_continuous_intensity_exactly_as_stated_at_1_ms() {
+        assert_eq!(force_noise_period_factor(1e-3), 1.0);
+        assert_eq!(force_noise_period_factor(0.004), 0.25);
+        let p = model();
+        let op = OperatingPoint { l_R0: 4.85, m_L: 930.0 };
+        // The intensity the filter assumes, Q_d / T_s on the velocities (Γ_w's rows 4..8,
+        // ≈ M⁻¹ B T_s): the same at 1 and 8 ms within what Φ's coupling over a period
+        // changes (ω T_s ≪ 1), where kept per period it would be 8 times larger.
+        let intensity = |period: f64, factor: f64| {
+            let (_, gamma) = discretise(&p, &op, period).unwrap();
+            let v = gamma.fixed_rows::<4>(4).into_owned();
+            (v * v.transpose() * factor / period).norm()
+        };
+        let at_1ms = intensity(1e-3, force_noise_period_factor(1e-3));
+        let scaled = intensity(0.008, force_noise_period_factor(0.008));
+        let kept = intensity(0.008, 1.0);
+        assert!((scaled / at_1ms - 1.0).abs() < 0.05, "{scaled} against {at_1ms}");
+        assert!((kept / at_1ms - 8.0).abs() < 0.4, "{kept} against {at_1ms}");
+        let (slow_1, fast_1) = EstimatorModel::new(&p, &op, 1e-3, &tuning()).unwrap().bandwidth(1e-3);
+        for period in [0.002, 0.004, 0.005, 0.008, 0.01, 0.02] {
+            let (slow, fast) = EstimatorModel::new(&p, &op, period, &tuning()).unwrap().bandwidth(period);
+            let (slow_pp, fast_pp) = per_period(&p, &op, period).bandwidth(period);
+            println!(
+                "T_s = {period}: error decay rates {slow:.3} to {fast:.1} 1/s (per period: {slow_pp:.3} to {fast_pp:.1}; 1 ms: {slow_1:.3} to {fast_1:.1})"
+            );
+        }
     }
 
     #[test]
