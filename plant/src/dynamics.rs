@@ -387,14 +387,7 @@ impl Crane {
     /// away.
     pub(crate) fn at_stop(&self, k: usize, x: &CraneState) -> Option<f64> {
         let j = STOP_COORDS[k];
-        let t = self.travel(k);
-        if x.q[j] >= t.max && x.qd[j] >= 0.0 {
-            Some(1.0)
-        } else if x.q[j] <= t.min && x.qd[j] <= 0.0 {
-            Some(-1.0)
-        } else {
-            None
-        }
+        crate::end_stops::side_of_stop(x.q[j], x.qd[j], self.travel(k))
     }
 
     /// q̈, with the end-stop reaction where a drive sits at its stop and is pushed into it.

@@ -53,3 +53,15 @@ pub(crate) fn clamp_at_stops<const N: usize>(
     }
     hit
 }
+
+/// +1 if a coordinate at `q` (velocity `qd`) sits on the upper end of its travel and does
+/// not move away, −1 for the lower end, None elsewhere.
+pub(crate) fn side_of_stop(q: f64, qd: f64, t: crate::dynamics::Travel) -> Option<f64> {
+    if q >= t.max && qd >= 0.0 {
+        Some(1.0)
+    } else if q <= t.min && qd <= 0.0 {
+        Some(-1.0)
+    } else {
+        None
+    }
+}

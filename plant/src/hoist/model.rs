@@ -264,14 +264,8 @@ impl HoistCrane {
     /// +1 at the upper end, −1 at the lower one, if stop `k`'s coordinate sits there and
     /// does not move away.
     fn at_stop(&self, k: usize, x: &HoistState) -> Option<f64> {
-        let (j, t) = (STOPS[k], self.travel[k]);
-        if x.q[j] >= t.max && x.qd[j] >= 0.0 {
-            Some(1.0)
-        } else if x.q[j] <= t.min && x.qd[j] <= 0.0 {
-            Some(-1.0)
-        } else {
-            None
-        }
+        let j = STOPS[k];
+        crate::end_stops::side_of_stop(x.q[j], x.qd[j], self.travel[k])
     }
 
     /// q̈ with the reactions of the stops that hold (a stop only pushes), and which hold.
