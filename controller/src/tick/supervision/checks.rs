@@ -44,24 +44,6 @@ fn position_range(cfg: &Config, sup: &Supervision, i: usize, x: f64) -> Option<f
     (x < lo).then_some(lo).or((x > hi).then_some(hi))
 }
 
-/// Checks this tick's measurement and returns what the law runs on: `m` itself while no
-/// reading is faulty, else `m` with each faulty reading replaced by its prediction. New
-/// faults are warned about, once each, and set `safe_stop` (a fault of the mass alone
-/// does not: the gains stay at the last trusted mass and the move goes on).
-/// `law_velocity`: the velocities the law used at the last tick (the evidence that a
-/// position moves when the velocity inputs are not read).
-pub fn supervise(
-    cfg: &Config,
-    s: &mut SupervisionState,
-    m: &Measurement,
-    valid: &[bool; SIGNALS],
-    t: f64,
-    law_velocity: &[f64; 4],
-    log: Option<&dyn Log>,
-) -> Measurement {
-    supervise_with(cfg, &Thresholds::of(cfg), s, m, valid, t, law_velocity, log)
-}
-
 /// What the checks derive from the configuration alone, once (the law keeps it): the same
 /// expressions as written in the checks, so the same bits, without a division per tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -100,7 +82,13 @@ impl Thresholds {
     }
 }
 
-/// [`supervise`] with the configuration's [`Thresholds`] at hand.
+/// Checks this tick's measurement and returns what the law runs on: `m` itself while no
+/// reading is faulty, else `m` with each faulty reading replaced by its prediction. New
+/// faults are warned about, once each, and set `safe_stop` (a fault of the mass alone
+/// does not: the gains stay at the last trusted mass and the move goes on).
+/// `th`: the configuration's [`Thresholds`], derived once. `law_velocity`: the velocities
+/// the law used at the last tick (the evidence that a position moves when the velocity
+/// inputs are not read).
 #[allow(clippy::too_many_arguments)]
 pub fn supervise_with(
     cfg: &Config,

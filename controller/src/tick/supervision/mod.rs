@@ -14,7 +14,6 @@ pub mod switch;
 #[cfg(test)]
 mod tests;
 
-pub use checks::supervise;
 pub use reaction::{hold, safe_stop_targets};
 pub use switch::{start_filter, velocities_estimated};
 
